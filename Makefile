@@ -1,0 +1,29 @@
+# swarmsearch: every target bootstraps its own virtual environment.
+PYTHON ?= python3
+VENV   ?= .venv
+BIN     = $(VENV)/bin
+STAMP   = $(VENV)/.installed-test
+
+.PHONY: run test lint bench clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+
+$(STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+run: $(STAMP)  ## the default mission: one aircraft, laser, 20 ft/s, mckenna, seed 0
+	MPLBACKEND=Agg $(BIN)/swarmsearch run
+
+test: $(STAMP)  ## lint, import contracts, the test suite
+	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/lint-imports
+	MPLBACKEND=Agg $(BIN)/python -m pytest
+
+bench: $(STAMP)  ## speed figures (see benchmarks/README.md)
+	MPLBACKEND=Agg $(BIN)/python benchmarks/run_all.py
+
+clean:
+	rm -rf $(VENV) build src/*.egg-info .pytest_cache .ruff_cache out

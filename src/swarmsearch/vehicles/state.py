@@ -48,7 +48,7 @@ class State:
         object.__setattr__(self, "velocity", v)
 
     @property
-    def R_world_body(self) -> NDArray[np.float64]:  # noqa: N802 - frame names
+    def R_world_body(self) -> NDArray[np.float64]:
         """Rotation body -> world, shape (3, 3)."""
         return rotation_world_body(self.roll, self.pitch, self.yaw)
 

@@ -1,1 +1,135 @@
-"""world."""
+"""The world: scenario files, the ground truth they describe, and the built-in scenarios.
+
+Only the simulator and the truth-side sensors may import this package; an aircraft's
+brain never does (DESIGN.md, "the one rule of decentralization").
+
+Quick start::
+
+    from swarmsearch.world import build_world, load_scenario
+    scenario = load_scenario("mckenna")        # a built-in, or a path to a .toml file
+    world = build_world(scenario)              # the truth DSM raster
+    world.surface_height([[50.0, 60.0]])       # metres
+
+Built-ins (``builtin_scenarios()``): ``mckenna`` (the paper's 480 ft x 530 ft area with
+an ASSUMED 15-building village after McKenna MOUT), ``tiny`` (60 m x 60 m, for tests),
+``geojson-demo`` (buildings from a GeoJSON file).
+
+Scenario file schema
+--------------------
+TOML (read with :mod:`tomllib`). Lengths are metres, or feet when the top-level
+``units = "ft"``: then EVERY length (area, terrain resolution/margin/ground, centres,
+sizes, footprints, heights, radii, starts) is in feet and is converted once, at load.
+Angles are degrees in the file, radians inside. Positions are local ENU (x east,
+y north, z up); headings are counterclockwise from east. Unknown keys are errors
+(they are usually typos), except inside ``[network]`` and ``[parameters]``.
+
+.. code-block:: toml
+
+    name = "village"              # optional, default: the file name without .toml
+    description = "one line"      # optional, shown by listings
+    units = "m"                   # optional, "m" (default) or "ft"
+    buildings_geojson = "x.geojson"  # optional, path relative to this file (see below)
+
+    [area]                        # required: the search area, axis-aligned
+    min = [0.0, 0.0]
+    max = [146.3, 161.5]
+    # or, for a geo-referenced site (then min = [0, 0] and max = size):
+    # lonlat_min = [lon, lat]     # WGS84 degrees of the south-west corner = ENU origin
+    # size = [x, y]
+
+    [terrain]                     # optional
+    resolution = 0.5              # truth raster cell, default 0.5 m
+    margin = 80.0                 # world beyond the area on each side, default 80 m
+    ground = 0.0                  # flat ground height, default 0
+
+    [[buildings]]                 # a rotated rectangle ...
+    center = [30.0, 40.0]
+    size = [20.0, 12.0]           # length along heading, width across
+    heading_deg = 15.0            # optional, default 0
+    height = 7.0                  # required, above the ground
+    name = "school"               # optional, any building
+    [[buildings]]                 # ... or any simple polygon (either order of vertices)
+    footprint = [[60.0, 60.0], [80.0, 60.0], [80.0, 75.0], [60.0, 75.0]]
+    height = 9.0
+
+    [[vegetation]]                # bushes and trees: round domes
+    center = [100.0, 20.0]
+    radius = 2.0
+    height = 2.5
+
+    [fugitive]                    # optional table
+    building = 1                  # 0-based index; omitted: drawn from the run's seed;
+                                  # "none": nobody hides
+    radius = 15.0                 # surrender radius, default 15 m
+
+    [[aircraft]]                  # optional, one table per aircraft
+    start = [-40.0, -40.0, 22.86] # required, z at or above the ground
+    heading_deg = 225.0           # optional, default: facing away from the area centre
+    sensor = "laser"              # optional, default "laser"
+
+    [network]                     # optional, passed through raw (no unit conversion)
+    [parameters]                  # optional, passed through raw (no unit conversion)
+
+Without ``[[aircraft]]`` one aircraft starts at ``area min - (40 m, 40 m)``, 22.86 m
+(75 ft, the paper's mapping altitude) above the ground, heading 225 degrees (away from
+the area), with the laser. :func:`with_aircraft_count` adds more beside the last one.
+
+``buildings_geojson`` names an RFC 7946 FeatureCollection of Polygon/MultiPolygon
+features in WGS84 lon/lat. Each needs a ``height`` property (metres, whatever
+``units`` says) or ``building:levels`` (3 m a level). Interior rings are holes; a
+MultiPolygon is one building per polygon. They need ``[area] lonlat_min`` and are
+projected onto the ENU tangent plane there (:func:`pymap3d.geodetic2enu`). They come
+AFTER the ``[[buildings]]`` tables in the building index (for ``fugitive.building``).
+
+Checks: every building vertex and vegetation crown inside the world (area +
+margin); polygons simple (no crossing edges, no zero area); sizes, heights, radii and
+resolution positive; ``min < max``. A mistake raises :class:`ScenarioError` (a
+``ValueError``) with one line such as
+``village.toml: buildings[2].height: expected a positive number, got -3``.
+"""
+
+from swarmsearch.world.errors import ScenarioError
+from swarmsearch.world.geojson import LEVEL_HEIGHT_M, lonlat_to_enu, read_geojson_buildings
+from swarmsearch.world.loader import (
+    builtin_descriptions,
+    builtin_scenarios,
+    load_scenario,
+    parse_scenario,
+    scenario_from_dict,
+)
+from swarmsearch.world.raster import NO_BUILDING, World, build_world
+from swarmsearch.world.scenario import (
+    SENSOR_KINDS,
+    AircraftStart,
+    Building,
+    FugitiveSpec,
+    Scenario,
+    Vegetation,
+    default_aircraft,
+    draw_fugitive_building,
+    with_aircraft_count,
+)
+
+__all__ = [
+    "LEVEL_HEIGHT_M",
+    "NO_BUILDING",
+    "SENSOR_KINDS",
+    "AircraftStart",
+    "Building",
+    "FugitiveSpec",
+    "Scenario",
+    "ScenarioError",
+    "Vegetation",
+    "World",
+    "build_world",
+    "builtin_descriptions",
+    "builtin_scenarios",
+    "default_aircraft",
+    "draw_fugitive_building",
+    "load_scenario",
+    "lonlat_to_enu",
+    "parse_scenario",
+    "read_geojson_buildings",
+    "scenario_from_dict",
+    "with_aircraft_count",
+]

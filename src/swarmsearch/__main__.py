@@ -1,0 +1,3 @@
+from swarmsearch.cli.main import main
+
+raise SystemExit(main())

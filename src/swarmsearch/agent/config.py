@@ -1,0 +1,82 @@
+"""What an agent is told before take-off: its identity, the mission and its parameters.
+
+Nothing here is truth about the world: the search area and the mapping altitude are
+mission inputs an operator would give a real aircraft.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from swarmsearch.mapping.evidence_grid import EvidenceGridParams
+from swarmsearch.mapping.height_map import HeightMapParams
+from swarmsearch.paper import MAPPING_ALTITUDE_M, PLAN_RATE_HZ, SENSOR_RANGE_M
+from swarmsearch.planning.aimpoint import AimpointParams
+from swarmsearch.planning.avoidance import TerrainAvoidanceParams
+from swarmsearch.planning.guidance import GuidanceParams
+
+
+@dataclass(frozen=True)
+class AgentConfig:
+    """Mission and tuning of one aircraft's brain.
+
+    Attributes
+    ----------
+    aircraft_id : int
+        This aircraft's index in the team (0-based).
+    area_min, area_max : tuple of float
+        The search area's south-west and north-east corners, world ENU metres.
+    ground_reference_m : float
+        Ground height the mapping altitude is measured from (the take-off field's
+        elevation), metres.
+    mapping_altitude_m : float
+        Mapping altitude above ``ground_reference_m`` (Table 1: 75 ft).
+    speed_mps : float
+        Commanded search speed, m/s.
+    map_margin_m : float
+        How far beyond the search area the own-ship map reaches, metres (the sensor
+        sees outside the area; Table 1's ~200 ft range by default).
+    plan_rate_hz : float
+        Maximum plan update rate (Table 1: 1 Hz).
+    """
+
+    aircraft_id: int
+    area_min: tuple[float, float]
+    area_max: tuple[float, float]
+    speed_mps: float
+    ground_reference_m: float = 0.0
+    mapping_altitude_m: float = MAPPING_ALTITUDE_M
+    map_margin_m: float = SENSOR_RANGE_M
+    plan_rate_hz: float = PLAN_RATE_HZ
+    height_map: HeightMapParams = field(default_factory=HeightMapParams)
+    evidence_grid: EvidenceGridParams = field(default_factory=EvidenceGridParams)
+    aimpoint: AimpointParams = field(default_factory=AimpointParams)
+    guidance: GuidanceParams = field(default_factory=GuidanceParams)
+    avoidance: TerrainAvoidanceParams = field(default_factory=TerrainAvoidanceParams)
+
+    def __post_init__(self) -> None:
+        lo = np.asarray(self.area_min, dtype=float)
+        hi = np.asarray(self.area_max, dtype=float)
+        if lo.shape != (2,) or hi.shape != (2,) or np.any(hi <= lo):
+            raise ValueError(
+                f"AgentConfig.area: expected min < max in x and y, got {self.area_min}, "
+                f"{self.area_max}"
+            )
+        object.__setattr__(self, "area_min", (float(lo[0]), float(lo[1])))
+        object.__setattr__(self, "area_max", (float(hi[0]), float(hi[1])))
+        for name in ("speed_mps", "mapping_altitude_m", "plan_rate_hz"):
+            value = getattr(self, name)
+            if not (value > 0 and math.isfinite(value)):
+                raise ValueError(f"AgentConfig.{name}: expected a positive number, got {value}")
+        if not (self.map_margin_m >= 0 and math.isfinite(self.map_margin_m)):
+            raise ValueError(
+                f"AgentConfig.map_margin_m: expected a non-negative number, got {self.map_margin_m}"
+            )
+
+    @property
+    def mapping_altitude_z(self) -> float:
+        """World z of the mapping altitude, metres."""
+        return self.ground_reference_m + self.mapping_altitude_m

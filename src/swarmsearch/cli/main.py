@@ -1,0 +1,232 @@
+"""The ``swarmsearch`` command line.
+
+::
+
+    swarmsearch run [--scenario NAME|PATH] [--aircraft N] [--speed M_PER_S | --speed-fts FT_PER_S]
+                    [--seed S] [--max-time S] [--out DIR] [--no-figures] [--quiet]
+    swarmsearch scenarios
+
+A user's mistake (a bad scenario file, an impossible parameter) is reported on one
+line with a non-zero exit, never with a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from swarmsearch import __version__
+from swarmsearch.paper import DEFAULT_SPEED_MPS, FT_M
+
+EXIT_USAGE = 2
+
+
+class UserError(Exception):
+    """A mistake in the user's input: printed on one line, exit status 2."""
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (value > 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected at least 1, got {text!r}")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative seed, got {text!r}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="swarmsearch",
+        description="Collaborative mapping and search by autonomous rotorcraft "
+        "(after Johnson et al., AHS Forum 69, 2013).",
+    )
+    parser.add_argument("--version", action="version", version=f"swarmsearch {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="fly one mission and write its results")
+    run.add_argument(
+        "--scenario",
+        default="mckenna",
+        help="built-in scenario name or path to a .toml file (default: mckenna)",
+    )
+    run.add_argument(
+        "--aircraft",
+        type=_positive_int,
+        default=None,
+        help="number of aircraft (default: as many as the scenario lists)",
+    )
+    speed = run.add_mutually_exclusive_group()
+    speed.add_argument(
+        "--speed", type=_positive_float, metavar="M_PER_S", help="commanded search speed in m/s"
+    )
+    speed.add_argument(
+        "--speed-fts",
+        type=_positive_float,
+        metavar="FT_PER_S",
+        help="commanded search speed in ft/s (default: 20 ft/s)",
+    )
+    run.add_argument("--seed", type=_seed, default=0, help="run seed (default: 0)")
+    run.add_argument(
+        "--max-time",
+        type=_positive_float,
+        default=1800.0,
+        metavar="S",
+        help="simulated time limit in seconds (default: 1800)",
+    )
+    run.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="output folder (default: out/<scenario>-<n>ac-<speed>fts-seed<S>)",
+    )
+    run.add_argument("--no-figures", action="store_true", help="write data files only")
+    run.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+
+    sub.add_parser("scenarios", help="list the built-in scenarios")
+    return parser
+
+
+def _cmd_scenarios() -> int:
+    from swarmsearch.world import builtin_descriptions
+
+    descriptions = builtin_descriptions()
+    width = max(len(n) for n in descriptions)
+    for name, text in descriptions.items():
+        print(f"{name:<{width}}  {text}")
+    return 0
+
+
+def _summary(result, paths: dict[str, Path]) -> str:
+    d = result.to_dict()
+    mt = d["mapping_time_s"]
+    of = d["observed_fraction"]
+    rows = [
+        ("scenario", d["scenario"]),
+        ("aircraft", str(d["aircraft"])),
+        ("speed", f"{d['speed_mps']:.3f} m/s ({d['speed_fts']:.1f} ft/s)"),
+        ("seed", str(d["seed"])),
+        ("outcome", f"{d['outcome']} ({d['stop_reason']})"),
+        ("mapping time", "not finished" if mt is None else f"{mt:.1f} s"),
+        ("observed at end of MAP", "-" if of is None else f"{100 * of:.1f} %"),
+        ("mission time", f"{d['mission_time_s']:.1f} s"),
+        ("distance flown", ", ".join(f"{x:.0f} m" for x in d["distance_flown_m"])),
+        (
+            "wall time",
+            f"{d['wall_time_s']:.2f} s "
+            f"(real-time factor {d['sim_time_s'] / max(d['wall_time_s'], 1e-9):.0f})",
+        ),
+    ]
+    width = max(len(k) for k, _ in rows)
+    lines = [f"  {k:<{width}}  {v}" for k, v in rows]
+    out_dir = next(iter(paths.values())).parent
+    lines.append(f"wrote {', '.join(p.name for p in paths.values())} to {out_dir}/")
+    return "\n".join(lines)
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from swarmsearch.sim.outputs import write_data
+    from swarmsearch.sim.simulation import SimConfig, Simulation
+    from swarmsearch.world import build_world, load_scenario
+
+    speed = (
+        args.speed
+        if args.speed is not None
+        else (args.speed_fts * FT_M if args.speed_fts is not None else DEFAULT_SPEED_MPS)
+    )
+    scenario = load_scenario(args.scenario)
+    world = build_world(scenario)
+    sim = Simulation(
+        world,
+        speed_mps=speed,
+        seed=args.seed,
+        n_aircraft=args.aircraft,
+        config=SimConfig(max_time_s=args.max_time),
+    )
+    n = len(sim.agents)
+    out = args.out or Path("out") / (f"{scenario.name}-{n}ac-{speed / FT_M:.0f}fts-seed{args.seed}")
+    progress = None
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(
+            total=round(args.max_time),
+            unit="sim s",
+            desc=f"{scenario.name} ({n} ac)",
+            leave=False,
+            mininterval=0.5,
+            file=sys.stderr,
+            disable=not sys.stderr.isatty(),
+        )
+        last = [0]
+
+        def progress(t: float) -> None:
+            bar.update(round(t) - last[0])
+            last[0] = round(t)
+            if sim.agents:
+                bar.set_postfix_str(f"{100 * sim.agents[0].coverage():.0f}% mapped", refresh=False)
+
+    try:
+        result = sim.run(progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    paths = write_data(result, out)
+    if not args.no_figures:
+        from swarmsearch.viz.figures import write_figures
+
+        paths |= write_figures(result, out)
+    if not args.quiet:
+        print(_summary(result, paths))
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``swarmsearch`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    from swarmsearch.world import ScenarioError
+
+    try:
+        if args.command == "scenarios":
+            return _cmd_scenarios()
+        return _cmd_run(args)
+    except (ScenarioError, UserError) as exc:
+        print(f"swarmsearch: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except ValueError as exc:
+        # Parameter validation (frozen dataclasses) raises ValueError with a one-line message.
+        print(f"swarmsearch: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("swarmsearch: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

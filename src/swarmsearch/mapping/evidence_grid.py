@@ -1,0 +1,507 @@
+"""A 3D log-odds evidence grid: the paper's belief ``b(o) = log(p(o) / (1 - p(o)))``.
+
+The paper ("Terrain Representation") keeps the local terrain as a 3D array of the
+log-odds of occupancy, updated by adding the sensor model's log-odds for each
+measurement (measurements assumed independent). This module is that grid, with
+OctoMap's sensor model and rules (REFERENCE.md, octomap AbstractOccupancyOcTree.cpp,
+OccupancyOcTreeBase.hxx):
+
+* every voxel a beam passes through before its end voxel gets the miss update
+  ``logit(p_miss)``; the end voxel gets the hit update ``logit(p_hit)`` if the beam
+  returned, otherwise (a no-return beam passed at its maximum range) a miss too;
+* every update is clamped to ``[logit(clamp_min), logit(clamp_max)]``, so the map can
+  change its mind about a voxel after a bounded number of contrary scans;
+* within one scan (one :meth:`EvidenceGrid.insert_rays` call) a voxel is updated at
+  most once, and a hit wins over a miss: many beams of one scan graze the voxels near
+  the scanner, and counting each as independent evidence would clear a thin obstacle
+  that another beam of the same scan hit. This makes the update depend on the scan's
+  set of rays, not their order.
+
+The voxel traversal is Amanatides and Woo's (1987) 3D DDA, in numba. Rays are clipped
+to the grid volume: a beam from outside enters it, a beam leaving it stops updating.
+
+Voxel ``(k, row, col)``: ``row, col`` the grid's cell (DESIGN.md convention; the
+kernels receive the grid's origin and resolution as scalars and repeat the GridSpec
+arithmetic ``floor((x - origin) / resolution)``), ``k`` the layer, spanning
+``z_bottom + k * dz .. z_bottom + (k + 1) * dz``.
+
+Unknown voxels hold log-odds 0 (p = 0.5). They are neither ``occupied`` (log-odds
+strictly above the threshold's) nor ``free`` (strictly below).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+from swarmsearch.geometry.grid import GridSpec
+from swarmsearch.paper import MAP_RESOLUTION_M
+
+__all__ = ["EvidenceGrid", "EvidenceGridParams", "logit"]
+
+
+def logit(p: float) -> float:
+    """Log-odds ``log(p / (1 - p))`` of a probability in (0, 1).
+
+    >>> round(logit(0.7), 4), round(logit(0.4), 4)
+    (0.8473, -0.4055)
+    """
+    return math.log(p / (1.0 - p))
+
+
+@dataclass(frozen=True)
+class EvidenceGridParams:
+    """Resolution, extent and sensor model of the evidence grid.
+
+    Attributes
+    ----------
+    xy_resolution_m : float
+        Horizontal voxel side, m; the paper's 10 ft map resolution (Table 1). The
+        grid handed to :class:`EvidenceGrid` must have this resolution.
+    z_resolution_m : float
+        Vertical voxel side, m; 5 ft, half the horizontal side, so a one-storey
+        difference (about 3 m) spans two layers.
+    z_range_m : tuple of float
+        Vertical extent (bottom, top), m, relative to the grid's reference height
+        ``z_min``: 3 m below the take-off field (ditches, a lower street) to 45 m above
+        it, twice the 75 ft mapping altitude (Table 1) with room for a church tower.
+    p_hit, p_miss : float
+        Occupancy probability a returning beam's end voxel / a traversed voxel is
+        updated with: 0.7 and 0.4 (OctoMap defaults).
+    clamp_min, clamp_max : float
+        Probability bounds of every voxel: 0.1192 and 0.971 (OctoMap; log-odds -2.0,
+        +3.5).
+    occupancy_threshold : float
+        A voxel is occupied above it, free below: 0.5 (OctoMap).
+    """
+
+    xy_resolution_m: float = MAP_RESOLUTION_M
+    z_resolution_m: float = 0.5 * MAP_RESOLUTION_M
+    z_range_m: tuple[float, float] = (-3.0, 45.0)
+    p_hit: float = 0.7
+    p_miss: float = 0.4
+    clamp_min: float = 0.1192
+    clamp_max: float = 0.971
+    occupancy_threshold: float = 0.5
+
+    def __post_init__(self) -> None:
+        for name in ("xy_resolution_m", "z_resolution_m"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ValueError(
+                    f"EvidenceGridParams.{name}: expected a positive number, got {v!r}"
+                )
+        zr = tuple(float(z) for z in self.z_range_m)
+        if len(zr) != 2 or not all(math.isfinite(z) for z in zr) or not zr[0] < zr[1]:
+            raise ValueError(
+                f"EvidenceGridParams.z_range_m: expected finite (bottom, top) with bottom < top, "
+                f"got {self.z_range_m!r}"
+            )
+        object.__setattr__(self, "z_range_m", zr)
+        if not (0 < self.p_miss < 0.5 < self.p_hit < 1):
+            raise ValueError(
+                f"EvidenceGridParams.p_miss, p_hit: expected 0 < p_miss < 0.5 < p_hit < 1, "
+                f"got p_miss={self.p_miss}, p_hit={self.p_hit}"
+            )
+        if not (0 < self.clamp_min < self.occupancy_threshold < self.clamp_max < 1):
+            raise ValueError(
+                "EvidenceGridParams.clamp_min, occupancy_threshold, clamp_max: expected "
+                f"0 < clamp_min < occupancy_threshold < clamp_max < 1, got {self.clamp_min}, "
+                f"{self.occupancy_threshold}, {self.clamp_max}"
+            )
+
+    @property
+    def nz(self) -> int:
+        """Number of voxel layers covering ``z_range_m``."""
+        span = self.z_range_m[1] - self.z_range_m[0]
+        return max(1, math.ceil(span / self.z_resolution_m - 1e-9))
+
+    @property
+    def l_hit(self) -> float:
+        return logit(self.p_hit)
+
+    @property
+    def l_miss(self) -> float:
+        return logit(self.p_miss)
+
+    @property
+    def l_min(self) -> float:
+        return logit(self.clamp_min)
+
+    @property
+    def l_max(self) -> float:
+        return logit(self.clamp_max)
+
+    @property
+    def l_occupied(self) -> float:
+        return logit(self.occupancy_threshold)
+
+
+@njit(cache=True, inline="always")
+def _axis_setup(d, o, lo, res, i, last):
+    # Per axis: (voxel index step, parameter of the first plane crossing, parameter
+    # between crossings, plane crossings left until the last voxel).
+    if d > 0.0:
+        return 1, (lo + (i + 1) * res - o) / d, res / d, max(last - i, 0)
+    if d < 0.0:
+        return -1, (lo + i * res - o) / d, -res / d, max(i - last, 0)
+    return 0, np.inf, np.inf, 0
+
+
+@njit(cache=True, inline="always")
+def _cell_index(v, lo, res, n):
+    return min(max(int(math.floor((v - lo) / res)), 0), n - 1)
+
+
+@njit(cache=True)
+def _insert_rays_kernel(
+    lo3, mk, shape, origins, endpoints, hit, x0, y0, z0, rxy, rz, l_hit, l_miss, l_min, l_max
+):
+    # lo3, mk: flat views of the (nz, R, C) log-odds and scratch marks. mk is all 0 on
+    # entry and on exit: 1 = missed in this scan, 2 = hit in this scan (a hit wins).
+    # The voxel arithmetic repeats GridSpec's floor((x - origin) / resolution) on the
+    # scalars passed in. Returns the number of voxels updated.
+    nz, n_rows, n_cols = shape
+    hi = (x0 + n_cols * rxy, y0 + n_rows * rxy, z0 + nz * rz)
+    lo = (x0, y0, z0)
+    stride_y = n_cols
+    stride_z = n_rows * n_cols
+    n = endpoints.shape[0]
+    one_origin = origins.shape[0] == 1
+    # A segment of length L crosses at most L / res + 1 planes per axis. This first
+    # pass also rejects non-finite input before anything is changed (returns -1).
+    cap = 0
+    for i in range(n):
+        j = 0 if one_origin else i
+        ax = abs(endpoints[i, 0] - origins[j, 0])
+        ay = abs(endpoints[i, 1] - origins[j, 1])
+        az = abs(endpoints[i, 2] - origins[j, 2])
+        if not (math.isfinite(ax) and math.isfinite(ay) and math.isfinite(az)):
+            return -1
+        cap += int(ax / rxy) + int(ay / rxy) + int(az / rz) + 4
+    touched = np.empty(cap, np.int64)
+    nt = 0
+    for i in range(n):
+        j = 0 if one_origin else i
+        o = (origins[j, 0], origins[j, 1], origins[j, 2])
+        e = (endpoints[i, 0], endpoints[i, 1], endpoints[i, 2])
+        d = (e[0] - o[0], e[1] - o[1], e[2] - o[2])
+        # Clip the segment o + s d, s in [0, 1], to the box (slab method).
+        s0 = 0.0
+        s1 = 1.0
+        inside = True
+        for a in range(3):
+            if d[a] == 0.0:
+                if o[a] < lo[a] or o[a] > hi[a]:
+                    inside = False
+            else:
+                sa = (lo[a] - o[a]) / d[a]
+                sb = (hi[a] - o[a]) / d[a]
+                if sa > sb:
+                    sa, sb = sb, sa
+                s0 = max(s0, sa)
+                s1 = min(s1, sb)
+        if not inside or s0 > s1:
+            continue
+        # First voxel: the (clipped) entry point. Last voxel: the end voxel if the
+        # endpoint is inside, else where the beam leaves the box. Clamping puts points
+        # on the far faces of the box into the boundary voxels.
+        ix = _cell_index(o[0] + s0 * d[0], x0, rxy, n_cols)
+        iy = _cell_index(o[1] + s0 * d[1], y0, rxy, n_rows)
+        iz = _cell_index(o[2] + s0 * d[2], z0, rz, nz)
+        ex = int(math.floor((e[0] - x0) / rxy))
+        ey = int(math.floor((e[1] - y0) / rxy))
+        ez = int(math.floor((e[2] - z0) / rz))
+        end_in = 0 <= ex < n_cols and 0 <= ey < n_rows and 0 <= ez < nz
+        if not end_in:
+            ex = _cell_index(o[0] + s1 * d[0], x0, rxy, n_cols)
+            ey = _cell_index(o[1] + s1 * d[1], y0, rxy, n_rows)
+            ez = _cell_index(o[2] + s1 * d[2], z0, rz, nz)
+        # Amanatides-Woo, counting the plane crossings left per axis: an axis with none
+        # left is retired (next crossing at inf), so the walk ends exactly in the last
+        # voxel with no per-step end or bounds test.
+        sx, smx, sdx, nx = _axis_setup(d[0], o[0], x0, rxy, ix, ex)
+        sy, smy, sdy, ny = _axis_setup(d[1], o[1], y0, rxy, iy, ey)
+        sz, smz, sdz, nzs = _axis_setup(d[2], o[2], z0, rz, iz, ez)
+        if nx == 0:
+            smx = np.inf
+        if ny == 0:
+            smy = np.inf
+        if nzs == 0:
+            smz = np.inf
+        f = iz * stride_z + iy * stride_y + ix
+        for _ in range(nx + ny + nzs):
+            if mk[f] == 0:
+                mk[f] = 1
+                touched[nt] = f
+                nt += 1
+            if smx <= smy and smx <= smz:
+                f += sx
+                smx += sdx
+                nx -= 1
+                if nx == 0:
+                    smx = np.inf
+            elif smy <= smz:
+                f += sy * stride_y
+                smy += sdy
+                ny -= 1
+                if ny == 0:
+                    smy = np.inf
+            else:
+                f += sz * stride_z
+                smz += sdz
+                nzs -= 1
+                if nzs == 0:
+                    smz = np.inf
+        # f is now the last voxel.
+        if end_in and hit[i]:
+            if mk[f] == 0:
+                touched[nt] = f
+                nt += 1
+            mk[f] = 2
+        elif mk[f] == 0:
+            mk[f] = 1
+            touched[nt] = f
+            nt += 1
+    for j in range(nt):
+        f = touched[j]
+        v = lo3[f] + (l_hit if mk[f] == 2 else l_miss)
+        lo3[f] = min(max(v, l_min), l_max)
+        mk[f] = 0
+    return nt
+
+
+@njit(cache=True)
+def _column_tops(occ, z0, rz):
+    nz, n_rows, n_cols = occ.shape
+    top = np.full((n_rows, n_cols), np.nan)
+    for r in range(n_rows):
+        for c in range(n_cols):
+            for k in range(nz - 1, -1, -1):
+                if occ[k, r, c]:
+                    top[r, c] = z0 + (k + 1) * rz
+                    break
+    return top
+
+
+class EvidenceGrid:
+    """One aircraft's 3D log-odds evidence grid over a horizontal grid.
+
+    Parameters
+    ----------
+    grid : GridSpec
+        Horizontal cells (rows along y, cols along x); resolution must equal
+        ``params.xy_resolution_m``.
+    params : EvidenceGridParams, optional
+    z_min : float
+        Reference height, world z in m, that ``params.z_range_m`` is relative to (the
+        take-off field's elevation): the voxels span ``z_min + z_range_m[0]`` to
+        ``z_min + z_range_m[0] + nz * z_resolution_m`` (see ``z_bottom``, ``z_top``).
+
+    Attributes
+    ----------
+    logodds : ndarray of float32, shape (nz, R, C)
+        Log-odds of occupancy of each voxel; 0 where unknown. Change it only through
+        :meth:`insert_rays`.
+
+    Examples
+    --------
+    >>> eg = EvidenceGrid(GridSpec((0.0, 0.0), 3.048, (4, 10)), z_min=0.0)
+    >>> eg.insert_rays([[1.0, 1.0, 5.0]], [[25.0, 1.0, 5.0]], [True])
+    9
+    >>> eg.occupied_top()[0, 8], bool(eg.is_free([10.0, 1.0, 5.0]))
+    (np.float64(6.144), True)
+    """
+
+    def __init__(
+        self, grid: GridSpec, params: EvidenceGridParams | None = None, z_min: float = 0.0
+    ) -> None:
+        self.params = EvidenceGridParams() if params is None else params
+        if not math.isclose(grid.resolution, self.params.xy_resolution_m, rel_tol=1e-9):
+            raise ValueError(
+                f"EvidenceGrid grid: expected resolution {self.params.xy_resolution_m} m "
+                f"(EvidenceGridParams.xy_resolution_m), got {grid.resolution}"
+            )
+        if not math.isfinite(z_min):
+            raise ValueError(f"EvidenceGrid z_min: expected a finite height, got {z_min}")
+        self.grid = grid
+        self.z_ref = float(z_min)
+        self.nz = self.params.nz
+        self.z_resolution = float(self.params.z_resolution_m)
+        self.z_bottom = self.z_ref + self.params.z_range_m[0]
+        self.z_top = self.z_bottom + self.nz * self.z_resolution
+        shape = (self.nz, *grid.shape)
+        self.logodds = np.zeros(shape, dtype=np.float32)
+        self._mark = np.zeros(shape, dtype=np.uint8)  # per-scan scratch, zero between calls
+        p = self.params
+        self._l_hit, self._l_miss, self._l_min, self._l_max = p.l_hit, p.l_miss, p.l_min, p.l_max
+
+    @classmethod
+    def covering(
+        cls,
+        xy_min: ArrayLike,
+        xy_max: ArrayLike,
+        params: EvidenceGridParams | None = None,
+        z_min: float = 0.0,
+    ) -> EvidenceGrid:
+        """An empty grid whose cells cover the box at ``params.xy_resolution_m``."""
+        p = EvidenceGridParams() if params is None else params
+        return cls(GridSpec.covering(xy_min, xy_max, p.xy_resolution_m), p, z_min)
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """(nz, R, C)."""
+        return self.logodds.shape
+
+    def layer_bottoms(self) -> NDArray[np.float64]:
+        """World z of the bottom of each layer, m, shape (nz,)."""
+        return self.z_bottom + np.arange(self.nz) * self.z_resolution
+
+    # -- update ---------------------------------------------------------------------
+    def insert_rays(self, origins: ArrayLike, endpoints: ArrayLike, hit: ArrayLike) -> int:
+        """Insert one scan of beams.
+
+        Parameters
+        ----------
+        origins : array_like of float, shape (N, 3) or (3,)
+            Beam origins (the sensor), world ENU m; one (3,) origin serves all beams.
+        endpoints : array_like of float, shape (N, 3)
+            Where each beam ended: its return, or the point at maximum range for a
+            beam that returned nothing.
+        hit : array_like of bool, shape (N,)
+            Whether each beam returned (its end voxel gets the hit update).
+
+        Returns
+        -------
+        int
+            Number of voxels updated.
+        """
+        e = np.ascontiguousarray(endpoints, dtype=np.float64)
+        if e.ndim != 2 or e.shape[1] != 3:
+            raise ValueError(f"endpoints: expected shape (N, 3), got {e.shape}")
+        n = e.shape[0]
+        o = np.ascontiguousarray(origins, dtype=np.float64)
+        if o.shape == (3,):
+            o = o.reshape(1, 3)  # the kernel reads row 0 for every beam
+        elif o.shape != (n, 3):
+            raise ValueError(f"origins: expected shape ({n}, 3) or (3,), got {o.shape}")
+        h = np.ascontiguousarray(hit)
+        if h.shape != (n,) or h.dtype != np.bool_:
+            raise ValueError(f"hit: expected a bool array of shape ({n},), got {h.dtype} {h.shape}")
+        if n == 0:
+            return 0
+        updated = _insert_rays_kernel(
+            self.logodds.reshape(-1),  # views: the arrays are C-contiguous
+            self._mark.reshape(-1),
+            self.logodds.shape,
+            o,
+            e,
+            h,
+            self.grid.origin[0],
+            self.grid.origin[1],
+            self.z_bottom,
+            self.grid.resolution,
+            self.z_resolution,
+            self._l_hit,
+            self._l_miss,
+            self._l_min,
+            self._l_max,
+        )
+        if updated < 0:
+            raise ValueError("origins, endpoints: expected finite coordinates")
+        return int(updated)
+
+    # -- queries --------------------------------------------------------------------
+    def probability(self) -> NDArray[np.float64]:
+        """Occupancy probability of every voxel, shape (nz, R, C), float64."""
+        return 1.0 / (1.0 + np.exp(-self.logodds.astype(np.float64)))
+
+    def occupied(self) -> NDArray[np.bool_]:
+        """Voxels whose probability exceeds the occupancy threshold, shape (nz, R, C)."""
+        return self.logodds > self.params.l_occupied
+
+    def free(self) -> NDArray[np.bool_]:
+        """Voxels observed below the occupancy threshold, shape (nz, R, C)."""
+        return self.logodds < self.params.l_occupied
+
+    def known(self) -> NDArray[np.bool_]:
+        """Voxels some beam has updated (log-odds not exactly 0), shape (nz, R, C)."""
+        return self.logodds != 0
+
+    def occupied_top(self) -> NDArray[np.float64]:
+        """World z of the top of the highest occupied voxel per column, m, shape (R, C).
+
+        ``nan`` where a column has no occupied voxel.
+        """
+        return _column_tops(self.occupied(), self.z_bottom, self.z_resolution)
+
+    def max_occupied_height_near(self, xy: ArrayLike, radius_m: float) -> float:
+        """Highest occupied top within a horizontal radius of a point, world z m.
+
+        A column counts if any part of its cell lies within ``radius_m`` of ``xy``
+        (conservative, for clearance checks). ``-inf`` if there is none, so that
+        ``max(altitude, result + clearance)`` needs no special case.
+        """
+        c = np.asarray(xy, dtype=float)
+        if c.shape != (2,) or not np.all(np.isfinite(c)):
+            raise ValueError(f"xy: expected a finite point of shape (2,), got {np.asarray(xy)!r}")
+        if not (math.isfinite(radius_m) and radius_m >= 0):
+            raise ValueError(f"radius_m: expected a number >= 0, got {radius_m}")
+        g = self.grid
+        (r0, r1), (c0, c1) = g.world_to_cell(np.stack([c - radius_m, c + radius_m]))
+        r0, c0 = max(int(r0), 0), max(int(c0), 0)
+        r1, c1 = min(int(r1), g.rows - 1), min(int(c1), g.cols - 1)
+        if r0 > r1 or c0 > c1:
+            return -math.inf
+        top = _column_tops(
+            np.ascontiguousarray(self.occupied()[:, r0 : r1 + 1, c0 : c1 + 1]),
+            self.z_bottom,
+            self.z_resolution,
+        )
+        rr, cc = np.mgrid[r0 : r1 + 1, c0 : c1 + 1]
+        centres = g.cell_to_world(rr, cc)
+        half = 0.5 * g.resolution
+        gap = np.maximum(np.abs(centres - c) - half, 0.0)
+        near = (gap[..., 0] ** 2 + gap[..., 1] ** 2 <= radius_m * radius_m) & np.isfinite(top)
+        return float(top[near].max()) if near.any() else -math.inf
+
+    def voxel_index(
+        self, points: ArrayLike
+    ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
+        """(layer, row, col) of each world point (..., 3) and whether it is inside."""
+        p = np.asarray(points, dtype=float)
+        if p.shape[-1:] != (3,):
+            raise ValueError(f"points: expected shape (..., 3), got {p.shape}")
+        rows, cols = self.grid.world_to_cell(p[..., :2])
+        k = np.floor((p[..., 2] - self.z_bottom) / self.z_resolution)
+        inside = self.grid.contains_cell(rows, cols) & (k >= 0) & (k < self.nz)
+        k = np.where(inside, k, 0).astype(np.int64)
+        return k, np.where(inside, rows, 0), np.where(inside, cols, 0), inside
+
+    def probability_at(self, points: ArrayLike) -> NDArray[np.float64]:
+        """Occupancy probability at world points (..., 3); ``nan`` outside the grid."""
+        k, r, c, inside = self.voxel_index(points)
+        lo = self.logodds[k, r, c].astype(np.float64)
+        return np.where(inside, 1.0 / (1.0 + np.exp(-lo)), np.nan)
+
+    def is_free(self, points: ArrayLike) -> NDArray[np.bool_] | bool:
+        """Whether world points (..., 3) lie in voxels observed free (False outside)."""
+        k, r, c, inside = self.voxel_index(points)
+        free = inside & (self.logodds[k, r, c] < self.params.l_occupied)
+        return bool(free) if free.ndim == 0 else free
+
+    def is_occupied(self, points: ArrayLike) -> NDArray[np.bool_] | bool:
+        """Whether world points (..., 3) lie in occupied voxels (False outside)."""
+        k, r, c, inside = self.voxel_index(points)
+        occ = inside & (self.logodds[k, r, c] > self.params.l_occupied)
+        return bool(occ) if occ.ndim == 0 else occ
+
+    def copy(self) -> EvidenceGrid:
+        """An independent copy."""
+        other = EvidenceGrid(self.grid, self.params, self.z_ref)
+        other.logodds[...] = self.logodds
+        return other

@@ -1,0 +1,683 @@
+"""The paper's 2.5D terrain map: per-cell height, variance and time of observation.
+
+The paper ("Terrain Representation") flattens its 3D evidence grid into "three
+two-dimensional arrays: one with terrain height, one with a measure of the confidence
+in that terrain height, and a third keeping track of the time of observation", the
+form it shares over the network. Here those arrays are, over a :class:`GridSpec` at
+the 10 ft map resolution (Table 1):
+
+* ``height`` (m, world z; ``nan`` where unknown): the TOP surface in the cell, a
+  digital surface model, because the map feeds obstacle avoidance and building
+  detection: a roof and the street beside it in one cell read as the roof;
+* ``variance`` (m^2; ``inf`` where unknown): the map's confidence measure;
+* ``time`` (s; ``nan`` where unknown): time of the last observation that changed the
+  cell.
+
+Derived: ``confidence = s_ref^2 / (s_ref^2 + variance)`` in [0, 1] (0 where unknown,
+1 only for a perfectly known height, strictly decreasing in the variance) with
+``s_ref = HeightMapParams.confidence_sigma_m``, and ``observed = confidence >=
+HeightMapParams.observed_confidence``.
+
+Fusion rule, per measurement ``(z, s2_z, t)`` into a cell ``(h, s2, tc)``, applied in
+the order the measurements come (deterministic):
+
+1. empty cell: take the measurement, ``(h, s2, tc) <- (z, max(s2_z, floor), t)``;
+2. Mahalanobis distance ``d = |z - h| / sqrt(s2 + s2_z)``. Unlike ETH's
+   ``elevation_mapping`` (``d = |z - h| / sqrt(s2)``) the measurement variance is
+   included, so that ``d`` is the standardised innovation: with ETH's form a cell that
+   has fused many points has ``s2`` near the floor and every fresh point becomes an
+   outlier;
+3. ``d <= mahalanobis_threshold`` (2.5, ETH): 1D Kalman update
+   ``h <- (s2*z + s2_z*h) / (s2 + s2_z)``, ``s2 <- max(s2*s2_z / (s2 + s2_z), floor)``,
+   ``tc <- max(tc, t)``;
+4. ``d > threshold`` and ``z > h``: the higher surface wins, the cell is reset to the
+   measurement (an obstacle is never averaged away);
+5. ``d > threshold`` and ``z < h``: the height is kept; if the measurement is newer
+   than the cell (``t > tc``) the variance grows by ``lower_outlier_inflation_m2`` and
+   ``tc <- t``, so a moved object is forgotten after enough later scans. A lower point
+   from the same scan as the cell's last change is ignored (ETH does the same: within
+   one scan a lower point is the ground beside a roof, not evidence of change), which
+   also caps the inflation at one step per cell per scan.
+
+The variance floor ``min_variance_m2`` keeps a cell that has fused thousands of
+points able to move. Sources: REFERENCE.md (ETH elevation_mapping, ElevationMap.cpp:
+Mahalanobis gate 2.5, Kalman update, ``multiHeightNoise``, ``minVariance``).
+
+Merging cells received from elsewhere (:func:`fuse_cells`) uses the same rule with one
+change: an inlier is not Kalman-fused but fused by 1D covariance intersection, whose
+optimum in one dimension is simply the estimate with the smaller variance. A received
+cell is already a fusion of many points that may share ours (aircraft relay what they
+heard), and the Kalman update of correlated estimates double counts: two aircraft
+exchanging the same cell would drive its variance to zero. Covariance intersection
+(Julier and Uhlmann, 1997) is consistent for unknown correlation. The resulting merge is
+idempotent: merging a map with itself, or the same cells twice, changes nothing. For
+that, after a newer, lower incoming cell has inflated ours, it is tested once more and
+the inlier rule applies if the two are now consistent.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+from swarmsearch.geometry.grid import GridSpec
+from swarmsearch.paper import MAP_RESOLUTION_M, THRESHOLD_HEIGHT_M
+
+__all__ = [
+    "HeightMap",
+    "HeightMapParams",
+    "confidence_of_variance",
+    "empty_height_map",
+    "fuse_cells",
+    "fuse_points",
+]
+
+
+@dataclass(frozen=True)
+class HeightMapParams:
+    """Parameters of the 2.5D height map and its fusion rule.
+
+    Attributes
+    ----------
+    resolution_m : float
+        Cell side, metres; the paper's 10 ft map resolution (Table 1). Used by
+        :meth:`HeightMap.covering`; a map built on a given grid must match it.
+    mahalanobis_threshold : float
+        Gate on ``|z - h| / sqrt(s2 + s2_z)`` between fusing and treating a point as
+        another surface; 2.5 as in ETH elevation_mapping.
+    lower_outlier_inflation_m2 : float
+        Variance added to a cell when a later scan sees a surface clearly below it
+        (ETH's ``multiHeightNoise``). 0.1 m^2: an object of the 10 ft threshold height
+        that moves away is forgotten after (3.048 / 2.5)^2 / 0.1 ~ 15 scans, about one
+        second of looking at 12.5 Hz, i.e. within one pass; a roof that is still there
+        is re-fused at every scan and keeps its low variance. ETH's 9e-6 m^2 suits a
+        legged robot's centimetre cells and thousands of points per cell.
+    min_variance_m2 : float
+        Variance floor, m^2 (1 cm standard deviation).
+    confidence_sigma_m : float
+        ``s_ref`` of ``confidence = s_ref^2 / (s_ref^2 + variance)``: the standard
+        deviation at which confidence is 1/2. Default one third of the 10 ft threshold
+        height (Table 1), so a cell whose height is known to ``s_ref`` cannot cross the
+        building threshold by less than a 3-sigma error.
+    observed_confidence : float
+        A cell is ``observed`` when its confidence is at least this, in (0, 1].
+        The default 0.5 means a standard deviation of at most ``confidence_sigma_m``;
+        one laser return at the sensor's full range already meets it.
+    """
+
+    resolution_m: float = MAP_RESOLUTION_M
+    mahalanobis_threshold: float = 2.5
+    lower_outlier_inflation_m2: float = 0.1
+    min_variance_m2: float = 1e-4
+    confidence_sigma_m: float = THRESHOLD_HEIGHT_M / 3.0
+    observed_confidence: float = 0.5
+
+    def __post_init__(self) -> None:
+        for name in (
+            "resolution_m",
+            "mahalanobis_threshold",
+            "min_variance_m2",
+            "confidence_sigma_m",
+        ):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ValueError(
+                    f"HeightMapParams.{name}: expected a positive number, got {value!r}"
+                )
+        v = self.lower_outlier_inflation_m2
+        if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+            raise ValueError(
+                f"HeightMapParams.lower_outlier_inflation_m2: expected a number >= 0, got {v!r}"
+            )
+        c = self.observed_confidence
+        if not (isinstance(c, int | float) and 0 < c <= 1):
+            raise ValueError(
+                f"HeightMapParams.observed_confidence: expected a number in (0, 1], got {c!r}"
+            )
+
+
+# ---------------------------------------------------------------------------------------
+# Pure functions on arrays
+# ---------------------------------------------------------------------------------------
+def empty_height_map(
+    shape: tuple[int, int],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Arrays of an empty map: height ``nan``, variance ``inf``, time ``nan``.
+
+    >>> h, s2, t = empty_height_map((1, 2))
+    >>> h, s2, t
+    (array([[nan, nan]]), array([[inf, inf]]), array([[nan, nan]]))
+    """
+    return np.full(shape, np.nan), np.full(shape, np.inf), np.full(shape, np.nan)
+
+
+def confidence_of_variance(variance: ArrayLike, sigma_ref_m: float) -> NDArray[np.float64]:
+    """Confidence in [0, 1] of height variances: ``s_ref^2 / (s_ref^2 + variance)``.
+
+    Parameters
+    ----------
+    variance : array_like of float, any shape
+        Height variance, m^2 (``inf`` where unknown, giving 0).
+    sigma_ref_m : float
+        Standard deviation at which the confidence is 1/2, metres.
+
+    Returns
+    -------
+    ndarray of float64, same shape
+
+    >>> confidence_of_variance([0.0, 1.0, np.inf], 1.0)
+    array([1. , 0.5, 0. ])
+    """
+    s = np.asarray(variance, dtype=float)
+    r2 = sigma_ref_m * sigma_ref_m
+    return r2 / (r2 + s)
+
+
+@njit(cache=True, inline="always")
+def _fuse_one(height, variance, time, r, c, zi, vi, ti, gate, inflation, floor):
+    # One measurement into cell (r, c), in place; returns whether the cell changed.
+    vz = max(vi, floor)
+    h = height[r, c]
+    s2 = variance[r, c]
+    tc = time[r, c]
+    if not (math.isfinite(h) and math.isfinite(s2)):
+        nh, ns2, nt = zi, vz, ti
+    else:
+        d = abs(zi - h) / math.sqrt(s2 + vz)
+        if d <= gate:
+            den = s2 + vz
+            nh = (s2 * zi + vz * h) / den
+            ns2 = max(s2 * vz / den, floor)
+            nt = tc if tc >= ti else ti
+        elif zi > h:
+            nh, ns2, nt = zi, vz, ti
+        elif ti > tc or not math.isfinite(tc):
+            nh, ns2, nt = h, s2 + inflation, ti
+        else:
+            return False
+    if nh != h or ns2 != s2 or not (nt == tc):
+        height[r, c] = nh
+        variance[r, c] = ns2
+        time[r, c] = nt
+        return True
+    return False
+
+
+@njit(cache=True)
+def _fuse_points_kernel(height, variance, time, rows, cols, z, var, t, gate, inflation, floor):
+    # In place; returns the sorted unique flat indices of the changed cells.
+    n_rows, n_cols = height.shape
+    seen = np.zeros(n_rows * n_cols, np.bool_)
+    changed = np.empty(rows.size, np.int64)
+    k = 0
+    for i in range(rows.size):
+        r = rows[i]
+        c = cols[i]
+        if r < 0 or r >= n_rows or c < 0 or c >= n_cols:
+            continue
+        if _fuse_one(height, variance, time, r, c, z[i], var[i], t[i], gate, inflation, floor):
+            f = r * n_cols + c
+            if not seen[f]:
+                seen[f] = True
+                changed[k] = f
+                k += 1
+    return np.sort(changed[:k])
+
+
+@njit(cache=True)
+def _insert_points_kernel(
+    height, variance, time, points, var, t, x0, y0, res, gate, inflation, floor
+):
+    # As _fuse_points_kernel for world points at one time t; the cell arithmetic
+    # repeats GridSpec.world_to_cell, floor((x - origin) / resolution), on the scalars
+    # passed in. Bad input is reported, before anything changes, as [-1] (a point not
+    # finite) or [-2] (a variance not finite or negative).
+    n_rows, n_cols = height.shape
+    n = points.shape[0]
+    for i in range(n):
+        if not (
+            math.isfinite(points[i, 0])
+            and math.isfinite(points[i, 1])
+            and math.isfinite(points[i, 2])
+        ):
+            return np.full(1, -1, np.int64)
+        if not (math.isfinite(var[i]) and var[i] >= 0):
+            return np.full(1, -2, np.int64)
+    seen = np.zeros(n_rows * n_cols, np.bool_)
+    changed = np.empty(n, np.int64)
+    k = 0
+    for i in range(n):
+        c = int(math.floor((points[i, 0] - x0) / res))
+        r = int(math.floor((points[i, 1] - y0) / res))
+        if r < 0 or r >= n_rows or c < 0 or c >= n_cols:
+            continue
+        if _fuse_one(height, variance, time, r, c, points[i, 2], var[i], t, gate, inflation, floor):
+            f = r * n_cols + c
+            if not seen[f]:
+                seen[f] = True
+                changed[k] = f
+                k += 1
+    return np.sort(changed[:k])
+
+
+@njit(cache=True)
+def _fuse_cells_kernel(height, variance, time, flat, z, var, t, gate, inflation, floor):
+    n_cols = height.shape[1]
+    seen = np.zeros(height.size, np.bool_)
+    changed = np.empty(flat.size, np.int64)
+    k = 0
+    for i in range(flat.size):
+        zi = z[i]
+        vi = var[i]
+        if not (math.isfinite(zi) and math.isfinite(vi)):
+            continue  # the sender does not know this cell either
+        vi = max(vi, floor)
+        ti = t[i]
+        r = flat[i] // n_cols
+        c = flat[i] % n_cols
+        h = height[r, c]
+        s2 = variance[r, c]
+        tc = time[r, c]
+        if not (math.isfinite(h) and math.isfinite(s2)):
+            nh, ns2, nt = zi, vi, ti
+        elif zi == h and vi == s2 and (ti == tc or (math.isnan(ti) and math.isnan(tc))):
+            continue
+        else:
+            d = abs(zi - h) / math.sqrt(s2 + vi)
+            if d <= gate:
+                # 1D covariance intersection: the smaller variance; a tie goes to the
+                # newer estimate, then to our own.
+                if vi < s2 or (vi == s2 and ti > tc):
+                    nh, ns2, nt = zi, vi, ti
+                else:
+                    continue
+            elif zi > h:
+                nh, ns2, nt = zi, vi, ti
+            elif ti > tc or (math.isnan(tc) and not math.isnan(ti)):
+                nh, ns2, nt = h, s2 + inflation, ti
+                # Test again: if the inflation made the cells consistent, the inlier
+                # rule decides; without this second look a repeated merge of the same
+                # cell would change the map again.
+                if abs(zi - h) / math.sqrt(ns2 + vi) <= gate and vi < ns2:
+                    nh, ns2 = zi, vi
+            else:
+                continue
+        if nh != h or ns2 != s2 or not (nt == tc):
+            height[r, c] = nh
+            variance[r, c] = ns2
+            time[r, c] = nt
+            if not seen[flat[i]]:
+                seen[flat[i]] = True
+                changed[k] = flat[i]
+                k += 1
+    return np.sort(changed[:k])
+
+
+def _layers(height, variance, time, out):
+    """Validated float64 C-contiguous (R, C) layers to work on (copies unless ``out``)."""
+    h = np.asarray(height)
+    if h.ndim != 2:
+        raise ValueError(f"height: expected an array of shape (R, C), got shape {h.shape}")
+    for name, a in (("variance", variance), ("time", time)):
+        if np.shape(a) != h.shape:
+            raise ValueError(f"{name}: expected shape {h.shape} like height, got {np.shape(a)}")
+    if out is None:
+        return (
+            np.array(height, dtype=np.float64, order="C"),
+            np.array(variance, dtype=np.float64, order="C"),
+            np.array(time, dtype=np.float64, order="C"),
+        )
+    if len(out) != 3:
+        raise ValueError("out: expected a tuple (height, variance, time) of arrays")
+    for name, a in zip(("height", "variance", "time"), out, strict=True):
+        if not (
+            isinstance(a, np.ndarray)
+            and a.dtype == np.float64
+            and a.shape == h.shape
+            and a.flags.c_contiguous
+            and a.flags.writeable
+        ):
+            raise ValueError(
+                f"out {name}: expected a writeable C-contiguous float64 array of shape {h.shape}"
+            )
+    oh, ov, ot = out
+    if oh is not height:
+        oh[...] = height
+    if ov is not variance:
+        ov[...] = variance
+    if ot is not time:
+        ot[...] = time
+    return oh, ov, ot
+
+
+def _per_item(values: ArrayLike, n: int, name: str) -> NDArray[np.float64]:
+    a = np.asarray(values, dtype=np.float64)
+    if a.ndim == 0:
+        return np.full(n, float(a))
+    if a.shape != (n,):
+        raise ValueError(f"{name}: expected a scalar or shape ({n},), got shape {a.shape}")
+    return np.ascontiguousarray(a)
+
+
+def fuse_points(
+    height: ArrayLike,
+    variance: ArrayLike,
+    time: ArrayLike,
+    rows: ArrayLike,
+    cols: ArrayLike,
+    z: ArrayLike,
+    var: ArrayLike,
+    t: ArrayLike,
+    *,
+    params: HeightMapParams | None = None,
+    out: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+    """Fuse height measurements into the map layers, one point at a time, in order.
+
+    Parameters
+    ----------
+    height, variance, time : array_like of float, shape (R, C)
+        The map layers: m (``nan`` unknown), m^2 (``inf`` unknown), s (``nan`` unknown).
+    rows, cols : array_like of int, shape (N,)
+        Cell of each measurement; cells outside ``(R, C)`` are ignored.
+    z : array_like of float, shape (N,)
+        Measured surface height, m (finite).
+    var : array_like of float, shape (N,)
+        Measurement variance, m^2 (finite, >= 0; raised to the variance floor).
+    t : float or array_like of float, shape (N,)
+        Measurement time(s), s.
+    params : HeightMapParams, optional
+        Fusion parameters (defaults if omitted).
+    out : tuple of three ndarray, optional
+        Writeable C-contiguous float64 (R, C) arrays to write the result into; they may
+        be the input layers themselves, for an in-place update.
+
+    Returns
+    -------
+    height, variance, time : ndarray of float64, shape (R, C)
+        The updated layers (new arrays unless ``out`` is given).
+    changed : ndarray of int64, shape (K,)
+        Sorted unique flat indices ``row * C + col`` of the cells that changed.
+
+    Notes
+    -----
+    The rule is in the module docstring. A later point sees the map as left by the
+    earlier ones, so the result depends on the order of the points (deterministically).
+
+    Examples
+    --------
+    >>> h, s2, t = empty_height_map((1, 2))
+    >>> h, s2, t, changed = fuse_points(h, s2, t, [0, 0], [1, 1], [2.0, 2.2], [0.04, 0.04], 1.0)
+    >>> round(float(h[0, 1]), 3), round(float(s2[0, 1]), 3), changed
+    (2.1, 0.02, array([1]))
+    """
+    p = HeightMapParams() if params is None else params
+    h, s2, tm = _layers(height, variance, time, out)
+    r = np.asarray(rows)
+    c = np.asarray(cols)
+    if r.ndim != 1 or c.shape != r.shape:
+        raise ValueError(
+            f"rows, cols: expected two integer arrays of shape (N,), got {r.shape} and {c.shape}"
+        )
+    n = r.size
+    if n and not (np.issubdtype(r.dtype, np.integer) and np.issubdtype(c.dtype, np.integer)):
+        raise ValueError("rows, cols: expected integer cell indices")
+    zz = _per_item(z, n, "z")
+    vv = _per_item(var, n, "var")
+    tt = _per_item(t, n, "t")
+    if not np.all(np.isfinite(zz)):
+        raise ValueError("z: expected finite heights")
+    if not (np.all(np.isfinite(vv)) and np.all(vv >= 0)):
+        raise ValueError("var: expected finite variances >= 0")
+    if not np.all(np.isfinite(tt)):
+        raise ValueError("t: expected finite times")
+    changed = _fuse_points_kernel(
+        h,
+        s2,
+        tm,
+        np.ascontiguousarray(r, dtype=np.int64),
+        np.ascontiguousarray(c, dtype=np.int64),
+        zz,
+        vv,
+        tt,
+        float(p.mahalanobis_threshold),
+        float(p.lower_outlier_inflation_m2),
+        float(p.min_variance_m2),
+    )
+    return h, s2, tm, changed
+
+
+def fuse_cells(
+    height: ArrayLike,
+    variance: ArrayLike,
+    time: ArrayLike,
+    flat_idx: ArrayLike,
+    cell_height: ArrayLike,
+    cell_variance: ArrayLike,
+    cell_time: ArrayLike,
+    *,
+    params: HeightMapParams | None = None,
+    out: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+    """Merge map cells received from elsewhere into the map layers, in order.
+
+    Each incoming cell counts as one measurement under the rule of the module
+    docstring, except that an inlier is fused by covariance intersection (the smaller
+    variance wins) rather than by the Kalman update, because a received cell may
+    already contain our own information. The merge is idempotent.
+
+    Parameters
+    ----------
+    height, variance, time : array_like of float, shape (R, C)
+        The map layers (see :func:`fuse_points`).
+    flat_idx : array_like of int, shape (K,)
+        Flat index ``row * C + col`` of each incoming cell, each in ``[0, R*C)``.
+    cell_height, cell_variance, cell_time : array_like of float, shape (K,)
+        The incoming cells' layers; a cell with a non-finite height or variance is
+        unknown to the sender and skipped.
+    params : HeightMapParams, optional
+    out : tuple of three ndarray, optional
+        As in :func:`fuse_points`.
+
+    Returns
+    -------
+    height, variance, time : ndarray of float64, shape (R, C)
+    changed : ndarray of int64, shape (M,)
+        Sorted unique flat indices of the cells that changed.
+
+    Examples
+    --------
+    >>> h, s2, t = empty_height_map((1, 2))
+    >>> h, s2, t, ch = fuse_cells(h, s2, t, [1], [5.0], [0.1], [3.0])
+    >>> h, ch
+    (array([[nan,  5.]]), array([1]))
+    >>> fuse_cells(h, s2, t, [1], [5.0], [0.1], [3.0])[3]   # the same cell again: no change
+    array([], dtype=int64)
+    """
+    p = HeightMapParams() if params is None else params
+    h, s2, tm = _layers(height, variance, time, out)
+    f = np.asarray(flat_idx)
+    if f.ndim != 1:
+        raise ValueError(f"flat_idx: expected an integer array of shape (K,), got shape {f.shape}")
+    n = f.size
+    if n and not np.issubdtype(f.dtype, np.integer):
+        raise ValueError("flat_idx: expected integer flat cell indices")
+    if n and (f.min() < 0 or f.max() >= h.size):
+        raise ValueError(f"flat_idx: expected indices in [0, {h.size}), got {f.min()}..{f.max()}")
+    zz = _per_item(cell_height, n, "cell_height")
+    vv = _per_item(cell_variance, n, "cell_variance")
+    tt = _per_item(cell_time, n, "cell_time")
+    if np.any(vv < 0):
+        raise ValueError("cell_variance: expected variances >= 0 (inf where unknown)")
+    known = np.isfinite(zz) & np.isfinite(vv)
+    if not np.all(np.isfinite(tt[known])):
+        raise ValueError("cell_time: expected finite times for known cells")
+    changed = _fuse_cells_kernel(
+        h,
+        s2,
+        tm,
+        np.ascontiguousarray(f, dtype=np.int64),
+        zz,
+        vv,
+        tt,
+        float(p.mahalanobis_threshold),
+        float(p.lower_outlier_inflation_m2),
+        float(p.min_variance_m2),
+    )
+    return h, s2, tm, changed
+
+
+# ---------------------------------------------------------------------------------------
+# The stateful map
+# ---------------------------------------------------------------------------------------
+def _read_only(a: NDArray) -> NDArray:
+    v = a.view()
+    v.flags.writeable = False
+    return v
+
+
+class HeightMap:
+    """One aircraft's 2.5D terrain map over a grid (see the module docstring).
+
+    Parameters
+    ----------
+    grid : GridSpec
+        The map's cells; its resolution must equal ``params.resolution_m``.
+    params : HeightMapParams, optional
+
+    Examples
+    --------
+    >>> hm = HeightMap.covering((0.0, 0.0), (30.0, 30.0))
+    >>> hm.insert_points([[1.0, 1.0, 4.0], [100.0, 0.0, 1.0]], [0.01, 0.01], t=0.5)
+    array([0])
+    >>> float(hm.height[0, 0]), bool(hm.observed[0, 0]), bool(hm.observed[0, 1])
+    (4.0, True, False)
+    """
+
+    def __init__(self, grid: GridSpec, params: HeightMapParams | None = None) -> None:
+        self.params = HeightMapParams() if params is None else params
+        if not math.isclose(grid.resolution, self.params.resolution_m, rel_tol=1e-9):
+            raise ValueError(
+                f"HeightMap grid: expected resolution {self.params.resolution_m} m "
+                f"(HeightMapParams.resolution_m), got {grid.resolution}"
+            )
+        self.grid = grid
+        self._h, self._s2, self._t = empty_height_map(grid.shape)
+
+    @classmethod
+    def covering(
+        cls, xy_min: ArrayLike, xy_max: ArrayLike, params: HeightMapParams | None = None
+    ) -> HeightMap:
+        """An empty map whose grid covers the box at ``params.resolution_m``."""
+        p = HeightMapParams() if params is None else params
+        return cls(GridSpec.covering(xy_min, xy_max, p.resolution_m), p)
+
+    # -- layers (read-only views; change the map through its methods) ---------------
+    @property
+    def height(self) -> NDArray[np.float64]:
+        """Top-surface height, m, shape (R, C); ``nan`` where unknown."""
+        return _read_only(self._h)
+
+    @property
+    def variance(self) -> NDArray[np.float64]:
+        """Height variance, m^2, shape (R, C); ``inf`` where unknown."""
+        return _read_only(self._s2)
+
+    @property
+    def time(self) -> NDArray[np.float64]:
+        """Time of the last observation that changed each cell, s, shape (R, C)."""
+        return _read_only(self._t)
+
+    @property
+    def confidence(self) -> NDArray[np.float64]:
+        """Confidence in [0, 1], shape (R, C); see :func:`confidence_of_variance`."""
+        return confidence_of_variance(self._s2, self.params.confidence_sigma_m)
+
+    @property
+    def observed(self) -> NDArray[np.bool_]:
+        """Cells with confidence >= ``params.observed_confidence``, shape (R, C)."""
+        return self.confidence >= self.params.observed_confidence
+
+    def cells(
+        self, flat_idx: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """(height, variance, time) of cells by flat index, each shape (K,), copies."""
+        f = np.asarray(flat_idx, dtype=np.int64)
+        return self._h.ravel()[f], self._s2.ravel()[f], self._t.ravel()[f]
+
+    # -- updates --------------------------------------------------------------------
+    def insert_points(self, points: ArrayLike, variances: ArrayLike, t: float) -> NDArray[np.int64]:
+        """Fuse surface points measured at time ``t`` into the map.
+
+        Parameters
+        ----------
+        points : array_like of float, shape (N, 3)
+            World ENU points on a surface, m; those outside the grid are ignored.
+        variances : array_like of float, shape (N,)
+            Variance of each point's height, m^2.
+        t : float
+            Measurement time, s.
+
+        Returns
+        -------
+        ndarray of int64, shape (K,)
+            Sorted unique flat indices of the cells that changed.
+        """
+        pts = np.ascontiguousarray(points, dtype=np.float64)
+        if pts.ndim != 2 or pts.shape[1] != 3:
+            raise ValueError(f"points: expected shape (N, 3), got {pts.shape}")
+        var = np.ascontiguousarray(variances, dtype=np.float64)
+        if var.shape != (pts.shape[0],):
+            raise ValueError(f"variances: expected shape ({pts.shape[0]},), got {var.shape}")
+        if not math.isfinite(t):
+            raise ValueError(f"t: expected a finite time, got {t}")
+        p = self.params
+        changed = _insert_points_kernel(
+            self._h,
+            self._s2,
+            self._t,
+            pts,
+            var,
+            float(t),
+            self.grid.origin[0],
+            self.grid.origin[1],
+            self.grid.resolution,
+            float(p.mahalanobis_threshold),
+            float(p.lower_outlier_inflation_m2),
+            float(p.min_variance_m2),
+        )
+        if changed.size and changed[0] < 0:
+            # The kernel checks before it changes anything.
+            if changed[0] == -1:
+                raise ValueError("points: expected finite coordinates")
+            raise ValueError("variances: expected finite variances >= 0")
+        return changed
+
+    def merge_cells(
+        self, flat_idx: ArrayLike, height: ArrayLike, variance: ArrayLike, time: ArrayLike
+    ) -> NDArray[np.int64]:
+        """Merge cells received from elsewhere (see :func:`fuse_cells`); returns changed cells."""
+        _, _, _, changed = fuse_cells(
+            self._h,
+            self._s2,
+            self._t,
+            flat_idx,
+            height,
+            variance,
+            time,
+            params=self.params,
+            out=(self._h, self._s2, self._t),
+        )
+        return changed
+
+    def copy(self) -> HeightMap:
+        """An independent copy."""
+        other = HeightMap(self.grid, self.params)
+        other._h[...] = self._h
+        other._s2[...] = self._s2
+        other._t[...] = self._t
+        return other

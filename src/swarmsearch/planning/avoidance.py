@@ -1,0 +1,116 @@
+"""Terrain and obstacle avoidance from the own-ship map.
+
+The paper relies on its earlier nap-of-the-earth work (Ref. 14): obstacles are
+avoided "by commanding a high-performance climb to maintain a specified clearance
+from terrain or obstacles laterally and vertically". Here that is
+:func:`required_altitude`: the highest mapped surface within a lateral clearance of
+the path the aircraft will fly in the next few seconds, plus a vertical clearance.
+The guidance commands ``max(mapping altitude, required altitude)``, and the vehicle
+climbs at its (faster) climb-rate limit. The map is the aircraft's own 2.5D height
+map: unknown cells (``nan``) are not obstacles, which is what a sensor-based system
+can know.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from swarmsearch.geometry.grid import GridSpec
+
+
+@dataclass(frozen=True)
+class TerrainAvoidanceParams:
+    """Clearances for the terrain/obstacle climb rule.
+
+    Attributes
+    ----------
+    vertical_clearance_m : float
+        Height to keep above any mapped surface near the path, metres. An assumption
+        (the paper does not give it): 10 m keeps the 22.86 m mapping altitude over
+        every two-storey roof and climbs only over the tallest buildings.
+    lateral_clearance_m : float
+        Horizontal distance from the path within which a surface counts, metres.
+    lookahead_s : float
+        How far ahead along the current velocity the path is checked, seconds.
+    """
+
+    vertical_clearance_m: float = 10.0
+    lateral_clearance_m: float = 10.0
+    lookahead_s: float = 6.0
+
+    def __post_init__(self) -> None:
+        for name in ("vertical_clearance_m", "lateral_clearance_m", "lookahead_s"):
+            value = getattr(self, name)
+            if not (value >= 0 and math.isfinite(value)):
+                raise ValueError(
+                    f"TerrainAvoidanceParams.{name}: expected a non-negative number, got {value}"
+                )
+
+
+def required_altitude(
+    grid: GridSpec,
+    surface: NDArray[np.float64],
+    position_xy: ArrayLike,
+    velocity_xy: ArrayLike,
+    *,
+    params: TerrainAvoidanceParams,
+) -> float:
+    """Lowest altitude that clears every mapped surface near the coming path.
+
+    Parameters
+    ----------
+    grid : GridSpec
+        Grid of ``surface``.
+    surface : ndarray of shape (R, C), float64
+        Mapped surface height, metres; ``nan`` where unknown (ignored).
+    position_xy, velocity_xy : array_like of shape (2,)
+        Own-ship position (m) and horizontal velocity (m/s).
+    params : TerrainAvoidanceParams
+
+    Returns
+    -------
+    float
+        Highest surface within ``lateral_clearance_m`` of the segment from the position
+        to ``position + velocity * lookahead_s``, plus ``vertical_clearance_m``; ``-inf``
+        when no mapped cell is near.
+
+    >>> g = GridSpec((0.0, 0.0), 1.0, (10, 10))
+    >>> s = np.full((10, 10), np.nan); s[5, 8] = 12.0
+    >>> p = TerrainAvoidanceParams(vertical_clearance_m=5, lateral_clearance_m=1, lookahead_s=4)
+    >>> required_altitude(g, s, [1.5, 5.5], [2.0, 0.0], params=p)
+    17.0
+    >>> required_altitude(g, s, [1.5, 5.5], [0.0, 2.0], params=p)
+    -inf
+    """
+    p0 = np.asarray(position_xy, dtype=float)
+    p1 = p0 + np.asarray(velocity_xy, dtype=float) * params.lookahead_s
+    reach = params.lateral_clearance_m + 0.5 * grid.resolution * math.sqrt(2.0)
+    lo = np.minimum(p0, p1) - reach
+    hi = np.maximum(p0, p1) + reach
+    r0, c0 = grid.world_to_cell(lo)
+    r1, c1 = grid.world_to_cell(hi)
+    r0, c0 = max(int(r0), 0), max(int(c0), 0)
+    r1, c1 = min(int(r1), grid.rows - 1), min(int(c1), grid.cols - 1)
+    if r1 < r0 or c1 < c0:
+        return -math.inf
+    window = surface[r0 : r1 + 1, c0 : c1 + 1]
+    rows, cols = np.mgrid[r0 : r1 + 1, c0 : c1 + 1]
+    centers = grid.cell_to_world(rows, cols)
+    # Distance from each cell centre to the segment p0-p1; a cell counts when any part
+    # of it may lie within the lateral clearance (hence the half-diagonal in `reach`).
+    seg = p1 - p0
+    seg_len2 = float(seg @ seg)
+    if seg_len2 > 0:
+        u = np.clip(((centers - p0) @ seg) / seg_len2, 0.0, 1.0)
+        nearest = p0 + u[..., None] * seg
+    else:
+        nearest = p0
+    dist = np.hypot(*(centers - nearest).transpose(2, 0, 1))
+    near = (dist <= reach) & np.isfinite(window)
+    if not near.any():
+        return -math.inf
+    return float(window[near].max()) + params.vertical_clearance_m

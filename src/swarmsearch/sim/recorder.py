@@ -1,0 +1,95 @@
+"""The recorder: what the simulation remembers for results and figures.
+
+It reads the truth trajectory and the agents' public state; agents never see it
+(Mesa's split: reporters own the logging, the model does not know about them).
+Histories are appended to lists and stacked into arrays at the end.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from swarmsearch.agent import Agent, Mode
+from swarmsearch.planning.aimpoint import MappingPlan
+from swarmsearch.vehicles.state import State
+
+TRAJECTORY_COLUMNS = ("t", "aircraft", "x", "y", "z", "vx", "vy", "vz", "yaw", "mode")
+
+
+@dataclass
+class VoronoiSnapshot:
+    """One moment of mapping, for the paper's Figs. 3-4: what the agent planned on."""
+
+    t: float
+    aircraft: int
+    plan: MappingPlan
+    observed: NDArray[np.bool_]
+    position_xy: NDArray[np.float64]
+
+
+@dataclass
+class Recorder:
+    """Trajectories, coverage and mode history of a run.
+
+    Attributes
+    ----------
+    n_aircraft : int
+    snapshot_coverage : float
+        The Voronoi snapshot is taken at the first plan whose team coverage reaches this.
+    """
+
+    n_aircraft: int
+    snapshot_coverage: float = 0.35
+    rows: list[tuple] = field(default_factory=list)
+    coverage_curve: list[tuple[float, float]] = field(default_factory=list)
+    distance_flown_m: NDArray[np.float64] = field(init=False)
+    snapshot: VoronoiSnapshot | None = None
+    _last_xyz: list[NDArray[np.float64] | None] = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.distance_flown_m = np.zeros(self.n_aircraft)
+        self._last_xyz = [None] * self.n_aircraft
+
+    def record_motion(self, states: list[State]) -> None:
+        """Accumulate distance flown (called every dynamics step)."""
+        for i, s in enumerate(states):
+            last = self._last_xyz[i]
+            if last is not None:
+                self.distance_flown_m[i] += float(np.linalg.norm(s.position - last))
+            self._last_xyz[i] = s.position
+
+    def record_states(self, t: float, states: list[State], agents: list[Agent]) -> None:
+        """Append one trajectory row per aircraft."""
+        for i, (s, a) in enumerate(zip(states, agents, strict=True)):
+            p, v = s.position, s.velocity
+            self.rows.append((t, i, p[0], p[1], p[2], v[0], v[1], v[2], s.yaw, a.mode.value))
+
+    def record_plan(self, t: float, agents: list[Agent]) -> float:
+        """Append the team's coverage (union of own-ship observed masks); returns it."""
+        observed = agents[0].observed_area().copy()
+        for a in agents[1:]:
+            observed |= a.observed_area()
+        fraction = float(observed.mean())
+        self.coverage_curve.append((t, fraction))
+        if self.snapshot is None and fraction >= self.snapshot_coverage:
+            for a in agents:
+                plan = a.last_plan
+                if a.mode is Mode.MAP and plan is not None and len(plan.nodes_xy) > 0:
+                    assert a.estimate is not None
+                    self.snapshot = VoronoiSnapshot(
+                        t, a.id, plan, a.observed_area().copy(), a.estimate.position[:2].copy()
+                    )
+                    break
+        return fraction
+
+    def trajectory_array(self) -> NDArray[np.float64]:
+        """Trajectory as an (n, 9) float array (the mode column left out)."""
+        if not self.rows:
+            return np.zeros((0, 9))
+        return np.array([r[:9] for r in self.rows], dtype=float)
+
+    def trajectory_modes(self) -> list[str]:
+        return [r[9] for r in self.rows]

@@ -1,0 +1,358 @@
+"""The simulation loop: one owner of the tick order (RotorPy's pattern).
+
+Each dynamics step (``SimConfig.dt_s``), for every aircraft in index order::
+
+    state  = vehicles.step(state, command, dt)          pure dynamics
+    scan   = laser.scan(truth DSM, state, t, rng)       at the scanner's rate
+    agent.sense(t, estimate(state), scan)               own map update
+    agent.receive(t, network.deliver(t, i))             (no network before the comms issue)
+    agent.plan(t)                                       FSM, <= 1 Hz inside the agent
+    command = agent.command(t)                          guidance + climb rule
+    outbox  = agent.outbox()
+
+then the truth-side events (the recorder). Sensor and plan rates are independent of
+the dynamics step; the sensor period must be a whole number of steps (checked at
+construction). The navigation estimate is the true state: the GTMax's DGPS/INS
+(paper, GTMax section) is accurate to centimetres, far below the 3 m map cell.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from swarmsearch.agent import Agent, AgentConfig, Mode
+from swarmsearch.paper import FT_M, MAPPING_ALTITUDE_M
+from swarmsearch.planning.aimpoint import AimpointParams
+from swarmsearch.sensors.laser import LaserParams, LaserScanner
+from swarmsearch.sim.recorder import Recorder
+from swarmsearch.sim.stop import Outcome, StopReason
+from swarmsearch.vehicles.rotorcraft import RotorcraftParams, step
+from swarmsearch.vehicles.state import Command, State
+from swarmsearch.world import World, with_aircraft_count
+
+PAPER_TRANSITION_NOTE = (
+    "FIND_BLDGS, SELECT_NEXT, SEARCH and CORRAL are not implemented yet (issue #3); "
+    "an aircraft whose mapping ends goes to LOITER."
+)
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Fixed-step simulation settings.
+
+    Attributes
+    ----------
+    dt_s : float
+        Dynamics step, seconds (25 Hz by default: well inside the vehicle's 0.5-1 s
+        time constants, and a whole divisor of the 12.5 Hz scan period).
+    max_time_s : float
+        Simulated time limit, seconds.
+    record_rate_hz : float
+        Trajectory sampling rate for ``trajectory.csv``, Hz.
+    """
+
+    dt_s: float = 0.04
+    max_time_s: float = 1800.0
+    record_rate_hz: float = 5.0
+
+    def __post_init__(self) -> None:
+        for name in ("dt_s", "max_time_s", "record_rate_hz"):
+            value = getattr(self, name)
+            if not (value > 0 and math.isfinite(value)):
+                raise ValueError(f"SimConfig.{name}: expected a positive number, got {value}")
+
+
+def _steps_per(period_s: float, dt_s: float, what: str) -> int:
+    n = round(period_s / dt_s)
+    if n < 1 or abs(n * dt_s - period_s) > 1e-9 * max(1.0, period_s):
+        raise ValueError(
+            f"{what} period {period_s:g} s is not a whole number of dynamics steps of {dt_s:g} s"
+        )
+    return n
+
+
+@dataclass
+class RunResult:
+    """Everything a run produced (what ``result.json`` and the figures are made from)."""
+
+    world: World
+    seed: int
+    speed_mps: float
+    outcome: Outcome
+    stop_reason: StopReason
+    sim_time_s: float
+    wall_time_s: float
+    mapping_time_s: float | None
+    mission_time_s: float
+    observed_fraction: float | None
+    recorder: Recorder
+    agents: list[Agent]
+    config: SimConfig
+    laser: LaserParams
+    vehicle: RotorcraftParams
+    fugitive_building: int | None
+    notes: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``result.json`` document (keys are a contract; see the README)."""
+        rec = self.recorder
+        scenario = self.world.scenario
+        per_aircraft = []
+        for a in self.agents:
+            map_end = next((tr.t for tr in a.transitions if tr.source is Mode.MAP), None)
+            per_aircraft.append(
+                {
+                    "id": a.id,
+                    "mapping_time_s": map_end,
+                    "final_mode": a.mode.value,
+                    "scans": a.scans_inserted,
+                    "coverage": a.coverage(),
+                }
+            )
+        return {
+            "scenario": scenario.name,
+            "seed": self.seed,
+            "aircraft": len(self.agents),
+            "speed_mps": self.speed_mps,
+            "speed_fts": self.speed_mps / FT_M,
+            "outcome": self.outcome.value,
+            "stop_reason": self.stop_reason.value,
+            "mapping_time_s": self.mapping_time_s,
+            "mission_time_s": self.mission_time_s,
+            "sim_time_s": self.sim_time_s,
+            "wall_time_s": self.wall_time_s,
+            "observed_fraction": self.observed_fraction,
+            "coverage_curve": [[round(t, 3), round(f, 6)] for t, f in rec.coverage_curve],
+            "distance_flown_m": [float(d) for d in rec.distance_flown_m],
+            "modes": [[[tr.t, tr.target.value] for tr in a.transitions] for a in self.agents],
+            "transitions": [
+                [
+                    {
+                        "t": tr.t,
+                        "from": tr.source.value if tr.source else None,
+                        "to": tr.target.value,
+                        "reason": tr.reason,
+                    }
+                    for tr in a.transitions
+                ]
+                for a in self.agents
+            ],
+            "per_aircraft": per_aircraft,
+            "fugitive_building": self.fugitive_building,
+            "notes": self.notes,
+            "parameters": {
+                "dt_s": self.config.dt_s,
+                "max_time_s": self.config.max_time_s,
+                "laser": _jsonable(self.laser),
+                "vehicle": _jsonable(self.vehicle),
+                "agent": _jsonable(self.agents[0].config) if self.agents else None,
+            },
+        }
+
+
+def _jsonable(obj: Any) -> Any:
+    """Dataclasses, arrays and tuples to plain JSON values."""
+    from dataclasses import fields, is_dataclass
+
+    if is_dataclass(obj):
+        return {f.name: _jsonable(getattr(obj, f.name)) for f in fields(obj)}
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (tuple, list)):
+        return [_jsonable(x) for x in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    return obj
+
+
+class Simulation:
+    """A deterministic, fixed-step simulation of one mission.
+
+    Parameters
+    ----------
+    world : World
+        The truth (only this class and the sensors read it).
+    speed_mps : float
+        Commanded search speed, m/s.
+    seed : int
+        Run seed; one ``SeedSequence`` is spawned into per-component generators.
+    n_aircraft : int, optional
+        Team size; defaults to the scenario's aircraft count.
+    config, laser, vehicle : optional
+        Simulation, scanner and vehicle parameters (paper defaults).
+    """
+
+    def __init__(
+        self,
+        world: World,
+        *,
+        speed_mps: float,
+        seed: int = 0,
+        n_aircraft: int | None = None,
+        config: SimConfig | None = None,
+        laser: LaserParams | None = None,
+        vehicle: RotorcraftParams | None = None,
+    ) -> None:
+        if not (speed_mps > 0 and math.isfinite(speed_mps)):
+            raise ValueError(f"speed: expected a positive number of m/s, got {speed_mps}")
+        self.config = config or SimConfig()
+        self.laser_params = laser or LaserParams()
+        self.vehicle_params = (vehicle or RotorcraftParams()).with_speed(speed_mps)
+        scenario = world.scenario
+        if n_aircraft is not None:
+            scenario = with_aircraft_count(scenario, n_aircraft)
+            world = replace(world, scenario=scenario)
+        self.world = world
+        self.seed = int(seed)
+        self.speed_mps = float(speed_mps)
+        n = len(scenario.aircraft)
+        for i, a in enumerate(scenario.aircraft):
+            if a.sensor != "laser":
+                raise ValueError(f"aircraft[{i}].sensor: only 'laser' is supported, got {a.sensor}")
+
+        # One generator per component, in a fixed order: aircraft sensors, then the fugitive.
+        seeds = np.random.SeedSequence(self.seed).spawn(n + 1)
+        self._sensor_rngs = [np.random.default_rng(s) for s in seeds[:n]]
+        fugitive_rng = np.random.default_rng(seeds[n])
+        fb = scenario.fugitive.building
+        if fb is None and scenario.buildings:
+            fb = int(fugitive_rng.integers(len(scenario.buildings)))
+        self.fugitive_building = fb if isinstance(fb, int) else None
+
+        self.scanner = LaserScanner(self.laser_params)
+        self._scan_every = _steps_per(
+            1.0 / self.laser_params.scan_rate_hz, self.config.dt_s, "laser scan"
+        )
+        self._record_every = max(1, round(1.0 / (self.config.record_rate_hz * self.config.dt_s)))
+
+        ground = world.ground_m
+        # Where the fan meets flat ground at the mapping altitude: the stand-off from
+        # which the nose-mounted scanner views an aimpoint.
+        near, far, _ = self.scanner.ground_footprint(MAPPING_ALTITUDE_M)
+        view_range = 0.5 * (near + far)
+        self.states: list[State] = []
+        self.agents: list[Agent] = []
+        for i, start in enumerate(scenario.aircraft):
+            self.states.append(State(position=start.position, yaw=start.heading_rad))
+            cfg = AgentConfig(
+                aircraft_id=i,
+                area_min=tuple(scenario.area_min),
+                area_max=tuple(scenario.area_max),
+                speed_mps=self.speed_mps,
+                ground_reference_m=ground,
+                aimpoint=AimpointParams(view_range_m=view_range),
+            )
+            self.agents.append(Agent(cfg))
+        self.commands = [Command(np.zeros(2), s.position[2], s.yaw) for s in self.states]
+        self.recorder = Recorder(n)
+        self.t = 0.0
+        self.step_index = 0
+
+    # -- the loop ------------------------------------------------------------------
+    def step(self) -> None:
+        """Advance one dynamics step."""
+        dt = self.config.dt_s
+        self.step_index += 1
+        t = self.step_index * dt
+        scan_due = self.step_index % self._scan_every == 0
+        world = self.world
+        planned = False
+        for i, agent in enumerate(self.agents):
+            state = step(self.states[i], self.commands[i], self.vehicle_params, dt)
+            self.states[i] = state
+            reading = None
+            if scan_due:
+                reading = self.scanner.scan(
+                    world.dsm,
+                    world.grid,
+                    state,
+                    t,
+                    self._sensor_rngs[i],
+                    outside_height=world.ground_m,
+                )
+            agent.sense(t, state, reading)
+            agent.receive(t, ())
+            planned |= agent.plan(t)
+            self.commands[i] = agent.command(t)
+            agent.outbox()
+        self.t = t
+        self.recorder.record_motion(self.states)
+        if self.step_index % self._record_every == 0:
+            self.recorder.record_states(t, self.states, self.agents)
+        if planned:
+            self.recorder.record_plan(t, self.agents)
+
+    def done(self) -> bool:
+        """Whether every aircraft has reached a terminal mode."""
+        return all(a.mode.terminal for a in self.agents)
+
+    def run(self, progress: Callable[[float], None] | None = None) -> RunResult:
+        """Run until the mission completes or the time limit; returns the result.
+
+        ``progress`` (optional) is called with the simulated time every simulated second.
+        """
+        wall0 = time.perf_counter()
+        max_steps = round(self.config.max_time_s / self.config.dt_s)
+        per_second = max(1, round(1.0 / self.config.dt_s))
+        self.recorder.record_states(0.0, self.states, self.agents)
+        stop = StopReason.TIME_LIMIT
+        while self.step_index < max_steps:
+            self.step()
+            if progress is not None and self.step_index % per_second == 0:
+                progress(self.t)
+            if self.done():
+                stop = StopReason.MISSION_COMPLETE
+                break
+        self.recorder.record_states(self.t, self.states, self.agents)
+        wall = time.perf_counter() - wall0
+        return self._result(stop, wall)
+
+    def _result(self, stop: StopReason, wall_s: float) -> RunResult:
+        agents = self.agents
+        map_ends = [
+            next((tr.t for tr in a.transitions if tr.source is Mode.MAP), None) for a in agents
+        ]
+        mapping_time = None if any(m is None for m in map_ends) else max(map_ends)
+        observed_fraction = None
+        if mapping_time is not None:
+            # The team's coverage at the moment the last aircraft finished mapping.
+            observed_fraction = next(
+                (f for t, f in self.recorder.coverage_curve if t >= mapping_time - 1e-9), None
+            )
+        if stop is StopReason.MISSION_COMPLETE:
+            outcome = (
+                Outcome.CORRAL if any(a.mode is Mode.CORRAL for a in agents) else Outcome.LOITER
+            )
+            mission_time = max(
+                next(tr.t for tr in a.transitions if tr.target.terminal) for a in agents
+            )
+        else:
+            outcome = Outcome.TIMEOUT
+            mission_time = self.t
+        return RunResult(
+            world=self.world,
+            seed=self.seed,
+            speed_mps=self.speed_mps,
+            outcome=outcome,
+            stop_reason=stop,
+            sim_time_s=self.t,
+            wall_time_s=wall_s,
+            mapping_time_s=mapping_time,
+            mission_time_s=mission_time,
+            observed_fraction=observed_fraction,
+            recorder=self.recorder,
+            agents=agents,
+            config=self.config,
+            laser=self.laser_params,
+            vehicle=self.vehicle_params,
+            fugitive_building=self.fugitive_building,
+            notes=[PAPER_TRANSITION_NOTE],
+        )

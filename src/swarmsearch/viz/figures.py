@@ -1,0 +1,162 @@
+"""The run's figures: flight path (Fig. 10), Voronoi surface (Figs. 3-4), coverage.
+
+Matplotlib with the Agg backend (no screen); every figure is written atomically.
+Nothing else in the package imports ``viz``.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
+
+from swarmsearch.fileio import atomic_write_bytes
+from swarmsearch.sim.simulation import RunResult
+
+AIRCRAFT_COLORS = (
+    "tab:orange",
+    "tab:blue",
+    "tab:purple",
+    "tab:olive",
+    "tab:pink",
+    "tab:brown",
+    "tab:cyan",
+    "tab:red",
+)
+
+
+def save_figure(fig: Figure, path: str | Path, *, dpi: int = 120) -> Path:
+    """Render ``fig`` to PNG and write it atomically; closes the figure."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+    plt.close(fig)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def _extent(grid) -> list[float]:
+    lo, hi = grid.xy_min, grid.xy_max
+    return [lo[0], hi[0], lo[1], hi[1]]
+
+
+def _area_patch(result: RunResult) -> Rectangle:
+    s = result.world.scenario
+    lo, hi = np.asarray(s.area_min), np.asarray(s.area_max)
+    return Rectangle(lo, *(hi - lo), fill=False, edgecolor="cyan", lw=1.5, label="search area")
+
+
+def path_figure(result: RunResult) -> Figure:
+    """Flight paths over the truth surface, area outline, start (square) and end (triangle)."""
+    world = result.world
+    fig, ax = plt.subplots(figsize=(7, 7))
+    relief = world.dsm - world.ground_m
+    im = ax.imshow(
+        relief,
+        origin="lower",
+        extent=_extent(world.grid),
+        cmap="Greys",
+        vmin=0,
+        vmax=max(1.0, float(relief.max())),
+    )
+    fig.colorbar(im, ax=ax, shrink=0.7, label="truth surface above ground (m)")
+    ax.add_patch(_area_patch(result))
+    traj = result.recorder.trajectory_array()
+    for i in range(len(result.agents)):
+        rows = traj[traj[:, 1] == i]
+        if len(rows) == 0:
+            continue
+        c = AIRCRAFT_COLORS[i % len(AIRCRAFT_COLORS)]
+        ax.plot(rows[:, 2], rows[:, 3], color=c, lw=1.2, label=f"aircraft {i}")
+        ax.plot(rows[0, 2], rows[0, 3], "s", color="limegreen", ms=8, mec="k")
+        ax.plot(rows[-1, 2], rows[-1, 3], "^", color="red", ms=9, mec="k")
+    ax.plot([], [], "s", color="limegreen", mec="k", label="start")
+    ax.plot([], [], "^", color="red", mec="k", label="end")
+    ax.set_xlabel("x east (m)")
+    ax.set_ylabel("y north (m)")
+    mt = result.mapping_time_s
+    ax.set_title(
+        f"{world.scenario.name}: {len(result.agents)} aircraft at {result.speed_mps:.2f} m/s "
+        f"({result.speed_mps / 0.3048:.0f} ft/s), seed {result.seed}\n"
+        f"mapping {'not finished' if mt is None else f'{mt:.0f} s'}, outcome {result.outcome}"
+    )
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_aspect("equal")
+    return fig
+
+
+def voronoi_figure(result: RunResult) -> Figure:
+    """The observed mask and the 1-norm distance surface with candidate aimpoints."""
+    snap = result.recorder.snapshot
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5.5))
+    if snap is None:
+        for ax in axes:
+            ax.text(0.5, 0.5, "no mapping plan was recorded", ha="center", va="center")
+            ax.set_axis_off()
+        return fig
+    grid = result.agents[snap.aircraft].area_grid
+    ext = _extent(grid)
+    plan = snap.plan
+    axes[0].imshow(snap.observed, origin="lower", extent=ext, cmap="Greens", vmin=0, vmax=1.5)
+    axes[0].set_title(f"observed area cells (aircraft {snap.aircraft}, t = {snap.t:.0f} s)")
+    im = axes[1].imshow(plan.distance * grid.resolution, origin="lower", extent=ext, cmap="jet")
+    fig.colorbar(im, ax=axes[1], shrink=0.8, label="1-norm distance to observed edge (m)")
+    axes[1].set_title("distance surface and candidate aimpoints (Figs. 3-4)")
+    for ax in axes:
+        if len(plan.nodes_xy):
+            ax.plot(
+                plan.nodes_xy[:, 0],
+                plan.nodes_xy[:, 1],
+                "o",
+                color="lime",
+                mec="k",
+                ms=5,
+                label="candidate aimpoints",
+            )
+        if plan.aimpoint_xy is not None:
+            ax.plot(*plan.aimpoint_xy, "*", color="yellow", mec="k", ms=16, label="chosen")
+        ax.plot(*snap.position_xy, "^", color="white", mec="k", ms=10, label="aircraft")
+        ax.set_xlim(ext[0] - 60, ext[1] + 60)
+        ax.set_ylim(ext[2] - 60, ext[3] + 60)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x east (m)")
+        ax.set_ylabel("y north (m)")
+    axes[0].legend(loc="upper right", fontsize=8)
+    return fig
+
+
+def coverage_figure(result: RunResult) -> Figure:
+    """Observed share of the search area against time, with the end of mapping."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    curve = np.array(result.recorder.coverage_curve or [(0.0, 0.0)])
+    ax.plot(curve[:, 0], curve[:, 1] * 100, color="tab:blue")
+    if result.mapping_time_s is not None:
+        ax.axvline(
+            result.mapping_time_s,
+            color="k",
+            ls="--",
+            lw=1,
+            label=f"mapping ended, {result.mapping_time_s:.0f} s",
+        )
+        ax.legend(loc="lower right")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("search area observed (%)")
+    ax.set_ylim(0, 102)
+    ax.grid(alpha=0.3)
+    ax.set_title(f"coverage, {len(result.agents)} aircraft at {result.speed_mps:.2f} m/s")
+    return fig
+
+
+def write_figures(result: RunResult, out_dir: str | Path) -> dict[str, Path]:
+    """Write ``path.png``, ``voronoi.png`` and ``coverage.png``; returns their paths."""
+    out = Path(out_dir)
+    return {
+        "path": save_figure(path_figure(result), out / "path.png"),
+        "voronoi": save_figure(voronoi_figure(result), out / "voronoi.png"),
+        "coverage": save_figure(coverage_figure(result), out / "coverage.png"),
+    }

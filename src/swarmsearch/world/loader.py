@@ -1,0 +1,572 @@
+"""Scenario files (TOML, optionally with GeoJSON buildings) -> :class:`Scenario`.
+
+The schema is documented in :mod:`swarmsearch.world` (the package docstring). Every
+mistake becomes a :class:`ScenarioError` whose message is one line naming the file,
+the dotted field and what was expected, e.g.
+``village.toml: buildings[2].height: expected a positive number, got -3``.
+Lengths are converted to metres once, here; angles to radians once, here.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+import tomllib
+from collections.abc import Iterable
+from importlib import resources
+from importlib.resources.abc import Traversable
+from pathlib import Path
+from typing import Any, NoReturn
+
+import numpy as np
+from numpy.typing import NDArray
+
+from swarmsearch import paper
+from swarmsearch.world import geojson, polygons
+from swarmsearch.world.errors import ScenarioError
+from swarmsearch.world.scenario import (
+    DEFAULT_MARGIN_M,
+    DEFAULT_RESOLUTION_M,
+    DEFAULT_SURRENDER_RADIUS_M,
+    SENSOR_KINDS,
+    AircraftStart,
+    Building,
+    FugitiveSpec,
+    Scenario,
+    Vegetation,
+)
+
+MAX_WORLD_CELLS = 25_000_000
+"""Largest truth raster a scenario may ask for (about 300 MB of arrays): beyond this a
+resolution or margin is almost surely a typo (a 2.5 km square at 0.5 m fits)."""
+
+_TOP_KEYS = (
+    "name",
+    "description",
+    "units",
+    "area",
+    "terrain",
+    "buildings",
+    "buildings_geojson",
+    "vegetation",
+    "fugitive",
+    "aircraft",
+    "network",
+    "parameters",
+)
+_AREA_KEYS = ("min", "max", "size", "lonlat_min")
+_TERRAIN_KEYS = ("resolution", "margin", "ground")
+_BUILDING_KEYS = ("center", "size", "heading_deg", "height", "footprint", "name")
+_VEGETATION_KEYS = ("center", "radius", "height")
+_FUGITIVE_KEYS = ("building", "radius")
+_AIRCRAFT_KEYS = ("start", "heading_deg", "sensor")
+_UNITS = {"m": 1.0, "ft": paper.FT_M}
+
+
+def _show(value: Any) -> str:
+    """A value as the user wrote it in TOML, short enough for a one-line message."""
+    if isinstance(value, bool):
+        text = "true" if value else "false"
+    elif isinstance(value, str):
+        text = '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    elif isinstance(value, int | float):
+        text = repr(value)
+    elif isinstance(value, list):
+        text = "[" + ", ".join(_show(v) for v in value) + "]"
+    elif isinstance(value, dict):
+        text = "a table"
+    else:
+        text = f"{type(value).__name__} {value}"
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+class _Reader:
+    """Reads raw TOML values for one file, failing with file-and-field messages."""
+
+    def __init__(self, filename: str) -> None:
+        self.filename = filename
+        self.scale = 1.0  # metres per file length unit
+        self.unit = "m"
+
+    def fail(self, field: str, detail: str) -> NoReturn:
+        raise ScenarioError(self.filename, field, detail)
+
+    def expect(self, field: str, expected: str, got: Any) -> NoReturn:
+        self.fail(field, f"expected {expected}, got {_show(got)}")
+
+    def missing(self, field: str, expected: str) -> NoReturn:
+        self.fail(field, f"missing required field, expected {expected}")
+
+    def check_keys(self, table: dict[str, Any], prefix: str, allowed: Iterable[str]) -> None:
+        allowed = tuple(allowed)
+        for key in table:
+            if key not in allowed:
+                near = difflib.get_close_matches(key, allowed, n=1)
+                hint = f"did you mean {near[0]!r}? " if near else ""
+                self.fail(
+                    f"{prefix}{key}", f"unknown key ({hint}expected one of: {', '.join(allowed)})"
+                )
+
+    def table(self, value: Any, field: str) -> dict[str, Any]:
+        if not isinstance(value, dict):
+            self.expect(field, f"a table [{field}]", value)
+        return value
+
+    def tables(self, value: Any, field: str) -> list[dict[str, Any]]:
+        """An array of tables ([[field]] blocks)."""
+        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+            self.expect(field, f"an array of tables ([[{field}]] blocks)", value)
+        return value
+
+    def string(self, value: Any, field: str) -> str:
+        if not isinstance(value, str):
+            self.expect(field, "a string", value)
+        return value
+
+    def number(self, value: Any, field: str, *, sign: str = "any") -> float:
+        """A finite number; ``sign`` is "any", "positive" or "nonnegative"."""
+        what = {"any": "a number", "positive": "a positive number"}.get(
+            sign, "a non-negative number"
+        )
+        if not _is_number(value) or not math.isfinite(value):
+            self.expect(field, what, value)
+        if (sign == "positive" and not value > 0) or (sign == "nonnegative" and value < 0):
+            self.expect(field, what, value)
+        return float(value)
+
+    def length(self, value: Any, field: str, *, sign: str = "any") -> float:
+        """A length in the file's unit, returned in metres."""
+        return self.number(value, field, sign=sign) * self.scale
+
+    def vector(self, value: Any, field: str, n: int, *, sign: str = "any") -> NDArray[np.float64]:
+        """A list of ``n`` finite numbers (file values, not converted)."""
+        names = {2: "[x, y]", 3: "[x, y, z]"}[n]
+        what = f"a list of {n} {'positive ' if sign == 'positive' else ''}numbers {names}"
+        if (
+            not isinstance(value, list)
+            or len(value) != n
+            or not all(_is_number(v) and math.isfinite(v) for v in value)
+        ):
+            self.expect(field, what, value)
+        if sign == "positive" and not all(v > 0 for v in value):
+            self.expect(field, what, value)
+        return np.array(value, dtype=float)
+
+    def point(self, value: Any, field: str, n: int = 2, *, sign: str = "any") -> NDArray:
+        """A point or size in the file's unit, returned in metres."""
+        return self.vector(value, field, n, sign=sign) * self.scale
+
+    def fmt_xy(self, xy_m: NDArray) -> str:
+        """Metres shown back in the file's unit, as the user would write them."""
+        v = np.asarray(xy_m, dtype=float) / self.scale
+        return "[" + ", ".join(f"{c:.6g}" for c in v) + "]"
+
+
+def _builtin_dir() -> Traversable:
+    return resources.files("swarmsearch.world").joinpath("builtin")
+
+
+def builtin_scenarios() -> list[str]:
+    """Names of the built-in scenarios, sorted (``load_scenario`` accepts each).
+
+    >>> "mckenna" in builtin_scenarios()
+    True
+    """
+    return sorted(
+        p.name.removesuffix(".toml") for p in _builtin_dir().iterdir() if p.name.endswith(".toml")
+    )
+
+
+def builtin_descriptions() -> dict[str, str]:
+    """One line describing each built-in scenario, by name (from its ``description``).
+
+    >>> sorted(builtin_descriptions()) == builtin_scenarios()
+    True
+    """
+    out = {}
+    for name in builtin_scenarios():
+        raw = tomllib.loads(_builtin_dir().joinpath(f"{name}.toml").read_text(encoding="utf-8"))
+        out[name] = str(raw.get("description", ""))
+    return out
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load a scenario: a built-in by name (``"mckenna"``) or a ``.toml`` file by path.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A name from :func:`builtin_scenarios`, or a path to a scenario TOML file.
+
+    Returns
+    -------
+    Scenario
+        Everything in metres and radians.
+
+    Raises
+    ------
+    ScenarioError
+        With a one-line message naming the file and field, for any mistake in the file,
+        a missing file, or an unknown built-in name.
+
+    >>> s = load_scenario("tiny")
+    >>> s.name, s.area_size.tolist(), len(s.buildings)
+    ('tiny', [60.0, 60.0], 3)
+    """
+    if isinstance(name_or_path, str) and name_or_path in builtin_scenarios():
+        base: Path | Traversable = _builtin_dir()
+        src: Path | Traversable = base.joinpath(f"{name_or_path}.toml")
+    else:
+        src = Path(name_or_path)
+        if not src.is_file():
+            bare = isinstance(name_or_path, str) and not src.suffix and src.name == name_or_path
+            if bare:
+                raise ScenarioError(
+                    name_or_path,
+                    "",
+                    "unknown scenario: not a built-in (one of "
+                    f"{', '.join(builtin_scenarios())}) and no such file",
+                )
+            reason = "is a directory" if src.is_dir() else "no such file"
+            raise ScenarioError(src.name, "", f"cannot read the scenario file: {reason}")
+        base = src.parent
+    filename = src.name
+    raw = geojson.read_bytes(src, filename=filename, field="")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(filename, "", f"expected UTF-8 text, got {exc.reason}") from None
+    # A built-in inside a zip has no file-system path; an installed tree has one.
+    path = src.resolve() if isinstance(src, Path) else None
+    return parse_scenario(text, filename=filename, base_dir=base, path=path)
+
+
+def parse_scenario(
+    text: str,
+    *,
+    filename: str = "<string>",
+    base_dir: Path | Traversable | None = None,
+    path: Path | None = None,
+) -> Scenario:
+    """Parse scenario TOML text (what :func:`load_scenario` does after reading the file).
+
+    Parameters
+    ----------
+    text : str
+        The TOML document.
+    filename : str
+        Name used in error messages; its stem is the default scenario name.
+    base_dir : Path or Traversable, optional
+        Where ``buildings_geojson`` paths are resolved (default: the working directory).
+    path : Path, optional
+        Recorded as ``Scenario.path``.
+
+    >>> s = parse_scenario('[area]\\nmin = [0, 0]\\nmax = [30, 20]', filename="x.toml")
+    >>> s.name, s.area_max.tolist(), s.aircraft[0].position.tolist()
+    ('x', [30.0, 20.0], [-40.0, -40.0, 22.86])
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(filename, "", f"invalid TOML: {exc}") from None
+    return scenario_from_dict(data, filename=filename, base_dir=base_dir, path=path)
+
+
+def scenario_from_dict(
+    data: dict[str, Any],
+    *,
+    filename: str = "<dict>",
+    base_dir: Path | Traversable | None = None,
+    path: Path | None = None,
+) -> Scenario:
+    """Build a scenario from the parsed TOML tables (the same checks as a file gets).
+
+    Useful for scenarios generated in code (sweeps, property tests): write the dict a
+    TOML file would parse to.
+
+    >>> scenario_from_dict({"units": "ft", "area": {"min": [0, 0], "max": [100, 100]},
+    ...     "buildings": [{"center": [50, 50], "size": [20, 10], "height": 10}]}
+    ... ).buildings[0].height_m
+    3.048
+    """
+    r = _Reader(filename)
+    r.table(data, "")
+    r.check_keys(data, "", _TOP_KEYS)
+
+    stem = filename.rsplit("/", 1)[-1].removesuffix(".toml")
+    name = r.string(data["name"], "name") if "name" in data else stem
+    if not name.strip():
+        r.expect("name", "a non-empty string", name)
+    description = r.string(data.get("description", ""), "description")
+    if "\n" in description.strip():
+        r.expect("description", "a one-line string", description)
+
+    units = data.get("units", "m")
+    if units not in _UNITS:
+        r.expect("units", '"m" or "ft"', units)
+    r.scale, r.unit = _UNITS[units], units
+
+    area_min, area_max, lonlat_min = _read_area(r, data)
+    terrain = r.table(data.get("terrain", {}), "terrain")
+    r.check_keys(terrain, "terrain.", _TERRAIN_KEYS)
+    resolution = (
+        r.length(terrain["resolution"], "terrain.resolution", sign="positive")
+        if "resolution" in terrain
+        else DEFAULT_RESOLUTION_M
+    )
+    margin = (
+        r.length(terrain["margin"], "terrain.margin", sign="nonnegative")
+        if "margin" in terrain
+        else DEFAULT_MARGIN_M
+    )
+    ground = r.length(terrain["ground"], "terrain.ground") if "ground" in terrain else 0.0
+    world_min, world_max = area_min - margin, area_max + margin
+    cells = math.prod(math.ceil(s / resolution) for s in world_max - world_min)
+    if cells > MAX_WORLD_CELLS:
+        r.fail(
+            "terrain.resolution",
+            f"expected a truth raster of at most {MAX_WORLD_CELLS:,} cells, got {cells:,} "
+            "(raise resolution or lower margin)",
+        )
+    bounds = (world_min, world_max)
+
+    buildings = [
+        _read_building(r, b, f"buildings[{i}]", bounds)
+        for i, b in enumerate(r.tables(data.get("buildings", []), "buildings"))
+    ]
+    if "buildings_geojson" in data:
+        buildings += _read_geojson(r, data["buildings_geojson"], lonlat_min, base_dir, bounds)
+
+    vegetation = [
+        _read_vegetation(r, v, f"vegetation[{i}]", bounds)
+        for i, v in enumerate(r.tables(data.get("vegetation", []), "vegetation"))
+    ]
+    fugitive = _read_fugitive(r, data.get("fugitive", {}), len(buildings))
+    area_center = 0.5 * (area_min + area_max)
+    aircraft = [
+        _read_aircraft(r, a, f"aircraft[{i}]", ground, area_center)
+        for i, a in enumerate(r.tables(data.get("aircraft", []), "aircraft"))
+    ]
+    network = copy.deepcopy(r.table(data.get("network", {}), "network"))
+    parameters = copy.deepcopy(r.table(data.get("parameters", {}), "parameters"))
+
+    return Scenario(
+        name=name,
+        path=path,
+        units_in_file=units,
+        area_min=area_min,
+        area_max=area_max,
+        resolution_m=resolution,
+        margin_m=margin,
+        ground_m=ground,
+        buildings=tuple(buildings),
+        vegetation=tuple(vegetation),
+        fugitive=fugitive,
+        aircraft=tuple(aircraft),
+        lonlat_min=lonlat_min,
+        description=description.strip(),
+        network=network,
+        parameters=parameters,
+    )
+
+
+def _read_area(r: _Reader, data: dict[str, Any]) -> tuple[NDArray, NDArray, NDArray | None]:
+    if "area" not in data:
+        r.missing("area", "an [area] table with min and max (or lonlat_min and size)")
+    area = r.table(data["area"], "area")
+    r.check_keys(area, "area.", _AREA_KEYS)
+    has_box = "min" in area or "max" in area
+    if "size" in area and has_box:
+        r.fail("area", "expected either min and max, or lonlat_min and size, got both")
+    lonlat_min = None
+    if "lonlat_min" in area or "size" in area:
+        if "size" not in area:
+            r.missing("area.size", "size = [x, y] alongside lonlat_min")
+        if "lonlat_min" not in area:
+            r.missing("area.lonlat_min", "lonlat_min = [lon, lat] alongside size")
+        if has_box:
+            r.fail("area", "expected either min and max, or lonlat_min and size, got both")
+        ll = r.vector(area["lonlat_min"], "area.lonlat_min", 2)
+        if not (abs(ll[0]) <= 180 and abs(ll[1]) < 90):
+            r.expect(
+                "area.lonlat_min",
+                "[lon, lat] degrees with |lon| <= 180, |lat| < 90",
+                area["lonlat_min"],
+            )
+        lonlat_min = ll
+        size = r.point(area["size"], "area.size", sign="positive")
+        return np.zeros(2), size, lonlat_min
+    for key in ("min", "max"):
+        if key not in area:
+            r.missing(f"area.{key}", f"{key} = [x, y]")
+    lo = r.point(area["min"], "area.min")
+    hi = r.point(area["max"], "area.max")
+    if np.any(hi <= lo):
+        r.fail(
+            "area",
+            f"expected min < max in both x and y, got min {_show(area['min'])}, "
+            f"max {_show(area['max'])}",
+        )
+    return lo, hi, None
+
+
+def _check_inside(
+    r: _Reader, field: str, xy: NDArray, bounds: tuple[NDArray, NDArray], what: str, got: str = ""
+) -> None:
+    """Fail if any point (K, 2) lies outside the world box (area + margin)."""
+    lo, hi = bounds
+    out = np.any((xy < lo) | (xy > hi), axis=-1)
+    if np.any(out):
+        k = int(np.argmax(out))
+        r.fail(
+            field if "{k}" not in field else field.format(k=k),
+            f"expected {what} inside the world {r.fmt_xy(lo)}..{r.fmt_xy(hi)} {r.unit} "
+            f"(area + margin), got {got}{r.fmt_xy(xy[k])}",
+        )
+
+
+def _read_building(
+    r: _Reader, raw: dict[str, Any], field: str, bounds: tuple[NDArray, NDArray]
+) -> Building:
+    r.check_keys(raw, f"{field}.", _BUILDING_KEYS)
+    if "height" not in raw:
+        r.missing(f"{field}.height", "height = a positive number")
+    height = r.length(raw["height"], f"{field}.height", sign="positive")
+    name = r.string(raw["name"], f"{field}.name") if "name" in raw else None
+    rect_keys = [k for k in ("center", "size", "heading_deg") if k in raw]
+    if "footprint" in raw:
+        if rect_keys:
+            r.fail(
+                field,
+                "expected either footprint or center and size, "
+                f"got both (footprint and {rect_keys[0]})",
+            )
+        fp = raw["footprint"]
+        if not isinstance(fp, list) or len(fp) < 3:
+            r.expect(f"{field}.footprint", "a list of at least 3 points [[x, y], ...]", fp)
+        pts = np.array([r.point(p, f"{field}.footprint[{k}]") for k, p in enumerate(fp)])
+        ring = polygons.clean_ring(pts)
+        # Checked in the file's unit, so a crossing is reported where the user wrote it.
+        problem = polygons.ring_problem(ring / r.scale)
+        if problem:
+            r.fail(f"{field}.footprint", f"expected a simple polygon, got {problem}")
+        _check_inside(r, f"{field}.footprint[{{k}}]", pts, bounds, "every vertex")
+        return Building(footprint=ring, height_m=height, source="polygon", name=name)
+    if not rect_keys:
+        r.missing(field, "center and size (a rectangle) or footprint (a polygon)")
+    for key in ("center", "size"):
+        if key not in raw:
+            r.missing(f"{field}.{key}", f"{key} = [x, y] for a rectangle")
+    center = r.point(raw["center"], f"{field}.center")
+    size = r.point(raw["size"], f"{field}.size", sign="positive")
+    heading = math.radians(r.number(raw.get("heading_deg", 0.0), f"{field}.heading_deg"))
+    corners = polygons.rectangle_corners(center, size, heading)
+    _check_inside(r, field, corners, bounds, "every corner", "a corner at ")
+    return Building.rectangle(center, size, heading, height_m=height, name=name)
+
+
+def _read_geojson(
+    r: _Reader,
+    rel: Any,
+    lonlat_min: NDArray | None,
+    base_dir: Path | Traversable | None,
+    bounds: tuple[NDArray, NDArray],
+) -> list[Building]:
+    rel = r.string(rel, "buildings_geojson")
+    if lonlat_min is None:
+        r.fail(
+            "buildings_geojson",
+            "expected [area] lonlat_min and size to place lon/lat on the map, got min/max",
+        )
+    src = (base_dir if base_dir is not None else Path.cwd()).joinpath(rel)
+    raw = geojson.read_bytes(src, filename=r.filename, field="buildings_geojson")
+    gname = Path(rel).name
+    data = geojson.parse_geojson(raw, filename=gname)
+    out = []
+    for where, b in geojson.buildings_from_geojson(data, lonlat_min, filename=gname):
+        lo, hi = bounds
+        out_of = np.any((b.footprint < lo) | (b.footprint > hi), axis=1)
+        if np.any(out_of):
+            xy = b.footprint[int(np.argmax(out_of))]
+            raise ScenarioError(
+                gname,
+                where,
+                f"expected a footprint inside the world {r.fmt_xy(lo)}..{r.fmt_xy(hi)} {r.unit} "
+                f"(area + margin, from lonlat_min), got a vertex at {r.fmt_xy(xy)} {r.unit}",
+            )
+        out.append(b)
+    return out
+
+
+def _read_vegetation(
+    r: _Reader, raw: dict[str, Any], field: str, bounds: tuple[NDArray, NDArray]
+) -> Vegetation:
+    r.check_keys(raw, f"{field}.", _VEGETATION_KEYS)
+    for key, what in (
+        ("center", "center = [x, y]"),
+        ("radius", "radius = a positive number"),
+        ("height", "height = a positive number"),
+    ):
+        if key not in raw:
+            r.missing(f"{field}.{key}", what)
+    center = r.point(raw["center"], f"{field}.center")
+    radius = r.length(raw["radius"], f"{field}.radius", sign="positive")
+    height = r.length(raw["height"], f"{field}.height", sign="positive")
+    lo, hi = bounds
+    if np.any(center - radius < lo) or np.any(center + radius > hi):
+        r.fail(
+            f"{field}.center",
+            f"expected the crown inside the world {r.fmt_xy(lo)}..{r.fmt_xy(hi)} {r.unit} "
+            f"(area + margin), got center {r.fmt_xy(center)} radius {radius / r.scale:.6g}",
+        )
+    return Vegetation(center, radius, height)
+
+
+def _read_fugitive(r: _Reader, raw: Any, n_buildings: int) -> FugitiveSpec:
+    raw = r.table(raw, "fugitive")
+    r.check_keys(raw, "fugitive.", _FUGITIVE_KEYS)
+    radius = (
+        r.length(raw["radius"], "fugitive.radius", sign="positive")
+        if "radius" in raw
+        else DEFAULT_SURRENDER_RADIUS_M
+    )
+    b = raw.get("building")
+    if b is None or b == "none":
+        return FugitiveSpec(building=b, radius_m=radius)
+    if n_buildings:
+        what = f'"none" or a building index 0..{n_buildings - 1} ([[buildings]], then GeoJSON)'
+    else:
+        what = '"none" or no building key (the scenario has no buildings)'
+    if not isinstance(b, int) or isinstance(b, bool) or not 0 <= b < n_buildings:
+        r.expect("fugitive.building", what, b)
+    return FugitiveSpec(building=b, radius_m=radius)
+
+
+def _read_aircraft(
+    r: _Reader, raw: dict[str, Any], field: str, ground: float, area_center: NDArray
+) -> AircraftStart:
+    r.check_keys(raw, f"{field}.", _AIRCRAFT_KEYS)
+    if "start" not in raw:
+        r.missing(f"{field}.start", "start = [x, y, z]")
+    start = r.point(raw["start"], f"{field}.start", 3)
+    if start[2] < ground:
+        r.fail(
+            f"{field}.start",
+            f"expected z at or above the ground ({ground / r.scale:.6g} {r.unit}), "
+            f"got {_show(raw['start'])}",
+        )
+    if "heading_deg" in raw:
+        heading = math.radians(r.number(raw["heading_deg"], f"{field}.heading_deg"))
+    else:
+        # The paper's start: sensors facing away from the area.
+        away = start[:2] - area_center
+        heading = math.atan2(away[1], away[0]) if np.any(away != 0) else 0.0
+    sensor = raw.get("sensor", "laser")
+    if sensor not in SENSOR_KINDS:
+        r.expect(f"{field}.sensor", " or ".join(f'"{s}"' for s in SENSOR_KINDS), sensor)
+    return AircraftStart(start, heading, sensor)

@@ -1,0 +1,209 @@
+"""The truth raster: a scenario drawn as a digital surface model (DSM) on a fine grid.
+
+Sensors cast rays against this surface and the simulator asks it which building a
+point is in; nothing on the aircraft's side may read it (DESIGN.md).
+
+Rasterisation rules (they decide what "truth" is at the cell scale):
+
+- A cell belongs to a polygon when its CENTRE is inside the outer ring and outside
+  every hole (:meth:`matplotlib.path.Path.contains_points`). Walls therefore snap to
+  the grid: a footprint edge moves by up to half a cell (0.25 m at the default 0.5 m),
+  and a rotated wall becomes a staircase.
+- A building's cells take ``ground + height``; where footprints overlap the taller
+  building wins the cell (ties: the earlier one), for height and ``building_id`` alike.
+- Vegetation is a half-ellipsoid dome, ``ground + h * sqrt(1 - (d / r)^2)`` at distance
+  ``d < r`` from its centre (a crown is round on top, so a laser sees a smooth bump, not
+  a step), sampled at cell centres, so the raster's peak may sit a little below ``h``.
+  Vegetation never sets ``building_id``; the DSM takes the higher of it and a building.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from matplotlib.path import Path as MplPath
+from numpy.typing import ArrayLike, NDArray
+
+from swarmsearch.geometry.grid import GridSpec
+from swarmsearch.world.scenario import Scenario
+
+NO_BUILDING = -1
+"""``building_id`` value of cells that belong to no building."""
+
+
+@dataclass(frozen=True, eq=False)
+class World:
+    """The ground truth of one scenario: the DSM raster and what each cell holds.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        What was drawn.
+    grid : GridSpec
+        Covers at least ``[area_min - margin, area_max + margin]`` at the scenario's
+        resolution; origin at the world's south-west corner.
+    dsm : ndarray of shape (R, C), float64, read-only
+        Surface height (ground, roofs, crowns), metres.
+    building_id : ndarray of shape (R, C), int32, read-only
+        Index into ``scenario.buildings`` of the building on each cell, or
+        :data:`NO_BUILDING` (-1).
+    ground_m : float
+        Flat ground height, metres (also the surface outside the raster).
+    """
+
+    scenario: Scenario
+    grid: GridSpec
+    dsm: NDArray[np.float64]
+    building_id: NDArray[np.int32]
+    ground_m: float
+
+    def surface_height(self, xy: ArrayLike) -> NDArray[np.float64]:
+        """Surface height under world points (nearest cell; ground outside the raster).
+
+        Parameters
+        ----------
+        xy : array_like of shape (..., 2)
+            World (x, y), metres.
+
+        Returns
+        -------
+        ndarray of shape (...), float64
+            Height, metres.
+
+        >>> from swarmsearch.world import build_world, load_scenario
+        >>> w = build_world(load_scenario("tiny"))
+        >>> w.surface_height([[15.0, 15.0], [1e6, 0.0]]).tolist()
+        [6.0, 0.0]
+        """
+        rows, cols = self.grid.world_to_cell(xy)
+        inside = self.grid.contains_cell(rows, cols)
+        r = np.where(inside, rows, 0)
+        c = np.where(inside, cols, 0)
+        return np.where(inside, self.dsm[r, c], self.ground_m)
+
+    def building_at(self, xy: ArrayLike) -> NDArray[np.int32]:
+        """Index of the building under world points, or -1 (also outside the raster).
+
+        Parameters
+        ----------
+        xy : array_like of shape (..., 2)
+            World (x, y), metres.
+
+        Returns
+        -------
+        ndarray of shape (...), int32
+
+        >>> from swarmsearch.world import build_world, load_scenario
+        >>> w = build_world(load_scenario("tiny"))
+        >>> w.building_at([[15.0, 15.0], [0.5, 0.5]]).tolist()
+        [0, -1]
+        """
+        rows, cols = self.grid.world_to_cell(xy)
+        inside = self.grid.contains_cell(rows, cols)
+        r = np.where(inside, rows, 0)
+        c = np.where(inside, cols, 0)
+        return np.where(inside, self.building_id[r, c], NO_BUILDING).astype(np.int32)
+
+    @property
+    def height_above_ground(self) -> NDArray[np.float64]:
+        """``dsm - ground_m``, metres, shape (R, C)."""
+        return self.dsm - self.ground_m
+
+
+def _block(grid: GridSpec, lo: NDArray, hi: NDArray) -> tuple[slice, slice, NDArray] | None:
+    """Rows/cols slices of the cells whose centres may lie in the box, and those centres.
+
+    Only the bounding box of each shape is tested, which keeps a whole village to a
+    few thousand point-in-polygon tests instead of the full raster per building.
+    """
+    (r0, r1), (c0, c1) = grid.world_to_cell(np.stack([lo, hi]))
+    r0, c0 = max(int(r0), 0), max(int(c0), 0)
+    r1, c1 = min(int(r1), grid.rows - 1), min(int(c1), grid.cols - 1)
+    if r1 < r0 or c1 < c0:
+        return None
+    rr, cc = np.meshgrid(np.arange(r0, r1 + 1), np.arange(c0, c1 + 1), indexing="ij")
+    centres = grid.cell_to_world(rr, cc)
+    return slice(r0, r1 + 1), slice(c0, c1 + 1), centres
+
+
+def _inside(ring: NDArray, pts: NDArray) -> NDArray[np.bool_]:
+    """Which points (N, 2) are inside a ring, as a flat bool array."""
+    path = MplPath(np.vstack([ring, ring[:1]]), closed=True)
+    return path.contains_points(pts)
+
+
+def rasterize_buildings(
+    scenario: Scenario, grid: GridSpec
+) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
+    """Roof heights above the ground and building ids of every cell.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    grid : GridSpec
+
+    Returns
+    -------
+    height : ndarray of shape grid.shape, float64
+        Building height above the ground, metres (0 off buildings).
+    building_id : ndarray of shape grid.shape, int32
+        Index of the building on each cell, -1 off buildings.
+    """
+    height = np.zeros(grid.shape)
+    ids = np.full(grid.shape, NO_BUILDING, dtype=np.int32)
+    for i, b in enumerate(scenario.buildings):
+        block = _block(grid, *b.bbox)
+        if block is None:
+            continue
+        rs, cs, centres = block
+        pts = centres.reshape(-1, 2)
+        mask = _inside(b.footprint, pts)
+        for hole in b.holes:
+            mask &= ~_inside(hole, pts)
+        mask = mask.reshape(centres.shape[:2])
+        sub_h = height[rs, cs]
+        take = mask & (b.height_m > sub_h)
+        sub_h[take] = b.height_m
+        ids[rs, cs][take] = i
+    return height, ids
+
+
+def rasterize_vegetation(scenario: Scenario, grid: GridSpec) -> NDArray[np.float64]:
+    """Crown heights above the ground of every cell (domes; 0 off vegetation), metres."""
+    height = np.zeros(grid.shape)
+    for v in scenario.vegetation:
+        block = _block(grid, v.center - v.radius_m, v.center + v.radius_m)
+        if block is None:
+            continue
+        rs, cs, centres = block
+        d2 = np.sum((centres - v.center) ** 2, axis=-1) / v.radius_m**2
+        dome = np.where(d2 < 1.0, v.height_m * np.sqrt(np.clip(1.0 - d2, 0.0, None)), 0.0)
+        np.maximum(height[rs, cs], dome, out=height[rs, cs])
+    return height
+
+
+def build_world(scenario: Scenario) -> World:
+    """Draw a scenario's truth raster (deterministic: same scenario, same arrays).
+
+    Parameters
+    ----------
+    scenario : Scenario
+
+    Returns
+    -------
+    World
+        With ``dsm`` = ground + max(building, vegetation) heights and ``building_id``.
+
+    >>> from swarmsearch.world import load_scenario
+    >>> w = build_world(load_scenario("tiny"))
+    >>> w.grid.shape, w.dsm.dtype.name, w.building_id.dtype.name
+    ((400, 400), 'float64', 'int32')
+    """
+    grid = GridSpec.covering(scenario.world_min, scenario.world_max, scenario.resolution_m)
+    b_height, ids = rasterize_buildings(scenario, grid)
+    v_height = rasterize_vegetation(scenario, grid)
+    dsm = scenario.ground_m + np.maximum(b_height, v_height)
+    dsm.setflags(write=False)
+    ids.setflags(write=False)
+    return World(scenario=scenario, grid=grid, dsm=dsm, building_id=ids, ground_m=scenario.ground_m)

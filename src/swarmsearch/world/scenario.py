@@ -1,0 +1,489 @@
+"""The scenario data model: what a scenario file describes, in SI, frozen.
+
+Everything here is ground truth: only the simulator (``swarmsearch.sim``) and the
+truth-side sensors see it, never an aircraft's brain (DESIGN.md, decentralization).
+Lengths are metres, angles radians, positions local ENU (x east, y north, z up).
+
+The classes validate themselves at construction (``ValueError`` naming the
+attribute), so scenarios built in code are as safe as loaded ones; the loader
+checks the same things first to give file-and-field messages.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from swarmsearch import paper
+from swarmsearch.geometry.frames import wrap_angle
+from swarmsearch.world import polygons
+
+SENSOR_KINDS: tuple[str, ...] = ("laser",)
+"""Sensors an aircraft may carry. ``"camera"`` joins when its model exists."""
+
+BUILDING_SOURCES = ("rectangle", "polygon", "geojson")
+"""Where a building's footprint came from."""
+
+DEFAULT_RESOLUTION_M = 0.5
+"""Truth raster cell, m: six times finer than the paper's 10 ft map cell (Table 1),
+so map cells average several truth cells and walls are placed to 0.25 m."""
+
+DEFAULT_MARGIN_M = 80.0
+"""World beyond the search area on each side, m: more than the 200 ft (60.96 m)
+sensor range (Table 1), so an aircraft outside the area still sees modelled ground."""
+
+DEFAULT_SURRENDER_RADIUS_M = 15.0
+"""The fugitive surrenders when an aircraft comes this close, m. The paper says only
+"within a specified radius"; 15 m is this project's choice (about 50 ft)."""
+
+DEFAULT_START_OFFSET_M = 40.0
+"""Default aircraft start: this far west and south of the area's south-west corner, m."""
+
+DEFAULT_START_HEADING_RAD = math.radians(225.0)
+"""Default start heading, facing south-west, away from the area (the paper starts the
+aircraft "with sensors oriented away from the area")."""
+
+
+def _frozen(values: ArrayLike, shape: tuple[int | None, ...], name: str) -> NDArray[np.float64]:
+    """A read-only float64 copy of ``values``, checked for shape and finiteness."""
+    a = np.array(values, dtype=float)
+    if a.ndim != len(shape) or any(
+        s is not None and n != s for n, s in zip(a.shape, shape, strict=False)
+    ):
+        want = "x".join("K" if s is None else str(s) for s in shape)
+        raise ValueError(f"{name}: expected an array of shape ({want}), got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name}: expected finite numbers, got {a.tolist()}")
+    a.setflags(write=False)
+    return a
+
+
+def _positive(value: float, name: str) -> float:
+    v = float(value)
+    if not (v > 0 and math.isfinite(v)):
+        raise ValueError(f"{name}: expected a positive number, got {value}")
+    return v
+
+
+def _same(a: Any, b: Any) -> bool:
+    """Structural equality that understands ndarrays inside tuples and dicts."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return (
+            isinstance(a, np.ndarray)
+            and isinstance(b, np.ndarray)
+            and a.shape == b.shape
+            and bool(np.array_equal(a, b))
+        )
+    if isinstance(a, tuple | list) and isinstance(b, tuple | list):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    return bool(a == b)
+
+
+class _ArrayEq:
+    """Mixin: dataclass equality field by field, arrays compared by value."""
+
+    def __eq__(self, other: object) -> bool:
+        if type(self) is not type(other):
+            return NotImplemented
+        return all(
+            _same(getattr(self, f), getattr(other, f))
+            for f in self.__dataclass_fields__  # type: ignore[attr-defined]
+        )
+
+    __hash__ = None  # type: ignore[assignment]  # arrays inside: not hashable
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class Building(_ArrayEq):
+    """A building: a flat-roofed prism over a simple polygon (holes allowed).
+
+    Attributes
+    ----------
+    footprint : ndarray of shape (K, 2), float64
+        Outer ring, metres, counterclockwise, each vertex once (a clockwise ring
+        given at construction is reversed).
+    height_m : float
+        Roof height above the ground, metres (> 0).
+    source : {"rectangle", "polygon", "geojson"}
+        Where the footprint came from.
+    holes : tuple of ndarray of shape (K_i, 2)
+        Interior rings (courtyards), clockwise, each inside the outer ring.
+    center, size : ndarray of shape (2,) or None
+        For rectangles only: centre (x, y) and (length, width), metres.
+    heading_rad : float or None
+        For rectangles only: direction of the length axis, radians CCW from east,
+        wrapped to [-pi, pi).
+    name : str or None
+        A label for people (plots, logs); nothing depends on it.
+
+    >>> b = Building.rectangle([10.0, 5.0], [8.0, 6.0], 0.0, height_m=4.0)
+    >>> b.area_m2, b.footprint.shape, b.source
+    (48.0, (4, 2), 'rectangle')
+    """
+
+    footprint: NDArray[np.float64]
+    height_m: float
+    source: Literal["rectangle", "polygon", "geojson"] = "polygon"
+    holes: tuple[NDArray[np.float64], ...] = ()
+    center: NDArray[np.float64] | None = None
+    size: NDArray[np.float64] | None = None
+    heading_rad: float | None = None
+    name: str | None = None
+
+    def __post_init__(self) -> None:
+        ring = _frozen(polygons.clean_ring(self.footprint), (None, 2), "footprint")
+        problem = polygons.ring_problem(ring)
+        if problem:
+            raise ValueError(f"footprint: expected a simple polygon, got {problem}")
+        if polygons.signed_area(ring) < 0:
+            ring = _frozen(ring[::-1], (None, 2), "footprint")
+        object.__setattr__(self, "footprint", ring)
+        holes = []
+        for i, h in enumerate(self.holes):
+            hr = _frozen(polygons.clean_ring(h), (None, 2), f"holes[{i}]")
+            problem = polygons.ring_problem(hr)
+            if problem:
+                raise ValueError(f"holes[{i}]: expected a simple polygon, got {problem}")
+            if polygons.signed_area(hr) > 0:
+                hr = _frozen(hr[::-1], (None, 2), f"holes[{i}]")
+            holes.append(hr)
+        object.__setattr__(self, "holes", tuple(holes))
+        object.__setattr__(self, "height_m", _positive(self.height_m, "height_m"))
+        if self.source not in BUILDING_SOURCES:
+            raise ValueError(f"source: expected one of {BUILDING_SOURCES}, got {self.source!r}")
+        rect_parts = (self.center, self.size, self.heading_rad)
+        if self.source == "rectangle":
+            if any(p is None for p in rect_parts):
+                raise ValueError("a rectangle needs center, size and heading_rad")
+            object.__setattr__(self, "center", _frozen(self.center, (2,), "center"))
+            size = _frozen(self.size, (2,), "size")
+            if np.any(size <= 0):
+                raise ValueError(f"size: expected two positive numbers, got {size.tolist()}")
+            object.__setattr__(self, "size", size)
+            object.__setattr__(self, "heading_rad", float(wrap_angle(float(self.heading_rad))))
+        elif any(p is not None for p in rect_parts):
+            raise ValueError(f"center, size and heading_rad are for rectangles, not {self.source}")
+
+    @classmethod
+    def rectangle(
+        cls,
+        center: ArrayLike,
+        size: ArrayLike,
+        heading_rad: float,
+        *,
+        height_m: float,
+        name: str | None = None,
+    ) -> Building:
+        """A rectangle of (length, width) ``size``, its length along ``heading_rad``."""
+        corners = polygons.rectangle_corners(center, size, heading_rad)
+        return cls(
+            footprint=corners,
+            height_m=height_m,
+            source="rectangle",
+            center=np.asarray(center, dtype=float),
+            size=np.asarray(size, dtype=float),
+            heading_rad=heading_rad,
+            name=name,
+        )
+
+    @property
+    def area_m2(self) -> float:
+        """Footprint area (outer ring minus holes), m^2."""
+        return polygons.polygon_area(self.footprint, self.holes)
+
+    @property
+    def centroid(self) -> NDArray[np.float64]:
+        """Area centroid of the footprint, metres, shape (2,)."""
+        return polygons.polygon_centroid(self.footprint, self.holes)
+
+    @property
+    def bbox(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Axis-aligned bounds (xy_min, xy_max) of the footprint, metres, each shape (2,)."""
+        return self.footprint.min(axis=0), self.footprint.max(axis=0)
+
+
+@dataclass(frozen=True, eq=False)
+class Vegetation(_ArrayEq):
+    """A bush or tree: a round crown, modelled in the raster as a half-ellipsoid dome.
+
+    Attributes
+    ----------
+    center : ndarray of shape (2,), float64
+        Centre (x, y), metres.
+    radius_m : float
+        Crown radius, metres (> 0).
+    height_m : float
+        Top above the ground, metres (> 0).
+    """
+
+    center: NDArray[np.float64]
+    radius_m: float
+    height_m: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", _frozen(self.center, (2,), "center"))
+        object.__setattr__(self, "radius_m", _positive(self.radius_m, "radius_m"))
+        object.__setattr__(self, "height_m", _positive(self.height_m, "height_m"))
+
+
+@dataclass(frozen=True)
+class FugitiveSpec:
+    """Where the fugitive hides and how close an aircraft must come for him to surrender.
+
+    Attributes
+    ----------
+    building : int, None or "none"
+        Index into ``Scenario.buildings``; None: drawn from the run's seed (see
+        :func:`draw_fugitive_building`); ``"none"``: nobody hides (a mapping-only run).
+    radius_m : float
+        Surrender radius, metres (> 0).
+    """
+
+    building: int | Literal["none"] | None = None
+    radius_m: float = DEFAULT_SURRENDER_RADIUS_M
+
+    def __post_init__(self) -> None:
+        b = self.building
+        ok = (
+            b is None
+            or b == "none"
+            or (isinstance(b, int | np.integer) and not isinstance(b, bool))
+        )
+        if not ok or (b not in (None, "none") and int(b) < 0):  # type: ignore[arg-type]
+            raise ValueError(f'building: expected a building index >= 0, None or "none", got {b!r}')
+        if isinstance(b, np.integer):
+            object.__setattr__(self, "building", int(b))
+        object.__setattr__(self, "radius_m", _positive(self.radius_m, "radius_m"))
+
+
+@dataclass(frozen=True, eq=False)
+class AircraftStart(_ArrayEq):
+    """One aircraft's initial pose and payload.
+
+    Attributes
+    ----------
+    position : ndarray of shape (3,), float64
+        Start position (x, y, z), metres, local ENU.
+    heading_rad : float
+        Initial yaw, radians CCW from east, wrapped to [-pi, pi).
+    sensor : str
+        One of :data:`SENSOR_KINDS`.
+    """
+
+    position: NDArray[np.float64]
+    heading_rad: float
+    sensor: str = "laser"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "position", _frozen(self.position, (3,), "position"))
+        h = float(self.heading_rad)
+        if not math.isfinite(h):
+            raise ValueError(f"heading_rad: expected a finite number, got {self.heading_rad}")
+        object.__setattr__(self, "heading_rad", float(wrap_angle(h)))
+        if self.sensor not in SENSOR_KINDS:
+            raise ValueError(f"sensor: expected one of {SENSOR_KINDS}, got {self.sensor!r}")
+
+
+def default_aircraft(area_min: ArrayLike, ground_m: float) -> AircraftStart:
+    """The aircraft used when a scenario lists none.
+
+    It starts 40 m west and 40 m south of the area's south-west corner at the paper's
+    mapping altitude (75 ft above the ground, Table 1), facing south-west, away from
+    the area, with the laser.
+
+    >>> a = default_aircraft([0.0, 0.0], 0.0)
+    >>> a.position.tolist(), round(math.degrees(a.heading_rad))
+    ([-40.0, -40.0, 22.86], -135)
+    """
+    lo = np.asarray(area_min, dtype=float)
+    xy = lo - DEFAULT_START_OFFSET_M
+    z = float(ground_m) + paper.MAPPING_ALTITUDE_M
+    return AircraftStart(np.array([xy[0], xy[1], z]), DEFAULT_START_HEADING_RAD, "laser")
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class Scenario(_ArrayEq):
+    """A complete scenario: the search area, the truth terrain, the fugitive, the aircraft.
+
+    Attributes
+    ----------
+    name : str
+    area_min, area_max : ndarray of shape (2,), float64
+        The search area's south-west and north-east corners, metres, local ENU.
+    path : Path or None
+        The TOML file it was loaded from (None when built in code).
+    units_in_file : {"m", "ft"}
+        The length unit the file used; every length here is already metres.
+    resolution_m : float
+        Truth raster cell, metres.
+    margin_m : float
+        World extent beyond the area on each side, metres (>= 0).
+    ground_m : float
+        Flat ground height, metres.
+    buildings : tuple of Building
+        The [[buildings]] tables in file order, then the GeoJSON features.
+    vegetation : tuple of Vegetation
+    fugitive : FugitiveSpec
+    aircraft : tuple of AircraftStart
+        At least one; an empty tuple becomes :func:`default_aircraft`.
+    lonlat_min : ndarray of shape (2,) or None
+        WGS84 (lon, lat) degrees of the area's south-west corner (the local ENU
+        origin) when the scenario is geo-referenced.
+    description : str
+        One line for listings.
+    network, parameters : dict
+        Raw tables passed through for the comms and mission code (no unit conversion;
+        read ``units_in_file`` to interpret them).
+
+    >>> s = Scenario(name="empty", area_min=np.zeros(2), area_max=np.array([50.0, 40.0]))
+    >>> s.area_size.tolist(), s.world_min.tolist(), len(s.aircraft)
+    ([50.0, 40.0], [-80.0, -80.0], 1)
+    """
+
+    name: str
+    area_min: NDArray[np.float64]
+    area_max: NDArray[np.float64]
+    path: Path | None = None
+    units_in_file: Literal["m", "ft"] = "m"
+    resolution_m: float = DEFAULT_RESOLUTION_M
+    margin_m: float = DEFAULT_MARGIN_M
+    ground_m: float = 0.0
+    buildings: tuple[Building, ...] = ()
+    vegetation: tuple[Vegetation, ...] = ()
+    fugitive: FugitiveSpec = field(default_factory=FugitiveSpec)
+    aircraft: tuple[AircraftStart, ...] = ()
+    lonlat_min: NDArray[np.float64] | None = None
+    description: str = ""
+    network: dict[str, Any] = field(default_factory=dict)
+    parameters: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        lo = _frozen(self.area_min, (2,), "area_min")
+        hi = _frozen(self.area_max, (2,), "area_max")
+        if np.any(hi <= lo):
+            raise ValueError(f"area: expected min < max, got min {lo.tolist()}, max {hi.tolist()}")
+        object.__setattr__(self, "area_min", lo)
+        object.__setattr__(self, "area_max", hi)
+        if self.units_in_file not in ("m", "ft"):
+            raise ValueError(f'units_in_file: expected "m" or "ft", got {self.units_in_file!r}')
+        object.__setattr__(self, "resolution_m", _positive(self.resolution_m, "resolution_m"))
+        margin = float(self.margin_m)
+        if not (margin >= 0 and math.isfinite(margin)):
+            raise ValueError(f"margin_m: expected a non-negative number, got {self.margin_m}")
+        object.__setattr__(self, "margin_m", margin)
+        ground = float(self.ground_m)
+        if not math.isfinite(ground):
+            raise ValueError(f"ground_m: expected a finite number, got {self.ground_m}")
+        object.__setattr__(self, "ground_m", ground)
+        object.__setattr__(self, "buildings", tuple(self.buildings))
+        object.__setattr__(self, "vegetation", tuple(self.vegetation))
+        w_lo, w_hi = self.world_min, self.world_max
+        for i, b in enumerate(self.buildings):
+            if np.any(b.footprint < w_lo) or np.any(b.footprint > w_hi):
+                raise ValueError(f"buildings[{i}]: footprint leaves the world (area + margin)")
+        for i, v in enumerate(self.vegetation):
+            if np.any(v.center - v.radius_m < w_lo) or np.any(v.center + v.radius_m > w_hi):
+                raise ValueError(f"vegetation[{i}]: crown leaves the world (area + margin)")
+        fb = self.fugitive.building
+        if isinstance(fb, int) and fb >= len(self.buildings):
+            raise ValueError(
+                f"fugitive.building: expected an index below {len(self.buildings)}, got {fb}"
+            )
+        aircraft = tuple(self.aircraft) or (default_aircraft(lo, ground),)
+        object.__setattr__(self, "aircraft", aircraft)
+        if self.lonlat_min is not None:
+            object.__setattr__(self, "lonlat_min", _frozen(self.lonlat_min, (2,), "lonlat_min"))
+        object.__setattr__(self, "network", dict(self.network))
+        object.__setattr__(self, "parameters", dict(self.parameters))
+
+    @property
+    def area_size(self) -> NDArray[np.float64]:
+        """Search area (width east, height north), metres, shape (2,)."""
+        return self.area_max - self.area_min
+
+    @property
+    def area_center(self) -> NDArray[np.float64]:
+        """Centre of the search area, metres, shape (2,)."""
+        return 0.5 * (self.area_min + self.area_max)
+
+    @property
+    def world_min(self) -> NDArray[np.float64]:
+        """South-west corner of the modelled world (area minus margin), metres, shape (2,)."""
+        return self.area_min - self.margin_m
+
+    @property
+    def world_max(self) -> NDArray[np.float64]:
+        """North-east corner of the modelled world (area plus margin), metres, shape (2,)."""
+        return self.area_max + self.margin_m
+
+
+def with_aircraft_count(scenario: Scenario, n: int) -> Scenario:
+    """The same scenario flown by ``n`` aircraft.
+
+    Fewer than listed keeps the first ``n``. More adds aircraft beside the last listed
+    one, on its LEFT (its heading turned 90 degrees counterclockwise), spaced by the
+    paper's commanded separation (75 ft = 22.86 m, Table 1), at the same altitude,
+    heading and sensor: a line abreast, like the paper's two-ship start.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    n : int
+        Number of aircraft, >= 1.
+
+    Returns
+    -------
+    Scenario
+        A new scenario; the input is unchanged.
+
+    Raises
+    ------
+    ValueError
+        If ``n`` is not an integer >= 1.
+
+    >>> s = Scenario(name="s", area_min=np.zeros(2), area_max=np.full(2, 50.0))
+    >>> two = with_aircraft_count(s, 2)
+    >>> np.round(two.aircraft[1].position - two.aircraft[0].position, 2).tolist()
+    [16.16, -16.16, 0.0]
+    """
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
+        raise ValueError(f"aircraft count: expected an integer >= 1, got {n!r}")
+    n = int(n)
+    listed = scenario.aircraft
+    if n <= len(listed):
+        return replace(scenario, aircraft=listed[:n])
+    last = listed[-1]
+    left = np.array([-math.sin(last.heading_rad), math.cos(last.heading_rad), 0.0])
+    extra = tuple(
+        AircraftStart(last.position + k * paper.SEPARATION_M * left, last.heading_rad, last.sensor)
+        for k in range(1, n - len(listed) + 1)
+    )
+    return replace(scenario, aircraft=listed + extra)
+
+
+def draw_fugitive_building(scenario: Scenario, rng: np.random.Generator) -> int | None:
+    """The index of the building the fugitive hides in for one run, or None if nobody hides.
+
+    A fixed index in the scenario is returned as is (``rng`` untouched); an unset one
+    is drawn uniformly from the buildings with ``rng``; ``"none"`` or a scenario
+    without buildings gives None.
+
+    >>> s = Scenario(name="s", area_min=np.zeros(2), area_max=np.full(2, 50.0),
+    ...              buildings=(Building.rectangle([10, 10], [5, 5], 0.0, height_m=4),),
+    ...              fugitive=FugitiveSpec(building=0))
+    >>> draw_fugitive_building(s, np.random.default_rng(0))
+    0
+    """
+    b = scenario.fugitive.building
+    if b == "none" or not scenario.buildings:
+        return None
+    if b is None:
+        return int(rng.integers(len(scenario.buildings)))
+    return int(b)

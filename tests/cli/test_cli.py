@@ -1,0 +1,89 @@
+"""Smoke tests of the command line and its figures (MPLBACKEND=Agg)."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from swarmsearch.cli.main import main
+
+
+def test_scenarios_lists_the_builtins(capsys):
+    assert main(["scenarios"]) == 0
+    out = capsys.readouterr().out
+    assert "mckenna" in out and "tiny" in out
+
+
+def test_run_writes_every_output(tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main(
+        [
+            "run",
+            "--scenario",
+            "tiny",
+            "--speed-fts",
+            "20",
+            "--seed",
+            "1",
+            "--max-time",
+            "400",
+            "--out",
+            str(out),
+        ]
+    )
+    assert code == 0
+    for name in ("result.json", "trajectory.csv", "path.png", "voronoi.png", "coverage.png"):
+        f = out / name
+        assert f.exists() and f.stat().st_size > 0, name
+    assert (out / "path.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    doc = json.loads((out / "result.json").read_text())
+    assert doc["seed"] == 1 and doc["speed_fts"] == pytest.approx(20.0)
+    text = capsys.readouterr().out
+    assert "outcome" in text and str(out) in text
+
+
+@pytest.mark.parametrize(
+    "argv, fragment",
+    [
+        (["run", "--scenario", "no-such-town"], "no-such-town"),
+        (["run", "--scenario", "tiny", "--max-time", "5", "--speed", "0"], "positive"),
+        (["run", "--aircraft", "0"], "at least 1"),
+        (["run", "--speed", "3", "--speed-fts", "10"], "not allowed with"),
+    ],
+)
+def test_user_mistakes_get_one_line_and_no_traceback(argv, fragment, tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "swarmsearch", *argv, "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    # the message is one line (argparse puts its usage above it)
+    assert fragment in proc.stderr.strip().splitlines()[-1]
+
+
+def test_bad_scenario_file_is_reported_with_its_name(tmp_path):
+    bad = tmp_path / "broken.toml"
+    bad.write_text('name = "x"\nunits = "furlong"\n[area]\nmin = [0, 0]\nmax = [10, 10]\n')
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "swarmsearch",
+            "run",
+            "--scenario",
+            str(bad),
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2
+    assert "broken.toml" in proc.stderr and "units" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()

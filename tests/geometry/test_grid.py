@@ -1,0 +1,85 @@
+"""Grid index <-> world conversions (the one owner of that arithmetic)."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from swarmsearch.geometry.grid import GridSpec, cell_to_world, world_to_cell
+
+finite = st.floats(-1e4, 1e4, allow_nan=False)
+
+
+@given(
+    ox=finite,
+    oy=finite,
+    res=st.floats(0.05, 50.0),
+    rows=st.integers(1, 500),
+    cols=st.integers(1, 500),
+    r=st.integers(0, 499),
+    c=st.integers(0, 499),
+)
+def test_cell_to_world_to_cell_round_trips(ox, oy, res, rows, cols, r, c):
+    g = GridSpec((ox, oy), res, (rows, cols))
+    r, c = min(r, rows - 1), min(c, cols - 1)
+    xy = g.cell_to_world(r, c)
+    assert g.world_to_cell(xy) == (r, c)
+    assert g.contains_point(xy)
+
+
+@given(x=finite, y=finite, res=st.floats(0.1, 10.0))
+def test_world_point_lies_in_its_cell(x, y, res):
+    g = GridSpec((0.0, 0.0), res, (10, 10))
+    r, c = g.world_to_cell([x, y])
+    center = g.cell_to_world(r, c)
+    assert abs(center[0] - x) <= 0.5 * res * (1 + 1e-9) + 1e-9
+    assert abs(center[1] - y) <= 0.5 * res * (1 + 1e-9) + 1e-9
+
+
+def test_row_is_y_and_row_zero_is_south():
+    g = GridSpec((10.0, 20.0), 2.0, (4, 3))
+    assert g.world_to_cell([10.1, 20.1]) == (0, 0)
+    assert g.world_to_cell([15.9, 27.9]) == (3, 2)
+    np.testing.assert_allclose(g.cell_to_world(3, 0), [11.0, 27.0])
+    x, y = g.cell_centers()
+    assert x.shape == (4, 3) and y[0, 0] < y[-1, 0] and x[0, 0] < x[0, -1]
+
+
+def test_function_forms_match_methods():
+    g = GridSpec((0.0, 0.0), 3.0, (5, 5))
+    pts = np.array([[1.0, 14.0], [7.0, 2.0]])
+    assert [a.tolist() for a in world_to_cell(g, pts)] == [a.tolist() for a in g.world_to_cell(pts)]
+    np.testing.assert_array_equal(cell_to_world(g, [0, 4], [1, 2]), g.cell_to_world([0, 4], [1, 2]))
+
+
+def test_covering_exact_multiple_has_no_sliver():
+    g = GridSpec.covering((0.0, 0.0), (480 * 0.3048, 530 * 0.3048), 10 * 0.3048)
+    assert g.shape == (53, 48)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(origin=(0, 0), resolution=0.0, shape=(2, 2)), "resolution"),
+        (dict(origin=(0, 0), resolution=-1.0, shape=(2, 2)), "resolution"),
+        (dict(origin=(0, 0), resolution=math.nan, shape=(2, 2)), "resolution"),
+        (dict(origin=(0, 0), resolution=1.0, shape=(0, 2)), "shape"),
+    ],
+)
+def test_invalid_grids_are_refused(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        GridSpec(**kwargs)
+
+
+def test_covering_empty_extent_is_refused():
+    with pytest.raises(ValueError, match="empty"):
+        GridSpec.covering((0, 0), (0, 5), 1.0)
+
+
+def test_aligned_with():
+    a = GridSpec((0.0, 0.0), 3.0, (5, 5))
+    assert a.aligned_with(GridSpec((-9.0, 6.0), 3.0, (2, 2)))
+    assert not a.aligned_with(GridSpec((-8.0, 6.0), 3.0, (2, 2)))
+    assert not a.aligned_with(GridSpec((0.0, 0.0), 2.0, (2, 2)))

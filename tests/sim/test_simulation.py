@@ -1,0 +1,108 @@
+"""End-to-end runs of the simulation on the tiny built-in scenario."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from swarmsearch.agent import Mode
+from swarmsearch.sim.outputs import write_data
+from swarmsearch.sim.simulation import SimConfig, Simulation
+from swarmsearch.sim.stop import Outcome, StopReason
+from swarmsearch.world import build_world, load_scenario
+
+
+@pytest.fixture(scope="module")
+def tiny_world():
+    return build_world(load_scenario("tiny"))
+
+
+@pytest.fixture(scope="module")
+def tiny_result(tiny_world):
+    sim = Simulation(tiny_world, speed_mps=6.096, seed=0, config=SimConfig(max_time_s=600))
+    return sim.run()
+
+
+def test_tiny_run_reaches_the_end_of_map(tiny_result):
+    r = tiny_result
+    assert r.stop_reason is StopReason.MISSION_COMPLETE
+    assert r.outcome is Outcome.LOITER
+    assert r.mapping_time_s is not None and 0 < r.mapping_time_s < 600
+    assert r.observed_fraction is not None and r.observed_fraction > 0.8
+    modes = [tr.target for tr in r.agents[0].transitions]
+    assert modes == [Mode.MAP, Mode.FIND_BLDGS, Mode.LOITER]
+    # the hand-over to LOITER says why
+    assert "not implemented" in r.agents[0].transitions[-1].reason
+
+
+def test_coverage_curve_is_monotone_and_ends_high(tiny_result):
+    curve = np.array(tiny_result.recorder.coverage_curve)
+    assert len(curve) > 5
+    assert np.all(np.diff(curve[:, 0]) > 0)
+    assert np.all(np.diff(curve[:, 1]) >= -1e-12)  # the own map never forgets (no decay yet)
+    assert curve[-1, 1] == pytest.approx(tiny_result.observed_fraction, abs=0.05)
+
+
+def test_flight_respects_vehicle_limits(tiny_result):
+    traj = tiny_result.recorder.trajectory_array()
+    speed = np.hypot(traj[:, 5], traj[:, 6])
+    assert speed.max() <= 6.096 + 1e-6
+    # the aircraft flew: distance is consistent with the sampled path
+    sampled = np.sum(np.linalg.norm(np.diff(traj[:, 2:5], axis=0), axis=1))
+    assert tiny_result.recorder.distance_flown_m[0] >= sampled - 1e-6
+    assert tiny_result.recorder.distance_flown_m[0] > 50
+
+
+def test_result_document_has_the_contract_keys(tiny_result, tmp_path):
+    paths = write_data(tiny_result, tmp_path)
+    doc = json.loads(paths["result"].read_text())
+    for key in (
+        "scenario",
+        "seed",
+        "aircraft",
+        "speed_mps",
+        "outcome",
+        "mapping_time_s",
+        "mission_time_s",
+        "sim_time_s",
+        "wall_time_s",
+        "observed_fraction",
+        "coverage_curve",
+        "distance_flown_m",
+        "modes",
+    ):
+        assert key in doc, key
+    assert doc["scenario"] == "tiny" and doc["aircraft"] == 1 and doc["outcome"] == "LOITER"
+    assert doc["modes"][0][0] == [0.0, "MAP"]
+    lines = paths["trajectory"].read_text().splitlines()
+    assert lines[0] == "t,aircraft,x,y,z,vx,vy,vz,yaw,mode"
+    assert len(lines) > 10
+
+
+def test_same_seed_same_result(tiny_world):
+    def run(seed):
+        sim = Simulation(tiny_world, speed_mps=6.096, seed=seed, config=SimConfig(max_time_s=120))
+        d = sim.run().to_dict()
+        d.pop("wall_time_s")
+        return d
+
+    a, b = run(3), run(3)
+    assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+
+
+def test_time_limit_gives_timeout(tiny_world):
+    sim = Simulation(tiny_world, speed_mps=6.096, seed=0, config=SimConfig(max_time_s=5))
+    r = sim.run()
+    assert r.outcome is Outcome.TIMEOUT and r.stop_reason is StopReason.TIME_LIMIT
+    assert r.mapping_time_s is None and math.isclose(r.sim_time_s, 5.0)
+
+
+def test_sensor_period_must_divide_into_steps(tiny_world):
+    with pytest.raises(ValueError, match="whole number of dynamics steps"):
+        Simulation(tiny_world, speed_mps=5.0, config=SimConfig(dt_s=0.03))
+
+
+def test_impossible_speed_is_refused(tiny_world):
+    with pytest.raises(ValueError, match="speed"):
+        Simulation(tiny_world, speed_mps=-1.0)

@@ -100,7 +100,8 @@ def main() -> None:
     n = len(scans)
     rays = n * len(dirs)
     print(
-        f"grid {grid.shape[0]} x {grid.shape[1]} cells x {eg.nz} layers; {n} scans of {len(dirs)} rays"
+        f"grid {grid.shape[0]} x {grid.shape[1]} cells x {eg.nz} layers; "
+        f"{n} scans of {len(dirs)} rays"
     )
     print(f"scan_to_world        {1e3 * t_conv / n:7.3f} ms/scan")
     print(

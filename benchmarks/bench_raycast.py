@@ -4,7 +4,8 @@ Fires the default LD-MRS-like pattern (4 layers x 340 azimuths = 1,360 rays a sc
 60.96 m range) from aircraft positions over the area at the paper's 22.86 m mapping
 altitude with random headings, in batches of one scan (the simulator's call pattern)
 and as one large batch: the plain DDA, with the max-height start (REFERENCE.md measured
-3.2 M and 6.6 M rays/s on this machine), and with the 8 x 8-cell tile level on top.
+3.2 M and 6.6 M rays/s on this machine), and with the default 16 x 16-cell tile level
+(flat tiles in closed form) on top. The machine is shared: each row is the best of 5.
 
 Usage::
 
@@ -70,6 +71,11 @@ def main() -> None:
     args = ap.parse_args()
 
     dsm, grid, ground, label = load_dsm(args.seed)
+    # A writable copy (bounds recomputed every scan) and a read-only one (the scanner
+    # caches its bounds), whichever the world hands out.
+    dsm = np.array(dsm, dtype=float)
+    read_only = dsm.copy()
+    read_only.setflags(write=False)
     rng = np.random.default_rng(args.seed)
     scanner = LaserScanner()
     n_scans = max(1, args.rays // scanner.n_rays)
@@ -107,7 +113,7 @@ def main() -> None:
         )  # fmt: skip
         return time.perf_counter() - t0
 
-    def full_scan(bounds) -> float:
+    def full_scan(dsm, bounds) -> float:
         srng = np.random.default_rng(1)
         states = [State([x, y, z], yaw=h) for (x, y), h in zip(xy, yaw, strict=True)]
         t0 = time.perf_counter()
@@ -123,23 +129,24 @@ def main() -> None:
     rows = [
         ("per scan (1,360 rays), plain DDA", lambda: per_scan(plain)),
         ("per scan, max-height start", lambda: per_scan(top_only)),
-        ("per scan, max-height + 8x8 tiles", lambda: per_scan(tiled)),
+        ("per scan, max-height + tiles", lambda: per_scan(tiled)),
         ("one batch, plain DDA", lambda: one_batch(plain)),
         ("one batch, max-height start", lambda: one_batch(top_only)),
-        ("one batch, max-height + 8x8 tiles", lambda: one_batch(tiled)),
-        ("LaserScanner.scan, cached bounds", lambda: full_scan(tiled)),
-        ("LaserScanner.scan, bounds per scan", lambda: full_scan(None)),
+        ("one batch, max-height + tiles", lambda: one_batch(tiled)),
+        ("LaserScanner.scan, bounds passed", lambda: full_scan(dsm, tiled)),
+        ("LaserScanner.scan, read-only dsm", lambda: full_scan(read_only, None)),
+        ("LaserScanner.scan, writable dsm", lambda: full_scan(dsm, None)),
     ]
     if args.parallel:
         one_batch(tiled, parallel=True)  # JIT the parallel kernel
-        rows.append(("one batch, tiles, parallel (2 cores)", lambda: one_batch(tiled, True)))
+        rows.append(("one batch, tiles, parallel, 2 threads", lambda: one_batch(tiled, True)))
 
     print(f"scene: {label}; dsm {dsm.shape} at {grid.resolution} m, tallest {h_top:.1f} m")
     print(f"{n:,} rays = {n_scans} scans at {paper.MAPPING_ALTITUDE_M} m, {hits:.1%} return")
     print(f"surface_bounds(dsm): {t_bounds * 1e3:.2f} ms (once per DSM)")
     print(f"{'method':<36} {'M rays/s':>9} {'us/scan':>8}")
     for name, fn in rows:
-        best = min(fn() for _ in range(3))
+        best = min(fn() for _ in range(5))
         print(f"{name:<36} {n / best / 1e6:9.2f} {best / n_scans * 1e6:8.1f}")
 
 

@@ -102,7 +102,7 @@ def test_no_return_beam_misses_every_voxel_it_crosses() -> None:
 def test_diagonal_ray_visits_a_connected_path() -> None:
     eg = new_grid()
     eg.insert_rays([[0.3, 0.2, 0.1]], [[23.0, 17.0, 20.0]], np.array([True]))
-    k, r, c = np.nonzero(eg.logodds)
+    k = np.nonzero(eg.logodds)[0]
     # Face-connected walk: the updated voxels number 1 + the index distance.
     ke, re, ce = (int(v[0]) for v in eg.voxel_index(np.array([[23.0, 17.0, 20.0]]))[:3])
     k0, r0, c0 = (int(v[0]) for v in eg.voxel_index(np.array([[0.3, 0.2, 0.1]]))[:3])
@@ -249,7 +249,7 @@ def test_traversal_updates_exactly_the_voxels_the_segment_meets(o, e, hit) -> No
     # Every updated voxel is met by the segment (within rounding) ...
     for k, r, c in touched:
         lo = np.array([GRID.origin[0] + c * RES, GRID.origin[1] + r * RES, eg.z_bottom + k * DZ])
-        assert _segment_meets_box(o, e, lo, lo + [RES, RES, DZ])
+        assert _segment_meets_box(o, e, lo, lo + np.array([RES, RES, DZ]))
     # ... and every voxel holding a point of the segment is updated.
     s = np.linspace(0.0, 1.0, 2001)[:, None]
     pts = o + s * (e - o)

@@ -241,7 +241,7 @@ def test_insert_rejects_bad_input(points, variances, match: str) -> None:
 # -- pure functions ------------------------------------------------------------------------
 def test_fuse_points_returns_new_arrays_and_leaves_inputs_alone() -> None:
     h, s2, t = empty_height_map((2, 2))
-    h2, s22, t2, changed = fuse_points(h, s2, t, [0, 1], [1, 1], [3.0, 4.0], [0.1, 0.1], 5.0)
+    h2, _, t2, changed = fuse_points(h, s2, t, [0, 1], [1, 1], [3.0, 4.0], [0.1, 0.1], 5.0)
     assert np.all(np.isnan(h)) and np.all(np.isinf(s2))
     assert changed.tolist() == [1, 3] and h2[0, 1] == 3.0 and t2[1, 1] == 5.0
 

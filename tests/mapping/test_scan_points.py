@@ -119,7 +119,7 @@ def test_model_rejects_impossible_values(field: str, value: float) -> None:
 @pytest.mark.parametrize(
     "ranges, dirs, match",
     [
-        (np.array([1.0, 2.0]), np.zeros((3, 3)) + [1, 0, 0], "directions_body"),
+        (np.array([1.0, 2.0]), np.tile([1.0, 0.0, 0.0], (3, 1)), "directions_body"),
         (np.array([1.0]), np.zeros((1, 3)), "directions_body"),
         (np.array([-1.0]), np.array([[1.0, 0.0, 0.0]]), "ranges"),
     ],
@@ -157,7 +157,7 @@ def test_insert_scan_updates_both_maps() -> None:
     tops = eg.occupied_top()
     assert np.isfinite(tops).sum() > 0
     assert np.all(tops[np.isfinite(tops)] == pytest.approx(eg.z_bottom + 2 * eg.z_resolution))
-    assert eg.is_free(est.position + [5.0, 0.0, -2.0])
+    assert eg.is_free(est.position + np.array([5.0, 0.0, -2.0]))
     # Either map may be left out.
     hm2 = HeightMap(grid)
     assert np.array_equal(insert_scan(hm2, None, scan, est), changed)

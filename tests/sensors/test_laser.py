@@ -227,7 +227,8 @@ def test_a_building_in_front_occludes_the_ground_behind_it():
     assert on_block.mean() > 0.9  # the beams that met the ground near 40 m now stop on it
     np.testing.assert_allclose(pts[on_block & (pts[:, 0] > 25.0 + 1e-6), 2], 10.0, atol=1e-9)
     flat = s.scan(np.zeros_like(dsm), grid, state, 0.0, np.random.default_rng(0))
-    assert np.all(scan.ranges <= flat.ranges + 1e-9)
+    assert np.all(scan.ranges[flat.hit] <= flat.ranges[flat.hit] + 1e-9)  # nearer, never farther
+    assert (~flat.hit).any()  # the roof returns beams that would miss flat ground
 
 
 def test_exact_scan_equals_cast_rays_of_the_world_beams():
@@ -266,7 +267,10 @@ def test_noise_statistics_and_quantisation():
     truth = LaserScanner(EXACT).scan(dsm, grid, state, 0.0, np.random.default_rng(0)).ranges
     noisy = LaserScanner(dataclasses.replace(EXACT, range_sigma_m=0.1))
     err = np.concatenate(
-        [noisy.scan(dsm, grid, state, 0.0, np.random.default_rng(k)).ranges - truth for k in range(5)]
+        [
+            noisy.scan(dsm, grid, state, 0.0, np.random.default_rng(k)).ranges - truth
+            for k in range(5)
+        ]
     )
     err = err[np.isfinite(err)]
     assert abs(err.mean()) < 0.01 and err.std() == pytest.approx(0.1, rel=0.05)
@@ -286,11 +290,14 @@ def test_ranges_stay_within_the_device_span():
 
 
 def test_origin_inside_a_building_reports_zero_range():
-    s = LaserScanner(dataclasses.replace(EXACT, range_sigma_m=0.5))
     dsm, grid = flat_world(60.0, 1.0)
     dsm[:] = 50.0
-    scan = s.scan(dsm, grid, State([0.0, 0.0, ALT]), 0.0, np.random.default_rng(0))
-    np.testing.assert_array_equal(scan.ranges, 0.0)
+    state = State([0.0, 0.0, ALT])
+    exact = LaserScanner(EXACT).scan(dsm, grid, state, 0.0, np.random.default_rng(0))
+    np.testing.assert_array_equal(exact.ranges, 0.0)
+    noisy = LaserScanner(dataclasses.replace(EXACT, range_sigma_m=0.5))
+    r = noisy.scan(dsm, grid, state, 0.0, np.random.default_rng(0)).ranges
+    assert np.all((r >= 0.0) & (r < 5 * 0.5)) and (r == 0.0).mean() > 0.3  # clipped at 0
 
 
 def test_read_only_dsm_bounds_are_cached_and_writable_ones_are_not():

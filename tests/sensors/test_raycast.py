@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.sensors.raycast import cast_rays, surface_bounds
 
-TILES = [1, 3, 8]  # no coarse level, partial edge tiles, the default
+TILES = [1, 3, 16]  # no coarse level, partial edge tiles, the default
 
 
 def unit(*v: float) -> np.ndarray:
@@ -58,7 +58,9 @@ def test_flat_ground_range_is_height_over_sin_depression(tile, height, depressio
         axis=-1,
     )
     d /= np.linalg.norm(d, axis=1, keepdims=True)
-    r = cast_rays(dsm, grid, [100.0, 100.0, height], d, 500.0, bounds=surface_bounds(dsm, tile_cells=tile))
+    r = cast_rays(
+        dsm, grid, [100.0, 100.0, height], d, 500.0, bounds=surface_bounds(dsm, tile_cells=tile)
+    )
     np.testing.assert_allclose(r, height / math.sin(dep), rtol=1e-12)
 
 
@@ -85,7 +87,9 @@ def test_ray_descending_onto_a_roof_returns_the_height_crossing(tile):
     dsm = np.zeros(grid.shape)
     dsm[:, 10:] = 8.0
     d = unit(1.0, 0.0, -0.5)
-    r = cast_rays(dsm, grid, [5.0, 10.5, 12.0], d[None], 60.0, bounds=surface_bounds(dsm, tile_cells=tile))
+    r = cast_rays(
+        dsm, grid, [5.0, 10.5, 12.0], d[None], 60.0, bounds=surface_bounds(dsm, tile_cells=tile)
+    )
     t_roof = (12.0 - 8.0) / -d[2]
     assert 5.0 + t_roof * d[0] > 10.0  # the crossing is over the roof, not before the wall
     assert r[0] == pytest.approx(t_roof, abs=1e-12)
@@ -158,14 +162,21 @@ def test_upward_ray_from_low_origin_can_still_hit_a_taller_wall():
 
 @pytest.mark.parametrize(
     ("origin", "outside"),
-    [([5.5, 5.5, 3.0], 0.0), ([5.5, 5.5, 10.0], 0.0), ([-3.0, 4.0, -1.0], 0.0), ([-3.0, 4.0, 2.0], 2.0)],
+    [
+        ([5.5, 5.5, 3.0], 0.0),
+        ([5.5, 5.5, 10.0], 0.0),
+        ([-3.0, 4.0, -1.0], 0.0),
+        ([-3.0, 4.0, 2.0], 2.0),
+    ],
 )
 def test_origin_at_or_under_the_surface_returns_zero(origin, outside):
     grid = GridSpec((0.0, 0.0), 1.0, (10, 10))
     dsm = np.zeros(grid.shape)
     dsm[4:7, 4:7] = 10.0
     d = np.array([unit(1, 0, 0), unit(0, 0, 1), unit(-1, 1, -1)])
-    np.testing.assert_array_equal(cast_rays(dsm, grid, origin, d, 50.0, outside_height=outside), 0.0)
+    np.testing.assert_array_equal(
+        cast_rays(dsm, grid, origin, d, 50.0, outside_height=outside), 0.0
+    )
 
 
 @pytest.mark.parametrize("tile", TILES)
@@ -210,14 +221,20 @@ def test_single_cell_raster():
     np.testing.assert_allclose(r, [6.0, 11.0 * math.sqrt(2)])
 
 
+def terraces(seed: int = 2):
+    """8 x 8-cell plateaus of random heights (flat tiles for tile sizes dividing 8)."""
+    rng = np.random.default_rng(seed)
+    dsm = np.repeat(np.repeat(rng.uniform(0.0, 10.0, (5, 4)), 8, axis=0), 8, axis=1)[:37, :29]
+    return np.ascontiguousarray(dsm), GridSpec((-5.0, 2.0), 0.5, dsm.shape)
+
+
+@pytest.mark.parametrize("scene", [town, terraces])
 @pytest.mark.parametrize("tile", [2, 3, 5, 8, 16])
-def test_tiled_traversal_equals_the_plain_one(tile):
-    dsm, grid = town(seed=7, shape=(37, 29), res=0.5)
+def test_tiled_traversal_equals_the_plain_one(tile, scene):
+    dsm, grid = scene(seed=7, shape=(37, 29), res=0.5) if scene is town else scene()
     rng = np.random.default_rng(tile)
     n = 3000
-    o = np.column_stack(
-        [rng.uniform(-10, 15, n), rng.uniform(-2, 25, n), rng.uniform(0.5, 30, n)]
-    )
+    o = np.column_stack([rng.uniform(-10, 15, n), rng.uniform(-2, 25, n), rng.uniform(0.5, 30, n)])
     d = rng.normal(size=(n, 3))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     plain = dataclasses.replace(surface_bounds(dsm, tile_cells=1), top=np.inf)
@@ -267,7 +284,11 @@ def scenes(draw):
     cols = draw(st.integers(1, 8))
     res = draw(st.sampled_from([0.5, 1.0, 2.0]))
     heights = draw(
-        st.lists(st.sampled_from([0.0, 1.0, 2.5, 4.0, 7.0]) | st.floats(-2, 9), min_size=rows * cols, max_size=rows * cols)
+        st.lists(
+            st.sampled_from([0.0, 1.0, 2.5, 4.0, 7.0]) | st.floats(-2, 9),
+            min_size=rows * cols,
+            max_size=rows * cols,
+        )
     )
     dsm = np.array(heights, dtype=float).reshape(rows, cols)
     grid = GridSpec((draw(st.floats(-3, 3)), draw(st.floats(-3, 3))), res, (rows, cols))
@@ -294,7 +315,13 @@ def test_a_ray_never_passes_through_a_cell_higher_than_itself(scene):
     dsm, grid, outside, o, d, tile = scene
     max_range = 30.0
     t_hit = cast_rays(
-        dsm, grid, o, d[None], max_range, outside_height=outside, bounds=surface_bounds(dsm, tile_cells=tile)
+        dsm,
+        grid,
+        o,
+        d[None],
+        max_range,
+        outside_height=outside,
+        bounds=surface_bounds(dsm, tile_cells=tile),
     )[0]
     tol = 1e-9
     end = max_range if np.isnan(t_hit) else t_hit - 1e-6
@@ -312,7 +339,9 @@ def test_a_ray_never_passes_through_a_cell_higher_than_itself(scene):
         assert hit[2] >= heights_along(dsm, grid, outside, before[None])[0] - 1e-5
     # ... and it is at or below the surface of a cell that touches it: a real hit.
     eps = 1e-7
-    around = hit[None, :] + np.array([[sx, sy, 0.0] for sx in (-eps, 0, eps) for sy in (-eps, 0, eps)])
+    around = hit[None, :] + np.array(
+        [[sx, sy, 0.0] for sx in (-eps, 0, eps) for sy in (-eps, 0, eps)]
+    )
     assert hit[2] <= heights_along(dsm, grid, outside, around).max() + 1e-6
 
 
@@ -356,4 +385,5 @@ def test_surface_bounds_hold_tile_maxima():
     b = surface_bounds(dsm, tile_cells=3)
     assert b.shape == (5, 7) and b.top == 34.0
     np.testing.assert_array_equal(b.tile_max, [[16.0, 19.0, 20.0], [30.0, 33.0, 34.0]])
-    assert not b.tile_max.flags.writeable
+    np.testing.assert_array_equal(b.tile_min, [[0.0, 3.0, 6.0], [21.0, 24.0, 27.0]])
+    assert not b.tile_max.flags.writeable and not b.tile_min.flags.writeable

@@ -30,9 +30,10 @@ from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.mapping.evidence_grid import EvidenceGrid
 from swarmsearch.mapping.height_map import HeightMap
 from swarmsearch.mapping.scan_points import insert_scan
-from swarmsearch.planning.aimpoint import MappingPlan, MappingPlanner, viewing_pose
+from swarmsearch.planning.aimpoint import MappingPlan, MappingPlanner
 from swarmsearch.planning.avoidance import required_altitude
 from swarmsearch.planning.guidance import approach_velocity, orbit_velocity
+from swarmsearch.planning.viewpoint import Viewpoint, choose_viewpoint
 from swarmsearch.sensors.readings import LaserScan
 from swarmsearch.vehicles.state import Command, State
 
@@ -70,6 +71,7 @@ class Agent:
         self.transitions: list[Transition] = [Transition(0.0, None, Mode.MAP, "mission start")]
         self.estimate: State | None = None
         self.aimpoint: NDArray[np.float64] | None = None
+        self.viewpoint: Viewpoint | None = None
         self.last_plan: MappingPlan | None = None
         self.messages_received = 0
         self.scans_inserted = 0
@@ -95,7 +97,13 @@ class Agent:
         """Take the navigation estimate and, if one arrived, a sensor reading."""
         self.estimate = estimate
         if reading is not None:
-            insert_scan(self.height_map, self.evidence_grid, reading, estimate)
+            insert_scan(
+                self.height_map,
+                self.evidence_grid,
+                reading,
+                estimate,
+                evidence_stride=self.config.evidence_beam_stride,
+            )
             self.scans_inserted += 1
             # The climb rule looks at the own map; recomputed at the sensor rate.
             self._clearance_z = required_altitude(
@@ -132,18 +140,15 @@ class Agent:
         altitude = max(self.config.mapping_altitude_z, self._clearance_z)
         p = est.position[:2]
         g = self.config.guidance
-        if self.mode is Mode.MAP and self.aimpoint is not None:
-            goal, yaw = viewing_pose(
-                self.aimpoint, p, est.yaw, view_range_m=self.config.aimpoint.view_range_m
-            )
+        if self.mode is Mode.MAP and self.viewpoint is not None:
             v = approach_velocity(
                 p,
-                goal,
+                self.viewpoint.xy,
                 self.config.speed_mps,
                 braking_accel_mps2=g.braking_accel_mps2,
                 arrive_radius_m=g.arrive_radius_m,
             )
-            return Command(v, altitude, yaw)
+            return Command(v, altitude, self.viewpoint.yaw_rad)
         if self.mode is Mode.LOITER:
             speed = min(self.config.speed_mps, g.loiter_speed_mps)
             v = orbit_velocity(p, self._area_center, g.loiter_radius_m, speed)
@@ -166,9 +171,23 @@ class Agent:
             plan = self.mapping.plan(t, self.observed_area(), est.position[:2], est.yaw)
             self.last_plan = plan
             if plan.done:
-                self.aimpoint = None
+                self.aimpoint = self.viewpoint = None
                 self._transition(t, Mode.FIND_BLDGS, f"mapping complete: {plan.reason}")
             else:
                 self.aimpoint = plan.aimpoint_xy
+                self.viewpoint = None
+                if self.aimpoint is not None:
+                    # Where to stand: the nearest stand-off with a clear line of sight
+                    # over the own map (recomputed with each plan, at <= 1 Hz).
+                    self.viewpoint = choose_viewpoint(
+                        self.aimpoint,
+                        est.position[:2],
+                        est.yaw,
+                        grid=self.map_grid,
+                        surface=self.height_map.height,
+                        sensor_z_m=self.config.mapping_altitude_z,
+                        ground_m=self.config.ground_reference_m,
+                        view_range_m=self.config.aimpoint.view_range_m,
+                    )
         elif self.mode is Mode.FIND_BLDGS:
             self._transition(t, Mode.LOITER, SEARCH_NOT_IMPLEMENTED)

@@ -41,6 +41,11 @@ class AgentConfig:
         sees outside the area; Table 1's ~200 ft range by default).
     plan_rate_hz : float
         Maximum plan update rate (Table 1: 1 Hz).
+    evidence_beam_stride : int
+        Every how many laser beams one goes into the 3D evidence grid (the height map
+        takes every return). Default 4: LD-MRS beams 0.25 deg apart are 0.27 m apart
+        at 61 m, so every 4th beam still puts ~3 beams across each 3.05 m voxel, at a
+        quarter of the cost (the evidence grid walk is the largest per-scan cost).
     """
 
     aircraft_id: int
@@ -51,6 +56,7 @@ class AgentConfig:
     mapping_altitude_m: float = MAPPING_ALTITUDE_M
     map_margin_m: float = SENSOR_RANGE_M
     plan_rate_hz: float = PLAN_RATE_HZ
+    evidence_beam_stride: int = 4
     height_map: HeightMapParams = field(default_factory=HeightMapParams)
     evidence_grid: EvidenceGridParams = field(default_factory=EvidenceGridParams)
     aimpoint: AimpointParams = field(default_factory=AimpointParams)
@@ -71,6 +77,11 @@ class AgentConfig:
             value = getattr(self, name)
             if not (value > 0 and math.isfinite(value)):
                 raise ValueError(f"AgentConfig.{name}: expected a positive number, got {value}")
+        if not (isinstance(self.evidence_beam_stride, int) and self.evidence_beam_stride >= 1):
+            raise ValueError(
+                "AgentConfig.evidence_beam_stride: expected a whole number >= 1, got "
+                f"{self.evidence_beam_stride}"
+            )
         if not (self.map_margin_m >= 0 and math.isfinite(self.map_margin_m)):
             raise ValueError(
                 f"AgentConfig.map_margin_m: expected a non-negative number, got {self.map_margin_m}"

@@ -1,8 +1,9 @@
-"""A 3D log-odds evidence grid: the paper's belief ``b(o) = log(p(o) / (1 - p(o)))``.
+"""A 3D log-odds evidence grid: the paper's belief ``b(o) = ln(P(o|M) / (1 - P(o|M)))``.
 
 The paper ("Terrain Representation") keeps the local terrain as a 3D array of the
-log-odds of occupancy, updated by adding the sensor model's log-odds for each
-measurement (measurements assumed independent). This module is that grid, with
+log-odds of occupancy, updated for each measurement (assumed independent) by
+``b_new(o) = b_old(o) + ln(P(M_new|o) / (1 - P(M_new|o)))``, the last term being the
+sensor model. This module is that grid, with
 OctoMap's sensor model and rules (REFERENCE.md, octomap AbstractOccupancyOcTree.cpp,
 OccupancyOcTreeBase.hxx):
 
@@ -154,7 +155,7 @@ def _axis_setup(d, o, lo, res, i, last):
 
 @njit(cache=True, inline="always")
 def _cell_index(v, lo, res, n):
-    return min(max(int(math.floor((v - lo) / res)), 0), n - 1)
+    return min(max(math.floor((v - lo) / res), 0), n - 1)
 
 
 @njit(cache=True)
@@ -213,9 +214,9 @@ def _insert_rays_kernel(
         ix = _cell_index(o[0] + s0 * d[0], x0, rxy, n_cols)
         iy = _cell_index(o[1] + s0 * d[1], y0, rxy, n_rows)
         iz = _cell_index(o[2] + s0 * d[2], z0, rz, nz)
-        ex = int(math.floor((e[0] - x0) / rxy))
-        ey = int(math.floor((e[1] - y0) / rxy))
-        ez = int(math.floor((e[2] - z0) / rz))
+        ex = math.floor((e[0] - x0) / rxy)
+        ey = math.floor((e[1] - y0) / rxy)
+        ez = math.floor((e[2] - z0) / rz)
         end_in = 0 <= ex < n_cols and 0 <= ey < n_rows and 0 <= ez < nz
         if not end_in:
             ex = _cell_index(o[0] + s1 * d[0], x0, rxy, n_cols)
@@ -457,8 +458,9 @@ class EvidenceGrid:
         r1, c1 = min(int(r1), g.rows - 1), min(int(c1), g.cols - 1)
         if r0 > r1 or c0 > c1:
             return -math.inf
+        window = self.logodds[:, r0 : r1 + 1, c0 : c1 + 1]
         top = _column_tops(
-            np.ascontiguousarray(self.occupied()[:, r0 : r1 + 1, c0 : c1 + 1]),
+            np.ascontiguousarray(window > self.params.l_occupied),
             self.z_bottom,
             self.z_resolution,
         )

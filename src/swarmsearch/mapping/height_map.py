@@ -15,8 +15,12 @@ the 10 ft map resolution (Table 1):
 
 Derived: ``confidence = s_ref^2 / (s_ref^2 + variance)`` in [0, 1] (0 where unknown,
 1 only for a perfectly known height, strictly decreasing in the variance) with
-``s_ref = HeightMapParams.confidence_sigma_m``, and ``observed = confidence >=
-HeightMapParams.observed_confidence``.
+``s_ref = HeightMapParams.confidence_sigma_m``, and ``observed``: the cells whose
+confidence has reached ``HeightMapParams.observed_confidence`` at least once. It is
+sticky on purpose: the mapping strategy asks "has this ground been seen?", and a
+roof-edge cell whose later lower returns inflate its variance (rule 5) has been seen;
+letting it fall back to unobserved would send the aircraft back for ground it cannot
+improve.
 
 Fusion rule, per measurement ``(z, s2_z, t)`` into a cell ``(h, s2, tc)``, applied in
 the order the measurements come (deterministic):
@@ -40,7 +44,10 @@ the order the measurements come (deterministic):
    also caps the inflation at one step per cell per scan.
 
 The variance floor ``min_variance_m2`` keeps a cell that has fused thousands of
-points able to move. Sources: REFERENCE.md (ETH elevation_mapping, ElevationMap.cpp:
+points able to move. Rule 4 has a price under noise: a point 2.5 sigma high resets the
+cell (and its variance), and the following inliers pull it back, so a cell's height
+leans slightly towards the top of its noise; for a DSM that feeds obstacle avoidance
+this is the safe side. Sources: REFERENCE.md (ETH elevation_mapping, ElevationMap.cpp:
 Mahalanobis gate 2.5, Kalman update, ``multiHeightNoise``, ``minVariance``).
 
 Merging cells received from elsewhere (:func:`fuse_cells`) uses the same rule with one
@@ -208,10 +215,13 @@ def _fuse_one(height, variance, time, r, c, zi, vi, ti, gate, inflation, floor):
 
 
 @njit(cache=True)
-def _fuse_points_kernel(height, variance, time, rows, cols, z, var, t, gate, inflation, floor):
-    # In place; returns the sorted unique flat indices of the changed cells.
+def _fuse_points_kernel(
+    height, variance, time, seen, rows, cols, z, var, t, gate, inflation, floor
+):
+    # In place; returns the sorted unique flat indices of the changed cells. seen is a
+    # flat (R*C,) scratch, all False on entry and on exit, so that the cost of a call
+    # does not grow with the map.
     n_rows, n_cols = height.shape
-    seen = np.zeros(n_rows * n_cols, np.bool_)
     changed = np.empty(rows.size, np.int64)
     k = 0
     for i in range(rows.size):
@@ -225,12 +235,14 @@ def _fuse_points_kernel(height, variance, time, rows, cols, z, var, t, gate, inf
                 seen[f] = True
                 changed[k] = f
                 k += 1
+    for j in range(k):
+        seen[changed[j]] = False
     return np.sort(changed[:k])
 
 
 @njit(cache=True)
 def _insert_points_kernel(
-    height, variance, time, points, var, t, x0, y0, res, gate, inflation, floor
+    height, variance, time, seen, points, var, t, x0, y0, res, gate, inflation, floor
 ):
     # As _fuse_points_kernel for world points at one time t; the cell arithmetic
     # repeats GridSpec.world_to_cell, floor((x - origin) / resolution), on the scalars
@@ -247,12 +259,11 @@ def _insert_points_kernel(
             return np.full(1, -1, np.int64)
         if not (math.isfinite(var[i]) and var[i] >= 0):
             return np.full(1, -2, np.int64)
-    seen = np.zeros(n_rows * n_cols, np.bool_)
     changed = np.empty(n, np.int64)
     k = 0
     for i in range(n):
-        c = int(math.floor((points[i, 0] - x0) / res))
-        r = int(math.floor((points[i, 1] - y0) / res))
+        c = math.floor((points[i, 0] - x0) / res)
+        r = math.floor((points[i, 1] - y0) / res)
         if r < 0 or r >= n_rows or c < 0 or c >= n_cols:
             continue
         if _fuse_one(height, variance, time, r, c, points[i, 2], var[i], t, gate, inflation, floor):
@@ -261,13 +272,14 @@ def _insert_points_kernel(
                 seen[f] = True
                 changed[k] = f
                 k += 1
+    for j in range(k):
+        seen[changed[j]] = False
     return np.sort(changed[:k])
 
 
 @njit(cache=True)
-def _fuse_cells_kernel(height, variance, time, flat, z, var, t, gate, inflation, floor):
+def _fuse_cells_kernel(height, variance, time, seen, flat, z, var, t, gate, inflation, floor):
     n_cols = height.shape[1]
-    seen = np.zeros(height.size, np.bool_)
     changed = np.empty(flat.size, np.int64)
     k = 0
     for i in range(flat.size):
@@ -314,6 +326,8 @@ def _fuse_cells_kernel(height, variance, time, flat, z, var, t, gate, inflation,
                 seen[flat[i]] = True
                 changed[k] = flat[i]
                 k += 1
+    for j in range(k):
+        seen[changed[j]] = False
     return np.sort(changed[:k])
 
 
@@ -439,6 +453,7 @@ def fuse_points(
         h,
         s2,
         tm,
+        np.zeros(h.size, np.bool_),  # per-call scratch (the class keeps one)
         np.ascontiguousarray(r, dtype=np.int64),
         np.ascontiguousarray(c, dtype=np.int64),
         zz,
@@ -520,6 +535,7 @@ def fuse_cells(
         h,
         s2,
         tm,
+        np.zeros(h.size, np.bool_),  # per-call scratch (the class keeps one)
         np.ascontiguousarray(f, dtype=np.int64),
         zz,
         vv,
@@ -567,6 +583,8 @@ class HeightMap:
             )
         self.grid = grid
         self._h, self._s2, self._t = empty_height_map(grid.shape)
+        self._seen = np.zeros(grid.rows * grid.cols, np.bool_)  # kernel scratch, all False
+        self._observed = np.zeros(grid.shape, np.bool_)
 
     @classmethod
     def covering(
@@ -599,8 +617,14 @@ class HeightMap:
 
     @property
     def observed(self) -> NDArray[np.bool_]:
-        """Cells with confidence >= ``params.observed_confidence``, shape (R, C)."""
-        return self.confidence >= self.params.observed_confidence
+        """Cells whose confidence has ever reached ``params.observed_confidence``, (R, C)."""
+        return _read_only(self._observed)
+
+    def _mark_observed(self, changed: NDArray[np.int64]) -> None:
+        if changed.size:
+            conf = confidence_of_variance(self._s2.ravel()[changed], self.params.confidence_sigma_m)
+            flat = self._observed.ravel()
+            flat[changed] |= conf >= self.params.observed_confidence
 
     def cells(
         self, flat_idx: ArrayLike
@@ -640,6 +664,7 @@ class HeightMap:
             self._h,
             self._s2,
             self._t,
+            self._seen,
             pts,
             var,
             float(t),
@@ -655,6 +680,7 @@ class HeightMap:
             if changed[0] == -1:
                 raise ValueError("points: expected finite coordinates")
             raise ValueError("variances: expected finite variances >= 0")
+        self._mark_observed(changed)
         return changed
 
     def merge_cells(
@@ -672,6 +698,7 @@ class HeightMap:
             params=self.params,
             out=(self._h, self._s2, self._t),
         )
+        self._mark_observed(changed)
         return changed
 
     def copy(self) -> HeightMap:
@@ -680,4 +707,5 @@ class HeightMap:
         other._h[...] = self._h
         other._s2[...] = self._s2
         other._t[...] = self._t
+        other._observed[...] = self._observed
         return other

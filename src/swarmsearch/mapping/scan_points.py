@@ -32,6 +32,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from swarmsearch.mapping.evidence_grid import EvidenceGrid
@@ -83,6 +84,10 @@ class ScanPoints:
         Which beams returned.
     variance : ndarray of shape (N,)
         Height variance of each return, m^2; ``inf`` for beams without return.
+    points : ndarray of shape (K, 3)
+        The returns only, ``endpoints[hit]`` (what the height map takes).
+    point_variance : ndarray of shape (K,)
+        ``variance[hit]``.
     """
 
     t: float
@@ -90,16 +95,60 @@ class ScanPoints:
     endpoints: NDArray[np.float64]
     hit: NDArray[np.bool_]
     variance: NDArray[np.float64]
+    points: NDArray[np.float64]
+    point_variance: NDArray[np.float64]
 
-    @property
-    def points(self) -> NDArray[np.float64]:
-        """The returns only, shape (K, 3)."""
-        return self.endpoints[self.hit]
 
-    @property
-    def point_variance(self) -> NDArray[np.float64]:
-        """Height variance of the returns only, shape (K,)."""
-        return self.variance[self.hit]
+@njit(cache=True)
+def _scan_kernel(R, position, origin_body, dirs, ranges, max_range, s_r, s_a, s_s):
+    # The module docstring's geometry and variance model, one pass over the beams.
+    # err: 0 ok, 1 a direction is zero or not finite, 2 a range is negative.
+    n = ranges.size
+    origin = np.empty(3)
+    for a in range(3):
+        origin[a] = position[a] + (
+            R[a, 0] * origin_body[0] + R[a, 1] * origin_body[1] + R[a, 2] * origin_body[2]
+        )
+    endpoints = np.empty((n, 3))
+    hit = np.empty(n, np.bool_)
+    var = np.empty(n)
+    k = 0
+    for i in range(n):
+        dx, dy, dz = dirs[i, 0], dirs[i, 1], dirs[i, 2]
+        norm = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if not (norm > 0 and math.isfinite(norm)):
+            return origin, endpoints, hit, var, endpoints[:0], var[:0], 1
+        # Directions are documented as unit vectors; normalising costs little and
+        # keeps the variance model honest if a caller's are not.
+        dx, dy, dz = dx / norm, dy / norm, dz / norm
+        uz = R[2, 0] * dx + R[2, 1] * dy + R[2, 2] * dz
+        r = ranges[i]
+        h = math.isfinite(r)
+        if h and r < 0:
+            return origin, endpoints, hit, var, endpoints[:0], var[:0], 2
+        if not h:
+            r = max_range
+        for a in range(3):
+            u = R[a, 0] * dx + R[a, 1] * dy + R[a, 2] * dz
+            endpoints[i, a] = origin[a] + r * u
+        hit[i] = h
+        if h:
+            uz2 = min(uz * uz, 1.0)
+            var[i] = (s_r * s_r) * uz2 + (r * s_a) ** 2 * (1.0 - uz2) + s_s * s_s
+            k += 1
+        else:
+            var[i] = np.inf
+    points = np.empty((k, 3))
+    pvar = np.empty(k)
+    j = 0
+    for i in range(n):
+        if hit[i]:
+            points[j, 0] = endpoints[i, 0]
+            points[j, 1] = endpoints[i, 1]
+            points[j, 2] = endpoints[i, 2]
+            pvar[j] = var[i]
+            j += 1
+    return origin, endpoints, hit, var, points, pvar, 0
 
 
 def scan_to_world(
@@ -145,27 +194,22 @@ def scan_to_world(
         raise ValueError(f"LaserScan.max_range: expected a positive number, got {scan.max_range}")
     if not (math.isfinite(scan.range_sigma) and scan.range_sigma >= 0):
         raise ValueError(f"LaserScan.range_sigma: expected a number >= 0, got {scan.range_sigma}")
-    hit = np.isfinite(ranges)
-    if np.any(ranges[hit] < 0):
-        raise ValueError("LaserScan.ranges: expected ranges >= 0 (nan for no return)")
-    R = estimate.R_world_body
-    origin = estimate.position + R @ np.asarray(scan.origin_body, dtype=np.float64)
-    norm = np.linalg.norm(d_body, axis=1, keepdims=True)
-    if not np.all(norm > 0) or not np.all(np.isfinite(norm)):
-        raise ValueError("LaserScan.directions_body: expected finite non-zero directions")
-    # Directions are documented as unit vectors; normalising costs little and keeps the
-    # variance model honest if a caller's are not.
-    u = (d_body / norm) @ R.T
-    r = np.where(hit, ranges, scan.max_range)
-    endpoints = origin + u * r[:, None]
-    uz2 = u[:, 2] * u[:, 2]
-    var = (
-        scan.range_sigma**2 * uz2
-        + (r * m.angular_sigma_rad) ** 2 * (1.0 - uz2)
-        + m.surface_sigma_m**2
+    origin, endpoints, hit, var, points, pvar, err = _scan_kernel(
+        np.ascontiguousarray(estimate.R_world_body),
+        np.ascontiguousarray(estimate.position, dtype=np.float64),
+        np.ascontiguousarray(scan.origin_body, dtype=np.float64).reshape(3),
+        np.ascontiguousarray(d_body),
+        np.ascontiguousarray(ranges),
+        float(scan.max_range),
+        float(scan.range_sigma),
+        float(m.angular_sigma_rad),
+        float(m.surface_sigma_m),
     )
-    var = np.where(hit, var, np.inf)
-    return ScanPoints(float(scan.t), origin, endpoints, hit, var)
+    if err == 1:
+        raise ValueError("LaserScan.directions_body: expected finite non-zero directions")
+    if err == 2:
+        raise ValueError("LaserScan.ranges: expected ranges >= 0 (nan for no return)")
+    return ScanPoints(float(scan.t), origin, endpoints, hit, var, points, pvar)
 
 
 def insert_scan(
@@ -175,12 +219,16 @@ def insert_scan(
     estimate: State,
     *,
     model: LaserHeightModel | None = None,
+    evidence_stride: int = 1,
 ) -> NDArray[np.int64]:
     """Insert one laser scan into the height map and the evidence grid (either may be None).
 
-    The returns go to ``height_map.insert_points`` at the scan time; every beam (returns
-    as hits, no-returns as misses up to the maximum range) to
-    ``evidence_grid.insert_rays`` as one scan.
+    The returns go to ``height_map.insert_points`` at the scan time; every
+    ``evidence_stride``-th beam in scan order (returns as hits, no-returns as misses up
+    to the maximum range) to ``evidence_grid.insert_rays`` as one scan. A stride above 1
+    thins beams that are far closer together than a voxel: the LD-MRS model orders its
+    beams by layer, then azimuth, so a stride dividing the azimuth count thins every
+    layer evenly (0.25 deg steps are 0.27 m apart at 61 m; a 3 m voxel holds ~11).
 
     Returns
     -------
@@ -188,9 +236,12 @@ def insert_scan(
         Sorted unique flat indices of the height-map cells that changed (empty without
         a height map): what the agent shares next.
     """
+    if evidence_stride < 1:
+        raise ValueError(f"evidence_stride: expected at least 1, got {evidence_stride}")
     sp = scan_to_world(scan, estimate, model=model)
     if evidence_grid is not None:
-        evidence_grid.insert_rays(sp.origin, sp.endpoints, sp.hit)
+        k = evidence_stride
+        evidence_grid.insert_rays(sp.origin, sp.endpoints[::k], sp.hit[::k])
     if height_map is None:
         return np.empty(0, dtype=np.int64)
     return height_map.insert_points(sp.points, sp.point_variance, sp.t)

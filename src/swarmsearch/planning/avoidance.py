@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.geometry.grid import GridSpec
@@ -88,29 +89,44 @@ def required_altitude(
     """
     p0 = np.asarray(position_xy, dtype=float)
     p1 = p0 + np.asarray(velocity_xy, dtype=float) * params.lookahead_s
+    # A cell counts when any part of it may lie within the lateral clearance of the
+    # segment p0-p1 (hence the half-diagonal added to the clearance).
     reach = params.lateral_clearance_m + 0.5 * grid.resolution * math.sqrt(2.0)
-    lo = np.minimum(p0, p1) - reach
-    hi = np.maximum(p0, p1) + reach
-    r0, c0 = grid.world_to_cell(lo)
-    r1, c1 = grid.world_to_cell(hi)
-    r0, c0 = max(int(r0), 0), max(int(c0), 0)
-    r1, c1 = min(int(r1), grid.rows - 1), min(int(c1), grid.cols - 1)
-    if r1 < r0 or c1 < c0:
-        return -math.inf
-    window = surface[r0 : r1 + 1, c0 : c1 + 1]
-    rows, cols = np.mgrid[r0 : r1 + 1, c0 : c1 + 1]
-    centers = grid.cell_to_world(rows, cols)
-    # Distance from each cell centre to the segment p0-p1; a cell counts when any part
-    # of it may lie within the lateral clearance (hence the half-diagonal in `reach`).
-    seg = p1 - p0
-    seg_len2 = float(seg @ seg)
-    if seg_len2 > 0:
-        u = np.clip(((centers - p0) @ seg) / seg_len2, 0.0, 1.0)
-        nearest = p0 + u[..., None] * seg
-    else:
-        nearest = p0
-    dist = np.hypot(*(centers - nearest).transpose(2, 0, 1))
-    near = (dist <= reach) & np.isfinite(window)
-    if not near.any():
-        return -math.inf
-    return float(window[near].max()) + params.vertical_clearance_m
+    r0, c0 = grid.world_to_cell(np.minimum(p0, p1) - reach)
+    r1, c1 = grid.world_to_cell(np.maximum(p0, p1) + reach)
+    top = _max_near_segment(
+        surface,
+        max(int(r0), 0),
+        min(int(r1), grid.rows - 1),
+        max(int(c0), 0),
+        min(int(c1), grid.cols - 1),
+        grid.origin[0],
+        grid.origin[1],
+        grid.resolution,
+        p0[0], p0[1], p1[0], p1[1],
+        reach,
+    )  # fmt: skip
+    return top + params.vertical_clearance_m if math.isfinite(top) else -math.inf
+
+
+@njit(cache=True)
+def _max_near_segment(surface, r0, r1, c0, c1, ox, oy, res, x0, y0, x1, y1, reach):
+    # Highest known surface among cells (r0..r1, c0..c1) whose centre lies within
+    # `reach` of the segment; -inf if none. Cell centres follow GridSpec.cell_to_world.
+    sx, sy = x1 - x0, y1 - y0
+    seg2 = sx * sx + sy * sy
+    best = -np.inf
+    for r in range(r0, r1 + 1):
+        cy = oy + (r + 0.5) * res
+        for c in range(c0, c1 + 1):
+            h = surface[r, c]
+            if not (h > best):  # also skips nan (unknown)
+                continue
+            cx = ox + (c + 0.5) * res
+            u = 0.0
+            if seg2 > 0.0:
+                u = min(max(((cx - x0) * sx + (cy - y0) * sy) / seg2, 0.0), 1.0)
+            dx, dy = cx - (x0 + u * sx), cy - (y0 + u * sy)
+            if dx * dx + dy * dy <= reach * reach:
+                best = h
+    return best

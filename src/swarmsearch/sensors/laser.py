@@ -53,11 +53,13 @@ class LaserParams:
         layers 0.8 deg apart (3.2 deg vertical aperture): -1.2, -0.4, +0.4, +1.2.
     azimuth_min_deg, azimuth_max_deg : float
         The horizontal field of view, degrees. The datasheet's 4-layer window is
-        +35..-50 deg (85 deg, offset to the right); the default centres the same
-        85 deg on the nose (-42.5..+42.5) so the swath is symmetric about the track,
-        which the search planners assume. ``azimuth_min_deg=-50, azimuth_max_deg=35``
-        restores the datasheet's asymmetric window. At most 110 deg wide (the
-        2-layer field of view) and within +-90 deg of the nose.
+        +35..-50 deg: 85 deg, offset to the right (SICK's ROS driver uses the same
+        REP 103 sense as here; its 2-layer window runs from +50 deg on the left to
+        -60 deg on the right, sick_ldmrs_driver/cfg/SickLDMRSDriver.cfg). The default
+        centres the same 85 deg on the nose (-42.5..+42.5) so that the swath is
+        symmetric about the track, which the search planners assume;
+        ``azimuth_min_deg=-50, azimuth_max_deg=35`` restores the datasheet's window.
+        At most 110 deg wide (the 2-layer field of view), within +-90 deg of the nose.
     angular_step_deg : float
         Azimuth step, degrees (datasheet: 0.125, 0.25, 0.5 or 1.0); the field of view
         must be a whole number of steps. Beams sit at the centres of the steps, so the
@@ -77,16 +79,18 @@ class LaserParams:
         Downward tilt of the scan plane on its rigid mount, degrees (positive = beams
         down, the FLU nose-down sense). A beam at azimuth ``az`` in the scan plane has
         depression ``asin(cos(az) sin(pitch))``, so the edges of the fan look down less
-        than its centre. At the paper's 22.86 m mapping altitude (scanner 22.56 m over
-        flat ground) the flat-ground swath width, scanned over 20..40 deg in 0.01 deg
-        steps, is: 22 deg: 42 m (20% of beams return, the centre hits at 61 m and the
-        edges miss the ground within range); 26 deg: 73 m (76%); 28.5-32 deg: a plateau
-        of 80.8-82.2 m; 32 deg: 81.4 m (100%); 35 deg: 74.8 m (100%, all returns short).
-        The width peaks where the edge beams of the scan plane just reach the ground at
-        maximum range, ``asin(h / (R cos 42.5 deg)) = 30.1`` deg in closed form; we take
-        30 deg: swath 81.0 m wide, 38.1-43.1 m ahead of the aircraft, 97% of beams
-        returning, centre beam slant range 45 m. A 9 deg nose-up flare leaves 21 deg,
-        where only 7% of the beams reach the ground (a real effect, REFERENCE.md).
+        than its centre. The default maximises the flat-ground swath in level flight
+        at the paper's 22.86 m mapping altitude (scanner 22.56 m up). Swath width by
+        pitch, scanned over 20..40 deg in 0.01 deg steps: 22 deg: 42 m (20% of beams
+        return: the centre hits at 61 m, the edges miss the ground within range);
+        26 deg: 73 m (76%); 28.5-32 deg: a plateau of 80.5-82.2 m, peak 82.2 m at
+        30.6 deg; 32 deg: 81.4 m (100%); 35 deg: 74.8 m (100%, all returns short).
+        The width peaks where the scan plane's edge beams just reach the ground at
+        maximum range, ``asin(h / (R cos 42.4 deg)) = 30.1`` deg in closed form (the
+        discrete peak wanders with the beam sampling). We take 30 deg: a swath 81.0 m
+        wide and 38.1-43.1 m ahead of the aircraft, 97% of beams returning, centre
+        slant range 45 m. A 9 deg nose-up flare leaves 21 deg, where only 7% of the
+        beams reach the ground (a real effect, REFERENCE.md).
     """
 
     layers_deg: tuple[float, ...] = (-1.2, -0.4, 0.4, 1.2)
@@ -110,8 +114,7 @@ class LaserParams:
         lo, hi = self.azimuth_min_deg, self.azimuth_max_deg
         if not (_finite(lo, hi) and -90.0 <= lo < hi <= 90.0):
             raise ValueError(
-                "azimuth_min_deg < azimuth_max_deg within [-90, 90] expected, "
-                f"got {lo} and {hi}"
+                f"azimuth_min_deg < azimuth_max_deg within [-90, 90] expected, got {lo} and {hi}"
             )
         if hi - lo > _MAX_FOV_DEG + 1e-9:
             raise ValueError(
@@ -293,8 +296,8 @@ class LaserScanner:
             computed once by the caller for a static DSM. ``None``: a read-only
             ``dsm`` array (as :class:`swarmsearch.world` hands out) is taken to be
             immutable, and its bounds are computed on its first scan and reused; a
-            writable one has them recomputed every scan, which costs about as much
-            as the scan itself.
+            writable one has them recomputed every scan, which costs more than the
+            scan itself (0.4 ms against 0.2 ms on the McKenna DSM).
 
         Returns
         -------

@@ -11,19 +11,20 @@ ray's height is monotone, so comparing the cell's height with the ray's height w
 it enters and leaves the cell decides the hit and gives its exact parameter (the
 entry point for a wall, the crossing of the roof height for a roof or the ground).
 
-Three bounds keep the traversal short:
+Three shortcuts keep the traversal short; none changes a result:
 
 1. A ray cannot hit anything while it is above the tallest surface, so it starts
    where it first descends to that height and stops where it climbs above it
-   (REFERENCE.md; from 22.86 m over a town whose tallest roof is 13 m this skips
+   (REFERENCE.md; from 22.86 m over a town whose tallest roof is 13.5 m this skips
    about 45% of a beam's cells).
-2. A two-level DDA: the raster is cut into square tiles (8 x 8 cells by default)
-   whose maximum heights form a coarse raster; the coarse DDA steps over tiles the
-   ray passes above and runs the fine DDA only inside the others. Over open ground
-   a beam crosses a handful of tiles and a dozen cells instead of ~60 cells.
+2. A two-level DDA: the raster is cut into square tiles (16 x 16 cells by default)
+   whose maximum heights form a coarse raster; the coarse DDA steps over the tiles
+   the ray passes above and visits cells only inside the others. A tile whose
+   minimum equals its maximum is flat, and the hit in it is found in closed form:
+   over open ground a beam crosses a handful of tiles and no cells at all.
 3. Outside the raster the surface is flat, so that part is intersected analytically.
 
-Both bounds come from :func:`surface_bounds`, one pass over the DSM: compute it once
+The bounds come from :func:`surface_bounds`, one pass over the DSM: compute it once
 for a static scene and pass it to every :func:`cast_rays` call.
 
 This module takes the truth as plain arrays (dsm + GridSpec + outside height), never
@@ -50,15 +51,16 @@ __all__ = ["SurfaceBounds", "cast_rays", "surface_bounds"]
 # parameters along the direction, so they are metres only for unit vectors.
 _UNIT_TOL = 1e-6
 
-# Tile side of the coarse level, cells. Measured on a 0.5 m town DSM with LD-MRS
-# beams from 22.86 m (benchmarks/bench_raycast.py): 8 is the fastest of 4, 8, 16;
-# 1 switches the coarse level off.
-DEFAULT_TILE_CELLS = 8
+# Tile side of the coarse level, cells. Measured on the 0.5 m McKenna DSM with the
+# LD-MRS fan from 22.86 m (benchmarks/bench_raycast.py): 8, 12 and 16 are within 5%
+# of each other (16 best), 4 and 32 about 15% slower. Flat ground favours large
+# tiles (more of them are flat); sloped terrain, where few tiles are flat, smaller.
+DEFAULT_TILE_CELLS = 16
 
 
 @dataclass(frozen=True, eq=False)
 class SurfaceBounds:
-    """Upper bounds of a DSM's heights that let rays skip empty space.
+    """Height bounds of a DSM that let rays skip empty space.
 
     Build it with :func:`surface_bounds`; it belongs to one DSM (same shape, same
     contents). A stale one (the DSM changed since) makes rays miss new, taller cells.
@@ -71,32 +73,40 @@ class SurfaceBounds:
         The DSM's maximum height, metres.
     tile_cells : int
         Side of a coarse tile, cells (1: no coarse level).
-    tile_max : ndarray of shape (ceil(R / tile_cells), ceil(C / tile_cells)), float64
-        Maximum height in each tile, metres (read-only). Edge tiles may be partial.
+    tile_max, tile_min : ndarray of shape (ceil(R / tile_cells), ceil(C / tile_cells))
+        Maximum and minimum height in each tile, metres, float64, read-only (edge
+        tiles may be partial). Where they are equal the tile is flat and a ray's hit
+        in it is found in closed form, without visiting its cells.
     """
 
     shape: tuple[int, int]
     top: float
     tile_cells: int
     tile_max: NDArray[np.float64]
+    tile_min: NDArray[np.float64]
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _tile_max(dsm: NDArray[np.float64], b: int) -> tuple[NDArray[np.float64], bool]:
-    """Per-tile maximum of ``dsm`` over b x b tiles, and whether all values are finite."""
+def _tile_extrema(dsm, b):  # pragma: no cover - jitted
+    """Per-tile max and min of ``dsm`` over b x b tiles, and whether all are finite."""
     n_rows, n_cols = dsm.shape
-    out = np.full(((n_rows + b - 1) // b, (n_cols + b - 1) // b), -np.inf)
+    shape = ((n_rows + b - 1) // b, (n_cols + b - 1) // b)
+    hi = np.full(shape, -np.inf)
+    lo = np.full(shape, np.inf)
     finite = True
     for r in range(n_rows):
         rt = r // b
-        for ct in range(out.shape[1]):
-            m = out[rt, ct]
+        for ct in range(shape[1]):
+            m = hi[rt, ct]
+            n = lo[rt, ct]
             for c in range(ct * b, min(ct * b + b, n_cols)):
                 v = dsm[r, c]
                 finite &= math.isfinite(v)
                 m = max(m, v)
-            out[rt, ct] = m
-    return out, finite
+                n = min(n, v)
+            hi[rt, ct] = m
+            lo[rt, ct] = n
+    return hi, lo, finite
 
 
 def surface_bounds(dsm: ArrayLike, *, tile_cells: int = DEFAULT_TILE_CELLS) -> SurfaceBounds:
@@ -124,15 +134,17 @@ def surface_bounds(dsm: ArrayLike, *, tile_cells: int = DEFAULT_TILE_CELLS) -> S
         raise ValueError(f"tile_cells must be a positive int, got {tile_cells!r}")
     if tile_cells < 1:
         raise ValueError(f"tile_cells must be a positive int, got {tile_cells}")
-    tiles, finite = _tile_max(a, int(tile_cells))
+    hi, lo, finite = _tile_extrema(a, int(tile_cells))
     if not finite:
         raise ValueError("dsm must hold finite heights (found nan or inf)")
-    tiles.setflags(write=False)
+    hi.setflags(write=False)
+    lo.setflags(write=False)
     return SurfaceBounds(
         shape=(int(a.shape[0]), int(a.shape[1])),
-        top=float(tiles.max()),
+        top=float(hi.max()),
         tile_cells=int(tile_cells),
-        tile_max=tiles,
+        tile_max=hi,
+        tile_min=lo,
     )
 
 
@@ -174,8 +186,8 @@ def _dda(
     guarantees the ray is over that block for t in [ta, tb].
     """
     # Clamped because the entry point lies on the block's edge up to rounding.
-    c = min(max(int(math.floor((ox + ta * dx - x0) / cell)), c_lo), c_hi - 1)
-    r = min(max(int(math.floor((oy + ta * dy - y0) / cell)), r_lo), r_hi - 1)
+    c = min(max(math.floor((ox + ta * dx - x0) / cell), c_lo), c_hi - 1)
+    r = min(max(math.floor((oy + ta * dy - y0) / cell), r_lo), r_hi - 1)
     # Parameters of the next x and y cell boundaries, and their spacing.
     if dx > 0.0:
         sx = 1
@@ -217,18 +229,14 @@ def _dda(
             return max(t_enter, (oz - h) / -dz)
         if last:
             return np.nan
-        if tmx < tmy:
-            c += sx
-            if c < c_lo or c >= c_hi:
-                return np.nan
-            t_enter = tmx
-            tmx += tdx
-        else:
-            r += sy
-            if r < r_lo or r >= r_hi:
-                return np.nan
-            t_enter = tmy
-            tmy += tdy
+        step_x = tmx < tmy
+        c = c + sx if step_x else c
+        r = r if step_x else r + sy
+        tmx = tmx + tdx if step_x else tmx
+        tmy = tmy if step_x else tmy + tdy
+        if c < c_lo or c >= c_hi or r < r_lo or r >= r_hi:
+            return np.nan
+        t_enter = t_exit
         z_enter = z_exit
 
 
@@ -236,6 +244,7 @@ def _dda(
 def _dda_tiled(
     dsm: NDArray[np.float64],
     tiles: NDArray[np.float64],
+    tiles_lo: NDArray[np.float64],
     b: int,
     x0: float,
     y0: float,
@@ -253,8 +262,8 @@ def _dda_tiled(
     n_rows, n_cols = dsm.shape
     n_trows, n_tcols = tiles.shape
     side = res * b
-    c = min(max(int(math.floor((ox + ta * dx - x0) / side)), 0), n_tcols - 1)
-    r = min(max(int(math.floor((oy + ta * dy - y0) / side)), 0), n_trows - 1)
+    c = min(max(math.floor((ox + ta * dx - x0) / side), 0), n_tcols - 1)
+    r = min(max(math.floor((oy + ta * dy - y0) / side), 0), n_trows - 1)
     if dx > 0.0:
         sx = 1
         tmx = (x0 + (c + 1) * side - ox) / dx
@@ -290,6 +299,10 @@ def _dda_tiled(
         h = tiles[r, c]
         z_exit = oz + t_exit * dz
         if z_enter <= h or z_exit <= h:  # the ray dips below the tile's top: look inside
+            if tiles_lo[r, c] == h:  # a flat tile: the first hit in closed form
+                if z_enter <= h:
+                    return t_enter
+                return max(t_enter, (oz - h) / -dz)
             t = _dda(
                 dsm, x0, y0, res, ox, oy, oz, dx, dy, dz, t_enter, t_exit,
                 r * b, min(r * b + b, n_rows), c * b, min(c * b + b, n_cols),
@@ -298,18 +311,14 @@ def _dda_tiled(
                 return t
         if last:
             return np.nan
-        if tmx < tmy:
-            c += sx
-            if c < 0 or c >= n_tcols:
-                return np.nan
-            t_enter = tmx
-            tmx += tdx
-        else:
-            r += sy
-            if r < 0 or r >= n_trows:
-                return np.nan
-            t_enter = tmy
-            tmy += tdy
+        step_x = tmx < tmy
+        c = c + sx if step_x else c
+        r = r if step_x else r + sy
+        tmx = tmx + tdx if step_x else tmx
+        tmy = tmy if step_x else tmy + tdy
+        if c < 0 or c >= n_tcols or r < 0 or r >= n_trows:
+            return np.nan
+        t_enter = t_exit
         z_enter = z_exit
 
 
@@ -317,6 +326,7 @@ def _dda_tiled(
 def _cast_one(
     dsm: NDArray[np.float64],
     tiles: NDArray[np.float64],
+    tiles_lo: NDArray[np.float64],
     b: int,
     x0: float,
     y0: float,
@@ -338,8 +348,8 @@ def _cast_one(
 
     # An origin at or under the surface of its own column sees nothing: range 0.
     if x0 <= ox < x1 and y0 <= oy < y1:
-        c = min(max(int(math.floor((ox - x0) / res)), 0), n_cols - 1)
-        r = min(max(int(math.floor((oy - y0) / res)), 0), n_rows - 1)
+        c = min(max(math.floor((ox - x0) / res), 0), n_cols - 1)
+        r = min(max(math.floor((oy - y0) / res), 0), n_rows - 1)
         h_here = dsm[r, c]
     else:
         h_here = outside_h
@@ -389,7 +399,7 @@ def _cast_one(
     tb = min(t_out, t1)
     if ta <= tb:  # over the raster
         if b > 1:
-            t = _dda_tiled(dsm, tiles, b, x0, y0, res, ox, oy, oz, dx, dy, dz, ta, tb)
+            t = _dda_tiled(dsm, tiles, tiles_lo, b, x0, y0, res, ox, oy, oz, dx, dy, dz, ta, tb)
         else:
             t = _dda(dsm, x0, y0, res, ox, oy, oz, dx, dy, dz, ta, tb, 0, n_rows, 0, n_cols)
         if t == t:
@@ -401,12 +411,14 @@ def _cast_one(
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _cast_serial(dsm, tiles, b, x0, y0, res, origins, dirs, t_max, outside_h, top, out):  # pragma: no cover
+def _cast_serial(
+    dsm, tiles, tiles_lo, b, x0, y0, res, origins, dirs, t_max, outside_h, top, out
+):  # pragma: no cover
     o_step = 0 if origins.shape[0] == 1 else 1  # one shared origin, or one per ray
     for i in range(dirs.shape[0]):
         k = i * o_step
         out[i] = _cast_one(
-            dsm, tiles, b, x0, y0, res,
+            dsm, tiles, tiles_lo, b, x0, y0, res,
             origins[k, 0], origins[k, 1], origins[k, 2],
             dirs[i, 0], dirs[i, 1], dirs[i, 2],
             t_max, outside_h, top,
@@ -414,12 +426,14 @@ def _cast_serial(dsm, tiles, b, x0, y0, res, origins, dirs, t_max, outside_h, to
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
-def _cast_parallel(dsm, tiles, b, x0, y0, res, origins, dirs, t_max, outside_h, top, out):  # pragma: no cover
+def _cast_parallel(
+    dsm, tiles, tiles_lo, b, x0, y0, res, origins, dirs, t_max, outside_h, top, out
+):  # pragma: no cover
     o_step = 0 if origins.shape[0] == 1 else 1
     for i in prange(dirs.shape[0]):
         k = i * o_step
         out[i] = _cast_one(
-            dsm, tiles, b, x0, y0, res,
+            dsm, tiles, tiles_lo, b, x0, y0, res,
             origins[k, 0], origins[k, 1], origins[k, 2],
             dirs[i, 0], dirs[i, 1], dirs[i, 2],
             t_max, outside_h, top,
@@ -451,8 +465,8 @@ def cast_rays(
     hits a cell where its height inside the cell's footprint reaches the cell's
     height: a ray meeting a wall returns the range where it enters the cell's column,
     a ray descending onto a roof or the ground returns the range where it crosses
-    that height. Footprints are closed, so a ray grazing a column's edge or corner at
-    or below the column's height counts as a hit.
+    that height. A ray running exactly along a cell boundary, or through a corner,
+    is taken to be over one of the cells that meet there.
 
     Parameters
     ----------
@@ -470,8 +484,8 @@ def cast_rays(
         Surface height beyond the raster, metres.
     bounds : SurfaceBounds or None, keyword-only
         ``surface_bounds(dsm)``, computed once by the caller for a static DSM. ``None``
-        computes it here: one pass over ``dsm`` per call, about as long as casting a
-        1,360-ray scan over a 0.5 m town raster.
+        computes it here: one pass over ``dsm`` per call, which on the 0.5 m McKenna
+        raster takes longer (0.4 ms) than casting a 1,360-ray scan (0.2 ms).
     parallel : bool, keyword-only
         Spread the rays over threads (numba ``prange``). Off by default: the
         simulator runs several processes, each on its own core.
@@ -512,9 +526,7 @@ def cast_rays(
         raise ValueError(f"max_range must be a positive finite number of metres, got {max_range}")
     if not math.isfinite(outside_height):
         raise ValueError(f"outside_height must be finite, got {outside_height}")
-    if bounds is None:
-        bounds = surface_bounds(a)
-    elif tuple(bounds.shape) != tuple(a.shape):
+    if bounds is not None and tuple(bounds.shape) != tuple(a.shape):
         raise ValueError(f"bounds were computed for a {bounds.shape} dsm, got {a.shape}")
     out = np.empty(n, dtype=np.float64)
     if n == 0:
@@ -524,10 +536,13 @@ def cast_rays(
     norm2 = np.einsum("ij,ij->i", d, d)
     if not np.all(np.abs(norm2 - 1.0) <= 2 * _UNIT_TOL):  # also catches nan
         raise ValueError("directions must be unit vectors (|d| = 1 within 1e-6)")
+    if bounds is None:
+        bounds = surface_bounds(a)
     kernel = _cast_parallel if parallel else _cast_serial
     kernel(
         a,
         bounds.tile_max,
+        bounds.tile_min,
         bounds.tile_cells,
         grid.origin[0],
         grid.origin[1],

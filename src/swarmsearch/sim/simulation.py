@@ -34,7 +34,7 @@ from swarmsearch.sim.recorder import Recorder
 from swarmsearch.sim.stop import Outcome, StopReason
 from swarmsearch.vehicles.rotorcraft import RotorcraftParams, step
 from swarmsearch.vehicles.state import Command, State
-from swarmsearch.world import World, with_aircraft_count
+from swarmsearch.world import World, draw_fugitive_building, with_aircraft_count
 
 PAPER_TRANSITION_NOTE = (
     "FIND_BLDGS, SELECT_NEXT, SEARCH and CORRAL are not implemented yet (issue #3); "
@@ -221,11 +221,7 @@ class Simulation:
         # One generator per component, in a fixed order: aircraft sensors, then the fugitive.
         seeds = np.random.SeedSequence(self.seed).spawn(n + 1)
         self._sensor_rngs = [np.random.default_rng(s) for s in seeds[:n]]
-        fugitive_rng = np.random.default_rng(seeds[n])
-        fb = scenario.fugitive.building
-        if fb is None and scenario.buildings:
-            fb = int(fugitive_rng.integers(len(scenario.buildings)))
-        self.fugitive_building = fb if isinstance(fb, int) else None
+        self.fugitive_building = draw_fugitive_building(scenario, np.random.default_rng(seeds[n]))
 
         self.scanner = LaserScanner(self.laser_params)
         self._scan_every = _steps_per(

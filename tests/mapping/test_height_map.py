@@ -409,3 +409,19 @@ def test_copy_is_independent() -> None:
 def test_covering_uses_the_map_resolution() -> None:
     hm = HeightMap.covering((0.0, 0.0), (30.0, 20.0))
     assert hm.grid.resolution == RES and hm.grid.shape == (7, 10)
+
+
+def test_observed_is_sticky_when_later_lower_returns_inflate_a_cell():
+    # A roof-edge cell: first the roof, then many newer ground returns below it.
+    # Rule 5 inflates its variance past the observed threshold, but the cell has been
+    # seen, and the mapping strategy must not send the aircraft back for it.
+    from swarmsearch.mapping.height_map import HeightMap
+
+    hm = HeightMap.covering((0.0, 0.0), (6.0, 6.0))
+    hm.insert_points([[1.0, 1.0, 7.0]], [0.01], t=0.0)
+    assert hm.observed[0, 0]
+    for k in range(1, 60):
+        hm.insert_points([[1.0, 1.0, 0.0]], [0.01], t=float(k))
+    assert hm.confidence[0, 0] < hm.params.observed_confidence
+    assert hm.observed[0, 0]
+    assert not hm.observed[0, 1]

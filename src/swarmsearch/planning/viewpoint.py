@@ -48,7 +48,6 @@ def _line_blocked(
     ox: float,
     oy: float,
     res: float,
-    ground: float,
     x0: float,
     y0: float,
     z0: float,
@@ -57,27 +56,52 @@ def _line_blocked(
     z1: float,
     skip_end_m: float,
 ) -> bool:
-    # Sample the segment every half cell; the last `skip_end_m` before the target are
-    # not checked (the target's own cell and its neighbour may be the obstacle edge).
-    length = math.hypot(x1 - x0, y1 - y0)
+    # Exact 2D cell walk (Amanatides-Woo) along the segment's ground track: the segment
+    # is blocked where, inside a cell's footprint, it runs below that cell's surface.
+    # The last `skip_end_m` before the target are not checked (the target's own cell
+    # and its neighbour may be the obstacle edge it is meant to see past).
+    dx, dy = x1 - x0, y1 - y0
+    length = math.hypot(dx, dy)
     if length <= skip_end_m:
         return False
-    n = int((length - skip_end_m) / (0.5 * res)) + 1
+    s_end = 1.0 - skip_end_m / length  # walk parameter s in [0, s_end]
     rows, cols = surface.shape
-    for k in range(n):
-        s = k * 0.5 * res / length
-        x = x0 + s * (x1 - x0)
-        y = y0 + s * (y1 - y0)
-        z = z0 + s * (z1 - z0)
-        c = int(math.floor((x - ox) / res))
-        r = int(math.floor((y - oy) / res))
-        if r < 0 or r >= rows or c < 0 or c >= cols:
-            continue
-        h = surface[r, c]
-        if h != h:  # unknown: bare ground, never above the line
-            continue
-        if h > z:
-            return True
+    c = int(math.floor((x0 - ox) / res))
+    r = int(math.floor((y0 - oy) / res))
+    step_c = 1 if dx > 0 else -1
+    step_r = 1 if dy > 0 else -1
+    inf = 1e300
+    if dx != 0.0:
+        next_x = ox + (c + (1 if dx > 0 else 0)) * res
+        t_max_x = (next_x - x0) / dx
+        t_delta_x = res / abs(dx)
+    else:
+        t_max_x = inf
+        t_delta_x = inf
+    if dy != 0.0:
+        next_y = oy + (r + (1 if dy > 0 else 0)) * res
+        t_max_y = (next_y - y0) / dy
+        t_delta_y = res / abs(dy)
+    else:
+        t_max_y = inf
+        t_delta_y = inf
+    s_in = 0.0
+    while s_in < s_end:
+        s_out = min(t_max_x, t_max_y, s_end)
+        if 0 <= r < rows and 0 <= c < cols:
+            h = surface[r, c]
+            if h == h:  # known (nan = unknown = bare ground: never above the line)
+                z_low = min(z0 + s_in * (z1 - z0), z0 + s_out * (z1 - z0))
+                if h > z_low:
+                    return True
+        if t_max_x < t_max_y:
+            c += step_c
+            s_in = t_max_x
+            t_max_x += t_delta_x
+        else:
+            r += step_r
+            s_in = t_max_y
+            t_max_y += t_delta_y
     return False
 
 
@@ -101,8 +125,7 @@ def line_of_sight_clear(
     source_xyz, target_xyz : array_like of shape (3,)
         World points, metres.
     ground_m : float
-        Ground height assumed for unknown cells (kept for clarity; unknown cells never
-        block), metres.
+        Ground reference, metres (unknown cells are bare ground and never block).
     skip_end_m : float, optional
         Length before the target not checked; default 1.5 cells.
 
@@ -121,7 +144,6 @@ def line_of_sight_clear(
         grid.origin[0],
         grid.origin[1],
         grid.resolution,
-        ground_m,
         s[0], s[1], s[2], t[0], t[1], t[2],
         skip,
     )  # fmt: skip

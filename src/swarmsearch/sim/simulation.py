@@ -30,6 +30,7 @@ from swarmsearch.agent import Agent, AgentConfig, Mode
 from swarmsearch.paper import FT_M, MAPPING_ALTITUDE_M
 from swarmsearch.planning.aimpoint import AimpointParams
 from swarmsearch.sensors.laser import LaserParams, LaserScanner
+from swarmsearch.sensors.raycast import surface_bounds
 from swarmsearch.sim.recorder import Recorder
 from swarmsearch.sim.stop import Outcome, StopReason
 from swarmsearch.vehicles.rotorcraft import RotorcraftParams, step
@@ -224,6 +225,8 @@ class Simulation:
         self.fugitive_building = draw_fugitive_building(scenario, np.random.default_rng(seeds[n]))
 
         self.scanner = LaserScanner(self.laser_params)
+        # The truth DSM's height pyramid, built once: the ray caster skips empty space.
+        self._dsm_bounds = surface_bounds(world.dsm)
         self._scan_every = _steps_per(
             1.0 / self.laser_params.scan_rate_hz, self.config.dt_s, "laser scan"
         )
@@ -273,6 +276,7 @@ class Simulation:
                     t,
                     self._sensor_rngs[i],
                     outside_height=world.ground_m,
+                    bounds=self._dsm_bounds,
                 )
             agent.sense(t, state, reading)
             agent.receive(t, ())

@@ -1,0 +1,184 @@
+"""Search sequencing: the paper's "greedy-with-exceptions" choice of the next hiding place.
+
+Paper, Search Sequencing: "The aircraft considers the nearest unsearched hide
+location, and checks if that location is legitimately claimed by another aircraft. If
+another aircraft is closer and would also select the location as its next
+destination, then the candidate is rejected and a new candidate is considered.
+Otherwise the candidate is selected and the aircraft transitions to search mode."
+
+:func:`select_next` is that rule as a pure function. Everything about the other
+aircraft arrives as plain inputs (their last reported positions and claims), so the
+same function serves one aircraft (nearest-unsearched-first) and a team whose claims
+travel over the network. The rule's two exceptions:
+
+1. **Legitimately claimed.** A claim by another aircraft is legitimate when it is
+   fresh (its report is younger than ``claim_timeout_s``: a silent aircraft's claims
+   lapse, so a lost aircraft does not keep its buildings forever) and it does not lose
+   a conflict. Two aircraft may claim the same place before hearing of each other; the
+   conflict goes to the one nearer the place (ties to the lower id), a rule both
+   apply to the same data and so agree on.
+2. **Closer and would choose it too.** An aircraft that is free to choose (no claim of
+   its own) and closer to the candidate than we are, and whose own nearest unclaimed
+   candidate *is* this one, will take it; we leave it and consider the next.
+
+If every candidate is rejected the function returns ``None`` and the aircraft waits
+for the situation to change (an aircraft finishing its search, a claim lapsing).
+Distances are straight-line ground distances to the place's centre, metres.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+
+@dataclass(frozen=True)
+class OtherAircraft:
+    """What own-ship knows of another aircraft, from its messages.
+
+    Attributes
+    ----------
+    aircraft_id : int
+    position_xy : tuple of float
+        Last reported ground position, metres.
+    report_t : float
+        Time of that report, seconds.
+    claim : int or None
+        Place the aircraft announced it will search (or is searching), if any.
+    choosing : bool
+        Whether it is in the search phase and free to pick a place (True in
+        SELECT_NEXT or SEARCH without a claim); a mapping or corralling aircraft is not.
+    """
+
+    aircraft_id: int
+    position_xy: tuple[float, float]
+    report_t: float
+    claim: int | None = None
+    choosing: bool = True
+
+
+def _dist(a: ArrayLike, b: ArrayLike) -> float:
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
+def legitimate_claims(
+    own_id: int,
+    own_xy: ArrayLike,
+    places: Mapping[int, ArrayLike],
+    others: Mapping[int, OtherAircraft],
+    *,
+    t: float,
+    claim_timeout_s: float,
+    own_claim: int | None = None,
+) -> dict[int, int]:
+    """Which place is legitimately held by which other aircraft: {place: aircraft id}.
+
+    A fresh claim on a known place, that wins against every other claimant of that
+    place, including own-ship's ``own_claim`` (nearer wins, ties to the lower id).
+    """
+    claimants: dict[int, list[tuple[float, int]]] = {}
+    for o in others.values():
+        if o.claim is None or o.claim not in places or t - o.report_t > claim_timeout_s:
+            continue
+        claimants.setdefault(o.claim, []).append(
+            (_dist(o.position_xy, places[o.claim]), o.aircraft_id)
+        )
+    if own_claim is not None and own_claim in claimants:
+        claimants[own_claim].append((_dist(own_xy, places[own_claim]), own_id))
+    held = {}
+    for place, contenders in claimants.items():
+        _, winner = min(contenders)
+        if winner != own_id:
+            held[place] = winner
+    return held
+
+
+def select_next(
+    own_id: int,
+    own_xy: ArrayLike,
+    places: Mapping[int, ArrayLike],
+    searched: set[int] | frozenset[int],
+    others: Mapping[int, OtherAircraft] | None = None,
+    *,
+    t: float = 0.0,
+    claim_timeout_s: float = 30.0,
+) -> int | None:
+    """The next place to search, by the greedy-with-exceptions rule, or None.
+
+    Parameters
+    ----------
+    own_id : int
+        Own-ship aircraft id.
+    own_xy : array_like of shape (2,)
+        Own-ship ground position, metres.
+    places : mapping of int to array_like of shape (2,)
+        Candidate hiding places by id: their centres, metres.
+    searched : set of int
+        Places already searched (by anyone, as far as own-ship knows).
+    others : mapping of int to OtherAircraft, optional
+        The other aircraft own-ship has heard from.
+    t : float
+        Now, seconds (for claim freshness).
+    claim_timeout_s : float
+        A claim whose report is older than this has lapsed, seconds.
+
+    Returns
+    -------
+    int or None
+        The chosen place id, or None when nothing is left or every candidate is
+        legitimately someone else's.
+
+    Examples
+    --------
+    >>> places = {0: (0.0, 0.0), 1: (100.0, 0.0), 2: (50.0, 80.0)}
+    >>> select_next(0, (90.0, 0.0), places, set())          # alone: the nearest
+    1
+    >>> select_next(0, (90.0, 0.0), places, {1})
+    2
+    >>> other = OtherAircraft(1, (95.0, 5.0), report_t=0.0, claim=None)
+    >>> select_next(0, (90.0, 0.0), places, set(), {1: other})   # it is closer to 1
+    2
+    """
+    others = dict(others or {})
+    own = np.asarray(own_xy, dtype=float)
+    held = legitimate_claims(own_id, own, places, others, t=t, claim_timeout_s=claim_timeout_s)
+    open_places = {p: xy for p, xy in places.items() if p not in searched}
+    # Candidates in order of distance (ties to the lower id: deterministic).
+    order = sorted(open_places, key=lambda p: (_dist(own, open_places[p]), p))
+    free_others = [
+        o
+        for o in others.values()
+        if o.choosing and o.claim is None and t - o.report_t <= claim_timeout_s
+    ]
+    for place in order:
+        if place in held:
+            continue  # exception 1: legitimately claimed by another aircraft
+        mine = _dist(own, open_places[place])
+        if any(_would_choose(o, place, open_places, held, mine, own_id) for o in free_others):
+            continue  # exception 2: another is closer and would choose it too
+        return place
+    return None
+
+
+def _would_choose(
+    other: OtherAircraft,
+    place: int,
+    open_places: Mapping[int, ArrayLike],
+    held: Mapping[int, int],
+    own_distance: float,
+    own_id: int,
+) -> bool:
+    d = _dist(other.position_xy, open_places[place])
+    closer = d < own_distance or (d == own_distance and other.aircraft_id < own_id)
+    if not closer:
+        return False
+    # Its own greedy choice: the nearest open place not held by a third aircraft.
+    candidates = [p for p in open_places if held.get(p, other.aircraft_id) == other.aircraft_id]
+    nearest = min(candidates, key=lambda p: (_dist(other.position_xy, open_places[p]), p))
+    return nearest == place

@@ -1,0 +1,98 @@
+"""The greedy-with-exceptions rule, one test per exception (paper, Search Sequencing)."""
+
+from hypothesis import given
+from hypothesis import strategies as st
+
+from swarmsearch.planning.sequencing import OtherAircraft, legitimate_claims, select_next
+
+PLACES = {0: (0.0, 0.0), 1: (100.0, 0.0), 2: (50.0, 80.0), 3: (200.0, 200.0)}
+
+
+def test_alone_it_is_nearest_unsearched_first():
+    order, searched = [], set()
+    pos = (90.0, 5.0)
+    while (p := select_next(0, pos, PLACES, searched)) is not None:
+        order.append(p)
+        searched.add(p)
+        pos = PLACES[p]
+    assert order == [1, 2, 0, 3]
+
+
+def test_nothing_left_gives_none():
+    assert select_next(0, (0, 0), PLACES, set(PLACES)) is None
+    assert select_next(0, (0, 0), {}, set()) is None
+
+
+def test_exception_1_a_legitimate_claim_is_respected():
+    other = OtherAircraft(1, (300.0, 300.0), report_t=10.0, claim=1)
+    assert select_next(0, (95.0, 0.0), PLACES, set(), {1: other}, t=12.0) == 2
+
+
+def test_exception_1_a_stale_claim_lapses():
+    other = OtherAircraft(1, (300.0, 300.0), report_t=0.0, claim=1)
+    assert (
+        select_next(0, (95.0, 0.0), PLACES, set(), {1: other}, t=100.0, claim_timeout_s=30.0) == 1
+    )
+
+
+def test_exception_1_conflicting_claims_go_to_the_nearer_aircraft():
+    # Both claim place 1; the other is nearer, so its claim is the legitimate one...
+    near = OtherAircraft(1, (101.0, 0.0), report_t=0.0, claim=1)
+    held = legitimate_claims(
+        0, (90.0, 0.0), PLACES, {1: near}, t=0.0, claim_timeout_s=30.0, own_claim=1
+    )
+    assert held == {1: 1}
+    # ...and when we are nearer it is ours: no other aircraft holds it.
+    far = OtherAircraft(1, (150.0, 0.0), report_t=0.0, claim=1)
+    assert (
+        legitimate_claims(
+            0, (99.0, 0.0), PLACES, {1: far}, t=0.0, claim_timeout_s=30.0, own_claim=1
+        )
+        == {}
+    )
+
+
+def test_exception_2_a_closer_free_aircraft_that_would_choose_it_takes_it():
+    other = OtherAircraft(1, (98.0, 0.0), report_t=0.0)
+    assert select_next(0, (90.0, 0.0), PLACES, set(), {1: other}) == 2
+
+
+def test_exception_2_does_not_apply_if_the_closer_aircraft_prefers_another_place():
+    # The other is closer to place 1 than we are, but closer still to place 3.
+    other = OtherAircraft(1, (190.0, 190.0), report_t=0.0)
+    places = {1: (100.0, 0.0), 3: (200.0, 200.0)}
+    own = (-150.0, 0.0)  # 250 m from place 1; the other is 210 m from it, 14 m from place 3
+    assert select_next(0, own, places, set(), {1: other}) == 1
+    # control: with place 3 gone the other would take place 1, and we are left nothing
+    assert select_next(0, own, {1: places[1]}, set(), {1: other}) is None
+
+
+def test_exception_2_ignores_busy_and_mapping_aircraft():
+    busy = OtherAircraft(1, (98.0, 0.0), report_t=0.0, claim=3)  # searching elsewhere
+    mapping = OtherAircraft(2, (99.0, 0.0), report_t=0.0, choosing=False)
+    assert select_next(0, (90.0, 0.0), PLACES, set(), {1: busy, 2: mapping}) == 1
+
+
+def test_everything_rejected_gives_none():
+    other = OtherAircraft(1, (1.0, 0.0), report_t=0.0)
+    assert select_next(0, (50.0, 0.0), {0: (0.0, 0.0)}, set(), {1: other}) is None
+
+
+@given(
+    xs=st.lists(st.tuples(st.floats(-500, 500), st.floats(-500, 500)), min_size=1, max_size=8),
+    a=st.tuples(st.floats(-500, 500), st.floats(-500, 500)),
+    b=st.tuples(st.floats(-500, 500), st.floats(-500, 500)),
+)
+def test_two_free_aircraft_never_pick_the_same_place(xs, a, b):
+    places = dict(enumerate(xs))
+    pa = select_next(0, a, places, set(), {1: OtherAircraft(1, b, 0.0)})
+    pb = select_next(1, b, places, set(), {0: OtherAircraft(0, a, 0.0)})
+    if len(places) >= 2:
+        assert pa is not None or pb is not None
+    if pa is not None and pb is not None:
+        assert pa != pb
+
+
+def test_deterministic_tie_break():
+    places = {5: (10.0, 0.0), 2: (-10.0, 0.0)}
+    assert select_next(0, (0.0, 0.0), places, set()) == 2

@@ -38,3 +38,9 @@ def test_wrap_angle_range_and_equivalence(a):
 def test_wrap_angle_arrays():
     out = wrap_angle(np.array([0.0, 3 * math.pi, -3 * math.pi / 2]))
     np.testing.assert_allclose(out, [0.0, -math.pi, math.pi / 2])
+
+
+def test_wrap_angle_edge_just_below_minus_pi():
+    x = float(np.nextafter(-math.pi, -np.inf))  # (x + pi) is a tiny negative number
+    assert -math.pi <= wrap_angle(x) < math.pi
+    assert -math.pi <= float(wrap_angle(np.array([x]))[0]) < math.pi

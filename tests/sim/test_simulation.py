@@ -2,6 +2,7 @@
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -10,7 +11,7 @@ from swarmsearch.agent import Mode
 from swarmsearch.sim.outputs import write_data
 from swarmsearch.sim.simulation import SimConfig, Simulation
 from swarmsearch.sim.stop import Outcome, StopReason
-from swarmsearch.world import build_world, load_scenario
+from swarmsearch.world import FugitiveSpec, build_world, load_scenario
 
 
 @pytest.fixture(scope="module")
@@ -24,16 +25,34 @@ def tiny_result(tiny_world):
     return sim.run()
 
 
-def test_tiny_run_reaches_the_end_of_map(tiny_result):
+def test_tiny_run_goes_from_map_to_corral(tiny_result):
     r = tiny_result
     assert r.stop_reason is StopReason.MISSION_COMPLETE
-    assert r.outcome is Outcome.LOITER
+    assert r.outcome is Outcome.CORRAL
     assert r.mapping_time_s is not None and 0 < r.mapping_time_s < 600
     assert r.observed_fraction is not None and r.observed_fraction > 0.8
     modes = [tr.target for tr in r.agents[0].transitions]
-    assert modes == [Mode.MAP, Mode.FIND_BLDGS, Mode.LOITER]
-    # the hand-over to LOITER says why
-    assert "not implemented" in r.agents[0].transitions[-1].reason
+    assert modes[:4] == [Mode.MAP, Mode.FIND_BLDGS, Mode.SELECT_NEXT, Mode.SEARCH]
+    assert modes[-1] is Mode.CORRAL
+    # every transition says why
+    assert all(tr.reason for tr in r.agents[0].transitions)
+    # he was found by the aircraft, after mapping, while it searched his building
+    assert r.found_by == 0 and r.found_time_s > r.mapping_time_s
+    assert r.agents[0].search_order[-1] is not None
+    d = r.buildings_dict()
+    assert d["recall"] == 1.0 and d["precision"] == 1.0
+
+
+def test_nobody_hiding_ends_in_loiter_with_every_place_searched(tiny_world):
+    scenario = replace(tiny_world.scenario, fugitive=FugitiveSpec(building="none"))
+    world = replace(tiny_world, scenario=scenario)
+    r = Simulation(world, speed_mps=6.096, seed=0, config=SimConfig(max_time_s=900)).run()
+    assert r.outcome is Outcome.LOITER and r.fugitive_building is None
+    a = r.agents[0]
+    assert a.buildings and sorted(a.search_order) == sorted(b.id for b in a.buildings)
+    assert a.searched == {b.id for b in a.buildings}
+    assert "all 3 hiding places searched" in a.transitions[-1].reason
+    assert a.transitions[-1].target is Mode.LOITER
 
 
 def test_coverage_curve_is_monotone_and_ends_high(tiny_result):
@@ -73,7 +92,12 @@ def test_result_document_has_the_contract_keys(tiny_result, tmp_path):
         "modes",
     ):
         assert key in doc, key
-    assert doc["scenario"] == "tiny" and doc["aircraft"] == 1 and doc["outcome"] == "LOITER"
+    assert doc["scenario"] == "tiny" and doc["aircraft"] == 1 and doc["outcome"] == "CORRAL"
+    assert doc["fugitive"]["building"] == 0 and doc["fugitive"]["found_by"] == 0
+    assert len(doc["buildings"]["detected"]) == 3 and len(doc["buildings"]["truth"]) == 3
+    for b in doc["buildings"]["detected"]:
+        assert {"center_m", "length_m", "width_m", "heading_deg", "height_m"} <= set(b)
+    assert doc["search_order"][0] and doc["search_order"][0][-1] is not None
     assert doc["modes"][0][0] == [0.0, "MAP"]
     lines = paths["trajectory"].read_text().splitlines()
     assert lines[0] == "t,aircraft,x,y,z,vx,vy,vz,yaw,mode"

@@ -5,15 +5,26 @@ of decentralization): its configuration (the mission), its navigation estimate, 
 sensor readings and the messages it received. The simulator drives it through five
 calls, in this order each tick (the same calls a flight process would make)::
 
-    agent.sense(t, estimate, reading)    # own state + a sensor reading (or None)
+    agent.sense(t, estimate, *readings)  # own state + sensor readings (scans, sightings)
     agent.receive(t, messages)           # what the network delivered
     agent.plan(t)                        # the FSM; rate-limited to plan_rate_hz inside
     command = agent.command(t)           # guidance + avoidance, every dynamics step
     messages = agent.outbox()            # what to send
 
-Modes follow the paper's Fig. 1. This release implements MAP and the transition out
-of it; FIND_BLDGS hands over to LOITER until the search phase is built (issue #3), and
-the transition's reason says so.
+Modes follow the paper's Fig. 1::
+
+    MAP --mapping ended--> FIND_BLDGS --places found--> SELECT_NEXT <--> SEARCH
+                                 |                          |
+                                 +--none found--> LOITER <--+--all searched
+    any mode --fugitive sighted--> CORRAL
+
+A sighting can only come while searching by default (the simulator's fugitive stays
+hidden while aircraft map overhead; see ``SimConfig.fugitive_emerges``); the agent
+goes to CORRAL from whatever mode it is in when one arrives.
+
+LOITER pattern: a counterclockwise orbit of ``GuidanceParams.loiter_radius_m`` round
+the search area's centre at the mapping altitude and at most
+``GuidanceParams.loiter_speed_mps``. CORRAL: hold (hover) over the sighting.
 """
 
 from __future__ import annotations
@@ -32,14 +43,13 @@ from swarmsearch.mapping.height_map import HeightMap
 from swarmsearch.mapping.scan_points import insert_scan
 from swarmsearch.planning.aimpoint import MappingPlan, MappingPlanner
 from swarmsearch.planning.avoidance import required_altitude
+from swarmsearch.planning.buildings import DetectedBuilding, detect_buildings, estimate_ground
 from swarmsearch.planning.guidance import approach_velocity, orbit_velocity
+from swarmsearch.planning.search_path import perimeter_waypoints
+from swarmsearch.planning.sequencing import OtherAircraft, select_next
 from swarmsearch.planning.viewpoint import Viewpoint, choose_viewpoint
-from swarmsearch.sensors.readings import LaserScan
+from swarmsearch.sensors.readings import LaserScan, Sighting
 from swarmsearch.vehicles.state import Command, State
-
-SEARCH_NOT_IMPLEMENTED = (
-    "search phase not implemented yet (issue #3): FIND_BLDGS hands over to LOITER"
-)
 
 
 def map_grids(config: AgentConfig) -> tuple[GridSpec, GridSpec, tuple[slice, slice]]:
@@ -70,9 +80,22 @@ class Agent:
         self.mode = Mode.MAP
         self.transitions: list[Transition] = [Transition(0.0, None, Mode.MAP, "mission start")]
         self.estimate: State | None = None
+        # MAP
         self.aimpoint: NDArray[np.float64] | None = None
         self.viewpoint: Viewpoint | None = None
         self.last_plan: MappingPlan | None = None
+        # FIND_BLDGS / SELECT_NEXT / SEARCH
+        self.buildings: list[DetectedBuilding] | None = None
+        self.detected_at: float | None = None
+        self.searched: set[int] = set()
+        self.search_order: list[int] = []
+        self.claim: int | None = None
+        self.others: dict[int, OtherAircraft] = {}
+        self._path: NDArray[np.float64] | None = None
+        self._waypoint = 0
+        # CORRAL
+        self.sighting: Sighting | None = None
+        # bookkeeping
         self.messages_received = 0
         self.scans_inserted = 0
         self._next_plan_t = -math.inf
@@ -92,27 +115,25 @@ class Agent:
         """Share of the search area's map cells observed so far, in [0, 1]."""
         return float(self.observed_area().mean())
 
+    @property
+    def search_path(self) -> NDArray[np.float64] | None:
+        """Waypoints (K, 2) of the loop being flown in SEARCH, metres, or None."""
+        return self._path
+
     # -- the five calls ------------------------------------------------------------
-    def sense(self, t: float, estimate: State, reading: LaserScan | None = None) -> None:
-        """Take the navigation estimate and, if one arrived, a sensor reading."""
+    def sense(self, t: float, estimate: State, *readings: LaserScan | Sighting) -> None:
+        """Take the navigation estimate and the sensor readings that arrived this tick."""
         self.estimate = estimate
-        if reading is not None:
-            insert_scan(
-                self.height_map,
-                self.evidence_grid,
-                reading,
-                estimate,
-                evidence_stride=self.config.evidence_beam_stride,
-            )
-            self.scans_inserted += 1
-            # The climb rule looks at the own map; recomputed at the sensor rate.
-            self._clearance_z = required_altitude(
-                self.map_grid,
-                self.height_map.height,
-                estimate.position[:2],
-                estimate.velocity[:2],
-                params=self.config.avoidance,
-            )
+        for reading in readings:
+            if isinstance(reading, LaserScan):
+                self._insert_scan(reading, estimate)
+            elif isinstance(reading, Sighting):
+                if self.sighting is None:
+                    self.sighting = reading
+                    # Finding him ends the search at once, not at the next plan tick.
+                    self._next_plan_t = -math.inf
+            else:
+                raise TypeError(f"Agent.sense: unknown reading type {type(reading).__name__}")
 
     def receive(self, t: float, messages: Sequence[object]) -> None:
         """Messages delivered by the network (none are exchanged before the comms issue)."""
@@ -124,8 +145,9 @@ class Agent:
             return False
         self._next_plan_t = t + 1.0 / self.config.plan_rate_hz
         # A mode may finish at once (FIND_BLDGS is a computation, not a flight), so
-        # the machine steps until it settles; every mode can change at most once.
-        for _ in range(len(Mode)):
+        # the machine steps until it settles; no cycle of instant changes is longer
+        # than the number of modes.
+        for _ in range(2 * len(Mode)):
             before = self.mode
             self._step_mode(t)
             if self.mode == before:
@@ -140,24 +162,82 @@ class Agent:
         altitude = max(self.config.mapping_altitude_z, self._clearance_z)
         p = est.position[:2]
         g = self.config.guidance
+        speed = self.config.speed_mps
         if self.mode is Mode.MAP and self.viewpoint is not None:
             v = approach_velocity(
                 p,
                 self.viewpoint.xy,
-                self.config.speed_mps,
+                speed,
                 braking_accel_mps2=g.braking_accel_mps2,
                 arrive_radius_m=g.arrive_radius_m,
             )
             return Command(v, altitude, self.viewpoint.yaw_rad)
+        if self.mode is Mode.SEARCH and self._path is not None:
+            return Command(self._follow_path(p, speed), altitude, None)
+        if self.mode is Mode.CORRAL and self.sighting is not None:
+            v = approach_velocity(
+                p,
+                self.sighting.position[:2],
+                speed,
+                braking_accel_mps2=g.braking_accel_mps2,
+                arrive_radius_m=g.arrive_radius_m,
+            )
+            return Command(v, altitude, None)
         if self.mode is Mode.LOITER:
-            speed = min(self.config.speed_mps, g.loiter_speed_mps)
-            v = orbit_velocity(p, self._area_center, g.loiter_radius_m, speed)
+            v = orbit_velocity(
+                p, self._area_center, g.loiter_radius_m, min(speed, g.loiter_speed_mps)
+            )
             return Command(v, altitude, None)
         return Command(np.zeros(2), altitude, None)
 
     def outbox(self) -> list[object]:
         """Messages to send (none before the comms issue)."""
         return []
+
+    # -- sensing ---------------------------------------------------------------------
+    def _insert_scan(self, scan: LaserScan, estimate: State) -> None:
+        insert_scan(
+            self.height_map,
+            self.evidence_grid,
+            scan,
+            estimate,
+            evidence_stride=self.config.evidence_beam_stride,
+        )
+        self.scans_inserted += 1
+        # The climb rule looks at the own map; recomputed at the sensor rate.
+        self._clearance_z = required_altitude(
+            self.map_grid,
+            self.height_map.height,
+            estimate.position[:2],
+            estimate.velocity[:2],
+            params=self.config.avoidance,
+        )
+
+    # -- guidance helpers --------------------------------------------------------------
+    def _follow_path(self, p: NDArray[np.float64], speed: float) -> NDArray[np.float64]:
+        """Velocity along the search loop: full speed between waypoints, braking at the end."""
+        path = self._path
+        assert path is not None
+        radius = self.config.search.waypoint_radius_m
+        while self._waypoint < len(path) - 1 and math.dist(p, path[self._waypoint]) <= radius:
+            self._waypoint += 1
+        target = path[self._waypoint]
+        if self._waypoint < len(path) - 1:
+            d = target - p
+            n = math.hypot(d[0], d[1])
+            return d * (speed / n) if n > 1e-9 else np.zeros(2)
+        g = self.config.guidance
+        return approach_velocity(
+            p, target, speed, braking_accel_mps2=g.braking_accel_mps2, arrive_radius_m=radius
+        )
+
+    def _path_done(self) -> bool:
+        path = self._path
+        if path is None or self.estimate is None:
+            return False
+        return self._waypoint >= len(path) - 1 and (
+            math.dist(self.estimate.position[:2], path[-1]) <= self.config.search.waypoint_radius_m
+        )
 
     # -- the state machine ---------------------------------------------------------
     def _transition(self, t: float, target: Mode, reason: str) -> None:
@@ -167,27 +247,104 @@ class Agent:
     def _step_mode(self, t: float) -> None:
         est = self.estimate
         assert est is not None
+        if self.sighting is not None and self.mode is not Mode.CORRAL:
+            x, y = self.sighting.position[:2]
+            self.claim = None
+            self._transition(t, Mode.CORRAL, f"fugitive sighted at ({x:.1f}, {y:.1f}) m")
+            return
         if self.mode is Mode.MAP:
-            plan = self.mapping.plan(t, self.observed_area(), est.position[:2], est.yaw)
-            self.last_plan = plan
-            if plan.done:
-                self.aimpoint = self.viewpoint = None
-                self._transition(t, Mode.FIND_BLDGS, f"mapping complete: {plan.reason}")
-            else:
-                self.aimpoint = plan.aimpoint_xy
-                self.viewpoint = None
-                if self.aimpoint is not None:
-                    # Where to stand: the nearest stand-off with a clear line of sight
-                    # over the own map (recomputed with each plan, at <= 1 Hz).
-                    self.viewpoint = choose_viewpoint(
-                        self.aimpoint,
-                        est.position[:2],
-                        est.yaw,
-                        grid=self.map_grid,
-                        surface=self.height_map.height,
-                        sensor_z_m=self.config.mapping_altitude_z,
-                        ground_m=self.config.ground_reference_m,
-                        view_range_m=self.config.aimpoint.view_range_m,
-                    )
+            self._step_map(t, est)
         elif self.mode is Mode.FIND_BLDGS:
-            self._transition(t, Mode.LOITER, SEARCH_NOT_IMPLEMENTED)
+            self._step_find_buildings(t)
+        elif self.mode is Mode.SELECT_NEXT:
+            self._step_select_next(t, est)
+        elif self.mode is Mode.SEARCH:
+            if self._path_done():
+                assert self.claim is not None
+                self.searched.add(self.claim)
+                done, self.claim, self._path = self.claim, None, None
+                self._transition(t, Mode.SELECT_NEXT, f"building {done} searched")
+
+    def _step_map(self, t: float, est: State) -> None:
+        plan = self.mapping.plan(t, self.observed_area(), est.position[:2], est.yaw)
+        self.last_plan = plan
+        if plan.done:
+            self.aimpoint = self.viewpoint = None
+            self._transition(t, Mode.FIND_BLDGS, f"mapping complete: {plan.reason}")
+            return
+        self.aimpoint = plan.aimpoint_xy
+        self.viewpoint = None
+        if self.aimpoint is not None:
+            # Where to stand: the nearest stand-off with a clear line of sight over the
+            # own map (recomputed with each plan, at <= 1 Hz).
+            self.viewpoint = choose_viewpoint(
+                self.aimpoint,
+                est.position[:2],
+                est.yaw,
+                grid=self.map_grid,
+                surface=self.height_map.height,
+                sensor_z_m=self.config.mapping_altitude_z,
+                ground_m=self.config.ground_reference_m,
+                view_range_m=self.config.aimpoint.view_range_m,
+            )
+
+    def _step_find_buildings(self, t: float) -> None:
+        s = self.config.search
+        height = self.height_map.height
+        ground = estimate_ground(height, self.height_map.observed, self.map_grid)
+        found = detect_buildings(
+            height,
+            self.map_grid,
+            ground=ground,
+            observed=self.height_map.observed,
+            threshold_m=s.threshold_m,
+            min_cells=s.min_cells,
+            wall_offset_cells=s.wall_offset_cells,
+        )
+        # Only blobs whose centre lies in the search area are hiding places of this
+        # mission; the map reaches beyond the area.
+        lo, hi = np.asarray(self.config.area_min), np.asarray(self.config.area_max)
+        self.buildings = [
+            b for b in found if np.all(b.center_xy >= lo) and np.all(b.center_xy <= hi)
+        ]
+        self.detected_at = t
+        if not self.buildings:
+            self._transition(t, Mode.LOITER, "no hiding places detected in the map")
+        else:
+            self._transition(t, Mode.SELECT_NEXT, f"{len(self.buildings)} hiding places detected")
+
+    def _step_select_next(self, t: float, est: State) -> None:
+        assert self.buildings is not None
+        places = {b.id: b.center_xy for b in self.buildings}
+        if self.searched >= set(places):
+            self._transition(
+                t, Mode.LOITER, f"all {len(places)} hiding places searched, fugitive not found"
+            )
+            return
+        choice = select_next(
+            self.id,
+            est.position[:2],
+            places,
+            self.searched,
+            self.others,
+            t=t,
+            claim_timeout_s=self.config.search.claim_timeout_s,
+        )
+        if choice is None:
+            return  # every open place is someone else's for now: wait and re-check
+        b = next(b for b in self.buildings if b.id == choice)
+        s = self.config.search
+        self._path = perimeter_waypoints(
+            b.center_xy,
+            b.length_m,
+            b.width_m,
+            b.heading_rad,
+            start_xy=est.position[:2],
+            standoff_m=s.standoff_m,
+            spacing_m=s.waypoint_spacing_m,
+            coverage_radius_m=s.surrender_radius_m,
+        )
+        self._waypoint = 0
+        self.claim = choice
+        self.search_order.append(choice)
+        self._transition(t, Mode.SEARCH, f"searching building {choice} (nearest unsearched)")

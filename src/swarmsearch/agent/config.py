@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from swarmsearch.agent.search import SearchParams
 from swarmsearch.mapping.evidence_grid import EvidenceGridParams
 from swarmsearch.mapping.height_map import HeightMapParams
 from swarmsearch.paper import MAPPING_ALTITUDE_M, PLAN_RATE_HZ, SENSOR_RANGE_M
@@ -62,6 +63,7 @@ class AgentConfig:
     aimpoint: AimpointParams = field(default_factory=AimpointParams)
     guidance: GuidanceParams = field(default_factory=GuidanceParams)
     avoidance: TerrainAvoidanceParams = field(default_factory=TerrainAvoidanceParams)
+    search: SearchParams = field(default_factory=SearchParams)
 
     def __post_init__(self) -> None:
         lo = np.asarray(self.area_min, dtype=float)

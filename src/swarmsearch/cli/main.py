@@ -121,6 +121,26 @@ def _cmd_scenarios() -> int:
     return 0
 
 
+def _buildings_line(b: dict) -> str:
+    if b.get("detected") is None:
+        return f"not detected yet ({len(b['truth'])} in the truth)"
+    iou = b.get("mean_iou")
+    return (
+        f"{len(b['detected'])} detected, {len(b['truth'])} in the truth "
+        f"(recall {b['recall']:.2f}, precision {b['precision']:.2f}, "
+        f"mean IoU {'-' if iou is None else f'{iou:.2f}'})"
+    )
+
+
+def _fugitive_line(f: dict) -> str:
+    if f["building"] is None:
+        return "nobody hides"
+    if f["found_time_s"] is None:
+        return f"in building {f['building']}, not found"
+    when = f"{f['found_time_s']:.1f} s"
+    return f"in building {f['building']}, found at {when} by aircraft {f['found_by']}"
+
+
 def _summary(result, paths: dict[str, Path]) -> str:
     d = result.to_dict()
     mt = d["mapping_time_s"]
@@ -133,6 +153,8 @@ def _summary(result, paths: dict[str, Path]) -> str:
         ("outcome", f"{d['outcome']} ({d['stop_reason']})"),
         ("mapping time", "not finished" if mt is None else f"{mt:.1f} s"),
         ("observed at end of MAP", "-" if of is None else f"{100 * of:.1f} %"),
+        ("hiding places", _buildings_line(d["buildings"])),
+        ("fugitive", _fugitive_line(d["fugitive"])),
         ("mission time", f"{d['mission_time_s']:.1f} s"),
         ("distance flown", ", ".join(f"{x:.0f} m" for x in d["distance_flown_m"])),
         (

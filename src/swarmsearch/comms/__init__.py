@@ -1,1 +1,65 @@
-"""comms."""
+"""Data sharing between aircraft: messages, a MAVLink 2 codec, a simulated network.
+
+* :mod:`~swarmsearch.comms.messages`: what the aircraft share (paper, "Data Sharing");
+* :mod:`~swarmsearch.comms.codec`: messages to MAVLink 2 frames and back
+  (:func:`encode`, :class:`Decoder`, :class:`DecodeError`);
+* :mod:`~swarmsearch.comms.network` and :mod:`~swarmsearch.comms.presets`: the
+  simulated radio channel (:class:`SimulatedNetwork`, :class:`LinkParams`,
+  :func:`network_params`);
+* :mod:`~swarmsearch.comms.outbox`: the sender's changed-cell bookkeeping
+  (:class:`TerrainOutbox`).
+
+See ``docs/comms.md`` for the wire format, byte sizes and the network model.
+"""
+
+from swarmsearch.comms.codec import (
+    DecodeError,
+    Decoder,
+    decode,
+    encode,
+    grid_id,
+    max_terrain_cells,
+    terrain_update_bytes,
+)
+from swarmsearch.comms.messages import (
+    MODES,
+    BuildingList,
+    BuildingRecord,
+    MappingAimpoint,
+    Message,
+    ModeReport,
+    SearchClaim,
+    SearchResult,
+    StateReport,
+    TerrainUpdate,
+)
+from swarmsearch.comms.network import LinkParams, NodeCounters, SimulatedNetwork
+from swarmsearch.comms.outbox import TerrainOutbox
+from swarmsearch.comms.presets import DEFAULT_PRESET, PRESETS, network_params
+
+__all__ = [
+    "DEFAULT_PRESET",
+    "MODES",
+    "PRESETS",
+    "BuildingList",
+    "BuildingRecord",
+    "DecodeError",
+    "Decoder",
+    "LinkParams",
+    "MappingAimpoint",
+    "Message",
+    "ModeReport",
+    "NodeCounters",
+    "SearchClaim",
+    "SearchResult",
+    "SimulatedNetwork",
+    "StateReport",
+    "TerrainOutbox",
+    "TerrainUpdate",
+    "decode",
+    "encode",
+    "grid_id",
+    "max_terrain_cells",
+    "network_params",
+    "terrain_update_bytes",
+]

@@ -19,7 +19,12 @@ def wrap_angle(angle_rad: float | NDArray[np.float64]) -> float | NDArray[np.flo
     >>> round(wrap_angle(3 * math.pi / 2), 6)
     -1.570796
     """
-    return (angle_rad + math.pi) % (2 * math.pi) - math.pi
+    w = (angle_rad + math.pi) % (2 * math.pi) - math.pi
+    # A tiny negative (angle + pi) makes the modulo round up to exactly 2 pi, giving pi:
+    # fold that value back so the result really lies in [-pi, pi).
+    if isinstance(w, np.ndarray):
+        return np.where(w >= math.pi, w - 2 * math.pi, w)
+    return w - 2 * math.pi if w >= math.pi else w
 
 
 def rot_x(angle_rad: float) -> NDArray[np.float64]:

@@ -103,9 +103,12 @@ def required_altitude(
         grid.origin[0],
         grid.origin[1],
         grid.resolution,
-        p0[0], p0[1], p1[0], p1[1],
+        p0[0],
+        p0[1],
+        p1[0],
+        p1[1],
         reach,
-    )  # fmt: skip
+    )
     return top + params.vertical_clearance_m if math.isfinite(top) else -math.inf
 
 

@@ -144,9 +144,14 @@ def line_of_sight_clear(
         grid.origin[0],
         grid.origin[1],
         grid.resolution,
-        s[0], s[1], s[2], t[0], t[1], t[2],
+        s[0],
+        s[1],
+        s[2],
+        t[0],
+        t[1],
+        t[2],
         skip,
-    )  # fmt: skip
+    )
 
 
 def choose_viewpoint(
@@ -215,9 +220,12 @@ def choose_viewpoint(
     for b in bearings:
         xy = aim + view_range_m * np.array([math.cos(b), math.sin(b)])
         if not line_of_sight_clear(
-            grid, surface, (xy[0], xy[1], sensor_z_m), (aim[0], aim[1], target_z),
+            grid,
+            surface,
+            (xy[0], xy[1], sensor_z_m),
+            (aim[0], aim[1], target_z),
             ground_m=ground_m,
-        ):  # fmt: skip
+        ):
             continue
         travel = math.hypot(xy[0] - p[0], xy[1] - p[1])
         if best is None or travel < best[0] - 1e-9:

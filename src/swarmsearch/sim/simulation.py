@@ -10,9 +10,11 @@ Each dynamics step (``SimConfig.dt_s``), for every aircraft in index order::
     command = agent.command(t)                          guidance + climb rule
     outbox  = agent.outbox()
 
-then the truth-side events (the recorder). Sensor and plan rates are independent of
-the dynamics step; the sensor period must be a whole number of steps (checked at
-construction). The navigation estimate is the true state: the GTMax's DGPS/INS
+then the truth-side events: the fugitive's surrender check (an aircraft within his
+surrender radius, horizontally, flushes him out; the sighting reaches that aircraft's
+agent as a sensor reading on the next step) and the recorder. Sensor and plan rates
+are independent of the dynamics step; the sensor period must be a whole number of
+steps (checked at construction). The navigation estimate is the true state: the GTMax's DGPS/INS
 (paper, GTMax section) is accurate to centimetres, far below the 3 m map cell.
 """
 
@@ -31,16 +33,15 @@ from swarmsearch.paper import FT_M, MAPPING_ALTITUDE_M
 from swarmsearch.planning.aimpoint import AimpointParams
 from swarmsearch.sensors.laser import LaserParams, LaserScanner
 from swarmsearch.sensors.raycast import surface_bounds
+from swarmsearch.sensors.readings import Sighting
 from swarmsearch.sim.recorder import Recorder
+from swarmsearch.sim.scoring import score_detections, truth_building_dicts
 from swarmsearch.sim.stop import Outcome, StopReason
 from swarmsearch.vehicles.rotorcraft import RotorcraftParams, step
 from swarmsearch.vehicles.state import Command, State
 from swarmsearch.world import World, draw_fugitive_building, with_aircraft_count
 
-PAPER_TRANSITION_NOTE = (
-    "FIND_BLDGS, SELECT_NEXT, SEARCH and CORRAL are not implemented yet (issue #3); "
-    "an aircraft whose mapping ends goes to LOITER."
-)
+FUGITIVE_EMERGES = ("search", "any")
 
 
 @dataclass(frozen=True)
@@ -56,17 +57,29 @@ class SimConfig:
         Simulated time limit, seconds.
     record_rate_hz : float
         Trajectory sampling rate for ``trajectory.csv``, Hz.
+    fugitive_emerges : {"search", "any"}
+        When the fugitive gives himself up. ``"search"`` (default): to an aircraft in
+        SEARCH mode within his surrender radius, i.e. one circling a hiding place; he
+        stays hidden while aircraft map overhead, so every run maps and detects first,
+        as the paper's runs did. ``"any"``: to any aircraft within the radius, whatever
+        it is doing (a mapping pass can flush him out and end the mission early).
     """
 
     dt_s: float = 0.04
     max_time_s: float = 1800.0
     record_rate_hz: float = 5.0
+    fugitive_emerges: str = "search"
 
     def __post_init__(self) -> None:
         for name in ("dt_s", "max_time_s", "record_rate_hz"):
             value = getattr(self, name)
             if not (value > 0 and math.isfinite(value)):
                 raise ValueError(f"SimConfig.{name}: expected a positive number, got {value}")
+        if self.fugitive_emerges not in FUGITIVE_EMERGES:
+            raise ValueError(
+                f"SimConfig.fugitive_emerges: expected one of {', '.join(FUGITIVE_EMERGES)}, "
+                f"got {self.fugitive_emerges!r}"
+            )
 
 
 def _steps_per(period_s: float, dt_s: float, what: str) -> int:
@@ -98,6 +111,9 @@ class RunResult:
     laser: LaserParams
     vehicle: RotorcraftParams
     fugitive_building: int | None
+    fugitive_xy: tuple[float, float] | None
+    found_time_s: float | None
+    found_by: int | None
     notes: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
@@ -145,7 +161,14 @@ class RunResult:
                 for a in self.agents
             ],
             "per_aircraft": per_aircraft,
-            "fugitive_building": self.fugitive_building,
+            "buildings": self.buildings_dict(),
+            "fugitive": {
+                "building": self.fugitive_building,
+                "position_m": None if self.fugitive_xy is None else list(self.fugitive_xy),
+                "found_time_s": self.found_time_s,
+                "found_by": self.found_by,
+            },
+            "search_order": [list(a.search_order) for a in self.agents],
             "notes": self.notes,
             "parameters": {
                 "dt_s": self.config.dt_s,
@@ -154,6 +177,30 @@ class RunResult:
                 "vehicle": _jsonable(self.vehicle),
                 "agent": _jsonable(self.agents[0].config) if self.agents else None,
             },
+        }
+
+    def detecting_agent(self) -> Agent | None:
+        """The agent whose detection is reported (the first one that ran it), or None."""
+        return next((a for a in self.agents if a.buildings is not None), None)
+
+    def buildings_dict(self) -> dict[str, Any]:
+        """The ``buildings`` block: detections, truth, and how well they match."""
+        truth = truth_building_dicts(self.world.scenario.buildings)
+        agent = self.detecting_agent()
+        if agent is None:
+            return {"detected": None, "truth": truth, "detected_by": None}
+        assert agent.buildings is not None
+        score = score_detections(
+            agent.buildings,
+            self.world.scenario.buildings,
+            map_resolution_m=agent.map_grid.resolution,
+        )
+        return {
+            "detected_by": agent.id,
+            "detected_time_s": agent.detected_at,
+            "detected": [b.to_dict() for b in agent.buildings],
+            "truth": truth,
+            **score.to_dict(),
         }
 
 
@@ -222,7 +269,13 @@ class Simulation:
         # One generator per component, in a fixed order: aircraft sensors, then the fugitive.
         seeds = np.random.SeedSequence(self.seed).spawn(n + 1)
         self._sensor_rngs = [np.random.default_rng(s) for s in seeds[:n]]
-        self.fugitive_building = draw_fugitive_building(scenario, np.random.default_rng(seeds[n]))
+        fugitive_rng = np.random.default_rng(seeds[n])
+        self.fugitive_building = draw_fugitive_building(scenario, fugitive_rng)
+        self.fugitive_xy = self._hiding_spot(fugitive_rng)
+        self.fugitive_radius_m = scenario.fugitive.radius_m
+        self.found_time_s: float | None = None
+        self.found_by: int | None = None
+        self._pending: list[list[Sighting]] = [[] for _ in range(n)]
 
         self.scanner = LaserScanner(self.laser_params)
         # The truth DSM's height pyramid, built once: the ray caster skips empty space.
@@ -255,6 +308,32 @@ class Simulation:
         self.t = 0.0
         self.step_index = 0
 
+    def _hiding_spot(self, rng: np.random.Generator) -> tuple[float, float] | None:
+        """A truth raster cell inside the fugitive's building, drawn from the seed."""
+        if self.fugitive_building is None:
+            return None
+        rows, cols = np.nonzero(self.world.building_id == self.fugitive_building)
+        if len(rows) == 0:  # a building too small to reach a raster cell centre
+            b = self.world.scenario.buildings[self.fugitive_building]
+            return float(b.centroid[0]), float(b.centroid[1])
+        k = int(rng.integers(len(rows)))
+        x, y = self.world.grid.cell_to_world(rows[k], cols[k])
+        return float(x), float(y)
+
+    def _surrender_check(self, t: float) -> None:
+        """Truth-side event: an aircraft close enough flushes the fugitive out."""
+        if self.fugitive_xy is None or self.found_by is not None:
+            return
+        fx, fy = self.fugitive_xy
+        for i, (s, a) in enumerate(zip(self.states, self.agents, strict=True)):
+            if self.config.fugitive_emerges == "search" and a.mode is not Mode.SEARCH:
+                continue
+            if math.hypot(s.position[0] - fx, s.position[1] - fy) <= self.fugitive_radius_m:
+                self.found_time_s, self.found_by = t, i
+                ground = float(self.world.ground_height(np.array([fx, fy])))
+                self._pending[i].append(Sighting(t, np.array([fx, fy, ground])))
+                return
+
     # -- the loop ------------------------------------------------------------------
     def step(self) -> None:
         """Advance one dynamics step."""
@@ -267,23 +346,27 @@ class Simulation:
         for i, agent in enumerate(self.agents):
             state = step(self.states[i], self.commands[i], self.vehicle_params, dt)
             self.states[i] = state
-            reading = None
+            readings: list = self._pending[i]
+            self._pending[i] = []
             if scan_due:
-                reading = self.scanner.scan(
-                    world.dsm,
-                    world.grid,
-                    state,
-                    t,
-                    self._sensor_rngs[i],
-                    outside_height=world.ground_m,
-                    bounds=self._dsm_bounds,
+                readings.append(
+                    self.scanner.scan(
+                        world.dsm,
+                        world.grid,
+                        state,
+                        t,
+                        self._sensor_rngs[i],
+                        outside_height=world.ground_m,
+                        bounds=self._dsm_bounds,
+                    )
                 )
-            agent.sense(t, state, reading)
+            agent.sense(t, state, *readings)
             agent.receive(t, ())
             planned |= agent.plan(t)
             self.commands[i] = agent.command(t)
             agent.outbox()
         self.t = t
+        self._surrender_check(t)
         self.recorder.record_motion(self.states)
         if self.step_index % self._record_every == 0:
             self.recorder.record_states(t, self.states, self.agents)
@@ -354,5 +437,8 @@ class Simulation:
             laser=self.laser_params,
             vehicle=self.vehicle_params,
             fugitive_building=self.fugitive_building,
-            notes=[PAPER_TRANSITION_NOTE],
+            fugitive_xy=self.fugitive_xy,
+            found_time_s=self.found_time_s,
+            found_by=self.found_by,
+            notes=[f"fugitive emerges: {self.config.fugitive_emerges} (see SimConfig)"],
         )

@@ -150,7 +150,10 @@ def hover_state(position: ArrayLike, yaw: float = 0.0) -> State:
 def _wrap(angle: float) -> float:
     # Scalar twin of geometry.frames.wrap_angle (same [-pi, pi) convention), kept local
     # because the generic version costs more than this whole step on a float.
-    return (angle + math.pi) % _TWO_PI - math.pi
+    w = (angle + math.pi) % _TWO_PI - math.pi
+    # A tiny negative (angle + pi) makes the modulo round up to exactly 2 pi, giving pi:
+    # fold that one value back so the result really is in [-pi, pi).
+    return w - _TWO_PI if w >= math.pi else w
 
 
 def _stop_speed(e: float, u: float, a: float, dt: float) -> float:

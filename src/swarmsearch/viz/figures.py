@@ -18,6 +18,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 from swarmsearch.fileio import atomic_write_bytes
+from swarmsearch.planning.buildings import estimate_ground, threshold_mask
 from swarmsearch.sim.simulation import RunResult
 
 AIRCRAFT_COLORS = (
@@ -67,14 +68,37 @@ def path_figure(result: RunResult) -> Figure:
     fig.colorbar(im, ax=ax, shrink=0.7, label="truth surface above ground (m)")
     ax.add_patch(_area_patch(result))
     traj = result.recorder.trajectory_array()
+    modes = np.array(result.recorder.trajectory_modes())
     for i in range(len(result.agents)):
-        rows = traj[traj[:, 1] == i]
+        sel = traj[:, 1] == i
+        rows, row_modes = traj[sel], modes[sel]
         if len(rows) == 0:
             continue
         c = AIRCRAFT_COLORS[i % len(AIRCRAFT_COLORS)]
-        ax.plot(rows[:, 2], rows[:, 3], color=c, lw=1.2, label=f"aircraft {i}")
+        ax.plot(rows[:, 2], rows[:, 3], color=c, lw=1.2, label=f"aircraft {i} (mapping)")
+        # Search legs over the mapping path, in a second style.
+        searching = np.where(row_modes == "SEARCH", rows[:, 3], np.nan)
+        if np.isfinite(searching).any():
+            ax.plot(
+                rows[:, 2],
+                searching,
+                color="crimson",
+                lw=2.0,
+                alpha=0.8,
+                label=f"aircraft {i} (search)" if i == 0 or len(result.agents) > 1 else None,
+            )
         ax.plot(rows[0, 2], rows[0, 3], "s", color="limegreen", ms=8, mec="k")
         ax.plot(rows[-1, 2], rows[-1, 3], "^", color="red", ms=9, mec="k")
+    if result.fugitive_xy is not None:
+        found = result.found_by is not None
+        ax.plot(
+            *result.fugitive_xy,
+            "*",
+            ms=14,
+            mec="k",
+            color="gold" if found else "white",
+            label="fugitive (found)" if found else "fugitive (not found)",
+        )
     ax.plot([], [], "s", color="limegreen", mec="k", label="start")
     ax.plot([], [], "^", color="red", mec="k", label="end")
     ax.set_xlabel("x east (m)")
@@ -152,11 +176,77 @@ def coverage_figure(result: RunResult) -> Figure:
     return fig
 
 
+def buildings_figure(result: RunResult) -> Figure:
+    """The map's threshold image, the fitted rectangles and the truth outlines (Fig. 5)."""
+    fig, ax = plt.subplots(figsize=(7, 7))
+    agent = result.detecting_agent()
+    scenario = result.world.scenario
+    if agent is None or agent.buildings is None:
+        ax.text(
+            0.5,
+            0.5,
+            "no building detection was run",
+            ha="center",
+            va="center",
+            transform=ax.transAxes,
+        )
+        ax.set_axis_off()
+        return fig
+    hm = agent.height_map
+    ground = estimate_ground(hm.height, hm.observed, agent.map_grid)
+    above = threshold_mask(hm.height, ground, threshold_m=agent.config.search.threshold_m)
+    ax.imshow(
+        np.where(hm.observed, above, np.nan),
+        origin="lower",
+        extent=_extent(agent.map_grid),
+        cmap="Greys",
+        vmin=-0.3,
+        vmax=1.0,
+    )
+    for k, b in enumerate(scenario.buildings):
+        ring = np.vstack([b.footprint, b.footprint[:1]])
+        ax.plot(
+            ring[:, 0],
+            ring[:, 1],
+            color="tab:cyan",
+            lw=1.5,
+            label="truth footprint" if k == 0 else None,
+        )
+    for k, b in enumerate(agent.buildings):
+        ring = np.vstack([b.corners(), b.corners()[:1]])
+        ax.plot(
+            ring[:, 0],
+            ring[:, 1],
+            color="tab:red",
+            lw=1.5,
+            label="fitted rectangle" if k == 0 else None,
+        )
+        ax.text(*b.center_xy, str(b.id), color="tab:red", fontsize=8, ha="center", va="center")
+    ax.add_patch(_area_patch(result))
+    d = result.buildings_dict()
+    iou = d.get("mean_iou")
+    ax.set_title(
+        f"hiding places: {len(agent.buildings)} detected by aircraft {agent.id}, "
+        f"{len(scenario.buildings)} in the truth\n"
+        f"recall {d.get('recall')}, precision {d.get('precision')}, "
+        f"mean IoU {'-' if iou is None else f'{iou:.2f}'} (threshold image in black)"
+    )
+    lo, hi = np.asarray(scenario.area_min), np.asarray(scenario.area_max)
+    ax.set_xlim(lo[0] - 15, hi[0] + 15)
+    ax.set_ylim(lo[1] - 15, hi[1] + 15)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x east (m)")
+    ax.set_ylabel("y north (m)")
+    ax.legend(loc="upper right", fontsize=8)
+    return fig
+
+
 def write_figures(result: RunResult, out_dir: str | Path) -> dict[str, Path]:
-    """Write ``path.png``, ``voronoi.png`` and ``coverage.png``; returns their paths."""
+    """Write ``path.png``, ``voronoi.png``, ``coverage.png`` and ``buildings.png``."""
     out = Path(out_dir)
     return {
         "path": save_figure(path_figure(result), out / "path.png"),
         "voronoi": save_figure(voronoi_figure(result), out / "voronoi.png"),
         "coverage": save_figure(coverage_figure(result), out / "coverage.png"),
+        "buildings": save_figure(buildings_figure(result), out / "buildings.png"),
     }

@@ -40,13 +40,15 @@ y north, z up); headings are counterclockwise from east. Unknown keys are errors
     [terrain]                     # optional
     resolution = 0.5              # truth raster cell, default 0.5 m
     margin = 80.0                 # world beyond the area on each side, default 80 m
-    ground = 0.0                  # flat ground height, default 0
+    ground = 0.0                  # ground height at area min, default 0
+    slope = [0.0, 0.0]            # ground gradient [dz/dx, dz/dy], m per m (never
+                                  # scaled by units), magnitude < 0.3, default flat
 
     [[buildings]]                 # a rotated rectangle ...
     center = [30.0, 40.0]
     size = [20.0, 12.0]           # length along heading, width across
     heading_deg = 15.0            # optional, default 0
-    height = 7.0                  # required, above the ground
+    height = 7.0                  # required, above the ground under each point
     name = "school"               # optional, any building
     [[buildings]]                 # ... or any simple polygon (either order of vertices)
     footprint = [[60.0, 60.0], [80.0, 60.0], [80.0, 75.0], [60.0, 75.0]]
@@ -63,7 +65,7 @@ y north, z up); headings are counterclockwise from east. Unknown keys are errors
     radius = 15.0                 # surrender radius, default 15 m
 
     [[aircraft]]                  # optional, one table per aircraft
-    start = [-40.0, -40.0, 22.86] # required, z at or above the ground
+    start = [-40.0, -40.0, 22.86] # required, z at or above the ground under it
     heading_deg = 225.0           # optional, default: facing away from the area centre
     sensor = "laser"              # optional, default "laser"
 
@@ -80,6 +82,13 @@ features in WGS84 lon/lat. Each needs a ``height`` property (metres, whatever
 MultiPolygon is one building per polygon. They need ``[area] lonlat_min`` and are
 projected onto the ENU tangent plane there (:func:`pymap3d.geodetic2enu`). They come
 AFTER the ``[[buildings]]`` tables in the building index (for ``fugitive.building``).
+
+Ground: the plane ``ground(x, y) = ground + sx * (x - min_x) + sy * (y - min_y)``
+(:meth:`Scenario.ground_height`, :meth:`World.ground_height`). Buildings and
+vegetation stand on it cell by cell: a roof is ``height`` above the ground under each
+raster cell, so on a slope it tilts with the ground (a level roof would need a base
+height, which scenario files do not have). ``World.ground_m`` stays the ground at the
+area's south-west corner: the simulator's ground reference.
 
 Checks: every building vertex and vegetation crown inside the world (area +
 margin); polygons simple (no crossing edges, no zero area); sizes, heights, radii and
@@ -99,6 +108,7 @@ from swarmsearch.world.loader import (
 )
 from swarmsearch.world.raster import NO_BUILDING, World, build_world
 from swarmsearch.world.scenario import (
+    MAX_SLOPE,
     SENSOR_KINDS,
     AircraftStart,
     Building,
@@ -112,6 +122,7 @@ from swarmsearch.world.scenario import (
 
 __all__ = [
     "LEVEL_HEIGHT_M",
+    "MAX_SLOPE",
     "NO_BUILDING",
     "SENSOR_KINDS",
     "AircraftStart",

@@ -29,6 +29,7 @@ from swarmsearch.world.scenario import (
     DEFAULT_MARGIN_M,
     DEFAULT_RESOLUTION_M,
     DEFAULT_SURRENDER_RADIUS_M,
+    MAX_SLOPE,
     SENSOR_KINDS,
     AircraftStart,
     Building,
@@ -56,7 +57,7 @@ _TOP_KEYS = (
     "parameters",
 )
 _AREA_KEYS = ("min", "max", "size", "lonlat_min")
-_TERRAIN_KEYS = ("resolution", "margin", "ground")
+_TERRAIN_KEYS = ("resolution", "margin", "ground", "slope")
 _BUILDING_KEYS = ("center", "size", "heading_deg", "height", "footprint", "name")
 _VEGETATION_KEYS = ("center", "radius", "height")
 _FUGITIVE_KEYS = ("building", "radius")
@@ -325,6 +326,14 @@ def scenario_from_dict(
         else DEFAULT_MARGIN_M
     )
     ground = r.length(terrain["ground"], "terrain.ground") if "ground" in terrain else 0.0
+    # A gradient is m per m, the same number in feet per foot: never scaled by units.
+    slope = r.vector(terrain["slope"], "terrain.slope", 2) if "slope" in terrain else np.zeros(2)
+    if not math.hypot(*slope) < MAX_SLOPE:
+        r.expect(
+            "terrain.slope",
+            f"[sx, sy] m per m with a gradient magnitude below {MAX_SLOPE} (about 17 deg)",
+            terrain["slope"],
+        )
     world_min, world_max = area_min - margin, area_max + margin
     cells = math.prod(math.ceil(s / resolution) for s in world_max - world_min)
     if cells > MAX_WORLD_CELLS:
@@ -349,7 +358,7 @@ def scenario_from_dict(
     fugitive = _read_fugitive(r, data.get("fugitive", {}), len(buildings))
     area_center = 0.5 * (area_min + area_max)
     aircraft = [
-        _read_aircraft(r, a, f"aircraft[{i}]", ground, area_center)
+        _read_aircraft(r, a, f"aircraft[{i}]", (ground, slope, area_min), area_center)
         for i, a in enumerate(r.tables(data.get("aircraft", []), "aircraft"))
     ]
     network = copy.deepcopy(r.table(data.get("network", {}), "network"))
@@ -364,6 +373,7 @@ def scenario_from_dict(
         resolution_m=resolution,
         margin_m=margin,
         ground_m=ground,
+        slope=slope,
         buildings=tuple(buildings),
         vegetation=tuple(vegetation),
         fugitive=fugitive,
@@ -548,12 +558,19 @@ def _read_fugitive(r: _Reader, raw: Any, n_buildings: int) -> FugitiveSpec:
 
 
 def _read_aircraft(
-    r: _Reader, raw: dict[str, Any], field: str, ground: float, area_center: NDArray
+    r: _Reader,
+    raw: dict[str, Any],
+    field: str,
+    terrain: tuple[float, NDArray, NDArray],
+    area_center: NDArray,
 ) -> AircraftStart:
+    """One [[aircraft]] table; ``terrain`` is (ground at area_min, slope, area_min)."""
     r.check_keys(raw, f"{field}.", _AIRCRAFT_KEYS)
     if "start" not in raw:
         r.missing(f"{field}.start", "start = [x, y, z]")
     start = r.point(raw["start"], f"{field}.start", 3)
+    ground0, slope, area_min = terrain
+    ground = ground0 + float(np.dot(slope, start[:2] - area_min))
     if start[2] < ground:
         r.fail(
             f"{field}.start",

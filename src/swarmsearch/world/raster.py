@@ -9,9 +9,14 @@ Rasterisation rules (they decide what "truth" is at the cell scale):
   every hole (:meth:`matplotlib.path.Path.contains_points`). Walls therefore snap to
   the grid: a footprint edge moves by up to half a cell (0.25 m at the default 0.5 m),
   and a rotated wall becomes a staircase.
-- A building's cells take ``ground + height``; where footprints overlap the taller
-  building wins the cell (ties: the earlier one), for height and ``building_id`` alike.
-- Vegetation is a half-ellipsoid dome, ``ground + h * sqrt(1 - (d / r)^2)`` at distance
+- The ground is the scenario's plane (:meth:`Scenario.ground_height`: ``ground_m`` at
+  the area's south-west corner plus ``slope``), sampled at each cell centre.
+- A building's cells take ``ground(cell) + height``, cell by cell: on a slope its roof
+  tilts with the ground, so its height above the ground is the same everywhere (what a
+  detector thresholding height above the local ground should see). Where footprints
+  overlap the taller building wins the cell (ties: the earlier one), for height and
+  ``building_id`` alike.
+- Vegetation is a half-ellipsoid dome, ``ground(cell) + h * sqrt(1 - (d / r)^2)`` at distance
   ``d < r`` from its centre (a crown is round on top, so a laser sees a smooth bump, not
   a step), sampled at cell centres, so the raster's peak may sit a little below ``h``.
   Vegetation never sets ``building_id``; the DSM takes the higher of it and a building.
@@ -20,6 +25,7 @@ Rasterisation rules (they decide what "truth" is at the cell scale):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from matplotlib.path import Path as MplPath
@@ -44,12 +50,16 @@ class World:
         Covers at least ``[area_min - margin, area_max + margin]`` at the scenario's
         resolution; origin at the world's south-west corner.
     dsm : ndarray of shape (R, C), float64, read-only
-        Surface height (ground, roofs, crowns), metres.
+        Surface height (ground, roofs, crowns), metres, slope included.
     building_id : ndarray of shape (R, C), int32, read-only
         Index into ``scenario.buildings`` of the building on each cell, or
         :data:`NO_BUILDING` (-1).
     ground_m : float
-        Flat ground height, metres (also the surface outside the raster).
+        Ground height at the search area's south-west corner, metres: the flat ground
+        height when the scenario has no slope. The simulator uses it as the aircraft's
+        ground reference and as the laser's surface beyond the raster (the margin is
+        wider than the sensor range, so on a slope that approximation is rarely used).
+        The ground anywhere is :meth:`ground_height`.
     """
 
     scenario: Scenario
@@ -69,7 +79,7 @@ class World:
         Returns
         -------
         ndarray of shape (...), float64
-            Height, metres.
+            Height, metres; beyond the raster the ground plane (:meth:`ground_height`).
 
         >>> from swarmsearch.world import build_world, load_scenario
         >>> w = build_world(load_scenario("tiny"))
@@ -80,7 +90,36 @@ class World:
         inside = self.grid.contains_cell(rows, cols)
         r = np.where(inside, rows, 0)
         c = np.where(inside, cols, 0)
-        return np.where(inside, self.dsm[r, c], self.ground_m)
+        return np.where(inside, self.dsm[r, c], self.ground_height(xy))
+
+    def ground_height(self, xy: ArrayLike) -> NDArray[np.float64]:
+        """Bare-ground height under world points (the scenario's ground plane), metres.
+
+        Exact at any point, not snapped to cells; beneath buildings too.
+
+        Parameters
+        ----------
+        xy : array_like of shape (..., 2)
+            World (x, y), metres.
+
+        Returns
+        -------
+        ndarray of shape (...), float64
+
+        >>> from swarmsearch.world import build_world, scenario_from_dict
+        >>> s = scenario_from_dict({"area": {"min": [0, 0], "max": [20, 20]},
+        ...     "terrain": {"margin": 5, "slope": [0.1, 0.0], "ground": 1.0}})
+        >>> build_world(s).ground_height([[0.0, 0.0], [10.0, 3.0]]).tolist()
+        [1.0, 2.0]
+        """
+        return self.scenario.ground_height(xy)
+
+    @cached_property
+    def ground(self) -> NDArray[np.float64]:
+        """Ground height at every cell centre, metres, shape (R, C), read-only."""
+        g = ground_raster(self.scenario, self.grid)
+        g.setflags(write=False)
+        return g
 
     def building_at(self, xy: ArrayLike) -> NDArray[np.int32]:
         """Index of the building under world points, or -1 (also outside the raster).
@@ -107,8 +146,22 @@ class World:
 
     @property
     def height_above_ground(self) -> NDArray[np.float64]:
-        """``dsm - ground_m``, metres, shape (R, C)."""
-        return self.dsm - self.ground_m
+        """``dsm - ground``: surface height above the local ground, metres, shape (R, C)."""
+        return self.dsm - self.ground
+
+
+def ground_raster(scenario: Scenario, grid: GridSpec) -> NDArray[np.float64]:
+    """The scenario's ground plane sampled at every cell centre of ``grid``, metres.
+
+    Returns
+    -------
+    ndarray of shape grid.shape, float64
+        A new array; exactly ``scenario.ground_m`` everywhere on flat ground.
+    """
+    if not np.any(scenario.slope != 0):
+        return np.full(grid.shape, scenario.ground_m)
+    x, y = grid.cell_centers()
+    return scenario.ground_height(np.stack([x, y], axis=-1))
 
 
 def _block(grid: GridSpec, lo: NDArray, hi: NDArray) -> tuple[slice, slice, NDArray] | None:
@@ -193,7 +246,8 @@ def build_world(scenario: Scenario) -> World:
     Returns
     -------
     World
-        With ``dsm`` = ground + max(building, vegetation) heights and ``building_id``.
+        With ``dsm`` = ground (per cell, slope included) + max(building, vegetation)
+        heights, and ``building_id``.
 
     >>> from swarmsearch.world import load_scenario
     >>> w = build_world(load_scenario("tiny"))
@@ -203,7 +257,7 @@ def build_world(scenario: Scenario) -> World:
     grid = GridSpec.covering(scenario.world_min, scenario.world_max, scenario.resolution_m)
     b_height, ids = rasterize_buildings(scenario, grid)
     v_height = rasterize_vegetation(scenario, grid)
-    dsm = scenario.ground_m + np.maximum(b_height, v_height)
+    dsm = ground_raster(scenario, grid) + np.maximum(b_height, v_height)
     dsm.setflags(write=False)
     ids.setflags(write=False)
     return World(scenario=scenario, grid=grid, dsm=dsm, building_id=ids, ground_m=scenario.ground_m)

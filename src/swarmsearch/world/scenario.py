@@ -44,6 +44,11 @@ DEFAULT_SURRENDER_RADIUS_M = 15.0
 DEFAULT_START_OFFSET_M = 40.0
 """Default aircraft start: this far west and south of the area's south-west corner, m."""
 
+MAX_SLOPE = 0.3
+"""Steepest ground gradient a scenario may ask for, m per m (about 16.7 degrees): a
+plane tilted more than this is no village site, and a 10 ft (3.048 m, Table 1) map
+cell would then span about a metre of ground rise, a third of the threshold height."""
+
 DEFAULT_START_HEADING_RAD = math.radians(225.0)
 """Default start heading, facing south-west, away from the area (the paper starts the
 aircraft "with sensors oriented away from the area")."""
@@ -291,20 +296,34 @@ class AircraftStart(_ArrayEq):
             raise ValueError(f"sensor: expected one of {SENSOR_KINDS}, got {self.sensor!r}")
 
 
-def default_aircraft(area_min: ArrayLike, ground_m: float) -> AircraftStart:
+def default_aircraft(
+    area_min: ArrayLike, ground_m: float, slope: ArrayLike = (0.0, 0.0)
+) -> AircraftStart:
     """The aircraft used when a scenario lists none.
 
     It starts 40 m west and 40 m south of the area's south-west corner at the paper's
-    mapping altitude (75 ft above the ground, Table 1), facing south-west, away from
-    the area, with the laser.
+    mapping altitude (75 ft above the ground under it, Table 1), facing south-west,
+    away from the area, with the laser.
+
+    Parameters
+    ----------
+    area_min : array_like of shape (2,)
+        The search area's south-west corner, metres.
+    ground_m : float
+        Ground height at ``area_min``, metres.
+    slope : array_like of shape (2,), optional
+        Ground gradient (dz/dx, dz/dy), m per m (see :attr:`Scenario.slope`).
 
     >>> a = default_aircraft([0.0, 0.0], 0.0)
     >>> a.position.tolist(), round(math.degrees(a.heading_rad))
     ([-40.0, -40.0, 22.86], -135)
+    >>> default_aircraft([0.0, 0.0], 0.0, slope=(0.1, 0.0)).position.tolist()
+    [-40.0, -40.0, 18.86]
     """
     lo = np.asarray(area_min, dtype=float)
     xy = lo - DEFAULT_START_OFFSET_M
-    z = float(ground_m) + paper.MAPPING_ALTITUDE_M
+    ground = float(ground_m) + float(np.dot(np.asarray(slope, dtype=float), xy - lo))
+    z = ground + paper.MAPPING_ALTITUDE_M
     return AircraftStart(np.array([xy[0], xy[1], z]), DEFAULT_START_HEADING_RAD, "laser")
 
 
@@ -326,7 +345,14 @@ class Scenario(_ArrayEq):
     margin_m : float
         World extent beyond the area on each side, metres (>= 0).
     ground_m : float
-        Flat ground height, metres.
+        Ground height at the area's south-west corner ``area_min``, metres (the flat
+        ground height when ``slope`` is zero).
+    slope : ndarray of shape (2,), float64
+        Ground gradient (dz/dx, dz/dy), m per m, magnitude below :data:`MAX_SLOPE`;
+        default (0, 0). The ground is the plane
+        ``ground_m + slope[0] * (x - area_min[0]) + slope[1] * (y - area_min[1])``
+        (:meth:`ground_height`). Building and vegetation heights are above the
+        ground under each point, so a roof is parallel to the slope.
     buildings : tuple of Building
         The [[buildings]] tables in file order, then the GeoJSON features.
     vegetation : tuple of Vegetation
@@ -355,6 +381,7 @@ class Scenario(_ArrayEq):
     resolution_m: float = DEFAULT_RESOLUTION_M
     margin_m: float = DEFAULT_MARGIN_M
     ground_m: float = 0.0
+    slope: NDArray[np.float64] = field(default_factory=lambda: np.zeros(2))
     buildings: tuple[Building, ...] = ()
     vegetation: tuple[Vegetation, ...] = ()
     fugitive: FugitiveSpec = field(default_factory=FugitiveSpec)
@@ -382,6 +409,12 @@ class Scenario(_ArrayEq):
         if not math.isfinite(ground):
             raise ValueError(f"ground_m: expected a finite number, got {self.ground_m}")
         object.__setattr__(self, "ground_m", ground)
+        slope = _frozen(self.slope, (2,), "slope")
+        if not math.hypot(*slope) < MAX_SLOPE:
+            raise ValueError(
+                f"slope: expected a gradient of magnitude below {MAX_SLOPE}, got {slope.tolist()}"
+            )
+        object.__setattr__(self, "slope", slope)
         object.__setattr__(self, "buildings", tuple(self.buildings))
         object.__setattr__(self, "vegetation", tuple(self.vegetation))
         w_lo, w_hi = self.world_min, self.world_max
@@ -396,7 +429,7 @@ class Scenario(_ArrayEq):
             raise ValueError(
                 f"fugitive.building: expected an index below {len(self.buildings)}, got {fb}"
             )
-        aircraft = tuple(self.aircraft) or (default_aircraft(lo, ground),)
+        aircraft = tuple(self.aircraft) or (default_aircraft(lo, ground, slope),)
         object.__setattr__(self, "aircraft", aircraft)
         if self.lonlat_min is not None:
             object.__setattr__(self, "lonlat_min", _frozen(self.lonlat_min, (2,), "lonlat_min"))
@@ -412,6 +445,28 @@ class Scenario(_ArrayEq):
     def area_center(self) -> NDArray[np.float64]:
         """Centre of the search area, metres, shape (2,)."""
         return 0.5 * (self.area_min + self.area_max)
+
+    def ground_height(self, xy: ArrayLike) -> NDArray[np.float64]:
+        """Ground height under world points (the plane of ``ground_m`` and ``slope``).
+
+        Parameters
+        ----------
+        xy : array_like of shape (..., 2)
+            World (x, y), metres; anywhere (the plane continues beyond the world).
+
+        Returns
+        -------
+        ndarray of shape (...), float64
+            Ground height, metres.
+
+        >>> s = Scenario(name="s", area_min=np.array([10.0, 0.0]), area_max=np.full(2, 50.0),
+        ...              ground_m=2.0, slope=np.array([0.1, -0.05]))
+        >>> s.ground_height([[10.0, 0.0], [20.0, 40.0]]).tolist()
+        [2.0, 1.0]
+        """
+        p = np.asarray(xy, dtype=float)
+        d = p - self.area_min
+        return self.ground_m + self.slope[0] * d[..., 0] + self.slope[1] * d[..., 1]
 
     @property
     def world_min(self) -> NDArray[np.float64]:

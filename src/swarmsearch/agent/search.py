@@ -1,0 +1,73 @@
+"""The agent's search-phase parameters (hiding places, sequencing, perimeter loops)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from swarmsearch.paper import THRESHOLD_HEIGHT_M
+
+
+@dataclass(frozen=True)
+class SearchParams:
+    """How an aircraft finds and searches hiding places.
+
+    Attributes
+    ----------
+    threshold_m : float
+        Height above the estimated ground at which a map cell counts as a possible
+        hiding place (Table 1: 10 ft).
+    min_cells : int
+        Smallest blob kept, map cells (the paper drops single-pixel blobs).
+    wall_offset_cells : float
+        How far each fitted rectangle's walls are moved in, in map cells. The 2.5D map
+        keeps the top surface of each cell, so a cell that a wall crosses reads as roof
+        and every blob is on average half a cell too wide beyond each wall (the wall
+        falls uniformly within its edge cell). 0.5 removes that expected bias; 0 is the
+        paper's plain moment fit. See docs/building-detection.md for both figures.
+    standoff_m : float
+        How far outside a detected rectangle the perimeter loop flies, metres.
+    waypoint_spacing_m : float
+        Maximum spacing of the loop's waypoints, metres.
+    waypoint_radius_m : float
+        A waypoint counts as reached within this distance, metres.
+    surrender_radius_m : float
+        The mission's assumption that the fugitive gives himself up to an aircraft this
+        close (horizontally); used to add inner passes over buildings too wide for a
+        perimeter loop to come that close to every point. A mission input, the same
+        number the simulator's fugitive uses by default (15 m).
+    claim_timeout_s : float
+        Another aircraft's claim lapses when its report is older than this, seconds.
+    """
+
+    threshold_m: float = THRESHOLD_HEIGHT_M
+    min_cells: int = 2
+    wall_offset_cells: float = 0.5
+    standoff_m: float = 5.0
+    waypoint_spacing_m: float = 10.0
+    waypoint_radius_m: float = 4.0
+    surrender_radius_m: float = 15.0
+    claim_timeout_s: float = 30.0
+
+    def __post_init__(self) -> None:
+        for name in (
+            "threshold_m",
+            "waypoint_spacing_m",
+            "waypoint_radius_m",
+            "surrender_radius_m",
+            "claim_timeout_s",
+        ):
+            value = getattr(self, name)
+            if not (value > 0 and math.isfinite(value)):
+                raise ValueError(f"SearchParams.{name}: expected a positive number, got {value}")
+        if not (self.standoff_m >= 0 and math.isfinite(self.standoff_m)):
+            raise ValueError(
+                f"SearchParams.standoff_m: expected a non-negative number, got {self.standoff_m}"
+            )
+        if not (0 <= self.wall_offset_cells < 2 and math.isfinite(self.wall_offset_cells)):
+            raise ValueError(
+                "SearchParams.wall_offset_cells: expected a number in [0, 2), got "
+                f"{self.wall_offset_cells}"
+            )
+        if not (isinstance(self.min_cells, int) and self.min_cells >= 1):
+            raise ValueError(f"SearchParams.min_cells: expected an int >= 1, got {self.min_cells}")

@@ -1,0 +1,165 @@
+"""The sender's side of terrain sharing: which cells changed and still need sending.
+
+The paper shares "observations of terrain" while keeping to "only essential
+information at some minimum rate in order to preserve limited wireless bandwidth".
+:class:`TerrainOutbox` keeps the set of cells whose map values changed since they were
+last handed to the network, turns them into :class:`~swarmsearch.comms.messages.TerrainUpdate`
+messages of at most a byte budget (oldest-marked cells first, so under a tight budget
+every cell gets its turn), and puts back the cells of frames the network's queue
+refused (:meth:`~swarmsearch.comms.network.SimulatedNetwork.send` returns them), so a
+terrain delta is never lost in the queue. Values are read from the map when the update
+is built, so a cell that changed twice is sent once, with its newest value. Loss in the
+air is not repaired: it is silent, as on a real link, and the cell is sent again only
+if it changes again.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Iterable
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from swarmsearch.comms.codec import (
+    TERRAIN_CELLS_PER_FRAME,
+    _terrain_frame_cells,
+    frame_info,
+    grid_id,
+    max_terrain_cells,
+)
+from swarmsearch.comms.messages import TerrainUpdate
+from swarmsearch.mapping.height_map import HeightMap
+
+__all__ = ["TerrainOutbox"]
+
+_MAX_CELLS = 255 * TERRAIN_CELLS_PER_FRAME  # 255 fragments
+
+
+class TerrainOutbox:
+    """Changed cells of one aircraft's height map waiting to be shared.
+
+    Parameters
+    ----------
+    height_map : HeightMap
+        The own-ship map; values are read from it when an update is built.
+    sender : int
+        The own aircraft id (the updates' ``sender``).
+
+    Attributes
+    ----------
+    grid_id : int
+        :func:`swarmsearch.comms.codec.grid_id` of the map's grid, put in every update.
+    updates_built, cells_built, cells_requeued : int
+        Running totals (for the run's comms summary).
+
+    Examples
+    --------
+    >>> hm = HeightMap.covering((0.0, 0.0), (30.0, 30.0))
+    >>> out = TerrainOutbox(hm, sender=0)
+    >>> out.mark(hm.insert_points([[1.0, 1.0, 4.0], [7.0, 1.0, 2.0]], [0.01, 0.01], t=0.5))
+    >>> len(out)
+    2
+    >>> u = out.build(1.0, seq=0)
+    >>> u.flat_idx, u.height, len(out)
+    (array([0, 2]), array([4., 2.]), 0)
+    >>> from swarmsearch.comms.codec import encode
+    >>> out.requeue(encode(u)), len(out)     # the network refused the frame
+    (2, 2)
+    """
+
+    def __init__(self, height_map: HeightMap, sender: int) -> None:
+        if not isinstance(height_map, HeightMap):
+            raise ValueError(f"height_map: expected a HeightMap, got {type(height_map).__name__}")
+        self._map = height_map
+        self.sender = int(sender)
+        self.grid_id = grid_id(height_map.grid)
+        self._n_cells = height_map.grid.rows * height_map.grid.cols
+        # An insertion-ordered set: a cell keeps its place when marked again.
+        self._pending: dict[int, None] = {}
+        self.updates_built = 0
+        self.cells_built = 0
+        self.cells_requeued = 0
+
+    def __len__(self) -> int:
+        """Cells waiting to be sent."""
+        return len(self._pending)
+
+    def mark(self, flat_idx: ArrayLike) -> None:
+        """Mark cells as changed (e.g. what ``HeightMap.insert_points`` returned).
+
+        Parameters
+        ----------
+        flat_idx : array_like of int, shape (K,)
+            Flat cell indices of the map, in ``[0, rows * cols)``.
+        """
+        idx = np.asarray(flat_idx)
+        if idx.size == 0:
+            return
+        if idx.ndim != 1 or not np.issubdtype(idx.dtype, np.integer):
+            raise ValueError(f"flat_idx: expected integer indices of shape (K,), got {idx.shape}")
+        if idx.min() < 0 or idx.max() >= self._n_cells:
+            raise ValueError(f"flat_idx: expected indices in [0, {self._n_cells})")
+        self._pending.update(dict.fromkeys(idx.tolist()))
+
+    def build(self, t: float, seq: int, *, max_bytes: int | None = None) -> TerrainUpdate | None:
+        """A terrain update of the oldest-marked cells, within ``max_bytes`` on the wire.
+
+        Parameters
+        ----------
+        t : float
+            Now, s; not before any cell's time of observation.
+        seq : int
+            The message sequence number to use (the agent's counter).
+        max_bytes : int, optional
+            Byte budget for the update's frames
+            (:func:`swarmsearch.comms.codec.max_terrain_cells`); default: everything
+            waiting, up to 6630 cells (255 frames).
+
+        Returns
+        -------
+        TerrainUpdate or None
+            ``None`` if nothing is waiting or the budget holds no cell. The cells in
+            it are no longer marked.
+        """
+        n = min(len(self._pending), _MAX_CELLS)
+        if max_bytes is not None:
+            n = min(n, max_terrain_cells(max_bytes))
+        if n == 0:
+            return None
+        idx = np.fromiter(itertools.islice(self._pending, n), dtype=np.int64, count=n)
+        h, var, tm = self._map.cells(idx)
+        known = np.isfinite(h)  # always, for cells the map changed; a guard all the same
+        update = TerrainUpdate(
+            self.sender, seq, t, idx[known], h[known], var[known], tm[known], grid_id=self.grid_id
+        )
+        for i in idx.tolist():
+            del self._pending[i]
+        self.updates_built += 1
+        self.cells_built += update.n_cells
+        return update
+
+    def requeue(self, refused_frames: Iterable[bytes]) -> int:
+        """Mark again the cells of our terrain frames that the network refused.
+
+        Frames that are not this sender's terrain frames are ignored, so the whole
+        list :meth:`~swarmsearch.comms.network.SimulatedNetwork.send` returned may be
+        passed. The cells go to the front: they have waited longest.
+
+        Returns
+        -------
+        int
+            Number of cells marked again.
+        """
+        cells: list[int] = []
+        for frame in refused_frames:
+            info = frame_info(frame)
+            if info is None or info.sender != self.sender:
+                continue
+            got = _terrain_frame_cells(frame)
+            if got is not None:
+                cells.extend(i for i in got.tolist() if 0 <= i < self._n_cells)
+        if cells:
+            self._pending = dict.fromkeys(cells) | self._pending
+            self.cells_requeued += len(cells)
+        return len(cells)

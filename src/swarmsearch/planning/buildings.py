@@ -1,0 +1,631 @@
+"""Hide-location detection: buildings found in the aircraft's own 2.5D height map.
+
+The paper ("Hide Location Detection") thresholds the terrain map at the threshold
+height (10 ft, Table 1), labels the connected blobs of the binary image with a
+single-pass routine, drops single-pixel blobs, and fits a rectangle to each blob from
+its moment of inertia. This module does the same on the arrays of
+:class:`swarmsearch.mapping.height_map.HeightMap` (``height`` (R, C), ``nan`` where
+unknown, on a :class:`GridSpec` at 10 ft), with additions the paper does not need on
+its flat test site:
+
+* the threshold applies to the height above the ground that the map itself estimates
+  (:func:`estimate_ground`), so raised and sloped ground works;
+* optional filters for trees, which the paper's method calls buildings when they
+  rise above the threshold: a minimum footprint (``min_area_m2``) and a minimum share
+  of flat roof (``min_flat_fraction``); both off by default;
+* an optional correction (``wall_offset_cells``) for the top-surface map's habit of
+  widening a blob by half a cell beyond each wall; off by default (the paper's fit).
+
+Pipeline (:func:`detect_buildings`)::
+
+    height (R, C) --- estimate_ground --> ground (R, C)
+    height - ground > threshold_m     --> binary image            (threshold_mask)
+    scipy.ndimage.label               --> blobs; fewer than min_cells cells dropped
+    moments of each blob              --> centre, principal axes, length, width
+                                          (fit_rectangles), median height
+
+Why 8-connectivity by default (``connectivity=2``): the map's cells are 3 m, so a
+building's wall at an angle becomes a staircase of cells, and a narrow rotated wing
+can touch the rest of its blob only at a corner. With 4-connectivity it would split
+into separate "buildings". The price: two buildings whose blobs meet only at a cell
+corner are one blob. Either labelling gives the same blobs as the paper's single-pass
+routine with the same neighbourhood (connected components are unique).
+
+Nothing here reads the world or the simulator (import contract in pyproject.toml); the
+truth-side scoring is :mod:`swarmsearch.sim.scoring`. Behaviour on L-shapes, touching
+buildings, trees and slopes, with numbers: ``docs/building-detection.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy import ndimage, sparse
+from scipy.sparse import linalg as sparse_linalg
+
+from swarmsearch.geometry.grid import GridSpec
+from swarmsearch.paper import THRESHOLD_HEIGHT_M
+
+__all__ = [
+    "DEFAULT_GROUND_TOLERANCE_M",
+    "DEFAULT_GROUND_WINDOW_M",
+    "ROOF_TOLERANCE_M",
+    "SQUARE_ASPECT",
+    "DetectedBuilding",
+    "detect_buildings",
+    "estimate_ground",
+    "fit_rectangles",
+    "threshold_mask",
+]
+
+DEFAULT_GROUND_WINDOW_M = 45.0
+"""Side of the square window of the ground estimate's grey opening, metres. A blob that
+cannot hold a square this size is taken off the ground: every building whose narrower
+side is under about 40 m (the map's top-surface rule widens a footprint by up to a
+cell, 3 m, on each side). The assumed McKenna village's widest building is 15 m across.
+Larger windows admit larger buildings but shave more off hilltops (see
+:func:`estimate_ground`)."""
+
+DEFAULT_GROUND_TOLERANCE_M = 0.5
+"""A known cell at most this far above the opened surface is a ground sample, metres:
+well above the laser's 10 cm noise and the opening's low bias (a few sigma), well below
+the 10 ft (3.048 m, Table 1) threshold height; kerbs count as ground, bushes do not."""
+
+ROOF_TOLERANCE_M = 0.5
+"""A blob's cell within this of the blob's median height counts as flat roof, metres
+(see :attr:`DetectedBuilding.flat_fraction`): several laser noise sigmas (10 cm), a
+sixth of the 10 ft threshold height."""
+
+SQUARE_ASPECT = 1.1
+"""A fitted rectangle with ``length / width`` below this has no meaningful heading: its
+two principal moments differ by under 21%, and one cell more or less on a staircase
+edge can turn the axis by tens of degrees."""
+
+_STRUCTURES = {1: ndimage.generate_binary_structure(2, 1), 2: np.ones((3, 3), dtype=bool)}
+
+
+@dataclass(frozen=True, eq=False)
+class DetectedBuilding:
+    """One detected building: a blob of the threshold image and its fitted rectangle.
+
+    Attributes
+    ----------
+    id : int
+        0, 1, ... in the order of the blobs' first cells in a row-major scan from the
+        map's south-west corner (row 0 is south): deterministic for a given map.
+    center_xy : ndarray of shape (2,), float64, read-only
+        Centre of mass of the blob's cells (x, y), metres, world ENU.
+    length_m, width_m : float
+        Sides of the rectangle with the blob's second moments, metres,
+        ``length_m >= width_m``.
+    heading_rad : float
+        Direction of the length axis, radians counterclockwise from east, in [0, pi).
+        Meaningless when the blob is nearly square (see :attr:`heading_defined`).
+    height_m : float
+        Median height of the blob's cells above the estimated ground, metres (the roof
+        of a flat-roofed building; a steeple or chimney does not move it).
+    area_m2 : float
+        Blob footprint: ``cell_count`` times the cell area, m^2.
+    cell_count : int
+        Number of map cells in the blob (>= ``min_cells``).
+    max_height_m : float
+        Highest cell of the blob above the estimated ground, metres.
+    fill_ratio : float
+        Blob area over the area of its moment rectangle (before any ``wall_offset_cells``
+        correction): 1 for a rectangle, pi/3 for a disc, well under 1 for L-shapes and
+        merged buildings, whose mass lies far from the centre.
+    flat_fraction : float
+        Share of the blob's cells within :data:`ROOF_TOLERANCE_M` of its median height:
+        1 for a flat roof, about the larger part's share for a building of two roof
+        levels, low for a tree crown (a dome).
+    """
+
+    id: int
+    center_xy: NDArray[np.float64]
+    length_m: float
+    width_m: float
+    heading_rad: float
+    height_m: float
+    area_m2: float
+    cell_count: int
+    max_height_m: float
+    fill_ratio: float = 1.0
+    flat_fraction: float = 1.0
+
+    def __post_init__(self) -> None:
+        c = np.array(self.center_xy, dtype=float)
+        if c.shape != (2,):
+            raise ValueError(f"center_xy: expected shape (2,), got {c.shape}")
+        c.setflags(write=False)
+        object.__setattr__(self, "center_xy", c)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, DetectedBuilding):
+            return NotImplemented
+        return all(
+            np.array_equal(getattr(self, f), getattr(other, f)) for f in self.__dataclass_fields__
+        )
+
+    __hash__ = None  # type: ignore[assignment]  # an array inside: not hashable
+
+    @property
+    def aspect_ratio(self) -> float:
+        """``length_m / width_m``, >= 1."""
+        return self.length_m / self.width_m
+
+    @property
+    def heading_defined(self) -> bool:
+        """Whether the blob is elongated enough (aspect >= :data:`SQUARE_ASPECT`) for
+        its heading to mean anything."""
+        return self.aspect_ratio >= SQUARE_ASPECT
+
+    def corners(self) -> NDArray[np.float64]:
+        """Corners of the fitted rectangle, metres, shape (4, 2), counterclockwise,
+        starting at the rear right (as :func:`swarmsearch.world.polygons.rectangle_corners`)."""
+        hl, hw = 0.5 * self.length_m, 0.5 * self.width_m
+        local = np.array([[-hl, -hw], [hl, -hw], [hl, hw], [-hl, hw]])
+        c, s = math.cos(self.heading_rad), math.sin(self.heading_rad)
+        return local @ np.array([[c, s], [-s, c]]) + self.center_xy
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready description (the ``result.json`` building record).
+
+        Keys: ``id``, ``center_m`` [x, y], ``length_m``, ``width_m``, ``heading_deg``
+        (length axis, [0, 180)), ``height_m``, ``area_m2``, ``cells``.
+        """
+        return {
+            "id": int(self.id),
+            "center_m": [float(self.center_xy[0]), float(self.center_xy[1])],
+            "length_m": float(self.length_m),
+            "width_m": float(self.width_m),
+            "heading_deg": math.degrees(self.heading_rad),
+            "height_m": float(self.height_m),
+            "area_m2": float(self.area_m2),
+            "cells": int(self.cell_count),
+        }
+
+
+def _check_map(height: ArrayLike, grid: GridSpec, name: str = "height") -> NDArray[np.float64]:
+    h = np.asarray(height, dtype=float)
+    if h.ndim != 2 or h.shape != grid.shape:
+        raise ValueError(
+            f"{name}: expected an array of the grid's shape {grid.shape}, got {h.shape}"
+        )
+    return h
+
+
+def _odd_window(window_m: float, resolution: float) -> int:
+    """Window side in cells: ``window_m`` rounded to cells, made odd (+1), at least 3."""
+    k = max(3, round(window_m / resolution))
+    return k if k % 2 else k + 1
+
+
+def _laplace_fill(values: NDArray[np.float64], known: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """Harmonic interpolation of ``values`` into the cells where ``known`` is False.
+
+    Solves the 5-point Laplace equation on the unknown cells with the known cells as
+    Dirichlet data and zero-flux edges at the array border. It reproduces any plane
+    exactly and never overshoots its data (maximum principle). Unknown regions that
+    touch no known cell are ``nan``.
+    """
+    out = np.where(known, values, np.nan)
+    todo = ~known
+    if not todo.any() or not known.any():
+        return out
+    # Only regions that touch the data have a unique solution.
+    labels, n = ndimage.label(todo)
+    touches = np.zeros(n + 1, dtype=bool)
+    touches[np.unique(labels[ndimage.binary_dilation(known) & todo])] = True
+    touches[0] = False
+    todo = touches[labels]
+    idx = np.full(values.shape, -1, dtype=np.int64)
+    idx[todo] = np.arange(int(todo.sum()))
+    rows, cols = np.nonzero(todo)
+    n_unknown = rows.size
+    diag = np.zeros(n_unknown)
+    rhs = np.zeros(n_unknown)
+    mat_r: list[NDArray[np.int64]] = []
+    mat_c: list[NDArray[np.int64]] = []
+    R, C = values.shape
+    for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        nr, nc = rows + dr, cols + dc
+        inside = (nr >= 0) & (nr < R) & (nc >= 0) & (nc < C)
+        diag += inside
+        src = np.nonzero(inside)[0]
+        nr, nc = nr[inside], nc[inside]
+        data_cell = known[nr, nc]
+        rhs[src[data_cell]] += values[nr[data_cell], nc[data_cell]]
+        free = idx[nr, nc] >= 0
+        mat_r.append(src[free])
+        mat_c.append(idx[nr[free], nc[free]])
+    i = np.concatenate([np.arange(n_unknown), *mat_r])
+    j = np.concatenate([np.arange(n_unknown), *mat_c])
+    v = np.concatenate([diag, -np.ones(sum(a.size for a in mat_r))])
+    a = sparse.csc_matrix((v, (i, j)), shape=(n_unknown, n_unknown))
+    out[rows, cols] = sparse_linalg.spsolve(a, rhs)
+    return out
+
+
+def estimate_ground(
+    height: ArrayLike,
+    observed: ArrayLike,
+    grid: GridSpec,
+    *,
+    window_m: float = DEFAULT_GROUND_WINDOW_M,
+    tolerance_m: float = DEFAULT_GROUND_TOLERANCE_M,
+    min_known_fraction: float = 0.25,
+) -> NDArray[np.float64]:
+    """The bare-ground height under every map cell, estimated from the map alone.
+
+    Two steps:
+
+    1. A grey opening (windowed minimum, then windowed maximum) of the known heights
+       with a flat square window of side ``window_m``: it removes every raised blob too
+       narrow to hold the window (buildings, trees) and leaves a plane exactly as it is
+       (every point of a plane is the lowest point of some window containing it), so a
+       slope costs nothing. Windows may hang over the map's edge. Unknown cells take no
+       part; a window counts only if at least ``min_known_fraction`` of its cells on
+       the map are known, so a few roof cells seen alone are not taken for ground.
+    2. The known cells within ``tolerance_m`` of the opened surface are the ground
+       samples; every other cell (objects, and unknown cells) gets the harmonic
+       interpolation of the samples around it (5-point Laplace equation), which is
+       smooth, reproduces a plane exactly under a building, and never overshoots.
+
+    The opening alone would lift the ground under a building on a slope (a window must
+    reach past the building to find ground, uphill on one side); step 2 removes that
+    bias, unless the lift exceeds the roof height less ``tolerance_m`` (a low roof on
+    ground rising steeply in every direction across it). Other limits: a hilltop or
+    ridge narrower than the window is shaved (by about ``curvature * window_m**2 / 8``)
+    and could read as an object; a building wider than the window is taken for ground
+    (raise ``window_m``); the opening's minimum biases noisy ground low by a couple of
+    standard deviations (centimetres with a laser).
+
+    Parameters
+    ----------
+    height : array_like of shape (R, C), float
+        Top-surface height of each map cell, metres, ``nan`` where unknown.
+    observed : array_like of shape (R, C), bool
+        Cells whose height is trusted (e.g. ``HeightMap.observed``); a cell counts as
+        known where it is True and its height is finite.
+    grid : GridSpec
+        The map's grid (its resolution turns ``window_m`` into cells).
+    window_m : float
+        Opening window side, metres (> 0); rounded to an odd number of cells, at
+        least 3. Default :data:`DEFAULT_GROUND_WINDOW_M`.
+    tolerance_m : float
+        Ground-sample tolerance above the opened surface, metres (>= 0). Default
+        :data:`DEFAULT_GROUND_TOLERANCE_M`.
+    min_known_fraction : float
+        Share of a window's cells (those on the map) that must be known, in (0, 1].
+
+    Returns
+    -------
+    ndarray of shape (R, C), float64
+        Ground height, metres; ``nan`` only in regions connected to no known ground
+        (everywhere, if nothing is known).
+
+    Examples
+    --------
+    A 4 m tall, 3 x 3 cell building on ground that rises 0.1 m per metre to the east:
+
+    >>> g = GridSpec((0.0, 0.0), 3.0, (12, 12))
+    >>> x, _ = g.cell_centers()
+    >>> h = 0.1 * x
+    >>> h[4:7, 4:7] += 4.0
+    >>> ground = estimate_ground(h, np.ones(h.shape, bool), g)
+    >>> bool(np.allclose(ground, 0.1 * x))
+    True
+    """
+    h = _check_map(height, grid)
+    obs = np.asarray(observed, dtype=bool)
+    if obs.shape != h.shape:
+        raise ValueError(f"observed: expected shape {h.shape}, got {obs.shape}")
+    if not (window_m > 0 and math.isfinite(window_m)):
+        raise ValueError(f"window_m: expected a positive number of metres, got {window_m}")
+    if not (tolerance_m >= 0 and math.isfinite(tolerance_m)):
+        raise ValueError(
+            f"tolerance_m: expected a non-negative number of metres, got {tolerance_m}"
+        )
+    if not 0 < min_known_fraction <= 1:
+        raise ValueError(
+            f"min_known_fraction: expected a number in (0, 1], got {min_known_fraction}"
+        )
+    known = obs & np.isfinite(h)
+    if not known.any():
+        return np.full(h.shape, np.nan)
+    k = _odd_window(window_m, grid.resolution)
+    r = k // 2
+    # Windows may hang over the map's edge (padding): a cell at the edge of a slope is
+    # then still the lowest point of some window, so the opening keeps it. Beyond the
+    # map is neither known nor counted against a window; unknown cells inside it are.
+    low = ndimage.minimum_filter(
+        np.pad(np.where(known, h, np.inf), r, constant_values=np.inf), size=k, mode="nearest"
+    )
+    n_known = np.rint(k * k * ndimage.uniform_filter(np.pad(known, r).astype(float), size=k))
+    n_map = np.rint(k * k * ndimage.uniform_filter(np.pad(np.ones(h.shape), r), size=k))
+    valid = (n_known >= np.maximum(1.0, min_known_fraction * n_map)) & np.isfinite(low)
+    opened = ndimage.maximum_filter(np.where(valid, low, -np.inf), size=k, mode="nearest")
+    opened = opened[r:-r, r:-r]
+    finite = np.isfinite(opened)
+    samples = known & finite & (h - np.where(finite, opened, 0.0) <= tolerance_m)
+    if not samples.any():
+        # No window holds enough known cells (a few cells seen on a large map): the
+        # lowest known cells are the best guess at the ground.
+        samples = known & (h == h[known].min())
+    return _laplace_fill(h, samples)
+
+
+def threshold_mask(
+    height: ArrayLike,
+    ground: ArrayLike,
+    *,
+    threshold_m: float = THRESHOLD_HEIGHT_M,
+    observed: ArrayLike | None = None,
+) -> NDArray[np.bool_]:
+    """The paper's binary image: cells more than ``threshold_m`` above the ground.
+
+    Parameters
+    ----------
+    height : array_like of shape (R, C), float
+        Top-surface heights, metres, ``nan`` where unknown (never above).
+    ground : float or array_like of shape (R, C)
+        Ground height, metres (``nan`` cells are never above).
+    threshold_m : float
+        Threshold height above the ground, metres (> 0); the paper's 10 ft (Table 1).
+    observed : array_like of shape (R, C), bool, optional
+        If given, cells outside it are never above.
+
+    Returns
+    -------
+    ndarray of shape (R, C), bool
+
+    >>> threshold_mask([[0.0, 5.0, np.nan]], 1.0, threshold_m=3.0).tolist()
+    [[False, True, False]]
+    """
+    h = np.asarray(height, dtype=float)
+    if h.ndim != 2:
+        raise ValueError(f"height: expected a 2D array, got shape {h.shape}")
+    g = np.asarray(ground, dtype=float)
+    if g.ndim != 0 and g.shape != h.shape:
+        raise ValueError(f"ground: expected a number or an array of shape {h.shape}, got {g.shape}")
+    if not (threshold_m > 0 and math.isfinite(threshold_m)):
+        raise ValueError(f"threshold_m: expected a positive number of metres, got {threshold_m}")
+    ok = np.isfinite(h) & np.isfinite(g)
+    mask = np.zeros(h.shape, dtype=bool)
+    mask[ok] = (h - g)[ok] > threshold_m
+    if observed is not None:
+        obs = np.asarray(observed, dtype=bool)
+        if obs.shape != h.shape:
+            raise ValueError(f"observed: expected shape {h.shape}, got {obs.shape}")
+        mask &= obs
+    return mask
+
+
+def fit_rectangles(
+    labels: ArrayLike, grid: GridSpec, n: int | None = None
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Rectangles with the same area moments as each labelled blob of cells.
+
+    For blob ``i`` (cells where ``labels == i + 1``) of ``N`` cells with centres
+    ``p_k``: centre of mass ``m = mean(p_k)``; inertia tensor (per unit mass) about
+    ``m`` by the parallel-axis theorem, ``J = mean(p_k p_k^T) - m m^T``, plus each cell's
+    own ``a^2 / 12`` about its centre on both axes (cell side ``a``: the cells are
+    squares, not points). Its eigenvalues ``l1 >= l2`` and eigenvectors are the
+    principal moments and axes. A uniform rectangle of side ``L`` has variance
+    ``L^2 / 12`` along it, so ``L = sqrt(12 * l1)``, ``W = sqrt(12 * l2)``: with the
+    cells' own term this is ``sqrt(12 * l + 1)`` cells for the centres' variance
+    ``l`` (cells^2), the half-cell correction, exact for a blob that is a whole
+    ``n x m`` block of cells (REFERENCE.md, "Moments of a blob").
+
+    Parameters
+    ----------
+    labels : array_like of shape (R, C), int
+        0 for background, 1..n for blobs (e.g. from :func:`scipy.ndimage.label`).
+    grid : GridSpec
+        The map's grid: cell centres and side.
+    n : int, optional
+        Number of blobs (default ``labels.max()``).
+
+    Returns
+    -------
+    center : ndarray of shape (n, 2), float64
+        Centres of mass, metres.
+    length, width : ndarray of shape (n,), float64
+        Rectangle sides, metres, ``length >= width``.
+    heading : ndarray of shape (n,), float64
+        Length axis, radians counterclockwise from east, in [0, pi); 0 for a blob whose
+        two principal moments are equal.
+
+    >>> lab = np.zeros((5, 8), int)
+    >>> lab[1:3, 1:7] = 1                     # a 6 x 2 block of 3 m cells
+    >>> c, L, W, h = fit_rectangles(lab, GridSpec((0.0, 0.0), 3.0, (5, 8)))
+    >>> c.tolist(), np.round(L, 9).tolist(), np.round(W, 9).tolist(), h.tolist()
+    ([[12.0, 6.0]], [18.0], [6.0], [0.0])
+    """
+    lab = np.asarray(labels)
+    if lab.shape != grid.shape:
+        raise ValueError(f"labels: expected the grid's shape {grid.shape}, got {lab.shape}")
+    n = int(lab.max(initial=0)) if n is None else int(n)
+    if n == 0:
+        e = np.empty(0)
+        return np.empty((0, 2)), e, e.copy(), e.copy()
+    rows, cols = np.nonzero(lab)
+    which = lab[rows, cols].astype(np.int64) - 1
+    count = np.bincount(which, minlength=n).astype(float)
+    if np.any(count == 0):
+        raise ValueError("labels: expected every label 1..n to have at least one cell")
+
+    def mean(w: NDArray) -> NDArray[np.float64]:
+        return np.bincount(which, weights=w, minlength=n) / count
+
+    # Cell-index units (x = col, y = row: a right-handed frame like east-north).
+    x, y = cols.astype(float), rows.astype(float)
+    mx, my = mean(x), mean(y)
+    # Central moments from deviations about the blob's mean, not raw sums minus the
+    # mean squared: the same parallel-axis theorem, without cancellation far from 0.
+    dx, dy = x - mx[which], y - my[which]
+    jxx, jyy, jxy = mean(dx * dx), mean(dy * dy), mean(dx * dy)
+    half_trace = 0.5 * (jxx + jyy)
+    radius = np.hypot(0.5 * (jxx - jyy), jxy)
+    l1 = half_trace + radius + 1.0 / 12.0
+    l2 = np.maximum(half_trace - radius, 0.0) + 1.0 / 12.0
+    heading = np.mod(0.5 * np.arctan2(2.0 * jxy, jxx - jyy), math.pi)
+    heading[heading >= math.pi] = 0.0
+    a = grid.resolution
+    center = grid.cell_to_world(my, mx)
+    return center, a * np.sqrt(12.0 * l1), a * np.sqrt(12.0 * l2), heading
+
+
+def detect_buildings(
+    height: ArrayLike,
+    grid: GridSpec,
+    *,
+    ground: ArrayLike | None = None,
+    observed: ArrayLike | None = None,
+    threshold_m: float = THRESHOLD_HEIGHT_M,
+    min_cells: int = 2,
+    connectivity: int = 2,
+    min_area_m2: float = 0.0,
+    min_flat_fraction: float = 0.0,
+    wall_offset_cells: float = 0.0,
+    ground_window_m: float = DEFAULT_GROUND_WINDOW_M,
+) -> list[DetectedBuilding]:
+    """Find the buildings in a 2.5D height map (the paper's hide-location detection).
+
+    Threshold the height above the ground at ``threshold_m``, label the connected blobs
+    (:func:`scipy.ndimage.label`), drop blobs of fewer than ``min_cells`` cells (and
+    under ``min_area_m2``), and fit each remaining blob's moment rectangle
+    (:func:`fit_rectangles`).
+
+    Parameters
+    ----------
+    height : array_like of shape (R, C), float
+        Top-surface height of each cell, metres (world z), ``nan`` where unknown.
+    grid : GridSpec
+        The map's grid, shape (R, C).
+    ground : None, float or array_like of shape (R, C)
+        Ground height, metres. None (default): :func:`estimate_ground` of the map
+        itself (known cells: ``observed`` if given, else the finite heights), so raised
+        and sloped ground works. A number: flat ground at that height.
+    observed : array_like of shape (R, C), bool, optional
+        Cells to trust (e.g. ``HeightMap.observed``); others are never part of a blob.
+    threshold_m : float
+        Threshold height above the ground, metres; the paper's 10 ft (Table 1). A cell
+        is in the binary image when it is strictly higher.
+    min_cells : int
+        Smallest blob kept, cells (>= 1); the paper drops single-pixel blobs (2).
+    connectivity : {1, 2}
+        1: 4-neighbour, 2: 8-neighbour (default; see the module docstring).
+    min_area_m2 : float
+        Smallest blob footprint kept, m^2 (>= 0). The default 0 keeps the paper's
+        behaviour: anything above the threshold is a building, a tree too. 40 m^2 (four
+        10 ft cells are 37 m^2) drops a small tree's blob and keeps a 5 m x 4 m hut's
+        (docs/building-detection.md).
+    min_flat_fraction : float
+        Smallest :attr:`DetectedBuilding.flat_fraction` kept, in [0, 1]. The default 0
+        keeps every blob (the paper). 0.5 drops a tall tree's dome-shaped blob and keeps
+        flat roofs and two-level buildings where one level is at least half the blob;
+        it suits this simulator's flat-roofed prisms, not steep pitched roofs.
+    wall_offset_cells : float
+        How far, in cells, a blob reaches beyond a wall on average; the fitted length
+        and width are shrunk by twice that along each axis (>= 0). The default 0 is the
+        paper's fit. A top-surface map (``HeightMap``: a cell holding any roof reads as
+        roof) puts a wall's blob edge half a cell out on average (a wall at a random
+        offset inside its cell), so 0.5 undoes the bias: the rectangle's sides shrink by
+        ``a * (|cos h| + |sin h|)`` (cell side ``a``, heading ``h``: the width of one
+        cell across the axis), never below half a cell.
+    ground_window_m : float
+        ``window_m`` of :func:`estimate_ground` when ``ground`` is None.
+
+    Returns
+    -------
+    list of DetectedBuilding
+        In label order (row-major from the south-west corner), ids 0, 1, ...; empty
+        when nothing rises above the threshold.
+
+    Examples
+    --------
+    A 4 x 2 cell roof 6 m up on flat ground at 100 m, and a single-pixel post:
+
+    >>> g = GridSpec((0.0, 0.0), 3.048, (6, 8))
+    >>> h = np.full(g.shape, 100.0)
+    >>> h[1:3, 2:6] = 106.0
+    >>> h[5, 0] = 110.0
+    >>> [b] = detect_buildings(h, g)
+    >>> np.round(b.center_xy, 3).tolist(), round(b.length_m, 3), round(b.width_m, 3)
+    ([12.192, 6.096], 12.192, 6.096)
+    >>> b.heading_rad, b.height_m, b.cell_count, round(b.area_m2, 2)
+    (0.0, 6.0, 8, 74.32)
+    """
+    h = _check_map(height, grid)
+    if isinstance(min_cells, bool) or not isinstance(min_cells, int | np.integer) or min_cells < 1:
+        raise ValueError(f"min_cells: expected an integer >= 1, got {min_cells!r}")
+    if connectivity not in _STRUCTURES:
+        raise ValueError(
+            f"connectivity: expected 1 (4-neighbour) or 2 (8-neighbour), got {connectivity!r}"
+        )
+    if not (wall_offset_cells >= 0 and math.isfinite(wall_offset_cells)):
+        raise ValueError(
+            f"wall_offset_cells: expected a non-negative number of cells, got {wall_offset_cells}"
+        )
+    if not 0 <= min_flat_fraction <= 1:
+        raise ValueError(f"min_flat_fraction: expected a number in [0, 1], got {min_flat_fraction}")
+    if not (min_area_m2 >= 0 and math.isfinite(min_area_m2)):
+        raise ValueError(f"min_area_m2: expected a non-negative number of m^2, got {min_area_m2}")
+    obs = None if observed is None else np.asarray(observed, dtype=bool)
+    if ground is None:
+        known = np.isfinite(h) if obs is None else obs
+        g = estimate_ground(h, known, grid, window_m=ground_window_m)
+    else:
+        g = np.asarray(ground, dtype=float)
+    mask = threshold_mask(h, g, threshold_m=threshold_m, observed=obs)
+    labels, n = ndimage.label(mask, structure=_STRUCTURES[connectivity])
+    if n == 0:
+        return []
+    index = np.arange(1, n + 1)
+    count = np.bincount(labels.ravel(), minlength=n + 1)[1:]
+    above = h - np.broadcast_to(g, h.shape)
+    in_blob = labels > 0
+    blob_of = labels[in_blob] - 1
+    med = np.atleast_1d(ndimage.median(above, labels, index))
+    on_roof = np.abs(above[in_blob] - med[blob_of]) <= ROOF_TOLERANCE_M
+    flat = np.bincount(blob_of, weights=on_roof, minlength=n) / count
+    keep = (
+        (count >= min_cells) & (count * grid.cell_area >= min_area_m2) & (flat >= min_flat_fraction)
+    )
+    if not keep.any():
+        return []
+    # Renumber the kept blobs 1..m in label order.
+    m = int(keep.sum())
+    new = np.zeros(n + 1, dtype=np.int64)
+    new[1:][keep] = np.arange(1, m + 1)
+    labels = new[labels]
+    center, length, width, heading = fit_rectangles(labels, grid, m)
+    cells, med, flat = count[keep], med[keep], flat[keep]
+    fill = cells * grid.cell_area / (length * width)
+    if wall_offset_cells > 0:
+        a = grid.resolution
+        shrink = 2.0 * wall_offset_cells * a * (np.abs(np.cos(heading)) + np.abs(np.sin(heading)))
+        length = np.maximum(length - shrink, 0.5 * a)
+        width = np.maximum(width - shrink, 0.5 * a)
+    top = np.atleast_1d(ndimage.maximum(above, labels, np.arange(1, m + 1)))
+    return [
+        DetectedBuilding(
+            id=i,
+            center_xy=center[i],
+            length_m=float(length[i]),
+            width_m=float(width[i]),
+            heading_rad=float(heading[i]),
+            height_m=float(med[i]),
+            area_m2=float(cells[i] * grid.cell_area),
+            cell_count=int(cells[i]),
+            max_height_m=float(top[i]),
+            fill_ratio=float(fill[i]),
+            flat_fraction=float(flat[i]),
+        )
+        for i in range(m)
+    ]

@@ -22,6 +22,17 @@ A sighting can only come while searching by default (the simulator's fugitive st
 hidden while aircraft map overhead; see ``SimConfig.fugitive_emerges``); the agent
 goes to CORRAL from whatever mode it is in when one arrives.
 
+Collaboration (paper, Data Sharing): terrain, mode, state, the building list, claims
+and results travel as MAVLink frames (:mod:`swarmsearch.agent.link`). Received terrain
+is merged by the trust rule (:mod:`swarmsearch.mapping.sharing`), so each aircraft maps
+on its merged map; mapping aimpoints another aircraft announced are avoided. When an
+aircraft's mapping ends it waits in FIND_BLDGS for the building list of the lowest-id
+aircraft in contact; the lowest-id aircraft itself runs detection and sends the list;
+if no list arrives within ``building_list_timeout_s`` an aircraft runs detection
+itself (a lost aircraft does not stall the team). A fugitive found by one aircraft
+ends the search for all: the others fly to him in CORRAL (support), holding the
+commanded separation from the aircraft already there.
+
 LOITER pattern: a counterclockwise orbit of ``GuidanceParams.loiter_radius_m`` round
 the search area's centre at the mapping altitude and at most
 ``GuidanceParams.loiter_speed_mps``. CORRAL: hold (hover) over the sighting.
@@ -36,13 +47,25 @@ import numpy as np
 from numpy.typing import NDArray
 
 from swarmsearch.agent.config import AgentConfig
+from swarmsearch.agent.link import AgentLink
 from swarmsearch.agent.modes import Mode, Transition
+from swarmsearch.comms.messages import (
+    BuildingList,
+    BuildingRecord,
+    MappingAimpoint,
+    ModeReport,
+    SearchClaim,
+    SearchResult,
+    StateReport,
+    TerrainUpdate,
+)
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.mapping.evidence_grid import EvidenceGrid
 from swarmsearch.mapping.height_map import HeightMap
 from swarmsearch.mapping.scan_points import insert_scan
+from swarmsearch.mapping.sharing import accept_other_cells
 from swarmsearch.planning.aimpoint import MappingPlan, MappingPlanner
-from swarmsearch.planning.avoidance import required_altitude
+from swarmsearch.planning.avoidance import required_altitude, separation_velocity
 from swarmsearch.planning.buildings import DetectedBuilding, detect_buildings, estimate_ground
 from swarmsearch.planning.guidance import approach_velocity, orbit_velocity
 from swarmsearch.planning.search_path import perimeter_waypoints
@@ -90,14 +113,27 @@ class Agent:
         self.searched: set[int] = set()
         self.search_order: list[int] = []
         self.claim: int | None = None
-        self.others: dict[int, OtherAircraft] = {}
         self._path: NDArray[np.float64] | None = None
         self._waypoint = 0
         # CORRAL
         self.sighting: Sighting | None = None
+        self.found_by_other: int | None = None
+        # collaboration
+        self.link = AgentLink(config.aircraft_id, self.height_map, config.link)
+        self.own_time = np.full(self.map_grid.shape, np.nan)  # when own sensors saw a cell
+        self.heard: dict[int, float] = {}  # last report time by aircraft id
+        self._other_state: dict[int, tuple[np.ndarray, np.ndarray, float]] = {}
+        self._other_mode: dict[int, str] = {}
+        self._other_claim: dict[int, int | None] = {}
+        self._other_aim: dict[int, tuple[np.ndarray, float]] = {}
+        self._received_list: BuildingList | None = None
+        self._find_since: float | None = None
+        self.terrain_cells_received = 0
+        self.terrain_cells_rejected = 0
         # bookkeeping
         self.messages_received = 0
         self.scans_inserted = 0
+        self.detected_self = False
         self._next_plan_t = -math.inf
         self._clearance_z = -math.inf
         self._area_center = 0.5 * (np.asarray(config.area_min) + np.asarray(config.area_max))
@@ -135,15 +171,22 @@ class Agent:
             else:
                 raise TypeError(f"Agent.sense: unknown reading type {type(reading).__name__}")
 
-    def receive(self, t: float, messages: Sequence[object]) -> None:
-        """Messages delivered by the network (none are exchanged before the comms issue)."""
-        self.messages_received += len(messages)
+    def receive(self, t: float, frames: Sequence[bytes]) -> None:
+        """Frames the network delivered: decoded, bad ones counted and dropped, then used."""
+        for m in self.link.decode(list(frames)):
+            self._handle(t, m)
+
+    def refused(self, frames: Sequence[bytes]) -> None:
+        """Frames the network could not queue (their terrain is marked changed again)."""
+        self.link.refused(list(frames))
 
     def plan(self, t: float) -> bool:
         """Run the state machine if a plan update is due; returns whether it ran."""
         if t < self._next_plan_t or self.estimate is None:
             return False
         self._next_plan_t = t + 1.0 / self.config.plan_rate_hz
+        for m in self.link.flush():
+            self._handle(t, m)
         # A mode may finish at once (FIND_BLDGS is a computation, not a flight), so
         # the machine steps until it settles; no cycle of instant changes is longer
         # than the number of modes.
@@ -155,7 +198,29 @@ class Agent:
         return True
 
     def command(self, t: float) -> Command:
-        """Guidance for the current mode, with the terrain-clearance climb applied."""
+        """Guidance for the mode, then the separation rule, with the terrain climb applied."""
+        c = self._guidance(t)
+        if not self._other_state:
+            return c
+        est = self.estimate
+        assert est is not None
+        # Others where their last broadcast state puts them now (dead-reckoned, at most
+        # 2 s ahead of the report: older reports are used as they are).
+        others = [
+            p[:2] + v[:2] * min(max(t - rt, 0.0), 2.0) for p, v, rt in self._other_state.values()
+        ]
+        # The paper cancels the velocity toward another aircraft "when within a specified
+        # clearance distance"; the clearance used here is the commanded separation plus
+        # the own braking distance, so that the cancellation starts early enough for the
+        # acceleration-limited aircraft to stop before the separation is crossed.
+        speed = est.ground_speed
+        clearance = self.config.separation_m + speed * speed / (
+            2.0 * self.config.guidance.braking_accel_mps2
+        )
+        v = separation_velocity(est.position[:2], c.velocity_xy, others, separation_m=clearance)
+        return Command(v, c.altitude, c.yaw)
+
+    def _guidance(self, t: float) -> Command:
         est = self.estimate
         if est is None:
             raise RuntimeError("Agent.command called before the first sense()")
@@ -190,13 +255,87 @@ class Agent:
             return Command(v, altitude, None)
         return Command(np.zeros(2), altitude, None)
 
-    def outbox(self) -> list[object]:
-        """Messages to send (none before the comms issue)."""
-        return []
+    def outbox(self, t: float) -> list[bytes]:
+        """The frames to send now (the schedule is in :mod:`swarmsearch.agent.link`)."""
+        est = self.estimate
+        if est is None:
+            return []
+        aim = None if self.aimpoint is None else (float(self.aimpoint[0]), float(self.aimpoint[1]))
+        return self.link.frames(
+            t,
+            position=tuple(float(x) for x in est.position),
+            velocity=tuple(float(x) for x in est.velocity),
+            heading=float(est.yaw),
+            mode=self.mode.value,
+            aimpoint=aim,
+            claim=self.claim,
+        )
+
+    # -- messages ----------------------------------------------------------------------
+    def in_contact(self, t: float) -> list[int]:
+        """Ids of the other aircraft heard from within ``contact_timeout_s``."""
+        return sorted(i for i, ht in self.heard.items() if t - ht <= self.config.contact_timeout_s)
+
+    def others(self, t: float) -> dict[int, OtherAircraft]:
+        """The other aircraft as the sequencing rule sees them."""
+        out = {}
+        for i, (p, _, rt) in self._other_state.items():
+            mode = self._other_mode.get(i)
+            out[i] = OtherAircraft(
+                i,
+                (float(p[0]), float(p[1])),
+                report_t=rt,
+                claim=self._other_claim.get(i),
+                choosing=mode in ("SELECT_NEXT", "SEARCH"),
+            )
+        return out
+
+    def _handle(self, t: float, m: object) -> None:
+        self.messages_received += 1
+        sender = m.sender  # type: ignore[attr-defined]
+        self.heard[sender] = max(self.heard.get(sender, -math.inf), t)
+        if isinstance(m, StateReport):
+            self._other_state[sender] = (np.array(m.position), np.array(m.velocity), m.t)
+        elif isinstance(m, TerrainUpdate):
+            self._merge_terrain(t, m)
+        elif isinstance(m, ModeReport):
+            self._other_mode[sender] = m.mode
+            if m.mode not in ("SELECT_NEXT", "SEARCH"):
+                self._other_claim.pop(sender, None)
+        elif isinstance(m, MappingAimpoint):
+            self._other_aim[sender] = (np.array(m.xy, dtype=float), m.t)
+        elif isinstance(m, SearchClaim):
+            self._other_claim[sender] = m.building_id
+        elif isinstance(m, SearchResult):
+            self.searched.add(m.building_id)
+            if m.found and self.sighting is None and m.fugitive_xyz is not None:
+                self.sighting = Sighting(m.t, np.array(m.fugitive_xyz, dtype=float))
+                self.found_by_other = sender
+                self._next_plan_t = -math.inf
+        elif isinstance(m, BuildingList):
+            if self._received_list is None:
+                self._received_list = m
+
+    def _merge_terrain(self, t: float, m: TerrainUpdate) -> None:
+        hm = self.height_map
+        accept = accept_other_cells(
+            m.flat_idx,
+            m.height,
+            m.variance,
+            own_height=hm.height,
+            own_variance=hm.variance,
+            own_time=self.own_time,
+            now=t,
+            params=self.config.sharing,
+        )
+        self.terrain_cells_received += len(accept)
+        self.terrain_cells_rejected += int((~accept).sum())
+        if accept.any():
+            hm.merge_cells(m.flat_idx[accept], m.height[accept], m.variance[accept], m.time[accept])
 
     # -- sensing ---------------------------------------------------------------------
     def _insert_scan(self, scan: LaserScan, estimate: State) -> None:
-        insert_scan(
+        changed = insert_scan(
             self.height_map,
             self.evidence_grid,
             scan,
@@ -204,6 +343,9 @@ class Agent:
             evidence_stride=self.config.evidence_beam_stride,
         )
         self.scans_inserted += 1
+        if changed.size:
+            self.own_time.ravel()[changed] = scan.t
+            self.link.terrain.mark(changed)
         # The climb rule looks at the own map; recomputed at the sensor rate.
         self._clearance_z = required_altitude(
             self.map_grid,
@@ -249,8 +391,17 @@ class Agent:
         assert est is not None
         if self.sighting is not None and self.mode is not Mode.CORRAL:
             x, y = self.sighting.position[:2]
+            if self.found_by_other is None:
+                # Tell the team; the result names the building being searched (the
+                # sighting may come near another one: he is where the sighting says).
+                b = self.claim if self.claim is not None else next(iter(self.search_order[-1:]), 0)
+                pos = tuple(float(v) for v in self.sighting.position)
+                self.link.queue_result(t, SearchResult(self.id, 0, t, b, True, pos))
+                why = f"fugitive sighted at ({x:.1f}, {y:.1f}) m"
+            else:
+                why = f"aircraft {self.found_by_other} found the fugitive at ({x:.1f}, {y:.1f}) m"
             self.claim = None
-            self._transition(t, Mode.CORRAL, f"fugitive sighted at ({x:.1f}, {y:.1f}) m")
+            self._transition(t, Mode.CORRAL, why)
             return
         if self.mode is Mode.MAP:
             self._step_map(t, est)
@@ -262,11 +413,18 @@ class Agent:
             if self._path_done():
                 assert self.claim is not None
                 self.searched.add(self.claim)
+                self.link.queue_result(t, SearchResult(self.id, 0, t, self.claim, False, None))
                 done, self.claim, self._path = self.claim, None, None
                 self._transition(t, Mode.SELECT_NEXT, f"building {done} searched")
 
     def _step_map(self, t: float, est: State) -> None:
-        plan = self.mapping.plan(t, self.observed_area(), est.position[:2], est.yaw)
+        # Aimpoints announced by aircraft still mapping are avoided (see MappingPlanner).
+        avoid = [
+            xy
+            for i, (xy, at) in self._other_aim.items()
+            if t - at <= self.config.contact_timeout_s and self._other_mode.get(i, "MAP") == "MAP"
+        ]
+        plan = self.mapping.plan(t, self.observed_area(), est.position[:2], est.yaw, avoid_xy=avoid)
         self.last_plan = plan
         if plan.done:
             self.aimpoint = self.viewpoint = None
@@ -289,6 +447,41 @@ class Agent:
             )
 
     def _step_find_buildings(self, t: float) -> None:
+        if self._find_since is None:
+            self._find_since = t
+        if self._received_list is not None:
+            m = self._received_list
+            self.buildings = [_from_record(r, self.map_grid.cell_area) for r in m.buildings]
+            self.detected_at = t
+            self._after_detection(
+                t, f"{len(self.buildings)} hiding places received from aircraft {m.sender}"
+            )
+            return
+        contact = self.in_contact(t)
+        leader = min([self.id, *contact])
+        waited = t - self._find_since
+        if leader != self.id and waited < self.config.building_list_timeout_s:
+            return  # the detecting aircraft's list is on its way
+        self._detect(t)
+        self.detected_self = True
+        records = tuple(
+            BuildingRecord(
+                b.id,
+                (float(b.center_xy[0]), float(b.center_xy[1])),
+                b.length_m,
+                b.width_m,
+                b.heading_rad,
+                b.height_m,
+            )
+            for b in self.buildings or ()
+        )
+        if contact:
+            self.link.queue_result(t, BuildingList(self.id, self.link.seq(), t, records))
+        timeout = self.config.building_list_timeout_s
+        why = "" if leader == self.id else f" (no list from aircraft {leader} within {timeout:g} s)"
+        self._after_detection(t, f"{len(self.buildings or ())} hiding places detected{why}")
+
+    def _detect(self, t: float) -> None:
         s = self.config.search
         height = self.height_map.height
         ground = estimate_ground(height, self.height_map.observed, self.map_grid)
@@ -308,10 +501,12 @@ class Agent:
             b for b in found if np.all(b.center_xy >= lo) and np.all(b.center_xy <= hi)
         ]
         self.detected_at = t
+
+    def _after_detection(self, t: float, reason: str) -> None:
         if not self.buildings:
             self._transition(t, Mode.LOITER, "no hiding places detected in the map")
         else:
-            self._transition(t, Mode.SELECT_NEXT, f"{len(self.buildings)} hiding places detected")
+            self._transition(t, Mode.SELECT_NEXT, reason)
 
     def _step_select_next(self, t: float, est: State) -> None:
         assert self.buildings is not None
@@ -326,7 +521,7 @@ class Agent:
             est.position[:2],
             places,
             self.searched,
-            self.others,
+            self.others(t),
             t=t,
             claim_timeout_s=self.config.search.claim_timeout_s,
         )
@@ -347,4 +542,20 @@ class Agent:
         self._waypoint = 0
         self.claim = choice
         self.search_order.append(choice)
-        self._transition(t, Mode.SEARCH, f"searching building {choice} (nearest unsearched)")
+        self._transition(t, Mode.SEARCH, f"searching building {choice}")
+
+
+def _from_record(r: BuildingRecord, cell_area_m2: float) -> DetectedBuilding:
+    """A received building as the own detection would have described it."""
+    area = r.length_m * r.width_m
+    return DetectedBuilding(
+        id=r.building_id,
+        center_xy=np.array(r.center_xy, dtype=float),
+        length_m=r.length_m,
+        width_m=r.width_m,
+        heading_rad=r.heading_rad,
+        height_m=r.height_m,
+        area_m2=area,
+        cell_count=max(1, round(area / cell_area_m2)),
+        max_height_m=r.height_m,
+    )

@@ -11,10 +11,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from swarmsearch.agent.link import LinkSchedule
 from swarmsearch.agent.search import SearchParams
 from swarmsearch.mapping.evidence_grid import EvidenceGridParams
 from swarmsearch.mapping.height_map import HeightMapParams
-from swarmsearch.paper import MAPPING_ALTITUDE_M, PLAN_RATE_HZ, SENSOR_RANGE_M
+from swarmsearch.mapping.sharing import SharingParams
+from swarmsearch.paper import MAPPING_ALTITUDE_M, PLAN_RATE_HZ, SENSOR_RANGE_M, SEPARATION_M
 from swarmsearch.planning.aimpoint import AimpointParams
 from swarmsearch.planning.avoidance import TerrainAvoidanceParams
 from swarmsearch.planning.guidance import GuidanceParams
@@ -42,6 +44,13 @@ class AgentConfig:
         sees outside the area; Table 1's ~200 ft range by default).
     plan_rate_hz : float
         Maximum plan update rate (Table 1: 1 Hz).
+    separation_m : float
+        Commanded separation from other aircraft (Table 1: 75 ft), metres.
+    contact_timeout_s : float
+        Another aircraft is "in contact" while its last report is younger than this, s.
+    building_list_timeout_s : float
+        How long an aircraft that finished mapping waits for the detecting aircraft's
+        building list before it runs detection itself, seconds.
     evidence_beam_stride : int
         Every how many laser beams one goes into the 3D evidence grid (the height map
         takes every return). Default 4: LD-MRS beams 0.25 deg apart are 0.27 m apart
@@ -64,6 +73,11 @@ class AgentConfig:
     guidance: GuidanceParams = field(default_factory=GuidanceParams)
     avoidance: TerrainAvoidanceParams = field(default_factory=TerrainAvoidanceParams)
     search: SearchParams = field(default_factory=SearchParams)
+    sharing: SharingParams = field(default_factory=SharingParams)
+    link: LinkSchedule = field(default_factory=LinkSchedule)
+    separation_m: float = SEPARATION_M
+    contact_timeout_s: float = 5.0
+    building_list_timeout_s: float = 20.0
 
     def __post_init__(self) -> None:
         lo = np.asarray(self.area_min, dtype=float)

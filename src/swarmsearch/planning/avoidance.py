@@ -133,3 +133,59 @@ def _max_near_segment(surface, r0, r1, c0, c1, ox, oy, res, x0, y0, x1, y1, reac
             if dx * dx + dy * dy <= reach * reach:
                 best = h
     return best
+
+
+def separation_velocity(
+    own_xy: ArrayLike,
+    velocity_xy: ArrayLike,
+    others_xy: ArrayLike,
+    *,
+    separation_m: float,
+) -> NDArray[np.float64]:
+    """The paper's collision rule: cancel the commanded velocity toward close aircraft.
+
+    "Collision with other aircraft is avoided by cancelling the own-ship's commanded
+    velocity component toward an other-ship when within a specified clearance
+    distance." For one close aircraft that is a projection. For several, the
+    projections are repeated (each can reintroduce a component toward another); if a
+    component toward some close aircraft still remains after a few passes, the
+    horizontal command is zeroed, so the rule never *increases* the closing speed
+    toward any close aircraft.
+
+    Parameters
+    ----------
+    own_xy, velocity_xy : array_like of shape (2,)
+        Own position (m) and commanded horizontal velocity (m/s).
+    others_xy : array_like of shape (M, 2)
+        Other aircraft's positions as last reported, m (hovering ones included).
+    separation_m : float
+        Commanded separation (Table 1: 75 ft), m.
+
+    Returns
+    -------
+    ndarray of shape (2,)
+        The velocity command with no component toward any aircraft within the separation.
+
+    >>> separation_velocity([0, 0], [3.0, 4.0], [[10.0, 0.0]], separation_m=22.86).tolist()
+    [0.0, 4.0]
+    >>> separation_velocity([0, 0], [3.0, 4.0], [[100.0, 0.0]], separation_m=22.86).tolist()
+    [3.0, 4.0]
+    """
+    p = np.asarray(own_xy, dtype=float)
+    v = np.array(velocity_xy, dtype=float)
+    others = np.asarray(others_xy, dtype=float).reshape(-1, 2)
+    if len(others) == 0:
+        return v
+    d = others - p
+    dist = np.hypot(d[:, 0], d[:, 1])
+    close = (dist < separation_m) & (dist > 1e-9)
+    if not close.any():
+        return v
+    units = d[close] / dist[close, None]
+    for _ in range(4):
+        toward = units @ v
+        if np.all(toward <= 1e-12):
+            return v
+        k = int(np.argmax(toward))
+        v = v - toward[k] * units[k]
+    return v if np.all(units @ v <= 1e-12) else np.zeros(2)

@@ -47,7 +47,12 @@ class Recorder:
     coverage_curve: list[tuple[float, float]] = field(default_factory=list)
     distance_flown_m: NDArray[np.float64] = field(init=False)
     snapshot: VoronoiSnapshot | None = None
+    separation_m: float = 22.86
+    min_separation_m: float = float("inf")
+    time_below_separation_s: float = 0.0
+    separation_rows: list[tuple] = field(default_factory=list)
     _last_xyz: list[NDArray[np.float64] | None] = field(init=False)
+    _sep_step: int = 0
 
     def __post_init__(self) -> None:
         self.distance_flown_m = np.zeros(self.n_aircraft)
@@ -60,6 +65,22 @@ class Recorder:
             if last is not None:
                 self.distance_flown_m[i] += float(np.linalg.norm(s.position - last))
             self._last_xyz[i] = s.position
+
+    def record_separation(self, t: float, states: list[State], dt: float) -> None:
+        """Track the closest pair's horizontal distance (every step) and sample all pairs."""
+        n = len(states)
+        if n < 2:
+            return
+        xy = np.array([s.position[:2] for s in states])
+        i, j = np.triu_indices(n, 1)
+        d = np.hypot(*(xy[i] - xy[j]).T)
+        dmin = float(d.min())
+        self.min_separation_m = min(self.min_separation_m, dmin)
+        if dmin < self.separation_m:
+            self.time_below_separation_s += dt
+        self._sep_step += 1
+        if self._sep_step % 5 == 1:
+            self.separation_rows.append((t, *d.tolist()))
 
     def record_states(self, t: float, states: list[State], agents: list[Agent]) -> None:
         """Append one trajectory row per aircraft."""

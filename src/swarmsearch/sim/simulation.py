@@ -5,10 +5,10 @@ Each dynamics step (``SimConfig.dt_s``), for every aircraft in index order::
     state  = vehicles.step(state, command, dt)          pure dynamics
     scan   = laser.scan(truth DSM, state, t, rng)       at the scanner's rate
     agent.sense(t, estimate(state), scan)               own map update
-    agent.receive(t, network.deliver(t, i))             (no network before the comms issue)
+    agent.receive(t, network.deliver(t, i))             frames the simulated radio delivered
     agent.plan(t)                                       FSM, <= 1 Hz inside the agent
     command = agent.command(t)                          guidance + climb rule
-    outbox  = agent.outbox()
+    agent.refused(network.send(t, i, agent.outbox(t), truth positions))
 
 then the truth-side events: the fugitive's surrender check (an aircraft within his
 surrender radius, horizontally, flushes him out; the sighting reaches that aircraft's
@@ -29,6 +29,8 @@ from typing import Any
 import numpy as np
 
 from swarmsearch.agent import Agent, AgentConfig, Mode
+from swarmsearch.comms.network import LinkParams, SimulatedNetwork
+from swarmsearch.comms.presets import network_params
 from swarmsearch.paper import FT_M, MAPPING_ALTITUDE_M
 from swarmsearch.planning.aimpoint import AimpointParams
 from swarmsearch.sensors.laser import LaserParams, LaserScanner
@@ -110,6 +112,7 @@ class RunResult:
     config: SimConfig
     laser: LaserParams
     vehicle: RotorcraftParams
+    network: SimulatedNetwork
     fugitive_building: int | None
     fugitive_xy: tuple[float, float] | None
     found_time_s: float | None
@@ -169,6 +172,8 @@ class RunResult:
                 "found_by": self.found_by,
             },
             "search_order": [list(a.search_order) for a in self.agents],
+            "separation": self.separation_dict(),
+            "comms": self.comms_dict(),
             "notes": self.notes,
             "parameters": {
                 "dt_s": self.config.dt_s,
@@ -178,6 +183,45 @@ class RunResult:
                 "agent": _jsonable(self.agents[0].config) if self.agents else None,
             },
         }
+
+    def separation_dict(self) -> dict[str, Any]:
+        """The ``separation`` block: closest approach and time below the commanded."""
+        rec = self.recorder
+        return {
+            "min_m": None if not math.isfinite(rec.min_separation_m) else rec.min_separation_m,
+            "commanded_m": rec.separation_m,
+            "time_below_commanded_s": rec.time_below_separation_s,
+        }
+
+    def comms_dict(self) -> dict[str, Any]:
+        """The ``comms`` block: traffic and errors, totals and per aircraft."""
+        per = []
+        for a, c in zip(self.agents, self.network.counters, strict=True):
+            log = a.link.terrain_log
+            cells = [n for _, n, _ in log]
+            per.append(
+                {
+                    "messages": a.link.messages_sent,
+                    "bytes": c.sent_bytes,
+                    "offered_bytes": c.offered_bytes,
+                    "dropped": c.dropped_frames,
+                    "lost_frames": c.lost_frames,
+                    "decode_errors": a.link.decoder.error_count,
+                    "messages_received": a.messages_received,
+                    "terrain_updates": len(log),
+                    "cells_per_terrain_update_mean": float(np.mean(cells)) if cells else None,
+                    "terrain_cells_rejected": a.terrain_cells_rejected,
+                    "bytes_per_s_mean": c.sent_bytes / self.sim_time_s if self.sim_time_s else 0.0,
+                }
+            )
+        total = {
+            k: sum(p[k] for p in per)
+            for k in ("messages", "bytes", "dropped", "decode_errors", "terrain_updates")
+        }
+        all_cells = [n for a in self.agents for _, n, _ in a.link.terrain_log]
+        total["cells_per_terrain_update_mean"] = float(np.mean(all_cells)) if all_cells else None
+        total["bytes_per_s_mean"] = total["bytes"] / self.sim_time_s if self.sim_time_s else 0.0
+        return {"network": _jsonable(self.network.params), **total, "per_aircraft": per}
 
     def detecting_agent(self) -> Agent | None:
         """The agent whose detection is reported (the first one that ran it), or None."""
@@ -236,6 +280,9 @@ class Simulation:
         Team size; defaults to the scenario's aircraft count.
     config, laser, vehicle : optional
         Simulation, scanner and vehicle parameters (paper defaults).
+    network : LinkParams, optional
+        The simulated radio; default: the scenario's ``[network]`` table if it has one,
+        else the ``ethernet-11mbps`` preset.
     """
 
     def __init__(
@@ -248,6 +295,7 @@ class Simulation:
         config: SimConfig | None = None,
         laser: LaserParams | None = None,
         vehicle: RotorcraftParams | None = None,
+        network: LinkParams | None = None,
     ) -> None:
         if not (speed_mps > 0 and math.isfinite(speed_mps)):
             raise ValueError(f"speed: expected a positive number of m/s, got {speed_mps}")
@@ -266,8 +314,13 @@ class Simulation:
             if a.sensor != "laser":
                 raise ValueError(f"aircraft[{i}].sensor: only 'laser' is supported, got {a.sensor}")
 
-        # One generator per component, in a fixed order: aircraft sensors, then the fugitive.
-        seeds = np.random.SeedSequence(self.seed).spawn(n + 1)
+        # One generator per component, in a fixed order: aircraft sensors, the fugitive,
+        # then the network (spawned last, so adding it left the other streams unchanged).
+        seeds = np.random.SeedSequence(self.seed).spawn(n + 2)
+        if network is None:
+            network = network_params(scenario.network) if scenario.network else network_params()
+        self.network_params = network
+        self.network = SimulatedNetwork(network, n, np.random.default_rng(seeds[n + 1]))
         self._sensor_rngs = [np.random.default_rng(s) for s in seeds[:n]]
         fugitive_rng = np.random.default_rng(seeds[n])
         self.fugitive_building = draw_fugitive_building(scenario, fugitive_rng)
@@ -304,9 +357,13 @@ class Simulation:
             )
             self.agents.append(Agent(cfg))
         self.commands = [Command(np.zeros(2), s.position[2], s.yaw) for s in self.states]
-        self.recorder = Recorder(n)
+        self.recorder = Recorder(n, separation_m=self.agents[0].config.separation_m if n else 22.86)
         self.t = 0.0
         self.step_index = 0
+
+    def _positions(self) -> np.ndarray:
+        """Truth positions (n, 3) for the radio's range limit (the network is the sim's)."""
+        return np.array([s.position for s in self.states])
 
     def _hiding_spot(self, rng: np.random.Generator) -> tuple[float, float] | None:
         """A truth raster cell inside the fugitive's building, drawn from the seed."""
@@ -361,13 +418,14 @@ class Simulation:
                     )
                 )
             agent.sense(t, state, *readings)
-            agent.receive(t, ())
+            agent.receive(t, self.network.deliver(t, i))
             planned |= agent.plan(t)
             self.commands[i] = agent.command(t)
-            agent.outbox()
+            agent.refused(self.network.send(t, i, agent.outbox(t), self._positions()))
         self.t = t
         self._surrender_check(t)
         self.recorder.record_motion(self.states)
+        self.recorder.record_separation(t, self.states, dt)
         if self.step_index % self._record_every == 0:
             self.recorder.record_states(t, self.states, self.agents)
         if planned:
@@ -436,6 +494,7 @@ class Simulation:
             config=self.config,
             laser=self.laser_params,
             vehicle=self.vehicle_params,
+            network=self.network,
             fugitive_building=self.fugitive_building,
             fugitive_xy=self.fugitive_xy,
             found_time_s=self.found_time_s,

@@ -1,0 +1,169 @@
+"""The agent's radio endpoint: what it sends when, and what it makes of what it hears.
+
+The agent speaks bytes (MAVLink 2 frames from :mod:`swarmsearch.comms.codec`), so the
+same code can later run as its own process over a real transport. :class:`AgentLink`
+owns the decoder, the terrain outbox and the send schedule; the agent owns the
+decisions. The schedule (all :class:`LinkSchedule` fields):
+
+- ``StateReport`` at ``state_rate_hz`` (collision avoidance and sequencing use it);
+- ``ModeReport`` at every mode change and again every ``repeat_s`` (loss is silent);
+- ``TerrainUpdate`` every ``terrain_period_s``: the cells changed since the last send,
+  up to ``terrain_budget_bytes``; cells the network refused are marked changed again;
+- ``MappingAimpoint`` while mapping, when it changes and every ``repeat_s``;
+- ``SearchClaim`` while it holds a claim (and once with ``None`` when it drops it),
+  every ``repeat_s``: the sequencing rule lets a silent aircraft's claim lapse;
+- ``SearchResult`` for each searched building, and the fugitive if found, sent
+  ``result_repeats`` times ``repeat_s`` apart;
+- ``BuildingList`` (by the aircraft that ran detection), ``result_repeats`` times with
+  the same sequence number, so a receiver fills the frames it missed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from swarmsearch.comms.codec import Decoder, encode, grid_id
+from swarmsearch.comms.messages import (
+    BuildingList,
+    MappingAimpoint,
+    Message,
+    ModeReport,
+    SearchClaim,
+    SearchResult,
+    StateReport,
+    TerrainUpdate,
+)
+from swarmsearch.comms.outbox import TerrainOutbox
+from swarmsearch.mapping.height_map import HeightMap
+
+
+@dataclass(frozen=True)
+class LinkSchedule:
+    """When an agent sends what (see the module docstring)."""
+
+    state_rate_hz: float = 5.0
+    terrain_period_s: float = 0.5
+    terrain_budget_bytes: int = 4000
+    repeat_s: float = 1.0
+    result_repeats: int = 3
+
+    def __post_init__(self) -> None:
+        for name in ("state_rate_hz", "terrain_period_s", "repeat_s"):
+            value = getattr(self, name)
+            if not (value > 0 and math.isfinite(value)):
+                raise ValueError(f"LinkSchedule.{name}: expected a positive number, got {value}")
+        if self.terrain_budget_bytes < 64 or self.result_repeats < 1:
+            raise ValueError("LinkSchedule: terrain_budget_bytes >= 64 and result_repeats >= 1")
+
+
+class AgentLink:
+    """Encoder, decoder and send schedule of one aircraft."""
+
+    def __init__(self, aircraft_id: int, height_map: HeightMap, schedule: LinkSchedule) -> None:
+        self.id = aircraft_id
+        self.schedule = schedule
+        self.decoder = Decoder(own_id=aircraft_id, grid_id=grid_id(height_map.grid))
+        self.terrain = TerrainOutbox(height_map, aircraft_id)
+        self._seq = 0
+        self._next_state = -math.inf
+        self._next_terrain = -math.inf
+        self._next_mode = -math.inf
+        self._next_aim = -math.inf
+        self._next_claim = -math.inf
+        self._last_mode: str | None = None
+        self._last_aim: tuple[float, float] | None = None
+        self._last_claim: int | None = None
+        self._claim_announced = False
+        # (message, sends left, next time); results and building lists are repeated
+        self._repeats: list[list] = []
+        self.terrain_log: list[tuple[float, int, int]] = []  # (t, cells, bytes) per update
+        self.messages_sent = 0
+        self.frames_sent = 0
+        self.bytes_offered = 0
+
+    def seq(self) -> int:
+        s = self._seq
+        self._seq = (self._seq + 1) % 65536
+        return s
+
+    # -- receiving ---------------------------------------------------------------------
+    def decode(self, frames: list[bytes]) -> list[Message]:
+        """Messages in the frames; bad frames are counted in ``decoder.errors`` and dropped."""
+        return self.decoder.feed_frames(frames) if frames else []
+
+    def flush(self) -> list[Message]:
+        """Partial multi-frame messages whose missing frames were lost in the air."""
+        return self.decoder.flush()
+
+    def refused(self, frames: list[bytes]) -> None:
+        """Frames the network would not queue: their terrain cells are marked changed again."""
+        if frames:
+            self.terrain.requeue(frames)
+
+    # -- sending -----------------------------------------------------------------------
+    def queue_result(self, t: float, message: Message) -> None:
+        """Send ``message`` now and repeat it ``result_repeats - 1`` more times."""
+        self._repeats.append([message, self.schedule.result_repeats, t])
+
+    def frames(
+        self,
+        t: float,
+        *,
+        position: tuple[float, float, float],
+        velocity: tuple[float, float, float],
+        heading: float,
+        mode: str,
+        aimpoint: tuple[float, float] | None,
+        claim: int | None,
+    ) -> list[bytes]:
+        """The frames due at time ``t``, highest priority first."""
+        s = self.schedule
+        out: list[Message] = []
+        if t >= self._next_state:
+            self._next_state = t + 1.0 / s.state_rate_hz
+            out.append(StateReport(self.id, self.seq(), t, position, velocity, heading))
+        if mode != self._last_mode or t >= self._next_mode:
+            self._last_mode, self._next_mode = mode, t + s.repeat_s
+            out.append(ModeReport(self.id, self.seq(), t, mode))
+        if mode == "MAP" and aimpoint is not None:
+            if aimpoint != self._last_aim or t >= self._next_aim:
+                self._last_aim, self._next_aim = aimpoint, t + s.repeat_s
+                out.append(MappingAimpoint(self.id, self.seq(), t, aimpoint))
+        if claim != self._last_claim or (claim is not None and t >= self._next_claim):
+            if claim is not None or self._claim_announced:
+                out.append(SearchClaim(self.id, self.seq(), t, claim))
+                self._claim_announced = claim is not None
+            self._last_claim, self._next_claim = claim, t + s.repeat_s
+        for entry in self._repeats:
+            message, left, when = entry
+            if t >= when and left > 0:
+                if isinstance(message, BuildingList):
+                    out.append(message)  # same seq on every repeat: fills gaps
+                else:
+                    out.append(_with_seq(message, self.seq(), t))
+                entry[1], entry[2] = left - 1, t + s.repeat_s
+        self._repeats = [e for e in self._repeats if e[1] > 0]
+        if t >= self._next_terrain:
+            self._next_terrain = t + s.terrain_period_s
+            update = self.terrain.build(t, self.seq(), max_bytes=s.terrain_budget_bytes)
+            if update is not None:
+                out.append(update)
+        frames: list[bytes] = []
+        for m in out:
+            f = encode(m)
+            frames.extend(f)
+            if isinstance(m, TerrainUpdate):
+                self.terrain_log.append((t, len(m.flat_idx), sum(len(x) for x in f)))
+            self.messages_sent += 1
+            self.frames_sent += len(f)
+            self.bytes_offered += sum(len(x) for x in f)
+        return frames
+
+
+def _with_seq(message: Message, seq: int, t: float) -> Message:
+    if isinstance(message, SearchResult):
+        return SearchResult(
+            message.sender, seq, t, message.building_id, message.found, message.fugitive_xyz
+        )
+    return message

@@ -58,3 +58,26 @@ def test_required_altitude_off_the_map():
         required_altitude(g, np.zeros((5, 5)), [500.0, 500.0], [1.0, 0.0], params=params)
         == -math.inf
     )
+
+
+@given(
+    vx=st.floats(-10, 10),
+    vy=st.floats(-10, 10),
+    others=st.lists(st.tuples(st.floats(-40, 40), st.floats(-40, 40)), min_size=1, max_size=6),
+)
+def test_separation_rule_never_increases_the_closing_speed(vx, vy, others):
+    from swarmsearch.planning.avoidance import separation_velocity
+
+    v0 = np.array([vx, vy])
+    o = np.array(others)
+    v = separation_velocity([0.0, 0.0], v0, o, separation_m=22.86)
+    dist = np.hypot(o[:, 0], o[:, 1])
+    for p, d in zip(o, dist, strict=True):
+        if 1e-9 < d < 22.86:
+            u = p / d
+            assert v @ u <= max(0.0, v0 @ u) + 1e-9  # never closes faster than commanded
+            assert v @ u <= 1e-9  # and never closes at all
+    assert np.hypot(*v) <= np.hypot(*v0) + 1e-9  # cancellation only removes speed
+    far = dist >= 22.86
+    if far.all():
+        np.testing.assert_array_equal(v, v0)

@@ -87,3 +87,54 @@ def test_bad_scenario_file_is_reported_with_its_name(tmp_path):
     assert "broken.toml" in proc.stderr and "units" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists()
+
+
+def test_run_with_a_team_over_a_lossy_serial_link(tmp_path, capsys):
+    out = tmp_path / "team"
+    code = main(
+        [
+            "run",
+            "--scenario",
+            "tiny",
+            "--aircraft",
+            "2",
+            "--network",
+            "serial-900mhz",
+            "--loss",
+            "0.1",
+            "--latency",
+            "0.2",
+            "--max-time",
+            "600",
+            "--out",
+            str(out),
+        ]
+    )
+    assert code == 0
+    for name in ("separation.png", "comms.png", "buildings.png"):
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+    doc = json.loads((out / "result.json").read_text())
+    assert doc["aircraft"] == 2 and doc["comms"]["network"]["loss_rate"] == 0.1
+    assert doc["comms"]["network"]["latency_s"] == 0.2
+    assert doc["separation"]["min_m"] is not None
+    assert "separation" in capsys.readouterr().out
+
+
+def test_bad_network_preset_is_one_line(tmp_path):
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "swarmsearch",
+            "run",
+            "--network",
+            "wifi",
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2 and "network.preset" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1

@@ -238,7 +238,8 @@ class Agent:
             )
             return Command(v, altitude, self.viewpoint.yaw_rad)
         if self.mode is Mode.SEARCH and self._path is not None:
-            return Command(self._follow_path(p, speed), altitude, None)
+            loop_speed = min(speed, self.config.search.loop_speed_mps)
+            return Command(self._follow_path(p, loop_speed), altitude, None)
         if self.mode is Mode.CORRAL and self.sighting is not None:
             v = approach_velocity(
                 p,
@@ -453,9 +454,7 @@ class Agent:
             m = self._received_list
             self.buildings = [_from_record(r, self.map_grid.cell_area) for r in m.buildings]
             self.detected_at = t
-            self._after_detection(
-                t, f"{len(self.buildings)} hiding places received from aircraft {m.sender}"
-            )
+            self._after_detection(t, f"received from aircraft {m.sender}")
             return
         contact = self.in_contact(t)
         leader = min([self.id, *contact])
@@ -479,7 +478,7 @@ class Agent:
             self.link.queue_result(t, BuildingList(self.id, self.link.seq(), t, records))
         timeout = self.config.building_list_timeout_s
         why = "" if leader == self.id else f" (no list from aircraft {leader} within {timeout:g} s)"
-        self._after_detection(t, f"{len(self.buildings or ())} hiding places detected{why}")
+        self._after_detection(t, "detected", why)
 
     def _detect(self, t: float) -> None:
         s = self.config.search
@@ -502,11 +501,12 @@ class Agent:
         ]
         self.detected_at = t
 
-    def _after_detection(self, t: float, reason: str) -> None:
-        if not self.buildings:
-            self._transition(t, Mode.LOITER, "no hiding places detected in the map")
+    def _after_detection(self, t: float, how: str, why: str = "") -> None:
+        n = len(self.buildings or ())
+        if n == 0:
+            self._transition(t, Mode.LOITER, f"no hiding places {how}{why}")
         else:
-            self._transition(t, Mode.SELECT_NEXT, reason)
+            self._transition(t, Mode.SELECT_NEXT, f"{n} hiding places {how}{why}")
 
     def _step_select_next(self, t: float, est: State) -> None:
         assert self.buildings is not None

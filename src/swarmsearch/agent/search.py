@@ -31,6 +31,11 @@ class SearchParams:
         Maximum spacing of the loop's waypoints, metres.
     waypoint_radius_m : float
         A waypoint counts as reached within this distance, metres.
+    loop_speed_mps : float
+        Speed cap on a perimeter loop, m/s (the mapping speed applies if lower). A
+        loop round a house has 90-degree corners some 10 m apart; at the 5 ft/s^2
+        limit an aircraft turns on a radius v^2 / a, so about sqrt(1.5 * 10) ~ 4 m/s
+        keeps it near the loop instead of orbiting wide of it at 30 ft/s.
     surrender_radius_m : float
         The mission's assumption that the fugitive gives himself up to an aircraft this
         close (horizontally); used to add inner passes over buildings too wide for a
@@ -46,6 +51,7 @@ class SearchParams:
     standoff_m: float = 5.0
     waypoint_spacing_m: float = 10.0
     waypoint_radius_m: float = 4.0
+    loop_speed_mps: float = 4.0
     surrender_radius_m: float = 15.0
     claim_timeout_s: float = 30.0
 

@@ -104,6 +104,22 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="DIR",
         help="output folder (default: out/<scenario>-<n>ac-<speed>fts-seed<S>)",
     )
+    net = run.add_argument_group(
+        "network (default: the scenario's [network] table, else ethernet-11mbps)"
+    )
+    net.add_argument(
+        "--network",
+        metavar="PRESET",
+        default=None,
+        help="ideal, ethernet-11mbps, serial-900mhz or none (nothing delivered)",
+    )
+    net.add_argument(
+        "--loss", type=float, default=None, metavar="P", help="frame loss probability in [0, 1]"
+    )
+    net.add_argument("--latency", type=float, default=None, metavar="S", help="latency, s")
+    net.add_argument(
+        "--bandwidth", type=_positive_float, default=None, metavar="BPS", help="channel rate, bit/s"
+    )
     run.add_argument("--no-figures", action="store_true", help="write data files only")
     run.add_argument("--quiet", action="store_true", help="no progress bar or summary")
 
@@ -141,6 +157,24 @@ def _fugitive_line(f: dict) -> str:
     return f"in building {f['building']}, found at {when} by aircraft {f['found_by']}"
 
 
+def _separation_line(sep: dict) -> str:
+    if sep["min_m"] is None:
+        return "- (one aircraft)"
+    return (
+        f"min {sep['min_m']:.1f} m (commanded {sep['commanded_m']:.2f} m, "
+        f"{sep['time_below_commanded_s']:.1f} s below)"
+    )
+
+
+def _comms_line(c: dict) -> str:
+    cells = c["cells_per_terrain_update_mean"]
+    return (
+        f"{c['messages']} messages, {c['bytes'] / 1000:.0f} kB ({c['bytes_per_s_mean']:.0f} B/s), "
+        f"{c['dropped']} dropped, {c['decode_errors']} decode errors, "
+        f"{'-' if cells is None else f'{cells:.0f}'} cells per terrain update"
+    )
+
+
 def _summary(result, paths: dict[str, Path]) -> str:
     d = result.to_dict()
     mt = d["mapping_time_s"]
@@ -157,6 +191,8 @@ def _summary(result, paths: dict[str, Path]) -> str:
         ("fugitive", _fugitive_line(d["fugitive"])),
         ("mission time", f"{d['mission_time_s']:.1f} s"),
         ("distance flown", ", ".join(f"{x:.0f} m" for x in d["distance_flown_m"])),
+        ("separation", _separation_line(d["separation"])),
+        ("radio", _comms_line(d["comms"])),
         (
             "wall time",
             f"{d['wall_time_s']:.2f} s "
@@ -171,6 +207,7 @@ def _summary(result, paths: dict[str, Path]) -> str:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    from swarmsearch.comms.presets import network_params
     from swarmsearch.sim.outputs import write_data
     from swarmsearch.sim.simulation import SimConfig, Simulation
     from swarmsearch.world import build_world, load_scenario
@@ -182,12 +219,18 @@ def _cmd_run(args: argparse.Namespace) -> int:
     )
     scenario = load_scenario(args.scenario)
     world = build_world(scenario)
+    # The command line's keys win over the scenario's [network] table, key by key.
+    table = dict(scenario.network)
+    if args.network is not None:
+        table["preset"] = args.network
+    network = network_params(table, loss=args.loss, latency=args.latency, bandwidth=args.bandwidth)
     sim = Simulation(
         world,
         speed_mps=speed,
         seed=args.seed,
         n_aircraft=args.aircraft,
         config=SimConfig(max_time_s=args.max_time),
+        network=network,
     )
     n = len(sim.agents)
     out = args.out or Path("out") / (f"{scenario.name}-{n}ac-{speed / FT_M:.0f}fts-seed{args.seed}")

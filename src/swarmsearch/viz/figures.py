@@ -76,17 +76,10 @@ def path_figure(result: RunResult) -> Figure:
             continue
         c = AIRCRAFT_COLORS[i % len(AIRCRAFT_COLORS)]
         ax.plot(rows[:, 2], rows[:, 3], color=c, lw=1.2, label=f"aircraft {i} (mapping)")
-        # Search legs over the mapping path, in a second style.
+        # Search legs over the mapping path: the aircraft's colour, dashed and heavier.
         searching = np.where(row_modes == "SEARCH", rows[:, 3], np.nan)
         if np.isfinite(searching).any():
-            ax.plot(
-                rows[:, 2],
-                searching,
-                color="crimson",
-                lw=2.0,
-                alpha=0.8,
-                label=f"aircraft {i} (search)" if i == 0 or len(result.agents) > 1 else None,
-            )
+            ax.plot(rows[:, 2], searching, color=c, lw=2.0, ls="--", label=f"aircraft {i} (search)")
         ax.plot(rows[0, 2], rows[0, 3], "s", color="limegreen", ms=8, mec="k")
         ax.plot(rows[-1, 2], rows[-1, 3], "^", color="red", ms=9, mec="k")
     if result.fugitive_xy is not None:
@@ -241,12 +234,75 @@ def buildings_figure(result: RunResult) -> Figure:
     return fig
 
 
+def separation_figure(result: RunResult) -> Figure:
+    """Distance between each pair of aircraft against time (the paper's Fig. 14)."""
+    fig, ax = plt.subplots(figsize=(8, 4))
+    rec = result.recorder
+    n = len(result.agents)
+    if n < 2 or not rec.separation_rows:
+        ax.text(
+            0.5,
+            0.5,
+            "one aircraft: no separation to show",
+            ha="center",
+            va="center",
+            transform=ax.transAxes,
+        )
+        ax.set_axis_off()
+        return fig
+    rows = np.array(rec.separation_rows)
+    i, j = np.triu_indices(n, 1)
+    for k, (a, b) in enumerate(zip(i, j, strict=True)):
+        ax.plot(rows[:, 0], rows[:, 1 + k], lw=1, label=f"aircraft {a}-{b}")
+    ax.axhline(
+        rec.separation_m,
+        color="k",
+        ls="--",
+        lw=1,
+        label=f"commanded separation {rec.separation_m:.2f} m",
+    )
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("horizontal distance (m)")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.set_title(
+        f"aircraft separation; minimum {rec.min_separation_m:.1f} m, "
+        f"{rec.time_below_separation_s:.1f} s below the commanded"
+    )
+    ax.legend(loc="upper right", fontsize=8, ncol=2)
+    return fig
+
+
+def comms_figure(result: RunResult) -> Figure:
+    """Cells and bytes per terrain transmission against time, per aircraft."""
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    for a in result.agents:
+        log = np.array(a.link.terrain_log or [(0.0, 0, 0)], dtype=float)
+        c = AIRCRAFT_COLORS[a.id % len(AIRCRAFT_COLORS)]
+        ax1.plot(log[:, 0], log[:, 1], ".", ms=3, color=c, label=f"aircraft {a.id}")
+        ax2.plot(log[:, 0], log[:, 2] / 1000.0, ".", ms=3, color=c)
+    ax1.set_ylabel("cells per update")
+    ax2.set_ylabel("kB per update")
+    ax2.set_xlabel("time (s)")
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3)
+    c = result.comms_dict()
+    ax1.set_title(
+        f"terrain sharing: {c['terrain_updates']} updates, {c['bytes'] / 1000:.0f} kB "
+        f"in all ({c['bytes_per_s_mean']:.0f} B/s), {c['dropped']} frames dropped"
+    )
+    ax1.legend(loc="upper right", fontsize=8)
+    return fig
+
+
 def write_figures(result: RunResult, out_dir: str | Path) -> dict[str, Path]:
-    """Write ``path.png``, ``voronoi.png``, ``coverage.png`` and ``buildings.png``."""
+    """Write path, voronoi, coverage, buildings, separation and comms PNGs; returns paths."""
     out = Path(out_dir)
     return {
         "path": save_figure(path_figure(result), out / "path.png"),
         "voronoi": save_figure(voronoi_figure(result), out / "voronoi.png"),
         "coverage": save_figure(coverage_figure(result), out / "coverage.png"),
         "buildings": save_figure(buildings_figure(result), out / "buildings.png"),
+        "separation": save_figure(separation_figure(result), out / "separation.png"),
+        "comms": save_figure(comms_figure(result), out / "comms.png"),
     }

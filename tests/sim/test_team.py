@@ -1,0 +1,106 @@
+"""Teams: hand-off, a silent network, four aircraft, a lossy slow link."""
+
+import math
+
+import numpy as np
+import pytest
+
+from swarmsearch.agent import Agent, AgentConfig, Mode
+from swarmsearch.comms.codec import encode
+from swarmsearch.comms.messages import StateReport
+from swarmsearch.comms.presets import network_params
+from swarmsearch.sim.simulation import SimConfig, Simulation
+from swarmsearch.sim.stop import Outcome
+from swarmsearch.vehicles.state import State
+from swarmsearch.world import build_world, load_scenario
+
+
+@pytest.fixture(scope="module")
+def tiny_world():
+    return build_world(load_scenario("tiny"))
+
+
+def test_hand_off_when_the_detecting_aircraft_is_silent():
+    cfg = AgentConfig(
+        aircraft_id=1,
+        area_min=(0.0, 0.0),
+        area_max=(30.0, 30.0),
+        speed_mps=5.0,
+        building_list_timeout_s=20.0,
+    )
+    a = Agent(cfg)
+    a.sense(0.0, State(position=[0.0, 0.0, 22.86]))
+    a.mode = Mode.FIND_BLDGS  # its own mapping has ended
+
+    # aircraft 0 (the lowest id, so the detecting one) is in contact but sends no list
+    def hear(t):
+        a.receive(t, encode(StateReport(0, int(t), t, (100.0, 0.0, 22.86), (0.0, 0.0, 0.0), 0.0)))
+
+    hear(1.0)
+    a.plan(1.0)
+    assert a.mode is Mode.FIND_BLDGS and a.buildings is None  # waiting for the list
+    for t in range(2, 21):
+        hear(float(t))
+        a.plan(float(t))
+    assert a.mode is Mode.FIND_BLDGS
+    hear(21.5)
+    a.plan(21.5)
+    assert a.buildings is not None and a.detected_self
+    assert "no list from aircraft 0 within 20 s" in a.transitions[-1].reason
+
+
+def test_a_network_that_delivers_nothing_leaves_each_aircraft_alone(tiny_world):
+    sim = Simulation(
+        tiny_world,
+        speed_mps=6.096,
+        seed=0,
+        n_aircraft=2,
+        config=SimConfig(max_time_s=900),
+        network=network_params("none"),
+    )
+    r = sim.run()
+    assert r.outcome is Outcome.CORRAL
+    for a in r.agents:
+        assert a.messages_received == 0
+        assert a.detected_self  # no list could arrive: each ran its own detection
+        assert a.mode.terminal
+
+
+def test_four_aircraft_finish_the_mission_and_keep_apart(tiny_world):
+    r = Simulation(
+        tiny_world, speed_mps=6.096, seed=1, n_aircraft=4, config=SimConfig(max_time_s=900)
+    ).run()
+    assert r.outcome is Outcome.CORRAL
+    assert all(a.mode.terminal for a in r.agents)
+    d = r.to_dict()
+    # documented tolerance: 1 m below the commanded 75 ft
+    assert d["separation"]["min_m"] >= d["separation"]["commanded_m"] - 1.0
+    assert d["comms"]["decode_errors"] == 0 and d["comms"]["messages"] > 0
+    # only one aircraft ran detection; the others received its list
+    assert sum(a.detected_self for a in r.agents) == 1
+
+
+def test_two_aircraft_share_terrain_and_map_faster_than_one(tiny_world):
+    one = Simulation(tiny_world, speed_mps=6.096, seed=0, config=SimConfig(max_time_s=600)).run()
+    two = Simulation(
+        tiny_world, speed_mps=6.096, seed=0, n_aircraft=2, config=SimConfig(max_time_s=600)
+    ).run()
+    assert two.mapping_time_s < one.mapping_time_s
+    assert all(a.terrain_cells_received > 0 for a in two.agents)
+
+
+def test_lossy_slow_link_still_ends_in_corral_with_every_building(tiny_world):
+    net = network_params("serial-900mhz", loss=0.1, latency=0.2)
+    r = Simulation(
+        tiny_world,
+        speed_mps=6.096,
+        seed=2,
+        n_aircraft=2,
+        config=SimConfig(max_time_s=900),
+        network=net,
+    ).run()
+    assert r.outcome is Outcome.CORRAL
+    assert r.buildings_dict()["recall"] == 1.0
+    lost = sum(c.lost_frames for c in r.network.counters)
+    assert lost > 0 and math.isfinite(r.mission_time_s)
+    assert np.isfinite(r.to_dict()["comms"]["bytes_per_s_mean"])

@@ -21,7 +21,11 @@ def one_run(job: tuple[str, float, int, float]) -> dict:
     scenario, speed_fts, seed, max_time = job
     world = build_world(load_scenario(scenario))
     r = Simulation(
-        world, speed_mps=speed_fts * FT_M, seed=seed, config=SimConfig(max_time_s=max_time)
+        world,
+        speed_mps=speed_fts * FT_M,
+        seed=seed,
+        n_aircraft=1,
+        config=SimConfig(max_time_s=max_time),
     ).run()
     d = r.to_dict()
     b = d["buildings"]

@@ -150,8 +150,10 @@ def test_mckenna_vegetation_is_below_the_threshold_and_off_buildings(mckenna):
 
 
 def test_mckenna_start_and_fugitive(mckenna):
-    (a,) = mckenna.aircraft
+    a, b = mckenna.aircraft  # the paper's pair
     np.testing.assert_allclose(a.position, [-40.0, -40.0, paper.MAPPING_ALTITUDE_M])
+    assert math.dist(a.position, b.position) == pytest.approx(paper.SEPARATION_M, abs=0.01)
+    assert b.heading_rad == a.heading_rad
     assert math.degrees(a.heading_rad) % 360 == pytest.approx(225.0)
     assert a.sensor == "laser"
     assert mckenna.fugitive.building is None and mckenna.fugitive.radius_m == 15.0

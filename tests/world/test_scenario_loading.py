@@ -286,7 +286,8 @@ def test_fewer_aircraft_keep_the_first(three_ships):
 
 
 def test_default_aircraft_pair_is_separated_by_the_paper_distance():
-    two = with_aircraft_count(load_scenario("mckenna"), 2)
+    one = with_aircraft_count(load_scenario("mckenna"), 1)
+    two = with_aircraft_count(one, 2)
     d = np.linalg.norm(two.aircraft[1].position - two.aircraft[0].position)
     assert d == pytest.approx(paper.SEPARATION_M)
     assert two.aircraft[1].position[2] == two.aircraft[0].position[2]

@@ -81,14 +81,10 @@ def main() -> None:
                 else "-"
             )
             outcomes = ", ".join(sorted({r["outcome"] for r in rows}))
-            print(
-                f"| {n} | {s} | {cell} | {100 * statistics.mean(obs):.1f} % | {min(seps):.1f} | "
-                if seps
-                else f"| {n} | {s} | {cell} | "
-                f"{100 * statistics.mean(obs) if obs else 0:.1f} % | - | ",
-                end="",
-            )
-            print(f"{statistics.mean(r['bps'] for r in rows):.0f} | {outcomes} |")
+            obs_cell = f"{100 * statistics.mean(obs):.1f} %" if obs else "-"
+            sep_cell = f"{min(seps):.1f}" if seps else "-"
+            bps = statistics.mean(r["bps"] for r in rows)
+            print(f"| {n} | {s} | {cell} | {obs_cell} | {sep_cell} | {bps:.0f} | {outcomes} |")
 
 
 if __name__ == "__main__":

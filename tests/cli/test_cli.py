@@ -138,3 +138,57 @@ def test_bad_network_preset_is_one_line(tmp_path):
     )
     assert proc.returncode == 2 and "network.preset" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_vision_demo_is_a_subcommand(tmp_path):
+    out = tmp_path / "vision"
+    assert main(["vision-demo", "--small", "--seed", "1", "--out", str(out), "--quiet"]) == 0
+    doc = json.loads((out / "vision.json").read_text())
+    assert doc["features_converged"] > 0 and (out / "vision_map.png").exists()
+
+
+def test_sensors_flag_sets_each_aircraft(tmp_path):
+    out = tmp_path / "mixed"
+    assert (
+        main(
+            [
+                "run",
+                "--scenario",
+                "tiny",
+                "--aircraft",
+                "2",
+                "--sensors",
+                "camera,laser",
+                "--max-time",
+                "20",
+                "--no-figures",
+                "--quiet",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    doc = json.loads((out / "result.json").read_text())
+    assert doc["sensors"] == ["camera", "laser"]
+    assert doc["per_aircraft"][0]["vision"]["frames"] > 0
+
+
+def test_unknown_sensor_is_one_line(tmp_path):
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "swarmsearch",
+            "run",
+            "--sensors",
+            "sonar",
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2 and "--sensors" in proc.stderr and "sonar" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1

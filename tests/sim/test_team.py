@@ -12,7 +12,7 @@ from swarmsearch.comms.presets import network_params
 from swarmsearch.sim.simulation import SimConfig, Simulation
 from swarmsearch.sim.stop import Outcome
 from swarmsearch.vehicles.state import State
-from swarmsearch.world import build_world, load_scenario
+from swarmsearch.world import build_world, load_scenario, with_aircraft_count
 
 
 @pytest.fixture(scope="module")
@@ -104,3 +104,35 @@ def test_lossy_slow_link_still_ends_in_corral_with_every_building(tiny_world):
     lost = sum(c.lost_frames for c in r.network.counters)
     assert lost > 0 and math.isfinite(r.mission_time_s)
     assert np.isfinite(r.to_dict()["comms"]["bytes_per_s_mean"])
+
+
+def test_camera_only_aircraft_flies_the_whole_mission(tiny_world):
+    from dataclasses import replace
+
+    scenario = tiny_world.scenario
+    cam = replace(scenario, aircraft=(replace(scenario.aircraft[0], sensor="camera"),))
+    r = Simulation(
+        build_world(cam), speed_mps=6.096, seed=0, config=SimConfig(max_time_s=900)
+    ).run()
+    assert r.outcome is Outcome.CORRAL and r.sensors == ["camera"]
+    a = r.agents[0]
+    assert a.scans_inserted == 0 and a.frames_inserted > 100
+    v = r.vision[0]
+    assert v["features_converged"] > 0 and v["position_error_m_median"] < 3.048
+    assert r.buildings_dict()["recall"] == 1.0
+
+
+def test_mixed_pair_shares_one_map(tiny_world):
+    from dataclasses import replace
+
+    s = tiny_world.scenario
+    two = with_aircraft_count(s, 2)
+    mixed = replace(two, aircraft=(replace(two.aircraft[0], sensor="camera"), two.aircraft[1]))
+    r = Simulation(
+        build_world(mixed), speed_mps=6.096, seed=0, config=SimConfig(max_time_s=900)
+    ).run()
+    assert r.outcome is Outcome.CORRAL and r.sensors == ["camera", "laser"]
+    cam, laser = r.agents
+    # each merged the other's terrain under the trust rule
+    assert cam.terrain_cells_received > 0 and laser.terrain_cells_received > 0
+    assert r.vision[0] is not None and r.vision[1] is None

@@ -246,7 +246,7 @@ CASES = [
         "sensor",
         AREA + '[[aircraft]]\nstart = [0, 0, 20]\nsensor = "radar"\n',
         "aircraft[0].sensor",
-        'expected "laser", got "radar"',
+        'expected "laser" or "camera" or "laser+camera", got "radar"',
     ),
     (
         "aircraft-underground",

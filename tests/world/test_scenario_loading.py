@@ -393,7 +393,7 @@ def test_building_rejects_impossible_values(kwargs, match):
     ("make", "match"),
     [
         (lambda: Vegetation([0, 0], -1, 2), "radius_m"),
-        (lambda: AircraftStart([0, 0, 0], 0.0, "camera"), "sensor"),
+        (lambda: AircraftStart([0, 0, 0], 0.0, "sonar"), "sensor"),
         (lambda: AircraftStart([0, 0], 0.0), "position"),
         (lambda: FugitiveSpec(building=-2), "building"),
         (lambda: FugitiveSpec(building=True), "building"),

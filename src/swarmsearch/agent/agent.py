@@ -60,6 +60,7 @@ from swarmsearch.comms.messages import (
     TerrainUpdate,
 )
 from swarmsearch.geometry.grid import GridSpec
+from swarmsearch.mapping.camera_mapping import CameraMapper
 from swarmsearch.mapping.evidence_grid import EvidenceGrid
 from swarmsearch.mapping.height_map import HeightMap
 from swarmsearch.mapping.scan_points import insert_scan
@@ -71,7 +72,7 @@ from swarmsearch.planning.guidance import approach_velocity, orbit_velocity
 from swarmsearch.planning.search_path import perimeter_waypoints
 from swarmsearch.planning.sequencing import OtherAircraft, select_next
 from swarmsearch.planning.viewpoint import Viewpoint, choose_viewpoint
-from swarmsearch.sensors.readings import LaserScan, Sighting
+from swarmsearch.sensors.readings import CameraFrame, LaserScan, Sighting
 from swarmsearch.vehicles.state import Command, State
 
 
@@ -100,6 +101,12 @@ class Agent:
             self.map_grid, config.evidence_grid, z_min=config.ground_reference_m
         )
         self.mapping = MappingPlanner(self.area_grid, config.aimpoint)
+        self.camera_mapper = (
+            CameraMapper(self.height_map, self.evidence_grid)
+            if "camera" in config.sensors
+            else None
+        )
+        self.frames_inserted = 0
         self.mode = Mode.MAP
         self.transitions: list[Transition] = [Transition(0.0, None, Mode.MAP, "mission start")]
         self.estimate: State | None = None
@@ -115,6 +122,9 @@ class Agent:
         self.claim: int | None = None
         self._path: NDArray[np.float64] | None = None
         self._waypoint = 0
+        self._waypoint_since = 0.0
+        self._now = 0.0
+        self.waypoints_skipped = 0
         # CORRAL
         self.sighting: Sighting | None = None
         self.found_by_other: int | None = None
@@ -157,12 +167,16 @@ class Agent:
         return self._path
 
     # -- the five calls ------------------------------------------------------------
-    def sense(self, t: float, estimate: State, *readings: LaserScan | Sighting) -> None:
+    def sense(
+        self, t: float, estimate: State, *readings: LaserScan | CameraFrame | Sighting
+    ) -> None:
         """Take the navigation estimate and the sensor readings that arrived this tick."""
         self.estimate = estimate
         for reading in readings:
             if isinstance(reading, LaserScan):
                 self._insert_scan(reading, estimate)
+            elif isinstance(reading, CameraFrame):
+                self._insert_frame(reading, estimate)
             elif isinstance(reading, Sighting):
                 if self.sighting is None:
                     self.sighting = reading
@@ -221,6 +235,7 @@ class Agent:
         return Command(v, c.altitude, c.yaw)
 
     def _guidance(self, t: float) -> Command:
+        self._now = t
         est = self.estimate
         if est is None:
             raise RuntimeError("Agent.command called before the first sense()")
@@ -335,17 +350,16 @@ class Agent:
             hm.merge_cells(m.flat_idx[accept], m.height[accept], m.variance[accept], m.time[accept])
 
     # -- sensing ---------------------------------------------------------------------
-    def _insert_scan(self, scan: LaserScan, estimate: State) -> None:
-        changed = insert_scan(
-            self.height_map,
-            self.evidence_grid,
-            scan,
-            estimate,
-            evidence_stride=self.config.evidence_beam_stride,
-        )
-        self.scans_inserted += 1
+    def _insert_frame(self, frame: CameraFrame, estimate: State) -> None:
+        if self.camera_mapper is None:
+            raise TypeError(f"aircraft {self.id} has no camera but received a CameraFrame")
+        changed = self.camera_mapper.insert_frame(frame, estimate)
+        self.frames_inserted += 1
+        self._map_changed(changed, frame.t, estimate)
+
+    def _map_changed(self, changed: NDArray[np.int64], t: float, estimate: State) -> None:
         if changed.size:
-            self.own_time.ravel()[changed] = scan.t
+            self.own_time.ravel()[changed] = t
             self.link.terrain.mark(changed)
         # The climb rule looks at the own map; recomputed at the sensor rate.
         self._clearance_z = required_altitude(
@@ -356,6 +370,17 @@ class Agent:
             params=self.config.avoidance,
         )
 
+    def _insert_scan(self, scan: LaserScan, estimate: State) -> None:
+        changed = insert_scan(
+            self.height_map,
+            self.evidence_grid,
+            scan,
+            estimate,
+            evidence_stride=self.config.evidence_beam_stride,
+        )
+        self.scans_inserted += 1
+        self._map_changed(changed, scan.t, estimate)
+
     # -- guidance helpers --------------------------------------------------------------
     def _follow_path(self, p: NDArray[np.float64], speed: float) -> NDArray[np.float64]:
         """Velocity along the search loop: full speed between waypoints, braking at the end."""
@@ -364,6 +389,15 @@ class Agent:
         radius = self.config.search.waypoint_radius_m
         while self._waypoint < len(path) - 1 and math.dist(p, path[self._waypoint]) <= radius:
             self._waypoint += 1
+            self._waypoint_since = self._now
+        if self._now - self._waypoint_since > self.config.search.waypoint_timeout_s:
+            # Blocked (an aircraft holding over it, say): skip it. Skipping the last one
+            # ends the loop, so every loop ends in bounded time.
+            self._waypoint += 1
+            self._waypoint_since = self._now
+            self.waypoints_skipped += 1
+            if self._waypoint >= len(path):
+                return np.zeros(2)
         target = path[self._waypoint]
         if self._waypoint < len(path) - 1:
             d = target - p
@@ -378,7 +412,9 @@ class Agent:
         path = self._path
         if path is None or self.estimate is None:
             return False
-        return self._waypoint >= len(path) - 1 and (
+        if self._waypoint >= len(path):  # the last waypoint was skipped
+            return True
+        return self._waypoint == len(path) - 1 and (
             math.dist(self.estimate.position[:2], path[-1]) <= self.config.search.waypoint_radius_m
         )
 
@@ -540,6 +576,7 @@ class Agent:
             coverage_radius_m=s.surrender_radius_m,
         )
         self._waypoint = 0
+        self._waypoint_since = t
         self.claim = choice
         self.search_order.append(choice)
         self._transition(t, Mode.SEARCH, f"searching building {choice}")

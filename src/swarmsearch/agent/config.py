@@ -44,6 +44,9 @@ class AgentConfig:
         sees outside the area; Table 1's ~200 ft range by default).
     plan_rate_hz : float
         Maximum plan update rate (Table 1: 1 Hz).
+    sensors : tuple of str
+        The own sensors: ``"laser"`` and/or ``"camera"`` (the camera's converged
+        feature points map through :class:`~swarmsearch.mapping.camera_mapping.CameraMapper`).
     separation_m : float
         Commanded separation from other aircraft (Table 1: 75 ft), metres.
     contact_timeout_s : float
@@ -66,6 +69,7 @@ class AgentConfig:
     mapping_altitude_m: float = MAPPING_ALTITUDE_M
     map_margin_m: float = SENSOR_RANGE_M
     plan_rate_hz: float = PLAN_RATE_HZ
+    sensors: tuple[str, ...] = ("laser",)
     evidence_beam_stride: int = 4
     height_map: HeightMapParams = field(default_factory=HeightMapParams)
     evidence_grid: EvidenceGridParams = field(default_factory=EvidenceGridParams)
@@ -93,6 +97,10 @@ class AgentConfig:
             value = getattr(self, name)
             if not (value > 0 and math.isfinite(value)):
                 raise ValueError(f"AgentConfig.{name}: expected a positive number, got {value}")
+        if not self.sensors or any(x not in ("laser", "camera") for x in self.sensors):
+            raise ValueError(
+                f"AgentConfig.sensors: expected 'laser' and/or 'camera', got {self.sensors}"
+            )
         if not (isinstance(self.evidence_beam_stride, int) and self.evidence_beam_stride >= 1):
             raise ValueError(
                 "AgentConfig.evidence_beam_stride: expected a whole number >= 1, got "

@@ -31,6 +31,9 @@ class SearchParams:
         Maximum spacing of the loop's waypoints, metres.
     waypoint_radius_m : float
         A waypoint counts as reached within this distance, metres.
+    waypoint_timeout_s : float
+        A waypoint not reached within this long is skipped (another aircraft may be
+        holding over it): every retry is bounded, so a loop always ends, seconds.
     loop_speed_mps : float
         Speed cap on a perimeter loop, m/s (the mapping speed applies if lower). A
         loop round a house has 90-degree corners some 10 m apart; at the 5 ft/s^2
@@ -52,6 +55,7 @@ class SearchParams:
     waypoint_spacing_m: float = 10.0
     waypoint_radius_m: float = 4.0
     loop_speed_mps: float = 4.0
+    waypoint_timeout_s: float = 30.0
     surrender_radius_m: float = 15.0
     claim_timeout_s: float = 30.0
 

@@ -2,9 +2,12 @@
 
 ::
 
-    swarmsearch run [--scenario NAME|PATH] [--aircraft N] [--speed M_PER_S | --speed-fts FT_PER_S]
-                    [--seed S] [--max-time S] [--out DIR] [--no-figures] [--quiet]
+    swarmsearch run [--scenario NAME|PATH] [--aircraft N] [--sensors LIST]
+                    [--speed M_PER_S | --speed-fts FT_PER_S] [--seed S] [--max-time S]
+                    [--network PRESET] [--loss P] [--latency S] [--bandwidth BPS]
+                    [--out DIR] [--no-figures] [--quiet]
     swarmsearch scenarios
+    swarmsearch vision-demo [--out DIR] [--seed S] [--small]
 
 A user's mistake (a bad scenario file, an impossible parameter) is reported on one
 line with a non-zero exit, never with a traceback.
@@ -16,9 +19,11 @@ import argparse
 import math
 import sys
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 from swarmsearch import __version__
+from swarmsearch.cli import vision
 from swarmsearch.paper import DEFAULT_SPEED_MPS, FT_M
 
 EXIT_USAGE = 2
@@ -89,6 +94,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FT_PER_S",
         help="commanded search speed in ft/s (default: 20 ft/s)",
     )
+    run.add_argument(
+        "--sensors",
+        default=None,
+        metavar="LIST",
+        help="comma-separated sensor per aircraft, the last repeated: laser, "
+        "camera or laser+camera (default: as the scenario says)",
+    )
     run.add_argument("--seed", type=_seed, default=0, help="run seed (default: 0)")
     run.add_argument(
         "--max-time",
@@ -124,6 +136,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress bar or summary")
 
     sub.add_parser("scenarios", help="list the built-in scenarios")
+    vision.add_parser(sub)
     return parser
 
 
@@ -181,7 +194,7 @@ def _summary(result, paths: dict[str, Path]) -> str:
     of = d["observed_fraction"]
     rows = [
         ("scenario", d["scenario"]),
-        ("aircraft", str(d["aircraft"])),
+        ("aircraft", f"{d['aircraft']} ({', '.join(d['sensors'])})"),
         ("speed", f"{d['speed_mps']:.3f} m/s ({d['speed_fts']:.1f} ft/s)"),
         ("seed", str(d["seed"])),
         ("outcome", f"{d['outcome']} ({d['stop_reason']})"),
@@ -210,7 +223,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from swarmsearch.comms.presets import network_params
     from swarmsearch.sim.outputs import write_data
     from swarmsearch.sim.simulation import SimConfig, Simulation
-    from swarmsearch.world import build_world, load_scenario
+    from swarmsearch.world import SENSOR_KINDS, build_world, load_scenario, with_aircraft_count
 
     speed = (
         args.speed
@@ -218,6 +231,18 @@ def _cmd_run(args: argparse.Namespace) -> int:
         else (args.speed_fts * FT_M if args.speed_fts is not None else DEFAULT_SPEED_MPS)
     )
     scenario = load_scenario(args.scenario)
+    if args.aircraft is not None:
+        scenario = with_aircraft_count(scenario, args.aircraft)
+    if args.sensors is not None:
+        kinds = [k.strip() for k in args.sensors.split(",")]
+        for k in kinds:
+            if k not in SENSOR_KINDS:
+                raise UserError(f"--sensors: expected {', '.join(SENSOR_KINDS)}, got {k!r}")
+        aircraft = tuple(
+            replace(a, sensor=kinds[min(i, len(kinds) - 1)])
+            for i, a in enumerate(scenario.aircraft)
+        )
+        scenario = replace(scenario, aircraft=aircraft)
     world = build_world(scenario)
     # The command line's keys win over the scenario's [network] table, key by key.
     table = dict(scenario.network)
@@ -280,6 +305,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "scenarios":
             return _cmd_scenarios()
+        if args.command == vision.COMMAND:
+            return vision.run(args)
         return _cmd_run(args)
     except (ScenarioError, UserError) as exc:
         print(f"swarmsearch: error: {exc}", file=sys.stderr)

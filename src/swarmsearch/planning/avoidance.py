@@ -141,6 +141,7 @@ def separation_velocity(
     others_xy: ArrayLike,
     *,
     separation_m: float,
+    sidestep: bool = True,
 ) -> NDArray[np.float64]:
     """The paper's collision rule: cancel the commanded velocity toward close aircraft.
 
@@ -160,6 +161,9 @@ def separation_velocity(
         Other aircraft's positions as last reported, m (hovering ones included).
     separation_m : float
         Commanded separation (Table 1: 75 ft), m.
+    sidestep : bool
+        Break the deadlock of two aircraft blocking each other by sliding right (see
+        the comment in the code); off, it is the paper's rule alone.
 
     Returns
     -------
@@ -168,6 +172,8 @@ def separation_velocity(
 
     >>> separation_velocity([0, 0], [3.0, 4.0], [[10.0, 0.0]], separation_m=22.86).tolist()
     [0.0, 4.0]
+    >>> separation_velocity([0, 0], [3.0, 0.0], [[10.0, 0.0]], separation_m=22.86).tolist()
+    [0.0, -3.0]
     >>> separation_velocity([0, 0], [3.0, 4.0], [[100.0, 0.0]], separation_m=22.86).tolist()
     [3.0, 4.0]
     """
@@ -182,10 +188,24 @@ def separation_velocity(
     if not close.any():
         return v
     units = d[close] / dist[close, None]
+    v_cmd = v.copy()
     for _ in range(4):
         toward = units @ v
         if np.all(toward <= 1e-12):
-            return v
+            break
         k = int(np.argmax(toward))
         v = v - toward[k] * units[k]
-    return v if np.all(units @ v <= 1e-12) else np.zeros(2)
+    if not np.all(units @ v <= 1e-12):
+        v = np.zeros(2)
+    # Deadlock breaker: two aircraft whose goals lie through each other would both stop
+    # for good (the livelock RACER's users report). When the rule has taken nearly all
+    # of the command, slide to the right of the nearest aircraft, perpendicular to the
+    # line between them, at the commanded speed: both apply the same rule, so they pass
+    # each other on the right. The slide has no component toward any close aircraft.
+    speed = float(np.hypot(*v_cmd))
+    if sidestep and speed > 1e-9 and float(np.hypot(*v)) < 0.25 * speed:
+        u = units[int(np.argmin(dist[close]))]
+        slide = speed * np.array([u[1], -u[0]])
+        if np.all(units @ slide <= 1e-9):
+            v = slide
+    return v

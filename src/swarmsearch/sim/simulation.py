@@ -33,15 +33,18 @@ from swarmsearch.comms.network import LinkParams, SimulatedNetwork
 from swarmsearch.comms.presets import network_params
 from swarmsearch.paper import FT_M, MAPPING_ALTITUDE_M
 from swarmsearch.planning.aimpoint import AimpointParams
+from swarmsearch.sensors.camera import Camera, CameraParams
+from swarmsearch.sensors.features import FeatureDetector
 from swarmsearch.sensors.laser import LaserParams, LaserScanner
 from swarmsearch.sensors.raycast import surface_bounds
-from swarmsearch.sensors.readings import Sighting
+from swarmsearch.sensors.readings import CameraFrame, Sighting
 from swarmsearch.sim.recorder import Recorder
 from swarmsearch.sim.scoring import score_detections, truth_building_dicts
 from swarmsearch.sim.stop import Outcome, StopReason
 from swarmsearch.vehicles.rotorcraft import RotorcraftParams, step
 from swarmsearch.vehicles.state import Command, State
 from swarmsearch.world import World, draw_fugitive_building, with_aircraft_count
+from swarmsearch.world.landmarks import generate_landmarks
 
 FUGITIVE_EMERGES = ("search", "any")
 
@@ -113,6 +116,8 @@ class RunResult:
     laser: LaserParams
     vehicle: RotorcraftParams
     network: SimulatedNetwork
+    sensors: list[str]
+    vision: list[dict[str, Any] | None]
     fugitive_building: int | None
     fugitive_xy: tuple[float, float] | None
     found_time_s: float | None
@@ -131,14 +136,21 @@ class RunResult:
                     "id": a.id,
                     "mapping_time_s": map_end,
                     "final_mode": a.mode.value,
+                    "sensor": self.sensors[a.id],
                     "scans": a.scans_inserted,
+                    "frames": a.frames_inserted,
+                    "vision": self.vision[a.id],
                     "coverage": a.coverage(),
+                    "detected_buildings_itself": a.detected_self,
+                    "searched": sorted(a.searched),
+                    "distance_flown_m": float(rec.distance_flown_m[a.id]),
                 }
             )
         return {
             "scenario": scenario.name,
             "seed": self.seed,
             "aircraft": len(self.agents),
+            "sensors": self.sensors,
             "speed_mps": self.speed_mps,
             "speed_fts": self.speed_mps / FT_M,
             "outcome": self.outcome.value,
@@ -296,6 +308,7 @@ class Simulation:
         laser: LaserParams | None = None,
         vehicle: RotorcraftParams | None = None,
         network: LinkParams | None = None,
+        camera: CameraParams | None = None,
     ) -> None:
         if not (speed_mps > 0 and math.isfinite(speed_mps)):
             raise ValueError(f"speed: expected a positive number of m/s, got {speed_mps}")
@@ -310,13 +323,13 @@ class Simulation:
         self.seed = int(seed)
         self.speed_mps = float(speed_mps)
         n = len(scenario.aircraft)
-        for i, a in enumerate(scenario.aircraft):
-            if a.sensor != "laser":
-                raise ValueError(f"aircraft[{i}].sensor: only 'laser' is supported, got {a.sensor}")
+        # "laser", "camera" or "laser+camera" per aircraft (validated by the scenario).
+        self.sensors = [tuple(a.sensor.split("+")) for a in scenario.aircraft]
 
-        # One generator per component, in a fixed order: aircraft sensors, the fugitive,
-        # then the network (spawned last, so adding it left the other streams unchanged).
-        seeds = np.random.SeedSequence(self.seed).spawn(n + 2)
+        # One generator per component, in a fixed order: aircraft lasers, the fugitive,
+        # the network, then the cameras (children of a SeedSequence do not depend on how
+        # many are spawned, so each addition left the earlier streams unchanged).
+        seeds = np.random.SeedSequence(self.seed).spawn(n + 3)
         if network is None:
             network = network_params(scenario.network) if scenario.network else network_params()
         self.network_params = network
@@ -338,11 +351,33 @@ class Simulation:
         )
         self._record_every = max(1, round(1.0 / (self.config.record_rate_hz * self.config.dt_s)))
 
+        # Cameras: one set of physical landmarks on the truth surfaces, one detector
+        # (landmark appearance is a property of the scene), a detection generator per
+        # camera aircraft. Frames are taken at the first dynamics step at or after each
+        # nominal frame time: the 20 Hz rate is exact on average, the timing jitter
+        # below one step, and each frame carries the time it was taken.
+        self.camera_params = camera or CameraParams()
+        self.camera = Camera(self.camera_params)
+        self.detector: FeatureDetector | None = None
+        self._frame_landmarks: list[list[np.ndarray]] = [[] for _ in range(n)]
+        self._camera_rngs: list[np.random.Generator | None] = [None] * n
+        self._next_frame = [0.0] * n
+        if any("camera" in s for s in self.sensors):
+            cam = seeds[n + 2].spawn(n + 2)
+            self.landmarks = generate_landmarks(world, rng=np.random.default_rng(cam[0]))
+            self.detector = FeatureDetector(
+                self.landmarks.positions, self.camera, rng=np.random.default_rng(cam[1])
+            )
+            for i, s in enumerate(self.sensors):
+                if "camera" in s:
+                    self._camera_rngs[i] = np.random.default_rng(cam[2 + i])
+
         ground = world.ground_m
-        # Where the fan meets flat ground at the mapping altitude: the stand-off from
-        # which the nose-mounted scanner views an aimpoint.
+        # The stand-off from which a forward sensor views an aimpoint: where the laser's
+        # fan meets flat ground at the mapping altitude, or the camera's optical axis.
         near, far, _ = self.scanner.ground_footprint(MAPPING_ALTITUDE_M)
-        view_range = 0.5 * (near + far)
+        laser_view = 0.5 * (near + far)
+        camera_view = self.camera.ground_distances(MAPPING_ALTITUDE_M)[1]
         self.states: list[State] = []
         self.agents: list[Agent] = []
         for i, start in enumerate(scenario.aircraft):
@@ -353,13 +388,66 @@ class Simulation:
                 area_max=tuple(scenario.area_max),
                 speed_mps=self.speed_mps,
                 ground_reference_m=ground,
-                aimpoint=AimpointParams(view_range_m=view_range),
+                sensors=self.sensors[i],
+                aimpoint=AimpointParams(
+                    view_range_m=laser_view if "laser" in self.sensors[i] else camera_view
+                ),
             )
             self.agents.append(Agent(cfg))
         self.commands = [Command(np.zeros(2), s.position[2], s.yaw) for s in self.states]
         self.recorder = Recorder(n, separation_m=self.agents[0].config.separation_m if n else 22.86)
         self.t = 0.0
         self.step_index = 0
+
+    def _camera_frame(self, i: int, state: State, t: float) -> CameraFrame:
+        """Truth-side feature detection for aircraft i; the agent gets pixels only."""
+        assert self.detector is not None
+        rng = self._camera_rngs[i]
+        assert rng is not None
+        det = self.detector.detect(
+            self.world.dsm,
+            self.world.grid,
+            state,
+            t,
+            rng,
+            outside_height=self.world.ground_m,
+            bounds=self._dsm_bounds,
+        )
+        self._frame_landmarks[i].append(det.landmark)  # truth, for the accuracy figures
+        period = self.camera_params.frame_period_s
+        while self._next_frame[i] <= t + 1e-9:
+            self._next_frame[i] += period
+        return det.frame
+
+    def vision_stats(self, i: int) -> dict[str, Any] | None:
+        """The camera aircraft's vision figures (the vision demo's), from the truth."""
+        mapper = self.agents[i].camera_mapper
+        if mapper is None:
+            return None
+        conv = mapper.converged_points()
+        st = mapper.stats()
+        out: dict[str, Any] = {
+            "frames": st["frames"],
+            "features_initialised": st["features_initialised"],
+            "features_converged": st["features_converged"],
+            "outliers_rejected": st["outliers_rejected"],
+            "ekf_updates": st["ekf_updates"],
+            "position_error_m_median": None,
+            "position_error_m_p95": None,
+            "nees_mean": None,
+        }
+        if len(conv):
+            frames = self._frame_landmarks[i]
+            idx = np.array([frames[f][d] for f, d in conv.source], dtype=np.int64)
+            err = conv.position - self.landmarks.positions[idx]
+            dist = np.linalg.norm(err, axis=1)
+            nees = np.einsum(
+                "ki,ki->k", err, np.linalg.solve(conv.covariance, err[..., None])[..., 0]
+            )
+            out["position_error_m_median"] = float(np.median(dist))
+            out["position_error_m_p95"] = float(np.percentile(dist, 95))
+            out["nees_mean"] = float(np.mean(nees))
+        return out
 
     def _positions(self) -> np.ndarray:
         """Truth positions (n, 3) for the radio's range limit (the network is the sim's)."""
@@ -405,7 +493,9 @@ class Simulation:
             self.states[i] = state
             readings: list = self._pending[i]
             self._pending[i] = []
-            if scan_due:
+            if self._camera_rngs[i] is not None and t >= self._next_frame[i] - 1e-9:
+                readings.append(self._camera_frame(i, state, t))
+            if scan_due and "laser" in self.sensors[i]:
                 readings.append(
                     self.scanner.scan(
                         world.dsm,
@@ -495,6 +585,8 @@ class Simulation:
             laser=self.laser_params,
             vehicle=self.vehicle_params,
             network=self.network,
+            sensors=["+".join(x) for x in self.sensors],
+            vision=[self.vision_stats(i) for i in range(len(self.agents))],
             fugitive_building=self.fugitive_building,
             fugitive_xy=self.fugitive_xy,
             found_time_s=self.found_time_s,

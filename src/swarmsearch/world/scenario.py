@@ -23,7 +23,7 @@ from swarmsearch import paper
 from swarmsearch.geometry.frames import wrap_angle
 from swarmsearch.world import polygons
 
-SENSOR_KINDS: tuple[str, ...] = ("laser",)
+SENSOR_KINDS: tuple[str, ...] = ("laser", "camera", "laser+camera")
 """Sensors an aircraft may carry. ``"camera"`` joins when its model exists."""
 
 BUILDING_SOURCES = ("rectangle", "polygon", "geojson")

@@ -1,0 +1,21 @@
+"""Shared scenes for the vision tests."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from swarmsearch.geometry.grid import GridSpec
+
+
+@pytest.fixture(scope="module")
+def flat_grid():
+    """A 200 m x 200 m flat DSM at 0 m on a 1 m grid, centred on the origin."""
+    grid = GridSpec((-100.0, -100.0), 1.0, (200, 200))
+    return np.zeros(grid.shape), grid
+
+
+def ground_points(rng: np.random.Generator, n: int, lo=(-90.0, -90.0), hi=(90.0, 90.0)):
+    """n random points on flat ground at z = 0, shape (n, 3)."""
+    xy = rng.uniform(lo, hi, size=(n, 2))
+    return np.column_stack([xy, np.zeros(n)])

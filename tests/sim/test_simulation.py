@@ -130,3 +130,35 @@ def test_sensor_period_must_divide_into_steps(tiny_world):
 def test_impossible_speed_is_refused(tiny_world):
     with pytest.raises(ValueError, match="speed"):
         Simulation(tiny_world, speed_mps=-1.0)
+
+
+def test_a_town_without_buildings_ends_in_loiter(tiny_world):
+    scenario = replace(tiny_world.scenario, buildings=(), fugitive=FugitiveSpec(building="none"))
+    r = Simulation(
+        build_world(scenario), speed_mps=6.096, seed=0, config=SimConfig(max_time_s=600)
+    ).run()
+    assert r.outcome is Outcome.LOITER
+    assert r.agents[0].buildings == []
+    assert r.agents[0].transitions[-1].reason.startswith("no hiding places")
+    d = r.to_dict()["buildings"]
+    assert d["detected"] == [] and d["truth"] == []
+
+
+def test_the_fugitive_is_found_on_the_first_pass(tiny_result):
+    # He surrenders during the first loop that comes within his radius: no building is
+    # searched twice, and his own building's loop never had to be completed.
+    r = tiny_result
+    a = r.agents[0]
+    assert len(a.search_order) == len(set(a.search_order))
+    nearest = min(a.buildings, key=lambda b: math.dist(b.center_xy, r.fugitive_xy))
+    assert not any(tr.reason == f"building {nearest.id} searched" for tr in a.transitions)
+    assert r.found_time_s is not None
+
+
+def test_geojson_footprints_fly_the_same_mission():
+    world = build_world(load_scenario("geojson-demo"))
+    r = Simulation(world, speed_mps=6.096, seed=0, config=SimConfig(max_time_s=1200)).run()
+    assert r.outcome in (Outcome.CORRAL, Outcome.LOITER)
+    assert r.mapping_time_s is not None
+    d = r.buildings_dict()
+    assert d["recall"] is not None and d["recall"] >= 0.5

@@ -231,7 +231,13 @@ class Agent:
         clearance = self.config.separation_m + speed * speed / (
             2.0 * self.config.guidance.braking_accel_mps2
         )
-        v = separation_velocity(est.position[:2], c.velocity_xy, others, separation_m=clearance)
+        v = separation_velocity(
+            est.position[:2],
+            c.velocity_xy,
+            others,
+            separation_m=clearance,
+            own_velocity_xy=est.velocity[:2],
+        )
         return Command(v, c.altitude, c.yaw)
 
     def _guidance(self, t: float) -> Command:
@@ -256,9 +262,17 @@ class Agent:
             loop_speed = min(speed, self.config.search.loop_speed_mps)
             return Command(self._follow_path(p, loop_speed), altitude, None)
         if self.mode is Mode.CORRAL and self.sighting is not None:
+            goal = self.sighting.position[:2]
+            if self.found_by_other is not None:
+                # Support: hold on the own side of him, 1.5 separations out, so the
+                # team surrounds him instead of queueing for the same spot.
+                d = p - goal
+                n = math.hypot(d[0], d[1])
+                if n > 1e-6:
+                    goal = goal + d * (1.5 * self.config.separation_m / n)
             v = approach_velocity(
                 p,
-                self.sighting.position[:2],
+                goal,
                 speed,
                 braking_accel_mps2=g.braking_accel_mps2,
                 arrive_radius_m=g.arrive_radius_m,

@@ -142,6 +142,7 @@ def separation_velocity(
     *,
     separation_m: float,
     sidestep: bool = True,
+    own_velocity_xy: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
     """The paper's collision rule: cancel the commanded velocity toward close aircraft.
 
@@ -164,6 +165,10 @@ def separation_velocity(
     sidestep : bool
         Break the deadlock of two aircraft blocking each other by sliding right (see
         the comment in the code); off, it is the paper's rule alone.
+    own_velocity_xy : array_like of shape (2,), optional
+        The aircraft's actual velocity, m/s. Given, the slide waits until the aircraft
+        has stopped closing on the nearest aircraft (below 0.2 m/s), so the sideways
+        acceleration never takes braking authority away.
 
     Returns
     -------
@@ -205,6 +210,8 @@ def separation_velocity(
     speed = float(np.hypot(*v_cmd))
     if sidestep and speed > 1e-9 and float(np.hypot(*v)) < 0.25 * speed:
         u = units[int(np.argmin(dist[close]))]
+        if own_velocity_xy is not None and float(np.asarray(own_velocity_xy) @ u) > 0.2:
+            return v  # still braking toward it: slide once stopped
         slide = speed * np.array([u[1], -u[0]])
         if np.all(units @ slide <= 1e-9):
             v = slide

@@ -100,7 +100,7 @@ class Agent:
         self.evidence_grid = EvidenceGrid(
             self.map_grid, config.evidence_grid, z_min=config.ground_reference_m
         )
-        self.mapping = MappingPlanner(self.area_grid, config.aimpoint)
+        self.mapping = _mapping_planner(config, self.area_grid)
         self.camera_mapper = (
             CameraMapper(self.height_map, self.evidence_grid)
             if "camera" in config.sensors
@@ -609,4 +609,20 @@ def _from_record(r: BuildingRecord, cell_area_m2: float) -> DetectedBuilding:
         area_m2=area,
         cell_count=max(1, round(area / cell_area_m2)),
         max_height_m=r.height_m,
+    )
+
+
+def _mapping_planner(config: AgentConfig, area_grid: GridSpec) -> MappingPlanner:
+    """The paper's Voronoi planner, or a baseline strategy with the same interface."""
+    if config.strategy == "voronoi":
+        return MappingPlanner(area_grid, config.aimpoint)
+    from swarmsearch.planning.strategies import make_mapping_planner
+
+    return make_mapping_planner(
+        config.strategy,
+        area_grid,
+        aimpoint_params=config.aimpoint,
+        aircraft_index=config.aircraft_id,
+        n_aircraft=config.team_size,
+        swath_m=config.swath_m,
     )

@@ -44,6 +44,15 @@ class AgentConfig:
         sees outside the area; Table 1's ~200 ft range by default).
     plan_rate_hz : float
         Maximum plan update rate (Table 1: 1 Hz).
+    strategy : str
+        Mapping strategy: ``"voronoi"`` (the paper's) or a baseline
+        (:data:`swarmsearch.planning.strategies.STRATEGIES`).
+    team_size : int
+        How many aircraft fly the mission (a mission input; the lawnmower baseline
+        splits the area by it).
+    swath_m : float
+        Flat-ground swath width of the own sensor, metres (the lawnmower's lane
+        spacing).
     sensors : tuple of str
         The own sensors: ``"laser"`` and/or ``"camera"`` (the camera's converged
         feature points map through :class:`~swarmsearch.mapping.camera_mapping.CameraMapper`).
@@ -70,6 +79,9 @@ class AgentConfig:
     map_margin_m: float = SENSOR_RANGE_M
     plan_rate_hz: float = PLAN_RATE_HZ
     sensors: tuple[str, ...] = ("laser",)
+    strategy: str = "voronoi"
+    team_size: int = 1
+    swath_m: float = 80.0
     evidence_beam_stride: int = 4
     height_map: HeightMapParams = field(default_factory=HeightMapParams)
     evidence_grid: EvidenceGridParams = field(default_factory=EvidenceGridParams)

@@ -19,7 +19,6 @@ import argparse
 import math
 import sys
 from collections.abc import Sequence
-from dataclasses import replace
 from pathlib import Path
 
 from swarmsearch import __version__
@@ -223,7 +222,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from swarmsearch.comms.presets import network_params
     from swarmsearch.sim.outputs import write_data
     from swarmsearch.sim.simulation import SimConfig, Simulation
-    from swarmsearch.world import SENSOR_KINDS, build_world, load_scenario, with_aircraft_count
+    from swarmsearch.world import build_world, load_scenario, with_aircraft_count, with_sensors
 
     speed = (
         args.speed
@@ -234,15 +233,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.aircraft is not None:
         scenario = with_aircraft_count(scenario, args.aircraft)
     if args.sensors is not None:
-        kinds = [k.strip() for k in args.sensors.split(",")]
-        for k in kinds:
-            if k not in SENSOR_KINDS:
-                raise UserError(f"--sensors: expected {', '.join(SENSOR_KINDS)}, got {k!r}")
-        aircraft = tuple(
-            replace(a, sensor=kinds[min(i, len(kinds) - 1)])
-            for i, a in enumerate(scenario.aircraft)
-        )
-        scenario = replace(scenario, aircraft=aircraft)
+        try:
+            scenario = with_sensors(scenario, args.sensors.split(","))
+        except ValueError as exc:
+            raise UserError(f"--{exc}") from None
     world = build_world(scenario)
     # The command line's keys win over the scenario's [network] table, key by key.
     table = dict(scenario.network)

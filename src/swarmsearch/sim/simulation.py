@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -38,6 +38,7 @@ from swarmsearch.sensors.features import FeatureDetector
 from swarmsearch.sensors.laser import LaserParams, LaserScanner
 from swarmsearch.sensors.raycast import surface_bounds
 from swarmsearch.sensors.readings import CameraFrame, Sighting
+from swarmsearch.sim.overrides import apply_agent_overrides, group_overrides, replace_fields
 from swarmsearch.sim.recorder import Recorder
 from swarmsearch.sim.scoring import score_detections, truth_building_dicts
 from swarmsearch.sim.stop import Outcome, StopReason
@@ -113,6 +114,8 @@ class RunResult:
     recorder: Recorder
     agents: list[Agent]
     config: SimConfig
+    strategy: str
+    overrides: dict[str, Any]
     laser: LaserParams
     vehicle: RotorcraftParams
     network: SimulatedNetwork
@@ -187,7 +190,9 @@ class RunResult:
             "separation": self.separation_dict(),
             "comms": self.comms_dict(),
             "notes": self.notes,
+            "strategy": self.strategy,
             "parameters": {
+                "overrides": _jsonable(self.overrides),
                 "dt_s": self.config.dt_s,
                 "max_time_s": self.config.max_time_s,
                 "laser": _jsonable(self.laser),
@@ -295,6 +300,14 @@ class Simulation:
     network : LinkParams, optional
         The simulated radio; default: the scenario's ``[network]`` table if it has one,
         else the ``ethernet-11mbps`` preset.
+    camera : CameraParams, optional
+        The camera of every camera aircraft.
+    strategy : str
+        Mapping strategy of every aircraft: ``"voronoi"`` (the paper's), or a baseline
+        (:data:`swarmsearch.planning.strategies.STRATEGIES`).
+    overrides : mapping of str to value, optional
+        Any parameter by dotted name (:mod:`swarmsearch.sim.overrides`), applied on
+        top of the other arguments, e.g. ``{"search.standoff_m": 7.0}``.
     """
 
     def __init__(
@@ -309,12 +322,23 @@ class Simulation:
         vehicle: RotorcraftParams | None = None,
         network: LinkParams | None = None,
         camera: CameraParams | None = None,
+        strategy: str = "voronoi",
+        overrides: Mapping[str, Any] | None = None,
     ) -> None:
         if not (speed_mps > 0 and math.isfinite(speed_mps)):
             raise ValueError(f"speed: expected a positive number of m/s, got {speed_mps}")
-        self.config = config or SimConfig()
-        self.laser_params = laser or LaserParams()
-        self.vehicle_params = (vehicle or RotorcraftParams()).with_speed(speed_mps)
+        groups = group_overrides(overrides or {})
+        self.overrides = dict(overrides or {})
+        self.config = replace_fields(config or SimConfig(), groups.get("sim", {}), where="sim")
+        self.laser_params = replace_fields(
+            laser or LaserParams(), groups.get("laser", {}), where="laser"
+        )
+        self.vehicle_params = replace_fields(
+            (vehicle or RotorcraftParams()).with_speed(speed_mps),
+            groups.get("vehicle", {}),
+            where="vehicle",
+        )
+        self.strategy = strategy
         scenario = world.scenario
         if n_aircraft is not None:
             scenario = with_aircraft_count(scenario, n_aircraft)
@@ -356,7 +380,9 @@ class Simulation:
         # camera aircraft. Frames are taken at the first dynamics step at or after each
         # nominal frame time: the 20 Hz rate is exact on average, the timing jitter
         # below one step, and each frame carries the time it was taken.
-        self.camera_params = camera or CameraParams()
+        self.camera_params = replace_fields(
+            camera or CameraParams(), groups.get("camera", {}), where="camera"
+        )
         self.camera = Camera(self.camera_params)
         self.detector: FeatureDetector | None = None
         self._frame_landmarks: list[list[np.ndarray]] = [[] for _ in range(n)]
@@ -375,9 +401,11 @@ class Simulation:
         ground = world.ground_m
         # The stand-off from which a forward sensor views an aimpoint: where the laser's
         # fan meets flat ground at the mapping altitude, or the camera's optical axis.
-        near, far, _ = self.scanner.ground_footprint(MAPPING_ALTITUDE_M)
+        near, far, laser_swath = self.scanner.ground_footprint(MAPPING_ALTITUDE_M)
         laser_view = 0.5 * (near + far)
         camera_view = self.camera.ground_distances(MAPPING_ALTITUDE_M)[1]
+        # The camera's swath at its optical axis: the horizontal field of view's width.
+        camera_swath = 2.0 * camera_view * math.tan(math.radians(0.5 * self.camera_params.hfov_deg))
         self.states: list[State] = []
         self.agents: list[Agent] = []
         for i, start in enumerate(scenario.aircraft):
@@ -392,8 +420,11 @@ class Simulation:
                 aimpoint=AimpointParams(
                     view_range_m=laser_view if "laser" in self.sensors[i] else camera_view
                 ),
+                strategy=strategy,
+                team_size=n,
+                swath_m=laser_swath if "laser" in self.sensors[i] else camera_swath,
             )
-            self.agents.append(Agent(cfg))
+            self.agents.append(Agent(apply_agent_overrides(cfg, groups)))
         self.commands = [Command(np.zeros(2), s.position[2], s.yaw) for s in self.states]
         self.recorder = Recorder(n, separation_m=self.agents[0].config.separation_m if n else 22.86)
         self.t = 0.0
@@ -582,6 +613,8 @@ class Simulation:
             recorder=self.recorder,
             agents=agents,
             config=self.config,
+            strategy=self.strategy,
+            overrides=self.overrides,
             laser=self.laser_params,
             vehicle=self.vehicle_params,
             network=self.network,

@@ -118,6 +118,7 @@ from swarmsearch.world.scenario import (
     default_aircraft,
     draw_fugitive_building,
     with_aircraft_count,
+    with_sensors,
 )
 
 __all__ = [
@@ -143,4 +144,5 @@ __all__ = [
     "read_geojson_buildings",
     "scenario_from_dict",
     "with_aircraft_count",
+    "with_sensors",
 ]

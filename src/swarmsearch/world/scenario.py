@@ -12,6 +12,7 @@ checks the same things first to give file-and-field messages.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
@@ -521,6 +522,25 @@ def with_aircraft_count(scenario: Scenario, n: int) -> Scenario:
         for k in range(1, n - len(listed) + 1)
     )
     return replace(scenario, aircraft=listed + extra)
+
+
+def with_sensors(scenario: Scenario, kinds: Sequence[str]) -> Scenario:
+    """The scenario with each aircraft's sensor set, one entry per aircraft, the last repeated.
+
+    >>> s = Scenario(name="s", area_min=np.zeros(2), area_max=np.full(2, 50.0))
+    >>> [a.sensor for a in with_sensors(s, ["camera"]).aircraft]
+    ['camera']
+    """
+    kinds = [str(k).strip() for k in kinds]
+    if not kinds:
+        raise ValueError("sensors: expected at least one of " + ", ".join(SENSOR_KINDS))
+    for k in kinds:
+        if k not in SENSOR_KINDS:
+            raise ValueError(f"sensors: expected {', '.join(SENSOR_KINDS)}, got {k!r}")
+    aircraft = tuple(
+        replace(a, sensor=kinds[min(i, len(kinds) - 1)]) for i, a in enumerate(scenario.aircraft)
+    )
+    return replace(scenario, aircraft=aircraft)
 
 
 def draw_fugitive_building(scenario: Scenario, rng: np.random.Generator) -> int | None:

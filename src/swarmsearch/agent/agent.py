@@ -220,23 +220,29 @@ class Agent:
         assert est is not None
         # Others where their last broadcast state puts them now (dead-reckoned, at most
         # 2 s ahead of the report: older reports are used as they are).
-        others = [
-            p[:2] + v[:2] * min(max(t - rt, 0.0), 2.0) for p, v, rt in self._other_state.values()
-        ]
+        p = est.position[:2]
+        others, velocities = [], []
+        for q, w, rt in self._other_state.values():
+            others.append(q[:2] + w[:2] * min(max(t - rt, 0.0), 2.0))
+            velocities.append(w[:2])
         # The paper cancels the velocity toward another aircraft "when within a specified
-        # clearance distance"; the clearance used here is the commanded separation plus
-        # the own braking distance, so that the cancellation starts early enough for the
-        # acceleration-limited aircraft to stop before the separation is crossed.
-        speed = est.ground_speed
-        clearance = self.config.separation_m + speed * speed / (
-            2.0 * self.config.guidance.braking_accel_mps2
+        # clearance distance". The clearance used here is the commanded separation plus
+        # the pair's stopping distance at its closing speed (the vehicle's response lag,
+        # then braking at the guidance's deceleration), so the cancellation starts early
+        # enough for the acceleration-limited aircraft to stop before the separation.
+        g = self.config.guidance
+        d = np.array(others) - p
+        u = d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)[:, None]
+        closing = np.maximum(((est.velocity[:2] - np.array(velocities)) * u).sum(axis=1), 0.0)
+        own = est.ground_speed
+        v_stop = np.maximum(closing, own)
+        clearance = (
+            self.config.separation_m
+            + v_stop * g.response_time_s
+            + v_stop * v_stop / (2.0 * g.braking_accel_mps2)
         )
         v = separation_velocity(
-            est.position[:2],
-            c.velocity_xy,
-            others,
-            separation_m=clearance,
-            own_velocity_xy=est.velocity[:2],
+            p, c.velocity_xy, others, separation_m=clearance, own_velocity_xy=est.velocity[:2]
         )
         return Command(v, c.altitude, c.yaw)
 

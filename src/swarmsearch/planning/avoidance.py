@@ -140,7 +140,7 @@ def separation_velocity(
     velocity_xy: ArrayLike,
     others_xy: ArrayLike,
     *,
-    separation_m: float,
+    separation_m: float | ArrayLike,
     sidestep: bool = True,
     own_velocity_xy: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
@@ -160,8 +160,10 @@ def separation_velocity(
         Own position (m) and commanded horizontal velocity (m/s).
     others_xy : array_like of shape (M, 2)
         Other aircraft's positions as last reported, m (hovering ones included).
-    separation_m : float
-        Commanded separation (Table 1: 75 ft), m.
+    separation_m : float or array_like of shape (M,)
+        Clearance within which the rule acts, m: the commanded separation (Table 1:
+        75 ft), or one clearance per other aircraft (the agent adds each pair's
+        stopping distance).
     sidestep : bool
         Break the deadlock of two aircraft blocking each other by sliding right (see
         the comment in the code); off, it is the paper's rule alone.
@@ -178,7 +180,7 @@ def separation_velocity(
     >>> separation_velocity([0, 0], [3.0, 4.0], [[10.0, 0.0]], separation_m=22.86).tolist()
     [0.0, 4.0]
     >>> separation_velocity([0, 0], [3.0, 0.0], [[10.0, 0.0]], separation_m=22.86).tolist()
-    [0.0, -3.0]
+    [0.0, -1.5]
     >>> separation_velocity([0, 0], [3.0, 4.0], [[100.0, 0.0]], separation_m=22.86).tolist()
     [3.0, 4.0]
     """
@@ -189,7 +191,8 @@ def separation_velocity(
         return v
     d = others - p
     dist = np.hypot(d[:, 0], d[:, 1])
-    close = (dist < separation_m) & (dist > 1e-9)
+    clearance = np.broadcast_to(np.asarray(separation_m, dtype=float), dist.shape)
+    close = (dist < clearance) & (dist > 1e-9)
     if not close.any():
         return v
     units = d[close] / dist[close, None]
@@ -205,14 +208,14 @@ def separation_velocity(
     # Deadlock breaker: two aircraft whose goals lie through each other would both stop
     # for good (the livelock RACER's users report). When the rule has taken nearly all
     # of the command, slide to the right of the nearest aircraft, perpendicular to the
-    # line between them, at the commanded speed: both apply the same rule, so they pass
+    # line between them, at half the commanded speed: both apply the same rule, so they pass
     # each other on the right. The slide has no component toward any close aircraft.
     speed = float(np.hypot(*v_cmd))
     if sidestep and speed > 1e-9 and float(np.hypot(*v)) < 0.25 * speed:
         u = units[int(np.argmin(dist[close]))]
         if own_velocity_xy is not None and float(np.asarray(own_velocity_xy) @ u) > 0.2:
             return v  # still braking toward it: slide once stopped
-        slide = speed * np.array([u[1], -u[0]])
+        slide = 0.5 * speed * np.array([u[1], -u[0]])
         if np.all(units @ slide <= 1e-9):
             v = slide
     return v

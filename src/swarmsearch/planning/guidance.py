@@ -35,6 +35,9 @@ class GuidanceParams:
         (Table 1: 1.524 m/s^2) so the aircraft arrives without overshoot.
     arrive_radius_m : float
         Within this distance of a goal the aircraft holds position, metres.
+    response_time_s : float
+        How long the vehicle takes to respond to a new velocity command, seconds (its
+        first-order velocity time constant; used for stopping distances).
     loiter_radius_m : float
         Radius of the LOITER orbit, metres.
     loiter_speed_mps : float
@@ -43,11 +46,12 @@ class GuidanceParams:
 
     braking_accel_mps2: float = 0.8 * MAX_ACCEL_MPS2
     arrive_radius_m: float = 2.0
+    response_time_s: float = 1.0
     loiter_radius_m: float = 40.0
     loiter_speed_mps: float = 4.0
 
     def __post_init__(self) -> None:
-        for name in ("braking_accel_mps2", "arrive_radius_m"):
+        for name in ("braking_accel_mps2", "arrive_radius_m", "response_time_s"):
             value = getattr(self, name)
             if not (value > 0 and math.isfinite(value)):
                 raise ValueError(f"GuidanceParams.{name}: expected a positive number, got {value}")

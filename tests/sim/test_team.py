@@ -23,6 +23,7 @@ def tiny_world():
 def test_hand_off_when_the_detecting_aircraft_is_silent():
     cfg = AgentConfig(
         aircraft_id=1,
+        team_size=2,
         area_min=(0.0, 0.0),
         area_max=(30.0, 30.0),
         speed_mps=5.0,
@@ -136,3 +137,39 @@ def test_mixed_pair_shares_one_map(tiny_world):
     # each merged the other's terrain under the trust rule
     assert cam.terrain_cells_received > 0 and laser.terrain_cells_received > 0
     assert r.vision[0] is not None and r.vision[1] is None
+
+
+@pytest.mark.parametrize("strategy", ["lawnmower", "frontier"])
+def test_baseline_strategies_fly_the_whole_mission(tiny_world, strategy):
+    r = Simulation(
+        tiny_world,
+        speed_mps=6.096,
+        seed=0,
+        n_aircraft=2,
+        strategy=strategy,
+        config=SimConfig(max_time_s=900),
+    ).run()
+    assert r.outcome is Outcome.CORRAL and r.mapping_time_s is not None
+    assert r.to_dict()["strategy"] == strategy
+
+
+def test_unknown_strategy_is_refused(tiny_world):
+    with pytest.raises(ValueError, match="strategy"):
+        Simulation(tiny_world, speed_mps=6.096, strategy="spiral")
+
+
+def test_a_blocked_last_waypoint_is_skipped_and_the_loop_ends():
+    # Regression: a skipped last waypoint left the index past the end of the path.
+    cfg = AgentConfig(aircraft_id=0, area_min=(0.0, 0.0), area_max=(30.0, 30.0), speed_mps=5.0)
+    a = Agent(cfg)
+    a.sense(0.0, State(position=[0.0, 0.0, 22.86]))
+    a.mode, a.claim, a.buildings = Mode.SEARCH, 3, []
+    a._path = np.array([[50.0, 0.0], [60.0, 0.0]])
+    a._waypoint, a._waypoint_since = 1, 0.0
+    timeout = cfg.search.waypoint_timeout_s
+    for t in (timeout + 1.0, timeout + 1.04, timeout + 2.0):
+        c = a.command(t)  # never reached (the aircraft does not move here)
+    np.testing.assert_array_equal(c.velocity_xy, [0.0, 0.0])
+    assert a.waypoints_skipped == 1
+    a.plan(timeout + 2.0)
+    assert 3 in a.searched and a.mode is not Mode.SEARCH

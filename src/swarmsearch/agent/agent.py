@@ -65,12 +65,13 @@ from swarmsearch.mapping.evidence_grid import EvidenceGrid
 from swarmsearch.mapping.height_map import HeightMap
 from swarmsearch.mapping.scan_points import insert_scan
 from swarmsearch.mapping.sharing import accept_other_cells
-from swarmsearch.planning.aimpoint import MappingPlan, MappingPlanner
+from swarmsearch.planning.aimpoint import MappingPlan
 from swarmsearch.planning.avoidance import required_altitude, separation_velocity
 from swarmsearch.planning.buildings import DetectedBuilding, detect_buildings, estimate_ground
 from swarmsearch.planning.guidance import approach_velocity, orbit_velocity
 from swarmsearch.planning.search_path import perimeter_waypoints
 from swarmsearch.planning.sequencing import OtherAircraft, select_next
+from swarmsearch.planning.strategies import make_mapping_planner
 from swarmsearch.planning.viewpoint import Viewpoint, choose_viewpoint
 from swarmsearch.sensors.readings import CameraFrame, LaserScan, Sighting
 from swarmsearch.vehicles.state import Command, State
@@ -100,7 +101,15 @@ class Agent:
         self.evidence_grid = EvidenceGrid(
             self.map_grid, config.evidence_grid, z_min=config.ground_reference_m
         )
-        self.mapping = _mapping_planner(config, self.area_grid)
+        # The paper's Voronoi planner, or a baseline strategy with the same interface.
+        self.mapping = make_mapping_planner(
+            config.strategy,
+            self.area_grid,
+            aimpoint_params=config.aimpoint,
+            aircraft_index=config.aircraft_id,
+            n_aircraft=config.team_size,
+            swath_m=config.swath_m,
+        )
         self.camera_mapper = (
             CameraMapper(self.height_map, self.evidence_grid)
             if "camera" in config.sensors
@@ -407,6 +416,8 @@ class Agent:
         path = self._path
         assert path is not None
         radius = self.config.search.waypoint_radius_m
+        if self._waypoint >= len(path):  # the last waypoint was skipped: the loop is over
+            return np.zeros(2)
         while self._waypoint < len(path) - 1 and math.dist(p, path[self._waypoint]) <= radius:
             self._waypoint += 1
             self._waypoint_since = self._now
@@ -615,20 +626,4 @@ def _from_record(r: BuildingRecord, cell_area_m2: float) -> DetectedBuilding:
         area_m2=area,
         cell_count=max(1, round(area / cell_area_m2)),
         max_height_m=r.height_m,
-    )
-
-
-def _mapping_planner(config: AgentConfig, area_grid: GridSpec) -> MappingPlanner:
-    """The paper's Voronoi planner, or a baseline strategy with the same interface."""
-    if config.strategy == "voronoi":
-        return MappingPlanner(area_grid, config.aimpoint)
-    from swarmsearch.planning.strategies import make_mapping_planner
-
-    return make_mapping_planner(
-        config.strategy,
-        area_grid,
-        aimpoint_params=config.aimpoint,
-        aircraft_index=config.aircraft_id,
-        n_aircraft=config.team_size,
-        swath_m=config.swath_m,
     )

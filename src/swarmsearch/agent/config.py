@@ -109,6 +109,11 @@ class AgentConfig:
             value = getattr(self, name)
             if not (value > 0 and math.isfinite(value)):
                 raise ValueError(f"AgentConfig.{name}: expected a positive number, got {value}")
+        if not (isinstance(self.team_size, int) and 0 <= self.aircraft_id < self.team_size):
+            raise ValueError(
+                f"AgentConfig: expected 0 <= aircraft_id < team_size, got {self.aircraft_id} "
+                f"and {self.team_size}"
+            )
         if not self.sensors or any(x not in ("laser", "camera") for x in self.sensors):
             raise ValueError(
                 f"AgentConfig.sensors: expected 'laser' and/or 'camera', got {self.sensors}"

@@ -8,6 +8,8 @@
                     [--out DIR] [--no-figures] [--quiet]
     swarmsearch scenarios
     swarmsearch vision-demo [--out DIR] [--seed S] [--small]
+    swarmsearch sweep SPEC [--out DIR] [--workers N | --scheduler ADDRESS]
+    swarmsearch report DIR [--out DIR]
 
 A user's mistake (a bad scenario file, an impossible parameter) is reported on one
 line with a non-zero exit, never with a traceback.
@@ -22,6 +24,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from swarmsearch import __version__
+from swarmsearch.cli import report as report_cli
+from swarmsearch.cli import sweep as sweep_cli
 from swarmsearch.cli import vision
 from swarmsearch.paper import DEFAULT_SPEED_MPS, FT_M
 
@@ -136,6 +140,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     sub.add_parser("scenarios", help="list the built-in scenarios")
     vision.add_parser(sub)
+    sweep_cli.add_parser(sub)
+    report_cli.add_parser(sub)
     return parser
 
 
@@ -301,6 +307,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_scenarios()
         if args.command == vision.COMMAND:
             return vision.run(args)
+        if args.command == sweep_cli.COMMAND:
+            return sweep_cli.run(args)
+        if args.command == report_cli.COMMAND:
+            return report_cli.run(args)
         return _cmd_run(args)
     except (ScenarioError, UserError) as exc:
         print(f"swarmsearch: error: {exc}", file=sys.stderr)

@@ -1,0 +1,626 @@
+"""Experiment specs: a TOML file naming a scenario, a grid of parameters and the seeds.
+
+A spec describes a parameter study; :meth:`Spec.points` expands it into one point (a
+flat dict of parameters) per run, and :func:`point_key` names each point by a stable
+hash, which :mod:`swarmsearch.experiments.sweep` uses as the run's file name.
+
+Spec file schema
+----------------
+.. code-block:: toml
+
+    name = "my-study"                 # optional, default: the file name; [A-Za-z0-9._-]
+    description = "one line"          # optional
+    scenario = "mckenna"              # a built-in name or a path relative to this file;
+                                      # or a list of them (the outermost grid dimension)
+    seeds = 5                         # a count (seeds 0..4) or a list [0, 3, 7]
+    [grid]                            # every combination of these lists is run
+    speed_fts = [5, 10, 15, 20, 25, 30]   # or speed_mps = [...]
+    aircraft = [1, 2]
+    strategy = ["voronoi"]
+    [fixed]                           # the same for every run
+    max_time = 1800
+    network = "serial-900mhz"
+    "search.standoff_m" = 7.0         # any dataclass parameter by dotted name
+
+Keys of ``[grid]`` (each a non-empty list of distinct values) and ``[fixed]`` (one
+value); a key may be in one of the two tables, not both:
+
+======================  ===============================================================
+``speed_fts``           commanded search speed, ft/s (> 0)
+``speed_mps``           the same in m/s; exactly one of the two, in grid or fixed
+``aircraft``            team size (whole number >= 1; default: the scenario's)
+``strategy``            mapping strategy: ``"voronoi"`` (the paper's) or a baseline
+``sensors``             ``"laser"``, ``"camera,laser"``, ...: one per aircraft, the last
+                        repeated (each ``laser``, ``camera`` or ``laser+camera``)
+``network``             a network preset (:data:`swarmsearch.comms.presets.PRESETS`)
+``loss``                frame loss probability in [0, 1], replacing the preset's
+``latency``             link latency, s (>= 0)
+``bandwidth``           channel rate, bit/s (> 0)
+``max_time``            simulated time limit, s (> 0; default 1800)
+``fugitive_emerges``    ``"search"`` or ``"any"`` (:class:`~swarmsearch.sim.simulation.SimConfig`)
+``block.field``         any parameter by dotted name (:mod:`swarmsearch.sim.overrides`),
+                        e.g. ``"aimpoint.distance_weight"``, ``"sim.dt_s"``; quoted, or
+                        as a TOML sub-table (``[fixed.search]`` ``standoff_m = 7.0``)
+======================  ===============================================================
+
+Every value is checked when the spec is loaded, with the scenario loaded and each
+point's network and dotted parameters built through their dataclasses, so a typo fails
+at once, not half-way through a sweep. A mistake raises :class:`SpecError` with one
+line such as ``study.toml: grid.speed_fts[2]: expected a positive number, got -5``.
+
+Points and keys
+---------------
+A point is ``{"scenario": ..., <the [fixed] values>, <one grid combination>, "seed":
+s}``: only what the spec says (defaults are not written in, so a run's key does not
+change when a default does). Order: scenarios outermost, then the grid keys in file
+order (the first varies slowest), seeds innermost. A built-in scenario is named as
+such; a scenario file by its absolute path (so a study folder that moves gets new
+keys). :func:`point_key` is the first 16 hex digits of the SHA-256 of the point's
+canonical JSON (sorted keys, no spaces, ASCII; a whole float written as an integer,
+so ``20`` and ``20.0`` are one point).
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import itertools
+import json
+import math
+import re
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from importlib.resources.abc import Traversable
+from pathlib import Path
+from typing import Any, NoReturn
+
+__all__ = [
+    "PARAMETER_KEYS",
+    "Spec",
+    "SpecError",
+    "builtin_specs",
+    "canonical_json",
+    "check_overrides",
+    "load_spec",
+    "parse_spec",
+    "point_key",
+    "spec_from_dict",
+    "strategy_names",
+]
+
+PARAMETER_KEYS: tuple[str, ...] = (
+    "speed_fts",
+    "speed_mps",
+    "aircraft",
+    "strategy",
+    "sensors",
+    "network",
+    "loss",
+    "latency",
+    "bandwidth",
+    "max_time",
+    "fugitive_emerges",
+)
+"""The plain (undotted) keys allowed in ``[grid]`` and ``[fixed]``."""
+
+_TOP_KEYS = ("name", "description", "scenario", "seeds", "grid", "fixed")
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*\Z")
+_DOTTED = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\.[A-Za-z_][A-Za-z0-9_]*\Z")
+# Whole floats below 2**53 are written as integers in the canonical form: exact there.
+_EXACT_INT = 2.0**53
+
+
+class SpecError(ValueError):
+    """An experiment spec is unreadable or says something impossible.
+
+    ``str(error)`` is one line, ``"<file>: <field>: <detail>"`` (like
+    :class:`~swarmsearch.world.ScenarioError`), so a command line prints it as it is.
+
+    >>> str(SpecError("a.toml", "grid.aircraft[0]", "expected a whole number >= 1, got 0"))
+    'a.toml: grid.aircraft[0]: expected a whole number >= 1, got 0'
+    """
+
+    def __init__(self, filename: str, field: str, detail: str) -> None:
+        self.filename = " ".join(str(filename).split())
+        self.field = " ".join(str(field).split())
+        self.detail = " ".join(str(detail).split())
+        super().__init__(": ".join(p for p in (self.filename, self.field, self.detail) if p))
+
+
+def _normalise(value: Any) -> Any:
+    """A JSON-ready value with whole floats as integers (``20.0`` -> ``20``)."""
+    if value is None or isinstance(value, bool | str):
+        return value
+    if isinstance(value, int):
+        return int(value)
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise ValueError(f"expected a finite number, got {value!r}")
+        if value.is_integer() and abs(value) < _EXACT_INT:
+            return int(value)
+        return value
+    if hasattr(value, "item") and callable(value.item):  # numpy scalars
+        return _normalise(value.item())
+    if isinstance(value, list | tuple):
+        return [_normalise(v) for v in value]
+    if isinstance(value, Mapping):
+        return {str(k): _normalise(v) for k, v in value.items()}
+    raise TypeError(f"cannot put a {type(value).__name__} in a point: {value!r}")
+
+
+def canonical_json(value: Any) -> str:
+    """The canonical JSON text of a point (or any plain value) that keys are hashed from.
+
+    Sorted keys, no spaces, ASCII only, whole floats as integers; other floats in
+    Python's shortest round-trip form (the same on every platform and version).
+
+    >>> canonical_json({"speed_fts": 20.0, "aircraft": 1, "loss": 0.25})
+    '{"aircraft":1,"loss":0.25,"speed_fts":20}'
+    """
+    return json.dumps(
+        _normalise(value), sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False
+    )
+
+
+def point_key(point: Mapping[str, Any]) -> str:
+    """A run's stable name: the first 16 hex digits of SHA-256 of its canonical JSON.
+
+    >>> point_key({"scenario": "tiny", "speed_fts": 20, "seed": 0})
+    'f3f108675b061839'
+    >>> point_key({"seed": 0, "speed_fts": 20.0, "scenario": "tiny"})
+    'f3f108675b061839'
+    """
+    return hashlib.sha256(canonical_json(dict(point)).encode("ascii")).hexdigest()[:16]
+
+
+def strategy_names() -> tuple[str, ...]:
+    """The mapping strategies a spec may name (``"voronoi"``, the paper's, first)."""
+    from swarmsearch.planning.strategies import STRATEGIES
+
+    return tuple(STRATEGIES)
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A parameter study: scenarios x grid x seeds, with the fixed parameters.
+
+    Build one with :func:`load_spec` or :func:`parse_spec`, which check every value.
+
+    Attributes
+    ----------
+    name : str
+        The study's name (the default output folder is ``out/sweep-<name>``).
+    scenarios : tuple of str
+        Built-in scenario names or absolute paths of scenario files.
+    seeds : tuple of int
+        Run seeds, distinct, >= 0.
+    grid : dict of str to tuple
+        Each grid key's values, in file order (read-only by convention).
+    fixed : dict of str to value
+        Parameters shared by every run.
+    description : str
+        One line.
+    path : Path or None
+        The spec file, if it came from one.
+    text : str
+        The spec's TOML source (a sweep keeps a copy).
+    """
+
+    name: str
+    scenarios: tuple[str, ...]
+    seeds: tuple[int, ...]
+    grid: dict[str, tuple[Any, ...]] = field(default_factory=dict)
+    fixed: dict[str, Any] = field(default_factory=dict)
+    description: str = ""
+    path: Path | None = None
+    text: str = field(default="", repr=False)
+
+    @property
+    def size(self) -> int:
+        """Number of points (runs)."""
+        return len(self.scenarios) * math.prod(len(v) for v in self.grid.values()) * len(self.seeds)
+
+    def points(self) -> list[dict[str, Any]]:
+        """Every run's parameters, in a deterministic order (see the module docstring).
+
+        >>> spec = parse_spec('scenario = "tiny"\\nseeds = 2\\n[grid]\\nspeed_fts = [10, 20]')
+        >>> [(p["speed_fts"], p["seed"]) for p in spec.points()]
+        [(10, 0), (10, 1), (20, 0), (20, 1)]
+        """
+        names = list(self.grid)
+        out = []
+        for scenario in self.scenarios:
+            for combo in itertools.product(*(self.grid[k] for k in names)):
+                for seed in self.seeds:
+                    out.append(
+                        {
+                            "scenario": scenario,
+                            **self.fixed,
+                            **dict(zip(names, combo, strict=True)),
+                            "seed": seed,
+                        }
+                    )
+        return out
+
+    def digest(self) -> str:
+        """A stable hash of what the spec runs (name, scenarios, seeds, grid, fixed)."""
+        return point_key(
+            {
+                "name": self.name,
+                "scenarios": list(self.scenarios),
+                "seeds": list(self.seeds),
+                "grid": {k: list(v) for k, v in self.grid.items()},
+                "fixed": self.fixed,
+            }
+        )
+
+
+def _show(value: Any) -> str:
+    """A value as the user wrote it in TOML, short enough for a one-line message."""
+    if isinstance(value, bool):
+        text = "true" if value else "false"
+    elif isinstance(value, str):
+        text = json.dumps(value)
+    elif isinstance(value, int | float):
+        text = repr(value)
+    elif isinstance(value, list):
+        text = "[" + ", ".join(_show(v) for v in value) + "]"
+    elif isinstance(value, dict):
+        text = "a table"
+    else:
+        text = f"{type(value).__name__} {value}"
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+class _Reader:
+    """Checks one spec file's raw TOML values, failing with file-and-field messages."""
+
+    def __init__(self, filename: str) -> None:
+        self.filename = filename
+
+    def fail(self, field: str, detail: str) -> NoReturn:
+        raise SpecError(self.filename, field, detail)
+
+    def expect(self, field: str, expected: str, got: Any) -> NoReturn:
+        self.fail(field, f"expected {expected}, got {_show(got)}")
+
+    def unknown(self, field: str, key: str, allowed: tuple[str, ...], extra: str = "") -> NoReturn:
+        near = difflib.get_close_matches(key, allowed, n=1)
+        hint = f"did you mean {near[0]!r}? " if near else ""
+        self.fail(field, f"unknown key ({hint}expected one of: {', '.join(allowed)}{extra})")
+
+
+def _check_value(r: _Reader, key: str, value: Any, where: str) -> None:
+    """Check one plain parameter's value (dotted ones are checked per point)."""
+    if key in ("speed_fts", "speed_mps", "max_time", "bandwidth"):
+        if not (_is_number(value) and value > 0):
+            r.expect(where, "a positive number", value)
+    elif key == "aircraft":
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            r.expect(where, "a whole number >= 1", value)
+    elif key == "loss":
+        if not (_is_number(value) and 0 <= value <= 1):
+            r.expect(where, "a probability in [0, 1]", value)
+    elif key == "latency":
+        if not (_is_number(value) and value >= 0):
+            r.expect(where, "a number of seconds >= 0", value)
+    elif key == "strategy":
+        names = strategy_names()
+        if value not in names:
+            r.expect(where, f"one of {', '.join(map(repr, names))}", value)
+    elif key == "network":
+        from swarmsearch.comms.presets import PRESETS
+
+        if value not in PRESETS:
+            r.expect(where, f"a network preset, one of {', '.join(PRESETS)}", value)
+    elif key == "fugitive_emerges":
+        from swarmsearch.sim.simulation import FUGITIVE_EMERGES
+
+        if value not in FUGITIVE_EMERGES:
+            r.expect(where, f"one of {', '.join(map(repr, FUGITIVE_EMERGES))}", value)
+    elif key == "sensors":
+        from swarmsearch.world import SENSOR_KINDS
+
+        kinds = value.split(",") if isinstance(value, str) else None
+        if not kinds or any(k.strip() not in SENSOR_KINDS for k in kinds):
+            r.expect(
+                where,
+                f"a comma-separated list of {', '.join(SENSOR_KINDS)} (one per aircraft)",
+                value,
+            )
+    elif isinstance(value, dict) or not isinstance(value, str | int | float | bool | list):
+        r.expect(where, "a number, string, boolean or list", value)
+
+
+def _flatten(r: _Reader, table: Any, section: str) -> dict[str, Any]:
+    """A [grid]/[fixed] table with TOML sub-tables turned into dotted keys, keys checked."""
+    if not isinstance(table, dict):
+        r.expect(section, f"a table [{section}]", table)
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        if key in PARAMETER_KEYS:
+            out[key] = value
+        elif isinstance(value, dict) and "." not in key:
+            # ``search.standoff_m = 7`` unquoted (or [fixed.search]) parses as a sub-table.
+            for sub, v in value.items():
+                if isinstance(v, dict):
+                    r.expect(f"{section}.{key}.{sub}", "a value (block.field names one level)", v)
+                out[f"{key}.{sub}"] = v
+        else:
+            out[key] = value
+    for key in out:
+        if key not in PARAMETER_KEYS and not _DOTTED.match(key):
+            extra = ", or a dotted parameter name such as 'search.standoff_m'"
+            if key in ("scenario", "seed", "seeds"):
+                extra += f"; {key!r} is a top-level key"
+            r.unknown(f"{section}.{key}", key, PARAMETER_KEYS, extra)
+    return out
+
+
+def _read_seeds(r: _Reader, value: Any) -> tuple[int, ...]:
+    if value is None:
+        r.fail("seeds", "missing required field, expected a count (5) or a list ([0, 3, 7])")
+    if isinstance(value, int) and not isinstance(value, bool):
+        if value < 1:
+            r.expect("seeds", "a count >= 1 or a list of seeds", value)
+        return tuple(range(value))
+    if not isinstance(value, list) or not value:
+        r.expect("seeds", "a count >= 1 or a non-empty list of whole numbers >= 0", value)
+    for i, s in enumerate(value):
+        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
+            r.expect(f"seeds[{i}]", "a whole number >= 0", s)
+    if len(set(value)) != len(value):
+        dup = next(s for s in value if value.count(s) > 1)
+        r.fail("seeds", f"seed {dup} is listed twice")
+    return tuple(value)
+
+
+def _read_scenarios(r: _Reader, value: Any, base_dir: Path) -> tuple[str, ...]:
+    from swarmsearch.world import ScenarioError, builtin_scenarios, load_scenario
+
+    if value is None:
+        r.fail("scenario", "missing required field, expected a built-in name or a file path")
+    listed = isinstance(value, list)
+    items = value if listed else [value]
+    if not items:
+        r.expect("scenario", "a scenario name or path, or a non-empty list of them", value)
+    builtins = builtin_scenarios()
+    out = []
+    for i, item in enumerate(items):
+        where = f"scenario[{i}]" if listed else "scenario"
+        if not isinstance(item, str) or not item:
+            r.expect(where, "a built-in scenario name or a path to a .toml file", item)
+        if item in builtins:
+            resolved = item
+        else:
+            path = (base_dir / item).resolve()
+            if not path.is_file():
+                r.fail(
+                    where,
+                    f"unknown scenario {item!r}: not a built-in ({', '.join(builtins)}) "
+                    f"and no file {path}",
+                )
+            resolved = str(path)
+        try:
+            load_scenario(resolved)
+        except ScenarioError as exc:
+            r.fail(where, f"scenario {item!r} does not load: {exc}")
+        if resolved in out:
+            r.fail(where, f"scenario {item!r} is listed twice")
+        out.append(resolved)
+    return tuple(out)
+
+
+def _check_points(r: _Reader, spec: Spec, origin: dict[str, str]) -> None:
+    """Build each point's network and dotted parameters once, as the run will."""
+    from swarmsearch.comms.presets import network_params
+    from swarmsearch.world import load_scenario
+
+    networks = {s: load_scenario(s).network for s in spec.scenarios}
+    seen: set[str] = set()
+    for point in spec.points():
+        net = {k: point[k] for k in ("network", "loss", "latency", "bandwidth") if k in point}
+        dotted = {k: v for k, v in point.items() if "." in k}
+        probe = canonical_json([point["scenario"], net, dotted])
+        if probe in seen:
+            continue
+        seen.add(probe)
+        table = dict(networks[point["scenario"]])
+        if "network" in net:
+            table["preset"] = net["network"]
+        try:
+            network_params(
+                table,
+                loss=net.get("loss"),
+                latency=net.get("latency"),
+                bandwidth=net.get("bandwidth"),
+            )
+        except ValueError as exc:
+            keys = [k for k in net if k != "network"] or ["network"]
+            r.fail(origin[keys[0]], f"{exc} (for {canonical_json(net)})")
+        try:
+            check_overrides(dotted)
+        except ValueError as exc:
+            msg = str(exc)
+            # The key the message is about: named whole, else by its field's name.
+            named = [k for k in dotted if k in msg] or [
+                k for k in dotted if k.partition(".")[2] in msg
+            ]
+            bad = (named or list(dotted) or [""])[0]
+            r.fail(origin.get(bad, "fixed"), msg)
+
+
+def check_overrides(overrides: Mapping[str, Any]) -> None:
+    """Raise ValueError if a dotted parameter is unknown or its dataclass refuses the value.
+
+    Applies the overrides to default instances the way
+    :class:`~swarmsearch.sim.simulation.Simulation` does; checks that need a whole
+    mission (a ``sim.dt_s`` that does not divide the laser's scan period) fail at run
+    time instead.
+
+    >>> check_overrides({"search.standoff_m": 7.0})
+    >>> check_overrides({"search.stand_off": 7.0})  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: parameter search.stand_off: unknown (expected one of ...)
+    """
+    if not overrides:
+        return
+    from swarmsearch.agent import AgentConfig
+    from swarmsearch.sensors.camera import CameraParams
+    from swarmsearch.sensors.laser import LaserParams
+    from swarmsearch.sim.overrides import apply_agent_overrides, group_overrides, replace_fields
+    from swarmsearch.sim.simulation import SimConfig
+    from swarmsearch.vehicles.rotorcraft import RotorcraftParams
+
+    groups = group_overrides(overrides)
+    plain = {
+        "sim": SimConfig,
+        "vehicle": RotorcraftParams,
+        "laser": LaserParams,
+        "camera": CameraParams,
+    }
+    for head, cls in plain.items():
+        if head in groups:
+            replace_fields(cls(), groups[head], where=head)
+    agent = AgentConfig(aircraft_id=0, area_min=(0.0, 0.0), area_max=(1.0, 1.0), speed_mps=1.0)
+    apply_agent_overrides(agent, groups)
+
+
+def spec_from_dict(
+    raw: Mapping[str, Any],
+    *,
+    filename: str = "<spec>",
+    base_dir: str | Path = ".",
+    path: Path | None = None,
+    text: str = "",
+) -> Spec:
+    """Check a parsed spec table and build the :class:`Spec` (raises :class:`SpecError`)."""
+    r = _Reader(filename)
+    raw = dict(raw)
+    for key in raw:
+        if key not in _TOP_KEYS:
+            extra = "; parameters go in [grid] or [fixed]" if key in PARAMETER_KEYS else ""
+            r.unknown(key, key, _TOP_KEYS, extra)
+    default_name = Path(filename).name.removesuffix(".toml") if filename != "<spec>" else "spec"
+    name = raw.get("name", default_name)
+    if not isinstance(name, str) or not _NAME.match(name):
+        r.expect("name", "a name of letters, digits, '.', '_' or '-'", name)
+    description = raw.get("description", "")
+    if not isinstance(description, str):
+        r.expect("description", "a string", description)
+    scenarios = _read_scenarios(r, raw.get("scenario"), Path(base_dir))
+    seeds = _read_seeds(r, raw.get("seeds"))
+
+    grid_raw = _flatten(r, raw.get("grid", {}), "grid")
+    fixed = _flatten(r, raw.get("fixed", {}), "fixed")
+    origin: dict[str, str] = {}
+    grid: dict[str, tuple[Any, ...]] = {}
+    for key, values in grid_raw.items():
+        where = f"grid.{key}"
+        if key in fixed:
+            r.fail(where, f"also in [fixed]; give {key!r} in one table only")
+        if not isinstance(values, list) or not values:
+            r.expect(where, "a non-empty list of values (one value: put it in [fixed])", values)
+        seen: dict[str, int] = {}
+        for i, v in enumerate(values):
+            _check_value(r, key, v, f"{where}[{i}]")
+            c = canonical_json(v)
+            if c in seen:
+                r.fail(f"{where}[{i}]", f"{_show(v)} is the same value as {where}[{seen[c]}]")
+            seen[c] = i
+        grid[key] = tuple(values)
+        origin[key] = where
+    for key, value in fixed.items():
+        _check_value(r, key, value, f"fixed.{key}")
+        origin[key] = f"fixed.{key}"
+    speeds = [k for k in ("speed_fts", "speed_mps") if k in origin]
+    if len(speeds) == 2:
+        r.fail(origin["speed_mps"], "give speed_fts or speed_mps, not both")
+    if not speeds:
+        r.fail("grid", "missing the speed: expected speed_fts or speed_mps in [grid] or [fixed]")
+    spec = Spec(
+        name=name,
+        scenarios=scenarios,
+        seeds=seeds,
+        grid=grid,
+        fixed=fixed,
+        description=description,
+        path=path,
+        text=text,
+    )
+    _check_points(r, spec, origin)
+    return spec
+
+
+def parse_spec(
+    text: str, *, filename: str = "<spec>", base_dir: str | Path = ".", path: Path | None = None
+) -> Spec:
+    """Parse and check a spec's TOML text; scenario paths are relative to ``base_dir``.
+
+    >>> parse_spec('scenario = "tiny"\\nseeds = [3]\\n[fixed]\\nspeed_mps = 5').points()
+    [{'scenario': 'tiny', 'speed_mps': 5, 'seed': 3}]
+    """
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(filename, "", f"invalid TOML: {exc}") from None
+    return spec_from_dict(raw, filename=filename, base_dir=base_dir, path=path, text=text)
+
+
+def _builtin_dir() -> Traversable:
+    return resources.files("swarmsearch.experiments").joinpath("builtin")
+
+
+def builtin_specs() -> list[str]:
+    """Names of the built-in specs, sorted (``load_spec`` accepts each).
+
+    >>> "paper-table1" in builtin_specs()
+    True
+    """
+    return sorted(
+        p.name.removesuffix(".toml") for p in _builtin_dir().iterdir() if p.name.endswith(".toml")
+    )
+
+
+def load_spec(name_or_path: str | Path) -> Spec:
+    """Load and check a spec: a built-in by name (``"paper-table1"``) or a TOML file.
+
+    Raises
+    ------
+    SpecError
+        One line naming the file and field, for any mistake (including a missing
+        file or an unknown built-in name).
+
+    >>> spec = load_spec("tiny")
+    >>> spec.size, spec.points()[0]["scenario"]
+    (2, 'tiny')
+    """
+    if isinstance(name_or_path, str) and name_or_path in builtin_specs():
+        src = _builtin_dir().joinpath(f"{name_or_path}.toml")
+        text = src.read_text(encoding="utf-8")
+        return parse_spec(text, filename=src.name, base_dir=Path.cwd())
+    path = Path(name_or_path)
+    if not path.is_file():
+        if isinstance(name_or_path, str) and not path.suffix and path.name == name_or_path:
+            raise SpecError(
+                name_or_path,
+                "",
+                f"unknown spec: not a built-in (one of {', '.join(builtin_specs())}) "
+                "and no such file",
+            )
+        reason = "is a directory" if path.is_dir() else "no such file"
+        raise SpecError(path.name, "", f"cannot read the spec file: {reason}")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise SpecError(path.name, "", f"expected UTF-8 text, got {exc.reason}") from None
+    except OSError as exc:
+        raise SpecError(path.name, "", f"cannot read the spec file: {exc.strerror}") from None
+    return parse_spec(text, filename=path.name, base_dir=path.resolve().parent, path=path.resolve())

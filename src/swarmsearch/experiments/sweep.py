@@ -1,0 +1,702 @@
+"""Sweeps: every point of a spec run on Dask, one result file per run, one table at the end.
+
+::
+
+    from swarmsearch.experiments.spec import load_spec
+    from swarmsearch.experiments.sweep import run_sweep
+    summary = run_sweep(load_spec("paper-table1"), "out/sweep-paper-table1", workers=2)
+
+Layout of the output folder ``OUT``:
+
+``OUT/runs/<key>.json``
+    One file per run, named by :func:`~swarmsearch.experiments.spec.point_key`, written
+    atomically by the sweep's client as each run finishes: the flat row
+    (:func:`run_point`) at the top level, plus ``"result"``, the run's whole
+    ``result.json`` document (:meth:`~swarmsearch.sim.simulation.RunResult.to_dict`,
+    about 10-40 kB), or, for a run that raised, ``"traceback"``.
+``OUT/results.csv``
+    Every run of the spec that has a file, in the spec's point order: ``key``, the
+    parameter columns (sorted), the metrics (:data:`METRICS`, in that order), any other
+    column, then ``error``. Empty cell: no value (a failed run, an unfinished mapping).
+``OUT/spec.toml``
+    A copy of the spec file.
+``OUT/sweep.json``
+    The last session: the spec's name and digest, counts, wall time, workers.
+
+Resuming: a point whose run file exists is not run again, so a sweep that was killed
+picks up where it stopped and nothing finished is lost. A point that FAILED (its row
+has a non-empty ``error``) is retried by the next sweep unless ``retry_failed=False``:
+a failure is usually an environment problem fixed since (a missing module, memory), and
+a deterministic failure costs one run to confirm. A run file that cannot be read is
+run again. Determinism (same point, same result, bit for bit) makes a resumed table
+equal to an uninterrupted one, except the ``wall_time_s`` column.
+
+Workers: a :class:`~dask.distributed.LocalCluster` of worker processes (one thread
+each; simulations are CPU-bound Python) or an existing cluster by scheduler address.
+Workers need swarmsearch installed and, for a scenario given by path, the same file
+at the same absolute path (a shared file system). Results travel back to the client,
+so only the client writes to ``OUT``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import logging
+import math
+import os
+import platform
+import signal
+import sys
+import threading
+import time
+import traceback
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, replace
+from datetime import UTC, datetime
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+from swarmsearch.experiments.spec import Spec, canonical_json, point_key
+from swarmsearch.fileio import atomic_write_text, write_json
+from swarmsearch.paper import FT_M
+
+__all__ = [
+    "METRICS",
+    "RESOLVED_PARAMETERS",
+    "SweepError",
+    "SweepInterrupted",
+    "SweepSummary",
+    "collect_rows",
+    "default_out",
+    "default_workers",
+    "results_columns",
+    "run_point",
+    "run_sweep",
+    "sweep_status",
+    "write_results_csv",
+]
+
+RUNS_DIR = "runs"
+RESULTS_CSV = "results.csv"
+SPEC_COPY = "spec.toml"
+SWEEP_JSON = "sweep.json"
+
+RESOLVED_PARAMETERS: tuple[str, ...] = (
+    "scenario",
+    "scenario_name",
+    "seed",
+    "speed_mps",
+    "speed_fts",
+    "aircraft",
+    "strategy",
+    "sensor",
+    "network",
+    "max_time",
+    "fugitive_emerges",
+)
+"""Parameter columns every row has, resolved from the point and the defaults:
+``sensor`` is the team's sensors in the spec's form (``"camera,laser"``, the last
+repeated), ``network`` the preset's name, ``max_time`` the time limit in seconds."""
+
+METRICS: tuple[str, ...] = (
+    "outcome",
+    "stop_reason",
+    "mapping_time_s",
+    "mission_time_s",
+    "sim_time_s",
+    "wall_time_s",
+    "observed_fraction",
+    "recall",
+    "precision",
+    "mean_iou",
+    "center_error_m_mean",
+    "heading_error_deg_mean",
+    "buildings_truth",
+    "buildings_detected",
+    "fugitive_building",
+    "found_time_s",
+    "found_by",
+    "separation_min_m",
+    "separation_commanded_m",
+    "separation_time_below_s",
+    "comms_messages",
+    "comms_bytes",
+    "comms_bytes_per_s",
+    "comms_dropped",
+    "decode_errors",
+    "terrain_cells_per_update_mean",
+    "distance_flown_m_total",
+)
+"""Metric columns of a row, from the run's ``result.json`` (None where it has none).
+``wall_time_s`` is the whole run on its worker (world, set-up and simulation)."""
+
+_RECORD_ONLY = ("result", "traceback")  # in a run file, not in the row
+
+
+class SweepError(Exception):
+    """A sweep cannot start (an unreachable scheduler, an unusable output folder)."""
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C stopped a sweep; what finished was written. ``summary``: the session."""
+
+    def __init__(self, summary: SweepSummary) -> None:
+        super().__init__(f"sweep {summary.name} interrupted")
+        self.summary = summary
+
+
+@dataclass(frozen=True)
+class SweepSummary:
+    """What a sweep session did (the content of ``sweep.json``).
+
+    Attributes
+    ----------
+    points : int
+        Runs in the spec.
+    done, failed, remaining : int
+        Runs with a successful result, with a recorded error, and with no file, now.
+    ran, skipped : int
+        Runs executed in this session, and runs left as they were (already done, or
+        failed with ``retry_failed=False``).
+    interrupted : bool
+        Stopped early by Ctrl-C (what finished is kept).
+    wall_time_s : float
+        This session's wall time, seconds.
+    workers : int
+        Dask workers at the start (0 when nothing had to run).
+    """
+
+    name: str
+    spec_digest: str
+    out: str
+    points: int
+    done: int
+    failed: int
+    remaining: int
+    ran: int
+    skipped: int
+    interrupted: bool
+    retry_failed: bool
+    wall_time_s: float
+    workers: int
+    scheduler: str
+    started_utc: str
+    versions: dict[str, str]
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+# -- one run -----------------------------------------------------------------------------
+
+
+@lru_cache(maxsize=8)
+def _world(scenario: str):
+    """The truth raster of a scenario, built once per worker process."""
+    from swarmsearch.world import build_world, load_scenario
+
+    return build_world(load_scenario(scenario))
+
+
+def _speeds(point: Mapping[str, Any]) -> dict[str, float]:
+    if "speed_mps" in point:
+        return {"speed_mps": point["speed_mps"], "speed_fts": point["speed_mps"] / FT_M}
+    return {"speed_mps": point["speed_fts"] * FT_M, "speed_fts": point["speed_fts"]}
+
+
+def _compact_sensors(kinds: Sequence[str]) -> str:
+    """Per-aircraft sensors in the spec's form: trailing repeats dropped."""
+    kinds = list(kinds)
+    while len(kinds) > 1 and kinds[-1] == kinds[-2]:
+        kinds.pop()
+    return ",".join(kinds)
+
+
+def _simulation(point: Mapping[str, Any], row: dict[str, Any]):
+    """The point's Simulation; fills the resolved parameters into ``row``."""
+    from swarmsearch.comms.presets import DEFAULT_PRESET, network_params
+    from swarmsearch.sim.simulation import SimConfig, Simulation
+    from swarmsearch.world import with_aircraft_count, with_sensors
+
+    world = _world(point["scenario"])
+    scenario = world.scenario
+    if "aircraft" in point:
+        scenario = with_aircraft_count(scenario, point["aircraft"])
+    if "sensors" in point:
+        scenario = with_sensors(scenario, point["sensors"].split(","))
+    world = replace(world, scenario=scenario)
+    # The point's keys win over the scenario's [network] table, key by key (as the CLI).
+    table = dict(scenario.network)
+    if "network" in point:
+        table["preset"] = point["network"]
+    network = network_params(
+        table,
+        loss=point.get("loss"),
+        latency=point.get("latency"),
+        bandwidth=point.get("bandwidth"),
+    )
+    config = {}
+    if "max_time" in point:
+        config["max_time_s"] = float(point["max_time"])
+    if "fugitive_emerges" in point:
+        config["fugitive_emerges"] = point["fugitive_emerges"]
+    strategy = point.get("strategy", "voronoi")
+    sim = Simulation(
+        world,
+        speed_mps=float(row["speed_mps"]),
+        seed=int(point["seed"]),
+        config=SimConfig(**config),
+        network=network,
+        strategy=strategy,
+        overrides={k: v for k, v in point.items() if "." in k},
+    )
+    row.update(
+        scenario_name=scenario.name,
+        aircraft=len(sim.agents),
+        strategy=strategy,
+        sensor=_compact_sensors(["+".join(s) for s in sim.sensors]),
+        network=table.get("preset", DEFAULT_PRESET),
+        max_time=sim.config.max_time_s,
+        fugitive_emerges=sim.config.fugitive_emerges,
+    )
+    return sim
+
+
+def _metrics(d: Mapping[str, Any]) -> dict[str, Any]:
+    """The row's metrics from a ``result.json`` document."""
+    b, f, s, c = d["buildings"], d["fugitive"], d["separation"], d["comms"]
+    return {
+        "outcome": d["outcome"],
+        "stop_reason": d["stop_reason"],
+        "mapping_time_s": d["mapping_time_s"],
+        "mission_time_s": d["mission_time_s"],
+        "sim_time_s": d["sim_time_s"],
+        "observed_fraction": d["observed_fraction"],
+        "recall": b.get("recall"),
+        "precision": b.get("precision"),
+        "mean_iou": b.get("mean_iou"),
+        "center_error_m_mean": b.get("center_error_m_mean"),
+        "heading_error_deg_mean": b.get("heading_error_deg_mean"),
+        "buildings_truth": len(b["truth"]),
+        "buildings_detected": None if b["detected"] is None else len(b["detected"]),
+        "fugitive_building": f["building"],
+        "found_time_s": f["found_time_s"],
+        "found_by": f["found_by"],
+        "separation_min_m": s["min_m"],
+        "separation_commanded_m": s["commanded_m"],
+        "separation_time_below_s": s["time_below_commanded_s"],
+        "comms_messages": c["messages"],
+        "comms_bytes": c["bytes"],
+        "comms_bytes_per_s": c["bytes_per_s_mean"],
+        "comms_dropped": c["dropped"],
+        "decode_errors": c["decode_errors"],
+        "terrain_cells_per_update_mean": c["cells_per_terrain_update_mean"],
+        "distance_flown_m_total": float(sum(d["distance_flown_m"])),
+    }
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def _plain(value: Any) -> Any:
+    """JSON-safe: numpy scalars to Python, non-finite floats to None."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if hasattr(value, "item") and not isinstance(value, str | bytes):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def run_point(point: Mapping[str, Any], *, full: bool = False) -> dict[str, Any]:
+    """Fly one point of a spec and return its flat row; never raises for a failed run.
+
+    Parameters
+    ----------
+    point : mapping
+        One of :meth:`Spec.points() <swarmsearch.experiments.spec.Spec.points>`.
+    full : bool
+        Also return the run's ``result.json`` document under ``"result"`` (or, for a
+        failed run, the traceback under ``"traceback"``): the run file's content.
+
+    Returns
+    -------
+    dict
+        The point's parameters, ``key``, the :data:`RESOLVED_PARAMETERS`, the
+        :data:`METRICS` and ``error``: ``""`` on success, else ``"Type: message"``
+        (with ``outcome`` ``""`` and the metrics None).
+    """
+    wall0 = time.perf_counter()
+    row: dict[str, Any] = {**point, "key": point_key(point)}
+    row.update(dict.fromkeys(METRICS))
+    extra: dict[str, Any] = {}
+    try:
+        row.update(_speeds(point))
+        result = _simulation(point, row).run()
+        doc = result.to_dict()
+        row.update(_metrics(doc))
+        row["error"] = ""
+        if full:
+            extra["result"] = doc
+    except Exception as exc:  # recorded, not raised: one bad point must not stop a sweep
+        row["outcome"] = ""
+        row["error"] = _one_line(exc)
+        if full:
+            extra["traceback"] = traceback.format_exc()
+    row["wall_time_s"] = time.perf_counter() - wall0
+    return _plain({**row, **extra})
+
+
+# -- the table ---------------------------------------------------------------------------
+
+
+def results_columns(rows: Sequence[Mapping[str, Any]], params: Sequence[str] = ()) -> list[str]:
+    """Column order: ``key``, parameters sorted, :data:`METRICS`, others sorted, ``error``.
+
+    ``params`` names the parameter columns beyond :data:`RESOLVED_PARAMETERS` (the
+    spec's keys); a column only appears if some row has it.
+
+    >>> results_columns([{"key": "k", "seed": 0, "outcome": "LOITER", "error": ""}])
+    ['key', 'seed', 'outcome', 'error']
+    """
+    present = set().union(*(r.keys() for r in rows)) - set(_RECORD_ONLY) if rows else set()
+    param_set = (set(RESOLVED_PARAMETERS) | set(params)) & present
+    metrics = [m for m in METRICS if m in present]
+    fixed = {"key", "error"} | param_set | set(metrics)
+    head = ["key"] if "key" in present else []
+    tail = ["error"] if "error" in present else []
+    return head + sorted(param_set) + metrics + sorted(present - fixed) + tail
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, list | dict):
+        return canonical_json(value)
+    return str(value)
+
+
+def write_results_csv(
+    rows: Sequence[Mapping[str, Any]], path: str | Path, *, params: Sequence[str] = ()
+) -> Path:
+    """Write rows as CSV atomically (columns: :func:`results_columns`); returns the path.
+
+    Floats are written in Python's shortest round-trip form, None as an empty cell.
+    """
+    columns = results_columns(rows, params)
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(columns)
+    for row in rows:
+        writer.writerow([_cell(row.get(c)) for c in columns])
+    return atomic_write_text(path, buf.getvalue())
+
+
+def _read_row(path: Path, key: str) -> dict[str, Any] | None:
+    """A run file's row, or None if it is missing or unusable (then the run is redone)."""
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(doc, dict) or doc.get("key") != key or not isinstance(doc.get("error"), str):
+        return None
+    return {k: v for k, v in doc.items() if k not in _RECORD_ONLY}
+
+
+def collect_rows(spec: Spec, out: str | Path) -> list[dict[str, Any]]:
+    """The rows of every point of ``spec`` that has a run file in ``out``, in point order."""
+    runs = Path(out) / RUNS_DIR
+    rows = []
+    for point in spec.points():
+        key = point_key(point)
+        row = _read_row(runs / f"{key}.json", key)
+        if row is not None:
+            rows.append(row)
+    return rows
+
+
+# -- the sweep ---------------------------------------------------------------------------
+
+
+def default_out(spec: Spec) -> Path:
+    """``out/sweep-<spec name>``."""
+    return Path("out") / f"sweep-{spec.name}"
+
+
+def default_workers() -> int:
+    """Worker processes of the local cluster by default: min(2, CPU count)."""
+    return max(1, min(2, os.cpu_count() or 1))
+
+
+@contextmanager
+def _client(
+    workers: int | None, scheduler: str | None, client: Any, connect_timeout_s: float
+) -> Iterator[tuple[Any, str]]:
+    """A Dask client: the one given, one on the cluster at ``scheduler``, or a new local one."""
+    if client is not None:
+        yield client, str(client.scheduler_info().get("address", "client"))
+        return
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            remote = Client(scheduler, timeout=connect_timeout_s)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise SweepError(
+                f"cannot reach the Dask scheduler at {scheduler}: {_one_line(exc)}"
+            ) from None
+        try:
+            yield remote, scheduler
+        finally:
+            remote.close()
+        return
+    n = workers or default_workers()
+    with _sigint_ignored():
+        # The worker processes inherit the ignored SIGINT: Ctrl-C in a terminal reaches
+        # the whole process group, and only the client should act on it (close the
+        # cluster, write the table), not every worker with a traceback of its own.
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
+    with cluster, Client(cluster) as local:
+        yield local, "local"
+
+
+@contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """Ignore SIGINT while child processes start (main thread only; else a no-op)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _cost(point: Mapping[str, Any]) -> int:
+    """Priority: slow speeds and large teams take longest, so they start first."""
+    speed = _speeds(point)["speed_mps"]
+    return round(1000.0 * point.get("aircraft", 1) / max(speed, 1e-3))
+
+
+def _spec_text(spec: Spec) -> str:
+    if spec.text:
+        return spec.text
+    # A spec built in code: the same content as TOML (values are TOML-compatible JSON).
+    lines = [f"name = {json.dumps(spec.name)}"]
+    if spec.description:
+        lines.append(f"description = {json.dumps(spec.description)}")
+    lines.append(f"scenario = {canonical_json(list(spec.scenarios))}")
+    lines.append(f"seeds = {canonical_json(list(spec.seeds))}")
+    lines.append("[grid]")
+    lines += [f"{json.dumps(k)} = {canonical_json(list(v))}" for k, v in spec.grid.items()]
+    lines.append("[fixed]")
+    lines += [f"{json.dumps(k)} = {canonical_json(v)}" for k, v in spec.fixed.items()]
+    return "\n".join(lines) + "\n"
+
+
+def _versions() -> dict[str, str]:
+    import dask
+    import distributed
+
+    from swarmsearch import __version__
+
+    return {
+        "swarmsearch": __version__,
+        "dask": dask.__version__,
+        "distributed": distributed.__version__,
+        "python": platform.python_version(),
+    }
+
+
+def run_sweep(
+    spec: Spec,
+    out: str | Path | None = None,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    client: Any = None,
+    retry_failed: bool = True,
+    progress: bool = True,
+    connect_timeout_s: float = 10.0,
+) -> SweepSummary:
+    """Run every point of ``spec`` not yet done, on Dask; write the run files and the table.
+
+    Parameters
+    ----------
+    spec : Spec
+    out : path, optional
+        Output folder (default :func:`default_out`).
+    workers : int, optional
+        Worker processes of the local cluster (default :func:`default_workers`).
+    scheduler : str, optional
+        Address of an existing Dask scheduler (``tcp://host:8786``) instead.
+    client : dask.distributed.Client, optional
+        Use this client (tests share one cluster); ``workers``/``scheduler`` ignored.
+    retry_failed : bool
+        Run the points whose run file records an error again (default).
+    progress : bool
+        A progress bar on stderr: done, failed and remaining counts and an ETA.
+    connect_timeout_s : float
+        How long to try to reach ``scheduler``, seconds.
+
+    Returns
+    -------
+    SweepSummary
+        Also written to ``OUT/sweep.json``.
+
+    Raises
+    ------
+    SweepError
+        The scheduler cannot be reached.
+    SweepInterrupted
+        A ``KeyboardInterrupt``, raised after writing what finished (run files,
+        ``results.csv``, ``sweep.json``); its ``summary`` has the counts.
+    """
+    wall0 = time.perf_counter()
+    started = datetime.now(UTC).isoformat(timespec="seconds")
+    out = Path(out) if out is not None else default_out(spec)
+    runs = out / RUNS_DIR
+    try:
+        runs.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SweepError(f"cannot create the output folder {out}: {exc.strerror}") from None
+    atomic_write_text(out / SPEC_COPY, _spec_text(spec))
+
+    points = spec.points()
+    keys = [point_key(p) for p in points]
+    if len(set(keys)) != len(keys):  # distinct points hash apart; this would be a bug
+        raise SweepError(f"spec {spec.name}: two points share a key")
+    rows: dict[str, dict[str, Any]] = {}
+    for key in keys:
+        row = _read_row(runs / f"{key}.json", key)
+        if row is not None:
+            rows[key] = row
+    todo = [
+        (p, k)
+        for p, k in zip(points, keys, strict=True)
+        if k not in rows or (retry_failed and rows[k]["error"])
+    ]
+    state = {"ran": 0, "workers": 0, "scheduler": "local" if scheduler is None else scheduler}
+
+    def counts() -> tuple[int, int, int]:
+        failed = sum(1 for r in rows.values() if r["error"])
+        return len(rows) - failed, failed, len(points) - len(rows)
+
+    interrupted = False
+    try:
+        if todo:
+            with _client(workers, scheduler, client, connect_timeout_s) as (cl, where):
+                state["scheduler"] = where
+                state["workers"] = len(cl.scheduler_info().get("workers", {}))
+                _run_all(cl, spec, todo, runs, rows, progress, counts, state)
+    except KeyboardInterrupt:
+        interrupted = True
+
+    write_results_csv(collect_rows(spec, out), out / RESULTS_CSV, params=_param_keys(spec))
+    done, failed, remaining = counts()
+    summary = SweepSummary(
+        name=spec.name,
+        spec_digest=spec.digest(),
+        out=str(out),
+        points=len(points),
+        done=done,
+        failed=failed,
+        remaining=remaining,
+        ran=state["ran"],
+        skipped=len(points) - len(todo),
+        interrupted=interrupted,
+        retry_failed=retry_failed,
+        wall_time_s=time.perf_counter() - wall0,
+        workers=state["workers"],
+        scheduler=state["scheduler"],
+        started_utc=started,
+        versions=_versions(),
+    )
+    write_json(out / SWEEP_JSON, summary.to_dict())
+    if interrupted:
+        raise SweepInterrupted(summary)
+    return summary
+
+
+def sweep_status(spec: Spec, out: str | Path) -> dict[str, int]:
+    """How many of the spec's runs in ``out`` are done, failed, and missing (no file)."""
+    rows = collect_rows(spec, out)
+    failed = sum(1 for r in rows if r["error"])
+    return {"done": len(rows) - failed, "failed": failed, "missing": spec.size - len(rows)}
+
+
+def _param_keys(spec: Spec) -> list[str]:
+    return sorted({k for p in spec.points() for k in p})
+
+
+def _run_all(client, spec, todo, runs: Path, rows, progress: bool, counts, state) -> None:
+    """Submit every point, write each run file as it arrives (``state["ran"]`` counts)."""
+    from dask.distributed import as_completed
+    from tqdm import tqdm
+
+    by_future = {}
+    for point, key in todo:
+        fut = client.submit(run_point, point, full=True, pure=False, priority=_cost(point))
+        by_future[fut] = (point, key)
+    bar = tqdm(
+        total=len(todo),
+        desc=f"sweep {spec.name}",
+        unit="run",
+        file=sys.stderr,
+        disable=not progress,
+        dynamic_ncols=True,
+        smoothing=0.05,
+    )
+
+    def show(refresh: bool) -> None:
+        done, failed, remaining = counts()
+        bar.set_postfix_str(f"done {done}, failed {failed}, remaining {remaining}", refresh=refresh)
+
+    show(True)
+    pending = as_completed(list(by_future))
+    try:
+        for fut in pending:
+            point, key = by_future.pop(fut)
+            try:
+                record = fut.result()
+            except Exception as exc:  # the worker died (KilledWorker) or could not run it
+                record = {
+                    **_plain(dict(point)),
+                    "key": key,
+                    **dict.fromkeys(METRICS),
+                    **_plain(_speeds(point)),
+                    "outcome": "",
+                    "error": _one_line(exc),
+                    "traceback": "".join(traceback.format_exception(exc)),
+                }
+            fut.release()
+            write_json(runs / f"{key}.json", record)
+            rows[key] = {k: v for k, v in record.items() if k not in _RECORD_ONLY}
+            state["ran"] += 1
+            show(False)
+            bar.update(1)
+    except KeyboardInterrupt:
+        client.cancel(list(by_future))
+        raise
+    finally:
+        bar.close()

@@ -1,0 +1,345 @@
+"""Sweeps on a real Dask LocalCluster of 2 worker processes (one cluster per module)."""
+
+import argparse
+import csv
+import json
+import logging
+import shutil
+
+import pytest
+from dask import distributed
+
+from swarmsearch.cli import sweep as cli_sweep
+from swarmsearch.experiments import sweep as sweep_mod
+from swarmsearch.experiments.spec import load_spec, parse_spec, point_key
+from swarmsearch.experiments.sweep import (
+    METRICS,
+    RESOLVED_PARAMETERS,
+    SweepError,
+    SweepInterrupted,
+    collect_rows,
+    results_columns,
+    run_point,
+    run_sweep,
+    sweep_status,
+    write_results_csv,
+)
+
+# A point that passes spec validation (dt_s is a positive number) but fails at run time:
+# the laser's 0.08 s scan period is not a whole number of 0.03 s steps.
+FAILING = """
+name = "half-broken"
+scenario = "tiny"
+seeds = [0]
+[grid]
+speed_fts = [20]
+"sim.dt_s" = [0.04, 0.03]
+[fixed]
+max_time = 30
+"""
+
+
+@pytest.fixture(scope="module")
+def client():
+    with (
+        distributed.LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        ) as cluster,
+        distributed.Client(cluster) as c,
+    ):
+        yield c
+
+
+@pytest.fixture(scope="module")
+def tiny_sweep(client, tmp_path_factory):
+    """The built-in tiny spec swept once, uninterrupted."""
+    out = tmp_path_factory.mktemp("sweep") / "tiny"
+    spec = load_spec("tiny")
+    summary = run_sweep(spec, out, client=client, progress=False)
+    return spec, out, summary
+
+
+def read_csv(path):
+    with open(path, newline="", encoding="utf-8") as f:
+        return list(csv.DictReader(f))
+
+
+def test_tiny_sweep_end_to_end(tiny_sweep):
+    spec, out, summary = tiny_sweep
+    assert (summary.points, summary.done, summary.failed, summary.remaining) == (2, 2, 0, 0)
+    assert summary.ran == 2 and summary.skipped == 0 and not summary.interrupted
+    assert summary.workers == 2
+    keys = [point_key(p) for p in spec.points()]
+    assert sorted(p.stem for p in (out / "runs").glob("*.json")) == sorted(keys)
+    for key in keys:
+        doc = json.loads((out / "runs" / f"{key}.json").read_text())
+        assert doc["key"] == key and doc["error"] == ""
+        assert doc["result"]["scenario"] == "tiny" and doc["result"]["seed"] == doc["seed"]
+        assert doc["mapping_time_s"] == doc["result"]["mapping_time_s"] > 0
+    rows = read_csv(out / "results.csv")
+    assert [r["key"] for r in rows] == keys  # the spec's point order
+    assert [r["seed"] for r in rows] == ["0", "1"]
+    header = list(rows[0])
+    assert header[0] == "key" and header[-1] == "error"
+    assert set(METRICS) | set(RESOLVED_PARAMETERS) <= set(header)
+    params = header[1 : header.index("outcome")]
+    assert params == sorted(params) and "max_time" in params and "speed_fts" in params
+    for r in rows:
+        assert r["outcome"] in ("CORRAL", "LOITER", "TIMEOUT") and r["error"] == ""
+        assert r["scenario"] == "tiny" and r["aircraft"] == "1" and r["sensor"] == "laser"
+        assert r["network"] == "ethernet-11mbps" and r["strategy"] == "voronoi"
+        assert float(r["speed_mps"]) == pytest.approx(20 * 0.3048)
+        assert float(r["recall"]) == 1.0 and float(r["sim_time_s"]) <= 120
+        assert r["separation_min_m"] == ""  # one aircraft: no separation
+    assert (out / "spec.toml").read_text() == spec.text
+    info = json.loads((out / "sweep.json").read_text())
+    assert info["name"] == "tiny" and info["spec_digest"] == spec.digest()
+    assert info["done"] == 2 and info["workers"] == 2 and info["versions"]["dask"]
+
+
+def test_resume_after_a_simulated_kill_runs_only_the_missing_point(tiny_sweep, client, tmp_path):
+    spec, full, _ = tiny_sweep
+    out = tmp_path / "killed"
+    shutil.copytree(full, out)
+    (out / "results.csv").unlink()
+    keys = [point_key(p) for p in spec.points()]
+    lost = out / "runs" / f"{keys[1]}.json"
+    kept = out / "runs" / f"{keys[0]}.json"
+    lost.unlink()  # the kill came before this run's file was written
+    kept_stat, kept_text = kept.stat().st_mtime_ns, kept.read_text()
+
+    summary = run_sweep(spec, out, client=client, progress=False)
+    assert (summary.ran, summary.skipped, summary.done) == (1, 1, 2)
+    assert kept.stat().st_mtime_ns == kept_stat and kept.read_text() == kept_text
+    assert lost.exists()
+
+    def without_wall_time(path):
+        return [{k: v for k, v in r.items() if k != "wall_time_s"} for r in read_csv(path)]
+
+    assert without_wall_time(out / "results.csv") == without_wall_time(full / "results.csv")
+    # and the runs themselves are bit-for-bit the same apart from the wall time
+    a = json.loads(lost.read_text())
+    b = json.loads((full / "runs" / lost.name).read_text())
+    for d in (a, b):
+        d.pop("wall_time_s")
+        d["result"].pop("wall_time_s")
+    assert a == b
+
+
+def test_a_finished_sweep_reruns_nothing_and_starts_no_cluster(tiny_sweep, tmp_path, monkeypatch):
+    spec, full, _ = tiny_sweep
+    out = tmp_path / "again"
+    shutil.copytree(full, out)
+
+    def no_cluster(*args, **kwargs):
+        raise AssertionError("a finished sweep must not start a cluster")
+
+    monkeypatch.setattr(sweep_mod, "_client", no_cluster)
+    summary = run_sweep(spec, out, progress=False)
+    assert (summary.ran, summary.skipped, summary.workers) == (0, 2, 0)
+    assert sweep_status(spec, out) == {"done": 2, "failed": 0, "missing": 0}
+
+
+def test_a_corrupt_run_file_is_run_again(tiny_sweep, client, tmp_path):
+    spec, full, _ = tiny_sweep
+    out = tmp_path / "corrupt"
+    shutil.copytree(full, out)
+    key = point_key(spec.points()[0])
+    (out / "runs" / f"{key}.json").write_text('{"key": "')  # a torn hand-edit
+    assert sweep_status(spec, out) == {"done": 1, "failed": 0, "missing": 1}
+    summary = run_sweep(spec, out, client=client, progress=False)
+    assert summary.ran == 1 and summary.done == 2
+    assert json.loads((out / "runs" / f"{key}.json").read_text())["error"] == ""
+
+
+def test_a_failing_point_is_recorded_and_the_others_finish(client, tmp_path):
+    spec = parse_spec(FAILING)  # valid: the failure only shows when the run is built
+    out = tmp_path / "half"
+    summary = run_sweep(spec, out, client=client, progress=False)
+    assert (summary.done, summary.failed, summary.remaining) == (1, 1, 0)
+    rows = read_csv(out / "results.csv")
+    ok, bad = rows
+    assert ok["error"] == "" and ok["outcome"] and ok["sim.dt_s"] == "0.04"
+    assert bad["error"].startswith("ValueError: laser scan period 0.08 s is not a whole number")
+    assert bad["outcome"] == "" and bad["mapping_time_s"] == "" and bad["sim.dt_s"] == "0.03"
+    doc = json.loads((out / "runs" / f"{bad['key']}.json").read_text())
+    assert "Traceback" in doc["traceback"] and "result" not in doc
+    # Failed points are retried by default, kept with retry_failed=False.
+    kept = run_sweep(spec, out, client=client, progress=False, retry_failed=False)
+    assert (kept.ran, kept.skipped, kept.failed) == (0, 2, 1)
+    again = run_sweep(spec, out, client=client, progress=False)
+    assert (again.ran, again.skipped, again.failed) == (1, 1, 1)
+
+
+def test_interrupt_writes_what_finished(tiny_sweep, client, tmp_path, monkeypatch):
+    spec, full, _ = tiny_sweep
+    out = tmp_path / "ctrl-c"
+    shutil.copytree(full, out)
+    (out / "results.csv").unlink()
+    (out / "runs" / f"{point_key(spec.points()[1])}.json").unlink()
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sweep_mod, "_run_all", interrupted)
+    with pytest.raises(SweepInterrupted) as err:
+        run_sweep(spec, out, client=client, progress=False)
+    assert isinstance(err.value, KeyboardInterrupt)
+    s = err.value.summary
+    assert s.interrupted and (s.done, s.remaining) == (1, 1)
+    assert len(read_csv(out / "results.csv")) == 1
+    assert json.loads((out / "sweep.json").read_text())["interrupted"] is True
+
+
+def test_an_unreachable_scheduler_is_a_sweep_error(tmp_path):
+    with pytest.raises(SweepError, match=r"^cannot reach the Dask scheduler at tcp://127.0.0.1:9"):
+        run_sweep(
+            load_spec("tiny"),
+            tmp_path / "x",
+            scheduler="tcp://127.0.0.1:9",
+            connect_timeout_s=1,
+            progress=False,
+        )
+
+
+# -- run_point and the table --------------------------------------------------------------
+
+
+def test_run_point_resolves_team_sensors_and_network():
+    point = {
+        "scenario": "tiny",
+        "speed_mps": 5.0,
+        "aircraft": 2,
+        "sensors": "camera,laser",
+        "network": "serial-900mhz",
+        "loss": 0.1,
+        "max_time": 4,
+        "fugitive_emerges": "any",
+        "search.standoff_m": 7.0,
+        "seed": 1,
+    }
+    row = run_point(point)
+    assert row["error"] == "", row["error"]
+    assert row["key"] == point_key(point)
+    assert (row["aircraft"], row["sensor"], row["network"]) == (2, "camera,laser", "serial-900mhz")
+    assert row["speed_fts"] == pytest.approx(5.0 / 0.3048) and row["speed_mps"] == 5.0
+    assert row["max_time"] == 4.0 and row["fugitive_emerges"] == "any"
+    assert row["outcome"] == "TIMEOUT" and row["sim_time_s"] == pytest.approx(4.0)
+    assert row["mapping_time_s"] is None and row["separation_min_m"] > 0
+    assert row["search.standoff_m"] == 7.0 and set(METRICS) <= set(row)
+    assert "result" not in row
+    full = run_point(point, full=True)
+    assert full["result"]["aircraft"] == 2
+    assert full["result"]["parameters"]["overrides"] == {"search.standoff_m": 7.0}
+
+
+def test_run_point_records_an_error_instead_of_raising():
+    row = run_point({"scenario": "tiny", "speed_fts": 20, "seed": 0, "sim.dt_s": 0.03}, full=True)
+    assert row["error"].startswith("ValueError: laser scan period")
+    assert row["outcome"] == "" and row["mapping_time_s"] is None and "\n" not in row["error"]
+    assert "Traceback" in row["traceback"]
+    assert row["speed_mps"] == pytest.approx(20 * 0.3048)
+
+
+def test_results_columns_and_cells(tmp_path):
+    rows = [
+        {"key": "b", "seed": 1, "zeta": 2, "outcome": "LOITER", "mapping_time_s": 0.1, "error": ""},
+        {"key": "a", "seed": 0, "alpha.x": True, "outcome": "", "recall": None, "error": "E: x"},
+    ]
+    cols = results_columns(rows, params=["alpha.x", "zeta"])
+    assert cols == [
+        "key",
+        "alpha.x",
+        "seed",
+        "zeta",
+        "outcome",
+        "mapping_time_s",
+        "recall",
+        "error",
+    ]
+    path = write_results_csv(rows, tmp_path / "t.csv", params=["alpha.x", "zeta"])
+    lines = path.read_text().splitlines()
+    assert lines[1] == "b,,1,2,LOITER,0.1,,"
+    assert lines[2] == "a,true,0,,,,,E: x"
+    assert results_columns([]) == []
+
+
+def test_collect_rows_ignores_other_specs_runs(tiny_sweep):
+    spec, out, _ = tiny_sweep
+    other = parse_spec('scenario = "tiny"\nseeds = [5]\n[fixed]\nspeed_fts = 20')
+    assert collect_rows(other, out) == []
+    assert [r["seed"] for r in collect_rows(spec, out)] == [0, 1]
+
+
+# -- the command line ----------------------------------------------------------------------
+
+
+def parse(argv):
+    parser = argparse.ArgumentParser(prog="swarmsearch")
+    cli_sweep.add_parser(parser.add_subparsers(dest="command", required=True))
+    return parser.parse_args(argv)
+
+
+def test_cli_sweep_on_an_existing_cluster(client, tmp_path, capsys):
+    out = tmp_path / "cli"
+    address = client.scheduler_info()["address"]
+    args = parse(["sweep", "tiny", "--out", str(out), "--scheduler", address, "--quiet"])
+    assert args.command_run(args) == 0
+    assert len(read_csv(out / "results.csv")) == 2
+    args = parse(["sweep", "tiny", "--out", str(out), "--dry-run"])
+    assert args.command_run(args) == 0
+    assert "2 runs (1 speed_fts x 1 aircraft x 2 seeds)" in capsys.readouterr().out
+
+
+def test_cli_reports_failed_runs_with_exit_1(client, tmp_path, capsys):
+    spec_file = tmp_path / "half.toml"
+    spec_file.write_text(FAILING)
+    address = client.scheduler_info()["address"]
+    args = parse(["sweep", str(spec_file), "--out", str(tmp_path / "o"), "--scheduler", address])
+    assert args.command_run(args) == 1
+    out = capsys.readouterr().out
+    assert "1 done, 1 failed" in out and "ValueError: laser scan period" in out
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["sweep", "no-such-spec"], "swarmsearch: error: no-such-spec: unknown spec"),
+        (["sweep", "bad.toml"], "swarmsearch: error: bad.toml: seeds: missing required field"),
+    ],
+)
+def test_cli_bad_spec_is_one_line_exit_2(tmp_path, monkeypatch, capsys, argv, message):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "bad.toml").write_text('scenario = "tiny"\n[fixed]\nspeed_fts = 20\n')
+    args = parse(argv)
+    assert args.command_run(args) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(message) and err.count("\n") == 1
+
+
+def test_cli_workers_and_scheduler_are_exclusive():
+    with pytest.raises(SystemExit):
+        parse(["sweep", "tiny", "--workers", "2", "--scheduler", "tcp://x:1"])
+    with pytest.raises(SystemExit):
+        parse(["sweep", "tiny", "--workers", "0"])
+
+
+def test_a_spec_built_in_code_is_copied_as_equivalent_toml():
+    from swarmsearch.experiments.spec import spec_from_dict
+
+    raw = {
+        "name": "coded",
+        "scenario": ["tiny"],
+        "seeds": [2, 5],
+        "grid": {"speed_mps": [2.5, 5.0], "search.standoff_m": [6.5, 7]},
+        "fixed": {"network": "serial-900mhz", "loss": 0.25},
+    }
+    spec = spec_from_dict(raw)
+    assert spec.text == ""
+    again = parse_spec(sweep_mod._spec_text(spec))
+    assert [point_key(p) for p in again.points()] == [point_key(p) for p in spec.points()]
+    assert again.digest() == spec.digest()

@@ -303,8 +303,8 @@ class Agent:
     def outbox(self, t: float) -> list[bytes]:
         """The frames to send now (the schedule is in :mod:`swarmsearch.agent.link`)."""
         est = self.estimate
-        if est is None:
-            return []
+        if est is None or self.config.team_size < 2:
+            return []  # alone on the mission: nobody to tell (saves the encoding)
         aim = None if self.aimpoint is None else (float(self.aimpoint[0]), float(self.aimpoint[1]))
         return self.link.frames(
             t,

@@ -18,7 +18,6 @@ line with a non-zero exit, never with a traceback.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -27,6 +26,7 @@ from swarmsearch import __version__
 from swarmsearch.cli import report as report_cli
 from swarmsearch.cli import sweep as sweep_cli
 from swarmsearch.cli import vision
+from swarmsearch.cli.argtypes import positive_float, positive_int, seed
 from swarmsearch.paper import DEFAULT_SPEED_MPS, FT_M
 
 EXIT_USAGE = 2
@@ -34,36 +34,6 @@ EXIT_USAGE = 2
 
 class UserError(Exception):
     """A mistake in the user's input: printed on one line, exit status 2."""
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (value > 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return value
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected at least 1, got {text!r}")
-    return value
-
-
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a non-negative seed, got {text!r}")
-    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -83,17 +53,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--aircraft",
-        type=_positive_int,
+        type=positive_int,
         default=None,
         help="number of aircraft (default: as many as the scenario lists)",
     )
     speed = run.add_mutually_exclusive_group()
     speed.add_argument(
-        "--speed", type=_positive_float, metavar="M_PER_S", help="commanded search speed in m/s"
+        "--speed", type=positive_float, metavar="M_PER_S", help="commanded search speed in m/s"
     )
     speed.add_argument(
         "--speed-fts",
-        type=_positive_float,
+        type=positive_float,
         metavar="FT_PER_S",
         help="commanded search speed in ft/s (default: 20 ft/s)",
     )
@@ -104,10 +74,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="comma-separated sensor per aircraft, the last repeated: laser, "
         "camera or laser+camera (default: as the scenario says)",
     )
-    run.add_argument("--seed", type=_seed, default=0, help="run seed (default: 0)")
+    run.add_argument("--seed", type=seed, default=0, help="run seed (default: 0)")
     run.add_argument(
         "--max-time",
-        type=_positive_float,
+        type=positive_float,
         default=1800.0,
         metavar="S",
         help="simulated time limit in seconds (default: 1800)",
@@ -133,7 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     net.add_argument("--latency", type=float, default=None, metavar="S", help="latency, s")
     net.add_argument(
-        "--bandwidth", type=_positive_float, default=None, metavar="BPS", help="channel rate, bit/s"
+        "--bandwidth", type=positive_float, default=None, metavar="BPS", help="channel rate, bit/s"
     )
     run.add_argument("--no-figures", action="store_true", help="write data files only")
     run.add_argument("--quiet", action="store_true", help="no progress bar or summary")

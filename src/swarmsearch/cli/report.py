@@ -22,20 +22,12 @@ import json
 import sys
 from pathlib import Path
 
+from swarmsearch.cli.argtypes import positive_int
+
 __all__ = ["COMMAND", "add_parser", "run"]
 
 COMMAND = "report"
 EXIT_USAGE = 2
-
-
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected at least 1, got {text!r}")
-    return value
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -54,7 +46,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         help="where to write the report (default: DIR/report)",
     )  # fmt: skip
     p.add_argument(
-        "--bootstrap", type=_count, default=None, metavar="N",
+        "--bootstrap", type=positive_int, default=None, metavar="N",
         help="bootstrap resamples for the intervals (default: 2000)",
     )  # fmt: skip
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")

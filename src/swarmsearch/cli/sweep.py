@@ -30,6 +30,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from swarmsearch.cli.argtypes import positive_int
+
 __all__ = ["add_parser", "run"]
 
 COMMAND = "sweep"
@@ -37,16 +39,6 @@ EXIT_FAILED_RUNS = 1
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
 _SHOW_FAILURES = 5
-
-
-def _workers(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected at least 1, got {text!r}")
-    return value
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -67,7 +59,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     )  # fmt: skip
     where = p.add_mutually_exclusive_group()
     where.add_argument(
-        "--workers", type=_workers, default=None, metavar="N",
+        "--workers", type=positive_int, default=None, metavar="N",
         help="worker processes of the local Dask cluster (default: min(2, CPUs))",
     )  # fmt: skip
     where.add_argument(

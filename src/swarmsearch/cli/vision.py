@@ -17,42 +17,13 @@ main command line dispatches to it.
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
+
+from swarmsearch.cli.argtypes import positive_float, seed, share
 
 __all__ = ["add_parser", "run"]
 
 COMMAND = "vision-demo"
-
-
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a non-negative seed, got {text!r}")
-    return value
-
-
-def _share(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not 0.0 <= value <= 1.0:
-        raise argparse.ArgumentTypeError(f"expected a share in [0, 1], got {text!r}")
-    return value
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (value > 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return value
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -67,17 +38,17 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "--out", type=Path, default=None, metavar="DIR",
         help="output folder (default: out/vision-demo-seed<S>)",
     )  # fmt: skip
-    p.add_argument("--seed", type=_seed, default=0, help="run seed (default: 0)")
+    p.add_argument("--seed", type=seed, default=0, help="run seed (default: 0)")
     p.add_argument(
         "--small", action="store_true",
         help="a scaled-down scene and flight that runs in a few seconds (for tests)",
     )  # fmt: skip
     p.add_argument(
-        "--outlier-share", type=_share, default=None, metavar="X",
+        "--outlier-share", type=share, default=None, metavar="X",
         help="share of detections with a wrong or new descriptor (default: 0.1)",
     )  # fmt: skip
     p.add_argument(
-        "--laps", type=_positive, default=None, metavar="N",
+        "--laps", type=positive_float, default=None, metavar="N",
         help="laps of the oval to fly (default: 1; 0.55 with --small)",
     )  # fmt: skip
     p.add_argument("--no-figures", action="store_true", help="write vision.json only")

@@ -364,3 +364,11 @@ def test_spec_is_frozen():
     with pytest.raises(AttributeError):
         spec.name = "x"  # type: ignore[misc]
     assert isinstance(spec, Spec) and json.loads(canonical_json(spec.points()))
+
+
+@pytest.mark.parametrize("name", ["baselines", "scales", "camera-vs-laser"])
+def test_every_builtin_study_loads_and_expands(name):
+    spec = load_spec(name)
+    points = spec.points()
+    assert len(points) == spec.size > 0
+    assert len({point_key(p) for p in points}) == len(points)

@@ -201,7 +201,12 @@ def test_insert_rejects_bad_input(origins, endpoints, hit, match: str) -> None:
 
 
 # -- properties ------------------------------------------------------------------------------
-coord = st.tuples(st.floats(-10.0, 35.0), st.floats(-10.0, 28.0), st.floats(-6.0, 50.0))
+# Subnormal coordinates are left out: a ray 5e-324 m off a voxel face is "on" the face
+# for every practical purpose, and which side the kernel and the reference pick differs.
+_f = {"allow_subnormal": False}
+coord = st.tuples(
+    st.floats(-10.0, 35.0, **_f), st.floats(-10.0, 28.0, **_f), st.floats(-6.0, 50.0, **_f)
+)
 rays = st.lists(st.tuples(coord, coord, st.booleans()), min_size=1, max_size=8)
 
 

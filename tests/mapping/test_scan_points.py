@@ -19,6 +19,7 @@ from swarmsearch.mapping import (
     insert_scan,
     scan_to_world,
 )
+from swarmsearch.mapping.scan_points import surface_points
 from swarmsearch.sensors.readings import LaserScan
 from swarmsearch.vehicles.state import State
 
@@ -149,7 +150,12 @@ def test_insert_scan_updates_both_maps() -> None:
     scan = LaserScan(1.5, ranges, dirs, np.zeros(3), 60.0, 0.1)
     changed = insert_scan(hm, eg, scan, est)
     sp = scan_to_world(scan, est)
-    rows, cols = grid.world_to_cell(sp.points[:, :2])
+    binned = surface_points(sp, scan.range_sigma)
+    # binned two range sigmas further along each beam, at the measured height
+    shift = np.hypot(*(binned[:, :2] - sp.points[:, :2]).T)
+    np.testing.assert_allclose(shift, 0.2, atol=1e-9)
+    np.testing.assert_array_equal(binned[:, 2], sp.points[:, 2])
+    rows, cols = grid.world_to_cell(binned[:, :2])
     assert np.array_equal(changed, np.unique(rows * grid.cols + cols))
     assert np.all(hm.time.ravel()[changed] == 1.5)
     np.testing.assert_allclose(hm.height.ravel()[changed], 0.0, atol=1e-9)
@@ -174,3 +180,29 @@ def test_mapping_never_imports_the_truth() -> None:
         "assert not bad, bad\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_a_wall_return_is_binned_on_the_wall_side_of_a_cell_boundary():
+    # A wall face on the boundary between two map cells; the beam comes from
+    # the west and its return, with range noise, lies 5 cm short of the wall. Binned
+    # where it was measured it would put a 7 m "roof" in the open cell west of the
+    # wall; binned two sigma further along the beam it lands in the wall's own cell.
+    import numpy as np
+
+    from swarmsearch.geometry.grid import GridSpec
+    from swarmsearch.mapping.height_map import HeightMap
+    from swarmsearch.mapping.scan_points import insert_scan
+    from swarmsearch.sensors.readings import LaserScan
+    from swarmsearch.vehicles.state import State
+
+    hm = HeightMap(GridSpec((0.0, 0.0), 3.048, (10, 20)))
+    origin = np.array([0.0, 1.5, 20.0])
+    wall_point = np.array([30.43, 1.5, 7.0])  # the wall face is at x = 10 cells = 30.48 m
+    d = wall_point - origin
+    r = float(np.linalg.norm(d))
+    scan = LaserScan(0.0, np.array([r]), (d / r)[None, :], np.zeros(3), 60.0, 0.1)
+    changed = insert_scan(hm, None, scan, State(position=origin))
+    _, col = np.unravel_index(changed, hm.grid.shape)
+    assert list(col) == [10]  # the wall's cell, not the open one in front of it
+    assert hm.height[0, 10] == pytest.approx(7.0, abs=1e-6)
+    assert np.isnan(hm.height[0, 9])

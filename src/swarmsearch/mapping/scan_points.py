@@ -40,7 +40,7 @@ from swarmsearch.mapping.height_map import HeightMap
 from swarmsearch.sensors.readings import LaserScan
 from swarmsearch.vehicles.state import State
 
-__all__ = ["LaserHeightModel", "ScanPoints", "insert_scan", "scan_to_world"]
+__all__ = ["LaserHeightModel", "ScanPoints", "insert_scan", "scan_to_world", "surface_points"]
 
 
 @dataclass(frozen=True)
@@ -244,4 +244,27 @@ def insert_scan(
         evidence_grid.insert_rays(sp.origin, sp.endpoints[::k], sp.hit[::k])
     if height_map is None:
         return np.empty(0, dtype=np.int64)
-    return height_map.insert_points(sp.points, sp.point_variance, sp.t)
+    return height_map.insert_points(surface_points(sp, scan.range_sigma), sp.point_variance, sp.t)
+
+
+def surface_points(sp: ScanPoints, range_sigma_m: float) -> NDArray[np.float64]:
+    """Where the height map bins each return: two range sigmas further along its beam.
+
+    A return lies on the first surface along the beam, within the range noise. Binned
+    where it was measured, a hit on a wall face that noise put a few centimetres short
+    of the wall lands in the open cell in front of it whenever the wall lies on a cell
+    boundary, and the top-surface rule keeps that phantom roof. Moved two sigma further
+    along the beam's ground track (its height unchanged) it lands on the wall's side;
+    a roof or ground return moves by the same few centimetres, far below a 3 m cell.
+
+    Returns
+    -------
+    ndarray of shape (K, 3)
+        The returns of ``sp.points``, shifted horizontally.
+    """
+    points = np.array(sp.points, dtype=np.float64)
+    if len(points):
+        u = points[:, :2] - sp.origin[:2]
+        n = np.hypot(u[:, 0], u[:, 1])[:, None]
+        points[:, :2] += np.where(n > 1e-9, u / np.maximum(n, 1e-9), 0.0) * (2.0 * range_sigma_m)
+    return points

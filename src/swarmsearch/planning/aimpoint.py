@@ -448,7 +448,50 @@ class MappingPlan:
     coverage: float
 
 
-class MappingPlanner:
+class PlaceBook:
+    """Read-only views over a planner's targeted places (shared by the planners).
+
+    A subclass keeps ``_places`` (records with ``anchor``, ``attempts``,
+    ``set_aside_until_s`` and ``abandoned``), ``_current``, ``_last_t`` and
+    ``params.replan_interval_s``.
+    """
+
+    _places: list
+    _current: int | None
+    _last_t: float | None
+
+    @property
+    def places(self) -> tuple[PlaceStatus, ...]:
+        """Every place targeted so far, in the order they were founded."""
+        return tuple(
+            PlaceStatus(
+                (float(p.anchor[0]), float(p.anchor[1])),
+                p.attempts,
+                p.set_aside_until_s,
+                p.abandoned,
+            )
+            for p in self._places
+        )
+
+    @property
+    def current_place(self) -> int | None:
+        """Index into :attr:`places` of the current target, or None."""
+        return self._current
+
+    def due(self, t: float) -> bool:
+        """Whether a new plan is allowed at time ``t`` (s) under the plan rate limit."""
+        return self._last_t is None or t - self._last_t >= self.params.replan_interval_s - 1e-9
+
+    def _anchors(self, *, abandoned: bool) -> NDArray[np.float64]:
+        """Anchors (K, 2) of the abandoned places, or of those set aside now."""
+        if abandoned:
+            pts = [p.anchor for p in self._places if p.abandoned]
+        else:
+            pts = [p.anchor for p in self._places if p.set_aside_until_s is not None]
+        return _readonly(np.array(pts, dtype=float).reshape(-1, 2))
+
+
+class MappingPlanner(PlaceBook):
     """The own-ship mapping planner: Voronoi nodes, aimpoint choice, give-up and end rules.
 
     Call :meth:`plan` at most every ``params.replan_interval_s`` (:meth:`due` says
@@ -516,29 +559,6 @@ class MappingPlanner:
         self._places: list[_Place] = []
         self._current: int | None = None
         self._last_t: float | None = None
-
-    # -- read-only views -------------------------------------------------------
-    @property
-    def places(self) -> tuple[PlaceStatus, ...]:
-        """Every place targeted so far, in the order they were founded."""
-        return tuple(
-            PlaceStatus(
-                (float(p.anchor[0]), float(p.anchor[1])),
-                p.attempts,
-                p.set_aside_until_s,
-                p.abandoned,
-            )
-            for p in self._places
-        )
-
-    @property
-    def current_place(self) -> int | None:
-        """Index into :attr:`places` of the current target, or None."""
-        return self._current
-
-    def due(self, t: float) -> bool:
-        """Whether a new plan is allowed at time ``t`` (s) under the plan rate limit."""
-        return self._last_t is None or t - self._last_t >= self.params.replan_interval_s - 1e-9
 
     # -- helpers ---------------------------------------------------------------
     def _travel(self, aim: NDArray[np.float64], position: NDArray[np.float64]) -> float:
@@ -616,13 +636,6 @@ class MappingPlanner:
             )
         )
         return len(self._places) - 1
-
-    def _anchors(self, which: str) -> NDArray[np.float64]:
-        if which == "set_aside":
-            pts = [p.anchor for p in self._places if p.set_aside_until_s is not None]
-        else:
-            pts = [p.anchor for p in self._places if p.abandoned]
-        return _readonly(np.array(pts, dtype=float).reshape(-1, 2))
 
     # -- the plan --------------------------------------------------------------
     def plan(
@@ -705,8 +718,8 @@ class MappingPlanner:
                 nodes_xy=_readonly(nodes_xy),
                 node_values_m=_readonly(values_m),
                 scores=_readonly(scores),
-                set_aside_xy=self._anchors("set_aside"),
-                abandoned_xy=self._anchors("abandoned"),
+                set_aside_xy=self._anchors(abandoned=False),
+                abandoned_xy=self._anchors(abandoned=True),
                 coverage=coverage,
             )
 

@@ -68,7 +68,7 @@ from swarmsearch.paper import MAP_RESOLUTION_M, PLAN_RATE_HZ, SEPARATION_M
 from swarmsearch.planning.aimpoint import (
     AimpointParams,
     MappingPlan,
-    PlaceStatus,
+    PlaceBook,
     _as_points,
     _as_xy,
     _readonly,
@@ -338,7 +338,7 @@ class _Goal:
         return self.abandoned or self.set_aside_until_s is not None
 
 
-class FrontierPlanner:
+class FrontierPlanner(PlaceBook):
     """Nearest-frontier exploration with bounded blacklisting and the paper's end rule.
 
     Each :meth:`plan`:
@@ -409,29 +409,6 @@ class FrontierPlanner:
         self._border[[0, -1], :] = True
         self._border[:, [0, -1]] = True
         self._x, self._y = area_grid.cell_centers()
-
-    # -- read-only views -------------------------------------------------------
-    @property
-    def places(self) -> tuple[PlaceStatus, ...]:
-        """Every place targeted so far, in the order they were founded."""
-        return tuple(
-            PlaceStatus(
-                (float(p.anchor[0]), float(p.anchor[1])),
-                p.attempts,
-                p.set_aside_until_s,
-                p.abandoned,
-            )
-            for p in self._places
-        )
-
-    @property
-    def current_place(self) -> int | None:
-        """Index into :attr:`places` of the current goal, or None."""
-        return self._current
-
-    def due(self, t: float) -> bool:
-        """Whether a new plan is allowed at time ``t`` (s) under the plan rate limit."""
-        return self._last_t is None or t - self._last_t >= self.params.replan_interval_s - 1e-9
 
     # -- helpers ---------------------------------------------------------------
     def _frontier(
@@ -546,13 +523,6 @@ class FrontierPlanner:
             )
         )
         return len(self._places) - 1
-
-    def _anchors(self, abandoned: bool) -> NDArray[np.float64]:
-        if abandoned:
-            pts = [p.anchor for p in self._places if p.abandoned]
-        else:
-            pts = [p.anchor for p in self._places if p.set_aside_until_s is not None]
-        return _readonly(np.array(pts, dtype=float).reshape(-1, 2))
 
     # -- the plan --------------------------------------------------------------
     def plan(

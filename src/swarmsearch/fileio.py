@@ -7,10 +7,15 @@ leaves the previous version intact.
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
+from collections.abc import Mapping
+from dataclasses import fields, is_dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
@@ -38,3 +43,29 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
 def write_json(path: str | Path, obj: Any) -> Path:
     """Write ``obj`` as indented JSON atomically (NaN is refused: use None)."""
     return atomic_write_text(path, json.dumps(obj, indent=2, allow_nan=False) + "\n")
+
+
+def plain_json(obj: Any) -> Any:
+    """``obj`` as plain JSON values: the one cleaner for every document we write.
+
+    Dataclasses become dicts of their fields, mappings dicts with string keys, tuples,
+    lists and arrays lists, numpy scalars Python scalars, and a non-finite float None
+    (JSON has no NaN). Anything else is returned as it is.
+
+    >>> import numpy as np
+    >>> plain_json({"a": (np.float64(1.5), float("inf")), 2: np.arange(2)})
+    {'a': [1.5, None], '2': [0, 1]}
+    """
+    if is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: plain_json(getattr(obj, f.name)) for f in fields(obj)}
+    if isinstance(obj, Mapping):
+        return {str(k): plain_json(v) for k, v in obj.items()}
+    if isinstance(obj, np.ndarray):
+        return plain_json(obj.tolist())
+    if isinstance(obj, tuple | list):
+        return [plain_json(x) for x in obj]
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj

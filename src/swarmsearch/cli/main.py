@@ -119,6 +119,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="navigation estimate error: truth (none, default), dgps (cm, the paper's "
         "GTMax) or gps (metres, no corrections)",
     )
+    run.add_argument(
+        "--strategy",
+        metavar="NAME",
+        default="voronoi",
+        help="mapping strategy of every aircraft: voronoi (the paper's, default), "
+        "lawnmower or frontier",
+    )
     run.add_argument("--no-figures", action="store_true", help="write data files only")
     run.add_argument("--quiet", action="store_true", help="no progress bar or summary")
 
@@ -270,6 +277,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         config=SimConfig(max_time_s=args.max_time),
         network=network,
         navigation=navigation,
+        strategy=args.strategy,
     )
     n = len(sim.agents)
     out = args.out or Path("out") / (f"{scenario.name}-{n}ac-{speed / FT_M:.0f}fts-seed{args.seed}")

@@ -81,6 +81,8 @@ from importlib.resources.abc import Traversable
 from pathlib import Path
 from typing import Any, NoReturn
 
+from swarmsearch.errors import InputError
+
 __all__ = [
     "PARAMETER_KEYS",
     "Spec",
@@ -119,21 +121,15 @@ _DOTTED = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\.[A-Za-z_][A-Za-z0-9_]*\Z")
 _EXACT_INT = 2.0**53
 
 
-class SpecError(ValueError):
+class SpecError(InputError):
     """An experiment spec is unreadable or says something impossible.
 
-    ``str(error)`` is one line, ``"<file>: <field>: <detail>"`` (like
-    :class:`~swarmsearch.world.ScenarioError`), so a command line prints it as it is.
+    ``str(error)`` is one line, ``"<file>: <field>: <detail>"`` (an
+    :class:`~swarmsearch.errors.InputError`), so a command line prints it as it is.
 
     >>> str(SpecError("a.toml", "grid.aircraft[0]", "expected a whole number >= 1, got 0"))
     'a.toml: grid.aircraft[0]: expected a whole number >= 1, got 0'
     """
-
-    def __init__(self, filename: str, field: str, detail: str) -> None:
-        self.filename = " ".join(str(filename).split())
-        self.field = " ".join(str(field).split())
-        self.detail = " ".join(str(detail).split())
-        super().__init__(": ".join(p for p in (self.filename, self.field, self.detail) if p))
 
 
 def _normalise(value: Any) -> Any:

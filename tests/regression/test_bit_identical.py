@@ -1,0 +1,79 @@
+"""Whole missions flown through the command line give the same documents, bit for bit.
+
+The golden files in ``golden/`` were written by the code before the architecture
+redesign (main at cc57715, with ``tests/regression/make_golden.py``); a refactor must
+leave every one of them unchanged: ``result.json`` whole but for ``wall_time_s`` (and
+the keys listed in :data:`ADDED_KEYS`, which a later release added to the parameter
+echo), and the SHA-256 of ``trajectory.csv``. A change that alters results on purpose
+regenerates them (``python tests/regression/make_golden.py``) and says why in its commit.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import pytest
+
+from swarmsearch.cli.main import main
+
+GOLDEN = Path(__file__).parent / "golden"
+CASES = sorted(p.stem for p in GOLDEN.glob("*.json"))
+
+ADDED_KEYS: tuple[tuple[str, ...], ...] = ()
+"""Paths into ``result.json`` added after the golden files were written: documented
+additions to the parameter echo, not changes of any result."""
+
+
+def _drop(doc: dict, path: tuple[str, ...]) -> None:
+    *head, last = path
+    for key in head:
+        doc = doc.get(key, {})
+    doc.pop(last, None)
+
+
+def _first_difference(a, b, where: str = "") -> str | None:
+    if type(a) is not type(b):
+        return f"{where or '/'}: {a!r} != {b!r}"
+    if isinstance(a, dict):
+        for k in sorted(set(a) | set(b)):
+            if k not in a or k not in b:
+                return f"{where}/{k}: only in {'golden' if k in a else 'this run'}"
+            d = _first_difference(a[k], b[k], f"{where}/{k}")
+            if d:
+                return d
+        return None
+    if isinstance(a, list):
+        if len(a) != len(b):
+            return f"{where}: {len(a)} items != {len(b)}"
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            d = _first_difference(x, y, f"{where}[{i}]")
+            if d:
+                return d
+        return None
+    return None if a == b else f"{where}: {a!r} != {b!r}"
+
+
+def test_the_golden_set_covers_the_promised_missions():
+    assert len(CASES) >= 6
+    argvs = [json.loads((GOLDEN / f"{c}.json").read_text())["argv"] for c in CASES]
+    flat = [" ".join(a) for a in argvs]
+    assert any("--aircraft 1" in a for a in flat) and any("--aircraft 2" in a for a in flat)
+    assert any("camera" in a for a in flat) and any("laser,camera" in a for a in flat)
+    assert any("serial-900mhz" in a and "--loss" in a for a in flat)
+    assert any("--nav gps" in a for a in flat)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_mission_is_bit_identical_to_its_golden(case, tmp_path):
+    golden = json.loads((GOLDEN / f"{case}.json").read_text())
+    out = tmp_path / case
+    assert main(["run", *golden["argv"], "--no-figures", "--quiet", "--out", str(out)]) == 0
+    doc = json.loads((out / "result.json").read_text())
+    doc.pop("wall_time_s")
+    for path in ADDED_KEYS:
+        _drop(doc, path)
+    assert _first_difference(golden["result"], doc) is None
+    trajectory = hashlib.sha256((out / "trajectory.csv").read_bytes()).hexdigest()
+    assert trajectory == golden["trajectory_sha256"]

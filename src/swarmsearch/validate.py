@@ -1,0 +1,85 @@
+"""Checks for the frozen parameter records' ``__post_init__``: one message form for all.
+
+Each check raises :class:`~swarmsearch.errors.ParameterError` with the message
+``"<Record>.<field>: expected <what>, got <value>"``, so a user who set an impossible
+value (by a dotted override, a spec or a command-line option) reads which parameter
+and what it accepts. Array-shape checks on function arguments are not here: a wrong
+shape is a bug in the caller, and raises a plain ``ValueError``.
+
+>>> from dataclasses import dataclass
+>>> @dataclass(frozen=True)
+... class Rates:
+...     scan_hz: float = 12.5
+...     def __post_init__(self):
+...         positive(self, "scan_hz")
+>>> Rates(0.0)
+Traceback (most recent call last):
+...
+swarmsearch.errors.ParameterError: Rates.scan_hz: expected a positive number, got 0.0
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from typing import Any
+
+from swarmsearch.errors import ParameterError
+
+__all__ = ["fail", "finite", "nonnegative", "one_of", "positive", "share", "whole"]
+
+
+def _is_real(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def fail(record: object, name: str, expected: str, value: Any) -> None:
+    """Raise the one-line :class:`ParameterError` for ``record.name``."""
+    raise ParameterError(f"{type(record).__name__}.{name}: expected {expected}, got {value!r}")
+
+
+def positive(record: object, *names: str) -> None:
+    """Each named field is a finite number > 0."""
+    for name in names:
+        v = getattr(record, name)
+        if not (_is_real(v) and math.isfinite(v) and v > 0):
+            fail(record, name, "a positive number", v)
+
+
+def nonnegative(record: object, *names: str) -> None:
+    """Each named field is a finite number >= 0."""
+    for name in names:
+        v = getattr(record, name)
+        if not (_is_real(v) and math.isfinite(v) and v >= 0):
+            fail(record, name, "a non-negative number", v)
+
+
+def finite(record: object, *names: str) -> None:
+    """Each named field is a finite number."""
+    for name in names:
+        v = getattr(record, name)
+        if not (_is_real(v) and math.isfinite(v)):
+            fail(record, name, "a finite number", v)
+
+
+def share(record: object, *names: str) -> None:
+    """Each named field is a number in [0, 1]."""
+    for name in names:
+        v = getattr(record, name)
+        if not (_is_real(v) and 0.0 <= v <= 1.0):
+            fail(record, name, "a share in [0, 1]", v)
+
+
+def whole(record: object, name: str, *, minimum: int = 0) -> None:
+    """The named field is an int >= ``minimum``."""
+    v = getattr(record, name)
+    if not (isinstance(v, int) and not isinstance(v, bool) and v >= minimum):
+        fail(record, name, f"a whole number >= {minimum}", v)
+
+
+def one_of(record: object, name: str, choices: Iterable[Any]) -> None:
+    """The named field is one of ``choices``."""
+    choices = tuple(choices)
+    v = getattr(record, name)
+    if v not in choices:
+        fail(record, name, "one of " + ", ".join(repr(c) for c in choices), v)

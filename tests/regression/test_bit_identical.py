@@ -21,9 +21,28 @@ from swarmsearch.cli.main import main
 GOLDEN = Path(__file__).parent / "golden"
 CASES = sorted(p.stem for p in GOLDEN.glob("*.json"))
 
-ADDED_KEYS: tuple[tuple[str, ...], ...] = ()
+ADDED_KEYS: tuple[tuple[str, ...], ...] = (
+    ("run_spec",),  # the RunSpec the mission was built from (architecture step, #10)
+    ("parameters", "vehicle", "airframe_max_speed_mps"),  # the speed limit now checked
+)
 """Paths into ``result.json`` added after the golden files were written: documented
 additions to the parameter echo, not changes of any result."""
+
+CHANGED_ON_PURPOSE: dict[str, dict[tuple[str, ...], float]] = {
+    # The camera's swath had two formulas: the simulation used the horizontal distance
+    # to the footprint's centre (37.04 m), the lower bound the slant distance (45.22 m).
+    # The camera model now owns one formula (slant: the image's width on the ground
+    # along the line of sight), used by both. In this voronoi mission the swath is only
+    # echoed (it sets the lawnmower's lane spacing), so nothing else moves.
+    "one-camera": {("parameters", "agent", "swath_m"): 45.215550096491846},
+}
+"""Values a documented change altered on purpose: case -> path -> the new value."""
+
+
+def _get(doc: dict, path: tuple[str, ...]):
+    for key in path:
+        doc = doc[key]
+    return doc
 
 
 def _drop(doc: dict, path: tuple[str, ...]) -> None:
@@ -74,6 +93,10 @@ def test_mission_is_bit_identical_to_its_golden(case, tmp_path):
     doc.pop("wall_time_s")
     for path in ADDED_KEYS:
         _drop(doc, path)
+    for path, value in CHANGED_ON_PURPOSE.get(case, {}).items():
+        assert _get(doc, path) == value, path
+        _drop(doc, path)
+        _drop(golden["result"], path)
     assert _first_difference(golden["result"], doc) is None
     trajectory = hashlib.sha256((out / "trajectory.csv").read_bytes()).hexdigest()
     assert trajectory == golden["trajectory_sha256"]

@@ -294,7 +294,9 @@ def test_roll_toward_a_turn(turn: str, roll_sign: int) -> None:
 def test_body_z_tilts_toward_applied_acceleration(yaw: float, direction: float) -> None:
     # Heading held (forward-flight speed out of reach) and speed limit out of reach, so
     # the acceleration stays saturated and constant while the attitude lag settles.
-    p = RotorcraftParams(max_speed_mps=50.0, forward_flight_speed_mps=200.0)
+    p = RotorcraftParams(
+        max_speed_mps=50.0, forward_flight_speed_mps=200.0, airframe_max_speed_mps=50.0
+    )
     c = Command((50 * math.cos(direction), 50 * math.sin(direction)), altitude=ALT, yaw=yaw)
     states = fly(hover_state((0.0, 0.0, ALT), yaw=yaw), c, p, 5.0)
     a = horizontal_accel(states[-2], states[-1], DT)

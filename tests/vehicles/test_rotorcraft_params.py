@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from swarmsearch import paper
+from swarmsearch.errors import ParameterError
 from swarmsearch.vehicles import RotorcraftParams, State, hover_state
 
 FIELDS = [f.name for f in dataclasses.fields(RotorcraftParams)]
@@ -26,13 +27,13 @@ def test_defaults_cite_the_paper() -> None:
 @pytest.mark.parametrize("name", FIELDS)
 @pytest.mark.parametrize("bad", [0.0, -1.0, math.nan, math.inf, -math.inf])
 def test_non_positive_or_non_finite_field_raises(name: str, bad: float) -> None:
-    with pytest.raises(ValueError, match=rf"RotorcraftParams\.{name} must be a finite positive"):
+    with pytest.raises(ValueError, match=rf"RotorcraftParams\.{name}: expected a positive number"):
         RotorcraftParams(**{name: bad})
 
 
 @pytest.mark.parametrize("bad", ["3", None, True, (1.0,)])
 def test_non_number_field_raises(bad: object) -> None:
-    with pytest.raises(ValueError, match=r"RotorcraftParams\.max_speed_mps must be a number"):
+    with pytest.raises(ParameterError, match=r"RotorcraftParams\.max_speed_mps: expected a pos"):
         RotorcraftParams(max_speed_mps=bad)  # type: ignore[arg-type]
 
 
@@ -74,6 +75,17 @@ def test_with_speed_changes_only_the_speed(speed: float) -> None:
 def test_with_speed_validates(bad: float) -> None:
     with pytest.raises(ValueError, match=r"max_speed_mps"):
         RotorcraftParams().with_speed(bad)
+
+
+def test_speed_above_the_airframe_limit_is_refused_naming_the_limit() -> None:
+    p = RotorcraftParams()
+    assert p.with_speed(p.airframe_max_speed_mps).max_speed_mps == p.airframe_max_speed_mps
+    with pytest.raises(ParameterError, match=r"above the airframe's limit.*airframe_max_speed_mps"):
+        p.with_speed(np.nextafter(p.airframe_max_speed_mps, np.inf))
+    with pytest.raises(ParameterError, match=r"speed 3.048e\+08 m/s \(1e\+09 ft/s\)"):
+        p.with_speed(1e9 * paper.FT_M)
+    # A faster airframe may fly faster.
+    assert RotorcraftParams(airframe_max_speed_mps=60.0).with_speed(50.0).max_speed_mps == 50.0
 
 
 def test_hover_state() -> None:

@@ -27,13 +27,10 @@ from swarmsearch.cli import report as report_cli
 from swarmsearch.cli import sweep as sweep_cli
 from swarmsearch.cli import vision
 from swarmsearch.cli.argtypes import positive_float, positive_int, seed
-from swarmsearch.paper import DEFAULT_SPEED_MPS, FT_M
+from swarmsearch.errors import InputError, ParameterError
+from swarmsearch.sim.runspec import RunSpec, speed_mps
 
 EXIT_USAGE = 2
-
-
-class UserError(Exception):
-    """A mistake in the user's input: printed on one line, exit status 2."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -194,7 +191,7 @@ def _navigation_line(nav: dict) -> str:
     return f"{nav['preset'] or 'custom'}: RMS error horizontal / vertical {rms or '-'}"
 
 
-def _summary(result, paths: dict[str, Path]) -> str:
+def _summary(result, paths: dict[str, Path], *, compile_s: float = 0.0) -> str:
     d = result.to_dict()
     mt = d["mapping_time_s"]
     of = d["observed_fraction"]
@@ -216,7 +213,8 @@ def _summary(result, paths: dict[str, Path]) -> str:
         (
             "wall time",
             f"{d['wall_time_s']:.2f} s "
-            f"(real-time factor {d['sim_time_s'] / max(d['wall_time_s'], 1e-9):.0f})",
+            f"(real-time factor {d['sim_time_s'] / max(d['wall_time_s'], 1e-9):.0f})"
+            + (f"; kernels compiled first in {compile_s:.1f} s" if compile_s >= 0.05 else ""),
         ),
     ]
     width = max(len(k) for k, _ in rows)
@@ -226,83 +224,86 @@ def _summary(result, paths: dict[str, Path]) -> str:
     return "\n".join(lines)
 
 
-def _cmd_run(args: argparse.Namespace) -> int:
-    from swarmsearch.comms.presets import network_params
-    from swarmsearch.sim.navigation import navigation_params
-    from swarmsearch.sim.outputs import write_data
-    from swarmsearch.sim.simulation import SimConfig, Simulation
-    from swarmsearch.world import (
-        build_world,
-        load_scenario,
-        with_aircraft_count,
-        with_fugitive,
-        with_sensors,
+_FLAGS = {
+    "speed": "--speed",
+    "max_time": "--max-time",
+    "fugitive_emerges": "--fugitive-emerges",
+    "latency": "--latency",
+    "bandwidth": "--bandwidth",
+}
+"""RunSpec field -> the option that sets it, where the two names differ beyond '--'."""
+
+
+def _as_option(exc: InputError) -> InputError:
+    """A RunSpec field's error as the command line's option (``sensors`` -> ``--sensors``)."""
+    if exc.file or not exc.field or exc.field.startswith("-"):
+        return exc
+    head = exc.field.split(".")[0].split("[")[0]
+    if head in ("vehicle", "sim", "laser", "camera", "navigation", "overrides"):
+        return exc
+    return InputError("", _FLAGS.get(exc.field, "--" + exc.field.replace("_", "-")), exc.detail)
+
+
+def run_spec_from_args(args: argparse.Namespace) -> RunSpec:
+    """The :class:`~swarmsearch.sim.runspec.RunSpec` that ``run``'s options describe."""
+    return RunSpec(
+        scenario=args.scenario,
+        aircraft=args.aircraft,
+        sensors=None if args.sensors is None else tuple(args.sensors.split(",")),
+        speed_mps=speed_mps(mps=args.speed, fts=args.speed_fts),
+        seed=args.seed,
+        network=args.network,
+        loss=args.loss,
+        latency_s=args.latency,
+        bandwidth_bps=args.bandwidth,
+        nav=args.nav,
+        strategy=args.strategy,
+        fugitive=None if args.fugitive is None else args.fugitive.strip(),
+        max_time_s=args.max_time,
     )
+
+
+def _progress_bar(sim, spec: RunSpec, name: str):
+    """A tqdm bar on stderr (only on a terminal) and its per-second callback."""
+    from tqdm import tqdm
+
+    bar = tqdm(
+        total=round(spec.max_time_s),
+        unit="sim s",
+        desc=f"{name} ({len(sim.agents)} ac)",
+        leave=False,
+        mininterval=0.5,
+        file=sys.stderr,
+        disable=not sys.stderr.isatty(),
+    )
+    last = [0]
+
+    def progress(t: float) -> None:
+        bar.update(round(t) - last[0])
+        last[0] = round(t)
+        if sim.agents:
+            bar.set_postfix_str(f"{100 * sim.agents[0].coverage():.0f}% mapped", refresh=False)
+
+    return bar, progress
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from swarmsearch.sim.build import build_simulation
+    from swarmsearch.sim.outputs import write_data
+    from swarmsearch.sim.warmup import warm_up
 
     try:
-        navigation = navigation_params(args.nav)
-    except ValueError as exc:
-        raise UserError(f"--nav: {exc}") from None
-
-    speed = (
-        args.speed
-        if args.speed is not None
-        else (args.speed_fts * FT_M if args.speed_fts is not None else DEFAULT_SPEED_MPS)
-    )
-    scenario = load_scenario(args.scenario)
-    if args.aircraft is not None:
-        scenario = with_aircraft_count(scenario, args.aircraft)
-    if args.sensors is not None:
-        try:
-            scenario = with_sensors(scenario, args.sensors.split(","))
-        except ValueError as exc:
-            raise UserError(f"--{exc}") from None
-    if args.fugitive is not None:
-        where = args.fugitive.strip()
-        try:
-            scenario = with_fugitive(scenario, int(where) if where.isdigit() else where)
-        except ValueError as exc:
-            raise UserError(f"--{exc}") from None
-    world = build_world(scenario)
-    # The command line's keys win over the scenario's [network] table, key by key.
-    table = dict(scenario.network)
-    if args.network is not None:
-        table["preset"] = args.network
-    network = network_params(table, loss=args.loss, latency=args.latency, bandwidth=args.bandwidth)
-    sim = Simulation(
-        world,
-        speed_mps=speed,
-        seed=args.seed,
-        n_aircraft=args.aircraft,
-        config=SimConfig(max_time_s=args.max_time),
-        network=network,
-        navigation=navigation,
-        strategy=args.strategy,
-    )
+        spec = run_spec_from_args(args)
+        sim = build_simulation(spec)
+    except InputError as exc:
+        raise _as_option(exc) from None
+    name = sim.world.scenario.name
     n = len(sim.agents)
-    out = args.out or Path("out") / (f"{scenario.name}-{n}ac-{speed / FT_M:.0f}fts-seed{args.seed}")
-    progress = None
-    bar = None
-    if not args.quiet:
-        from tqdm import tqdm
-
-        bar = tqdm(
-            total=round(args.max_time),
-            unit="sim s",
-            desc=f"{scenario.name} ({n} ac)",
-            leave=False,
-            mininterval=0.5,
-            file=sys.stderr,
-            disable=not sys.stderr.isatty(),
-        )
-        last = [0]
-
-        def progress(t: float) -> None:
-            bar.update(round(t) - last[0])
-            last[0] = round(t)
-            if sim.agents:
-                bar.set_postfix_str(f"{100 * sim.agents[0].coverage():.0f}% mapped", refresh=False)
-
+    out = args.out or Path("out") / f"{name}-{n}ac-{spec.speed_fts:.0f}fts-seed{spec.seed}"
+    # Compile (or load from the cache) the numba kernels before the timed run, so the
+    # real-time factor measures the mission, not the compiler.
+    compile_s = warm_up()
+    bar, progress = (None, None) if args.quiet else _progress_bar(sim, spec, name)
     try:
         result = sim.run(progress=progress)
     finally:
@@ -314,7 +315,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         paths |= write_figures(result, out)
     if not args.quiet:
-        print(_summary(result, paths))
+        print(_summary(result, paths, compile_s=compile_s))
     return 0
 
 
@@ -322,8 +323,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``swarmsearch`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    from swarmsearch.world import ScenarioError
-
     try:
         if args.command == "scenarios":
             return _cmd_scenarios()
@@ -334,11 +333,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == report_cli.COMMAND:
             return report_cli.run(args)
         return _cmd_run(args)
-    except (ScenarioError, UserError) as exc:
-        print(f"swarmsearch: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except ValueError as exc:
-        # Parameter validation (frozen dataclasses) raises ValueError with a one-line message.
+    except (InputError, ParameterError) as exc:
+        # The user's mistake: one line. Anything else is a bug and keeps its traceback.
         print(f"swarmsearch: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:

@@ -110,34 +110,23 @@ def _positive(value: float, name: str) -> float:
 def laser_swath_m(
     params: LaserParams | None = None, *, altitude_m: float = paper.MAPPING_ALTITUDE_M
 ) -> float:
-    """The laser's effective swath: its flat-ground footprint width in level flight, m.
+    """The laser's effective swath (:meth:`~swarmsearch.sensors.laser.LaserScanner.swath_m`), m.
 
     >>> round(laser_swath_m(), 1)
     81.0
     """
-    return float(LaserScanner(params).ground_footprint(altitude_m)[2])
+    return LaserScanner(params).swath_m(altitude_m)
 
 
 def camera_swath_m(
     params: CameraParams | None = None, *, altitude_m: float = paper.MAPPING_ALTITUDE_M
 ) -> float:
-    """The camera's effective swath: the ground width across the image at its axis, m.
-
-    In level flight the optical axis meets flat ground ``axis`` metres ahead (the
-    centre of :meth:`~swarmsearch.sensors.camera.Camera.ground_distances`), at the
-    slant distance ``d = hypot(axis, h)`` with ``h`` the camera's height. A pinhole's
-    image row through the axis then spans ``2 d tan(hfov / 2)`` of ground across the
-    track: narrower rows are nearer, wider ones farther, so the axis row is the
-    footprint's middle width.
+    """The camera's effective swath (:meth:`~swarmsearch.sensors.camera.Camera.swath_m`), m.
 
     >>> round(camera_swath_m(), 1)
     45.2
     """
-    cam = Camera(params)
-    axis = cam.ground_distances(altitude_m)[1]
-    h = altitude_m + float(cam.origin_body[2])
-    slant = math.hypot(axis, h)
-    return 2.0 * slant * math.tan(math.radians(0.5 * cam.params.hfov_deg))
+    return Camera(params).swath_m(altitude_m)
 
 
 def laser_reach_m(params: LaserParams | None = None) -> float:

@@ -425,6 +425,37 @@ class Camera:
             pixel_sigma=p.pixel_sigma_px,
         )
 
+    def view_range_m(self, altitude_m: float) -> float:
+        """Horizontal distance ahead at which the optical axis meets flat ground, m.
+
+        The stand-off from which the camera views a ground aimpoint in level flight at
+        ``altitude_m`` (the centre of :meth:`ground_distances`).
+
+        >>> round(Camera().view_range_m(22.86), 1)
+        32.1
+        """
+        return float(self.ground_distances(altitude_m)[1])
+
+    def swath_m(self, altitude_m: float) -> float:
+        """The ground width across the image at its optical axis, in level flight, m.
+
+        The optical axis meets flat ground :meth:`view_range_m` ahead, at the slant
+        distance ``d = hypot(axis, h)`` with ``h`` the camera's height. The
+        across-track ground line through that point is perpendicular to the axis, so
+        a pinhole's horizontal field of view spans ``2 d tan(hfov / 2)`` of it:
+        narrower rows are nearer, wider ones farther, so the axis row is the
+        footprint's middle width. (Before release 0.2 the simulation used the
+        horizontal distance instead of ``d`` for the lawnmower's lanes, 15 % narrower
+        than the sweep bound's swath at the paper's altitude.)
+
+        >>> round(Camera().swath_m(22.86), 1)
+        45.2
+        """
+        axis = self.view_range_m(altitude_m)
+        h = altitude_m + float(self.origin_body[2])
+        slant = math.hypot(axis, h)
+        return 2.0 * slant * math.tan(math.radians(0.5 * self.params.hfov_deg))
+
     def ground_distances(self, altitude_m: float) -> tuple[float, float, float]:
         """Where the image's centre column meets flat ground in level flight.
 

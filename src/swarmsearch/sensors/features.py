@@ -39,6 +39,7 @@ from __future__ import annotations
 import math
 import weakref
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -430,9 +431,24 @@ class FeatureDetector:
         state["_bounds_cache"] = None
         return state
 
+    kind = "camera"
+
     @property
     def camera_params(self) -> CameraParams:
         return self.camera.params
+
+    def read(self, *args: Any, **kwargs: Any) -> Detections:
+        """The :class:`~swarmsearch.sensors.base.Sensor` reading: :meth:`detect`
+        (the frame the agent gets, with the truth landmark of each detection)."""
+        return self.detect(*args, **kwargs)
+
+    def view_range_m(self, altitude_m: float) -> float:
+        """The camera's stand-off (:meth:`Camera.view_range_m`), m."""
+        return self.camera.view_range_m(altitude_m)
+
+    def swath_m(self, altitude_m: float) -> float:
+        """The camera's swath (:meth:`Camera.swath_m`), m."""
+        return self.camera.swath_m(altitude_m)
 
     def detect(
         self,

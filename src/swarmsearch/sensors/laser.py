@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import weakref
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -183,6 +184,10 @@ class LaserParams:
 class LaserScanner:
     """A rigidly mounted LD-MRS-like scanner: the beam pattern and its scan of a DSM.
 
+    A :class:`~swarmsearch.sensors.base.Sensor` (``kind = "laser"``): :meth:`read` is
+    :meth:`scan`; :meth:`view_range_m` and :meth:`swath_m` come from
+    :meth:`ground_footprint`.
+
     Parameters
     ----------
     params : LaserParams
@@ -209,6 +214,8 @@ class LaserScanner:
     >>> round(near, 1), round(far, 1), round(width, 1)
     (38.1, 43.1, 81.0)
     """
+
+    kind = "laser"
 
     def __init__(self, params: LaserParams | None = None) -> None:
         self.params = LaserParams() if params is None else params
@@ -342,6 +349,30 @@ class LaserScanner:
         bounds = surface_bounds(dsm)
         self._bounds_cache = (weakref.ref(dsm), bounds)
         return bounds
+
+    def read(self, *args: Any, **kwargs: Any) -> LaserScan:
+        """The :class:`~swarmsearch.sensors.base.Sensor` reading: :meth:`scan`."""
+        return self.scan(*args, **kwargs)
+
+    def view_range_m(self, altitude_m: float) -> float:
+        """Horizontal distance to the middle of the fan's flat-ground footprint, m.
+
+        The stand-off from which the pitched-down fan sees a ground aimpoint in level
+        flight at ``altitude_m``: halfway between the nearest and farthest ground hit.
+
+        >>> round(LaserScanner().view_range_m(paper.MAPPING_ALTITUDE_M), 1)
+        40.6
+        """
+        near, far, _ = self.ground_footprint(altitude_m)
+        return float(0.5 * (near + far))
+
+    def swath_m(self, altitude_m: float) -> float:
+        """Across-track width of the fan's flat-ground footprint in level flight, m.
+
+        >>> round(LaserScanner().swath_m(paper.MAPPING_ALTITUDE_M), 1)
+        81.0
+        """
+        return float(self.ground_footprint(altitude_m)[2])
 
     def ground_footprint(self, altitude_m: float) -> tuple[float, float, float]:
         """Where the beams meet flat ground in level flight: the effective swath.

@@ -21,7 +21,8 @@ by up to ``atan(a / g)``. The paper reports this loss of pointing authority at h
 search speeds (Fig. 11 discussion).
 
 Everything here is deterministic and runs on Python floats (one step is a few
-microseconds), since the simulator calls it at 50 Hz for every aircraft.
+microseconds), since the simulator calls it at 25 Hz for every aircraft
+(``SimConfig.dt_s`` = 0.04 s).
 """
 
 from __future__ import annotations
@@ -32,6 +33,8 @@ from dataclasses import dataclass, fields, replace
 from numpy.typing import ArrayLike
 
 from swarmsearch import paper
+from swarmsearch.errors import ParameterError
+from swarmsearch.validate import positive
 from swarmsearch.vehicles.state import Command, State
 
 __all__ = ["RotorcraftParams", "hover_state", "step"]
@@ -43,9 +46,10 @@ _TWO_PI = 2.0 * math.pi
 class RotorcraftParams:
     """Closed-loop performance of one rotorcraft, SI units.
 
-    Validated at construction: every field must be a finite positive number and
-    ``max_tilt_rad`` must lie below 90 deg yet allow the tilt that ``max_accel_mps2``
-    needs (``atan(max_accel / g)``); otherwise ``ValueError``.
+    Validated at construction: every field must be a finite positive number,
+    ``max_speed_mps`` at most ``airframe_max_speed_mps``, and ``max_tilt_rad`` must lie
+    below 90 deg yet allow the tilt that ``max_accel_mps2`` needs
+    (``atan(max_accel / g)``); otherwise :class:`~swarmsearch.errors.ParameterError`.
 
     Attributes
     ----------
@@ -80,6 +84,12 @@ class RotorcraftParams:
         harder at speed, the effect the paper reports.
     max_tilt_rad : float
         Cap on |roll| and |pitch|, rad. Default 20 deg.
+    airframe_max_speed_mps : float
+        The fastest the airframe flies, m/s: no search speed may exceed it. ESTIMATE:
+        20 m/s (about 45 mph, 39 kt). The GTMax's own limit is not in the paper or our
+        references; 45 mph is the speed cap the FAA set on the same Yamaha RMAX
+        airframe's commercial flights (Section 333 exemption, May 2015), well below
+        the RMAX's reported top speed, so it errs on the safe side.
 
     Examples
     --------
@@ -101,28 +111,28 @@ class RotorcraftParams:
     attitude_time_constant_s: float = 0.5
     forward_flight_speed_mps: float = 3.0
     max_tilt_rad: float = math.radians(20.0)
+    airframe_max_speed_mps: float = 20.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ValueError(
-                    f"RotorcraftParams.{f.name} must be a number, got {type(value).__name__}"
-                )
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(
-                    f"RotorcraftParams.{f.name} must be a finite positive number, got {value}"
-                )
+            positive(self, f.name)
             # Plain floats keep step() on the fast scalar path.
-            object.__setattr__(self, f.name, float(value))
+            object.__setattr__(self, f.name, float(getattr(self, f.name)))
+        if self.max_speed_mps > self.airframe_max_speed_mps:
+            raise ParameterError(
+                f"speed {self.max_speed_mps:g} m/s ({self.max_speed_mps / paper.FT_M:.4g} ft/s) "
+                f"is above the airframe's limit, RotorcraftParams.airframe_max_speed_mps = "
+                f"{self.airframe_max_speed_mps:g} m/s "
+                f"({self.airframe_max_speed_mps / paper.FT_M:.4g} ft/s)"
+            )
         if self.max_tilt_rad >= 0.5 * math.pi:
-            raise ValueError(
+            raise ParameterError(
                 f"RotorcraftParams.max_tilt_rad must be below pi/2 (90 deg), "
                 f"got {self.max_tilt_rad}"
             )
         needed = math.atan(self.max_accel_mps2 / paper.GRAVITY_MPS2)
         if self.max_tilt_rad < needed:
-            raise ValueError(
+            raise ParameterError(
                 f"RotorcraftParams.max_tilt_rad must be at least atan(max_accel_mps2 / g) = "
                 f"{needed:.4f} rad so the attitude can produce the acceleration, "
                 f"got {self.max_tilt_rad}"

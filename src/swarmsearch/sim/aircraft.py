@@ -1,0 +1,199 @@
+"""One aircraft as the simulator holds it, and the factory that wires a team.
+
+An :class:`Aircraft` is what the loop steps for one airframe: its brain (the
+:class:`~swarmsearch.agent.Agent`, which sees only the estimate and its readings),
+its navigation error model, and the truth side of its devices (one
+:class:`SensorSlot` per sensor, with the sensor's own random stream and schedule).
+:func:`make_team` builds every aircraft of a scenario from the sensors each carries:
+the agent's stand-off and swath come from that aircraft's sensor model
+(:class:`~swarmsearch.sensors.base.Sensor`), so planning and the lower bounds use
+one formula.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from swarmsearch.agent import Agent, AgentConfig
+from swarmsearch.paper import MAPPING_ALTITUDE_M
+from swarmsearch.planning.aimpoint import AimpointParams
+from swarmsearch.sensors.base import Sensor
+from swarmsearch.sensors.raycast import SurfaceBounds
+from swarmsearch.sim.navigation import NavigationEstimator
+from swarmsearch.sim.overrides import apply_agent_overrides
+from swarmsearch.vehicles.state import State
+from swarmsearch.world import World
+
+__all__ = ["Aircraft", "CameraSlot", "LaserSlot", "SensorSlot", "make_team"]
+
+
+@dataclass
+class SensorSlot:
+    """One device on one aircraft, truth side: the model, its stream, its schedule.
+
+    Attributes
+    ----------
+    sensor : Sensor
+        The model (shared between aircraft carrying the same kind).
+    rng : numpy.random.Generator
+        This device's own stream (noise, misses).
+    """
+
+    sensor: Sensor
+    rng: np.random.Generator
+
+    def due(self, step_index: int, t: float) -> bool:
+        """Whether a reading is taken at this step (index ``step_index``, time ``t`` s)."""
+        raise NotImplementedError
+
+    def read(self, world: World, state: State, t: float, bounds: SurfaceBounds) -> Any:
+        """The reading the agent gets, from the true ``state`` over the truth."""
+        return self.sensor.read(
+            world.dsm, world.grid, state, t, self.rng, outside_height=world.ground_m, bounds=bounds
+        )
+
+
+@dataclass
+class LaserSlot(SensorSlot):
+    """The scanner: a scan every ``every`` dynamics steps (12.5 Hz at 25 Hz steps)."""
+
+    every: int = 1
+
+    def due(self, step_index: int, t: float) -> bool:
+        return step_index % self.every == 0
+
+
+@dataclass
+class CameraSlot(SensorSlot):
+    """The camera: a frame at the first dynamics step at or after each nominal frame time.
+
+    The frame rate is exact on average and the timing jitter under one step; each
+    frame carries the time it was taken. The truth landmark of every detection is
+    kept (``landmarks``, one array per frame) for the accuracy figures.
+    """
+
+    period_s: float = 0.05
+    next_frame_s: float = 0.0
+    landmarks: list[np.ndarray] = field(default_factory=list)
+
+    def due(self, step_index: int, t: float) -> bool:
+        return t >= self.next_frame_s - 1e-9
+
+    def read(self, world: World, state: State, t: float, bounds: SurfaceBounds) -> Any:
+        det = super().read(world, state, t, bounds)
+        self.landmarks.append(det.landmark)  # truth, for the accuracy figures
+        while self.next_frame_s <= t + 1e-9:
+            self.next_frame_s += self.period_s
+        return det.frame
+
+
+@dataclass
+class Aircraft:
+    """One airframe in the loop.
+
+    Attributes
+    ----------
+    index : int
+        Its id (0-based), the order the loop steps the team in.
+    kinds : tuple of str
+        What it carries: ``("laser",)``, ``("camera",)`` or ``("laser", "camera")``.
+    agent : Agent
+        Its brain.
+    navigator : NavigationEstimator
+        Its navigation error (the estimate the agent is handed).
+    slots : list of SensorSlot
+        Its devices, in the order their readings reach the agent within a step
+        (camera frames before laser scans).
+    """
+
+    index: int
+    kinds: tuple[str, ...]
+    agent: Agent
+    navigator: NavigationEstimator
+    slots: list[SensorSlot]
+
+    @property
+    def camera(self) -> CameraSlot | None:
+        """Its camera slot, if it carries one."""
+        return next((s for s in self.slots if isinstance(s, CameraSlot)), None)
+
+
+def make_team(
+    world: World,
+    *,
+    kinds: Sequence[tuple[str, ...]],
+    sensors: dict[str, Sensor],
+    rngs: dict[str, Sequence[np.random.Generator | None]],
+    navigators: Sequence[NavigationEstimator],
+    speed_mps: float,
+    strategy: str,
+    overrides: dict[str, dict[str, Any]],
+    scan_every: int,
+    frame_period_s: float,
+) -> list[Aircraft]:
+    """Every aircraft of ``world.scenario``, wired.
+
+    Parameters
+    ----------
+    world : World
+        The truth (its scenario's area, starts and ground height).
+    kinds : sequence of tuple of str
+        What aircraft ``i`` carries.
+    sensors : dict
+        The sensor model of each kind carried by anyone (``"laser"``, ``"camera"``).
+    rngs : dict
+        Each kind's stream per aircraft (None where the aircraft lacks the kind).
+    navigators : sequence of NavigationEstimator
+        Aircraft ``i``'s navigation error.
+    speed_mps : float
+        Commanded search speed, m/s.
+    strategy : str
+        Mapping strategy of every aircraft.
+    overrides : dict
+        Dotted overrides grouped by block (:func:`~swarmsearch.sim.overrides.group_overrides`).
+    scan_every : int
+        Dynamics steps per laser scan.
+    frame_period_s : float
+        Camera frame period, s.
+    """
+    scenario = world.scenario
+    n = len(scenario.aircraft)
+    team = []
+    for i in range(n):
+        carried = kinds[i]
+        # The aircraft views aimpoints and spaces lanes by its laser when it has one
+        # (the fan reaches farther than the camera's axis), else by its camera.
+        primary = sensors["laser" if "laser" in carried else "camera"]
+        cfg = AgentConfig(
+            aircraft_id=i,
+            area_min=tuple(scenario.area_min),
+            area_max=tuple(scenario.area_max),
+            speed_mps=speed_mps,
+            ground_reference_m=world.ground_m,
+            sensors=carried,
+            aimpoint=AimpointParams(view_range_m=primary.view_range_m(MAPPING_ALTITUDE_M)),
+            strategy=strategy,
+            team_size=n,
+            swath_m=primary.swath_m(MAPPING_ALTITUDE_M),
+        )
+        slots: list[SensorSlot] = []
+        if "camera" in carried:
+            slots.append(
+                CameraSlot(sensors["camera"], rngs["camera"][i], period_s=frame_period_s)
+            )
+        if "laser" in carried:
+            slots.append(LaserSlot(sensors["laser"], rngs["laser"][i], every=scan_every))
+        team.append(
+            Aircraft(
+                index=i,
+                kinds=carried,
+                agent=Agent(apply_agent_overrides(cfg, overrides)),
+                navigator=navigators[i],
+                slots=slots,
+            )
+        )
+    return team

@@ -1,0 +1,206 @@
+"""What a run produced: :class:`RunResult`, the source of ``result.json`` and the figures.
+
+``RunResult.to_dict()`` is the ``result.json`` document; its keys are a contract (see
+the README). It reads the agents' public state and the recorder, the simulation's
+reporters, and the truth for the scoring; nothing here feeds back into a run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from swarmsearch.agent import Agent, Mode
+from swarmsearch.comms.network import SimulatedNetwork
+from swarmsearch.fileio import plain_json
+from swarmsearch.paper import FT_M
+from swarmsearch.sensors.laser import LaserParams
+from swarmsearch.sim.config import SimConfig
+from swarmsearch.sim.recorder import Recorder
+from swarmsearch.sim.runspec import RunSpec
+from swarmsearch.sim.scoring import score_detections, truth_building_dicts
+from swarmsearch.sim.stop import Outcome, StopReason
+from swarmsearch.vehicles.rotorcraft import RotorcraftParams
+from swarmsearch.world import World
+
+__all__ = ["RunResult"]
+
+
+@dataclass
+class RunResult:
+    """Everything a run produced (what ``result.json`` and the figures are made from).
+
+    ``spec`` is the :class:`~swarmsearch.sim.runspec.RunSpec` it was built from:
+    ``result.json`` echoes it as ``run_spec``, so any result can be flown again.
+    """
+
+    world: World
+    seed: int
+    speed_mps: float
+    outcome: Outcome
+    stop_reason: StopReason
+    sim_time_s: float
+    wall_time_s: float
+    mapping_time_s: float | None
+    mission_time_s: float
+    observed_fraction: float | None
+    recorder: Recorder
+    agents: list[Agent]
+    config: SimConfig
+    strategy: str
+    overrides: dict[str, Any]
+    laser: LaserParams
+    vehicle: RotorcraftParams
+    network: SimulatedNetwork
+    sensors: list[str]
+    vision: list[dict[str, Any] | None]
+    fugitive_building: int | None
+    fugitive_xy: tuple[float, float] | None
+    found_time_s: float | None
+    found_by: int | None
+    notes: list[str] = field(default_factory=list)
+    navigation: dict[str, Any] = field(default_factory=dict)
+    spec: RunSpec | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``result.json`` document (keys are a contract; see the README)."""
+        rec = self.recorder
+        scenario = self.world.scenario
+        per_aircraft = []
+        for a in self.agents:
+            map_end = next((tr.t for tr in a.transitions if tr.source is Mode.MAP), None)
+            per_aircraft.append(
+                {
+                    "id": a.id,
+                    "mapping_time_s": map_end,
+                    "final_mode": a.mode.value,
+                    "sensor": self.sensors[a.id],
+                    "scans": a.scans_inserted,
+                    "frames": a.frames_inserted,
+                    "vision": self.vision[a.id],
+                    "coverage": a.coverage(),
+                    "places_abandoned_unviewable": a.places_found_unviewable,
+                    "detected_buildings_itself": a.detected_self,
+                    "searched": sorted(a.searched),
+                    "distance_flown_m": float(rec.distance_flown_m[a.id]),
+                }
+            )
+        return {
+            "scenario": scenario.name,
+            "seed": self.seed,
+            "aircraft": len(self.agents),
+            "sensors": self.sensors,
+            "speed_mps": self.speed_mps,
+            "speed_fts": self.speed_mps / FT_M,
+            "outcome": self.outcome.value,
+            "stop_reason": self.stop_reason.value,
+            "mapping_time_s": self.mapping_time_s,
+            "mission_time_s": self.mission_time_s,
+            "sim_time_s": self.sim_time_s,
+            "wall_time_s": self.wall_time_s,
+            "observed_fraction": self.observed_fraction,
+            "coverage_curve": [[round(t, 3), round(f, 6)] for t, f in rec.coverage_curve],
+            "distance_flown_m": [float(d) for d in rec.distance_flown_m],
+            "modes": [[[tr.t, tr.target.value] for tr in a.transitions] for a in self.agents],
+            "transitions": [
+                [
+                    {
+                        "t": tr.t,
+                        "from": tr.source.value if tr.source else None,
+                        "to": tr.target.value,
+                        "reason": tr.reason,
+                    }
+                    for tr in a.transitions
+                ]
+                for a in self.agents
+            ],
+            "per_aircraft": per_aircraft,
+            "buildings": self.buildings_dict(),
+            "fugitive": {
+                "building": self.fugitive_building,
+                "position_m": None if self.fugitive_xy is None else list(self.fugitive_xy),
+                "found_time_s": self.found_time_s,
+                "found_by": self.found_by,
+            },
+            "search_order": [list(a.search_order) for a in self.agents],
+            "separation": self.separation_dict(),
+            "comms": self.comms_dict(),
+            "navigation": self.navigation,
+            "notes": self.notes,
+            "strategy": self.strategy,
+            "run_spec": None if self.spec is None else self.spec.to_dict(),
+            "parameters": {
+                "overrides": plain_json(self.overrides),
+                "dt_s": self.config.dt_s,
+                "max_time_s": self.config.max_time_s,
+                "laser": plain_json(self.laser),
+                "vehicle": plain_json(self.vehicle),
+                "agent": plain_json(self.agents[0].config) if self.agents else None,
+            },
+        }
+
+    def separation_dict(self) -> dict[str, Any]:
+        """The ``separation`` block: closest approach and time below the commanded."""
+        rec = self.recorder
+        return {
+            "min_m": None if not math.isfinite(rec.min_separation_m) else rec.min_separation_m,
+            "commanded_m": rec.separation_m,
+            "time_below_commanded_s": rec.time_below_separation_s,
+        }
+
+    def comms_dict(self) -> dict[str, Any]:
+        """The ``comms`` block: traffic and errors, totals and per aircraft."""
+        per = []
+        for a, c in zip(self.agents, self.network.counters, strict=True):
+            log = a.link.terrain_log
+            cells = [n for _, n, _ in log]
+            per.append(
+                {
+                    "messages": a.link.messages_sent,
+                    "bytes": c.sent_bytes,
+                    "offered_bytes": c.offered_bytes,
+                    "dropped": c.dropped_frames,
+                    "lost_frames": c.lost_frames,
+                    "decode_errors": a.link.decoder.error_count,
+                    "messages_received": a.messages_received,
+                    "terrain_updates": len(log),
+                    "cells_per_terrain_update_mean": float(np.mean(cells)) if cells else None,
+                    "terrain_cells_rejected": a.terrain_cells_rejected,
+                    "bytes_per_s_mean": c.sent_bytes / self.sim_time_s if self.sim_time_s else 0.0,
+                }
+            )
+        total = {
+            k: sum(p[k] for p in per)
+            for k in ("messages", "bytes", "dropped", "decode_errors", "terrain_updates")
+        }
+        all_cells = [n for a in self.agents for _, n, _ in a.link.terrain_log]
+        total["cells_per_terrain_update_mean"] = float(np.mean(all_cells)) if all_cells else None
+        total["bytes_per_s_mean"] = total["bytes"] / self.sim_time_s if self.sim_time_s else 0.0
+        return {"network": plain_json(self.network.params), **total, "per_aircraft": per}
+
+    def detecting_agent(self) -> Agent | None:
+        """The agent whose detection is reported (the first one that ran it), or None."""
+        return next((a for a in self.agents if a.buildings is not None), None)
+
+    def buildings_dict(self) -> dict[str, Any]:
+        """The ``buildings`` block: detections, truth, and how well they match."""
+        truth = truth_building_dicts(self.world.scenario.buildings)
+        agent = self.detecting_agent()
+        if agent is None:
+            return {"detected": None, "truth": truth, "detected_by": None}
+        assert agent.buildings is not None
+        score = score_detections(
+            agent.buildings,
+            self.world.scenario.buildings,
+            map_resolution_m=agent.map_grid.resolution,
+        )
+        return {
+            "detected_by": agent.id,
+            "detected_time_s": agent.detected_at,
+            "detected": [b.to_dict() for b in agent.buildings],
+            "truth": truth,
+            **score.to_dict(),
+        }

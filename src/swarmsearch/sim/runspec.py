@@ -1,0 +1,249 @@
+"""One run, described once: :class:`RunSpec`, what every way of starting a mission fills.
+
+The command line (``swarmsearch run``), a sweep's points, the benchmarks and the tests
+all describe a mission with a :class:`RunSpec` and hand it to
+:func:`swarmsearch.sim.build.build_simulation`; nothing else resolves a scenario, a
+team, a speed, a network or a navigation preset. A ``RunSpec`` holds plain values
+(names, numbers, the dotted overrides) and checks their form when it is made; what
+needs the scenario or the parameter records (a fugitive's building index, an override
+refused by its dataclass, a speed above the airframe's limit) is checked by the
+builder, once. Every mistake is an :class:`~swarmsearch.errors.InputError` naming the
+field (the CLI shows it with the option's name) or a
+:class:`~swarmsearch.errors.ParameterError`.
+
+>>> spec = RunSpec(aircraft=2, speed_mps=speed_mps(fts=15.0), seed=3)
+>>> round(spec.speed_fts, 6), spec.aircraft
+(15.0, 2)
+>>> RunSpec(strategy="voronio")
+Traceback (most recent call last):
+...
+swarmsearch.errors.InputError: strategy: expected one of voronoi, lawnmower, frontier, got 'voronio'
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from swarmsearch.errors import InputError
+from swarmsearch.paper import DEFAULT_SPEED_MPS, FT_M
+from swarmsearch.planning.strategies import STRATEGIES
+from swarmsearch.sim.navigation import NAVIGATION_PRESETS
+from swarmsearch.world.scenario import SENSOR_KINDS
+
+__all__ = ["FUGITIVE_EMERGES", "RunSpec", "speed_mps"]
+
+FUGITIVE_EMERGES = ("search", "any")
+"""When the fugitive gives himself up (:class:`~swarmsearch.sim.simulation.SimConfig`)."""
+
+
+def speed_mps(*, mps: float | None = None, fts: float | None = None) -> float:
+    """The commanded search speed in m/s from either unit; the default if neither.
+
+    The one place a speed given in ft/s becomes SI (the CLI's ``--speed-fts``, a spec's
+    ``speed_fts``).
+
+    >>> speed_mps(fts=20.0) == DEFAULT_SPEED_MPS
+    True
+    >>> speed_mps(mps=3.0)
+    3.0
+    """
+    if mps is not None and fts is not None:
+        raise InputError("", "speed", "give the speed in m/s or in ft/s, not both")
+    if mps is not None:
+        return float(mps)
+    if fts is not None:
+        return float(fts) * FT_M
+    return DEFAULT_SPEED_MPS
+
+
+def _bad(field_name: str, expected: str, got: Any) -> InputError:
+    return InputError("", field_name, f"expected {expected}, got {got!r}")
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Everything that defines one mission; the same spec gives the same result.
+
+    Attributes
+    ----------
+    scenario : str
+        A built-in scenario's name (``swarmsearch scenarios``) or a path to a ``.toml``
+        or ``.geojson`` file.
+    aircraft : int or None
+        Team size; None: as many as the scenario lists (more repeat its last start,
+        shifted; see :func:`~swarmsearch.world.with_aircraft_count`).
+    sensors : tuple of str or None
+        What each aircraft carries, one of :data:`SENSOR_KINDS` per aircraft, the last
+        repeated for the rest of the team; None: as the scenario says.
+    speed_mps : float
+        Commanded search speed, m/s (:func:`speed_mps` converts ft/s).
+    seed : int
+        The run's seed (>= 0): one ``SeedSequence`` spawned per component.
+    network : str or None
+        A network preset (``ideal``, ``ethernet-11mbps``, ``serial-900mhz``, ``none``);
+        None: the scenario's ``[network]`` table, else ``ethernet-11mbps``.
+    loss, latency_s, bandwidth_bps : float or None
+        Per-key overrides of the network (frame loss probability, latency in s,
+        channel rate in bit/s), winning over the preset and the scenario's table.
+    nav : str
+        Navigation error preset: ``truth`` (none), ``dgps`` or ``gps``.
+    strategy : str
+        Mapping strategy of every aircraft (``voronoi``, the paper's, or a baseline).
+    fugitive : int, str or None
+        Where he hides: a building index, ``"seed"`` (drawn from the seed) or
+        ``"none"``; None: the scenario's ``[fugitive]`` table.
+    fugitive_emerges : str
+        ``"search"`` (to an aircraft in SEARCH within his radius, the default) or
+        ``"any"``.
+    max_time_s : float
+        Simulated time limit, s.
+    overrides : tuple of (str, value) pairs
+        Any parameter by dotted name (``("search.standoff_m", 7.0)``), sorted by name
+        (:mod:`swarmsearch.sim.overrides`); build with :meth:`with_overrides`.
+    """
+
+    scenario: str = "mckenna"
+    aircraft: int | None = None
+    sensors: tuple[str, ...] | None = None
+    speed_mps: float = DEFAULT_SPEED_MPS
+    seed: int = 0
+    network: str | None = None
+    loss: float | None = None
+    latency_s: float | None = None
+    bandwidth_bps: float | None = None
+    nav: str = "truth"
+    strategy: str = "voronoi"
+    fugitive: int | str | None = None
+    fugitive_emerges: str = "search"
+    max_time_s: float = 1800.0
+    overrides: tuple[tuple[str, Any], ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.scenario, str) or not self.scenario.strip():
+            raise _bad("scenario", "a built-in name or a file path", self.scenario)
+        if self.aircraft is not None and not (
+            isinstance(self.aircraft, int) and not isinstance(self.aircraft, bool)
+        ):
+            raise _bad("aircraft", "a whole number >= 1", self.aircraft)
+        if self.aircraft is not None and self.aircraft < 1:
+            raise _bad("aircraft", "a whole number >= 1", self.aircraft)
+        if self.sensors is not None:
+            kinds = tuple(str(k).strip() for k in self.sensors)
+            if not kinds:
+                raise _bad("sensors", "at least one of " + ", ".join(SENSOR_KINDS), "")
+            for k in kinds:
+                if k not in SENSOR_KINDS:
+                    raise _bad("sensors", ", ".join(SENSOR_KINDS), k)
+            object.__setattr__(self, "sensors", kinds)
+        if not (_number(self.speed_mps) and self.speed_mps > 0):
+            raise _bad("speed", "a positive number of m/s", self.speed_mps)
+        if not (isinstance(self.seed, int) and not isinstance(self.seed, bool) and self.seed >= 0):
+            raise _bad("seed", "a whole number >= 0", self.seed)
+        if self.network is not None and not isinstance(self.network, str):
+            raise _bad("network", "a preset name", self.network)
+        if self.loss is not None and not (_number(self.loss) and 0.0 <= self.loss <= 1.0):
+            raise _bad("loss", "a probability in [0, 1]", self.loss)
+        if self.latency_s is not None and not (_number(self.latency_s) and self.latency_s >= 0):
+            raise _bad("latency", "a non-negative number of seconds", self.latency_s)
+        if self.bandwidth_bps is not None and not (
+            _number(self.bandwidth_bps) and self.bandwidth_bps > 0
+        ):
+            raise _bad("bandwidth", "a positive number of bit/s", self.bandwidth_bps)
+        if self.nav not in NAVIGATION_PRESETS:
+            raise _bad("nav", "one of " + ", ".join(NAVIGATION_PRESETS), self.nav)
+        if self.strategy not in STRATEGIES:
+            raise _bad("strategy", "one of " + ", ".join(STRATEGIES), self.strategy)
+        if self.fugitive is not None and not (
+            (isinstance(self.fugitive, int) and not isinstance(self.fugitive, bool))
+            or isinstance(self.fugitive, str)
+        ):
+            raise _bad("fugitive", "a building index, 'seed' or 'none'", self.fugitive)
+        if self.fugitive_emerges not in FUGITIVE_EMERGES:
+            raise _bad("fugitive_emerges", "one of " + ", ".join(FUGITIVE_EMERGES),
+                       self.fugitive_emerges)  # fmt: skip
+        if not (_number(self.max_time_s) and self.max_time_s > 0):
+            raise _bad("max_time", "a positive number of seconds", self.max_time_s)
+        pairs = tuple(sorted((str(k), v) for k, v in dict(self.overrides).items()))
+        for key, _ in pairs:
+            head, dot, tail = key.partition(".")
+            if not (head and dot and tail) or "." in tail:
+                raise _bad("overrides", "'block.field' names, e.g. 'search.standoff_m'", key)
+        object.__setattr__(self, "overrides", pairs)
+
+    # -- views --------------------------------------------------------------------------
+    @property
+    def speed_fts(self) -> float:
+        """The commanded search speed in ft/s (for names and tables)."""
+        return self.speed_mps / FT_M
+
+    @property
+    def override_map(self) -> dict[str, Any]:
+        """The dotted overrides as a dict."""
+        return dict(self.overrides)
+
+    def with_overrides(self, values: Mapping[str, Any]) -> RunSpec:
+        """The same spec with more dotted overrides (later ones win)."""
+        return replace(self, overrides=tuple({**self.override_map, **values}.items()))
+
+    # -- from other descriptions -------------------------------------------------------
+    @classmethod
+    def from_point(cls, point: Mapping[str, Any]) -> RunSpec:
+        """The spec of one sweep point (the keys of an experiment spec file).
+
+        Keys: ``scenario``, ``seed``, ``speed_mps`` or ``speed_fts``, ``aircraft``,
+        ``sensors`` (``"laser,camera"``), ``fugitive``, ``network``, ``loss``,
+        ``latency``, ``bandwidth``, ``nav``, ``strategy``, ``fugitive_emerges``,
+        ``max_time``, and dotted parameter names.
+
+        >>> RunSpec.from_point({"scenario": "tiny", "seed": 1, "speed_fts": 10,
+        ...                     "search.standoff_m": 7.0}).overrides
+        (('search.standoff_m', 7.0),)
+        """
+        p = dict(point)
+        kwargs: dict[str, Any] = {
+            "scenario": p.get("scenario", "mckenna"),
+            "seed": p.get("seed", 0),
+            "speed_mps": speed_mps(mps=p.get("speed_mps"), fts=p.get("speed_fts")),
+            "aircraft": p.get("aircraft"),
+            "network": p.get("network"),
+            "loss": p.get("loss"),
+            "latency_s": p.get("latency"),
+            "bandwidth_bps": p.get("bandwidth"),
+            "nav": p.get("nav", "truth"),
+            "strategy": p.get("strategy", "voronoi"),
+            "fugitive": p.get("fugitive"),
+            "fugitive_emerges": p.get("fugitive_emerges", "search"),
+            "overrides": tuple((k, v) for k, v in p.items() if "." in k),
+        }
+        if "sensors" in p:
+            kwargs["sensors"] = tuple(str(p["sensors"]).split(","))
+        if "max_time" in p:
+            kwargs["max_time_s"] = float(p["max_time"])
+        return cls(**kwargs)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values, as a JSON document or a log would hold them."""
+        return {
+            "scenario": self.scenario,
+            "aircraft": self.aircraft,
+            "sensors": None if self.sensors is None else list(self.sensors),
+            "speed_mps": self.speed_mps,
+            "seed": self.seed,
+            "network": self.network,
+            "loss": self.loss,
+            "latency_s": self.latency_s,
+            "bandwidth_bps": self.bandwidth_bps,
+            "nav": self.nav,
+            "strategy": self.strategy,
+            "fugitive": self.fugitive,
+            "fugitive_emerges": self.fugitive_emerges,
+            "max_time_s": self.max_time_s,
+            "overrides": dict(self.overrides),
+        }

@@ -1,0 +1,133 @@
+"""Compile the numba kernels before the timed part of a run.
+
+Every kernel in the package is ``@njit(cache=True)``: the first process on a machine
+compiles them (tens of seconds on two cores) and numba writes the machine code to its
+cache (``__pycache__`` beside each source, or ``NUMBA_CACHE_DIR``); later processes
+load it in milliseconds. Left alone, that compilation lands inside the first mission's
+wall time and its real-time factor reports the compiler, not the simulator.
+
+:func:`warm_up` flies the built-in ``tiny`` mission once with a laser and a camera on
+one aircraft, through every mode (MAP, FIND_BLDGS, SELECT_NEXT, SEARCH, CORRAL), so
+every kernel a mission uses is compiled and cached, and returns the seconds numba spent
+compiling, measured by numba's own ``numba:compile`` events. A stamp file keyed on the
+package's sources, numba's and Python's versions records that the cache is warm, so
+later processes skip the warm-up mission altogether; it is written only after a
+successful warm-up, and a stale or unwritable stamp only costs one more warm-up.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import sys
+from contextlib import contextmanager
+from pathlib import Path
+
+__all__ = ["compile_seconds", "warm_up"]
+
+_STAMP_NAME = "swarmsearch-warm-up.stamp"
+_warm_in_this_process = False
+
+
+def _package_key() -> str:
+    """A digest of what the compiled kernels depend on: every source file's path,
+    size and modification time, and the numba and Python versions."""
+    import numba
+
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256(f"{numba.__version__}|{sys.version}".encode())
+    for path in sorted(root.rglob("*.py")):
+        st = path.stat()
+        h.update(f"{path.relative_to(root)}|{st.st_size}|{st.st_mtime_ns}\n".encode())
+    return h.hexdigest()
+
+
+def _stamp_path() -> Path:
+    cache_dir = os.environ.get("NUMBA_CACHE_DIR")
+    if cache_dir:
+        return Path(cache_dir) / _STAMP_NAME
+    return Path(__file__).resolve().parents[1] / "__pycache__" / _STAMP_NAME
+
+
+def _stamp_matches(key: str) -> bool:
+    try:
+        return _stamp_path().read_text().strip() == key
+    except OSError:
+        return False
+
+
+def _write_stamp(key: str) -> None:
+    path = _stamp_path()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(key + "\n")
+        tmp.replace(path)  # atomic: concurrent sweep workers never read half a stamp
+    except OSError:
+        pass  # a read-only install: the next process warms up again, nothing worse
+
+
+@contextmanager
+def compile_seconds():
+    """Count the wall seconds numba spends compiling inside the ``with`` block.
+
+    Yields a one-element list whose item holds the running total (s). Nested
+    compilations (a kernel calling a kernel) are counted once, at the outermost.
+    """
+    from numba.core import event
+
+    total = [0.0]
+    depth = [0]
+    start = [0.0]
+
+    class _Timer(event.Listener):
+        def on_start(self, ev):
+            if depth[0] == 0:
+                start[0] = _clock()
+            depth[0] += 1
+
+        def on_end(self, ev):
+            depth[0] -= 1
+            if depth[0] == 0:
+                total[0] += _clock() - start[0]
+
+    with event.install_listener("numba:compile", _Timer()):
+        yield total
+
+
+def _clock() -> float:
+    import time
+
+    return time.perf_counter()
+
+
+def warm_up(*, force: bool = False) -> float:
+    """Make sure every kernel is compiled before a timed run; the compile time (s).
+
+    Parameters
+    ----------
+    force
+        Fly the warm-up mission even when the stamp says the cache is warm.
+
+    Returns
+    -------
+    float
+        Seconds numba spent compiling (0.0 when the cache was warm, or the warm-up
+        already ran in this process).
+    """
+    global _warm_in_this_process
+    if _warm_in_this_process and not force:
+        return 0.0
+    key = _package_key()
+    if not force and _stamp_matches(key):
+        _warm_in_this_process = True
+        return 0.0
+    from swarmsearch.sim.build import build_simulation
+    from swarmsearch.sim.runspec import RunSpec
+
+    spec = RunSpec(scenario="tiny", aircraft=1, sensors=("laser+camera",), seed=0)
+    with compile_seconds() as compiled:
+        build_simulation(spec).run()
+    _warm_in_this_process = True
+    _write_stamp(key)
+    return compiled[0]

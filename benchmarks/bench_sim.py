@@ -18,7 +18,8 @@ import time
 
 from swarmsearch.agent import Mode
 from swarmsearch.paper import FT_M
-from swarmsearch.sim.simulation import SimConfig, Simulation
+from swarmsearch.sim.build import build_simulation
+from swarmsearch.sim.runspec import RunSpec
 from swarmsearch.world import build_world, load_scenario
 
 
@@ -39,19 +40,20 @@ def main() -> None:
 
     world = build_world(load_scenario(args.scenario))
     # Warm-up: JIT compilation (cached on disk after the first run) is not simulation time.
-    Simulation(
-        world,
-        speed_mps=args.speed_fts * FT_M,
-        seed=args.seed,
-        n_aircraft=args.aircraft,
-        config=SimConfig(max_time_s=2.0),
+    build_simulation(
+        RunSpec(
+            speed_mps=args.speed_fts * FT_M, seed=args.seed, aircraft=args.aircraft, max_time_s=2.0
+        ),
+        world=world,
     ).run()
-    sim = Simulation(
-        world,
-        speed_mps=args.speed_fts * FT_M,
-        seed=args.seed,
-        n_aircraft=args.aircraft,
-        config=SimConfig(max_time_s=args.max_time),
+    sim = build_simulation(
+        RunSpec(
+            speed_mps=args.speed_fts * FT_M,
+            seed=args.seed,
+            aircraft=args.aircraft,
+            max_time_s=args.max_time,
+        ),
+        world=world,
     )
     prof = cProfile.Profile() if args.profile else None
     t0 = time.perf_counter()

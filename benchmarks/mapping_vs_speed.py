@@ -14,24 +14,21 @@ import argparse
 import statistics
 from concurrent.futures import ProcessPoolExecutor
 
-from swarmsearch.paper import FT_M
-from swarmsearch.sim.simulation import SimConfig, Simulation
-from swarmsearch.world import build_world, load_scenario
+from swarmsearch.sim.build import build_simulation
+from swarmsearch.sim.runspec import RunSpec, speed_mps
 
 
 def one_run(job: tuple[str, int, float, int, float, str]) -> dict:
     scenario, n, speed_fts, seed, max_time, network = job
-    from swarmsearch.comms.presets import network_params
-
-    world = build_world(load_scenario(scenario))
-    r = Simulation(
-        world,
-        speed_mps=speed_fts * FT_M,
+    spec = RunSpec(
+        scenario=scenario,
+        aircraft=n,
+        speed_mps=speed_mps(fts=speed_fts),
         seed=seed,
-        n_aircraft=n,
-        config=SimConfig(max_time_s=max_time),
-        network=network_params(network),
-    ).run()
+        max_time_s=max_time,
+        network=network,
+    )
+    r = build_simulation(spec).run()
     d = r.to_dict()
     return {
         "n": n,

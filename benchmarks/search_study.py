@@ -13,19 +13,16 @@ import argparse
 from concurrent.futures import ProcessPoolExecutor
 
 from swarmsearch.paper import FT_M
-from swarmsearch.sim.simulation import SimConfig, Simulation
+from swarmsearch.sim.build import build_simulation
+from swarmsearch.sim.runspec import RunSpec
 from swarmsearch.world import build_world, load_scenario
 
 
 def one_run(job: tuple[str, float, int, float]) -> dict:
     scenario, speed_fts, seed, max_time = job
     world = build_world(load_scenario(scenario))
-    r = Simulation(
-        world,
-        speed_mps=speed_fts * FT_M,
-        seed=seed,
-        n_aircraft=1,
-        config=SimConfig(max_time_s=max_time),
+    r = build_simulation(
+        RunSpec(speed_mps=speed_fts * FT_M, seed=seed, aircraft=1, max_time_s=max_time), world=world
     ).run()
     d = r.to_dict()
     b = d["buildings"]

@@ -50,6 +50,9 @@ def test_run_writes_every_output(tmp_path, capsys):
         (["run", "--scenario", "tiny", "--max-time", "5", "--speed", "0"], "positive"),
         (["run", "--aircraft", "0"], "at least 1"),
         (["run", "--speed", "3", "--speed-fts", "10"], "not allowed with"),
+        (["run", "--speed-fts", "1e9"], "above the airframe's limit"),
+        (["run", "--strategy", "spiral"], "--strategy: expected one of voronoi"),
+        (["run", "--set", "search.standof_m=7"], "standof_m"),
     ],
 )
 def test_user_mistakes_get_one_line_and_no_traceback(argv, fragment, tmp_path):
@@ -63,6 +66,19 @@ def test_user_mistakes_get_one_line_and_no_traceback(argv, fragment, tmp_path):
     assert "Traceback" not in proc.stderr
     # the message is one line (argparse puts its usage above it)
     assert fragment in proc.stderr.strip().splitlines()[-1]
+
+
+def test_a_bug_in_the_code_keeps_its_traceback(monkeypatch, tmp_path):
+    # Only InputError/ParameterError are the user's mistakes; a ValueError from deep in
+    # the code is a bug and must surface as one, not as "error: ..." on one line.
+    import swarmsearch.sim.build as build
+
+    def broken(spec, **kw):
+        raise ValueError("an internal invariant broke")
+
+    monkeypatch.setattr(build, "build_simulation", broken)
+    with pytest.raises(ValueError, match="internal invariant"):
+        main(["run", "--scenario", "tiny", "--quiet", "--out", str(tmp_path / "o")])
 
 
 def test_bad_scenario_file_is_reported_with_its_name(tmp_path):

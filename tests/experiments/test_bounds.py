@@ -21,7 +21,8 @@ from swarmsearch.experiments.bounds import (
 )
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.sensors.laser import LaserParams
-from swarmsearch.sim.simulation import SimConfig, Simulation
+from swarmsearch.sim.build import build_simulation
+from swarmsearch.sim.runspec import RunSpec
 from swarmsearch.world import Scenario, build_world, load_scenario
 
 SPEED = 6.096  # 20 ft/s
@@ -40,8 +41,8 @@ def box():
 
 @pytest.mark.parametrize("n", [1, 2])
 def test_the_bound_is_never_above_a_completed_run(tiny_world, n):
-    result = Simulation(
-        tiny_world, speed_mps=SPEED, seed=0, n_aircraft=n, config=SimConfig(max_time_s=600)
+    result = build_simulation(
+        RunSpec(speed_mps=SPEED, seed=0, aircraft=n, max_time_s=600), world=tiny_world
     ).run()
     assert result.mapping_time_s is not None, "the tiny run must finish mapping"
     b = lower_bound(tiny_world, speed_mps=SPEED, n_aircraft=n, sensor="laser")

@@ -164,7 +164,7 @@ def test_a_failing_point_is_recorded_and_the_others_finish(client, tmp_path):
     rows = read_csv(out / "results.csv")
     ok, bad = rows
     assert ok["error"] == "" and ok["outcome"] and ok["sim.dt_s"] == "0.04"
-    assert bad["error"].startswith("ValueError: laser scan period 0.08 s is not a whole number")
+    assert bad["error"].startswith("ParameterError: laser scan period 0.08 s is not a whole number")
     assert bad["outcome"] == "" and bad["mapping_time_s"] == "" and bad["sim.dt_s"] == "0.03"
     doc = json.loads((out / "runs" / f"{bad['key']}.json").read_text())
     assert "Traceback" in doc["traceback"] and "result" not in doc
@@ -239,7 +239,7 @@ def test_run_point_resolves_team_sensors_and_network():
 
 def test_run_point_records_an_error_instead_of_raising():
     row = run_point({"scenario": "tiny", "speed_fts": 20, "seed": 0, "sim.dt_s": 0.03}, full=True)
-    assert row["error"].startswith("ValueError: laser scan period")
+    assert row["error"].startswith("ParameterError: laser scan period")
     assert row["outcome"] == "" and row["mapping_time_s"] is None and "\n" not in row["error"]
     assert "Traceback" in row["traceback"]
     assert row["speed_mps"] == pytest.approx(20 * 0.3048)
@@ -302,7 +302,7 @@ def test_cli_reports_failed_runs_with_exit_1(client, tmp_path, capsys):
     args = parse(["sweep", str(spec_file), "--out", str(tmp_path / "o"), "--scheduler", address])
     assert args.command_run(args) == 1
     out = capsys.readouterr().out
-    assert "1 done, 1 failed" in out and "ValueError: laser scan period" in out
+    assert "1 done, 1 failed" in out and "ParameterError: laser scan period" in out
 
 
 @pytest.mark.parametrize(

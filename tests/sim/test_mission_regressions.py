@@ -7,8 +7,9 @@ up to the end of building detection: a few seconds of wall time each.
 import pytest
 
 from swarmsearch.agent import Mode
+from swarmsearch.sim.build import build_simulation
+from swarmsearch.sim.runspec import RunSpec
 from swarmsearch.sim.scoring import score_detections
-from swarmsearch.sim.simulation import Simulation
 from swarmsearch.world import build_world, load_scenario
 
 FT = 0.3048
@@ -25,7 +26,7 @@ def geojson_demo():
 
 
 def _map_and_detect(world, speed_fts: float, seed: int):
-    sim = Simulation(world, speed_mps=speed_fts * FT, seed=seed, n_aircraft=1)
+    sim = build_simulation(RunSpec(speed_mps=speed_fts * FT, seed=seed, aircraft=1), world=world)
     agent = sim.agents[0]
     while agent.buildings is None and not sim.done():
         sim.step()

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from swarmsearch.experiments.sweep import run_point
+from swarmsearch.sim.build import build_simulation
 from swarmsearch.sim.navigation import (
     NAVIGATION_PRESETS,
     NavigationEstimator,
@@ -15,7 +16,7 @@ from swarmsearch.sim.navigation import (
     navigation_params,
     preset_name,
 )
-from swarmsearch.sim.simulation import SimConfig, Simulation
+from swarmsearch.sim.runspec import RunSpec
 from swarmsearch.sim.stop import Outcome
 from swarmsearch.vehicles.state import Command, State
 from swarmsearch.world import build_world, load_scenario
@@ -82,16 +83,17 @@ def test_zero_noise_estimate_is_the_truth_itself():
 
 def test_a_default_simulation_is_unchanged_by_an_explicit_zero_error(tiny_world):
     def run(**kw):
-        sim = Simulation(
-            tiny_world, speed_mps=6.096, seed=2, n_aircraft=2, config=SimConfig(max_time_s=40), **kw
-        )
+        spec = RunSpec(speed_mps=6.096, seed=2, aircraft=2, max_time_s=40, **kw)
+        sim = build_simulation(spec, world=tiny_world)
         d = sim.run().to_dict()
-        d.pop("wall_time_s")
+        # the description of the run differs (its preset and overrides); nothing else may
+        d.pop("wall_time_s"), d.pop("run_spec"), d["parameters"].pop("overrides")
         return json.dumps(d, sort_keys=True)
 
     default = run()
-    assert run(navigation=NavigationParams()) == default
-    assert run(navigation=navigation_params("truth")) == default
+    assert run(nav="truth") == default
+    # every error switched off by hand is the truth preset, draw for draw
+    assert run(nav="gps", overrides={f"navigation.{k}": 0.0 for k in SIGMA_FIELDS}) == default
     doc = json.loads(default)["navigation"]
     assert doc["preset"] == "truth" and doc["expected_rms_horizontal_m"] == 0.0
     assert [p["rms_horizontal_m"] for p in doc["per_aircraft"]] == [0.0, 0.0]
@@ -99,11 +101,11 @@ def test_a_default_simulation_is_unchanged_by_an_explicit_zero_error(tiny_world)
 
 def test_navigation_streams_leave_the_other_streams_alone(tiny_world):
     def sim(nav):
-        return Simulation(tiny_world, speed_mps=6.096, seed=5, navigation=navigation_params(nav))
+        return build_simulation(RunSpec(speed_mps=6.096, seed=5, nav=nav), world=tiny_world)
 
     a, b = sim("truth"), sim("gps")
     assert a.fugitive_xy == b.fugitive_xy and a.fugitive_building == b.fugitive_building
-    assert a._sensor_rngs[0].bit_generator.state == b._sensor_rngs[0].bit_generator.state
+    assert a.team[0].laser.rng.bit_generator.state == b.team[0].laser.rng.bit_generator.state
     assert a.network._rng.bit_generator.state == b.network._rng.bit_generator.state
 
 
@@ -251,8 +253,8 @@ def test_times_must_increase():
 
 def test_a_tiny_mission_on_gps_completes_and_records_its_error(tiny_world):
     nav = navigation_params("gps")
-    sim = Simulation(
-        tiny_world, speed_mps=6.096, seed=0, config=SimConfig(max_time_s=600), navigation=nav
+    sim = build_simulation(
+        RunSpec(speed_mps=6.096, seed=0, max_time_s=600, nav="gps"), world=tiny_world
     )
     for _ in range(25):
         sim.step()
@@ -274,18 +276,21 @@ def test_a_tiny_mission_on_gps_completes_and_records_its_error(tiny_world):
 
 
 def test_navigation_fields_by_dotted_name(tiny_world):
-    sim = Simulation(
-        tiny_world,
-        speed_mps=6.096,
-        navigation=navigation_params("gps"),
-        overrides={"navigation.horizontal_sigma_m": 1.0},
+    sim = build_simulation(
+        RunSpec(speed_mps=6.096, nav="gps", overrides={"navigation.horizontal_sigma_m": 1.0}),
+        world=tiny_world,
     )
     assert sim.navigation_params == replace(navigation_params("gps"), horizontal_sigma_m=1.0)
     assert sim.navigation_dict()["preset"] is None  # no longer the preset
     with pytest.raises(ValueError, match=r"parameter navigation\.sigma: unknown"):
-        Simulation(tiny_world, speed_mps=6.096, overrides={"navigation.sigma": 1.0})
+        build_simulation(
+            RunSpec(speed_mps=6.096, overrides={"navigation.sigma": 1.0}), world=tiny_world
+        )
     with pytest.raises(ValueError, match=r"NavigationParams\.vertical_sigma_m"):
-        Simulation(tiny_world, speed_mps=6.096, overrides={"navigation.vertical_sigma_m": -1})
+        build_simulation(
+            RunSpec(speed_mps=6.096, overrides={"navigation.vertical_sigma_m": -1}),
+            world=tiny_world,
+        )
 
 
 def test_a_sweep_point_names_its_preset():

@@ -2,7 +2,8 @@
 
 import pytest
 
-from swarmsearch.sim.simulation import SimConfig, Simulation
+from swarmsearch.sim.build import build_simulation
+from swarmsearch.sim.runspec import RunSpec
 from swarmsearch.world import build_world, load_scenario
 
 
@@ -12,20 +13,22 @@ def world():
 
 
 def test_overrides_reach_every_block(world):
-    sim = Simulation(
-        world,
-        speed_mps=5.0,
-        seed=0,
-        config=SimConfig(max_time_s=1),
-        overrides={
-            "search.standoff_m": 7.0,
-            "aimpoint.distance_weight": 0.8,
-            "agent.separation_m": 30.0,
-            "vehicle.yaw_rate_max_rad_s": 0.4,
-            "laser.mount_pitch_deg": 28.0,
-            "sim.record_rate_hz": 2.0,
-            "sharing.own_trust_age_s": 10.0,
-        },
+    sim = build_simulation(
+        RunSpec(
+            speed_mps=5.0,
+            seed=0,
+            max_time_s=1,
+            overrides={
+                "search.standoff_m": 7.0,
+                "aimpoint.distance_weight": 0.8,
+                "agent.separation_m": 30.0,
+                "vehicle.yaw_rate_max_rad_s": 0.4,
+                "laser.mount_pitch_deg": 28.0,
+                "sim.record_rate_hz": 2.0,
+                "sharing.own_trust_age_s": 10.0,
+            },
+        ),
+        world=world,
     )
     cfg = sim.agents[0].config
     assert cfg.search.standoff_m == 7.0 and cfg.aimpoint.distance_weight == 0.8
@@ -46,9 +49,9 @@ def test_overrides_reach_every_block(world):
 )
 def test_unknown_parameters_are_named(world, key, match):
     with pytest.raises(ValueError, match=match):
-        Simulation(world, speed_mps=5.0, overrides={key: 1.0})
+        build_simulation(RunSpec(speed_mps=5.0, overrides={key: 1.0}), world=world)
 
 
 def test_values_are_validated_by_their_dataclass(world):
     with pytest.raises(ValueError, match="standoff_m"):
-        Simulation(world, speed_mps=5.0, overrides={"search.standoff_m": -1.0})
+        build_simulation(RunSpec(speed_mps=5.0, overrides={"search.standoff_m": -1.0}), world=world)

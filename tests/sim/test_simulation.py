@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from swarmsearch.agent import Mode
+from swarmsearch.sim.build import build_simulation
 from swarmsearch.sim.outputs import write_data
-from swarmsearch.sim.simulation import SimConfig, Simulation
+from swarmsearch.sim.runspec import RunSpec
 from swarmsearch.sim.stop import Outcome, StopReason
 from swarmsearch.world import FugitiveSpec, build_world, load_scenario
 
@@ -21,7 +22,7 @@ def tiny_world():
 
 @pytest.fixture(scope="module")
 def tiny_result(tiny_world):
-    sim = Simulation(tiny_world, speed_mps=6.096, seed=0, config=SimConfig(max_time_s=600))
+    sim = build_simulation(RunSpec(speed_mps=6.096, seed=0, max_time_s=600), world=tiny_world)
     return sim.run()
 
 
@@ -46,7 +47,7 @@ def test_tiny_run_goes_from_map_to_corral(tiny_result):
 def test_nobody_hiding_ends_in_loiter_with_every_place_searched(tiny_world):
     scenario = replace(tiny_world.scenario, fugitive=FugitiveSpec(building="none"))
     world = replace(tiny_world, scenario=scenario)
-    r = Simulation(world, speed_mps=6.096, seed=0, config=SimConfig(max_time_s=900)).run()
+    r = build_simulation(RunSpec(speed_mps=6.096, seed=0, max_time_s=900), world=world).run()
     assert r.outcome is Outcome.LOITER and r.fugitive_building is None
     a = r.agents[0]
     assert a.buildings and sorted(a.search_order) == sorted(b.id for b in a.buildings)
@@ -106,7 +107,9 @@ def test_result_document_has_the_contract_keys(tiny_result, tmp_path):
 
 def test_same_seed_same_result(tiny_world):
     def run(seed):
-        sim = Simulation(tiny_world, speed_mps=6.096, seed=seed, config=SimConfig(max_time_s=120))
+        sim = build_simulation(
+            RunSpec(speed_mps=6.096, seed=seed, max_time_s=120), world=tiny_world
+        )
         d = sim.run().to_dict()
         d.pop("wall_time_s")
         return d
@@ -116,7 +119,7 @@ def test_same_seed_same_result(tiny_world):
 
 
 def test_time_limit_gives_timeout(tiny_world):
-    sim = Simulation(tiny_world, speed_mps=6.096, seed=0, config=SimConfig(max_time_s=5))
+    sim = build_simulation(RunSpec(speed_mps=6.096, seed=0, max_time_s=5), world=tiny_world)
     r = sim.run()
     assert r.outcome is Outcome.TIMEOUT and r.stop_reason is StopReason.TIME_LIMIT
     assert r.mapping_time_s is None and math.isclose(r.sim_time_s, 5.0)
@@ -124,18 +127,18 @@ def test_time_limit_gives_timeout(tiny_world):
 
 def test_sensor_period_must_divide_into_steps(tiny_world):
     with pytest.raises(ValueError, match="whole number of dynamics steps"):
-        Simulation(tiny_world, speed_mps=5.0, config=SimConfig(dt_s=0.03))
+        build_simulation(RunSpec(speed_mps=5.0, overrides={"sim.dt_s": 0.03}), world=tiny_world)
 
 
 def test_impossible_speed_is_refused(tiny_world):
     with pytest.raises(ValueError, match="speed"):
-        Simulation(tiny_world, speed_mps=-1.0)
+        build_simulation(RunSpec(speed_mps=-1.0), world=tiny_world)
 
 
 def test_a_town_without_buildings_ends_in_loiter(tiny_world):
     scenario = replace(tiny_world.scenario, buildings=(), fugitive=FugitiveSpec(building="none"))
-    r = Simulation(
-        build_world(scenario), speed_mps=6.096, seed=0, config=SimConfig(max_time_s=600)
+    r = build_simulation(
+        RunSpec(speed_mps=6.096, seed=0, max_time_s=600), world=build_world(scenario)
     ).run()
     assert r.outcome is Outcome.LOITER
     assert r.agents[0].buildings == []
@@ -157,7 +160,7 @@ def test_the_fugitive_is_found_on_the_first_pass(tiny_result):
 
 def test_geojson_footprints_fly_the_same_mission():
     world = build_world(load_scenario("geojson-demo"))
-    r = Simulation(world, speed_mps=6.096, seed=0, config=SimConfig(max_time_s=1200)).run()
+    r = build_simulation(RunSpec(speed_mps=6.096, seed=0, max_time_s=1200), world=world).run()
     assert r.outcome in (Outcome.CORRAL, Outcome.LOITER)
     assert r.mapping_time_s is not None
     d = r.buildings_dict()

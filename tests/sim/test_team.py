@@ -8,8 +8,8 @@ import pytest
 from swarmsearch.agent import Agent, AgentConfig, Mode
 from swarmsearch.comms.codec import encode
 from swarmsearch.comms.messages import StateReport
-from swarmsearch.comms.presets import network_params
-from swarmsearch.sim.simulation import SimConfig, Simulation
+from swarmsearch.sim.build import build_simulation
+from swarmsearch.sim.runspec import RunSpec
 from swarmsearch.sim.stop import Outcome
 from swarmsearch.vehicles.state import State
 from swarmsearch.world import build_world, load_scenario, with_aircraft_count
@@ -51,14 +51,8 @@ def test_hand_off_when_the_detecting_aircraft_is_silent():
 
 
 def test_a_network_that_delivers_nothing_leaves_each_aircraft_alone(tiny_world):
-    sim = Simulation(
-        tiny_world,
-        speed_mps=6.096,
-        seed=0,
-        n_aircraft=2,
-        config=SimConfig(max_time_s=900),
-        network=network_params("none"),
-    )
+    spec = RunSpec(speed_mps=6.096, seed=0, aircraft=2, max_time_s=900, network="none")
+    sim = build_simulation(spec, world=tiny_world)
     r = sim.run()
     assert r.outcome is Outcome.CORRAL
     for a in r.agents:
@@ -68,8 +62,8 @@ def test_a_network_that_delivers_nothing_leaves_each_aircraft_alone(tiny_world):
 
 
 def test_four_aircraft_finish_the_mission_and_keep_apart(tiny_world):
-    r = Simulation(
-        tiny_world, speed_mps=6.096, seed=1, n_aircraft=4, config=SimConfig(max_time_s=900)
+    r = build_simulation(
+        RunSpec(speed_mps=6.096, seed=1, aircraft=4, max_time_s=900), world=tiny_world
     ).run()
     assert r.outcome is Outcome.CORRAL
     assert all(a.mode.terminal for a in r.agents)
@@ -82,24 +76,20 @@ def test_four_aircraft_finish_the_mission_and_keep_apart(tiny_world):
 
 
 def test_two_aircraft_share_terrain_and_map_faster_than_one(tiny_world):
-    one = Simulation(tiny_world, speed_mps=6.096, seed=0, config=SimConfig(max_time_s=600)).run()
-    two = Simulation(
-        tiny_world, speed_mps=6.096, seed=0, n_aircraft=2, config=SimConfig(max_time_s=600)
+    one = build_simulation(RunSpec(speed_mps=6.096, seed=0, max_time_s=600), world=tiny_world).run()
+    two = build_simulation(
+        RunSpec(speed_mps=6.096, seed=0, aircraft=2, max_time_s=600), world=tiny_world
     ).run()
     assert two.mapping_time_s < one.mapping_time_s
     assert all(a.terrain_cells_received > 0 for a in two.agents)
 
 
 def test_lossy_slow_link_still_ends_in_corral_with_every_building(tiny_world):
-    net = network_params("serial-900mhz", loss=0.1, latency=0.2)
-    r = Simulation(
-        tiny_world,
-        speed_mps=6.096,
-        seed=2,
-        n_aircraft=2,
-        config=SimConfig(max_time_s=900),
-        network=net,
-    ).run()
+    spec = RunSpec(
+        speed_mps=6.096, seed=2, aircraft=2, max_time_s=900,
+        network="serial-900mhz", loss=0.1, latency_s=0.2,
+    )  # fmt: skip
+    r = build_simulation(spec, world=tiny_world).run()
     assert r.outcome is Outcome.CORRAL
     assert r.buildings_dict()["recall"] == 1.0
     lost = sum(c.lost_frames for c in r.network.counters)
@@ -112,8 +102,8 @@ def test_camera_only_aircraft_flies_the_whole_mission(tiny_world):
 
     scenario = tiny_world.scenario
     cam = replace(scenario, aircraft=(replace(scenario.aircraft[0], sensor="camera"),))
-    r = Simulation(
-        build_world(cam), speed_mps=6.096, seed=0, config=SimConfig(max_time_s=900)
+    r = build_simulation(
+        RunSpec(speed_mps=6.096, seed=0, max_time_s=900), world=build_world(cam)
     ).run()
     assert r.outcome is Outcome.CORRAL and r.sensors == ["camera"]
     a = r.agents[0]
@@ -129,8 +119,8 @@ def test_mixed_pair_shares_one_map(tiny_world):
     s = tiny_world.scenario
     two = with_aircraft_count(s, 2)
     mixed = replace(two, aircraft=(replace(two.aircraft[0], sensor="camera"), two.aircraft[1]))
-    r = Simulation(
-        build_world(mixed), speed_mps=6.096, seed=0, config=SimConfig(max_time_s=900)
+    r = build_simulation(
+        RunSpec(speed_mps=6.096, seed=0, max_time_s=900), world=build_world(mixed)
     ).run()
     assert r.outcome is Outcome.CORRAL and r.sensors == ["camera", "laser"]
     cam, laser = r.agents
@@ -141,13 +131,9 @@ def test_mixed_pair_shares_one_map(tiny_world):
 
 @pytest.mark.parametrize("strategy", ["lawnmower", "frontier"])
 def test_baseline_strategies_fly_the_whole_mission(tiny_world, strategy):
-    r = Simulation(
-        tiny_world,
-        speed_mps=6.096,
-        seed=0,
-        n_aircraft=2,
-        strategy=strategy,
-        config=SimConfig(max_time_s=900),
+    r = build_simulation(
+        RunSpec(speed_mps=6.096, seed=0, aircraft=2, strategy=strategy, max_time_s=900),
+        world=tiny_world,
     ).run()
     assert r.outcome is Outcome.CORRAL and r.mapping_time_s is not None
     assert r.to_dict()["strategy"] == strategy
@@ -155,7 +141,7 @@ def test_baseline_strategies_fly_the_whole_mission(tiny_world, strategy):
 
 def test_unknown_strategy_is_refused(tiny_world):
     with pytest.raises(ValueError, match="strategy"):
-        Simulation(tiny_world, speed_mps=6.096, strategy="spiral")
+        build_simulation(RunSpec(speed_mps=6.096, strategy="spiral"), world=tiny_world)
 
 
 def test_a_blocked_last_waypoint_is_skipped_and_the_loop_ends():

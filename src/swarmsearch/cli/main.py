@@ -123,6 +123,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="mapping strategy of every aircraft: voronoi (the paper's, default), "
         "lawnmower or frontier",
     )
+    run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="any parameter by dotted name, e.g. search.standoff_m=7 (a TOML value; "
+        "repeatable; see docs/parameters)",
+    )
     run.add_argument("--no-figures", action="store_true", help="write data files only")
     run.add_argument("--quiet", action="store_true", help="no progress bar or summary")
 
@@ -230,6 +238,7 @@ _FLAGS = {
     "fugitive_emerges": "--fugitive-emerges",
     "latency": "--latency",
     "bandwidth": "--bandwidth",
+    "overrides": "--set",
 }
 """RunSpec field -> the option that sets it, where the two names differ beyond '--'."""
 
@@ -239,9 +248,26 @@ def _as_option(exc: InputError) -> InputError:
     if exc.file or not exc.field or exc.field.startswith("-"):
         return exc
     head = exc.field.split(".")[0].split("[")[0]
-    if head in ("vehicle", "sim", "laser", "camera", "navigation", "overrides"):
+    if head in ("vehicle", "sim", "laser", "camera", "navigation"):
         return exc
     return InputError("", _FLAGS.get(exc.field, "--" + exc.field.replace("_", "-")), exc.detail)
+
+
+def _settings(items: Sequence[str]) -> dict[str, object]:
+    """``--set NAME=VALUE`` pairs as overrides; VALUE is read as TOML, else a string."""
+    import tomllib
+
+    out: dict[str, object] = {}
+    for item in items:
+        name, eq, text = item.partition("=")
+        if not eq or not name.strip():
+            raise InputError("", "--set", f"expected NAME=VALUE, got {item!r}")
+        try:
+            value = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text.strip()
+        out[name.strip()] = value
+    return out
 
 
 def run_spec_from_args(args: argparse.Namespace) -> RunSpec:
@@ -260,6 +286,7 @@ def run_spec_from_args(args: argparse.Namespace) -> RunSpec:
         strategy=args.strategy,
         fugitive=None if args.fugitive is None else args.fugitive.strip(),
         max_time_s=args.max_time,
+        overrides=tuple(_settings(args.set).items()),
     )
 
 

@@ -323,7 +323,7 @@ def _check_value(r: _Reader, key: str, value: Any, where: str) -> None:
         if not isinstance(value, str) or value not in PRESETS:
             r.expect(where, f"a network preset, one of {', '.join(PRESETS)}", value)
     elif key == "fugitive_emerges":
-        from swarmsearch.sim.simulation import FUGITIVE_EMERGES
+        from swarmsearch.sim.runspec import FUGITIVE_EMERGES
 
         if not isinstance(value, str) or value not in FUGITIVE_EMERGES:
             r.expect(where, f"one of {', '.join(map(repr, FUGITIVE_EMERGES))}", value)

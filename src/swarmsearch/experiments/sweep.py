@@ -44,7 +44,6 @@ import csv
 import io
 import json
 import logging
-import math
 import os
 import platform
 import signal
@@ -54,14 +53,13 @@ import time
 import traceback
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
-from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 from swarmsearch.experiments.spec import Spec, canonical_json, point_key
-from swarmsearch.fileio import atomic_write_text, write_json
+from swarmsearch.fileio import atomic_write_text, plain_json, write_json
 from swarmsearch.paper import FT_M
 
 __all__ = [
@@ -194,14 +192,6 @@ class SweepSummary:
 # -- one run -----------------------------------------------------------------------------
 
 
-@lru_cache(maxsize=8)
-def _world(scenario: str):
-    """The truth raster of a scenario, built once per worker process."""
-    from swarmsearch.world import build_world, load_scenario
-
-    return build_world(load_scenario(scenario))
-
-
 def _speeds(point: Mapping[str, Any]) -> dict[str, float]:
     if "speed_mps" in point:
         return {"speed_mps": point["speed_mps"], "speed_fts": point["speed_mps"] / FT_M}
@@ -217,53 +207,19 @@ def _compact_sensors(kinds: Sequence[str]) -> str:
 
 
 def _simulation(point: Mapping[str, Any], row: dict[str, Any]):
-    """The point's Simulation; fills the resolved parameters into ``row``."""
-    from swarmsearch.comms.presets import DEFAULT_PRESET, network_params
-    from swarmsearch.sim.navigation import navigation_params
-    from swarmsearch.sim.simulation import SimConfig, Simulation
-    from swarmsearch.world import with_aircraft_count, with_fugitive, with_sensors
+    """The point's Simulation, built as the CLI builds one; fills the resolved
+    parameters into ``row``."""
+    from swarmsearch.comms.presets import DEFAULT_PRESET
+    from swarmsearch.sim.build import build_simulation
+    from swarmsearch.sim.runspec import RunSpec
 
-    world = _world(point["scenario"])
-    scenario = world.scenario
-    if "aircraft" in point:
-        scenario = with_aircraft_count(scenario, point["aircraft"])
-    if "sensors" in point:
-        scenario = with_sensors(scenario, point["sensors"].split(","))
-    if "fugitive" in point:
-        scenario = with_fugitive(scenario, point["fugitive"])
-    world = replace(world, scenario=scenario)
-    # The point's keys win over the scenario's [network] table, key by key (as the CLI).
-    table = dict(scenario.network)
-    if "network" in point:
-        table["preset"] = point["network"]
-    network = network_params(
-        table,
-        loss=point.get("loss"),
-        latency=point.get("latency"),
-        bandwidth=point.get("bandwidth"),
-    )
-    config = {}
-    if "max_time" in point:
-        config["max_time_s"] = float(point["max_time"])
-    if "fugitive_emerges" in point:
-        config["fugitive_emerges"] = point["fugitive_emerges"]
-    strategy = point.get("strategy", "voronoi")
-    sim = Simulation(
-        world,
-        speed_mps=float(row["speed_mps"]),
-        seed=int(point["seed"]),
-        config=SimConfig(**config),
-        network=network,
-        strategy=strategy,
-        overrides={k: v for k, v in point.items() if "." in k},
-        navigation=navigation_params(point["nav"]) if "nav" in point else None,
-    )
+    sim = build_simulation(RunSpec.from_point(point))
     row.update(
-        scenario_name=scenario.name,
+        scenario_name=sim.world.scenario.name,
         aircraft=len(sim.agents),
-        strategy=strategy,
+        strategy=sim.strategy,
         sensor=_compact_sensors(["+".join(s) for s in sim.sensors]),
-        network=table.get("preset", DEFAULT_PRESET),
+        network=point.get("network") or sim.world.scenario.network.get("preset", DEFAULT_PRESET),
         max_time=sim.config.max_time_s,
         fugitive_emerges=sim.config.fugitive_emerges,
     )
@@ -308,19 +264,6 @@ def _one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
-def _plain(value: Any) -> Any:
-    """JSON-safe: numpy scalars to Python, non-finite floats to None."""
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
-    if hasattr(value, "item") and not isinstance(value, str | bytes):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def run_point(point: Mapping[str, Any], *, full: bool = False) -> dict[str, Any]:
     """Fly one point of a spec and return its flat row; never raises for a failed run.
 
@@ -357,7 +300,7 @@ def run_point(point: Mapping[str, Any], *, full: bool = False) -> dict[str, Any]
         if full:
             extra["traceback"] = traceback.format_exc()
     row["wall_time_s"] = time.perf_counter() - wall0
-    return _plain({**row, **extra})
+    return plain_json({**row, **extra})
 
 
 # -- the table ---------------------------------------------------------------------------
@@ -685,10 +628,10 @@ def _run_all(client, spec, todo, runs: Path, rows, progress: bool, counts, state
                 record = fut.result()
             except Exception as exc:  # the worker died (KilledWorker) or could not run it
                 record = {
-                    **_plain(dict(point)),
+                    **plain_json(dict(point)),
                     "key": key,
                     **dict.fromkeys(METRICS),
-                    **_plain(_speeds(point)),
+                    **plain_json(_speeds(point)),
                     "outcome": "",
                     "error": _one_line(exc),
                     "traceback": "".join(traceback.format_exception(exc)),

@@ -121,6 +121,11 @@ class Aircraft:
         """Its camera slot, if it carries one."""
         return next((s for s in self.slots if isinstance(s, CameraSlot)), None)
 
+    @property
+    def laser(self) -> LaserSlot | None:
+        """Its laser slot, if it carries one."""
+        return next((s for s in self.slots if isinstance(s, LaserSlot)), None)
+
 
 def make_team(
     world: World,

@@ -226,7 +226,8 @@ def build_simulation(spec: RunSpec, *, world: World | None = None) -> Simulation
     navigators = [
         NavigationEstimator(navigation, np.random.default_rng(s)) for s in streams.navigation
     ]
-    team = make_team(
+    # (an agent block's override is checked by its dataclass as the team is made)
+    team = _as_input_error("overrides", lambda: make_team(
         world,
         kinds=kinds,
         sensors=sensors,
@@ -237,7 +238,7 @@ def build_simulation(spec: RunSpec, *, world: World | None = None) -> Simulation
         overrides=groups,
         scan_every=scan_every,
         frame_period_s=camera_params.frame_period_s,
-    )
+    ))  # fmt: skip
     setup = RunSetup(
         spec=spec,
         config=config,

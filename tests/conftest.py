@@ -1,4 +1,4 @@
-"""Shared scenes for the vision tests."""
+"""Scenes shared by the sensor and mapping tests."""
 
 from __future__ import annotations
 
@@ -15,7 +15,13 @@ def flat_grid():
     return np.zeros(grid.shape), grid
 
 
-def ground_points(rng: np.random.Generator, n: int, lo=(-90.0, -90.0), hi=(90.0, 90.0)):
+def _ground_points(rng: np.random.Generator, n: int, lo=(-90.0, -90.0), hi=(90.0, 90.0)):
     """n random points on flat ground at z = 0, shape (n, 3)."""
     xy = rng.uniform(lo, hi, size=(n, 2))
     return np.column_stack([xy, np.zeros(n)])
+
+
+@pytest.fixture(scope="session")
+def ground_points():
+    """The function ``ground_points(rng, n, lo, hi)``: n random points on flat ground."""
+    return _ground_points

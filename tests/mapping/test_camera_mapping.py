@@ -12,8 +12,6 @@ from swarmsearch.sensors.camera import Camera
 from swarmsearch.sensors.features import FeatureDetector, FeatureParams
 from swarmsearch.vehicles.state import State
 
-from .conftest import ground_points
-
 CAM = Camera()
 
 
@@ -27,7 +25,7 @@ def _frame(points, state, codes, rng, t=0.0):
     return CAM.frame(t, uv, np.asarray(codes)[idx]), idx
 
 
-def test_a_flight_over_flat_ground_maps_it_accurately(flat_grid):
+def test_a_flight_over_flat_ground_maps_it_accurately(flat_grid, ground_points):
     dsm, grid = flat_grid
     rng = np.random.default_rng(0)
     pts = ground_points(rng, 6000, lo=(-70.0, -60.0), hi=(90.0, 60.0))

@@ -153,3 +153,18 @@ def test_frames_carry_the_camera_model_and_check_their_inputs():
     assert np.array_equal(f.R_body_camera, cam.R_body_camera)
     with pytest.raises(ValueError, match="descriptors"):
         cam.frame(0.0, [[1.0, 2.0]], [1, 2])
+
+
+def test_the_swath_is_the_image_width_on_the_ground_at_the_axis_row():
+    # Independent of Camera.swath_m's formula: cast the rays through the two edge pixels
+    # of the principal row onto flat ground and measure the distance between the hits.
+    cam = Camera()
+    h = paper.MAPPING_ALTITUDE_M
+    state = State(position=[0.0, 0.0, h])
+    p = cam.params
+    rays = cam.pixel_rays([[0.0, p.cy], [float(p.width_px), p.cy]], state)
+    _, origin = cam.pose(state)
+    hits = origin + rays * (-origin[2] / rays[:, 2])[:, None]
+    assert cam.swath_m(h) == pytest.approx(np.linalg.norm(hits[0] - hits[1]), rel=1e-9)
+    # the axis meets the ground at the view range, between the hits
+    assert cam.view_range_m(h) == pytest.approx(hits[0, 0] - origin[0], abs=1e-6)  # from the lens

@@ -18,8 +18,6 @@ from swarmsearch.vehicles.state import State
 from swarmsearch.world import build_world, load_scenario
 from swarmsearch.world.landmarks import generate_landmarks
 
-from .conftest import ground_points
-
 CLEAN = FeatureParams(miss_probability=0.0, outlier_share=0.0, max_features=10_000, buckets=(1, 1))
 
 
@@ -30,7 +28,7 @@ def village():
     return world, lm
 
 
-def test_a_wall_hides_what_is_behind_it():
+def test_a_wall_hides_what_is_behind_it(ground_points):
     grid = GridSpec((-50.0, -100.0), 0.5, (400, 600))
     dsm = np.zeros(grid.shape)
     rows, cols = np.meshgrid(np.arange(400), np.arange(600), indexing="ij")
@@ -78,7 +76,9 @@ def test_occluded_landmarks_are_never_reported(village, x, y, yaw, z, pitch):
 
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), yaw=st.floats(-math.pi, math.pi))
-def test_the_detector_never_reports_a_landmark_behind_the_camera(flat_grid, seed, yaw):
+def test_the_detector_never_reports_a_landmark_behind_the_camera(
+    flat_grid, seed, yaw, ground_points
+):
     dsm, grid = flat_grid
     rng = np.random.default_rng(seed)
     pts = np.vstack(
@@ -92,7 +92,7 @@ def test_the_detector_never_reports_a_landmark_behind_the_camera(flat_grid, seed
     assert np.all(depth > det.params.min_depth_m)
 
 
-def test_caps_misses_noise_and_outliers_have_their_sizes(flat_grid):
+def test_caps_misses_noise_and_outliers_have_their_sizes(flat_grid, ground_points):
     dsm, grid = flat_grid
     rng = np.random.default_rng(7)
     pts = ground_points(rng, 20_000)
@@ -132,7 +132,7 @@ def test_caps_misses_noise_and_outliers_have_their_sizes(flat_grid):
     assert abs(np.mean(e)) < 0.1
 
 
-def test_the_strongest_visible_landmarks_are_kept_frame_after_frame(flat_grid):
+def test_the_strongest_visible_landmarks_are_kept_frame_after_frame(flat_grid, ground_points):
     dsm, grid = flat_grid
     rng = np.random.default_rng(2)
     pts = ground_points(rng, 20_000)
@@ -204,7 +204,7 @@ def test_bad_parameters_are_refused(kwargs, name):
         FeatureParams(**kwargs)
 
 
-def test_a_camera_underground_sees_nothing(flat_grid):
+def test_a_camera_underground_sees_nothing(flat_grid, ground_points):
     dsm, grid = flat_grid
     pts = ground_points(np.random.default_rng(0), 500)
     det = FeatureDetector(pts, Camera(), CLEAN, rng=np.random.default_rng(1))
@@ -214,7 +214,7 @@ def test_a_camera_underground_sees_nothing(flat_grid):
     assert d.frame.n_detections == 0
 
 
-def test_a_camera_looking_above_every_landmark_sees_none(flat_grid):
+def test_a_camera_looking_above_every_landmark_sees_none(flat_grid, ground_points):
     dsm, grid = flat_grid
     pts = ground_points(np.random.default_rng(0), 500)
     det = FeatureDetector(pts, Camera(), CLEAN, rng=np.random.default_rng(1))

@@ -1,0 +1,46 @@
+"""The numba warm-up: compile time measured apart, a stamp that skips it next time."""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from swarmsearch.sim import warmup
+
+
+def test_compile_seconds_counts_a_fresh_compilation_once():
+    @numba.njit(cache=False)
+    def inner(x):
+        return x + 1.0
+
+    @numba.njit(cache=False)
+    def outer(x):
+        return inner(x) * 2.0
+
+    with warmup.compile_seconds() as compiled:
+        assert outer(np.float64(1.0)) == 4.0
+    first = compiled[0]
+    assert first > 0.0
+    with warmup.compile_seconds() as again:
+        outer(np.float64(2.0))  # already compiled for float64: nothing counted
+    assert again[0] == 0.0
+
+
+def test_a_matching_stamp_skips_the_mission(tmp_path, monkeypatch):
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(warmup, "_warm_in_this_process", False)
+    flown = []
+    monkeypatch.setattr(
+        "swarmsearch.sim.build.build_simulation",
+        lambda spec: flown.append(spec) or type("S", (), {"run": lambda self: None})(),
+    )
+    assert warmup.warm_up() >= 0.0 and len(flown) == 1
+    assert (tmp_path / warmup._STAMP_NAME).read_text().strip() == warmup._package_key()
+    monkeypatch.setattr(warmup, "_warm_in_this_process", False)
+    assert warmup.warm_up() == 0.0 and len(flown) == 1  # the stamp matched
+    (tmp_path / warmup._STAMP_NAME).write_text("stale\n")
+    monkeypatch.setattr(warmup, "_warm_in_this_process", False)
+    warmup.warm_up()
+    assert len(flown) == 2
+    # the warm-up mission carries both sensors, so every kernel family is compiled
+    assert flown[0].sensors == ("laser+camera",) and flown[0].scenario == "tiny"

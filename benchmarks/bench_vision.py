@@ -1,26 +1,26 @@
 """Speed of the camera aircraft's simulation: feature detection, tracking, mapping.
 
-Two scenes, one camera aircraft at the default rates (20 frames/s, one dynamics step
-per frame) and 20 ft/s:
+Two scenes, one camera aircraft at the default rates (20 frames/s) and 20 ft/s:
 
-* ``demo``: the vision demo (``swarmsearch vision-demo``): its oval, obstacle and
-  avoidance, the loop of :func:`swarmsearch.sim.vision_demo.run_vision_demo` without
-  its per-frame recording for the figures;
+* ``demo``: the vision demo (``swarmsearch vision-demo``) as it runs, through the
+  simulation loop (25 Hz dynamics steps) with its oval pilot
+  (:func:`swarmsearch.experiments.vision_demo.demo_simulation`), without the per-frame
+  recording for the figures;
 * ``mckenna``: the built-in McKenna village (31 k landmarks at the default densities),
   east-west lanes 40 m apart at the 75 ft mapping altitude, heading along the track.
 
 Per frame it times the camera simulation (:meth:`FeatureDetector.detect`, truth side)
 and the aircraft's tracker (:meth:`CameraMapper.insert_frame`: matching, EKF updates,
 deletion, conversion and map insertion), plus the guidance, climb rule and dynamics in
-the demo. It reports detections and tracked features per frame, EKF updates per
-second of wall time, and the real-time factor (simulated seconds per wall second) of
-the whole loop on one core. JIT compilation is done before timing.
+the demo (the rest of the loop's step). It reports detections and tracked features per
+frame, EKF updates per second of wall time, and the real-time factor (simulated seconds
+per wall second) of the whole loop on one core. JIT compilation is done before timing.
 
 Target (issue #6): at least 50x real time.
 
 With ``--outliers`` it also flies the demo with 0% and 10% wrong descriptors (same
 seed) and with 0% under another seed, and prints how the camera-built maps differ
-(:func:`swarmsearch.sim.vision_demo.compare_height_maps`).
+(:func:`swarmsearch.experiments.vision_demo.compare_height_maps`).
 
 Run: ``.venv/bin/python benchmarks/bench_vision.py [--seconds S] [--outliers]``
 """
@@ -37,19 +37,18 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import numpy as np
 
 from swarmsearch import paper
+from swarmsearch.experiments.vision_demo import (
+    VisionDemoConfig,
+    compare_height_maps,
+    demo_simulation,
+    run_vision_demo,
+)
 from swarmsearch.mapping import EvidenceGrid, HeightMap
 from swarmsearch.mapping.camera_mapping import CameraMapper
-from swarmsearch.planning.avoidance import TerrainAvoidanceParams, required_altitude
 from swarmsearch.sensors.camera import Camera
 from swarmsearch.sensors.features import FeatureDetector
 from swarmsearch.sensors.raycast import surface_bounds
-from swarmsearch.sim.vision_demo import (
-    VisionDemoConfig,
-    compare_height_maps,
-    run_vision_demo,
-)
-from swarmsearch.vehicles.rotorcraft import RotorcraftParams, step
-from swarmsearch.vehicles.state import Command, State
+from swarmsearch.vehicles.state import State
 from swarmsearch.world import build_world, load_scenario
 from swarmsearch.world.landmarks import generate_landmarks
 
@@ -121,67 +120,44 @@ def bench_mckenna(seconds: float) -> dict:
 
 
 def bench_demo(seconds: float) -> dict:
+    """The demo as it runs: the simulation loop with the oval pilot, parts timed."""
     cfg = VisionDemoConfig(laps=seconds * paper.DEFAULT_SPEED_MPS / VisionDemoConfig().perimeter_m)
     run_vision_demo(VisionDemoConfig.small(), seed=1, record_depths=False)  # warm-up (JIT)
-    # The demo's own loop, timed by parts: rebuild its pieces as run_vision_demo does.
-    from swarmsearch.sim import vision_demo as vd
+    sim, _, _, steps = demo_simulation(cfg, 0, record_depths=False)
+    pilot, slot = sim.team[0].agent, sim.team[0].camera
+    spent = {"detect": 0.0, "track": 0.0}
 
-    scenario, _ = vd.demo_scenario(cfg)
-    world = build_world(scenario)
-    ss = np.random.SeedSequence(0).spawn(3)
-    lm = generate_landmarks(world, cfg.landmarks, rng=np.random.default_rng(ss[0]))
-    cam = Camera(cfg.camera)
-    det = FeatureDetector(lm.positions, cam, cfg.features, rng=np.random.default_rng(ss[1]))
-    rng = np.random.default_rng(ss[2])
-    bounds = surface_bounds(world.dsm)
-    hm = HeightMap.covering(world.scenario.world_min, world.scenario.world_max)
-    mapper = CameraMapper(hm, EvidenceGrid(hm.grid, z_min=world.ground_m), cfg.mapping)
-    oval = vd.oval_path(cfg)
-    vehicle = RotorcraftParams().with_speed(cfg.speed_mps)
-    avoid = TerrainAvoidanceParams()
-    dt = cam.params.frame_period_s
-    z_map = world.ground_m + paper.MAPPING_ALTITUDE_M
-    p0, p1 = oval[0], oval[1]
-    yaw = math.atan2(p1[1] - p0[1], p1[0] - p0[0])
-    state = State(position=[p0[0], p0[1], z_map], velocity=[-cfg.speed_mps, 0, 0], yaw=yaw)
-    n = int(seconds / dt)
-    progress = 0
-    t_det = t_map = t_other = 0.0
-    n_det = n_trk = 0
-    for i in range(n):
-        t0 = time.perf_counter()
-        d = det.detect(world.dsm, world.grid, state, i * dt, rng, bounds=bounds,
-                       outside_height=world.ground_m)  # fmt: skip
-        t1 = time.perf_counter()
-        mapper.insert_frame(d.frame, state)
-        t2 = time.perf_counter()
-        ahead = (progress + np.arange(40)) % len(oval)
-        progress += int(np.argmin(np.sum((oval[ahead] - state.position[:2]) ** 2, axis=1)))
-        to = oval[(progress + 30) % len(oval)] - state.position[:2]
-        v_cmd = cfg.speed_mps * to / max(float(np.hypot(*to)), 1e-9)
-        req = required_altitude(
-            hm.grid, hm.height, state.position[:2], state.velocity[:2], params=avoid
-        )
-        state = step(state, Command(v_cmd, max(z_map, req), None), vehicle, dt)
-        t3 = time.perf_counter()
-        t_det += t1 - t0
-        t_map += t2 - t1
-        t_other += t3 - t2
-        n_det += d.frame.n_detections
-        n_trk += mapper.n_tracked
+    def timed(fn, key):
+        def wrapper(*args, **kwargs):
+            t0 = time.perf_counter()
+            out = fn(*args, **kwargs)
+            spent[key] += time.perf_counter() - t0
+            return out
+
+        return wrapper
+
+    # Instance attributes shadow the methods: the loop calls the timed ones.
+    slot.read = timed(slot.read, "detect")
+    pilot.mapper.insert_frame = timed(pilot.mapper.insert_frame, "track")
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        sim.step()
+    wall = time.perf_counter() - t0
+    n = len(pilot.frames)
+    mapper = pilot.mapper
     return {
         "scene": "vision demo oval",
-        "landmarks": len(lm),
+        "landmarks": len(sim.landmarks),
         "frames": n,
-        "detect_ms": 1e3 * t_det / n,
-        "track_ms": 1e3 * t_map / n,
-        "other_ms": 1e3 * t_other / n,
-        "detections_per_frame": n_det / n,
-        "tracked_per_frame": n_trk / n,
-        "ekf_updates_per_s": mapper.updates / t_map,
-        "ekf_updates_per_sim_s": mapper.updates / (n * dt),
+        "detect_ms": 1e3 * spent["detect"] / n,
+        "track_ms": 1e3 * spent["track"] / n,
+        "other_ms": 1e3 * (wall - spent["detect"] - spent["track"]) / n,
+        "detections_per_frame": pilot.detections_total / n,
+        "tracked_per_frame": float(np.mean([f[7] for f in pilot.frames])),
+        "ekf_updates_per_s": mapper.updates / spent["track"],
+        "ekf_updates_per_sim_s": mapper.updates / sim.t,
         "converged": mapper.features_converged,
-        "realtime_factor": n * dt / (t_det + t_map + t_other),
+        "realtime_factor": sim.t / wall,
     }
 
 

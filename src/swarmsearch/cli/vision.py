@@ -5,7 +5,8 @@
     swarmsearch vision-demo [--out DIR] [--seed S] [--small] [--outlier-share X]
                             [--laps N] [--no-figures] [--quiet]
 
-Writes ``vision.json`` (the demo's measures, :func:`swarmsearch.sim.vision_demo.run_vision_demo`)
+Writes ``vision.json`` (the demo's measures,
+:func:`swarmsearch.experiments.vision_demo.run_vision_demo`)
 and, unless ``--no-figures``, ``vision_path.png``, ``vision_map.png`` and
 ``vision_depth.png`` into ``DIR`` (default ``out/vision-demo-seed<S>``), atomically.
 
@@ -59,8 +60,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 def run(args: argparse.Namespace) -> int:
     """Run the demo with parsed arguments and write its outputs; returns the exit status."""
+    from swarmsearch.experiments.vision_demo import VisionDemoConfig, run_vision_demo
     from swarmsearch.fileio import write_json
-    from swarmsearch.sim.vision_demo import VisionDemoConfig, run_vision_demo
 
     overrides: dict = {}
     if args.outlier_share is not None:

@@ -14,21 +14,22 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+from numpy.typing import NDArray
 
-from swarmsearch.agent import Agent, AgentConfig
+from swarmsearch.agent import Agent, AgentConfig, Mode
 from swarmsearch.paper import MAPPING_ALTITUDE_M
 from swarmsearch.planning.aimpoint import AimpointParams
 from swarmsearch.sensors.base import Sensor
 from swarmsearch.sensors.raycast import SurfaceBounds
 from swarmsearch.sim.navigation import NavigationEstimator
 from swarmsearch.sim.overrides import apply_agent_overrides
-from swarmsearch.vehicles.state import State
+from swarmsearch.vehicles.state import Command, State
 from swarmsearch.world import World
 
-__all__ = ["Aircraft", "CameraSlot", "LaserSlot", "SensorSlot", "make_team"]
+__all__ = ["Aircraft", "Brain", "CameraSlot", "LaserSlot", "SensorSlot", "make_team"]
 
 
 @dataclass
@@ -91,6 +92,47 @@ class CameraSlot(SensorSlot):
         return det.frame
 
 
+@runtime_checkable
+class Brain(Protocol):
+    """What the loop asks of an aircraft's brain each dynamics step, in this order.
+
+    :class:`~swarmsearch.agent.Agent` (the mission's FSM) is the brain of every
+    mission; a study may fly another (the vision demo's oval pilot). A brain sees only
+    its navigation estimate, its own readings and the frames its radio delivered.
+    """
+
+    mode: Mode
+    """Its current mode (the recorder logs it; the loop ends when all are terminal)."""
+
+    def sense(self, t: float, estimate: State, *readings: Any) -> None:
+        """The navigation estimate at ``t`` (s) and this step's readings."""
+        ...
+
+    def receive(self, t: float, frames: Sequence[bytes]) -> None:
+        """The radio frames delivered to it at ``t``."""
+        ...
+
+    def plan(self, t: float) -> bool:
+        """Decide (at its own rate); True when it made a new mapping plan this step."""
+        ...
+
+    def command(self, t: float) -> Command:
+        """The guidance command for the flight controller."""
+        ...
+
+    def outbox(self, t: float) -> list[bytes]:
+        """The frames it sends now."""
+        ...
+
+    def refused(self, frames: Sequence[bytes]) -> None:
+        """The frames the radio did not take (the channel was full)."""
+        ...
+
+    def observed_area(self) -> NDArray[np.bool_]:
+        """Its map's observed mask over the area (the recorder's coverage)."""
+        ...
+
+
 @dataclass
 class Aircraft:
     """One airframe in the loop.
@@ -101,8 +143,8 @@ class Aircraft:
         Its id (0-based), the order the loop steps the team in.
     kinds : tuple of str
         What it carries: ``("laser",)``, ``("camera",)`` or ``("laser", "camera")``.
-    agent : Agent
-        Its brain.
+    agent : Brain
+        Its brain (an :class:`~swarmsearch.agent.Agent` in a mission).
     navigator : NavigationEstimator
         Its navigation error (the estimate the agent is handed).
     slots : list of SensorSlot
@@ -112,7 +154,7 @@ class Aircraft:
 
     index: int
     kinds: tuple[str, ...]
-    agent: Agent
+    agent: Brain
     navigator: NavigationEstimator
     slots: list[SensorSlot]
 
@@ -187,9 +229,7 @@ def make_team(
         )
         slots: list[SensorSlot] = []
         if "camera" in carried:
-            slots.append(
-                CameraSlot(sensors["camera"], rngs["camera"][i], period_s=frame_period_s)
-            )
+            slots.append(CameraSlot(sensors["camera"], rngs["camera"][i], period_s=frame_period_s))
         if "laser" in carried:
             slots.append(LaserSlot(sensors["laser"], rngs["laser"][i], every=scan_every))
         team.append(

@@ -31,6 +31,7 @@ import numpy as np
 from swarmsearch.comms.network import SimulatedNetwork
 from swarmsearch.comms.presets import network_params
 from swarmsearch.errors import InputError, ParameterError
+from swarmsearch.paper import SEPARATION_M
 from swarmsearch.sensors.camera import Camera, CameraParams
 from swarmsearch.sensors.features import FeatureDetector
 from swarmsearch.sensors.laser import LaserParams, LaserScanner
@@ -247,5 +248,6 @@ def build_simulation(spec: RunSpec, *, world: World | None = None) -> Simulation
         camera=camera_params,
         navigation=navigation,
         landmarks=landmarks,
+        separation_m=team[0].agent.config.separation_m if team else SEPARATION_M,
     )
     return Simulation(world, team, network=network, fugitive=fugitive, setup=setup)

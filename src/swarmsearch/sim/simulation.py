@@ -38,6 +38,7 @@ import numpy as np
 from swarmsearch.agent import Agent, Mode
 from swarmsearch.comms.network import SimulatedNetwork
 from swarmsearch.fileio import plain_json
+from swarmsearch.paper import SEPARATION_M
 from swarmsearch.sensors.camera import CameraParams
 from swarmsearch.sensors.laser import LaserParams
 from swarmsearch.sensors.raycast import surface_bounds
@@ -73,6 +74,8 @@ class RunSetup:
         error, overrides applied.
     landmarks : Landmarks or None
         The truth landmarks the camera aircraft see (None when nobody has a camera).
+    separation_m : float
+        The commanded separation the recorder measures the team against, m.
     """
 
     spec: RunSpec
@@ -82,6 +85,7 @@ class RunSetup:
     camera: CameraParams
     navigation: NavigationParams
     landmarks: Landmarks | None = None
+    separation_m: float = SEPARATION_M
 
 
 class Simulation:
@@ -102,6 +106,8 @@ class Simulation:
         Where he hides.
     setup : RunSetup
         The resolved parameters.
+    initial_states : list of State, optional
+        Each aircraft's true state at t = 0; default: at rest at the scenario's starts.
     """
 
     def __init__(
@@ -112,6 +118,7 @@ class Simulation:
         network: SimulatedNetwork,
         fugitive: Fugitive,
         setup: RunSetup,
+        initial_states: list[State] | None = None,
     ) -> None:
         self.world = world
         self.team = team
@@ -131,17 +138,21 @@ class Simulation:
         self.agents: list[Agent] = [a.agent for a in team]
         self.navigators = [a.navigator for a in team]
         self.sensors = [a.kinds for a in team]
-        self.states: list[State] = [
-            State(position=start.position, yaw=start.heading_rad)
-            for start in world.scenario.aircraft
-        ]
+        if initial_states is None:
+            initial_states = [
+                State(position=start.position, yaw=start.heading_rad)
+                for start in world.scenario.aircraft
+            ]
+        if len(initial_states) != len(team):
+            raise ValueError(f"{len(initial_states)} initial states for {len(team)} aircraft")
+        self.states: list[State] = list(initial_states)
         self.commands = [Command(np.zeros(2), s.position[2], s.yaw) for s in self.states]
         self._pending: list[list[Sighting]] = [[] for _ in team]
         # The truth DSM's height pyramid, built once: the ray caster skips empty space.
         self._dsm_bounds = surface_bounds(world.dsm)
         self._record_every = max(1, round(1.0 / (self.config.record_rate_hz * self.config.dt_s)))
         n = len(team)
-        self.recorder = Recorder(n, separation_m=self.agents[0].config.separation_m if n else 22.86)
+        self.recorder = Recorder(n, separation_m=setup.separation_m)
         self.t = 0.0
         self.step_index = 0
 

@@ -23,7 +23,7 @@ from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
-from swarmsearch.sim.vision_demo import VisionDemoResult
+from swarmsearch.experiments.vision_demo import VisionDemoResult
 from swarmsearch.viz.figures import save_figure
 
 __all__ = ["depth_figure", "map_figure", "path_figure", "write_vision_figures"]

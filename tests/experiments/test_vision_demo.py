@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from swarmsearch.cli import vision
-from swarmsearch.sim.vision_demo import (
+from swarmsearch.experiments.vision_demo import (
     VisionDemoConfig,
     compare_height_maps,
     oval_path,

@@ -4,15 +4,18 @@
 the legs" (Johnson et al. 2013, "Vision-based Mapping"). Here one aircraft with the
 monocular camera only (no laser) flies a racetrack at the paper's 75 ft mapping
 altitude and 20 ft/s; a building taller than that altitude stands in the middle of
-the south leg. The loop, at the camera's frame rate (one dynamics step per frame):
+the south leg. It is flown by the mission's own loop
+(:class:`~swarmsearch.sim.simulation.Simulation`, 25 Hz dynamics steps) with a
+different brain, :class:`OvalPilot`, in place of the mission's agent:
 
-1. the simulator detects features from the true state
-   (:class:`~swarmsearch.sensors.features.FeatureDetector` over landmarks placed by
-   :func:`~swarmsearch.world.landmarks.generate_landmarks`);
-2. the aircraft's :class:`~swarmsearch.mapping.camera_mapping.CameraMapper` tracks
-   them with its navigation estimate (the true state, as in the main simulation) and
-   puts the converged points into its own height map and evidence grid;
-3. the guidance follows the oval (pure pursuit of a point ``lookahead_m`` ahead on it)
+1. the loop steps the dynamics and takes a camera frame at 20 Hz
+   (:class:`~swarmsearch.sim.aircraft.CameraSlot`: the
+   :class:`~swarmsearch.sensors.features.FeatureDetector` over landmarks placed by
+   :func:`~swarmsearch.world.landmarks.generate_landmarks`, from the true state);
+2. the pilot's :class:`~swarmsearch.mapping.camera_mapping.CameraMapper` tracks
+   the features with its navigation estimate (the true state, as in the main
+   simulation) and puts the converged points into its own height map and evidence grid;
+3. its guidance follows the oval (pure pursuit of a point ``lookahead_m`` ahead on it)
    and commands ``max(mapping altitude, required altitude)``, the climb rule of the
    obstacle avoidance (:func:`~swarmsearch.planning.avoidance.required_altitude`) on
    the camera-built height map;
@@ -35,6 +38,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -43,6 +47,10 @@ from numba import njit
 from numpy.typing import NDArray
 
 from swarmsearch import paper
+from swarmsearch.agent import Mode
+from swarmsearch.comms.network import SimulatedNetwork
+from swarmsearch.comms.presets import network_params
+from swarmsearch.errors import ParameterError
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.mapping.camera_mapping import CameraMapper, CameraMappingParams, ConvergedPoints
 from swarmsearch.mapping.evidence_grid import EvidenceGrid
@@ -50,16 +58,25 @@ from swarmsearch.mapping.height_map import HeightMap
 from swarmsearch.planning.avoidance import TerrainAvoidanceParams, required_altitude
 from swarmsearch.sensors.camera import Camera, CameraParams
 from swarmsearch.sensors.features import FeatureDetector, FeatureParams
-from swarmsearch.sensors.raycast import surface_bounds
-from swarmsearch.vehicles.rotorcraft import RotorcraftParams, step
+from swarmsearch.sensors.laser import LaserParams
+from swarmsearch.sensors.readings import CameraFrame
+from swarmsearch.sim.aircraft import Aircraft, CameraSlot
+from swarmsearch.sim.config import SimConfig
+from swarmsearch.sim.fugitive import Fugitive
+from swarmsearch.sim.navigation import NavigationEstimator, NavigationParams
+from swarmsearch.sim.runspec import RunSpec
+from swarmsearch.sim.simulation import RunSetup, Simulation
+from swarmsearch.vehicles.rotorcraft import RotorcraftParams
 from swarmsearch.vehicles.state import Command, State
-from swarmsearch.world import Building, Scenario, Vegetation, World, build_world
+from swarmsearch.world import Building, FugitiveSpec, Scenario, Vegetation, World, build_world
 from swarmsearch.world.landmarks import LandmarkParams, Landmarks, generate_landmarks
 
 __all__ = [
+    "OvalPilot",
     "VisionDemoConfig",
     "VisionDemoResult",
     "compare_height_maps",
+    "demo_simulation",
     "oval_path",
     "run_vision_demo",
 ]
@@ -247,6 +264,7 @@ def demo_scenario(cfg: VisionDemoConfig) -> tuple[Scenario, Building]:
         buildings=tuple(buildings),
         vegetation=tuple(vegetation),
         description="oval with a tall obstacle mid-way along the south leg (Figs. 6-7)",
+        fugitive=FugitiveSpec(building="none"),  # a mapping flight: nobody hides
     )
     return sc, obstacle
 
@@ -345,6 +363,171 @@ def _finite_or_none(v: float) -> float | None:
     return float(v) if math.isfinite(v) else None
 
 
+class OvalPilot:
+    """The demo's brain: pure pursuit around the oval, camera mapping, the climb rule.
+
+    A :class:`~swarmsearch.sim.aircraft.Brain` the simulation loop steps like an
+    :class:`~swarmsearch.agent.Agent`: it sees only its navigation estimate and its
+    camera frames, maps them into its own height map and evidence grid with a
+    :class:`~swarmsearch.mapping.camera_mapping.CameraMapper`, and commands the speed
+    towards a point ``lookahead_m`` ahead on the oval at
+    ``max(mapping altitude, required altitude)`` over its own map. It never plans a
+    mission (its mode stays MAP) and sends nothing.
+
+    Attributes
+    ----------
+    frames : list of tuple
+        Per camera frame: t (s), the estimate's x, y, z (m), the commanded altitude,
+        the required altitude (nan: none), detections, tracked features.
+    camera_centres : list of ndarray of shape (3,)
+        The camera's position at each frame, world ENU m.
+    history : list of tuple of ndarray
+        Per frame, :meth:`CameraMapper.inverse_depths` (when recording depths).
+    """
+
+    mode = Mode.MAP
+
+    def __init__(
+        self,
+        cfg: VisionDemoConfig,
+        map_grid: GridSpec,
+        *,
+        ground_m: float,
+        start_index: int,
+        camera: Camera,
+        record_depths: bool,
+    ) -> None:
+        self.cfg = cfg
+        self.oval = oval_path(cfg, spacing_m=0.5)
+        self.map_grid = map_grid
+        self.height_map = HeightMap(map_grid)
+        self.evidence = EvidenceGrid(map_grid, z_min=ground_m)
+        self.mapper = CameraMapper(self.height_map, self.evidence, cfg.mapping)
+        self.camera = camera
+        self.record_depths = record_depths
+        self.z_map = ground_m + cfg.mapping_altitude_m
+        spacing = cfg.perimeter_m / len(self.oval)
+        self._look = max(1, int(round(cfg.lookahead_m / spacing)))
+        self._window = max(self._look, int(round(20.0 / spacing)))
+        self._progress = start_index  # index along the oval, unwrapped
+        self.estimate: State | None = None
+        self._new_frame: tuple[int, int] | None = None
+        self.detections_total = 0
+        self.frames: list[tuple[float, ...]] = []
+        self.camera_centres: list[NDArray[np.float64]] = []
+        self.history: list[tuple[NDArray, NDArray, NDArray]] = []
+
+    # -- the Brain interface ------------------------------------------------------------
+    def sense(self, t: float, estimate: State, *readings: Any) -> None:
+        self.estimate = estimate
+        for r in readings:
+            if isinstance(r, CameraFrame):
+                self.camera_centres.append(self.camera.pose(estimate)[1])
+                self.mapper.insert_frame(r, estimate)
+                self.detections_total += r.n_detections
+                self._new_frame = (r.n_detections, self.mapper.n_tracked)
+                if self.record_depths:
+                    self.history.append(self.mapper.inverse_depths())
+
+    def receive(self, t: float, frames: Sequence[bytes]) -> None:
+        pass  # alone in the sky
+
+    def plan(self, t: float) -> bool:
+        return False  # the route is fixed: the oval
+
+    def command(self, t: float) -> Command:
+        est = self.estimate
+        assert est is not None, "sense() comes first"
+        oval, n = self.oval, len(self.oval)
+        ahead = (self._progress + np.arange(self._window)) % n
+        d = np.sum((oval[ahead] - est.position[:2]) ** 2, axis=1)
+        self._progress += int(np.argmin(d))
+        target = oval[(self._progress + self._look) % n]
+        to = target - est.position[:2]
+        v_cmd = self.cfg.speed_mps * to / max(float(np.hypot(*to)), 1e-9)
+        req = required_altitude(
+            self.map_grid, self.height_map.height, est.position[:2], est.velocity[:2],
+            params=self.cfg.avoidance,
+        )  # fmt: skip
+        alt = max(self.z_map, req)
+        if self._new_frame is not None:
+            n_det, n_tracked = self._new_frame
+            self.frames.append((t, *est.position, alt, req if math.isfinite(req) else np.nan,
+                                n_det, n_tracked))  # fmt: skip
+            self._new_frame = None
+        return Command(v_cmd, alt, None)
+
+    def outbox(self, t: float) -> list[bytes]:
+        return []
+
+    def refused(self, frames: Sequence[bytes]) -> None:
+        pass
+
+    def observed_area(self) -> NDArray[np.bool_]:
+        return self.height_map.observed
+
+
+def demo_simulation(cfg: VisionDemoConfig, seed: int, record_depths: bool):
+    """The demo as a :class:`~swarmsearch.sim.simulation.Simulation`: its world, one
+    camera aircraft flown by an :class:`OvalPilot`, the truth landmarks; and the
+    number of dynamics steps the flight takes."""
+    scenario, obstacle = demo_scenario(cfg)
+    world = build_world(scenario)
+    ss_land, ss_app, ss_det, ss_net = np.random.SeedSequence(int(seed)).spawn(4)
+    landmarks = generate_landmarks(world, cfg.landmarks, rng=np.random.default_rng(ss_land))
+    fparams = cfg.features
+    if cfg.outlier_share is not None:
+        fparams = replace(fparams, outlier_share=cfg.outlier_share)
+    camera = Camera(cfg.camera)
+    detector = FeatureDetector(
+        landmarks.positions, camera, fparams, rng=np.random.default_rng(ss_app)
+    )
+
+    # The aircraft's own maps, over the area plus a margin (as the agent's).
+    res = paper.MAP_RESOLUTION_M
+    k = math.ceil(40.0 / res)
+    area = GridSpec.covering(scenario.area_min, scenario.area_max, res)
+    map_grid = GridSpec(
+        (area.origin[0] - k * res, area.origin[1] - k * res),
+        res,
+        (area.rows + 2 * k, area.cols + 2 * k),
+    )
+    oval = oval_path(cfg, spacing_m=0.5)
+    s_idx = int(round(cfg.start_s_m / (cfg.perimeter_m / len(oval)))) % len(oval)
+    pilot = OvalPilot(cfg, map_grid, ground_m=world.ground_m, start_index=s_idx,
+                      camera=camera, record_depths=record_depths)  # fmt: skip
+    slot = CameraSlot(detector, np.random.default_rng(ss_det), period_s=cfg.camera.frame_period_s)
+    truth_nav = NavigationEstimator(NavigationParams(), np.random.default_rng(0))  # no draws
+    team = [Aircraft(index=0, kinds=("camera",), agent=pilot, navigator=truth_nav, slots=[slot])]
+
+    # Start on the oval at speed, heading along it, at the mapping altitude.
+    p0 = oval[s_idx]
+    heading = oval[(s_idx + 1) % len(oval)] - p0
+    v0 = cfg.speed_mps * heading / np.linalg.norm(heading)
+    start = State(position=[p0[0], p0[1], pilot.z_map], velocity=[v0[0], v0[1], 0.0],
+                  yaw=math.atan2(heading[1], heading[0]))  # fmt: skip
+    config = SimConfig()
+    duration = cfg.laps * cfg.perimeter_m / cfg.speed_mps
+    steps = int(math.ceil(duration / config.dt_s))
+    spec = RunSpec(scenario=scenario.name, aircraft=1, sensors=("camera",), seed=int(seed),
+                   speed_mps=cfg.speed_mps, network="ideal",
+                   max_time_s=steps * config.dt_s)  # fmt: skip
+    setup = RunSetup(
+        spec=spec,
+        config=config,
+        vehicle=cfg.vehicle or RotorcraftParams().with_speed(cfg.speed_mps),
+        laser=LaserParams(),
+        camera=cfg.camera,
+        navigation=NavigationParams(),
+        landmarks=landmarks,
+    )
+    network = SimulatedNetwork(network_params("ideal"), 1, np.random.default_rng(ss_net))
+    fugitive = Fugitive(world, np.random.default_rng(ss_net), emerges=config.fugitive_emerges)
+    sim = Simulation(world, team, network=network, fugitive=fugitive, setup=setup,
+                     initial_states=[start])  # fmt: skip
+    return sim, obstacle, fparams, steps
+
+
 def run_vision_demo(
     config: VisionDemoConfig | None = None,
     *,
@@ -352,7 +535,7 @@ def run_vision_demo(
     record_depths: bool = True,
     n_depth_tracks: int = 4,
 ) -> VisionDemoResult:
-    """Fly the demo and measure it (see the module docstring).
+    """Fly the demo through the simulation loop and measure it (see the module docstring).
 
     Parameters
     ----------
@@ -370,94 +553,25 @@ def run_vision_demo(
     VisionDemoResult
     """
     cfg = VisionDemoConfig() if config is None else config
-    if not isinstance(seed, int | np.integer) or seed < 0:
-        raise ValueError(f"seed: expected a non-negative whole number, got {seed!r}")
+    if not isinstance(seed, int | np.integer) or isinstance(seed, bool) or seed < 0:
+        raise ParameterError(f"seed: expected a non-negative whole number, got {seed!r}")
     wall0 = time.perf_counter()
-    scenario, obstacle = demo_scenario(cfg)
-    world = build_world(scenario)
-    ss_land, ss_app, ss_det = np.random.SeedSequence(int(seed)).spawn(3)
-    landmarks = generate_landmarks(world, cfg.landmarks, rng=np.random.default_rng(ss_land))
-    fparams = cfg.features
-    if cfg.outlier_share is not None:
-        fparams = replace(fparams, outlier_share=cfg.outlier_share)
-    camera = Camera(cfg.camera)
-    detector = FeatureDetector(
-        landmarks.positions, camera, fparams, rng=np.random.default_rng(ss_app)
-    )
-    rng = np.random.default_rng(ss_det)
-    bounds = surface_bounds(world.dsm)
-
-    # The aircraft's own maps, over the area plus a margin (as the agent's).
-    res = paper.MAP_RESOLUTION_M
-    k = math.ceil(40.0 / res)
-    area = GridSpec.covering(scenario.area_min, scenario.area_max, res)
-    map_grid = GridSpec(
-        (area.origin[0] - k * res, area.origin[1] - k * res),
-        res,
-        (area.rows + 2 * k, area.cols + 2 * k),
-    )
-    height_map = HeightMap(map_grid)
-    evidence = EvidenceGrid(map_grid, z_min=world.ground_m)
-    mapper = CameraMapper(height_map, evidence, cfg.mapping)
-
-    vehicle = cfg.vehicle or RotorcraftParams().with_speed(cfg.speed_mps)
-    oval = oval_path(cfg, spacing_m=0.5)
-    n_pts = len(oval)
-    spacing = cfg.perimeter_m / n_pts
-    s_idx = int(round(cfg.start_s_m / spacing)) % n_pts
-    z_map = world.ground_m + cfg.mapping_altitude_m
-    p0 = oval[s_idx]
-    heading = oval[(s_idx + 1) % n_pts] - p0
-    yaw0 = math.atan2(heading[1], heading[0])
-    v0 = cfg.speed_mps * heading / np.linalg.norm(heading)
-    state = State(position=[p0[0], p0[1], z_map], velocity=[v0[0], v0[1], 0.0], yaw=yaw0)
-
-    dt = cfg.camera.frame_period_s
-    n_frames = int(math.ceil(cfg.laps * cfg.perimeter_m / cfg.speed_mps / dt))
-    look = max(1, int(round(cfg.lookahead_m / spacing)))
-    window = max(look, int(round(20.0 / spacing)))
-    progress = s_idx  # index along the oval, unwrapped
-
-    traj = np.empty((n_frames, 8))
-    frame_landmarks: list[NDArray[np.int64]] = []
-    cam_centres = np.empty((n_frames, 3))
-    history: list[tuple[NDArray, NDArray, NDArray]] = []
-    detections_total = 0
-    t = 0.0
-    for f in range(n_frames):
-        det = detector.detect(world.dsm, world.grid, state, t, rng, bounds=bounds,
-                              outside_height=world.ground_m)  # fmt: skip
-        frame_landmarks.append(det.landmark)
-        cam_centres[f] = camera.pose(state)[1]
-        mapper.insert_frame(det.frame, state)  # the estimate is the true state
-        detections_total += det.frame.n_detections
-        if record_depths:
-            history.append(mapper.inverse_depths())
-
-        # Guidance: pure pursuit along the oval, climb rule on the camera's map.
-        ahead = (progress + np.arange(window)) % n_pts
-        d = np.sum((oval[ahead] - state.position[:2]) ** 2, axis=1)
-        progress += int(np.argmin(d))
-        target = oval[(progress + look) % n_pts]
-        to = target - state.position[:2]
-        v_cmd = cfg.speed_mps * to / max(float(np.hypot(*to)), 1e-9)
-        req = required_altitude(
-            map_grid,
-            height_map.height,
-            state.position[:2],
-            state.velocity[:2],
-            params=cfg.avoidance,
-        )
-        alt = max(z_map, req)
-        traj[f] = (t, *state.position, alt, req if math.isfinite(req) else np.nan,
-                   det.frame.n_detections, mapper.n_tracked)  # fmt: skip
-        state = step(state, Command(v_cmd, alt, None), vehicle, dt)
-        t += dt
+    sim, obstacle, fparams, steps = demo_simulation(cfg, int(seed), record_depths)
+    world, pilot, slot = sim.world, sim.team[0].agent, sim.team[0].camera
+    assert isinstance(pilot, OvalPilot) and slot is not None and sim.landmarks is not None
+    landmarks = sim.landmarks
+    truth_path = np.empty((steps, 3))
+    for k in range(steps):
+        sim.step()
+        truth_path[k] = sim.states[0].position
 
     # --- evaluation (truth side) ---
+    mapper, height_map, map_grid = pilot.mapper, pilot.height_map, pilot.map_grid
+    traj = np.array(pilot.frames, dtype=np.float64).reshape(-1, 8)
+    n_frames = len(traj)
     conv = mapper.converged_points()
     if len(conv):
-        lm_idx = np.array([frame_landmarks[s][d] for s, d in conv.source], dtype=np.int64)
+        lm_idx = np.array([slot.landmarks[s][d] for s, d in conv.source], dtype=np.int64)
         truth = landmarks.positions[lm_idx]
         err = conv.position - truth
         dist = np.linalg.norm(err, axis=1)
@@ -473,13 +587,13 @@ def run_vision_demo(
     h_over = np.where(over, height_map.height, np.nan)
     top = float(np.nanmax(h_over)) if np.isfinite(h_over).any() else math.nan
     obstacle_in_map = bool(math.isfinite(top) and top - world.ground_m >= paper.THRESHOLD_HEIGHT_M)
-    clear = clearance(world, traj[:, 1:4])
+    clear = clearance(world, truth_path)
 
     tracks: dict[int, NDArray[np.float64]] = {}
     if record_depths and len(conv):
         tracks = _depth_tracks(
-            history, conv, lm_idx, landmarks, obstacle_index=0, centres=cam_centres,
-            n=n_depth_tracks,
+            pilot.history, conv, lm_idx, landmarks, obstacle_index=0,
+            centres=np.array(pilot.camera_centres), n=n_depth_tracks,
         )  # fmt: skip
 
     stats = mapper.stats()
@@ -499,15 +613,15 @@ def run_vision_demo(
         "ekf_updates": stats["ekf_updates"],
         "switched_to_euclidean": stats["switched_to_euclidean"],
         "frames": stats["frames"],
-        "detections_per_frame_mean": detections_total / max(n_frames, 1),
+        "detections_per_frame_mean": pilot.detections_total / max(n_frames, 1),
         "tracked_per_frame_mean": float(traj[:, 7].mean()) if n_frames else 0.0,
         "obstacle_height_m": cfg.obstacle_height_m,
         "obstacle_mapped_top_m": _finite_or_none(top - world.ground_m),
-        "max_altitude_m": float(traj[:, 3].max() - world.ground_m),
+        "max_altitude_m": float(truth_path[:, 2].max() - world.ground_m),
         "map_cells_observed": int(height_map.observed.sum()),
         "outlier_share": fparams.outlier_share,
         "landmarks": len(landmarks),
-        "sim_time_s": n_frames * dt,
+        "sim_time_s": sim.t,
         "wall_time_s": wall,
         "seed": int(seed),
     }
@@ -517,7 +631,7 @@ def run_vision_demo(
         world=world,
         obstacle=obstacle,
         landmarks=landmarks,
-        oval=oval,
+        oval=pilot.oval,
         trajectory=traj,
         height_map=height_map,
         converged=conv,

@@ -46,7 +46,7 @@ Choices where an aircraft with a forward sensor differs from a ground robot:
   report it quitting with goals left (REFERENCE.md, m-explore #6); here a goal's
   place is set aside for ``set_aside_s`` and only abandoned at its
   ``max_attempts``-th give-up, as in
-  :class:`~swarmsearch.planning.aimpoint.MappingPlanner`.
+  :class:`~swarmsearch.planning.voronoi_planner.MappingPlanner`.
 - *Several aircraft* (explore_lite has no sharing, m-explore-ros2 #39): clusters
   whose goal lies within ``avoid_radius_m`` of an aimpoint announced by another
   aircraft are skipped while others are open.
@@ -64,21 +64,19 @@ from scipy import ndimage
 
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.paper import MAP_RESOLUTION_M, PLAN_RATE_HZ, SEPARATION_M
-from swarmsearch.planning.aimpoint import (
-    AimpointParams,
+from swarmsearch.planning.aimpoint import AimpointParams
+from swarmsearch.planning.base import (
+    EndCheck,
     MappingPlan,
-    PlaceBook,
-    _as_points,
-    _as_xy,
-    _readonly,
+    PlanInputs,
+    as_floats,
+    as_points,
+    as_xy,
+    check_shared,
+    shared_fields,
 )
-from swarmsearch.planning.strategies import (
-    _end_rule,
-    _fraction,
-    _integer,
-    _number,
-    _plan_inputs,
-)
+from swarmsearch.planning.places import PlaceBook
+from swarmsearch.validate import nonnegative
 
 __all__ = [
     "FrontierParams",
@@ -145,20 +143,9 @@ class FrontierParams:
     replan_interval_s: float = 1.0 / PLAN_RATE_HZ
 
     def __post_init__(self) -> None:
-        own = "FrontierParams"
-        set_ = object.__setattr__
-        for name in ("view_range_m", "potential_scale", "gain_scale", "set_aside_s"):
-            set_(self, name, _number(own, name, getattr(self, name), low=0.0))
-        set_(self, "avoid_radius_m", _number(own, "avoid_radius_m", self.avoid_radius_m, low=0.0))
-        for name in ("give_up_s", "set_aside_radius_m", "replan_interval_s"):
-            set_(self, name, _number(own, name, getattr(self, name), low=0.0, strict=True))
-        set_(self, "max_attempts", _integer(own, "max_attempts", self.max_attempts, low=1))
-        set_(
-            self,
-            "min_node_value_cells",
-            _integer(own, "min_node_value_cells", self.min_node_value_cells, low=1),
-        )
-        set_(self, "coverage_goal", _fraction(own, "coverage_goal", self.coverage_goal))
+        check_shared(self)
+        nonnegative(self, "potential_scale", "gain_scale")
+        as_floats(self, "potential_scale", "gain_scale")
 
     @classmethod
     def from_aimpoint(cls, params: AimpointParams, **overrides: float) -> FrontierParams:
@@ -167,21 +154,7 @@ class FrontierParams:
         >>> FrontierParams.from_aimpoint(AimpointParams(view_range_m=41.0)).view_range_m
         41.0
         """
-        shared = {
-            name: getattr(params, name)
-            for name in (
-                "view_range_m",
-                "give_up_s",
-                "set_aside_s",
-                "set_aside_radius_m",
-                "max_attempts",
-                "avoid_radius_m",
-                "min_node_value_cells",
-                "coverage_goal",
-                "replan_interval_s",
-            )
-        }
-        return cls(**{**shared, **overrides})
+        return cls(**{**shared_fields(params), **overrides})
 
 
 def _as_mask(observed: ArrayLike) -> NDArray[np.bool_]:
@@ -309,13 +282,13 @@ def score_frontiers(
     ...                 view_range_m=45.0, potential_scale=1.0, gain_scale=1.0)
     array([ 10., -90.])
     """
-    goals = _as_points("goals_xy", goals_xy)
+    goals = as_points("goals_xy", goals_xy)
     size = np.asarray(sizes, dtype=float).reshape(-1)
     if size.shape[0] != goals.shape[0]:
         raise ValueError(
             f"sizes must have one value per goal: {size.shape[0]} sizes, {goals.shape[0]} goals"
         )
-    p = _as_xy("position_xy", position_xy)
+    p = as_xy("position_xy", position_xy)
     travel = np.abs(np.hypot(*(goals - p).T) - view_range_m)
     return gain_scale * size - potential_scale * travel
 
@@ -328,7 +301,7 @@ class FrontierPlanner(PlaceBook):
     1. *End.* Done when no unobserved region holds a Voronoi node of value >=
        ``min_node_value_cells`` ("complete") or the observed fraction reaches
        ``coverage_goal`` ("coverage"): the rule of
-       :class:`~swarmsearch.planning.aimpoint.MappingPlanner`.
+       :class:`~swarmsearch.planning.voronoi_planner.MappingPlanner`.
     2. *Candidates.* The frontier cells of regions at least ``min_node_value_cells``
        deep (with nothing observed, the area's border cells: module docstring),
        less those within a set-aside or abandoned place, clustered
@@ -377,16 +350,7 @@ class FrontierPlanner(PlaceBook):
     """
 
     def __init__(self, area_grid: GridSpec, params: FrontierParams | None = None) -> None:
-        if not isinstance(area_grid, GridSpec):
-            raise ValueError(f"area_grid must be a GridSpec, got {type(area_grid).__name__}")
-        params = FrontierParams() if params is None else params
-        if not isinstance(params, FrontierParams):
-            raise ValueError(f"params must be a FrontierParams, got {type(params).__name__}")
-        self.grid = area_grid
-        self.params = params
-        self._places = []
-        self._current: int | None = None
-        self._last_t: float | None = None
+        super().__init__(area_grid, FrontierParams() if params is None else params, FrontierParams)
         self._border = np.zeros(area_grid.shape, dtype=bool)
         self._border[[0, -1], :] = True
         self._border[:, [0, -1]] = True
@@ -435,139 +399,81 @@ class FrontierPlanner(PlaceBook):
         goals_xy = self.grid.cell_to_world(rows, cols).reshape(-1, 2)
         return goals_xy, sizes, region_cells[regions[rows, cols]], blocked
 
-    def _advance_current(
-        self,
-        t: float,
-        dt: float,
-        position: NDArray[np.float64],
-        goals_xy: NDArray[np.float64],
-        region_cells: NDArray[np.int64],
-    ) -> bool:
-        """Rule 3: mapped, progressing, or given up: the goal chased since the last call.
+    # -- the choice -----------------------------------------------------------------
+    def _choose(self, query: PlanInputs, dt: float, end: EndCheck) -> MappingPlan:
+        """Rules 1-4 (the class docstring) on one checked call, ``dt`` s after the last.
 
-        Returns whether the goal's place was set aside or abandoned just now."""
-        j = self._current_target(goals_xy)
-        return j is not None and self._advance_clock(t, dt, int(region_cells[j]), position)
-
-    def _found_or_match(
-        self, xy: NDArray[np.float64], region_cells: int, position: NDArray[np.float64]
-    ) -> int:
-        i = self._matching_place(xy)
-        return self._found_place(xy, region_cells, position) if i is None else i
-
-    # -- the plan --------------------------------------------------------------
-    def plan(
-        self,
-        t: float,
-        observed: ArrayLike,
-        position_xy: ArrayLike,
-        heading_rad: float,
-        *,
-        avoid_xy: ArrayLike = (),
-    ) -> MappingPlan:
-        """Choose the next frontier goal from the aircraft's own observed mask and state.
-
-        Parameters
-        ----------
-        t : float
-            Time, s; must not decrease between calls.
-        observed : ndarray of shape (R, C), dtype bool
-            The aircraft's map over ``area_grid``: True where observed.
-        position_xy : ndarray of shape (2,), float
-            The aircraft's (x, y), m.
-        heading_rad : float
-            The aircraft's yaw, rad (checked; frontier scores ignore it, as
-            explore_lite's default ``orientation_scale`` of 0 does).
-        avoid_xy : array_like of shape (M, 2), keyword-only
-            Aimpoints announced by other aircraft, m.
-
-        Returns
-        -------
-        MappingPlan
-            ``nodes_xy`` are the cluster goals, ``node_values_m`` the clusters'
-            sizes in metres (cells times the resolution), ``scores`` their
-            :func:`score_frontiers` (-inf for goals claimed by another aircraft
-            while others are open); ``aimpoint_xy`` is the goal of the first
-            maximum. ``set_aside_xy`` and ``abandoned_xy`` are the anchors of
-            the places set aside now and given up for good.
+        The plan's ``nodes_xy`` are the cluster goals, ``node_values_m`` the clusters'
+        sizes in metres (cells times the resolution), ``scores`` their
+        :func:`score_frontiers` (-inf for goals claimed by another aircraft while
+        others are open); ``aimpoint_xy`` is the goal of the first maximum. The
+        heading is checked but unused (explore_lite's default ``orientation_scale``
+        is 0).
         """
-        t, mask, position, _, avoid = _plan_inputs(
-            self.grid, self._last_t, t, observed, position_xy, heading_rad, avoid_xy
-        )
-        dt = 0.0 if self._last_t is None else t - self._last_t
-        self._last_t = t
         prm = self.params
-        distance, _, _, coverage, end = _end_rule(
-            self.grid,
-            mask,
-            min_node_value_cells=prm.min_node_value_cells,
-            coverage_goal=prm.coverage_goal,
-        )
-        if end is None:
-            frontier, single, regions, region_cells = self._frontier(mask, distance)
-            goals_xy, sizes, goal_regions, blocked = self._goals(
-                frontier, single, regions, region_cells
-            )
-        else:
-            goals_xy, sizes = np.zeros((0, 2)), np.zeros(0, dtype=np.int64)
-        sizes_m = sizes.astype(float) * self.grid.resolution
+        t, position = query.t, query.position
 
-        def finish(aim, done, reason, scores):
-            return MappingPlan(
-                aimpoint_xy=None if aim is None else _readonly(np.array(aim)),
-                done=done,
-                reason=reason,
-                distance=_readonly(distance),
-                nodes_xy=_readonly(goals_xy),
-                node_values_m=_readonly(sizes_m),
-                scores=_readonly(scores),
-                set_aside_xy=self._anchors(abandoned=False),
-                abandoned_xy=self._anchors(abandoned=True),
-                coverage=coverage,
+        def record(aim, done, reason, goals_xy, sizes, scores):
+            return self._record(
+                aim,
+                done,
+                reason,
+                distance=end.distance,
+                nodes_xy=goals_xy,
+                values_m=sizes.astype(float) * self.grid.resolution,
+                scores=scores,
+                coverage=end.coverage,
             )
 
-        if end is not None:
+        if end.reason is not None:  # rule 1
             self._current = None
-            return finish(None, True, end, np.zeros(0))
+            no_goals = np.zeros((0, 2)), np.zeros(0, dtype=np.int64)
+            return record(None, True, end.reason, *no_goals, np.zeros(0))
 
-        changed = self._advance_current(t, dt, position, goals_xy, goal_regions)
-        for place in self._places:
-            if place.set_aside_until_s is not None and place.set_aside_until_s <= t:
-                place.set_aside_until_s = None
-                changed = True
+        # Rules 2 and 3: candidates, then the current goal's clock.
+        frontier, single, regions, region_cells = self._frontier(query.mask, end.distance)
+        goals_xy, sizes, goal_regions, blocked = self._goals(
+            frontier, single, regions, region_cells
+        )
+        j = self._current_target(goals_xy)
+        changed = j is not None and self._advance_clock(t, dt, int(goal_regions[j]), position)
+        changed = self._expire(t) or changed
         if changed:  # the blocked discs moved: the open frontier and its clusters too
             goals_xy, sizes, goal_regions, blocked = self._goals(
                 frontier, single, regions, region_cells
             )
-            sizes_m = sizes.astype(float) * self.grid.resolution
         k = goals_xy.shape[0]
 
         if k == 0:
             # Every frontier cell lies in a blocked place (rule 4).
             self._current = None
             holders = np.unique(blocked[frontier])
-            waiting = [int(i) for i in holders if i >= 0 and not self._places[i].abandoned]
-            if not waiting:
-                return finish(
+            first = self._first_back(holders)
+            if first is None:
+                return record(
                     None,
                     True,
                     f"abandoned: the remaining frontier lies in {holders.size} places given up "
                     f"after {prm.max_attempts} attempts each",
+                    goals_xy,
+                    sizes,
                     np.zeros(0),
                 )
-            first = min(waiting, key=lambda i: (self._places[i].set_aside_until_s, i))
             place = self._places[first]
             rows, cols = np.nonzero(frontier & (blocked == first))
             cells = self.grid.cell_to_world(rows, cols).reshape(-1, 2)
             pick = cells[np.argmin(np.hypot(*(cells - place.anchor).T))]
-            return finish(
+            return record(
                 pick,
                 False,
                 f"waiting: all the frontier is set aside; the first place returns "
                 f"at t={place.set_aside_until_s:.1f} s",
+                goals_xy,
+                sizes,
                 np.zeros(0),
             )
 
+        # Rule 4: choice.
         raw = score_frontiers(
             goals_xy,
             sizes,
@@ -577,7 +483,7 @@ class FrontierPlanner(PlaceBook):
             gain_scale=prm.gain_scale,
         )
         claimed = np.zeros(k, dtype=bool)
-        for a in avoid:
+        for a in query.avoid:
             claimed |= np.hypot(*(goals_xy - a).T) <= prm.avoid_radius_m
         pool = ~claimed
         reason = "mapping"
@@ -586,6 +492,5 @@ class FrontierPlanner(PlaceBook):
             reason = "sharing: every frontier is claimed by another aircraft"
         scores = np.where(pool, raw, -np.inf)
         best = int(np.argmax(scores))
-        self._current = self._found_or_match(goals_xy[best], int(goal_regions[best]), position)
-        self._places[self._current].aim = goals_xy[best].copy()
-        return finish(goals_xy[best], False, reason, scores)
+        self._take(goals_xy[best], position, lambda: int(goal_regions[best]))
+        return record(goals_xy[best], False, reason, goals_xy, sizes, scores)

@@ -4,20 +4,10 @@ The obvious way to map a rectangle with ``N`` aircraft: cut it into ``N`` strips
 give each aircraft one, and sweep each strip in parallel lanes one swath apart,
 turning at the ends (Choset's boustrophedon decomposition reduces to this on an
 obstacle-free rectangle; at the mapping altitude the aircraft flies over the
-buildings). This module builds that pattern on the search area's grid and drives
-it with aimpoints, as the paper's planner does:
+buildings). The strips and lanes are
+:mod:`~swarmsearch.planning.strips`; this module drives them with aimpoints, as the
+paper's planner does:
 
-- :func:`strip_cells`: the strip of aircraft ``i``. Strips are cut across the
-  area's *longer* side (each strip spans the whole shorter side), so ``N`` strips
-  stay as compact as possible: the paper's 146 m x 162 m area splits for two
-  aircraft into two 146 m x 81 m strips.
-- :func:`strip_lanes`: the strip's lanes, parallel to the strip's longer side (fewer
-  turns), each a band of cells. There are just enough lanes that every cell centre
-  lies within half a spacing of a lane's centre line, with the bands as equal as
-  whole cells allow, so the real spacing is at most ``lane_spacing_m``. The caller
-  passes the sensor's effective swath as the spacing (the across-track width it
-  sees in one pass: for the laser,
-  :meth:`~swarmsearch.sensors.laser.LaserScanner.ground_footprint`).
 - :class:`LawnmowerPlanner`: the stateful sweep. The aimpoint is the next point of
   the current lane ahead of its *front* (how far the lane has been swept), so the
   forward sensor views it; when the lane ends, the next lane starts from its end
@@ -42,21 +32,27 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.paper import MAP_RESOLUTION_M, PLAN_RATE_HZ, SEPARATION_M
-from swarmsearch.planning.aimpoint import AimpointParams, MappingPlan, MappingPlanner, _readonly
-from swarmsearch.planning.strategies import (
-    _end_rule,
-    _fraction,
-    _integer,
-    _number,
-    _plan_inputs,
-    _team_position,
+from swarmsearch.planning.aimpoint import AimpointParams
+from swarmsearch.planning.base import (
+    EndCheck,
+    MappingPlan,
+    PlanInputs,
+    Planner,
+    as_floats,
+    check_shared,
+    make_plan,
+    shared_fields,
+    team_position,
 )
+from swarmsearch.planning.strips import strip_cells, strip_lanes
+from swarmsearch.planning.voronoi_planner import MappingPlanner
+from swarmsearch.validate import nonnegative, positive
 
-__all__ = ["Lane", "LawnmowerParams", "LawnmowerPlanner", "strip_cells", "strip_lanes"]
+__all__ = ["LawnmowerParams", "LawnmowerPlanner"]
 
 
 @dataclass(frozen=True)
@@ -113,26 +109,11 @@ class LawnmowerParams:
     replan_interval_s: float = 1.0 / PLAN_RATE_HZ
 
     def __post_init__(self) -> None:
-        own = "LawnmowerParams"
-        set_ = object.__setattr__
-        for name in ("lane_spacing_m", "give_up_s", "set_aside_radius_m", "replan_interval_s"):
-            set_(self, name, _number(own, name, getattr(self, name), low=0.0, strict=True))
-        for name in (
-            "view_range_m",
-            "lookahead_m",
-            "help_distance_weight",
-            "heading_weight_m_per_rad",
-            "set_aside_s",
-            "avoid_radius_m",
-        ):
-            set_(self, name, _number(own, name, getattr(self, name), low=0.0))
-        set_(self, "max_attempts", _integer(own, "max_attempts", self.max_attempts, low=1))
-        set_(
-            self,
-            "min_node_value_cells",
-            _integer(own, "min_node_value_cells", self.min_node_value_cells, low=1),
-        )
-        set_(self, "coverage_goal", _fraction(own, "coverage_goal", self.coverage_goal))
+        positive(self, "lane_spacing_m")
+        check_shared(self)
+        own = ("lookahead_m", "help_distance_weight", "heading_weight_m_per_rad")
+        nonnegative(self, *own)
+        as_floats(self, "lane_spacing_m", *own)
 
     @classmethod
     def from_aimpoint(
@@ -144,21 +125,7 @@ class LawnmowerParams:
         >>> p.lane_spacing_m, p.give_up_s
         (30.0, 20.0)
         """
-        shared = {
-            name: getattr(params, name)
-            for name in (
-                "view_range_m",
-                "give_up_s",
-                "heading_weight_m_per_rad",
-                "set_aside_s",
-                "set_aside_radius_m",
-                "max_attempts",
-                "avoid_radius_m",
-                "min_node_value_cells",
-                "coverage_goal",
-                "replan_interval_s",
-            )
-        }
+        shared = shared_fields(params, "heading_weight_m_per_rad")
         return cls(lane_spacing_m=lane_spacing_m, **{**shared, **overrides})
 
     def help_params(self) -> AimpointParams:
@@ -178,141 +145,6 @@ class LawnmowerParams:
         )
 
 
-@dataclass(frozen=True)
-class Lane:
-    """One lane of a strip: a band of whole cells, swept along one grid axis.
-
-    Attributes
-    ----------
-    along : {"x", "y"}
-        The direction the lane runs: "x" (east-west; its band is a range of rows)
-        or "y" (north-south; a range of columns).
-    band : tuple of int
-        Cross-track cell index range ``[lo, hi)``: rows for "x", columns for "y".
-    span : tuple of int
-        Along-track cell index range ``[lo, hi)``: columns for "x", rows for "y".
-    """
-
-    along: str
-    band: tuple[int, int]
-    span: tuple[int, int]
-
-    @property
-    def cells(self) -> tuple[slice, slice]:
-        """(row slice, column slice) of the lane's cells in the area grid."""
-        band, span = slice(*self.band), slice(*self.span)
-        return (band, span) if self.along == "x" else (span, band)
-
-    def endpoints_xy(self, grid: GridSpec) -> NDArray[np.float64]:
-        """Its centre line's ends, at the first and last along-track cell centres, (2, 2) m."""
-        mid = 0.5 * (self.band[0] + self.band[1] - 1)  # fractional index of the band's centre
-        ends = np.array([self.span[0], self.span[1] - 1], dtype=float)
-        if self.along == "x":
-            return grid.cell_to_world(np.full(2, mid), ends)
-        return grid.cell_to_world(ends, np.full(2, mid))
-
-    def width_m(self, grid: GridSpec) -> float:
-        """Width of its band, m."""
-        return (self.band[1] - self.band[0]) * grid.resolution
-
-
-def _split(lo: int, hi: int, parts: int) -> list[tuple[int, int]]:
-    # Contiguous near-equal index ranges, the larger ones first (numpy.array_split).
-    return [
-        (int(a[0]), int(a[-1]) + 1) if a.size else (lo, lo)
-        for a in np.array_split(np.arange(lo, hi), parts)
-    ]
-
-
-def strip_cells(area_grid: GridSpec, *, n_strips: int, index: int) -> tuple[slice, slice]:
-    """The cells of strip ``index`` of ``n_strips``, cut across the area's longer side.
-
-    The longer side (rows when the area is at least as tall as it is wide) is cut
-    into ``n_strips`` contiguous runs of whole cells, as equal as whole cells allow
-    (the first strips get the extra cells); each strip spans the whole shorter
-    side. Strip 0 is the southern (or western) one. With more strips than cells
-    along the longer side, the last strips are empty.
-
-    Parameters
-    ----------
-    area_grid : GridSpec
-        The search area's grid.
-    n_strips, index : int, keyword-only
-        Number of strips (>= 1) and which one, ``0 <= index < n_strips``.
-
-    Returns
-    -------
-    rows, cols : slice
-        The strip's block of the area grid.
-
-    Examples
-    --------
-    >>> grid = GridSpec((0.0, 0.0), 3.048, (53, 48))   # the paper's area (Table 1)
-    >>> strip_cells(grid, n_strips=2, index=1)
-    (slice(27, 53, None), slice(0, 48, None))
-    """
-    index, n_strips = _team_position(index, n_strips, names=("index", "n_strips"))
-    rows, cols = area_grid.shape
-    if rows >= cols:
-        lo, hi = _split(0, rows, n_strips)[index]
-        return slice(lo, hi), slice(0, cols)
-    lo, hi = _split(0, cols, n_strips)[index]
-    return slice(0, rows), slice(lo, hi)
-
-
-def strip_lanes(
-    area_grid: GridSpec, strip: tuple[slice, slice], *, lane_spacing_m: float
-) -> tuple[Lane, ...]:
-    """The lanes of a strip, parallel to its longer side, at most ``lane_spacing_m`` apart.
-
-    The number of lanes is the smallest that puts every cell centre within half a
-    spacing of a lane's centre line, ``ceil((width - resolution) / spacing)`` (at
-    least 1), and the strip's cross-track cells are shared between them as equally
-    as whole cells allow. Lanes run along x when the strip is at least as wide as
-    it is tall.
-
-    Parameters
-    ----------
-    area_grid : GridSpec
-        The search area's grid.
-    strip : tuple of slice
-        (rows, cols) of the strip, as from :func:`strip_cells`.
-    lane_spacing_m : float, keyword-only
-        Largest spacing between lane centre lines, m (> 0): the sensor's swath.
-
-    Returns
-    -------
-    tuple of Lane
-        In cross-track order (south to north, or west to east); empty for an
-        empty strip.
-
-    Examples
-    --------
-    The paper's area for one aircraft and a 30 m swath: five lanes running north,
-    9 or 10 columns (27-30 m) wide.
-
-    >>> grid = GridSpec((0.0, 0.0), 3.048, (53, 48))
-    >>> lanes = strip_lanes(grid, strip_cells(grid, n_strips=1, index=0), lane_spacing_m=30.0)
-    >>> [(lane.along, lane.band) for lane in lanes]
-    [('y', (0, 10)), ('y', (10, 20)), ('y', (20, 30)), ('y', (30, 39)), ('y', (39, 48))]
-    """
-    spacing = _number("strip_lanes", "lane_spacing_m", lane_spacing_m, low=0.0, strict=True)
-    rows, cols = strip
-    r0, r1, _ = rows.indices(area_grid.rows)
-    c0, c1, _ = cols.indices(area_grid.cols)
-    if r1 <= r0 or c1 <= c0:
-        return ()
-    if c1 - c0 >= r1 - r0:
-        along, cross, span = "x", (r0, r1), (c0, c1)
-    else:
-        along, cross, span = "y", (c0, c1), (r0, r1)
-    n_cross = cross[1] - cross[0]
-    width = n_cross * area_grid.resolution
-    n_lanes = max(1, math.ceil((width - area_grid.resolution) / spacing - 1e-9))
-    n_lanes = min(n_lanes, n_cross)
-    return tuple(Lane(along, band, span) for band in _split(*cross, n_lanes))
-
-
 @dataclass
 class _LaneState:
     # The sweep of one lane once started: its direction and front, and the
@@ -329,7 +161,7 @@ class _LaneState:
     aim: NDArray[np.float64] | None = None
 
 
-class LawnmowerPlanner:
+class LawnmowerPlanner(Planner):
     """The own-ship lawnmower: sweep the own strip lane by lane, then help elsewhere.
 
     Rules, in the order :meth:`plan` applies them:
@@ -361,7 +193,7 @@ class LawnmowerPlanner:
        ever) for ``give_up_s`` is left for the help phase. Each restart lowers a
        bounded low-water mark by a cell, so every lane ends in bounded time.
     5. *Help.* When no lane of the strip is left, a
-       :class:`~swarmsearch.planning.aimpoint.MappingPlanner` with
+       :class:`~swarmsearch.planning.voronoi_planner.MappingPlanner` with
        :meth:`LawnmowerParams.help_params` plans from then on: nearest unobserved
        region first, other aircraft's announced aimpoints avoided, bounded
        set-aside and abandon, the same end rule. Announced aimpoints are not
@@ -398,13 +230,8 @@ class LawnmowerPlanner:
         aircraft_index: int,
         n_aircraft: int,
     ) -> None:
-        if not isinstance(area_grid, GridSpec):
-            raise ValueError(f"area_grid must be a GridSpec, got {type(area_grid).__name__}")
-        if not isinstance(params, LawnmowerParams):
-            raise ValueError(f"params must be a LawnmowerParams, got {type(params).__name__}")
-        self.aircraft_index, self.n_aircraft = _team_position(aircraft_index, n_aircraft)
-        self.grid = area_grid
-        self.params = params
+        super().__init__(area_grid, params, LawnmowerParams)
+        self.aircraft_index, self.n_aircraft = team_position(aircraft_index, n_aircraft)
         self.strip = strip_cells(area_grid, n_strips=self.n_aircraft, index=self.aircraft_index)
         self.lanes = strip_lanes(area_grid, self.strip, lane_spacing_m=params.lane_spacing_m)
         self._status = ["todo"] * len(self.lanes)
@@ -413,7 +240,6 @@ class LawnmowerPlanner:
         self._state: dict[int, _LaneState] = {}
         self._helper = MappingPlanner(area_grid, params.help_params())
         self._helping = False
-        self._last_t: float | None = None
 
     # -- read-only views -------------------------------------------------------
     @property
@@ -441,17 +267,13 @@ class LawnmowerPlanner:
         """The order the lanes are swept in (empty before the first plan)."""
         return () if self._order is None else tuple(self._order)
 
-    def due(self, t: float) -> bool:
-        """Whether a new plan is allowed at time ``t`` (s) under the plan rate limit."""
-        return self._last_t is None or t - self._last_t >= self.params.replan_interval_s - 1e-9
-
     # -- helpers ---------------------------------------------------------------
     def _unobserved_profile(self, lane: int, mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
         """Per along-track cell (grid order): whether its cross-section has an unobserved cell."""
         block = ~mask[self.lanes[lane].cells]
         return block.any(axis=0) if self.lanes[lane].along == "x" else block.any(axis=1)
 
-    def _choose_order(self, position: NDArray[np.float64]) -> list[int]:
+    def _order_from(self, position: NDArray[np.float64]) -> list[int]:
         n = len(self.lanes)
         if n == 0:
             return []
@@ -560,75 +382,54 @@ class LawnmowerPlanner:
             return None
         return float(np.min(st.cells_progress_m[ahead]))
 
-    # -- the plan --------------------------------------------------------------
-    def plan(
-        self,
-        t: float,
-        observed: ArrayLike,
-        position_xy: ArrayLike,
-        heading_rad: float,
-        *,
-        avoid_xy: ArrayLike = (),
-    ) -> MappingPlan:
-        """The next aimpoint of the sweep (or of the help phase).
+    # -- the choice -----------------------------------------------------------------
+    def _choose(self, query: PlanInputs, dt: float, end: EndCheck) -> MappingPlan:
+        """Rules 1-5 (the class docstring) on one checked call, ``dt`` s after the last.
 
-        Parameters
-        ----------
-        t : float
-            Time, s; must not decrease between calls.
-        observed : ndarray of shape (R, C), dtype bool
-            The aircraft's map over ``area_grid``: True where observed.
-        position_xy : ndarray of shape (2,), float
-            The aircraft's (x, y), m.
-        heading_rad : float
-            The aircraft's yaw, rad, counterclockwise from east.
-        avoid_xy : array_like of shape (M, 2), keyword-only
-            Aimpoints announced by other aircraft, m; used by the help phase.
-
-        Returns
-        -------
-        MappingPlan
-            In the strip phase ``nodes_xy`` are the current aimpoint followed by the
-            near ends of the lanes still to sweep, in order; ``node_values_m`` the
-            length of each lane still unobserved, m; ``scores`` 0, -1, -2, ... (the
-            order); ``set_aside_xy`` the last aimpoints of lanes left to the help
-            phase. In the help phase the plan is the help planner's.
+        In the strip phase the plan's ``nodes_xy`` are the current aimpoint followed by
+        the near ends of the lanes still to sweep, in order; ``node_values_m`` the
+        length of each lane still unobserved, m; ``scores`` 0, -1, -2, ... (the
+        order); ``set_aside_xy`` the last aimpoints of lanes left to the help phase.
+        In the help phase the plan is the help planner's.
         """
-        t, mask, position, heading, avoid = _plan_inputs(
-            self.grid, self._last_t, t, observed, position_xy, heading_rad, avoid_xy
-        )
-        dt = 0.0 if self._last_t is None else t - self._last_t
-        self._last_t = t
         if self._helping:
-            return self._help(t, mask, position, heading, avoid)
-        prm = self.params
-        distance, _, _, coverage, end = _end_rule(
-            self.grid,
-            mask,
-            min_node_value_cells=prm.min_node_value_cells,
-            coverage_goal=prm.coverage_goal,
-        )
+            return self._help(query, end)
         if self._order is None:
-            self._order = self._choose_order(position)
+            self._order = self._order_from(query.position)
         aim = None
-        if end is None:
-            fresh = False
-            while aim is None:
-                if self._active is None:
-                    self._active = self._next_lane(mask, position)
-                    fresh = True
-                    if self._active is None:
-                        break
-                aim = self._sweep(self._active, mask, position, heading, dt, fresh)
-                if aim is None:
-                    if self._status[self._active] == "active":
-                        self._status[self._active] = "swept"
-                    self._active = None
+        if end.reason is None:
+            aim = self._lane_aim(query, dt)
             if aim is None:
                 self._helping = True
-                return self._help(t, mask, position, heading, avoid)
+                return self._help(query, end)
+        return self._strip_plan(query.mask, query.position, end, aim)
 
-        # The record: the current aimpoint, then where the remaining lanes begin.
+    def _lane_aim(self, query: PlanInputs, dt: float) -> NDArray[np.float64] | None:
+        """Rules 2-4: the active lane's aimpoint, starting lanes as they end; None when
+        no lane of the strip is left."""
+        fresh = False
+        while True:
+            if self._active is None:
+                self._active = self._next_lane(query.mask, query.position)
+                fresh = True
+                if self._active is None:
+                    return None
+            aim = self._sweep(self._active, query.mask, query.position, query.heading, dt, fresh)
+            if aim is not None:
+                return aim
+            if self._status[self._active] == "active":
+                self._status[self._active] = "swept"
+            self._active = None
+
+    def _strip_plan(
+        self,
+        mask: NDArray[np.bool_],
+        position: NDArray[np.float64],
+        end: EndCheck,
+        aim: NDArray[np.float64] | None,
+    ) -> MappingPlan:
+        """The strip phase's record: the current aimpoint, then where the remaining
+        lanes begin (see :meth:`_choose`)."""
         assert self._order is not None
         rest = [i for i in self._order if self._status[i] == "todo"]
         nodes = [] if aim is None else [aim]
@@ -646,8 +447,8 @@ class LawnmowerPlanner:
             for i in self._order
             if self._status[i] == "left" and self._state[i].aim is not None
         ]
-        if end is not None:
-            reason, done, scores = end, True, np.full(nodes_xy.shape[0], -np.inf)
+        if end.reason is not None:
+            reason, done, scores = end.reason, True, np.full(nodes_xy.shape[0], -np.inf)
         else:
             assert self._active is not None
             pos = self._order.index(self._active) + 1
@@ -656,28 +457,22 @@ class LawnmowerPlanner:
                 f"{self.aircraft_index + 1} of {self.n_aircraft}"
             )
             done, scores = False, -np.arange(nodes_xy.shape[0], dtype=float)
-        return MappingPlan(
-            aimpoint_xy=None if aim is None else _readonly(np.array(aim, dtype=float)),
-            done=done,
-            reason=reason,
-            distance=_readonly(distance),
-            nodes_xy=_readonly(nodes_xy),
-            node_values_m=_readonly(values_m),
-            scores=_readonly(scores),
-            set_aside_xy=_readonly(np.array(left, dtype=float).reshape(-1, 2)),
-            abandoned_xy=_readonly(np.zeros((0, 2))),
-            coverage=coverage,
+        return make_plan(
+            aim,
+            done,
+            reason,
+            distance=end.distance,
+            nodes_xy=nodes_xy,
+            node_values_m=values_m,
+            scores=scores,
+            set_aside_xy=np.array(left, dtype=float).reshape(-1, 2),
+            abandoned_xy=np.zeros((0, 2)),
+            coverage=end.coverage,
         )
 
-    def _help(
-        self,
-        t: float,
-        mask: NDArray[np.bool_],
-        position: NDArray[np.float64],
-        heading: float,
-        avoid: NDArray[np.float64],
-    ) -> MappingPlan:
-        plan = self._helper.plan(t, mask, position, heading, avoid_xy=avoid)
+    def _help(self, query: PlanInputs, end: EndCheck) -> MappingPlan:
+        """Rule 5: the help planner's plan (on its own clock), its "mapping" relabelled."""
+        plan = self._helper.plan_checked(query, end)
         if plan.reason == "mapping":
             return dataclasses.replace(
                 plan, reason="mapping: strip swept; helping at the nearest unobserved region"

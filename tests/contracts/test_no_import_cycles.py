@@ -279,8 +279,8 @@ def test_swarmsearch_has_no_import_cycles():
 
 
 def test_the_graph_covers_the_package():
-    # Guard against a reader that silently sees nothing: the planners' known imports
-    # are edges, relative or not.
+    # Guard against a reader that silently sees nothing (which would pass the test
+    # above): imports known to be there are edges, and every module is a node.
     pairs = {(e.source, e.target) for e in import_edges(PACKAGE_DIR)}
     assert ("swarmsearch.planning.strategies", "swarmsearch.planning.frontier") in pairs
     assert ("swarmsearch.planning.frontier", "swarmsearch.planning.base") in pairs

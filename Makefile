@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-run: $(STAMP)  ## the default mission: one aircraft, laser, 20 ft/s, mckenna, seed 0
+run: $(STAMP)  ## the default mission: the paper's pair (two aircraft), laser, 20 ft/s, mckenna, seed 0
 	MPLBACKEND=Agg $(BIN)/swarmsearch run
 
 test: $(STAMP)  ## lint, import contracts, the test suite

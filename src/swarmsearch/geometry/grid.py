@@ -2,7 +2,10 @@
 
 Convention (DESIGN.md): ``array[row, col]`` with row = y index and col = x index,
 row 0 at the south edge, cell centres at ``origin + (index + 0.5) * resolution``.
-Nothing else in the package converts between metres and cell indices by hand.
+Nothing else in the package converts between metres and cell indices by hand: the
+numba kernels call :func:`cell_index` (and its clamped and pair forms) on the scalars
+they are given, and :meth:`GridSpec.world_to_cell` runs the same compiled function over
+arrays, so a kernel and the grid agree on every boundary, bit for bit.
 """
 
 from __future__ import annotations
@@ -11,7 +14,94 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
+
+_FAR = np.iinfo(np.int64).min
+"""Cell index of a coordinate that is not finite or too far for an int64: outside every
+grid (what numpy's cast of such a floor to int64 gave before the helper)."""
+
+_INT_RANGE = 2.0**62
+"""Quotients ``(x - origin) / resolution`` beyond this are :data:`_FAR`."""
+
+
+# inline="always": the kernels call these in their innermost loops, and inlining at
+# numba's level leaves no call for LLVM to keep (the ray caster's speed is unchanged).
+@njit(cache=True, inline="always")
+def cell_index(x: float, origin: float, resolution: float) -> int:
+    """Index of the cell holding coordinate ``x`` along one axis: ``floor((x - origin) / res)``.
+
+    The one formula for metres -> cell in the package, for use inside numba kernels
+    (and, through :meth:`GridSpec.world_to_cell`, on arrays). The result may lie
+    outside the grid.
+
+    Parameters
+    ----------
+    x : float
+        Coordinate, metres.
+    origin : float
+        Coordinate of the grid's first cell edge along that axis, metres.
+    resolution : float
+        Cell side, metres (> 0).
+
+    Returns
+    -------
+    int
+
+    >>> cell_index(5.9, 0.0, 2.0), cell_index(-0.1, 0.0, 2.0)
+    (2, -1)
+    """
+    return math.floor((x - origin) / resolution)
+
+
+@njit(cache=True, inline="always")
+def clamped_cell_index(x: float, origin: float, resolution: float, lo: int, hi: int) -> int:
+    """:func:`cell_index` clamped to ``[lo, hi - 1]`` (a block of cells ``lo <= i < hi``).
+
+    For points that lie on a block's edge up to rounding, or beyond it on purpose.
+
+    >>> clamped_cell_index(5.9, 0.0, 2.0, 0, 2), clamped_cell_index(-3.0, 0.0, 2.0, 0, 2)
+    (1, 0)
+    """
+    return min(max(cell_index(x, origin, resolution), lo), hi - 1)
+
+
+@njit(cache=True, inline="always")
+def cell_of(x: float, y: float, x0: float, y0: float, resolution: float) -> tuple[int, int]:
+    """(row, col) of the cell holding world point (x, y) of a grid with origin (x0, y0).
+
+    The pair form of :func:`cell_index` (row from y, col from x), for numba kernels.
+
+    >>> cell_of(1.0, 5.9, 0.0, 0.0, 2.0)
+    (2, 0)
+    """
+    return cell_index(y, y0, resolution), cell_index(x, x0, resolution)
+
+
+@njit(cache=True)
+def _cell_indices(x: NDArray[np.float64], origin: float, resolution: float) -> NDArray[np.int64]:
+    """:func:`cell_index` of every element of a 1-D array (nan, inf, huge: :data:`_FAR`)."""
+    out = np.empty(x.shape[0], np.int64)
+    for i in range(x.shape[0]):
+        # The guard keeps a float that no int64 holds away from the cast (undefined in
+        # LLVM); nan fails both comparisons.
+        q = (x[i] - origin) / resolution
+        out[i] = cell_index(x[i], origin, resolution) if -_INT_RANGE < q < _INT_RANGE else _FAR
+    return out
+
+
+def cell_indices(x: ArrayLike, origin: float, resolution: float) -> NDArray[np.int64]:
+    """:func:`cell_index` over an array of coordinates, any shape, metres -> int64.
+
+    A coordinate that is not finite (or whose index no int64 holds) gives the most
+    negative int64, outside every grid.
+
+    >>> cell_indices([[5.9, -0.1]], 0.0, 2.0)
+    array([[ 2, -1]])
+    """
+    a = np.asarray(x, dtype=np.float64)
+    flat = _cell_indices(np.ascontiguousarray(a).reshape(-1), origin, resolution)
+    return flat.reshape(a.shape)[()]  # [()]: a 0-d input gives a numpy scalar, as numpy does
 
 
 @dataclass(frozen=True)
@@ -103,8 +193,8 @@ class GridSpec:
         (array([2, 0]), array([0, 2]))
         """
         p = np.asarray(xy, dtype=float)
-        cols = np.floor((p[..., 0] - self.origin[0]) / self.resolution).astype(np.int64)
-        rows = np.floor((p[..., 1] - self.origin[1]) / self.resolution).astype(np.int64)
+        cols = cell_indices(p[..., 0], self.origin[0], self.resolution)
+        rows = cell_indices(p[..., 1], self.origin[1], self.resolution)
         return rows, cols
 
     def cell_to_world(self, rows: ArrayLike, cols: ArrayLike) -> NDArray[np.float64]:

@@ -22,8 +22,8 @@ The voxel traversal is Amanatides and Woo's (1987) 3D DDA, in numba. Rays are cl
 to the grid volume: a beam from outside enters it, a beam leaving it stops updating.
 
 Voxel ``(k, row, col)``: ``row, col`` the grid's cell (DESIGN.md convention; the
-kernels receive the grid's origin and resolution as scalars and repeat the GridSpec
-arithmetic ``floor((x - origin) / resolution)``), ``k`` the layer, spanning
+kernels receive the grid's origin and resolution as scalars and call the grid's own
+:func:`~swarmsearch.geometry.grid.cell_index`, on z too), ``k`` the layer, spanning
 ``z_bottom + k * dz .. z_bottom + (k + 1) * dz``.
 
 Unknown voxels hold log-odds 0 (p = 0.5). They are neither ``occupied`` (log-odds
@@ -39,7 +39,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from swarmsearch.geometry.grid import GridSpec
+from swarmsearch.geometry.grid import GridSpec, cell_index, clamped_cell_index
 from swarmsearch.paper import MAP_RESOLUTION_M
 
 __all__ = ["EvidenceGrid", "EvidenceGridParams", "logit"]
@@ -153,19 +153,14 @@ def _axis_setup(d, o, lo, res, i, last):
     return 0, np.inf, np.inf, 0
 
 
-@njit(cache=True, inline="always")
-def _cell_index(v, lo, res, n):
-    return min(max(math.floor((v - lo) / res), 0), n - 1)
-
-
 @njit(cache=True)
 def _insert_rays_kernel(
     lo3, mk, shape, origins, endpoints, hit, x0, y0, z0, rxy, rz, l_hit, l_miss, l_min, l_max
 ):
     # lo3, mk: flat views of the (nz, R, C) log-odds and scratch marks. mk is all 0 on
     # entry and on exit: 1 = missed in this scan, 2 = hit in this scan (a hit wins).
-    # The voxel arithmetic repeats GridSpec's floor((x - origin) / resolution) on the
-    # scalars passed in. Returns the number of voxels updated.
+    # The voxel arithmetic is the grid's cell_index on the scalars passed in. Returns
+    # the number of voxels updated.
     nz, n_rows, n_cols = shape
     hi = (x0 + n_cols * rxy, y0 + n_rows * rxy, z0 + nz * rz)
     lo = (x0, y0, z0)
@@ -211,17 +206,17 @@ def _insert_rays_kernel(
         # First voxel: the (clipped) entry point. Last voxel: the end voxel if the
         # endpoint is inside, else where the beam leaves the box. Clamping puts points
         # on the far faces of the box into the boundary voxels.
-        ix = _cell_index(o[0] + s0 * d[0], x0, rxy, n_cols)
-        iy = _cell_index(o[1] + s0 * d[1], y0, rxy, n_rows)
-        iz = _cell_index(o[2] + s0 * d[2], z0, rz, nz)
-        ex = math.floor((e[0] - x0) / rxy)
-        ey = math.floor((e[1] - y0) / rxy)
-        ez = math.floor((e[2] - z0) / rz)
+        ix = clamped_cell_index(o[0] + s0 * d[0], x0, rxy, 0, n_cols)
+        iy = clamped_cell_index(o[1] + s0 * d[1], y0, rxy, 0, n_rows)
+        iz = clamped_cell_index(o[2] + s0 * d[2], z0, rz, 0, nz)
+        ex = cell_index(e[0], x0, rxy)
+        ey = cell_index(e[1], y0, rxy)
+        ez = cell_index(e[2], z0, rz)
         end_in = 0 <= ex < n_cols and 0 <= ey < n_rows and 0 <= ez < nz
         if not end_in:
-            ex = _cell_index(o[0] + s1 * d[0], x0, rxy, n_cols)
-            ey = _cell_index(o[1] + s1 * d[1], y0, rxy, n_rows)
-            ez = _cell_index(o[2] + s1 * d[2], z0, rz, nz)
+            ex = clamped_cell_index(o[0] + s1 * d[0], x0, rxy, 0, n_cols)
+            ey = clamped_cell_index(o[1] + s1 * d[1], y0, rxy, 0, n_rows)
+            ez = clamped_cell_index(o[2] + s1 * d[2], z0, rz, 0, nz)
         # Amanatides-Woo, counting the plane crossings left per axis: an axis with none
         # left is retired (next crossing at inf), so the walk ends exactly in the last
         # voxel with no per-step end or bounds test.

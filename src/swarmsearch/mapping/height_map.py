@@ -74,7 +74,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from swarmsearch.geometry.grid import GridSpec
+from swarmsearch.geometry.grid import GridSpec, cell_of
 from swarmsearch.paper import MAP_RESOLUTION_M, THRESHOLD_HEIGHT_M
 
 __all__ = [
@@ -257,10 +257,10 @@ def _fuse_points_kernel(
 def _insert_points_kernel(
     height, variance, time, seen, points, var, t, x0, y0, res, gate, inflation, floor
 ):
-    # As _fuse_points_kernel for world points at one time t; the cell arithmetic
-    # repeats GridSpec.world_to_cell, floor((x - origin) / resolution), on the scalars
-    # passed in. Bad input is reported, before anything changes, as [-1] (a point not
-    # finite) or [-2] (a variance not finite or negative).
+    # As _fuse_points_kernel for world points at one time t; the cell arithmetic is
+    # the grid's own (cell_of, as GridSpec.world_to_cell) on the scalars passed in.
+    # Bad input is reported, before anything changes, as [-1] (a point not finite) or
+    # [-2] (a variance not finite or negative).
     n_rows, n_cols = height.shape
     n = points.shape[0]
     for i in range(n):
@@ -275,8 +275,7 @@ def _insert_points_kernel(
     changed = np.empty(n, np.int64)
     k = 0
     for i in range(n):
-        c = math.floor((points[i, 0] - x0) / res)
-        r = math.floor((points[i, 1] - y0) / res)
+        r, c = cell_of(points[i, 0], points[i, 1], x0, y0, res)
         if r < 0 or r >= n_rows or c < 0 or c >= n_cols:
             continue
         if _fuse_one(height, variance, time, r, c, points[i, 2], var[i], t, gate, inflation, floor):

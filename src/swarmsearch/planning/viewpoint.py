@@ -31,7 +31,7 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
-from swarmsearch.geometry.grid import GridSpec
+from swarmsearch.geometry.grid import GridSpec, cell_of
 
 
 @dataclass(frozen=True)
@@ -78,8 +78,7 @@ def _line_blocked(
         return False
     s_end = 1.0 - skip_end_m / length  # walk parameter s in [0, s_end]
     rows, cols = surface.shape
-    c = int(math.floor((x0 - ox) / res))
-    r = int(math.floor((y0 - oy) / res))
+    r, c = cell_of(x0, y0, ox, oy, res)
     step_c = 1 if dx > 0 else -1
     step_r = 1 if dy > 0 else -1
     inf = 1e300

@@ -44,7 +44,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from swarmsearch.geometry.grid import GridSpec
+from swarmsearch.geometry.grid import GridSpec, cell_index
 from swarmsearch.sensors.camera import Camera, CameraParams
 from swarmsearch.sensors.raycast import SurfaceBounds, cast_rays, surface_bounds
 from swarmsearch.sensors.readings import CameraFrame
@@ -119,10 +119,10 @@ def _project_tiles(
     # within max_range of the camera; pts are sorted by tile (row-major).
     if not (box[0] <= box[1] and box[2] <= box[3]):  # the view misses every landmark
         return np.empty(0, np.int64), np.empty((0, 2)), np.empty(0)
-    tx0 = max(int(math.floor((box[0] - x0) / side)), 0)
-    tx1 = min(int(math.floor((box[1] - x0) / side)), n_tx - 1)
-    ty0 = max(int(math.floor((box[2] - y0) / side)), 0)
-    ty1 = min(int(math.floor((box[3] - y0) / side)), n_ty - 1)
+    tx0 = max(cell_index(box[0], x0, side), 0)
+    tx1 = min(cell_index(box[1], x0, side), n_tx - 1)
+    ty0 = max(cell_index(box[2], y0, side), 0)
+    ty1 = min(cell_index(box[3], y0, side), n_ty - 1)
     cap = 0
     for ty in range(ty0, ty1 + 1):
         cap += tile_start[ty * n_tx + tx1 + 1] - tile_start[ty * n_tx + tx0] if tx1 >= tx0 else 0

@@ -43,7 +43,7 @@ import numpy as np
 from numba import njit, prange
 from numpy.typing import ArrayLike, NDArray
 
-from swarmsearch.geometry.grid import GridSpec
+from swarmsearch.geometry.grid import GridSpec, clamped_cell_index
 
 __all__ = ["SurfaceBounds", "cast_rays", "surface_bounds"]
 
@@ -186,8 +186,8 @@ def _dda(
     guarantees the ray is over that block for t in [ta, tb].
     """
     # Clamped because the entry point lies on the block's edge up to rounding.
-    c = min(max(math.floor((ox + ta * dx - x0) / cell), c_lo), c_hi - 1)
-    r = min(max(math.floor((oy + ta * dy - y0) / cell), r_lo), r_hi - 1)
+    c = clamped_cell_index(ox + ta * dx, x0, cell, c_lo, c_hi)
+    r = clamped_cell_index(oy + ta * dy, y0, cell, r_lo, r_hi)
     # Parameters of the next x and y cell boundaries, and their spacing.
     if dx > 0.0:
         sx = 1
@@ -262,8 +262,8 @@ def _dda_tiled(
     n_rows, n_cols = dsm.shape
     n_trows, n_tcols = tiles.shape
     side = res * b
-    c = min(max(math.floor((ox + ta * dx - x0) / side), 0), n_tcols - 1)
-    r = min(max(math.floor((oy + ta * dy - y0) / side), 0), n_trows - 1)
+    c = clamped_cell_index(ox + ta * dx, x0, side, 0, n_tcols)
+    r = clamped_cell_index(oy + ta * dy, y0, side, 0, n_trows)
     if dx > 0.0:
         sx = 1
         tmx = (x0 + (c + 1) * side - ox) / dx
@@ -348,8 +348,8 @@ def _cast_one(
 
     # An origin at or under the surface of its own column sees nothing: range 0.
     if x0 <= ox < x1 and y0 <= oy < y1:
-        c = min(max(math.floor((ox - x0) / res), 0), n_cols - 1)
-        r = min(max(math.floor((oy - y0) / res), 0), n_rows - 1)
+        c = clamped_cell_index(ox, x0, res, 0, n_cols)
+        r = clamped_cell_index(oy, y0, res, 0, n_rows)
         h_here = dsm[r, c]
     else:
         h_here = outside_h

@@ -4,10 +4,18 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from swarmsearch.geometry.grid import GridSpec, cell_to_world, world_to_cell
+from swarmsearch.geometry.grid import (
+    GridSpec,
+    cell_index,
+    cell_indices,
+    cell_of,
+    cell_to_world,
+    clamped_cell_index,
+    world_to_cell,
+)
 
 finite = st.floats(-1e4, 1e4, allow_nan=False)
 
@@ -83,3 +91,47 @@ def test_aligned_with():
     assert a.aligned_with(GridSpec((-9.0, 6.0), 3.0, (2, 2)))
     assert not a.aligned_with(GridSpec((-8.0, 6.0), 3.0, (2, 2)))
     assert not a.aligned_with(GridSpec((0.0, 0.0), 2.0, (2, 2)))
+
+
+# -- the jitted cell helper (the kernels' form of world_to_cell) ----------------------
+# deadline=None: the first example may compile (or load) the numba functions.
+
+
+@settings(deadline=None)
+@given(ox=finite, oy=finite, res=st.floats(0.05, 50.0), x=finite, y=finite)
+def test_cell_helpers_agree_with_gridspec(ox, oy, res, x, y):
+    g = GridSpec((ox, oy), res, (10, 10))
+    rows, cols = g.world_to_cell([x, y])
+    assert cell_index(x, g.origin[0], g.resolution) == cols
+    assert cell_index(y, g.origin[1], g.resolution) == rows
+    assert cell_of(x, y, g.origin[0], g.origin[1], g.resolution) == (rows, cols)
+    assert clamped_cell_index(x, g.origin[0], g.resolution, 0, 10) == min(max(cols, 0), 9)
+    # The formula itself, in numpy, as GridSpec wrote it before the helper.
+    assert cols == np.floor((np.float64(x) - g.origin[0]) / g.resolution).astype(np.int64)
+
+
+@settings(deadline=None)
+@given(
+    ox=finite,
+    oy=finite,
+    res=st.floats(0.05, 50.0),
+    r=st.integers(-50, 549),
+    c=st.integers(-50, 549),
+)
+def test_cell_helper_round_trips_through_cell_centres(ox, oy, res, r, c):
+    g = GridSpec((ox, oy), res, (500, 500))
+    x, y = g.cell_to_world(r, c)
+    assert cell_of(x, y, g.origin[0], g.origin[1], g.resolution) == (r, c)
+    rows, cols = g.world_to_cell(g.cell_to_world([r, r], [c, c]))
+    assert rows.tolist() == [r, r] and cols.tolist() == [c, c]
+
+
+def test_cell_indices_keeps_shapes_and_marks_unusable_coordinates():
+    assert cell_indices(np.zeros((2, 3, 4)), 0.0, 1.0).shape == (2, 3, 4)
+    assert cell_indices(np.zeros(0), 0.0, 1.0).shape == (0,)
+    assert isinstance(cell_indices(3.5, 0.0, 1.0), np.int64)
+    far = np.iinfo(np.int64).min
+    got = cell_indices([np.nan, np.inf, -np.inf, 1e300, -2.5], 0.0, 1.0)
+    np.testing.assert_array_equal(got, [far, far, far, far, -3])
+    g = GridSpec((0.0, 0.0), 1.0, (4, 4))
+    assert not g.contains_point([np.nan, 1.0])

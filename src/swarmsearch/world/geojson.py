@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 import pymap3d
-from matplotlib.path import Path as MplPath
+import shapely
 from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.world import polygons
@@ -145,13 +145,13 @@ def _polygon(
             filename, where, f"expected a non-empty array of rings, got {_show(raw)}"
         )
     outer = _ring(raw[0], origin, filename, f"{where}[0]")
-    outer_path = MplPath(outer)
+    outer_polygon = polygons.as_polygon(outer)
     holes = []
     for r in range(1, len(raw)):
         hole = _ring(raw[r], origin, filename, f"{where}[{r}]")
         # A hole must sit strictly inside the outer ring and clear of the other holes,
         # else "outer minus holes" is not the polygon the file meant.
-        if polygons.rings_intersect(hole, outer) or not outer_path.contains_points(hole).all():
+        if not shapely.contains_properly(outer_polygon, polygons.as_polygon(hole)):
             raise ScenarioError(
                 filename,
                 f"{where}[{r}]",

@@ -33,7 +33,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from matplotlib.path import Path as MplPath
 from numpy.typing import NDArray
 
 from swarmsearch.world.raster import NO_BUILDING, World
@@ -119,12 +118,6 @@ class Landmarks:
         """Number of points of each kind, by name."""
         c = np.bincount(self.kind, minlength=len(KIND_NAMES))
         return {name: int(c[i]) for i, name in enumerate(KIND_NAMES)}
-
-
-def _inside(ring: NDArray, pts: NDArray) -> NDArray[np.bool_]:
-    if len(pts) == 0:
-        return np.zeros(0, dtype=bool)
-    return MplPath(np.vstack([ring, ring[:1]]), closed=True).contains_points(pts)
 
 
 def _uniform_in_box(

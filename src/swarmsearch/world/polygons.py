@@ -3,18 +3,40 @@
 A *ring* is an ndarray of shape (K, 2), float64, metres, listing a closed polygon's
 vertices once each (the closing vertex is not repeated). Outer rings of buildings are
 stored counterclockwise and holes clockwise, as RFC 7946 asks of GeoJSON.
+
+The geometry is shapely's (GEOS): validity, intersection, containment, distances,
+centroids. Two measures stay our own shoelace on purpose: :func:`signed_area` and
+:func:`polygon_area`, whose values go into ``result.json`` (a footprint's ``area_m2``,
+the union of an IoU) and are pinned bit for bit by the regression missions; GEOS sums
+the same terms in another order and differs in the last bits (up to 1.5e-12 m^2 on
+the built-in footprints).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
-from matplotlib.path import Path
+import shapely
 from numpy.typing import ArrayLike, NDArray
 
 MIN_AREA_M2 = 1e-6
 """Rings with less area than this (m^2) are degenerate (collinear or repeated vertices)."""
+
+_THIN = 1e-9
+"""A ring whose convex hull is thinner than this, relative to its size, has zero area."""
+
+
+def as_polygon(outer: ArrayLike, holes: Sequence[ArrayLike] = ()) -> shapely.Polygon:
+    """The shapely polygon of an outer ring and its holes (rings as stored, metres).
+
+    >>> as_polygon([[0, 0], [4, 0], [4, 4], [0, 4]], [[[1, 1], [1, 2], [2, 2], [2, 1]]]).area
+    15.0
+    """
+    return shapely.Polygon(
+        np.asarray(outer, dtype=float), [np.asarray(h, dtype=float) for h in holes]
+    )
 
 
 def rectangle_corners(
@@ -86,104 +108,55 @@ def clean_ring(ring: ArrayLike) -> NDArray[np.float64]:
     return p
 
 
-def _orient(a: NDArray, b: NDArray, c: NDArray) -> NDArray:
-    """Twice the signed area of triangles (a, b, c); broadcasts over leading axes."""
-    return (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (
-        c[..., 0] - a[..., 0]
-    )
-
-
-def _on_segment(p: NDArray, q: NDArray, r: NDArray) -> NDArray:
-    """Whether r lies in the bounding box of segment p-q (used once r is collinear)."""
-    return (
-        (np.minimum(p[..., 0], q[..., 0]) <= r[..., 0])
-        & (r[..., 0] <= np.maximum(p[..., 0], q[..., 0]))
-        & (np.minimum(p[..., 1], q[..., 1]) <= r[..., 1])
-        & (r[..., 1] <= np.maximum(p[..., 1], q[..., 1]))
-    )
-
-
-def segments_intersect(a: NDArray, b: NDArray, c: NDArray, d: NDArray) -> NDArray[np.bool_]:
-    """Whether closed segments a-b and c-d share a point (touching counts).
-
-    All arguments are arrays of shape (..., 2) that broadcast together.
-
-    >>> bool(segments_intersect(np.array([0., 0.]), np.array([2., 2.]),
-    ...                         np.array([0., 2.]), np.array([2., 0.])))
-    True
-    """
-    d1 = _orient(c, d, a)
-    d2 = _orient(c, d, b)
-    d3 = _orient(a, b, c)
-    d4 = _orient(a, b, d)
-    proper = (d1 * d2 < 0) & (d3 * d4 < 0)
-    touch = (
-        ((d1 == 0) & _on_segment(c, d, a))
-        | ((d2 == 0) & _on_segment(c, d, b))
-        | ((d3 == 0) & _on_segment(a, b, c))
-        | ((d4 == 0) & _on_segment(a, b, d))
-    )
-    return proper | touch
+def _edges(p: NDArray[np.float64]) -> NDArray[np.object_]:
+    """The ring's K edges as shapely LineStrings, edge i from vertex i to vertex i + 1."""
+    return shapely.linestrings(np.stack([p, np.roll(p, -1, axis=0)], axis=1))
 
 
 def ring_problem(ring: ArrayLike) -> str | None:
     """Why a cleaned ring is not a simple polygon, or None when it is.
 
-    Simple means: at least 3 distinct vertices, non-zero area, no edge touching or
-    crossing a non-adjacent edge, and no edge folding straight back on its neighbour.
+    Simple means: at least 3 distinct vertices, non-zero area, and a valid polygon in
+    the OGC sense (:func:`shapely.is_valid`: no edge touching or crossing another but
+    its neighbours at their shared vertex). The reason names what is wrong where the
+    user can find it: all vertices on one line, a zero-width spike (an edge folding
+    straight back on its neighbour) at a vertex, or the first two edges that meet.
 
     >>> ring_problem([[0, 0], [1, 0], [1, 1], [0, 1]]) is None
     True
     >>> ring_problem([[0, 0], [1, 1], [1, 0], [0, 1]])
     'edges 0 and 2 cross near (0.5, 0.5)'
     """
-    p = np.asarray(ring, dtype=float)
+    p = np.asarray(ring, dtype=float).reshape(-1, 2)
     k = len(p)
     distinct = len(np.unique(p, axis=0)) if k else 0
     if distinct < 3:
         return f"{distinct} distinct {'vertex' if distinct == 1 else 'vertices'} (need at least 3)"
-    # Collinear first: a bow-tie also has zero signed area but is a crossing.
-    sv = np.linalg.svd(p - p.mean(axis=0), compute_uv=False)
-    if sv[1] <= 1e-9 * sv[0]:
+    if not np.all(np.isfinite(p)):
+        return "a vertex that is not a finite number"
+    # Collinear first: a bow-tie also has zero area but is a crossing.
+    hull = shapely.convex_hull(shapely.multipoints(p))
+    if hull.area <= _THIN * hull.length**2:
         return "zero area (all vertices on one line)"
-    q = np.roll(p, -1, axis=0)
-    e = q - p
+    poly = shapely.Polygon(p)
+    if shapely.is_valid(poly):
+        area = poly.area
+        return f"an area of {area:.3g} m^2 (degenerate)" if area < MIN_AREA_M2 else None
+    edges = _edges(p)
     # Neighbouring edges share a vertex by construction; they are only wrong when
-    # the second runs straight back along the first (a zero-width spike).
-    e_next = np.roll(e, -1, axis=0)
-    cross = e[:, 0] * e_next[:, 1] - e[:, 1] * e_next[:, 0]
-    dot = np.einsum("ij,ij->i", e, e_next)
-    scale = np.linalg.norm(e, axis=1) * np.linalg.norm(e_next, axis=1)
-    spike = (np.abs(cross) <= 1e-12 * scale) & (dot < 0)
+    # the second runs back along the first (their common part is a segment).
+    spike = shapely.length(shapely.intersection(edges, np.roll(edges, -1))) > 0
     if np.any(spike):
-        v = (int(np.argmax(spike)) + 1) % k
-        return f"a zero-width spike at vertex {v}"
-    for i in range(k - 2):
-        j = np.arange(i + 2, k if i > 0 else k - 1)
-        if len(j) == 0:
-            continue
-        hit = segments_intersect(p[i], q[i], p[j], q[j])
-        if np.any(hit):
-            jj = int(j[np.argmax(hit)])
-            x, y = _crossing_point(p[i], q[i], p[jj], q[jj])
-            return f"edges {i} and {jj} cross near ({x:.6g}, {y:.6g})"
-    if abs(signed_area(p)) < MIN_AREA_M2:
-        return f"an area of {abs(signed_area(p)):.3g} m^2 (degenerate)"
-    return None
-
-
-def _crossing_point(a: NDArray, b: NDArray, c: NDArray, d: NDArray) -> tuple[float, float]:
-    """A point shared by two intersecting segments (for messages only)."""
-    r, s = b - a, d - c
-    den = r[0] * s[1] - r[1] * s[0]
-    if den == 0:  # collinear overlap: report the end that lies on the other segment
-        for pt in (c, d, a, b):
-            if _on_segment(a, b, pt) and _on_segment(c, d, pt):
-                return float(pt[0]), float(pt[1])
-        return float(c[0]), float(c[1])
-    t = ((c[0] - a[0]) * s[1] - (c[1] - a[1]) * s[0]) / den
-    pt = a + t * r
-    return float(pt[0]), float(pt[1])
+        return f"a zero-width spike at vertex {(int(np.argmax(spike)) + 1) % k}"
+    i, j = np.triu_indices(k, 2)
+    apart = ~((i == 0) & (j == k - 1))  # the first and last edges are neighbours too
+    i, j = i[apart], j[apart]
+    hit = shapely.intersects(edges[i], edges[j])
+    if np.any(hit):
+        a, b = int(i[np.argmax(hit)]), int(j[np.argmax(hit)])
+        x, y = shapely.get_coordinates(shapely.intersection(edges[a], edges[b]))[0]
+        return f"edges {a} and {b} cross near ({x:.6g}, {y:.6g})"
+    return f"an invalid polygon ({shapely.is_valid_reason(poly)})"  # pragma: no cover
 
 
 def rings_intersect(a: ArrayLike, b: ArrayLike) -> bool:
@@ -191,23 +164,10 @@ def rings_intersect(a: ArrayLike, b: ArrayLike) -> bool:
 
     >>> rings_intersect([[0, 0], [2, 0], [2, 2], [0, 2]], [[1, 1], [3, 1], [3, 3], [1, 3]])
     True
+    >>> rings_intersect([[0, 0], [4, 0], [4, 4], [0, 4]], [[1, 1], [2, 1], [2, 2], [1, 2]])
+    False
     """
-    pa = np.asarray(a, dtype=float)
-    pb = np.asarray(b, dtype=float)
-    qa = np.roll(pa, -1, axis=0)
-    qb = np.roll(pb, -1, axis=0)
-    hit = segments_intersect(pa[:, None, :], qa[:, None, :], pb[None, :, :], qb[None, :, :])
-    return bool(np.any(hit))
-
-
-def _point_segment_distance(pts: NDArray, a: NDArray, b: NDArray) -> NDArray:
-    """Distances from points (N, 2) to segments a-b (M, 2): shape (N, M)."""
-    ab = b - a
-    ap = pts[:, None, :] - a[None, :, :]
-    denom = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
-    t = np.clip(np.einsum("nmj,mj->nm", ap, ab) / denom, 0.0, 1.0)
-    closest = a[None, :, :] + t[..., None] * ab[None, :, :]
-    return np.linalg.norm(pts[:, None, :] - closest, axis=-1)
+    return bool(shapely.intersects(shapely.linearrings(a), shapely.linearrings(b)))
 
 
 def ring_distance(a: ArrayLike, b: ArrayLike) -> float:
@@ -216,21 +176,13 @@ def ring_distance(a: ArrayLike, b: ArrayLike) -> float:
     >>> ring_distance([[0, 0], [1, 0], [1, 1], [0, 1]], [[4, 0], [5, 0], [5, 1], [4, 1]])
     3.0
     """
-    pa = np.asarray(a, dtype=float)
-    pb = np.asarray(b, dtype=float)
-    if rings_intersect(pa, pb):
-        return 0.0
-    if Path(pa).contains_point(pb[0]) or Path(pb).contains_point(pa[0]):
-        return 0.0
-    qa = np.roll(pa, -1, axis=0)
-    qb = np.roll(pb, -1, axis=0)
-    d_ab = _point_segment_distance(pa, pb, qb).min()
-    d_ba = _point_segment_distance(pb, pa, qa).min()
-    return float(min(d_ab, d_ba))
+    return float(shapely.distance(as_polygon(a), as_polygon(b)))
 
 
-def polygon_area(outer: ArrayLike, holes: tuple[ArrayLike, ...] = ()) -> float:
+def polygon_area(outer: ArrayLike, holes: Sequence[ArrayLike] = ()) -> float:
     """Area of a polygon with holes, m^2 (holes subtract whatever their orientation).
+
+    The shoelace of :func:`signed_area`, not shapely's: see the module docstring.
 
     >>> polygon_area([[0, 0], [4, 0], [4, 4], [0, 4]], ([[1, 1], [1, 2], [2, 2], [2, 1]],))
     15.0
@@ -238,31 +190,10 @@ def polygon_area(outer: ArrayLike, holes: tuple[ArrayLike, ...] = ()) -> float:
     return abs(signed_area(outer)) - sum(abs(signed_area(h)) for h in holes)
 
 
-def polygon_centroid(outer: ArrayLike, holes: tuple[ArrayLike, ...] = ()) -> NDArray[np.float64]:
+def polygon_centroid(outer: ArrayLike, holes: Sequence[ArrayLike] = ()) -> NDArray[np.float64]:
     """Area centroid of a polygon with holes, metres, shape (2,).
 
     >>> polygon_centroid([[0, 0], [4, 0], [4, 2], [0, 2]])
     array([2., 1.])
     """
-
-    def moments(ring: ArrayLike) -> tuple[float, NDArray[np.float64]]:
-        p = np.asarray(ring, dtype=float)
-        # Shift to the first vertex: the shoelace sums lose precision far from 0.
-        o = p[0]
-        p = p - o
-        q = np.roll(p, -1, axis=0)
-        cr = p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]
-        area = 0.5 * float(cr.sum())
-        if area == 0.0:
-            return 0.0, o
-        c = np.array([((p[:, 0] + q[:, 0]) * cr).sum(), ((p[:, 1] + q[:, 1]) * cr).sum()])
-        return abs(area), c / (6.0 * area) + o
-
-    a0, c0 = moments(outer)
-    total = a0 * c0
-    area = a0
-    for h in holes:
-        ah, ch = moments(h)
-        total = total - ah * ch
-        area -= ah
-    return total / area if area > 0 else c0
+    return shapely.get_coordinates(shapely.centroid(as_polygon(outer, holes)))[0]

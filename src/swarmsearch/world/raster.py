@@ -6,7 +6,12 @@ point is in; nothing on the aircraft's side may read it (DESIGN.md).
 Rasterisation rules (they decide what "truth" is at the cell scale):
 
 - A cell belongs to a polygon when its CENTRE is inside the outer ring and outside
-  every hole (:meth:`matplotlib.path.Path.contains_points`). Walls therefore snap to
+  every hole (:func:`shapely.contains_xy`). A centre exactly on a ring (a footprint
+  edge on a quarter-cell line, as the test scenarios' 2.5 m shed has) belongs to it
+  when the polygon also holds the point a hair below it (:data:`TIE_NUDGE`): the
+  bottom edge of a rectangle is out, its top and side edges are in, as matplotlib's
+  crossing test decided before shapely (the same cells on every built-in and test
+  scenario). Walls therefore snap to
   the grid: a footprint edge moves by up to half a cell (0.25 m at the default 0.5 m),
   and a rotated wall becomes a staircase.
 - The ground is the scenario's plane (:meth:`Scenario.ground_height`: ``ground_m`` at
@@ -28,14 +33,18 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from matplotlib.path import Path as MplPath
+import shapely
 from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.geometry.grid import GridSpec
+from swarmsearch.world.polygons import as_polygon
 from swarmsearch.world.scenario import Scenario
 
 NO_BUILDING = -1
 """``building_id`` value of cells that belong to no building."""
+
+TIE_NUDGE = 1e-6
+"""How far below a cell centre on a footprint's ring the tie is looked up, in cells."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,10 +95,7 @@ class World:
         >>> w.surface_height([[15.0, 15.0], [1e6, 0.0]]).tolist()
         [6.0, 0.0]
         """
-        rows, cols = self.grid.world_to_cell(xy)
-        inside = self.grid.contains_cell(rows, cols)
-        r = np.where(inside, rows, 0)
-        c = np.where(inside, cols, 0)
+        inside, r, c = self._cells(xy)
         return np.where(inside, self.dsm[r, c], self.ground_height(xy))
 
     def ground_height(self, xy: ArrayLike) -> NDArray[np.float64]:
@@ -138,11 +144,16 @@ class World:
         >>> w.building_at([[15.0, 15.0], [0.5, 0.5]]).tolist()
         [0, -1]
         """
+        inside, r, c = self._cells(xy)
+        return np.where(inside, self.building_id[r, c], NO_BUILDING).astype(np.int32)
+
+    def _cells(
+        self, xy: ArrayLike
+    ) -> tuple[NDArray[np.bool_], NDArray[np.int64], NDArray[np.int64]]:
+        """Whether each point is on the raster, and its (row, col) there (0, 0 when not)."""
         rows, cols = self.grid.world_to_cell(xy)
         inside = self.grid.contains_cell(rows, cols)
-        r = np.where(inside, rows, 0)
-        c = np.where(inside, cols, 0)
-        return np.where(inside, self.building_id[r, c], NO_BUILDING).astype(np.int32)
+        return inside, np.where(inside, rows, 0), np.where(inside, cols, 0)
 
     @property
     def height_above_ground(self) -> NDArray[np.float64]:
@@ -180,10 +191,38 @@ def _block(grid: GridSpec, lo: NDArray, hi: NDArray) -> tuple[slice, slice, NDAr
     return slice(r0, r1 + 1), slice(c0, c1 + 1), centres
 
 
-def _inside(ring: NDArray, pts: NDArray) -> NDArray[np.bool_]:
-    """Which points (N, 2) are inside a ring, as a flat bool array."""
-    path = MplPath(np.vstack([ring, ring[:1]]), closed=True)
-    return path.contains_points(pts)
+def footprint_mask(
+    outer: NDArray, holes: tuple[NDArray, ...], centres: NDArray, resolution: float
+) -> NDArray[np.bool_]:
+    """Which cell centres a footprint takes (the module docstring's rule).
+
+    Parameters
+    ----------
+    outer : ndarray of shape (K, 2)
+        Outer ring, metres.
+    holes : tuple of ndarray of shape (K_i, 2)
+        Interior rings, metres.
+    centres : ndarray of shape (..., 2)
+        Cell centres, metres.
+    resolution : float
+        Cell side, metres: scales the tie-break nudge.
+
+    Returns
+    -------
+    ndarray of shape (...), bool
+
+    >>> sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    >>> footprint_mask(sq, (), np.array([[0.5, 0.0], [0.5, 1.0], [0.0, 0.5], [2.0, 0.5]]), 0.5)
+    array([False,  True,  True, False])
+    """
+    poly = as_polygon(outer, holes)
+    shapely.prepare(poly)
+    x, y = centres[..., 0], centres[..., 1]
+    mask = shapely.contains_xy(poly, x, y)
+    on_ring = shapely.intersects_xy(poly, x, y) & ~mask
+    if np.any(on_ring):
+        mask[on_ring] = shapely.intersects_xy(poly, x[on_ring], y[on_ring] - TIE_NUDGE * resolution)
+    return mask
 
 
 def rasterize_buildings(
@@ -210,11 +249,7 @@ def rasterize_buildings(
         if block is None:
             continue
         rs, cs, centres = block
-        pts = centres.reshape(-1, 2)
-        mask = _inside(b.footprint, pts)
-        for hole in b.holes:
-            mask &= ~_inside(hole, pts)
-        mask = mask.reshape(centres.shape[:2])
+        mask = footprint_mask(b.footprint, b.holes, centres, grid.resolution)
         sub_h = height[rs, cs]
         take = mask & (b.height_m > sub_h)
         sub_h[take] = b.height_m

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
+import shapely
 from scipy import ndimage
 
 from swarmsearch import paper
@@ -15,8 +17,13 @@ from swarmsearch.world import (
     Scenario,
     Vegetation,
     build_world,
+    builtin_scenarios,
     load_scenario,
 )
+from swarmsearch.world.polygons import as_polygon
+from swarmsearch.world.raster import _block, footprint_mask
+
+DATA = Path(__file__).parents[1] / "data"
 
 
 def _scenario(*buildings, vegetation=(), ground=0.0, resolution=0.5):
@@ -57,9 +64,8 @@ def test_building_cells_have_roof_height_and_id(tiny_world):
         np.testing.assert_array_equal(tiny_world.dsm[cells], s.ground_m + b.height_m)
         # Every such cell centre is really inside the footprint.
         rows, cols = np.nonzero(cells)
-        from matplotlib.path import Path
-
-        assert Path(b.footprint).contains_points(tiny_world.grid.cell_to_world(rows, cols)).all()
+        xy = tiny_world.grid.cell_to_world(rows, cols)
+        assert shapely.intersects_xy(as_polygon(b.footprint, b.holes), xy[:, 0], xy[:, 1]).all()
 
 
 def test_cells_off_buildings_and_vegetation_are_ground(tiny_world):
@@ -202,3 +208,107 @@ def test_mckenna_buildings_are_distinct_blobs_at_the_paper_map_resolution():
         for k in range(1, n + 1)
     ]
     assert all(len(ids) == 1 for ids in ids_per_blob)
+
+
+# -- the footprint rule on ties (centres exactly on a ring) ---------------------------
+
+
+def _crossing_reference(rings, pts):
+    """Even-odd crossing test with vertices at the point's height counted above it:
+    the rule matplotlib.path applied before shapely, written out for the test."""
+    tx, ty = pts[:, 0], pts[:, 1]
+    inside = np.zeros(len(pts), dtype=bool)
+    for ring in rings:
+        ring = np.asarray(ring, dtype=float)
+        for (x0, y0), (x1, y1) in zip(ring, np.roll(ring, -1, axis=0), strict=True):
+            f0, f1 = y0 >= ty, y1 >= ty
+            right = ((y1 - ty) * (x0 - x1) >= (x1 - tx) * (y0 - y1)) == f1
+            inside ^= (f0 != f1) & right
+    return inside
+
+
+def _lattice(lo, hi, res=0.5):
+    g = np.arange(lo + 0.5 * res, hi, res)
+    xx, yy = np.meshgrid(g, g)
+    return np.stack([xx.ravel(), yy.ravel()], axis=1)
+
+
+# Vertices on cell centres of a 0.5 m grid from 0: every edge runs through centres.
+TIE_POLYGONS = {
+    "square": ([[1.25, 1.25], [4.25, 1.25], [4.25, 3.75], [1.25, 3.75]], ()),
+    "concave L": (
+        [[0.75, 0.75], [5.25, 0.75], [5.25, 2.75], [2.75, 2.75], [2.75, 5.25], [0.75, 5.25]],
+        (),
+    ),
+    "diamond (45 degree edges)": ([[3.25, 0.25], [6.25, 3.25], [3.25, 6.25], [0.25, 3.25]], ()),
+    "triangle, corner on top": ([[0.75, 0.75], [5.75, 0.75], [2.25, 4.75]], ()),
+    "square with a hole": (
+        [[0.25, 0.25], [5.75, 0.25], [5.75, 5.75], [0.25, 5.75]],
+        ([[2.25, 2.25], [2.25, 3.75], [3.75, 3.75], [3.75, 2.25]],),
+    ),
+}
+
+
+@pytest.mark.parametrize("name", TIE_POLYGONS)
+def test_footprint_mask_matches_the_crossing_rule_with_centres_on_the_ring(name):
+    outer, holes = TIE_POLYGONS[name]
+    pts = _lattice(-0.5, 7.0)
+    poly = as_polygon(outer, holes)
+    on_ring = shapely.intersects_xy(poly.boundary, pts[:, 0], pts[:, 1])
+    assert on_ring.sum() >= 8  # the case under test: many centres exactly on edges
+    got = footprint_mask(
+        np.asarray(outer, float), tuple(np.asarray(h, float) for h in holes), pts, 0.5
+    )
+    np.testing.assert_array_equal(got, _crossing_reference([outer, *holes], pts))
+    # Strictly inside and strictly outside are shapely's plain answers.
+    np.testing.assert_array_equal(got[~on_ring], shapely.contains_xy(poly, *pts[~on_ring].T))
+
+
+def test_footprint_mask_tie_rule_edge_by_edge():
+    sq = np.array([[0.25, 0.25], [2.25, 0.25], [2.25, 2.25], [0.25, 2.25]])
+    pts = np.array(
+        [
+            [1.25, 0.25],
+            [1.25, 2.25],
+            [0.25, 1.25],
+            [2.25, 1.25],  # S, N, W, E
+            [0.25, 0.25],
+            [2.25, 2.25],
+            [0.25, 2.25],
+        ]
+    )  # SW, NE, NW corners
+    np.testing.assert_array_equal(
+        footprint_mask(sq, (), pts, 0.5), [False, True, True, True, False, True, True]
+    )
+    # A reflex corner with both edges running down from it (the peak of a W-shaped
+    # south wall): the polygon reaches it from below, so it is in (matplotlib's
+    # crossing test alone said out; no built-in or test scenario has such a centre).
+    w = np.array([[0.25, 0.25], [1.25, 1.25], [2.25, 0.25], [2.25, 3.25], [0.25, 3.25]])
+    assert footprint_mask(w, (), np.array([[1.25, 1.25]]), 0.5).tolist() == [True]
+    assert not _crossing_reference([w], np.array([[1.25, 1.25]]))[0]
+
+
+def test_footprint_mask_keeps_the_shape_of_its_centres():
+    sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    centres = _lattice(-1.0, 2.0).reshape(6, 6, 2)
+    assert footprint_mask(sq, (), centres, 0.5).shape == (6, 6)
+    assert footprint_mask(sq, (), centres[..., :0, :], 0.5).shape == (6, 0)
+
+
+SCENARIOS = [*builtin_scenarios(), *(str(p) for p in sorted(DATA.glob("*.toml")))]
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+@pytest.mark.parametrize("resolution", [0.5, 1.0, 2.0])
+def test_every_scenario_rasterises_as_the_crossing_rule_does(name, resolution):
+    """Cell for cell, the built-in and test scenarios' footprints at the default truth
+    resolution and two coarser ones (where more centres fall on edges)."""
+    s = load_scenario(name)
+    grid = GridSpec.covering(s.world_min, s.world_max, resolution)
+    for b in s.buildings:
+        block = _block(grid, b.footprint.min(axis=0), b.footprint.max(axis=0))
+        if block is None:
+            continue
+        pts = block[2].reshape(-1, 2)
+        got = footprint_mask(b.footprint, b.holes, pts, resolution)
+        np.testing.assert_array_equal(got, _crossing_reference([b.footprint, *b.holes], pts))

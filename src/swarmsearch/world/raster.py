@@ -8,10 +8,13 @@ Rasterisation rules (they decide what "truth" is at the cell scale):
 - A cell belongs to a polygon when its CENTRE is inside the outer ring and outside
   every hole (:func:`shapely.contains_xy`). A centre exactly on a ring (a footprint
   edge on a quarter-cell line, as the test scenarios' 2.5 m shed has) belongs to it
-  when the polygon also holds the point a hair below it (:data:`TIE_NUDGE`): the
-  bottom edge of a rectangle is out, its top and side edges are in, as matplotlib's
-  crossing test decided before shapely (the same cells on every built-in and test
-  scenario). Walls therefore snap to
+  when the polygon reaches it from below: when the centre is in the closure of the
+  part of the polygon south of it (:func:`footprint_mask`). So a rectangle keeps the
+  centres on its north and side edges and loses those on its south edge, a slanted
+  edge keeps its own, and so does a top corner. That is the half-open rule
+  ``matplotlib.path`` applied before shapely (every built-in and test scenario gives
+  the same cells); only at a reflex corner that is exactly a cell centre can the two
+  differ. Walls therefore snap to
   the grid: a footprint edge moves by up to half a cell (0.25 m at the default 0.5 m),
   and a rotated wall becomes a staircase.
 - The ground is the scenario's plane (:meth:`Scenario.ground_height`: ``ground_m`` at
@@ -43,8 +46,9 @@ from swarmsearch.world.scenario import Scenario
 NO_BUILDING = -1
 """``building_id`` value of cells that belong to no building."""
 
-TIE_NUDGE = 1e-6
-"""How far below a cell centre on a footprint's ring the tie is looked up, in cells."""
+TIE_TOLERANCE = 1e-6
+"""How near (in cells) the part of a footprint south of a centre on its ring must come
+to the centre to take it: GEOS rounds the clipped ring's new vertices."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -196,6 +200,11 @@ def footprint_mask(
 ) -> NDArray[np.bool_]:
     """Which cell centres a footprint takes (the module docstring's rule).
 
+    Centres strictly inside are :func:`shapely.contains_xy`. The few on a ring are
+    settled one row at a time: the polygon is clipped to the half-plane south of the
+    row, its zero-width leftovers (a south edge lying on the row) are dropped, and a
+    centre is taken when what remains comes within :data:`TIE_TOLERANCE` cells of it.
+
     Parameters
     ----------
     outer : ndarray of shape (K, 2)
@@ -205,7 +214,7 @@ def footprint_mask(
     centres : ndarray of shape (..., 2)
         Cell centres, metres.
     resolution : float
-        Cell side, metres: scales the tie-break nudge.
+        Cell side, metres: scales the tie tolerance.
 
     Returns
     -------
@@ -219,10 +228,21 @@ def footprint_mask(
     shapely.prepare(poly)
     x, y = centres[..., 0], centres[..., 1]
     mask = shapely.contains_xy(poly, x, y)
-    on_ring = shapely.intersects_xy(poly, x, y) & ~mask
-    if np.any(on_ring):
-        mask[on_ring] = shapely.intersects_xy(poly, x[on_ring], y[on_ring] - TIE_NUDGE * resolution)
-    return mask
+    on_ring = np.flatnonzero(shapely.intersects_xy(poly, x, y) & ~mask)
+    if len(on_ring) == 0:
+        return mask
+    flat, fx, fy = mask.reshape(-1), x.reshape(-1), y.reshape(-1)
+    x0, y0, x1, _ = poly.bounds
+    for row_y in np.unique(fy[on_ring]):
+        idx = on_ring[fy[on_ring] == row_y]
+        south = shapely.intersection(poly, shapely.box(x0 - 1.0, y0 - 1.0, x1 + 1.0, row_y))
+        # Two levels: a GeometryCollection may hold a MultiPolygon.
+        parts = shapely.get_parts(shapely.get_parts(south))
+        area = shapely.multipolygons(parts[shapely.get_type_id(parts) == 3])
+        # distance, not dwithin (shapely 2.1): nan for an empty area, and nan <= t is False.
+        near = shapely.distance(area, shapely.points(fx[idx], fy[idx]))
+        flat[idx] = near <= TIE_TOLERANCE * resolution
+    return flat.reshape(mask.shape)
 
 
 def rasterize_buildings(

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from matplotlib.path import Path as MplPath
 
 from swarmsearch import paper
 from swarmsearch.geometry.grid import GridSpec
@@ -24,7 +24,7 @@ from swarmsearch.sim.scoring import (
     truth_building_dicts,
 )
 from swarmsearch.world import Building, build_world, load_scenario
-from swarmsearch.world.polygons import rectangle_corners, signed_area
+from swarmsearch.world.polygons import as_polygon, rectangle_corners, signed_area
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 A = paper.MAP_RESOLUTION_M
@@ -55,8 +55,7 @@ def _raster_area(ring, holes, convex, step=0.05):
     p = np.stack([xx.ravel(), yy.ravel()], axis=-1)
 
     def inside(r):
-        r = np.asarray(r, float)
-        return MplPath(np.vstack([r, r[:1]])).contains_points(p)
+        return shapely.contains_xy(shapely.Polygon(np.asarray(r, float)), p[:, 0], p[:, 1])
 
     m = inside(ring) & inside(convex)
     for h in holes:
@@ -99,6 +98,23 @@ def test_intersection_area_matches_a_fine_raster(cx, cy, length, width, heading,
     exact = intersection_area(L_RING, holes, rect)
     # The raster's error is about its step times the perimeters.
     assert exact == pytest.approx(_raster_area(L_RING, holes, rect), abs=0.05 * 2 * (90 + length))
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    cx=st.floats(55.0, 90.0),
+    cy=st.floats(5.0, 40.0),
+    length=st.floats(0.5, 40.0),
+    width=st.floats(0.5, 20.0),
+    heading=st.floats(0.0, math.pi),
+    with_hole=st.booleans(),
+)
+def test_intersection_area_agrees_with_shapely(cx, cy, length, width, heading, with_hole):
+    # Our clipper is kept for bit-for-bit results (module docstring); GEOS is the oracle.
+    holes = [[[62.0, 12.0], [62.0, 15.0], [66.0, 15.0], [66.0, 12.0]]] if with_hole else []
+    rect = rectangle_corners([cx, cy], [length, width], heading)
+    geos = shapely.intersection(as_polygon(L_RING, holes), shapely.Polygon(rect)).area
+    assert intersection_area(L_RING, holes, rect) == pytest.approx(geos, rel=1e-12, abs=1e-9)
 
 
 @pytest.mark.parametrize("heading_deg", [0.0, 30.0, 90.0, 135.0, 179.0])

@@ -11,7 +11,12 @@ floor still accepts the worst honest fit seen, a 5 m x 4 m hut on 3 m cells, IoU
 Intersection areas: a detected rectangle is convex, so the Sutherland-Hodgman
 algorithm clips any simple footprint (convex or not) against it exactly; a concave
 footprint may leave zero-width bridges in the clipped ring, which add no area. Holes
-are clipped the same way and subtracted. No rasterisation, no shapely.
+are clipped the same way and subtracted. No rasterisation. This is the one piece of
+polygon clipping the package still does by hand, on purpose: the IoUs go into
+``result.json`` and are pinned bit for bit by the regression missions, and
+``shapely.intersection(...).area`` (GEOS) gives the same areas only to about 1e-12
+relative (it differed in the last bits on 108 of the 115 overlapping pairs the nine
+golden missions score, by up to 8.9e-12 m^2). shapely is the tests' oracle for it.
 
 Truth buildings too small for the map (footprint under ``min_resolvable_cells`` map
 cells) are ``unresolvable``: not misses (recall ignores them), not scored for IoU or

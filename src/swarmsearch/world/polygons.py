@@ -193,6 +193,10 @@ def polygon_area(outer: ArrayLike, holes: Sequence[ArrayLike] = ()) -> float:
 def polygon_centroid(outer: ArrayLike, holes: Sequence[ArrayLike] = ()) -> NDArray[np.float64]:
     """Area centroid of a polygon with holes, metres, shape (2,).
 
+    GEOS's centroid: within 3e-14 m of the former hand-written moments on the built-in
+    footprints, not always bit-equal. No scored value uses it (the simulator's only
+    use is a hiding spot for a building too small to hold a raster cell centre).
+
     >>> polygon_centroid([[0, 0], [4, 0], [4, 2], [0, 2]])
     array([2., 1.])
     """

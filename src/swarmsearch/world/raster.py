@@ -6,7 +6,15 @@ point is in; nothing on the aircraft's side may read it (DESIGN.md).
 Rasterisation rules (they decide what "truth" is at the cell scale):
 
 - A cell belongs to a polygon when its CENTRE is inside the outer ring and outside
-  every hole (:meth:`matplotlib.path.Path.contains_points`). Walls therefore snap to
+  every hole (:func:`shapely.contains_xy`). A centre exactly on a ring (a footprint
+  edge on a quarter-cell line, as the test scenarios' 2.5 m shed has) belongs to it
+  when the polygon reaches it from below: when the centre is in the closure of the
+  part of the polygon south of it (:func:`footprint_mask`). So a rectangle keeps the
+  centres on its north and side edges and loses those on its south edge, a slanted
+  edge keeps its own, and so does a top corner. That is the half-open rule
+  ``matplotlib.path`` applied before shapely (every built-in and test scenario gives
+  the same cells); only at a reflex corner that is exactly a cell centre can the two
+  differ. Walls therefore snap to
   the grid: a footprint edge moves by up to half a cell (0.25 m at the default 0.5 m),
   and a rotated wall becomes a staircase.
 - The ground is the scenario's plane (:meth:`Scenario.ground_height`: ``ground_m`` at
@@ -28,14 +36,19 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from matplotlib.path import Path as MplPath
+import shapely
 from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.geometry.grid import GridSpec
+from swarmsearch.world.polygons import as_polygon
 from swarmsearch.world.scenario import Scenario
 
 NO_BUILDING = -1
 """``building_id`` value of cells that belong to no building."""
+
+TIE_TOLERANCE = 1e-6
+"""How near (in cells) the part of a footprint south of a centre on its ring must come
+to the centre to take it: GEOS rounds the clipped ring's new vertices."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,10 +99,7 @@ class World:
         >>> w.surface_height([[15.0, 15.0], [1e6, 0.0]]).tolist()
         [6.0, 0.0]
         """
-        rows, cols = self.grid.world_to_cell(xy)
-        inside = self.grid.contains_cell(rows, cols)
-        r = np.where(inside, rows, 0)
-        c = np.where(inside, cols, 0)
+        inside, r, c = self._cells(xy)
         return np.where(inside, self.dsm[r, c], self.ground_height(xy))
 
     def ground_height(self, xy: ArrayLike) -> NDArray[np.float64]:
@@ -138,11 +148,16 @@ class World:
         >>> w.building_at([[15.0, 15.0], [0.5, 0.5]]).tolist()
         [0, -1]
         """
+        inside, r, c = self._cells(xy)
+        return np.where(inside, self.building_id[r, c], NO_BUILDING).astype(np.int32)
+
+    def _cells(
+        self, xy: ArrayLike
+    ) -> tuple[NDArray[np.bool_], NDArray[np.int64], NDArray[np.int64]]:
+        """Whether each point is on the raster, and its (row, col) there (0, 0 when not)."""
         rows, cols = self.grid.world_to_cell(xy)
         inside = self.grid.contains_cell(rows, cols)
-        r = np.where(inside, rows, 0)
-        c = np.where(inside, cols, 0)
-        return np.where(inside, self.building_id[r, c], NO_BUILDING).astype(np.int32)
+        return inside, np.where(inside, rows, 0), np.where(inside, cols, 0)
 
     @property
     def height_above_ground(self) -> NDArray[np.float64]:
@@ -180,10 +195,54 @@ def _block(grid: GridSpec, lo: NDArray, hi: NDArray) -> tuple[slice, slice, NDAr
     return slice(r0, r1 + 1), slice(c0, c1 + 1), centres
 
 
-def _inside(ring: NDArray, pts: NDArray) -> NDArray[np.bool_]:
-    """Which points (N, 2) are inside a ring, as a flat bool array."""
-    path = MplPath(np.vstack([ring, ring[:1]]), closed=True)
-    return path.contains_points(pts)
+def footprint_mask(
+    outer: NDArray, holes: tuple[NDArray, ...], centres: NDArray, resolution: float
+) -> NDArray[np.bool_]:
+    """Which cell centres a footprint takes (the module docstring's rule).
+
+    Centres strictly inside are :func:`shapely.contains_xy`. The few on a ring are
+    settled one row at a time: the polygon is clipped to the half-plane south of the
+    row, its zero-width leftovers (a south edge lying on the row) are dropped, and a
+    centre is taken when what remains comes within :data:`TIE_TOLERANCE` cells of it.
+
+    Parameters
+    ----------
+    outer : ndarray of shape (K, 2)
+        Outer ring, metres.
+    holes : tuple of ndarray of shape (K_i, 2)
+        Interior rings, metres.
+    centres : ndarray of shape (..., 2)
+        Cell centres, metres.
+    resolution : float
+        Cell side, metres: scales the tie tolerance.
+
+    Returns
+    -------
+    ndarray of shape (...), bool
+
+    >>> sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    >>> footprint_mask(sq, (), np.array([[0.5, 0.0], [0.5, 1.0], [0.0, 0.5], [2.0, 0.5]]), 0.5)
+    array([False,  True,  True, False])
+    """
+    poly = as_polygon(outer, holes)
+    shapely.prepare(poly)
+    x, y = centres[..., 0], centres[..., 1]
+    mask = shapely.contains_xy(poly, x, y)
+    on_ring = np.flatnonzero(shapely.intersects_xy(poly, x, y) & ~mask)
+    if len(on_ring) == 0:
+        return mask
+    flat, fx, fy = mask.reshape(-1), x.reshape(-1), y.reshape(-1)
+    x0, y0, x1, _ = poly.bounds
+    for row_y in np.unique(fy[on_ring]):
+        idx = on_ring[fy[on_ring] == row_y]
+        south = shapely.intersection(poly, shapely.box(x0 - 1.0, y0 - 1.0, x1 + 1.0, row_y))
+        # Two levels: a GeometryCollection may hold a MultiPolygon.
+        parts = shapely.get_parts(shapely.get_parts(south))
+        area = shapely.multipolygons(parts[shapely.get_type_id(parts) == 3])
+        # distance, not dwithin (shapely 2.1): nan for an empty area, and nan <= t is False.
+        near = shapely.distance(area, shapely.points(fx[idx], fy[idx]))
+        flat[idx] = near <= TIE_TOLERANCE * resolution
+    return flat.reshape(mask.shape)
 
 
 def rasterize_buildings(
@@ -210,11 +269,7 @@ def rasterize_buildings(
         if block is None:
             continue
         rs, cs, centres = block
-        pts = centres.reshape(-1, 2)
-        mask = _inside(b.footprint, pts)
-        for hole in b.holes:
-            mask &= ~_inside(hole, pts)
-        mask = mask.reshape(centres.shape[:2])
+        mask = footprint_mask(b.footprint, b.holes, centres, grid.resolution)
         sub_h = height[rs, cs]
         take = mask & (b.height_m > sub_h)
         sub_h[take] = b.height_m

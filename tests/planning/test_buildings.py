@@ -7,9 +7,9 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from matplotlib.path import Path as MplPath
 from scipy import ndimage
 
 from swarmsearch import paper
@@ -36,8 +36,7 @@ def _corners(center, size, heading):
 def _centre_rule(ring, grid):
     """Cells whose centre is inside the polygon (no dilation)."""
     x, y = grid.cell_centers()
-    path = MplPath(np.vstack([ring, ring[:1]]))
-    return path.contains_points(np.stack([x.ravel(), y.ravel()], axis=-1)).reshape(grid.shape)
+    return shapely.contains_xy(shapely.Polygon(ring), x, y).reshape(grid.shape)
 
 
 def _top_surface_rule(ring, grid, sub=8):

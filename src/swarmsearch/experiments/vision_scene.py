@@ -18,6 +18,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from swarmsearch import paper
+from swarmsearch.geometry.grid import cell_index
 from swarmsearch.mapping.camera_mapping import CameraMappingParams
 from swarmsearch.planning.avoidance import TerrainAvoidanceParams
 from swarmsearch.sensors.camera import CameraParams
@@ -221,16 +222,15 @@ def _clearance_kernel(dsm, x0, y0, res, positions, reach):
     # Smallest 3D distance from each position to the solid under the DSM: cell
     # (r, c) is the box [x0 + c res, +res] x [y0 + r res, +res] x (-inf, dsm[r, c]].
     # Cells beyond `reach` horizontally are skipped (they cannot be nearer than the
-    # ground straight below when reach exceeds the height). The cell arithmetic
-    # repeats GridSpec's on the scalars passed in.
+    # ground straight below when reach exceeds the height).
     n_rows, n_cols = dsm.shape
     out = np.empty(positions.shape[0])
     for k in range(positions.shape[0]):
         px, py, pz = positions[k, 0], positions[k, 1], positions[k, 2]
-        c0 = max(int(math.floor((px - reach - x0) / res)), 0)
-        c1 = min(int(math.floor((px + reach - x0) / res)), n_cols - 1)
-        r0 = max(int(math.floor((py - reach - y0) / res)), 0)
-        r1 = min(int(math.floor((py + reach - y0) / res)), n_rows - 1)
+        c0 = max(cell_index(px - reach, x0, res), 0)
+        c1 = min(cell_index(px + reach, x0, res), n_cols - 1)
+        r0 = max(cell_index(py - reach, y0, res), 0)
+        r1 = min(cell_index(py + reach, y0, res), n_rows - 1)
         best = np.inf
         for r in range(r0, r1 + 1):
             ya = y0 + r * res

@@ -39,7 +39,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from swarmsearch.geometry.grid import GridSpec, cell_index, clamped_cell_index
+from swarmsearch.geometry.grid import GridSpec, cell_index, cell_indices, clamped_cell_index
 from swarmsearch.paper import MAP_RESOLUTION_M
 
 __all__ = ["EvidenceGrid", "EvidenceGridParams", "logit"]
@@ -474,9 +474,9 @@ class EvidenceGrid:
         if p.shape[-1:] != (3,):
             raise ValueError(f"points: expected shape (..., 3), got {p.shape}")
         rows, cols = self.grid.world_to_cell(p[..., :2])
-        k = np.floor((p[..., 2] - self.z_bottom) / self.z_resolution)
+        k = cell_indices(p[..., 2], self.z_bottom, self.z_resolution)  # nan: outside
         inside = self.grid.contains_cell(rows, cols) & (k >= 0) & (k < self.nz)
-        k = np.where(inside, k, 0).astype(np.int64)
+        k = np.where(inside, k, 0)
         return k, np.where(inside, rows, 0), np.where(inside, cols, 0), inside
 
     def probability_at(self, points: ArrayLike) -> NDArray[np.float64]:

@@ -10,51 +10,32 @@ Lengths are converted to metres once, here; angles to radians once, here.
 from __future__ import annotations
 
 import copy
-import difflib
 import math
-import tomllib
-from collections.abc import Iterable
 from importlib import resources
 from importlib.resources.abc import Traversable
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from swarmsearch import paper
+from swarmsearch.inputs import Reader, builtin_names, locate, parse_toml, read_toml, show
 from swarmsearch.world import geojson, polygons
+from swarmsearch.world import scenario as model
 from swarmsearch.world.errors import ScenarioError
-from swarmsearch.world.scenario import (
-    DEFAULT_MARGIN_M,
-    DEFAULT_RESOLUTION_M,
-    DEFAULT_SURRENDER_RADIUS_M,
-    MAX_SLOPE,
-    SENSOR_KINDS,
-    AircraftStart,
-    Building,
-    FugitiveSpec,
-    Scenario,
-    Vegetation,
-)
+from swarmsearch.world.scenario import AircraftStart, Building, FugitiveSpec, Scenario, Vegetation
 
 MAX_WORLD_CELLS = 25_000_000
 """Largest truth raster a scenario may ask for (about 300 MB of arrays): beyond this a
 resolution or margin is almost surely a typo (a 2.5 km square at 0.5 m fits)."""
 
+# The top-level keys: what the file is, the world, the mission (network and parameters
+# are passed through to the comms and mission code).
 _TOP_KEYS = (
-    "name",
-    "description",
-    "units",
-    "area",
-    "terrain",
-    "buildings",
-    "buildings_geojson",
-    "vegetation",
-    "fugitive",
-    "aircraft",
-    "network",
-    "parameters",
+    *("name", "description", "units"),
+    *("area", "terrain", "buildings", "buildings_geojson", "vegetation"),
+    *("fugitive", "aircraft", "network", "parameters"),
 )
 _AREA_KEYS = ("min", "max", "size", "lonlat_min")
 _TERRAIN_KEYS = ("resolution", "margin", "ground", "slope")
@@ -63,109 +44,6 @@ _VEGETATION_KEYS = ("center", "radius", "height")
 _FUGITIVE_KEYS = ("building", "radius")
 _AIRCRAFT_KEYS = ("start", "heading_deg", "sensor")
 _UNITS = {"m": 1.0, "ft": paper.FT_M}
-
-
-def _show(value: Any) -> str:
-    """A value as the user wrote it in TOML, short enough for a one-line message."""
-    if isinstance(value, bool):
-        text = "true" if value else "false"
-    elif isinstance(value, str):
-        text = '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    elif isinstance(value, int | float):
-        text = repr(value)
-    elif isinstance(value, list):
-        text = "[" + ", ".join(_show(v) for v in value) + "]"
-    elif isinstance(value, dict):
-        text = "a table"
-    else:
-        text = f"{type(value).__name__} {value}"
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
-class _Reader:
-    """Reads raw TOML values for one file, failing with file-and-field messages."""
-
-    def __init__(self, filename: str) -> None:
-        self.filename = filename
-        self.scale = 1.0  # metres per file length unit
-        self.unit = "m"
-
-    def fail(self, field: str, detail: str) -> NoReturn:
-        raise ScenarioError(self.filename, field, detail)
-
-    def expect(self, field: str, expected: str, got: Any) -> NoReturn:
-        self.fail(field, f"expected {expected}, got {_show(got)}")
-
-    def missing(self, field: str, expected: str) -> NoReturn:
-        self.fail(field, f"missing required field, expected {expected}")
-
-    def check_keys(self, table: dict[str, Any], prefix: str, allowed: Iterable[str]) -> None:
-        allowed = tuple(allowed)
-        for key in table:
-            if key not in allowed:
-                near = difflib.get_close_matches(key, allowed, n=1)
-                hint = f"did you mean {near[0]!r}? " if near else ""
-                self.fail(
-                    f"{prefix}{key}", f"unknown key ({hint}expected one of: {', '.join(allowed)})"
-                )
-
-    def table(self, value: Any, field: str) -> dict[str, Any]:
-        if not isinstance(value, dict):
-            self.expect(field, f"a table [{field}]", value)
-        return value
-
-    def tables(self, value: Any, field: str) -> list[dict[str, Any]]:
-        """An array of tables ([[field]] blocks)."""
-        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
-            self.expect(field, f"an array of tables ([[{field}]] blocks)", value)
-        return value
-
-    def string(self, value: Any, field: str) -> str:
-        if not isinstance(value, str):
-            self.expect(field, "a string", value)
-        return value
-
-    def number(self, value: Any, field: str, *, sign: str = "any") -> float:
-        """A finite number; ``sign`` is "any", "positive" or "nonnegative"."""
-        what = {"any": "a number", "positive": "a positive number"}.get(
-            sign, "a non-negative number"
-        )
-        if not _is_number(value) or not math.isfinite(value):
-            self.expect(field, what, value)
-        if (sign == "positive" and not value > 0) or (sign == "nonnegative" and value < 0):
-            self.expect(field, what, value)
-        return float(value)
-
-    def length(self, value: Any, field: str, *, sign: str = "any") -> float:
-        """A length in the file's unit, returned in metres."""
-        return self.number(value, field, sign=sign) * self.scale
-
-    def vector(self, value: Any, field: str, n: int, *, sign: str = "any") -> NDArray[np.float64]:
-        """A list of ``n`` finite numbers (file values, not converted)."""
-        names = {2: "[x, y]", 3: "[x, y, z]"}[n]
-        what = f"a list of {n} {'positive ' if sign == 'positive' else ''}numbers {names}"
-        if (
-            not isinstance(value, list)
-            or len(value) != n
-            or not all(_is_number(v) and math.isfinite(v) for v in value)
-        ):
-            self.expect(field, what, value)
-        if sign == "positive" and not all(v > 0 for v in value):
-            self.expect(field, what, value)
-        return np.array(value, dtype=float)
-
-    def point(self, value: Any, field: str, n: int = 2, *, sign: str = "any") -> NDArray:
-        """A point or size in the file's unit, returned in metres."""
-        return self.vector(value, field, n, sign=sign) * self.scale
-
-    def fmt_xy(self, xy_m: NDArray) -> str:
-        """Metres shown back in the file's unit, as the user would write them."""
-        v = np.asarray(xy_m, dtype=float) / self.scale
-        return "[" + ", ".join(f"{c:.6g}" for c in v) + "]"
 
 
 def _builtin_dir() -> Traversable:
@@ -178,9 +56,7 @@ def builtin_scenarios() -> list[str]:
     >>> "mckenna" in builtin_scenarios()
     True
     """
-    return sorted(
-        p.name.removesuffix(".toml") for p in _builtin_dir().iterdir() if p.name.endswith(".toml")
-    )
+    return builtin_names(_builtin_dir())
 
 
 def builtin_descriptions() -> dict[str, str]:
@@ -191,7 +67,9 @@ def builtin_descriptions() -> dict[str, str]:
     """
     out = {}
     for name in builtin_scenarios():
-        raw = tomllib.loads(_builtin_dir().joinpath(f"{name}.toml").read_text(encoding="utf-8"))
+        _, raw = read_toml(
+            _builtin_dir().joinpath(f"{name}.toml"), error=ScenarioError, kind="scenario"
+        )
         out[name] = str(raw.get("description", ""))
     return out
 
@@ -219,32 +97,14 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     >>> s.name, s.area_size.tolist(), len(s.buildings)
     ('tiny', [60.0, 60.0], 3)
     """
-    if isinstance(name_or_path, str) and name_or_path in builtin_scenarios():
-        base: Path | Traversable = _builtin_dir()
-        src: Path | Traversable = base.joinpath(f"{name_or_path}.toml")
-    else:
-        src = Path(name_or_path)
-        if not src.is_file():
-            bare = isinstance(name_or_path, str) and not src.suffix and src.name == name_or_path
-            if bare:
-                raise ScenarioError(
-                    name_or_path,
-                    "",
-                    "unknown scenario: not a built-in (one of "
-                    f"{', '.join(builtin_scenarios())}) and no such file",
-                )
-            reason = "is a directory" if src.is_dir() else "no such file"
-            raise ScenarioError(src.name, "", f"cannot read the scenario file: {reason}")
-        base = src.parent
-    filename = src.name
-    raw = geojson.read_bytes(src, filename=filename, field="")
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(filename, "", f"expected UTF-8 text, got {exc.reason}") from None
+    folder = _builtin_dir()
+    src = locate(name_or_path, folder, error=ScenarioError, kind="scenario")
+    _, data = read_toml(src, error=ScenarioError, kind="scenario")
+    # GeoJSON paths are relative to the scenario file (a zipped built-in's: its folder).
+    base = src.parent if isinstance(src, Path) else folder
     # A built-in inside a zip has no file-system path; an installed tree has one.
     path = src.resolve() if isinstance(src, Path) else None
-    return parse_scenario(text, filename=filename, base_dir=base, path=path)
+    return scenario_from_dict(data, filename=src.name, base_dir=base, path=path)
 
 
 def parse_scenario(
@@ -271,10 +131,7 @@ def parse_scenario(
     >>> s.name, s.area_max.tolist(), s.aircraft[0].position.tolist()
     ('x', [30.0, 20.0], [-40.0, -40.0, 22.86])
     """
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(filename, "", f"invalid TOML: {exc}") from None
+    data = parse_toml(text, filename=filename, error=ScenarioError)
     return scenario_from_dict(data, filename=filename, base_dir=base_dir, path=path)
 
 
@@ -295,7 +152,7 @@ def scenario_from_dict(
     ... ).buildings[0].height_m
     3.048
     """
-    r = _Reader(filename)
+    r = Reader(filename, ScenarioError)
     r.table(data, "")
     r.check_keys(data, "", _TOP_KEYS)
 
@@ -318,20 +175,20 @@ def scenario_from_dict(
     resolution = (
         r.length(terrain["resolution"], "terrain.resolution", sign="positive")
         if "resolution" in terrain
-        else DEFAULT_RESOLUTION_M
+        else model.DEFAULT_RESOLUTION_M
     )
     margin = (
         r.length(terrain["margin"], "terrain.margin", sign="nonnegative")
         if "margin" in terrain
-        else DEFAULT_MARGIN_M
+        else model.DEFAULT_MARGIN_M
     )
     ground = r.length(terrain["ground"], "terrain.ground") if "ground" in terrain else 0.0
     # A gradient is m per m, the same number in feet per foot: never scaled by units.
     slope = r.vector(terrain["slope"], "terrain.slope", 2) if "slope" in terrain else np.zeros(2)
-    if not math.hypot(*slope) < MAX_SLOPE:
+    if not math.hypot(*slope) < model.MAX_SLOPE:
         r.expect(
             "terrain.slope",
-            f"[sx, sy] m per m with a gradient magnitude below {MAX_SLOPE} (about 17 deg)",
+            f"[sx, sy] m per m with a gradient magnitude below {model.MAX_SLOPE} (about 17 deg)",
             terrain["slope"],
         )
     world_min, world_max = area_min - margin, area_max + margin
@@ -385,7 +242,7 @@ def scenario_from_dict(
     )
 
 
-def _read_area(r: _Reader, data: dict[str, Any]) -> tuple[NDArray, NDArray, NDArray | None]:
+def _read_area(r: Reader, data: dict[str, Any]) -> tuple[NDArray, NDArray, NDArray | None]:
     if "area" not in data:
         r.missing("area", "an [area] table with min and max (or lonlat_min and size)")
     area = r.table(data["area"], "area")
@@ -419,14 +276,14 @@ def _read_area(r: _Reader, data: dict[str, Any]) -> tuple[NDArray, NDArray, NDAr
     if np.any(hi <= lo):
         r.fail(
             "area",
-            f"expected min < max in both x and y, got min {_show(area['min'])}, "
-            f"max {_show(area['max'])}",
+            f"expected min < max in both x and y, got min {show(area['min'])}, "
+            f"max {show(area['max'])}",
         )
     return lo, hi, None
 
 
 def _check_inside(
-    r: _Reader, field: str, xy: NDArray, bounds: tuple[NDArray, NDArray], what: str, got: str = ""
+    r: Reader, field: str, xy: NDArray, bounds: tuple[NDArray, NDArray], what: str, got: str = ""
 ) -> None:
     """Fail if any point (K, 2) lies outside the world box (area + margin)."""
     lo, hi = bounds
@@ -441,7 +298,7 @@ def _check_inside(
 
 
 def _read_building(
-    r: _Reader, raw: dict[str, Any], field: str, bounds: tuple[NDArray, NDArray]
+    r: Reader, raw: dict[str, Any], field: str, bounds: tuple[NDArray, NDArray]
 ) -> Building:
     r.check_keys(raw, f"{field}.", _BUILDING_KEYS)
     if "height" not in raw:
@@ -481,7 +338,7 @@ def _read_building(
 
 
 def _read_geojson(
-    r: _Reader,
+    r: Reader,
     rel: Any,
     lonlat_min: NDArray | None,
     base_dir: Path | Traversable | None,
@@ -514,7 +371,7 @@ def _read_geojson(
 
 
 def _read_vegetation(
-    r: _Reader, raw: dict[str, Any], field: str, bounds: tuple[NDArray, NDArray]
+    r: Reader, raw: dict[str, Any], field: str, bounds: tuple[NDArray, NDArray]
 ) -> Vegetation:
     r.check_keys(raw, f"{field}.", _VEGETATION_KEYS)
     for key, what in (
@@ -537,13 +394,13 @@ def _read_vegetation(
     return Vegetation(center, radius, height)
 
 
-def _read_fugitive(r: _Reader, raw: Any, n_buildings: int) -> FugitiveSpec:
+def _read_fugitive(r: Reader, raw: Any, n_buildings: int) -> FugitiveSpec:
     raw = r.table(raw, "fugitive")
     r.check_keys(raw, "fugitive.", _FUGITIVE_KEYS)
     radius = (
         r.length(raw["radius"], "fugitive.radius", sign="positive")
         if "radius" in raw
-        else DEFAULT_SURRENDER_RADIUS_M
+        else model.DEFAULT_SURRENDER_RADIUS_M
     )
     b = raw.get("building")
     if b is None or b == "none":
@@ -558,7 +415,7 @@ def _read_fugitive(r: _Reader, raw: Any, n_buildings: int) -> FugitiveSpec:
 
 
 def _read_aircraft(
-    r: _Reader,
+    r: Reader,
     raw: dict[str, Any],
     field: str,
     terrain: tuple[float, NDArray, NDArray],
@@ -575,7 +432,7 @@ def _read_aircraft(
         r.fail(
             f"{field}.start",
             f"expected z at or above the ground ({ground / r.scale:.6g} {r.unit}), "
-            f"got {_show(raw['start'])}",
+            f"got {show(raw['start'])}",
         )
     if "heading_deg" in raw:
         heading = math.radians(r.number(raw["heading_deg"], f"{field}.heading_deg"))
@@ -584,6 +441,6 @@ def _read_aircraft(
         away = start[:2] - area_center
         heading = math.atan2(away[1], away[0]) if np.any(away != 0) else 0.0
     sensor = raw.get("sensor", "laser")
-    if sensor not in SENSOR_KINDS:
-        r.expect(f"{field}.sensor", " or ".join(f'"{s}"' for s in SENSOR_KINDS), sensor)
+    if sensor not in model.SENSOR_KINDS:
+        r.expect(f"{field}.sensor", " or ".join(f'"{s}"' for s in model.SENSOR_KINDS), sensor)
     return AircraftStart(start, heading, sensor)

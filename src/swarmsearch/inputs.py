@@ -97,8 +97,8 @@ def is_number(value: Any) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
-def unknown_key(key: str, allowed: Iterable[str], extra: str = "") -> str:
-    """The detail for a key that is not one of ``allowed``, with the nearest as a hint.
+def unknown_key(key: str, allowed: Iterable[str], extra: str = "", *, what: str = "key") -> str:
+    """The detail for a ``what`` not in ``allowed``, with the nearest one as a hint.
 
     >>> unknown_key("heigth", ("center", "height"))
     "unknown key (did you mean 'height'? expected one of: center, height)"
@@ -106,7 +106,7 @@ def unknown_key(key: str, allowed: Iterable[str], extra: str = "") -> str:
     allowed = tuple(allowed)
     near = difflib.get_close_matches(key, allowed, n=1)
     hint = f"did you mean {near[0]!r}? " if near else ""
-    return f"unknown key ({hint}expected one of: {', '.join(allowed)}{extra})"
+    return f"unknown {what} ({hint}expected one of: {', '.join(allowed)}{extra})"
 
 
 def builtin_names(folder: Traversable) -> list[str]:

@@ -305,9 +305,9 @@ TINY = 'scenario = "tiny"\n'
         ),
         (
             GRID + '[fixed]\n"search.no_such" = 1',
-            "fixed.search.no_such: parameter search.no_such: unknown (expected one of",
+            "fixed.search.no_such: unknown parameter (expected one of",
         ),
-        (GRID + '[fixed]\n"warp.factor" = 9', "fixed.warp.factor: parameter warp.*: unknown block"),
+        (GRID + '[fixed]\n"warp.factor" = 9', "fixed.warp.factor: unknown block 'warp' (expected"),
         (GRID + '[fixed]\nnetwork = ["wifi"]', "fixed.network: expected a network preset"),
         (GRID + '[fixed]\nfugitive = "attic"', "fixed.fugitive: expected a building index"),
         (GRID + "fugitive = [0, true]", "grid.fugitive[1]: expected a building index"),
@@ -364,6 +364,27 @@ TINY = 'scenario = "tiny"\n'
         ('name = "my study"\n' + GRID, "study.toml: name: expected a name of letters"),
         ("description = 3\n" + GRID, "study.toml: description: expected a string, got 3"),
         (BASE + "grid = 3", "study.toml: grid: expected a table [grid], got 3"),
+        # not a finite number: refused everywhere (a NaN could not even be hashed)
+        (BASE + "[grid]\nspeed_fts = [inf]", "grid.speed_fts[0]: expected a positive number"),
+        (GRID + "[fixed]\nlatency = inf", "fixed.latency: expected a number of seconds >= 0"),
+        (GRID + "[fixed]\nloss = nan", "fixed.loss: expected a probability in [0, 1], got nan"),
+        (
+            GRID + '[fixed]\n"search.standoff_m" = nan',
+            "fixed.search.standoff_m: expected a finite number, string, boolean or a list",
+        ),
+        (
+            GRID + '"laser.layers_deg" = [[0.0, inf]]',
+            "grid.laser.layers_deg[0]: expected a finite number, string, boolean or a list",
+        ),
+        # a dotted parameter of the wrong type names the key as the spec wrote it
+        (
+            GRID + '[fixed]\n"search.standoff_m" = "far"',
+            'fixed.search.standoff_m: expected a finite number, got "far"',
+        ),
+        (
+            GRID + '"laser.mount_offset_m" = [[1, 0]]',
+            "grid.laser.mount_offset_m: expected a list of 3 finite numbers, got [1, 0]",
+        ),
     ],
 )
 def test_mistakes_are_one_line_errors_naming_file_and_field(tmp_path, text, message):

@@ -1,7 +1,14 @@
 """Parameters by dotted name, as experiment specs give them."""
 
+import math
+
 import pytest
 
+from swarmsearch.agent.search import SearchParams
+from swarmsearch.errors import InputError, ParameterError
+from swarmsearch.experiments.spec import check_overrides
+from swarmsearch.sensors.laser import LaserParams
+from swarmsearch.sim.overrides import replace_fields
 from swarmsearch.sim.simulation import SimConfig, Simulation
 from swarmsearch.world import build_world, load_scenario
 
@@ -52,3 +59,53 @@ def test_unknown_parameters_are_named(world, key, match):
 def test_values_are_validated_by_their_dataclass(world):
     with pytest.raises(ValueError, match="standoff_m"):
         Simulation(world, speed_mps=5.0, overrides={"search.standoff_m": -1.0})
+
+
+# -- one-line errors naming the dotted key, without building a simulation -----------------
+
+
+@pytest.mark.parametrize(
+    "key, value, message",
+    [
+        (
+            "search.stand_off",
+            7.0,
+            "search.stand_off: unknown parameter (did you mean 'standoff_m'? expected one of",
+        ),
+        ("search.standoff_m", "far", 'search.standoff_m: expected a finite number, got "far"'),
+        ("search.standoff_m", [7.0], "search.standoff_m: expected a finite number, got [7.0]"),
+        ("search.standoff_m", True, "search.standoff_m: expected a finite number, got true"),
+        ("search.standoff_m", math.nan, "search.standoff_m: expected a finite number, got nan"),
+        ("search.min_cells", 2.5, "search.min_cells: expected a whole number, got 2.5"),
+        ("sim.fugitive_emerges", 1, "sim.fugitive_emerges: expected a string, got 1"),
+        (
+            "laser.mount_offset_m",
+            [1.0, 0.0],
+            "laser.mount_offset_m: expected a list of 3 finite numbers, got [1.0, 0.0]",
+        ),
+        (
+            "laser.layers_deg",
+            [0.0, "up"],
+            'laser.layers_deg: expected a list of finite numbers, got [0.0, "up"]',
+        ),
+        ("agent.aimpoint", 3, "agent.aimpoint: expected a value (a parameter block's fields"),
+        ("warp.factor", 9, "warp.factor: unknown block 'warp' (expected one of: agent, aimpoint"),
+        ("standoff_m", 1.0, "standoff_m: expected 'block.field'"),
+    ],
+)
+def test_a_bad_dotted_parameter_is_an_input_error_naming_it(key, value, message):
+    with pytest.raises(InputError) as err:
+        check_overrides({key: value})
+    assert str(err.value).startswith(message), str(err.value)
+    assert err.value.field == key and "\n" not in str(err.value)
+
+
+def test_a_refused_value_is_the_records_parameter_error():
+    with pytest.raises(ParameterError, match=r"^SearchParams\.standoff_m: expected"):
+        replace_fields(SearchParams(), {"standoff_m": -1.0}, where="search")
+
+
+def test_lists_become_tuples_and_ints_stay_as_written():
+    laser = replace_fields(LaserParams(), {"mount_offset_m": [1, 0, 0]}, where="laser")
+    assert laser.mount_offset_m == (1, 0, 0) and isinstance(laser.mount_offset_m, tuple)
+    assert replace_fields(SearchParams(), {}, where="search") == SearchParams()

@@ -67,21 +67,20 @@ so ``20`` and ``20.0`` are one point).
 
 from __future__ import annotations
 
-import difflib
 import hashlib
 import itertools
 import json
 import math
 import re
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from importlib.resources.abc import Traversable
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
 from swarmsearch.errors import InputError
+from swarmsearch.inputs import Reader, builtin_names, is_number, locate, parse_toml, read_toml, show
 
 __all__ = [
     "PARAMETER_KEYS",
@@ -260,59 +259,17 @@ class Spec:
         )
 
 
-def _show(value: Any) -> str:
-    """A value as the user wrote it in TOML, short enough for a one-line message."""
-    if isinstance(value, bool):
-        text = "true" if value else "false"
-    elif isinstance(value, str):
-        text = json.dumps(value)
-    elif isinstance(value, int | float):
-        text = repr(value)
-    elif isinstance(value, list):
-        text = "[" + ", ".join(_show(v) for v in value) + "]"
-    elif isinstance(value, dict):
-        text = "a table"
-    else:
-        text = f"{type(value).__name__} {value}"
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
-class _Reader:
-    """Checks one spec file's raw TOML values, failing with file-and-field messages."""
-
-    def __init__(self, filename: str) -> None:
-        self.filename = filename
-
-    def fail(self, field: str, detail: str) -> NoReturn:
-        raise SpecError(self.filename, field, detail)
-
-    def expect(self, field: str, expected: str, got: Any) -> NoReturn:
-        self.fail(field, f"expected {expected}, got {_show(got)}")
-
-    def unknown(self, field: str, key: str, allowed: tuple[str, ...], extra: str = "") -> NoReturn:
-        near = difflib.get_close_matches(key, allowed, n=1)
-        hint = f"did you mean {near[0]!r}? " if near else ""
-        self.fail(field, f"unknown key ({hint}expected one of: {', '.join(allowed)}{extra})")
-
-
-def _check_value(r: _Reader, key: str, value: Any, where: str) -> None:
+def _check_value(r: Reader, key: str, value: Any, where: str) -> None:
     """Check one plain parameter's value (dotted ones are checked per point)."""
     if key in ("speed_fts", "speed_mps", "max_time", "bandwidth"):
-        if not (_is_number(value) and value > 0):
-            r.expect(where, "a positive number", value)
+        r.number(value, where, sign="positive")
     elif key == "aircraft":
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            r.expect(where, "a whole number >= 1", value)
+        r.whole(value, where, minimum=1)
     elif key == "loss":
-        if not (_is_number(value) and 0 <= value <= 1):
+        if not (is_number(value) and 0 <= value <= 1):
             r.expect(where, "a probability in [0, 1]", value)
     elif key == "latency":
-        if not (_is_number(value) and value >= 0):
-            r.expect(where, "a number of seconds >= 0", value)
+        r.number(value, where, sign="nonnegative", expected="a number of seconds >= 0")
     elif key == "strategy":
         names = strategy_names()
         if not isinstance(value, str) or value not in names:
@@ -348,11 +305,18 @@ def _check_value(r: _Reader, key: str, value: Any, where: str) -> None:
                 f"a comma-separated list of {', '.join(SENSOR_KINDS)} (one per aircraft)",
                 value,
             )
-    elif isinstance(value, dict) or not isinstance(value, str | int | float | bool | list):
-        r.expect(where, "a number, string, boolean or list", value)
+    elif not _plain(value):
+        r.expect(where, "a finite number, string, boolean or a list of them", value)
 
 
-def _flatten(r: _Reader, table: Any, section: str) -> dict[str, Any]:
+def _plain(value: Any) -> bool:
+    """Whether a dotted parameter's value is one a point can hold (and hash): no NaN."""
+    if isinstance(value, list):
+        return all(_plain(v) for v in value)
+    return isinstance(value, str | bool) or is_number(value)
+
+
+def _flatten(r: Reader, table: Any, section: str) -> dict[str, Any]:
     """A [grid]/[fixed] table with TOML sub-tables turned into dotted keys, keys checked."""
     if not isinstance(table, dict):
         r.expect(section, f"a table [{section}]", table)
@@ -377,7 +341,7 @@ def _flatten(r: _Reader, table: Any, section: str) -> dict[str, Any]:
     return out
 
 
-def _read_seeds(r: _Reader, value: Any) -> tuple[int, ...]:
+def _read_seeds(r: Reader, value: Any) -> tuple[int, ...]:
     if value is None:
         r.fail("seeds", "missing required field, expected a count (5) or a list ([0, 3, 7])")
     if isinstance(value, int) and not isinstance(value, bool):
@@ -387,15 +351,14 @@ def _read_seeds(r: _Reader, value: Any) -> tuple[int, ...]:
     if not isinstance(value, list) or not value:
         r.expect("seeds", "a count >= 1 or a non-empty list of whole numbers >= 0", value)
     for i, s in enumerate(value):
-        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
-            r.expect(f"seeds[{i}]", "a whole number >= 0", s)
+        r.whole(s, f"seeds[{i}]", minimum=0)
     if len(set(value)) != len(value):
         dup = next(s for s in value if value.count(s) > 1)
         r.fail("seeds", f"seed {dup} is listed twice")
     return tuple(value)
 
 
-def _read_scenarios(r: _Reader, value: Any, base_dir: Path) -> tuple[str, ...]:
+def _read_scenarios(r: Reader, value: Any, base_dir: Path) -> tuple[str, ...]:
     from swarmsearch.world import ScenarioError, builtin_scenarios, load_scenario
 
     if value is None:
@@ -431,7 +394,7 @@ def _read_scenarios(r: _Reader, value: Any, base_dir: Path) -> tuple[str, ...]:
     return tuple(out)
 
 
-def _check_points(r: _Reader, spec: Spec, origin: dict[str, str]) -> None:
+def _check_points(r: Reader, spec: Spec, origin: dict[str, str]) -> None:
     """Build each point's network and dotted parameters once, as the run will."""
     from swarmsearch.comms.presets import network_params
     from swarmsearch.world import load_scenario, with_fugitive
@@ -470,6 +433,8 @@ def _check_points(r: _Reader, spec: Spec, origin: dict[str, str]) -> None:
             r.fail(origin[keys[0]], f"{exc} (for {canonical_json(net)})")
         try:
             check_overrides(dotted)
+        except InputError as exc:  # an unknown key or a wrong type: it names the key
+            r.fail(origin.get(exc.field, "fixed"), exc.detail)
         except ValueError as exc:
             msg = str(exc)
             # The key the message is about: named whole, else by its field's name.
@@ -481,18 +446,21 @@ def _check_points(r: _Reader, spec: Spec, origin: dict[str, str]) -> None:
 
 
 def check_overrides(overrides: Mapping[str, Any]) -> None:
-    """Raise ValueError if a dotted parameter is unknown or its dataclass refuses the value.
+    """Check dotted parameters by applying them to default instances of their records.
 
-    Applies the overrides to default instances the way
-    :class:`~swarmsearch.sim.simulation.Simulation` does; checks that need a whole
-    mission (a ``sim.dt_s`` that does not divide the laser's scan period) fail at run
-    time instead.
+    An unknown key or a value of the wrong type is an
+    :class:`~swarmsearch.errors.InputError` naming the key in its ``field``; a value
+    the record refuses is its :class:`~swarmsearch.errors.ParameterError`.
+
+    The overrides are applied the way :class:`~swarmsearch.sim.simulation.Simulation`
+    applies them; checks that need a whole mission (a ``sim.dt_s`` that does not
+    divide the laser's scan period) fail at run time instead.
 
     >>> check_overrides({"search.standoff_m": 7.0})
     >>> check_overrides({"search.stand_off": 7.0})  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: parameter search.stand_off: unknown (expected one of ...)
+    swarmsearch.errors.InputError: search.stand_off: unknown parameter (did you mean ...)
     """
     if not overrides:
         return
@@ -528,7 +496,7 @@ def spec_from_dict(
     text: str = "",
 ) -> Spec:
     """Check a parsed spec table and build the :class:`Spec` (raises :class:`SpecError`)."""
-    r = _Reader(filename)
+    r = Reader(filename, SpecError)
     raw = dict(raw)
     for key in raw:
         if key not in _TOP_KEYS:
@@ -539,8 +507,7 @@ def spec_from_dict(
     if not isinstance(name, str) or not _NAME.match(name):
         r.expect("name", "a name of letters, digits, '.', '_' or '-'", name)
     description = raw.get("description", "")
-    if not isinstance(description, str):
-        r.expect("description", "a string", description)
+    r.string(description, "description")
     scenarios = _read_scenarios(r, raw.get("scenario"), Path(base_dir))
     seeds = _read_seeds(r, raw.get("seeds"))
 
@@ -559,7 +526,7 @@ def spec_from_dict(
             _check_value(r, key, v, f"{where}[{i}]")
             c = canonical_json(v)
             if c in seen:
-                r.fail(f"{where}[{i}]", f"{_show(v)} is the same value as {where}[{seen[c]}]")
+                r.fail(f"{where}[{i}]", f"{show(v)} is the same value as {where}[{seen[c]}]")
             seen[c] = i
         grid[key] = tuple(values)
         origin[key] = where
@@ -593,10 +560,7 @@ def parse_spec(
     >>> parse_spec('scenario = "tiny"\\nseeds = [3]\\n[fixed]\\nspeed_mps = 5').points()
     [{'scenario': 'tiny', 'speed_mps': 5, 'seed': 3}]
     """
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(filename, "", f"invalid TOML: {exc}") from None
+    raw = parse_toml(text, filename=filename, error=SpecError)
     return spec_from_dict(raw, filename=filename, base_dir=base_dir, path=path, text=text)
 
 
@@ -610,9 +574,7 @@ def builtin_specs() -> list[str]:
     >>> "paper-table1" in builtin_specs()
     True
     """
-    return sorted(
-        p.name.removesuffix(".toml") for p in _builtin_dir().iterdir() if p.name.endswith(".toml")
-    )
+    return builtin_names(_builtin_dir())
 
 
 def load_spec(name_or_path: str | Path) -> Spec:
@@ -628,25 +590,11 @@ def load_spec(name_or_path: str | Path) -> Spec:
     >>> spec.size, spec.points()[0]["scenario"]
     (2, 'tiny')
     """
-    if isinstance(name_or_path, str) and name_or_path in builtin_specs():
-        src = _builtin_dir().joinpath(f"{name_or_path}.toml")
-        text = src.read_text(encoding="utf-8")
-        return parse_spec(text, filename=src.name, base_dir=Path.cwd())
-    path = Path(name_or_path)
-    if not path.is_file():
-        if isinstance(name_or_path, str) and not path.suffix and path.name == name_or_path:
-            raise SpecError(
-                name_or_path,
-                "",
-                f"unknown spec: not a built-in (one of {', '.join(builtin_specs())}) "
-                "and no such file",
-            )
-        reason = "is a directory" if path.is_dir() else "no such file"
-        raise SpecError(path.name, "", f"cannot read the spec file: {reason}")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise SpecError(path.name, "", f"expected UTF-8 text, got {exc.reason}") from None
-    except OSError as exc:
-        raise SpecError(path.name, "", f"cannot read the spec file: {exc.strerror}") from None
-    return parse_spec(text, filename=path.name, base_dir=path.resolve().parent, path=path.resolve())
+    builtin = isinstance(name_or_path, str) and name_or_path in builtin_specs()
+    src = locate(name_or_path, _builtin_dir(), error=SpecError, kind="spec")
+    text, raw = read_toml(src, error=SpecError, kind="spec")
+    if builtin or not isinstance(src, Path):
+        # A built-in names built-in scenarios; a path in one is the working directory's.
+        return spec_from_dict(raw, filename=src.name, base_dir=Path.cwd(), text=text)
+    path = src.resolve()
+    return spec_from_dict(raw, filename=src.name, base_dir=path.parent, path=path, text=text)

@@ -70,11 +70,13 @@ def show(value: Any) -> str:
 
     >>> show(True), show("two\\nlines"), show([1, 2.5, "a"]), show({"x": 1})
     ('true', '"two\\\\nlines"', '[1, 2.5, "a"]', 'a table')
-    >>> show(float("nan")), len(show(list(range(40))))
-    ('nan', 60)
+    >>> show(float("nan")), show(None), len(show(list(range(40))))
+    ('nan', 'null', 60)
     """
     if isinstance(value, bool):
         text = "true" if value else "false"
+    elif value is None:  # TOML has none, but GeoJSON (JSON) has null
+        text = "null"
     elif isinstance(value, str):
         text = json.dumps(value, ensure_ascii=False)
     elif isinstance(value, int | float):

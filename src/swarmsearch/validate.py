@@ -22,20 +22,31 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from typing import Any
+from typing import Any, NoReturn
 
 from swarmsearch.errors import ParameterError
 
-__all__ = ["fail", "finite", "nonnegative", "one_of", "positive", "share", "whole"]
+__all__ = ["fail", "finite", "nonnegative", "one_of", "positive", "refuse", "share", "whole"]
 
 
 def _is_real(value: Any) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
-def fail(record: object, name: str, expected: str, value: Any) -> None:
+def fail(record: object, name: str, expected: str, value: Any) -> NoReturn:
     """Raise the one-line :class:`ParameterError` for ``record.name``."""
-    raise ParameterError(f"{type(record).__name__}.{name}: expected {expected}, got {value!r}")
+    refuse(record, name, f"expected {expected}, got {value!r}")
+
+
+def refuse(record: object, name: str, detail: str) -> NoReturn:
+    """Raise :class:`ParameterError` ``"<Record>.<name>: <detail>"`` (a free-form detail).
+
+    >>> refuse(1.5, "footprint", "expected a simple polygon, got zero area")
+    Traceback (most recent call last):
+    ...
+    swarmsearch.errors.ParameterError: float.footprint: expected a simple polygon, got zero area
+    """
+    raise ParameterError(f"{type(record).__name__}.{name}: {detail}")
 
 
 def positive(record: object, *names: str) -> None:

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from swarmsearch import paper
+from swarmsearch.errors import ParameterError
 from swarmsearch.world import (
     AircraftStart,
     Building,
@@ -385,8 +386,9 @@ def test_building_orientation_is_normalised():
     ],
 )
 def test_building_rejects_impossible_values(kwargs, match):
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(ParameterError, match=match) as err:
         Building(**kwargs)
+    assert str(err.value).startswith("Building.")
 
 
 @pytest.mark.parametrize(
@@ -417,5 +419,23 @@ def test_building_rejects_impossible_values(kwargs, match):
     ],
 )
 def test_records_validate_at_construction(make, match):
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(ParameterError, match=match) as err:
         make()
+    assert "\n" not in str(err.value)
+
+
+def test_record_messages_name_the_record_and_field():
+    with pytest.raises(ParameterError) as err:
+        Vegetation([0, 0], -1, 2)
+    assert str(err.value) == "Vegetation.radius_m: expected a positive number, got -1.0"
+    with pytest.raises(ParameterError, match=r"^AircraftStart\.heading_rad: expected a finite"):
+        AircraftStart([0, 0, 0], math.inf)
+    with pytest.raises(ParameterError, match=r"^Scenario\.ground_m: expected a finite number"):
+        Scenario(name="s", area_min=[0, 0], area_max=[9, 9], ground_m="low")
+
+
+def test_numpy_scalars_are_stored_as_python_floats():
+    v = Vegetation(np.zeros(2), np.float32(1.5), np.int64(2))
+    assert type(v.radius_m) is float and (v.radius_m, v.height_m) == (1.5, 2.0)
+    s = Scenario(name="s", area_min=[0, 0], area_max=[9, 9], margin_m=np.int64(3))
+    assert type(s.margin_m) is float and s.world_min.tolist() == [-3.0, -3.0]

@@ -28,6 +28,7 @@ import pymap3d
 from matplotlib.path import Path as MplPath
 from numpy.typing import ArrayLike, NDArray
 
+from swarmsearch.inputs import show
 from swarmsearch.world import polygons
 from swarmsearch.world.errors import ScenarioError
 from swarmsearch.world.scenario import Building
@@ -61,14 +62,9 @@ def lonlat_to_enu(lonlat: ArrayLike, lonlat_origin: ArrayLike) -> NDArray[np.flo
     return np.stack([np.asarray(e, dtype=float), np.asarray(n, dtype=float)], axis=-1)
 
 
-def _show(value: Any) -> str:
-    text = json.dumps(value) if not isinstance(value, float) else repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
 def _kind(value: Any) -> str:
     return {dict: "an object", list: "an array", str: "a string", type(None): "null"}.get(
-        type(value), _show(value)
+        type(value), show(value)
     )
 
 
@@ -92,7 +88,7 @@ def _height_m(props: dict[str, Any], filename: str, where: str) -> float:
             raise ScenarioError(
                 filename,
                 f"{where}.properties.{key}",
-                f"expected a positive number, got {_show(raw)}",
+                f"expected a positive number, got {show(raw)}",
             )
         return value
 
@@ -118,7 +114,7 @@ def _ring(raw: Any, origin: NDArray, filename: str, where: str) -> NDArray[np.fl
         for p in raw
     ):
         raise ScenarioError(
-            filename, where, f"expected a ring: an array of [lon, lat] positions, got {_show(raw)}"
+            filename, where, f"expected a ring: an array of [lon, lat] positions, got {show(raw)}"
         )
     ll = np.array([p[:2] for p in raw], dtype=float).reshape(-1, 2)
     bad = ~(np.isfinite(ll).all(axis=1) & (np.abs(ll[:, 0]) <= 180) & (np.abs(ll[:, 1]) <= 90))
@@ -127,7 +123,7 @@ def _ring(raw: Any, origin: NDArray, filename: str, where: str) -> NDArray[np.fl
         raise ScenarioError(
             filename,
             f"{where}[{k}]",
-            f"expected [lon, lat] in degrees (|lon| <= 180, |lat| <= 90), got {_show(raw[k])}",
+            f"expected [lon, lat] in degrees (|lon| <= 180, |lat| <= 90), got {show(raw[k])}",
         )
     ring = polygons.clean_ring(lonlat_to_enu(ll, origin))
     problem = polygons.ring_problem(ring)
@@ -142,7 +138,7 @@ def _polygon(
     """A GeoJSON Polygon's coordinates -> (outer ring, holes), metres."""
     if not isinstance(raw, list) or not raw:
         raise ScenarioError(
-            filename, where, f"expected a non-empty array of rings, got {_show(raw)}"
+            filename, where, f"expected a non-empty array of rings, got {show(raw)}"
         )
     outer = _ring(raw[0], origin, filename, f"{where}[0]")
     outer_path = MplPath(outer)
@@ -205,7 +201,7 @@ def buildings_from_geojson(
         )
     if data.get("type") != "FeatureCollection":
         raise ScenarioError(
-            filename, "type", f'expected "FeatureCollection", got {_show(data.get("type"))}'
+            filename, "type", f'expected "FeatureCollection", got {show(data.get("type"))}'
         )
     features = data.get("features")
     if not isinstance(features, list):
@@ -216,7 +212,7 @@ def buildings_from_geojson(
     for i, feat in enumerate(features):
         where = f"features[{i}]"
         if not isinstance(feat, dict) or feat.get("type") != "Feature":
-            got = _show(feat.get("type")) if isinstance(feat, dict) else _kind(feat)
+            got = show(feat.get("type")) if isinstance(feat, dict) else _kind(feat)
             raise ScenarioError(filename, f"{where}.type", f'expected "Feature", got {got}')
         props = feat.get("properties") or {}
         if not isinstance(props, dict):
@@ -226,7 +222,7 @@ def buildings_from_geojson(
         geom = feat.get("geometry")
         gtype = geom.get("type") if isinstance(geom, dict) else None
         if gtype not in ("Polygon", "MultiPolygon"):
-            got = _show(gtype) if isinstance(geom, dict) else _kind(geom)
+            got = show(gtype) if isinstance(geom, dict) else _kind(geom)
             raise ScenarioError(
                 filename,
                 f"{where}.geometry.type",
@@ -242,7 +238,7 @@ def buildings_from_geojson(
         else:
             if not isinstance(coords, list) or not coords:
                 raise ScenarioError(
-                    filename, cwhere, f"expected a non-empty array of polygons, got {_show(coords)}"
+                    filename, cwhere, f"expected a non-empty array of polygons, got {show(coords)}"
                 )
             parts = [
                 (f"{cwhere}[{j}]", _polygon(c, origin, filename, f"{cwhere}[{j}]"))

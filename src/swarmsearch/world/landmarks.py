@@ -36,6 +36,7 @@ import numpy as np
 from matplotlib.path import Path as MplPath
 from numpy.typing import NDArray
 
+from swarmsearch.validate import nonnegative, positive
 from swarmsearch.world.raster import NO_BUILDING, World
 
 __all__ = [
@@ -81,15 +82,8 @@ class LandmarkParams:
     edge_spacing_m: float = 1.5
 
     def __post_init__(self) -> None:
-        for name in ("ground_density_per_m2", "roof_density_per_m2", "facade_density_per_m2"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
-                raise ValueError(f"LandmarkParams.{name}: expected a number >= 0, got {v!r}")
-        s = self.edge_spacing_m
-        if not (isinstance(s, int | float) and math.isfinite(s) and s > 0):
-            raise ValueError(
-                f"LandmarkParams.edge_spacing_m: expected a positive number, got {s!r}"
-            )
+        nonnegative(self, "ground_density_per_m2", "roof_density_per_m2", "facade_density_per_m2")
+        positive(self, "edge_spacing_m")
 
 
 @dataclass(frozen=True, eq=False)

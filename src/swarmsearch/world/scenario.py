@@ -4,14 +4,16 @@ Everything here is ground truth: only the simulator (``swarmsearch.sim``) and th
 truth-side sensors see it, never an aircraft's brain (DESIGN.md, decentralization).
 Lengths are metres, angles radians, positions local ENU (x east, y north, z up).
 
-The classes validate themselves at construction (``ValueError`` naming the
-attribute), so scenarios built in code are as safe as loaded ones; the loader
-checks the same things first to give file-and-field messages.
+The classes validate themselves at construction (a
+:class:`~swarmsearch.errors.ParameterError` naming the record and the attribute), so
+scenarios built in code are as safe as loaded ones; the loader checks the same things
+first to give file-and-field messages.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -21,7 +23,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch import paper
+from swarmsearch.errors import ParameterError
 from swarmsearch.geometry.frames import wrap_angle
+from swarmsearch.validate import finite, nonnegative, one_of, positive, refuse
 from swarmsearch.world import polygons
 
 SENSOR_KINDS: tuple[str, ...] = ("laser", "camera", "laser+camera")
@@ -55,25 +59,45 @@ DEFAULT_START_HEADING_RAD = math.radians(225.0)
 aircraft "with sensors oriented away from the area")."""
 
 
-def _frozen(values: ArrayLike, shape: tuple[int | None, ...], name: str) -> NDArray[np.float64]:
-    """A read-only float64 copy of ``values``, checked for shape and finiteness."""
+def _frozen(
+    record: object, values: ArrayLike, shape: tuple[int | None, ...], name: str
+) -> NDArray[np.float64]:
+    """A read-only float64 copy of ``values`` for ``record.name``, checked for shape
+    and finiteness."""
     a = np.array(values, dtype=float)
     if a.ndim != len(shape) or any(
         s is not None and n != s for n, s in zip(a.shape, shape, strict=False)
     ):
         want = "x".join("K" if s is None else str(s) for s in shape)
-        raise ValueError(f"{name}: expected an array of shape ({want}), got shape {a.shape}")
+        refuse(record, name, f"expected an array of shape ({want}), got shape {a.shape}")
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name}: expected finite numbers, got {a.tolist()}")
+        refuse(record, name, f"expected finite numbers, got {a.tolist()}")
     a.setflags(write=False)
     return a
 
 
-def _positive(value: float, name: str) -> float:
-    v = float(value)
-    if not (v > 0 and math.isfinite(v)):
-        raise ValueError(f"{name}: expected a positive number, got {value}")
-    return v
+def _floats(record: object, *names: str) -> None:
+    """Store each named number as a Python float (numpy scalars too).
+
+    A value that is no number is left as it is, for the check after this to refuse.
+    """
+    for name in names:
+        v = getattr(record, name)
+        if isinstance(v, numbers.Real) and not isinstance(v, bool):
+            object.__setattr__(record, name, float(v))
+
+
+def _ring(record: object, values: ArrayLike, name: str, *, ccw: bool) -> NDArray[np.float64]:
+    """A simple polygon's ring for ``record.name``, oriented counterclockwise or not."""
+    # The shape first: clean_ring reshapes, which would hide a wrong column count.
+    ring = _frozen(record, values, (None, 2), name)
+    ring = _frozen(record, polygons.clean_ring(ring), (None, 2), name)
+    problem = polygons.ring_problem(ring)
+    if problem:
+        refuse(record, name, f"expected a simple polygon, got {problem}")
+    if (polygons.signed_area(ring) > 0) != ccw:
+        ring = _frozen(record, ring[::-1], (None, 2), name)
+    return ring
 
 
 def _same(a: Any, b: Any) -> bool:
@@ -144,38 +168,28 @@ class Building(_ArrayEq):
     name: str | None = None
 
     def __post_init__(self) -> None:
-        ring = _frozen(polygons.clean_ring(self.footprint), (None, 2), "footprint")
-        problem = polygons.ring_problem(ring)
-        if problem:
-            raise ValueError(f"footprint: expected a simple polygon, got {problem}")
-        if polygons.signed_area(ring) < 0:
-            ring = _frozen(ring[::-1], (None, 2), "footprint")
-        object.__setattr__(self, "footprint", ring)
-        holes = []
-        for i, h in enumerate(self.holes):
-            hr = _frozen(polygons.clean_ring(h), (None, 2), f"holes[{i}]")
-            problem = polygons.ring_problem(hr)
-            if problem:
-                raise ValueError(f"holes[{i}]: expected a simple polygon, got {problem}")
-            if polygons.signed_area(hr) > 0:
-                hr = _frozen(hr[::-1], (None, 2), f"holes[{i}]")
-            holes.append(hr)
-        object.__setattr__(self, "holes", tuple(holes))
-        object.__setattr__(self, "height_m", _positive(self.height_m, "height_m"))
-        if self.source not in BUILDING_SOURCES:
-            raise ValueError(f"source: expected one of {BUILDING_SOURCES}, got {self.source!r}")
+        object.__setattr__(self, "footprint", _ring(self, self.footprint, "footprint", ccw=True))
+        holes = tuple(_ring(self, h, f"holes[{i}]", ccw=False) for i, h in enumerate(self.holes))
+        object.__setattr__(self, "holes", holes)
+        _floats(self, "height_m")
+        positive(self, "height_m")
+        one_of(self, "source", BUILDING_SOURCES)
         rect_parts = (self.center, self.size, self.heading_rad)
         if self.source == "rectangle":
             if any(p is None for p in rect_parts):
-                raise ValueError("a rectangle needs center, size and heading_rad")
-            object.__setattr__(self, "center", _frozen(self.center, (2,), "center"))
-            size = _frozen(self.size, (2,), "size")
+                refuse(self, "source", "a rectangle needs center, size and heading_rad")
+            object.__setattr__(self, "center", _frozen(self, self.center, (2,), "center"))
+            size = _frozen(self, self.size, (2,), "size")
             if np.any(size <= 0):
-                raise ValueError(f"size: expected two positive numbers, got {size.tolist()}")
+                refuse(self, "size", f"expected two positive numbers, got {size.tolist()}")
             object.__setattr__(self, "size", size)
             object.__setattr__(self, "heading_rad", float(wrap_angle(float(self.heading_rad))))
         elif any(p is not None for p in rect_parts):
-            raise ValueError(f"center, size and heading_rad are for rectangles, not {self.source}")
+            refuse(
+                self,
+                "source",
+                f"center, size and heading_rad are for rectangles, not {self.source}",
+            )
 
     @classmethod
     def rectangle(
@@ -234,9 +248,9 @@ class Vegetation(_ArrayEq):
     height_m: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center", _frozen(self.center, (2,), "center"))
-        object.__setattr__(self, "radius_m", _positive(self.radius_m, "radius_m"))
-        object.__setattr__(self, "height_m", _positive(self.height_m, "height_m"))
+        object.__setattr__(self, "center", _frozen(self, self.center, (2,), "center"))
+        _floats(self, "radius_m", "height_m")
+        positive(self, "radius_m", "height_m")
 
 
 @dataclass(frozen=True)
@@ -263,10 +277,11 @@ class FugitiveSpec:
             or (isinstance(b, int | np.integer) and not isinstance(b, bool))
         )
         if not ok or (b not in (None, "none") and int(b) < 0):  # type: ignore[arg-type]
-            raise ValueError(f'building: expected a building index >= 0, None or "none", got {b!r}')
+            refuse(self, "building", f'expected a building index >= 0, None or "none", got {b!r}')
         if isinstance(b, np.integer):
             object.__setattr__(self, "building", int(b))
-        object.__setattr__(self, "radius_m", _positive(self.radius_m, "radius_m"))
+        _floats(self, "radius_m")
+        positive(self, "radius_m")
 
 
 @dataclass(frozen=True, eq=False)
@@ -288,13 +303,11 @@ class AircraftStart(_ArrayEq):
     sensor: str = "laser"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "position", _frozen(self.position, (3,), "position"))
-        h = float(self.heading_rad)
-        if not math.isfinite(h):
-            raise ValueError(f"heading_rad: expected a finite number, got {self.heading_rad}")
-        object.__setattr__(self, "heading_rad", float(wrap_angle(h)))
-        if self.sensor not in SENSOR_KINDS:
-            raise ValueError(f"sensor: expected one of {SENSOR_KINDS}, got {self.sensor!r}")
+        object.__setattr__(self, "position", _frozen(self, self.position, (3,), "position"))
+        _floats(self, "heading_rad")
+        finite(self, "heading_rad")
+        object.__setattr__(self, "heading_rad", float(wrap_angle(self.heading_rad)))
+        one_of(self, "sensor", SENSOR_KINDS)
 
 
 def default_aircraft(
@@ -393,27 +406,23 @@ class Scenario(_ArrayEq):
     parameters: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        lo = _frozen(self.area_min, (2,), "area_min")
-        hi = _frozen(self.area_max, (2,), "area_max")
+        lo = _frozen(self, self.area_min, (2,), "area_min")
+        hi = _frozen(self, self.area_max, (2,), "area_max")
         if np.any(hi <= lo):
-            raise ValueError(f"area: expected min < max, got min {lo.tolist()}, max {hi.tolist()}")
+            refuse(self, "area", f"expected min < max, got min {lo.tolist()}, max {hi.tolist()}")
         object.__setattr__(self, "area_min", lo)
         object.__setattr__(self, "area_max", hi)
-        if self.units_in_file not in ("m", "ft"):
-            raise ValueError(f'units_in_file: expected "m" or "ft", got {self.units_in_file!r}')
-        object.__setattr__(self, "resolution_m", _positive(self.resolution_m, "resolution_m"))
-        margin = float(self.margin_m)
-        if not (margin >= 0 and math.isfinite(margin)):
-            raise ValueError(f"margin_m: expected a non-negative number, got {self.margin_m}")
-        object.__setattr__(self, "margin_m", margin)
-        ground = float(self.ground_m)
-        if not math.isfinite(ground):
-            raise ValueError(f"ground_m: expected a finite number, got {self.ground_m}")
-        object.__setattr__(self, "ground_m", ground)
-        slope = _frozen(self.slope, (2,), "slope")
+        one_of(self, "units_in_file", ("m", "ft"))
+        _floats(self, "resolution_m", "margin_m", "ground_m")
+        positive(self, "resolution_m")
+        nonnegative(self, "margin_m")
+        finite(self, "ground_m")
+        slope = _frozen(self, self.slope, (2,), "slope")
         if not math.hypot(*slope) < MAX_SLOPE:
-            raise ValueError(
-                f"slope: expected a gradient of magnitude below {MAX_SLOPE}, got {slope.tolist()}"
+            refuse(
+                self,
+                "slope",
+                f"expected a gradient of magnitude below {MAX_SLOPE}, got {slope.tolist()}",
             )
         object.__setattr__(self, "slope", slope)
         object.__setattr__(self, "buildings", tuple(self.buildings))
@@ -421,19 +430,19 @@ class Scenario(_ArrayEq):
         w_lo, w_hi = self.world_min, self.world_max
         for i, b in enumerate(self.buildings):
             if np.any(b.footprint < w_lo) or np.any(b.footprint > w_hi):
-                raise ValueError(f"buildings[{i}]: footprint leaves the world (area + margin)")
+                refuse(self, f"buildings[{i}]", "footprint leaves the world (area + margin)")
         for i, v in enumerate(self.vegetation):
             if np.any(v.center - v.radius_m < w_lo) or np.any(v.center + v.radius_m > w_hi):
-                raise ValueError(f"vegetation[{i}]: crown leaves the world (area + margin)")
+                refuse(self, f"vegetation[{i}]", "crown leaves the world (area + margin)")
         fb = self.fugitive.building
         if isinstance(fb, int) and fb >= len(self.buildings):
-            raise ValueError(
-                f"fugitive.building: expected an index below {len(self.buildings)}, got {fb}"
-            )
-        aircraft = tuple(self.aircraft) or (default_aircraft(lo, ground, slope),)
+            n = len(self.buildings)
+            refuse(self, "fugitive.building", f"expected an index below {n}, got {fb}")
+        aircraft = tuple(self.aircraft) or (default_aircraft(lo, self.ground_m, slope),)
         object.__setattr__(self, "aircraft", aircraft)
         if self.lonlat_min is not None:
-            object.__setattr__(self, "lonlat_min", _frozen(self.lonlat_min, (2,), "lonlat_min"))
+            lonlat = _frozen(self, self.lonlat_min, (2,), "lonlat_min")
+            object.__setattr__(self, "lonlat_min", lonlat)
         object.__setattr__(self, "network", dict(self.network))
         object.__setattr__(self, "parameters", dict(self.parameters))
 
@@ -501,7 +510,7 @@ def with_aircraft_count(scenario: Scenario, n: int) -> Scenario:
 
     Raises
     ------
-    ValueError
+    ParameterError
         If ``n`` is not an integer >= 1.
 
     >>> s = Scenario(name="s", area_min=np.zeros(2), area_max=np.full(2, 50.0))
@@ -510,7 +519,7 @@ def with_aircraft_count(scenario: Scenario, n: int) -> Scenario:
     [16.16, -16.16, 0.0]
     """
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
-        raise ValueError(f"aircraft count: expected an integer >= 1, got {n!r}")
+        raise ParameterError(f"aircraft count: expected an integer >= 1, got {n!r}")
     n = int(n)
     listed = scenario.aircraft
     if n <= len(listed):
@@ -533,10 +542,10 @@ def with_sensors(scenario: Scenario, kinds: Sequence[str]) -> Scenario:
     """
     kinds = [str(k).strip() for k in kinds]
     if not kinds:
-        raise ValueError("sensors: expected at least one of " + ", ".join(SENSOR_KINDS))
+        raise ParameterError("sensors: expected at least one of " + ", ".join(SENSOR_KINDS))
     for k in kinds:
         if k not in SENSOR_KINDS:
-            raise ValueError(f"sensors: expected {', '.join(SENSOR_KINDS)}, got {k!r}")
+            raise ParameterError(f"sensors: expected {', '.join(SENSOR_KINDS)}, got {k!r}")
     aircraft = tuple(
         replace(a, sensor=kinds[min(i, len(kinds) - 1)]) for i, a in enumerate(scenario.aircraft)
     )
@@ -557,7 +566,7 @@ def with_fugitive(scenario: Scenario, building: int | str) -> Scenario:
 
     Raises
     ------
-    ValueError
+    ParameterError
         One line naming the value: not an index >= 0 or one of :data:`FUGITIVE_CHOICES`,
         or an index past the scenario's buildings.
 
@@ -565,10 +574,10 @@ def with_fugitive(scenario: Scenario, building: int | str) -> Scenario:
     ...              buildings=(Building.rectangle([10, 10], [5, 5], 0.0, height_m=4),))
     >>> with_fugitive(s, 0).fugitive.building, with_fugitive(s, "seed").fugitive.building
     (0, None)
-    >>> with_fugitive(s, 1)
+    >>> with_fugitive(s, 1)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: fugitive: expected a building index from 0 to 0 (the scenario has 1 building), got 1
+    swarmsearch.errors.ParameterError: fugitive: expected a building index from 0 to 0 (...), got 1
     """
     index = isinstance(building, int | np.integer) and not isinstance(building, bool)
     if isinstance(building, str) and building in FUGITIVE_CHOICES:
@@ -579,11 +588,11 @@ def with_fugitive(scenario: Scenario, building: int | str) -> Scenario:
         if b >= n:
             has = f"{n} building{'' if n == 1 else 's'}"
             span = f"from 0 to {n - 1}" if n else "(there is none)"
-            raise ValueError(
+            raise ParameterError(
                 f"fugitive: expected a building index {span} (the scenario has {has}), got {b}"
             )
     else:
-        raise ValueError(
+        raise ParameterError(
             f'fugitive: expected a building index >= 0, "seed" or "none", got {building!r}'
         )
     return replace(scenario, fugitive=replace(scenario.fugitive, building=b))

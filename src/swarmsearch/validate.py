@@ -21,6 +21,7 @@ swarmsearch.errors.ParameterError: Rates.scan_hz: expected a positive number, go
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Iterable
 from typing import Any, NoReturn
 
@@ -30,11 +31,15 @@ __all__ = ["fail", "finite", "nonnegative", "one_of", "positive", "refuse", "sha
 
 
 def _is_real(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
+    # numbers.Real takes numpy's scalars too (np.float32, np.int64), which the records
+    # accepted before these checks; a bool is not a number here.
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 def fail(record: object, name: str, expected: str, value: Any) -> NoReturn:
     """Raise the one-line :class:`ParameterError` for ``record.name``."""
+    if isinstance(value, numbers.Number) and hasattr(value, "item"):
+        value = value.item()  # a numpy scalar shown as the number, not np.float64(...)
     refuse(record, name, f"expected {expected}, got {value!r}")
 
 
@@ -84,7 +89,7 @@ def share(record: object, *names: str) -> None:
 def whole(record: object, name: str, *, minimum: int = 0) -> None:
     """The named field is an int >= ``minimum``."""
     v = getattr(record, name)
-    if not (isinstance(v, int) and not isinstance(v, bool) and v >= minimum):
+    if not (isinstance(v, numbers.Integral) and not isinstance(v, bool) and v >= minimum):
         fail(record, name, f"a whole number >= {minimum}", v)
 
 

@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swarmsearch import paper
+from swarmsearch.errors import ParameterError
 from swarmsearch.experiments.bounds import (
     camera_swath_m,
     efficiency,
@@ -205,10 +206,12 @@ def test_efficiency_of_a_run_without_a_time_is_none():
 )
 def test_impossible_inputs_are_refused(box, kwargs, fragment):
     args = {"speed_mps": 2.0, "n_aircraft": 1, "sensor": "laser"} | kwargs
-    with pytest.raises(ValueError, match=fragment):
+    # A user's number is a ParameterError; a malformed array of starts a caller's bug.
+    kind = ValueError if fragment == "starts_xy" else ParameterError
+    with pytest.raises(kind, match=f"^{fragment}: expected"):
         lower_bound(box, **args)
 
 
 def test_scale_free_time_refuses_a_zero_scale():
-    with pytest.raises(ValueError, match="swath_m"):
+    with pytest.raises(ParameterError, match=r"^swath_m: expected a positive number, got 0\.0$"):
         scale_free_time(10.0, area_m2=1.0, n_aircraft=1, swath_m=0.0, speed_mps=1.0)

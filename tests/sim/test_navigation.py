@@ -7,6 +7,7 @@ from dataclasses import fields, replace
 import numpy as np
 import pytest
 
+from swarmsearch.errors import InputError, ParameterError
 from swarmsearch.experiments.sweep import run_point
 from swarmsearch.sim.navigation import (
     NAVIGATION_PRESETS,
@@ -215,16 +216,17 @@ TIME_FIELDS = [f.name for f in fields(NavigationParams) if f.name.endswith("_tim
 @pytest.mark.parametrize("name", SIGMA_FIELDS + TIME_FIELDS)
 @pytest.mark.parametrize("bad", [-1.0, math.nan, math.inf, "2", True, None])
 def test_bad_parameters_are_one_line_errors_naming_the_field(name, bad):
-    with pytest.raises(ValueError) as err:
+    with pytest.raises(ParameterError) as err:
         NavigationParams(**{name: bad})
     msg = str(err.value)
-    assert msg.startswith(f"NavigationParams.{name}: expected a finite number")
+    want = "a non-negative number" if name in SIGMA_FIELDS else "a positive number"
+    assert msg.startswith(f"NavigationParams.{name}: expected {want}, got ")
     assert "\n" not in msg
 
 
 @pytest.mark.parametrize("name", TIME_FIELDS)
 def test_correlation_times_must_be_positive(name):
-    with pytest.raises(ValueError, match=rf"NavigationParams\.{name}: .*> 0, got 0"):
+    with pytest.raises(ParameterError, match=rf"NavigationParams\.{name}: .*positive.*, got 0"):
         NavigationParams(**{name: 0})
 
 
@@ -235,7 +237,7 @@ def test_presets_by_name():
     assert 0.02 <= dgps.expected_rms_horizontal_m <= 0.1
     assert [preset_name(p) for p in NAVIGATION_PRESETS.values()] == ["truth", "dgps", "gps"]
     assert preset_name(replace(gps, horizontal_sigma_m=1.0)) is None
-    with pytest.raises(ValueError, match="expected a navigation preset, one of truth, dgps, gps"):
+    with pytest.raises(ParameterError, match="expected a navigation preset, one of truth, dgps"):
         navigation_params("rtk")
 
 
@@ -282,9 +284,9 @@ def test_navigation_fields_by_dotted_name(tiny_world):
     )
     assert sim.navigation_params == replace(navigation_params("gps"), horizontal_sigma_m=1.0)
     assert sim.navigation_dict()["preset"] is None  # no longer the preset
-    with pytest.raises(ValueError, match=r"navigation\.sigma: unknown parameter"):
+    with pytest.raises(InputError, match=r"navigation\.sigma: unknown parameter"):
         Simulation(tiny_world, speed_mps=6.096, overrides={"navigation.sigma": 1.0})
-    with pytest.raises(ValueError, match=r"NavigationParams\.vertical_sigma_m"):
+    with pytest.raises(ParameterError, match=r"NavigationParams\.vertical_sigma_m"):
         Simulation(tiny_world, speed_mps=6.096, overrides={"navigation.vertical_sigma_m": -1})
 
 

@@ -40,6 +40,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch import paper
+from swarmsearch.errors import ParameterError
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.sensors.camera import Camera, CameraParams
 from swarmsearch.sensors.features import FeatureParams
@@ -101,9 +102,15 @@ class LowerBound:
 
 
 def _positive(value: float, name: str) -> float:
+    """``value`` as a float, or a :class:`ParameterError` naming the argument ``name``.
+
+    A number the user chose (speed, coverage, team size, sensor) is refused with a
+    ParameterError; a malformed array (``starts_xy``'s shape) is the caller's bug and
+    stays a plain ``ValueError``.
+    """
     v = float(value)
     if not (v > 0 and math.isfinite(v)):
-        raise ValueError(f"{name}: expected a positive number, got {value!r}")
+        raise ParameterError(f"{name}: expected a positive number, got {value!r}")
     return v
 
 
@@ -218,7 +225,7 @@ def sensor_reach_m(
 
 def _kind(sensor: str) -> str:
     if sensor not in SENSORS:
-        raise ValueError(f"sensor: expected one of {', '.join(SENSORS)}, got {sensor!r}")
+        raise ParameterError(f"sensor: expected one of {', '.join(SENSORS)}, got {sensor!r}")
     return sensor
 
 
@@ -283,7 +290,7 @@ def reach_time_s(
 def _coverage(coverage: float) -> float:
     c = float(coverage)
     if not 0.0 < c <= 1.0:
-        raise ValueError(f"coverage: expected a share in (0, 1], got {coverage!r}")
+        raise ParameterError(f"coverage: expected a share in (0, 1], got {coverage!r}")
     return c
 
 
@@ -347,10 +354,10 @@ def lower_bound(
     """
     scenario = world.scenario if isinstance(world, World) else world
     if isinstance(n_aircraft, bool) or not isinstance(n_aircraft, int | np.integer):
-        raise ValueError(f"n_aircraft: expected an integer >= 1, got {n_aircraft!r}")
+        raise ParameterError(f"n_aircraft: expected an integer >= 1, got {n_aircraft!r}")
     n = int(n_aircraft)
     if n < 1:
-        raise ValueError(f"n_aircraft: expected an integer >= 1, got {n_aircraft!r}")
+        raise ParameterError(f"n_aircraft: expected an integer >= 1, got {n_aircraft!r}")
     speed = _positive(speed_mps, "speed_mps")
     cov = _coverage(coverage)
     res = _positive(resolution_m, "resolution_m")
@@ -362,7 +369,7 @@ def lower_bound(
     else:
         listed = [str(s).strip() for s in sensor]
         if not listed:
-            raise ValueError("sensor: expected at least one sensor kind, got an empty list")
+            raise ParameterError("sensor: expected at least one sensor kind, got an empty list")
         kinds = [listed[min(i, len(listed) - 1)] for i in range(n)]
     if starts_xy is None:
         starts = np.array([a.position[:2] for a in team.aircraft])
@@ -374,7 +381,9 @@ def lower_bound(
     swaths = np.array([sensor_swath_m(k, altitude_m=altitude_m, **kw) for k in kinds])
     reaches = np.array([sensor_reach_m(k, feature_params=feature_params, **kw) for k in kinds])
     if not np.all(swaths > 0):
-        raise ValueError(f"sensor: no beam reaches the ground at {altitude_m} m, so the swath is 0")
+        raise ParameterError(
+            f"sensor: no beam reaches the ground at {altitude_m} m, so the swath is 0"
+        )
     area = float(np.prod(scenario.area_size))
     unseen = cov * area
     sweep = unseen / (float(swaths.sum()) * speed)

@@ -110,6 +110,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from swarmsearch.errors import ParameterError
+from swarmsearch.validate import nonnegative, positive
 from swarmsearch.vehicles.state import Command, State
 
 __all__ = [
@@ -144,7 +146,7 @@ class NavigationParams:
 
     The defaults are no error at all (the ``truth`` preset). Validated at
     construction: every sigma a finite number >= 0, every correlation time a finite
-    number > 0; otherwise ``ValueError`` naming the field.
+    number > 0; otherwise a :class:`~swarmsearch.errors.ParameterError` naming the field.
 
     Attributes
     ----------
@@ -176,10 +178,10 @@ class NavigationParams:
     True
     >>> round(NAVIGATION_PRESETS["gps"].expected_rms_horizontal_m, 2)
     2.84
-    >>> NavigationParams(vertical_sigma_m=-1.0)
+    >>> NavigationParams(vertical_sigma_m=-1.0)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: NavigationParams.vertical_sigma_m: expected a finite number >= 0, got -1.0
+    swarmsearch.errors.ParameterError: NavigationParams.vertical_sigma_m: expected a non-negative...
     """
 
     horizontal_sigma_m: float = 0.0
@@ -194,20 +196,10 @@ class NavigationParams:
     attitude_correlation_time_s: float = 60.0
 
     def __post_init__(self) -> None:
+        nonnegative(self, *_SIGMAS)
+        positive(self, *_TIMES)
         for name in _SIGMAS + _TIMES:
-            value = getattr(self, name)
-            number = isinstance(value, int | float) and not isinstance(value, bool)
-            if name in _SIGMAS:
-                if not (number and math.isfinite(value) and value >= 0):
-                    raise ValueError(
-                        f"NavigationParams.{name}: expected a finite number >= 0, got {value!r}"
-                    )
-            elif not (number and math.isfinite(value) and value > 0):
-                raise ValueError(
-                    f"NavigationParams.{name}: expected a finite number of seconds > 0, "
-                    f"got {value!r}"
-                )
-            object.__setattr__(self, name, float(value))
+            object.__setattr__(self, name, float(getattr(self, name)))
 
     @property
     def is_truth(self) -> bool:
@@ -260,17 +252,17 @@ DEFAULT_PRESET = "truth"
 
 
 def navigation_params(preset: str = DEFAULT_PRESET) -> NavigationParams:
-    """A preset's parameters by name; an unknown name is a one-line ``ValueError``.
+    """A preset's parameters by name; an unknown name is a one-line ``ParameterError``.
 
     >>> navigation_params("dgps").horizontal_sigma_m
     0.02
-    >>> navigation_params("rtk")
+    >>> navigation_params("rtk")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: expected a navigation preset, one of truth, dgps, gps, got 'rtk'
+    swarmsearch.errors.ParameterError: expected a navigation preset, one of truth, dgps, gps, ...
     """
     if not isinstance(preset, str) or preset not in NAVIGATION_PRESETS:
-        raise ValueError(
+        raise ParameterError(
             f"expected a navigation preset, one of {', '.join(NAVIGATION_PRESETS)}, got {preset!r}"
         )
     return NAVIGATION_PRESETS[preset]

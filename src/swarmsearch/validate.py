@@ -27,7 +27,17 @@ from typing import Any, NoReturn
 
 from swarmsearch.errors import ParameterError
 
-__all__ = ["fail", "finite", "nonnegative", "one_of", "positive", "refuse", "share", "whole"]
+__all__ = [
+    "fail",
+    "finite",
+    "fraction",
+    "nonnegative",
+    "one_of",
+    "positive",
+    "refuse",
+    "share",
+    "whole",
+]
 
 
 def _is_real(value: Any) -> bool:
@@ -84,6 +94,14 @@ def share(record: object, *names: str) -> None:
         v = getattr(record, name)
         if not (_is_real(v) and 0.0 <= v <= 1.0):
             fail(record, name, "a share in [0, 1]", v)
+
+
+def fraction(record: object, *names: str) -> None:
+    """Each named field is a number in (0, 1]: a share of which some must be taken."""
+    for name in names:
+        v = getattr(record, name)
+        if not (_is_real(v) and 0.0 < v <= 1.0):
+            fail(record, name, "a share in (0, 1]", v)
 
 
 def whole(record: object, name: str, *, minimum: int = 0) -> None:

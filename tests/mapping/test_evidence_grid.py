@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swarmsearch import paper
+from swarmsearch.errors import ParameterError
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.mapping.evidence_grid import EvidenceGrid, EvidenceGridParams, logit
 
@@ -60,7 +61,7 @@ def test_defaults_are_octomaps_and_the_papers() -> None:
     ],
 )
 def test_params_reject_impossible_values(kwargs, match: str) -> None:
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(ParameterError, match=rf"^EvidenceGridParams\.[a-z_, ]*{match}"):
         EvidenceGridParams(**kwargs)
 
 

@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swarmsearch import paper
+from swarmsearch.errors import ParameterError
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.mapping.height_map import (
     HeightMap,
@@ -58,7 +59,7 @@ def test_defaults_cite_the_paper() -> None:
     ],
 )
 def test_params_reject_impossible_values(field: str, value: float) -> None:
-    with pytest.raises(ValueError, match=field):
+    with pytest.raises(ParameterError, match=rf"^HeightMapParams\.{field}: expected "):
         HeightMapParams(**{field: value})
 
 

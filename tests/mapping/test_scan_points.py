@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from swarmsearch import paper
+from swarmsearch.errors import ParameterError
 from swarmsearch.geometry.frames import rot_y
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.mapping import (
@@ -113,7 +114,7 @@ def test_default_model_makes_one_far_return_observed() -> None:
     "field, value", [("angular_sigma_rad", -0.1), ("surface_sigma_m", math.nan)]
 )
 def test_model_rejects_impossible_values(field: str, value: float) -> None:
-    with pytest.raises(ValueError, match=field):
+    with pytest.raises(ParameterError, match=rf"^LaserHeightModel\.{field}: expected a non-neg"):
         LaserHeightModel(**{field: value})
 
 

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from swarmsearch.errors import ParameterError
 from swarmsearch.mapping.sharing import SharingParams, accept_other_cells
 
 PARAMS = SharingParams(own_trust_age_s=60.0, conflict_sigmas=2.5)
@@ -104,5 +105,5 @@ def test_the_agent_applies_the_rule_and_keeps_its_own_young_roof():
 
 
 def test_params_validated():
-    with pytest.raises(ValueError, match="own_trust_age_s"):
+    with pytest.raises(ParameterError, match=r"^SharingParams\.own_trust_age_s: expected"):
         SharingParams(own_trust_age_s=-1.0)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from swarmsearch.errors import ParameterError
 from swarmsearch.mapping.camera_mapping import CameraMapper, CameraMappingParams
 from swarmsearch.mapping.evidence_grid import EvidenceGrid
 from swarmsearch.mapping.height_map import HeightMap
@@ -163,7 +164,7 @@ def test_empty_frames_and_no_maps_are_fine():
     ],
 )
 def test_bad_parameters_are_refused(kwargs, name):
-    with pytest.raises(ValueError, match=name):
+    with pytest.raises(ParameterError, match=rf"^CameraMappingParams\.{name}: expected "):
         CameraMappingParams(**kwargs)
 
 

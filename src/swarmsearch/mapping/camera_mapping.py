@@ -85,6 +85,7 @@ from swarmsearch.mapping.inverse_depth import (
     _xyz_cov_row,
 )
 from swarmsearch.sensors.readings import CameraFrame
+from swarmsearch.validate import nonnegative, positive, refuse, share, whole
 from swarmsearch.vehicles.state import State
 
 __all__ = ["CameraMapper", "CameraMappingParams", "ConvergedPoints"]
@@ -149,23 +150,20 @@ class CameraMappingParams:
     anchor_sigma_m: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in (
+        positive(
+            self,
             "depth_prior_m",
             "min_depth_m",
             "gate_chi2",
             "converged_sigma_m",
             "max_init_motion_px",
-        ):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise ValueError(
-                    f"CameraMappingParams.{name}: expected a positive number, got {v!r}"
-                )
+        )
         if self.min_depth_m > 0.5 * self.depth_prior_m:
-            raise ValueError(
-                f"CameraMappingParams.min_depth_m ({self.min_depth_m}) must be at most half of "
-                f"depth_prior_m ({self.depth_prior_m}) so that the prior's 95% region reaches "
-                "infinity"
+            refuse(
+                self,
+                "min_depth_m",
+                f"expected at most half of depth_prior_m ({self.depth_prior_m}) so that the "
+                f"prior's 95% region reaches infinity, got {self.min_depth_m}",
             )
         for name in (
             "max_tracked",
@@ -174,26 +172,9 @@ class CameraMappingParams:
             "min_attempts",
             "max_frames_out_of_view",
         ):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 1:
-                raise ValueError(
-                    f"CameraMappingParams.{name}: expected a whole number >= 1, got {v!r}"
-                )
-        r = self.min_match_ratio
-        if not (isinstance(r, int | float) and 0 <= r <= 1):
-            raise ValueError(
-                f"CameraMappingParams.min_match_ratio: expected a number in [0, 1], got {r!r}"
-            )
-        li = self.linearity_threshold
-        if not (isinstance(li, int | float) and math.isfinite(li) and li >= 0):
-            raise ValueError(
-                f"CameraMappingParams.linearity_threshold: expected a number >= 0, got {li!r}"
-            )
-        a = self.anchor_sigma_m
-        if not (isinstance(a, int | float) and math.isfinite(a) and a >= 0):
-            raise ValueError(
-                f"CameraMappingParams.anchor_sigma_m: expected a number >= 0, got {a!r}"
-            )
+            whole(self, name, minimum=1)
+        share(self, "min_match_ratio")
+        nonnegative(self, "linearity_threshold", "anchor_sigma_m")
 
     @property
     def rho0(self) -> float:

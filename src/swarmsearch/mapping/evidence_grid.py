@@ -33,6 +33,8 @@ strictly above the threshold's) nor ``free`` (strictly below).
 from __future__ import annotations
 
 import math
+import numbers
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,6 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.paper import MAP_RESOLUTION_M
+from swarmsearch.validate import fail, finite, positive, refuse
 
 __all__ = ["EvidenceGrid", "EvidenceGridParams", "logit"]
 
@@ -90,29 +93,30 @@ class EvidenceGridParams:
     occupancy_threshold: float = 0.5
 
     def __post_init__(self) -> None:
-        for name in ("xy_resolution_m", "z_resolution_m"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise ValueError(
-                    f"EvidenceGridParams.{name}: expected a positive number, got {v!r}"
-                )
-        zr = tuple(float(z) for z in self.z_range_m)
-        if len(zr) != 2 or not all(math.isfinite(z) for z in zr) or not zr[0] < zr[1]:
-            raise ValueError(
-                f"EvidenceGridParams.z_range_m: expected finite (bottom, top) with bottom < top, "
-                f"got {self.z_range_m!r}"
-            )
-        object.__setattr__(self, "z_range_m", zr)
+        positive(self, "xy_resolution_m", "z_resolution_m")
+        zr = self.z_range_m
+        if not (
+            isinstance(zr, Iterable)
+            and len(zr := tuple(zr)) == 2
+            and all(isinstance(z, numbers.Real) and math.isfinite(z) for z in zr)
+            and zr[0] < zr[1]
+        ):
+            fail(self, "z_range_m", "finite (bottom, top) with bottom < top", self.z_range_m)
+        object.__setattr__(self, "z_range_m", (float(zr[0]), float(zr[1])))
+        finite(self, "p_miss", "p_hit", "clamp_min", "occupancy_threshold", "clamp_max")
         if not (0 < self.p_miss < 0.5 < self.p_hit < 1):
-            raise ValueError(
-                f"EvidenceGridParams.p_miss, p_hit: expected 0 < p_miss < 0.5 < p_hit < 1, "
-                f"got p_miss={self.p_miss}, p_hit={self.p_hit}"
+            refuse(
+                self,
+                "p_miss, p_hit",
+                f"expected 0 < p_miss < 0.5 < p_hit < 1, got p_miss={self.p_miss}, "
+                f"p_hit={self.p_hit}",
             )
         if not (0 < self.clamp_min < self.occupancy_threshold < self.clamp_max < 1):
-            raise ValueError(
-                "EvidenceGridParams.clamp_min, occupancy_threshold, clamp_max: expected "
-                f"0 < clamp_min < occupancy_threshold < clamp_max < 1, got {self.clamp_min}, "
-                f"{self.occupancy_threshold}, {self.clamp_max}"
+            refuse(
+                self,
+                "clamp_min, occupancy_threshold, clamp_max",
+                "expected 0 < clamp_min < occupancy_threshold < clamp_max < 1, got "
+                f"{self.clamp_min}, {self.occupancy_threshold}, {self.clamp_max}",
             )
 
     @property

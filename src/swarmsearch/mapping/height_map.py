@@ -76,6 +76,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.paper import MAP_RESOLUTION_M, THRESHOLD_HEIGHT_M
+from swarmsearch.validate import fraction, nonnegative, positive
 
 __all__ = [
     "HeightMap",
@@ -135,27 +136,11 @@ class HeightMapParams:
     observed_confidence: float = 0.5
 
     def __post_init__(self) -> None:
-        for name in (
-            "resolution_m",
-            "mahalanobis_threshold",
-            "min_variance_m2",
-            "confidence_sigma_m",
-        ):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise ValueError(
-                    f"HeightMapParams.{name}: expected a positive number, got {value!r}"
-                )
-        v = self.lower_outlier_inflation_m2
-        if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
-            raise ValueError(
-                f"HeightMapParams.lower_outlier_inflation_m2: expected a number >= 0, got {v!r}"
-            )
-        c = self.observed_confidence
-        if not (isinstance(c, int | float) and 0 < c <= 1):
-            raise ValueError(
-                f"HeightMapParams.observed_confidence: expected a number in (0, 1], got {c!r}"
-            )
+        positive(
+            self, "resolution_m", "mahalanobis_threshold", "min_variance_m2", "confidence_sigma_m"
+        )
+        nonnegative(self, "lower_outlier_inflation_m2")
+        fraction(self, "observed_confidence")
 
 
 # ---------------------------------------------------------------------------------------

@@ -38,6 +38,7 @@ from numpy.typing import NDArray
 from swarmsearch.mapping.evidence_grid import EvidenceGrid
 from swarmsearch.mapping.height_map import HeightMap
 from swarmsearch.sensors.readings import LaserScan
+from swarmsearch.validate import nonnegative
 from swarmsearch.vehicles.state import State
 
 __all__ = ["LaserHeightModel", "ScanPoints", "insert_scan", "scan_to_world", "surface_points"]
@@ -62,10 +63,7 @@ class LaserHeightModel:
     surface_sigma_m: float = 0.1
 
     def __post_init__(self) -> None:
-        for name in ("angular_sigma_rad", "surface_sigma_m"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
-                raise ValueError(f"LaserHeightModel.{name}: expected a number >= 0, got {v!r}")
+        nonnegative(self, "angular_sigma_rad", "surface_sigma_m")
 
 
 @dataclass(frozen=True)

@@ -26,11 +26,12 @@ and a cell the own sensors never saw is always accepted.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from swarmsearch.validate import nonnegative
 
 
 @dataclass(frozen=True)
@@ -52,10 +53,7 @@ class SharingParams:
     conflict_sigmas: float = 2.5
 
     def __post_init__(self) -> None:
-        for name in ("own_trust_age_s", "conflict_sigmas"):
-            value = getattr(self, name)
-            if not (value >= 0 and math.isfinite(value)):
-                raise ValueError(f"SharingParams.{name}: expected a number >= 0, got {value}")
+        nonnegative(self, "own_trust_age_s", "conflict_sigmas")
 
 
 def accept_other_cells(

@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from swarmsearch.errors import ParameterError
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.planning.avoidance import TerrainAvoidanceParams, required_altitude
 from swarmsearch.planning.guidance import (
@@ -34,8 +35,12 @@ def test_orbit_converges_to_radius():
 
 
 def test_guidance_params_validated():
-    with pytest.raises(ValueError, match="braking_accel_mps2"):
+    with pytest.raises(ParameterError, match=r"^GuidanceParams\.braking_accel_mps2: expected"):
         GuidanceParams(braking_accel_mps2=0.0)
+    with pytest.raises(ParameterError, match=r"^GuidanceParams\.loiter_speed_mps: .*got -1"):
+        GuidanceParams(loiter_speed_mps=-1)
+    with pytest.raises(ParameterError, match=r"^TerrainAvoidanceParams\.lookahead_s: .*nan"):
+        TerrainAvoidanceParams(lookahead_s=math.nan)
 
 
 def test_required_altitude_sees_obstacle_ahead_only():

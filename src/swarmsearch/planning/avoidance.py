@@ -21,6 +21,7 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.geometry.grid import GridSpec
+from swarmsearch.validate import nonnegative
 
 
 @dataclass(frozen=True)
@@ -44,12 +45,7 @@ class TerrainAvoidanceParams:
     lookahead_s: float = 6.0
 
     def __post_init__(self) -> None:
-        for name in ("vertical_clearance_m", "lateral_clearance_m", "lookahead_s"):
-            value = getattr(self, name)
-            if not (value >= 0 and math.isfinite(value)):
-                raise ValueError(
-                    f"TerrainAvoidanceParams.{name}: expected a non-negative number, got {value}"
-                )
+        nonnegative(self, "vertical_clearance_m", "lateral_clearance_m", "lookahead_s")
 
 
 def required_altitude(

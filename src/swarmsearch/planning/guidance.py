@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.paper import MAX_ACCEL_MPS2
+from swarmsearch.validate import positive
 
 
 @dataclass(frozen=True)
@@ -51,12 +52,14 @@ class GuidanceParams:
     loiter_speed_mps: float = 4.0
 
     def __post_init__(self) -> None:
-        for name in ("braking_accel_mps2", "arrive_radius_m", "response_time_s"):
-            value = getattr(self, name)
-            if not (value > 0 and math.isfinite(value)):
-                raise ValueError(f"GuidanceParams.{name}: expected a positive number, got {value}")
-        if not self.loiter_radius_m > 0 or not self.loiter_speed_mps > 0:
-            raise ValueError("GuidanceParams: loiter radius and speed must be positive")
+        positive(
+            self,
+            "braking_accel_mps2",
+            "arrive_radius_m",
+            "response_time_s",
+            "loiter_radius_m",
+            "loiter_speed_mps",
+        )
 
 
 def approach_velocity(

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from swarmsearch import paper
+from swarmsearch.errors import ParameterError
 from swarmsearch.geometry.frames import rot_y, rotation_world_body
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.sensors import LaserParams, LaserScan, LaserScanner, cast_rays, surface_bounds
@@ -103,9 +104,10 @@ def test_the_fan_is_pitched_down_by_the_mount():
         ("mount_pitch_deg", 90.0),
     ],
 )
-def test_impossible_parameters_raise_a_value_error_naming_them(field, value):
-    with pytest.raises(ValueError, match=field.split("_deg")[0].split("_m")[0]):
+def test_impossible_parameters_raise_a_parameter_error_naming_them(field, value):
+    with pytest.raises(ParameterError, match=rf"^LaserParams\.([a-z_]+, )?{field}\b") as err:
         LaserParams(**{field: value})
+    assert ": expected " in str(err.value) and ", got " in str(err.value)
 
 
 def test_params_are_frozen_and_normalised():

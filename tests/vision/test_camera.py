@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swarmsearch import paper
+from swarmsearch.errors import ParameterError
 from swarmsearch.sensors.camera import R_BODY_OPTICAL, Camera, CameraParams, project_points
 from swarmsearch.vehicles.state import State
 
@@ -39,7 +40,7 @@ def test_defaults_follow_the_gc1380h_and_a_60_degree_lens():
     ],
 )
 def test_bad_parameters_are_refused_with_their_name(kwargs, name):
-    with pytest.raises(ValueError, match=name):
+    with pytest.raises(ParameterError, match=rf"^CameraParams\.{name}: expected "):
         CameraParams(**kwargs)
 
 

@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from swarmsearch.errors import ParameterError
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.sensors.camera import Camera
 from swarmsearch.sensors.features import FeatureDetector, FeatureParams
@@ -200,7 +201,7 @@ def test_empty_scenes_and_bad_input(flat_grid):
     ],
 )
 def test_bad_parameters_are_refused(kwargs, name):
-    with pytest.raises(ValueError, match=name):
+    with pytest.raises(ParameterError, match=rf"^FeatureParams\.{name}: expected "):
         FeatureParams(**kwargs)
 
 

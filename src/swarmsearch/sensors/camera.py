@@ -37,6 +37,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from swarmsearch.errors import ParameterError
 from swarmsearch.geometry.frames import rot_y
 from swarmsearch.sensors.readings import CameraFrame
 from swarmsearch.vehicles.state import State
@@ -115,31 +116,33 @@ class CameraParams:
         for name in ("width_px", "height_px"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 2:
-                raise ValueError(f"CameraParams.{name}: expected a whole number >= 2, got {v!r}")
+                raise ParameterError(
+                    f"CameraParams.{name}: expected a whole number >= 2, got {v!r}"
+                )
             object.__setattr__(self, name, int(v))
         if not (_finite(self.hfov_deg) and 0.0 < self.hfov_deg < 150.0):
-            raise ValueError(
+            raise ParameterError(
                 f"CameraParams.hfov_deg: expected a number in (0, 150), got {self.hfov_deg!r}"
             )
         if not (_finite(self.frame_rate_hz) and self.frame_rate_hz > 0):
-            raise ValueError(
+            raise ParameterError(
                 "CameraParams.frame_rate_hz: expected a positive number, "
                 f"got {self.frame_rate_hz!r}"
             )
         if not (_finite(self.pixel_sigma_px) and self.pixel_sigma_px > 0):
-            raise ValueError(
+            raise ParameterError(
                 "CameraParams.pixel_sigma_px: expected a positive number, "
                 f"got {self.pixel_sigma_px!r}"
             )
         offset = tuple(float(v) for v in self.mount_offset_m)
         if len(offset) != 3 or not _finite(*offset):
-            raise ValueError(
+            raise ParameterError(
                 f"CameraParams.mount_offset_m: expected 3 finite numbers, got {self.mount_offset_m}"
             )
         object.__setattr__(self, "mount_offset_m", offset)
         p = self.mount_pitch_deg
         if not (_finite(p) and 0.0 <= p <= _MAX_AXIS_DEPRESSION_DEG):
-            raise ValueError(
+            raise ParameterError(
                 f"CameraParams.mount_pitch_deg: expected a number in [0, "
                 f"{_MAX_AXIS_DEPRESSION_DEG:g}], got {p!r}"
             )

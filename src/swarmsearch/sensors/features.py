@@ -44,6 +44,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from swarmsearch.errors import ParameterError
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.sensors.camera import Camera, CameraParams
 from swarmsearch.sensors.raycast import SurfaceBounds, cast_rays, surface_bounds
@@ -280,33 +281,39 @@ class FeatureParams:
         for name in ("max_range_m", "min_depth_m"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise ValueError(f"FeatureParams.{name}: expected a positive number, got {v!r}")
+                raise ParameterError(f"FeatureParams.{name}: expected a positive number, got {v!r}")
         if not self.min_depth_m < self.max_range_m:
-            raise ValueError(
-                f"FeatureParams.min_depth_m ({self.min_depth_m}) must be below "
-                f"max_range_m ({self.max_range_m})"
+            raise ParameterError(
+                f"FeatureParams.min_depth_m: expected a number below max_range_m "
+                f"({self.max_range_m}), got {self.min_depth_m}"
             )
         m = self.miss_probability
         if not (isinstance(m, int | float) and 0 <= m < 1):
-            raise ValueError(
+            raise ParameterError(
                 f"FeatureParams.miss_probability: expected a number in [0, 1), got {m!r}"
             )
         for name in ("outlier_share", "wrong_descriptor_share"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and 0 <= v <= 1):
-                raise ValueError(f"FeatureParams.{name}: expected a number in [0, 1], got {v!r}")
+                raise ParameterError(
+                    f"FeatureParams.{name}: expected a number in [0, 1], got {v!r}"
+                )
         n = self.max_features
         if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
-            raise ValueError(f"FeatureParams.max_features: expected a whole number >= 1, got {n!r}")
+            raise ParameterError(
+                f"FeatureParams.max_features: expected a whole number >= 1, got {n!r}"
+            )
         b = tuple(self.buckets)
         if len(b) != 2 or not all(
             isinstance(k, int | np.integer) and not isinstance(k, bool) and k >= 1 for k in b
         ):
-            raise ValueError(f"FeatureParams.buckets: expected two whole numbers >= 1, got {b!r}")
+            raise ParameterError(
+                f"FeatureParams.buckets: expected two whole numbers >= 1, got {b!r}"
+            )
         object.__setattr__(self, "buckets", (int(b[0]), int(b[1])))
         tol = self.occlusion_tolerance_m
         if not (isinstance(tol, int | float) and math.isfinite(tol) and tol >= 0):
-            raise ValueError(
+            raise ParameterError(
                 f"FeatureParams.occlusion_tolerance_m: expected a number >= 0, got {tol!r}"
             )
 

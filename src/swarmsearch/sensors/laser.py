@@ -26,6 +26,7 @@ from swarmsearch.geometry.frames import rot_y
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.sensors.raycast import SurfaceBounds, cast_rays, surface_bounds
 from swarmsearch.sensors.readings import LaserScan
+from swarmsearch.validate import fail, refuse
 from swarmsearch.vehicles.state import State
 
 __all__ = ["LaserParams", "LaserScanner"]
@@ -110,38 +111,40 @@ class LaserParams:
         offset = tuple(float(v) for v in self.mount_offset_m)
         object.__setattr__(self, "mount_offset_m", offset)
         if len(layers) == 0 or not all(math.isfinite(v) and abs(v) < 90.0 for v in layers):
-            raise ValueError(f"layers_deg must be one or more angles in (-90, 90), got {layers}")
+            fail(self, "layers_deg", "one or more angles in (-90, 90)", layers)
         lo, hi = self.azimuth_min_deg, self.azimuth_max_deg
         if not (_finite(lo, hi) and -90.0 <= lo < hi <= 90.0):
-            raise ValueError(
-                f"azimuth_min_deg < azimuth_max_deg within [-90, 90] expected, got {lo} and {hi}"
-            )
+            fail(self, "azimuth_min_deg, azimuth_max_deg", "min < max within [-90, 90]", (lo, hi))
         if hi - lo > _MAX_FOV_DEG + 1e-9:
-            raise ValueError(
-                f"field of view azimuth_max_deg - azimuth_min_deg = {hi - lo} deg exceeds "
-                f"the LD-MRS's {_MAX_FOV_DEG} deg"
+            refuse(
+                self,
+                "azimuth_min_deg, azimuth_max_deg",
+                f"expected a field of view of at most the LD-MRS's {_MAX_FOV_DEG} deg, "
+                f"got {hi - lo} deg",
             )
         step = self.angular_step_deg
         if not (_finite(step) and step > 0):
-            raise ValueError(f"angular_step_deg must be positive, got {step}")
+            fail(self, "angular_step_deg", "a positive number", step)
         steps = (hi - lo) / step
         if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
-            raise ValueError(
-                f"angular_step_deg {step} must divide the field of view {hi - lo} deg "
-                "into a whole number of steps"
+            fail(
+                self,
+                "angular_step_deg",
+                f"a step dividing the field of view {hi - lo} deg into a whole number of steps",
+                step,
             )
         if not (_finite(self.scan_rate_hz) and self.scan_rate_hz > 0):
-            raise ValueError(f"scan_rate_hz must be positive, got {self.scan_rate_hz}")
+            fail(self, "scan_rate_hz", "a positive number", self.scan_rate_hz)
         if not (_finite(self.max_range_m) and self.max_range_m > 0):
-            raise ValueError(f"max_range_m must be positive, got {self.max_range_m}")
+            fail(self, "max_range_m", "a positive number", self.max_range_m)
         if not (_finite(self.range_sigma_m) and self.range_sigma_m >= 0):
-            raise ValueError(f"range_sigma_m must be >= 0, got {self.range_sigma_m}")
+            fail(self, "range_sigma_m", "a non-negative number", self.range_sigma_m)
         if not (_finite(self.range_resolution_m) and self.range_resolution_m >= 0):
-            raise ValueError(f"range_resolution_m must be >= 0, got {self.range_resolution_m}")
+            fail(self, "range_resolution_m", "a non-negative number", self.range_resolution_m)
         if len(offset) != 3 or not _finite(*offset):
-            raise ValueError(f"mount_offset_m must be 3 finite numbers, got {offset}")
+            fail(self, "mount_offset_m", "3 finite numbers", offset)
         if not (_finite(self.mount_pitch_deg) and -90.0 < self.mount_pitch_deg < 90.0):
-            raise ValueError(f"mount_pitch_deg must be in (-90, 90), got {self.mount_pitch_deg}")
+            fail(self, "mount_pitch_deg", "an angle in (-90, 90)", self.mount_pitch_deg)
 
     @property
     def fov_deg(self) -> float:

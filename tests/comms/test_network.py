@@ -18,6 +18,7 @@ from swarmsearch.comms.messages import (
 from swarmsearch.comms.network import LinkParams, SimulatedNetwork
 from swarmsearch.comms.outbox import TerrainOutbox
 from swarmsearch.comms.presets import DEFAULT_PRESET, PRESETS, network_params
+from swarmsearch.errors import InputError, ParameterError
 from swarmsearch.mapping.height_map import HeightMap
 
 
@@ -247,7 +248,7 @@ def test_same_seed_same_deliveries():
     ],
 )
 def test_link_params_validate(kw, match):
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(ParameterError, match=rf"^LinkParams\.{match}: expected .*, got "):
         LinkParams(**kw)
 
 
@@ -295,5 +296,6 @@ def test_presets_and_overrides():
     ],
 )
 def test_network_params_refuses_bad_settings(args, kw, match):
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(InputError, match=match) as err:
         network_params(*args, **kw)
+    assert err.value.file == "" and err.value.field.startswith("network.")

@@ -63,6 +63,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.comms.codec import MAX_FRAME_BYTES, MSG_ID, frame_info
 from swarmsearch.comms.messages import StateReport, TerrainUpdate
+from swarmsearch.validate import fail, nonnegative
 
 __all__ = ["LinkParams", "NodeCounters", "SimulatedNetwork"]
 
@@ -70,13 +71,13 @@ _STATE_ID = MSG_ID[StateReport]
 _TERRAIN_ID = MSG_ID[TerrainUpdate]
 
 
-def _positive_or_none(name: str, value: object, *, integer: bool = False) -> None:
+def _positive_or_none(record: object, name: str, *, integer: bool = False) -> None:
+    value = getattr(record, name)
     if value is None:
         return
     ok_type = isinstance(value, int) if integer else isinstance(value, int | float)
     if isinstance(value, bool) or not ok_type or not (math.isfinite(value) and value > 0):
-        kind = "an int" if integer else "a number"
-        raise ValueError(f"LinkParams.{name}: expected {kind} > 0 or None, got {value!r}")
+        fail(record, name, f"{'an int' if integer else 'a number'} > 0 or None", value)
 
 
 @dataclass(frozen=True)
@@ -111,25 +112,21 @@ class LinkParams:
     queue_limit_bytes: int | None = None
 
     def __post_init__(self) -> None:
-        _positive_or_none("bandwidth_bps", self.bandwidth_bps)
-        _positive_or_none("range_m", self.range_m)
-        _positive_or_none("send_rate_hz", self.send_rate_hz)
-        _positive_or_none("queue_limit_bytes", self.queue_limit_bytes, integer=True)
-        lat = self.latency_s
-        if (
-            isinstance(lat, bool)
-            or not isinstance(lat, int | float)
-            or not (math.isfinite(lat) and lat >= 0)
-        ):
-            raise ValueError(f"LinkParams.latency_s: expected a number >= 0, got {lat!r}")
+        _positive_or_none(self, "bandwidth_bps")
+        _positive_or_none(self, "range_m")
+        _positive_or_none(self, "send_rate_hz")
+        _positive_or_none(self, "queue_limit_bytes", integer=True)
+        nonnegative(self, "latency_s")
         p = self.loss_rate
         if isinstance(p, bool) or not isinstance(p, int | float) or not (0 <= p <= 1):
-            raise ValueError(f"LinkParams.loss_rate: expected a probability in [0, 1], got {p!r}")
+            fail(self, "loss_rate", "a probability in [0, 1]", p)
         q = self.queue_limit_bytes
         if q is not None and q < MAX_FRAME_BYTES:
-            raise ValueError(
-                f"LinkParams.queue_limit_bytes: expected at least one frame "
-                f"({MAX_FRAME_BYTES} bytes) or None, got {q}"
+            fail(
+                self,
+                "queue_limit_bytes",
+                f"at least one frame ({MAX_FRAME_BYTES} bytes) or None",
+                q,
             )
 
     @property

@@ -33,8 +33,10 @@ import dataclasses
 import math
 from collections.abc import Mapping
 from types import MappingProxyType
+from typing import NoReturn
 
 from swarmsearch.comms.network import LinkParams
+from swarmsearch.errors import InputError
 
 __all__ = ["DEFAULT_PRESET", "NETWORK_KEYS", "PRESETS", "network_params"]
 
@@ -67,9 +69,14 @@ NETWORK_KEYS = ("preset", "loss", "latency", "bandwidth")
 """Keys of a scenario's optional ``[network]`` table (the CLI's flags have the same names)."""
 
 
+def _refuse(key: str, detail: str) -> NoReturn:
+    """The one-line :class:`InputError` of the ``[network]`` key (or flag) ``key``."""
+    raise InputError("", f"network.{key}", detail)
+
+
 def _number(key: str, value: object) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ValueError(f"network.{key}: expected a finite number, got {value!r}")
+        _refuse(key, f"expected a finite number, got {value!r}")
     return float(value)
 
 
@@ -100,9 +107,9 @@ def network_params(
 
     Raises
     ------
-    ValueError
+    InputError
         An unknown preset or key, a value out of range, or an override of ``none``
-        (which delivers nothing whatever the link).
+        (which delivers nothing whatever the link); its field is ``network.<key>``.
 
     Examples
     --------
@@ -110,18 +117,16 @@ def network_params(
     0.1
     >>> network_params({"preset": "ideal", "latency": 0.2}).latency_s
     0.2
-    >>> network_params({"presets": "ideal"})
+    >>> network_params({"presets": "ideal"})  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: network.presets: unknown key; expected one of preset, loss, latency, bandwidth
+    swarmsearch.errors.InputError: network.presets: unknown key; expected one of preset, loss, ...
     """
     if isinstance(preset, Mapping):
         table = dict(preset)
         for key in table:
             if key not in NETWORK_KEYS:
-                raise ValueError(
-                    f"network.{key}: unknown key; expected one of {', '.join(NETWORK_KEYS)}"
-                )
+                _refuse(key, f"unknown key; expected one of {', '.join(NETWORK_KEYS)}")
         name = table.get("preset", DEFAULT_PRESET)
         loss = table.get("loss") if loss is None else loss
         latency = table.get("latency") if latency is None else latency
@@ -129,26 +134,24 @@ def network_params(
     else:
         name = preset
     if not isinstance(name, str) or name not in PRESETS:
-        raise ValueError(f"network.preset: expected one of {', '.join(PRESETS)}, got {name!r}")
+        _refuse("preset", f"expected one of {', '.join(PRESETS)}, got {name!r}")
     base = PRESETS[name]
     changes: dict[str, float] = {}
     if loss is not None:
         p = _number("loss", loss)
         if not 0.0 <= p <= 1.0:
-            raise ValueError(f"network.loss: expected a probability in [0, 1], got {loss!r}")
+            _refuse("loss", f"expected a probability in [0, 1], got {loss!r}")
         changes["loss_rate"] = p
     if latency is not None:
         lat = _number("latency", latency)
         if lat < 0:
-            raise ValueError(f"network.latency: expected seconds >= 0, got {latency!r}")
+            _refuse("latency", f"expected seconds >= 0, got {latency!r}")
         changes["latency_s"] = lat
     if bandwidth is not None:
         bw = _number("bandwidth", bandwidth)
         if bw <= 0:
-            raise ValueError(f"network.bandwidth: expected bits per second > 0, got {bandwidth!r}")
+            _refuse("bandwidth", f"expected bits per second > 0, got {bandwidth!r}")
         changes["bandwidth_bps"] = bw
     if changes and name == "none":
-        raise ValueError(
-            "network.preset: 'none' delivers nothing; loss, latency and bandwidth do not apply"
-        )
+        _refuse("preset", "'none' delivers nothing; loss, latency and bandwidth do not apply")
     return dataclasses.replace(base, **changes)

@@ -79,7 +79,7 @@ from importlib.resources.abc import Traversable
 from pathlib import Path
 from typing import Any
 
-from swarmsearch.errors import InputError
+from swarmsearch.errors import InputError, ParameterError
 from swarmsearch.inputs import Reader, builtin_names, is_number, locate, parse_toml, read_toml, show
 
 __all__ = [
@@ -410,7 +410,7 @@ def _check_points(r: Reader, spec: Spec, origin: dict[str, str]) -> None:
                 hiding.add(probe)
                 try:
                     with_fugitive(scenarios[point["scenario"]], point["fugitive"])
-                except ValueError as exc:
+                except ParameterError as exc:
                     r.fail(origin["fugitive"], f"{exc} (scenario {point['scenario']})")
         net = {k: point[k] for k in ("network", "loss", "latency", "bandwidth") if k in point}
         dotted = {k: v for k, v in point.items() if "." in k}
@@ -428,14 +428,14 @@ def _check_points(r: Reader, spec: Spec, origin: dict[str, str]) -> None:
                 latency=net.get("latency"),
                 bandwidth=net.get("bandwidth"),
             )
-        except ValueError as exc:
+        except (InputError, ParameterError) as exc:
             keys = [k for k in net if k != "network"] or ["network"]
             r.fail(origin[keys[0]], f"{exc} (for {canonical_json(net)})")
         try:
             check_overrides(dotted)
         except InputError as exc:  # an unknown key or a wrong type: it names the key
             r.fail(origin.get(exc.field, "fixed"), exc.detail)
-        except ValueError as exc:
+        except ValueError as exc:  # a ParameterError; some records still raise ValueError
             msg = str(exc)
             # The key the message is about: named whole, else by its field's name.
             named = [k for k in dotted if k in msg] or [

@@ -92,9 +92,11 @@ area's south-west corner: the simulator's ground reference.
 
 Checks: every building vertex and vegetation crown inside the world (area +
 margin); polygons simple (no crossing edges, no zero area); sizes, heights, radii and
-resolution positive; ``min < max``. A mistake raises :class:`ScenarioError` (a
-``ValueError``) with one line such as
-``village.toml: buildings[2].height: expected a positive number, got -3``.
+resolution positive; ``min < max``. A mistake in a file raises :class:`ScenarioError`
+(an :class:`~swarmsearch.errors.InputError`) with one line such as
+``village.toml: buildings[2].height: expected a positive number, got -3``; the same
+mistake in a record built in code raises :class:`~swarmsearch.errors.ParameterError`
+(``Building.height_m: expected a positive number, got -3.0``).
 """
 
 from swarmsearch.world.errors import ScenarioError

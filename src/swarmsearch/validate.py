@@ -21,21 +21,47 @@ swarmsearch.errors.ParameterError: Rates.scan_hz: expected a positive number, go
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Iterable
-from typing import Any
+from typing import Any, NoReturn
 
 from swarmsearch.errors import ParameterError
 
-__all__ = ["fail", "finite", "nonnegative", "one_of", "positive", "share", "whole"]
+__all__ = [
+    "fail",
+    "finite",
+    "fraction",
+    "nonnegative",
+    "one_of",
+    "positive",
+    "refuse",
+    "share",
+    "whole",
+]
 
 
 def _is_real(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
+    # numbers.Real takes numpy's scalars too (np.float32, np.int64), which the records
+    # accepted before these checks; a bool is not a number here.
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
-def fail(record: object, name: str, expected: str, value: Any) -> None:
+def fail(record: object, name: str, expected: str, value: Any) -> NoReturn:
     """Raise the one-line :class:`ParameterError` for ``record.name``."""
-    raise ParameterError(f"{type(record).__name__}.{name}: expected {expected}, got {value!r}")
+    if isinstance(value, numbers.Number) and hasattr(value, "item"):
+        value = value.item()  # a numpy scalar shown as the number, not np.float64(...)
+    refuse(record, name, f"expected {expected}, got {value!r}")
+
+
+def refuse(record: object, name: str, detail: str) -> NoReturn:
+    """Raise :class:`ParameterError` ``"<Record>.<name>: <detail>"`` (a free-form detail).
+
+    >>> refuse(1.5, "footprint", "expected a simple polygon, got zero area")
+    Traceback (most recent call last):
+    ...
+    swarmsearch.errors.ParameterError: float.footprint: expected a simple polygon, got zero area
+    """
+    raise ParameterError(f"{type(record).__name__}.{name}: {detail}")
 
 
 def positive(record: object, *names: str) -> None:
@@ -70,10 +96,18 @@ def share(record: object, *names: str) -> None:
             fail(record, name, "a share in [0, 1]", v)
 
 
+def fraction(record: object, *names: str) -> None:
+    """Each named field is a number in (0, 1]: a share of which some must be taken."""
+    for name in names:
+        v = getattr(record, name)
+        if not (_is_real(v) and 0.0 < v <= 1.0):
+            fail(record, name, "a share in (0, 1]", v)
+
+
 def whole(record: object, name: str, *, minimum: int = 0) -> None:
     """The named field is an int >= ``minimum``."""
     v = getattr(record, name)
-    if not (isinstance(v, int) and not isinstance(v, bool) and v >= minimum):
+    if not (isinstance(v, numbers.Integral) and not isinstance(v, bool) and v >= minimum):
         fail(record, name, f"a whole number >= {minimum}", v)
 
 

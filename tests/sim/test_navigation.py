@@ -7,6 +7,7 @@ from dataclasses import fields, replace
 import numpy as np
 import pytest
 
+from swarmsearch.errors import InputError, ParameterError
 from swarmsearch.experiments.sweep import run_point
 from swarmsearch.sim.build import build_simulation
 from swarmsearch.sim.navigation import (
@@ -217,16 +218,17 @@ TIME_FIELDS = [f.name for f in fields(NavigationParams) if f.name.endswith("_tim
 @pytest.mark.parametrize("name", SIGMA_FIELDS + TIME_FIELDS)
 @pytest.mark.parametrize("bad", [-1.0, math.nan, math.inf, "2", True, None])
 def test_bad_parameters_are_one_line_errors_naming_the_field(name, bad):
-    with pytest.raises(ValueError) as err:
+    with pytest.raises(ParameterError) as err:
         NavigationParams(**{name: bad})
     msg = str(err.value)
-    assert msg.startswith(f"NavigationParams.{name}: expected a finite number")
+    want = "a non-negative number" if name in SIGMA_FIELDS else "a positive number"
+    assert msg.startswith(f"NavigationParams.{name}: expected {want}, got ")
     assert "\n" not in msg
 
 
 @pytest.mark.parametrize("name", TIME_FIELDS)
 def test_correlation_times_must_be_positive(name):
-    with pytest.raises(ValueError, match=rf"NavigationParams\.{name}: .*> 0, got 0"):
+    with pytest.raises(ParameterError, match=rf"NavigationParams\.{name}: .*positive.*, got 0"):
         NavigationParams(**{name: 0})
 
 
@@ -237,7 +239,7 @@ def test_presets_by_name():
     assert 0.02 <= dgps.expected_rms_horizontal_m <= 0.1
     assert [preset_name(p) for p in NAVIGATION_PRESETS.values()] == ["truth", "dgps", "gps"]
     assert preset_name(replace(gps, horizontal_sigma_m=1.0)) is None
-    with pytest.raises(ValueError, match="expected a navigation preset, one of truth, dgps, gps"):
+    with pytest.raises(ParameterError, match="expected a navigation preset, one of truth, dgps"):
         navigation_params("rtk")
 
 
@@ -282,6 +284,7 @@ def test_navigation_fields_by_dotted_name(tiny_world):
     )
     assert sim.navigation_params == replace(navigation_params("gps"), horizontal_sigma_m=1.0)
     assert sim.navigation_dict()["preset"] is None  # no longer the preset
+<<<<<<< HEAD
     with pytest.raises(ValueError, match=r"parameter navigation\.sigma: unknown"):
         build_simulation(
             RunSpec(speed_mps=6.096, overrides={"navigation.sigma": 1.0}), world=tiny_world
@@ -291,6 +294,12 @@ def test_navigation_fields_by_dotted_name(tiny_world):
             RunSpec(speed_mps=6.096, overrides={"navigation.vertical_sigma_m": -1}),
             world=tiny_world,
         )
+=======
+    with pytest.raises(InputError, match=r"navigation\.sigma: unknown parameter"):
+        Simulation(tiny_world, speed_mps=6.096, overrides={"navigation.sigma": 1.0})
+    with pytest.raises(ParameterError, match=r"NavigationParams\.vertical_sigma_m"):
+        Simulation(tiny_world, speed_mps=6.096, overrides={"navigation.vertical_sigma_m": -1})
+>>>>>>> inputs
 
 
 def test_a_sweep_point_names_its_preset():

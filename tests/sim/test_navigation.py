@@ -284,22 +284,15 @@ def test_navigation_fields_by_dotted_name(tiny_world):
     )
     assert sim.navigation_params == replace(navigation_params("gps"), horizontal_sigma_m=1.0)
     assert sim.navigation_dict()["preset"] is None  # no longer the preset
-<<<<<<< HEAD
-    with pytest.raises(ValueError, match=r"parameter navigation\.sigma: unknown"):
+    with pytest.raises(InputError, match=r"navigation\.sigma: unknown parameter"):
         build_simulation(
             RunSpec(speed_mps=6.096, overrides={"navigation.sigma": 1.0}), world=tiny_world
         )
-    with pytest.raises(ValueError, match=r"NavigationParams\.vertical_sigma_m"):
+    with pytest.raises(ParameterError, match=r"NavigationParams\.vertical_sigma_m"):
         build_simulation(
             RunSpec(speed_mps=6.096, overrides={"navigation.vertical_sigma_m": -1}),
             world=tiny_world,
         )
-=======
-    with pytest.raises(InputError, match=r"navigation\.sigma: unknown parameter"):
-        Simulation(tiny_world, speed_mps=6.096, overrides={"navigation.sigma": 1.0})
-    with pytest.raises(ParameterError, match=r"NavigationParams\.vertical_sigma_m"):
-        Simulation(tiny_world, speed_mps=6.096, overrides={"navigation.vertical_sigma_m": -1})
->>>>>>> inputs
 
 
 def test_a_sweep_point_names_its_preset():

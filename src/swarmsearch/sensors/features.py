@@ -45,12 +45,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-<<<<<<< HEAD
-from swarmsearch.geometry.grid import GridSpec, cell_index
-=======
 from swarmsearch.errors import ParameterError
-from swarmsearch.geometry.grid import GridSpec
->>>>>>> inputs
+from swarmsearch.geometry.grid import GridSpec, cell_index
 from swarmsearch.sensors.camera import Camera, CameraParams
 from swarmsearch.sensors.raycast import SurfaceBounds, cast_rays, surface_bounds
 from swarmsearch.sensors.readings import CameraFrame

@@ -244,12 +244,15 @@ _FLAGS = {
 
 
 def _as_option(exc: InputError) -> InputError:
-    """A RunSpec field's error as the command line's option (``sensors`` -> ``--sensors``)."""
+    """A RunSpec field's error as the command line's option (``sensors`` -> ``--sensors``,
+    ``network.loss`` -> ``--loss``, a dotted parameter -> ``--set search.standoff_m``)."""
     if exc.file or not exc.field or exc.field.startswith("-"):
         return exc
-    head = exc.field.split(".")[0].split("[")[0]
-    if head in ("vehicle", "sim", "laser", "camera", "navigation"):
-        return exc
+    head, dot, key = exc.field.partition(".")
+    if dot and head == "network":
+        return InputError("", "--network" if key == "preset" else "--" + key, exc.detail)
+    if dot:
+        return InputError("", f"--set {exc.field}", exc.detail)
     return InputError("", _FLAGS.get(exc.field, "--" + exc.field.replace("_", "-")), exc.detail)
 
 

@@ -31,3 +31,22 @@ def test_import_contracts_hold():
     proc = subprocess.run([exe], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "broken" in proc.stdout.lower() and "0 broken" in proc.stdout.lower()
+
+
+def test_only_viz_may_import_matplotlib():
+    # The forbidden contract lists its sources one by one (import-linter cannot say
+    # "all but viz"): every module and package of swarmsearch but viz must be there, so
+    # a new one cannot slip past the rule.
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    assert config["tool"]["importlinter"]["include_external_packages"] is True
+    contracts = config["tool"]["importlinter"]["contracts"]
+    rule = next(c for c in contracts if "matplotlib" in c.get("forbidden_modules", []))
+    package = ROOT / "src" / "swarmsearch"
+    names = {
+        f"swarmsearch.{p.stem}"
+        for p in package.iterdir()
+        if (p.suffix == ".py" and p.stem != "__init__") or (p / "__init__.py").is_file()
+    }
+    assert set(rule["source_modules"]) == names - {"swarmsearch.viz"}
+    # Only world's point-in-polygon tests (matplotlib.path) are waived, module by module.
+    assert all(i.startswith("swarmsearch.world.") for i in rule.get("ignore_imports", []))

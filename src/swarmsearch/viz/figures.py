@@ -41,6 +41,15 @@ def save_figure(fig: Figure, path: str | Path, *, dpi: int = 120) -> Path:
     return atomic_write_bytes(path, buf.getvalue())
 
 
+def _two_decimals(x: float | None) -> str:
+    """A score in a figure title: two decimals, or "-" when it was not measured.
+
+    >>> _two_decimals(7 / 9), _two_decimals(None)
+    ('0.78', '-')
+    """
+    return "-" if x is None else f"{x:.2f}"
+
+
 def _extent(grid) -> list[float]:
     lo, hi = grid.xy_min, grid.xy_max
     return [lo[0], hi[0], lo[1], hi[1]]
@@ -217,12 +226,12 @@ def buildings_figure(result: RunResult) -> Figure:
         ax.text(*b.center_xy, str(b.id), color="tab:red", fontsize=8, ha="center", va="center")
     ax.add_patch(_area_patch(result))
     d = result.buildings_dict()
-    iou = d.get("mean_iou")
     ax.set_title(
         f"hiding places: {len(agent.buildings)} detected by aircraft {agent.id}, "
         f"{len(scenario.buildings)} in the truth\n"
-        f"recall {d.get('recall')}, precision {d.get('precision')}, "
-        f"mean IoU {'-' if iou is None else f'{iou:.2f}'} (threshold image in black)"
+        f"recall {_two_decimals(d.get('recall'))}, "
+        f"precision {_two_decimals(d.get('precision'))}, "
+        f"mean IoU {_two_decimals(d.get('mean_iou'))} (threshold image in black)"
     )
     lo, hi = np.asarray(scenario.area_min), np.asarray(scenario.area_max)
     ax.set_xlim(lo[0] - 15, hi[0] + 15)

@@ -437,7 +437,12 @@ def _baseline_table(an: Analysis, n: int) -> list[str]:
         row: list[Any] = [f"{v:g}"]
         for strat in an.strategies:
             vals = np.array(
-                [t for r in here if r.strategy == strat if (t := r.get("mapping_time_s")) is not None]
+                [
+                    t
+                    for r in here
+                    if r.strategy == strat
+                    if (t := r.get("mapping_time_s")) is not None
+                ]
             )
             row.append(_mean_ci(vals))
         bound = next((b.bound_s for r in here if (b := an.bound(r)) is not None), None)

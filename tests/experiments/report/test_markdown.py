@@ -1,0 +1,56 @@
+"""report.md: every section, the failed runs, and figures embedded or explained."""
+
+import json
+from pathlib import Path
+
+from swarmsearch.experiments.report import write_report
+from swarmsearch.experiments.report.markdown import Figures
+
+from .sweeps import make_rows, write_csv
+
+SECTIONS = (
+    "## Claims", "## Mapping time against speed", "## Quadratic fit and the optimum speed",
+    "## Two aircraft against one", "## Mission time and time to find the fugitive",
+    "## Separation", "## Communication", "## Lower bound and efficiency",
+    "## Scale-independent measure", "## Baselines", "## Failed runs",
+)  # fmt: skip
+
+
+def test_every_section_is_written_and_the_figures_embedded(report):
+    _, path, _ = report
+    md = path.read_text()
+    for section in SECTIONS:
+        assert section in md, section
+    assert "Only one scenario (mckenna)" in md
+    assert "![" in md and "(mapping_time.png)" in md
+
+
+def test_the_sections_come_in_the_report_order(report):
+    _, path, _ = report
+    heads = [line for line in path.read_text().splitlines() if line.startswith("## ")]
+    assert heads == [*SECTIONS, "## Columns"]
+
+
+def test_failed_runs_are_listed_and_left_out(tmp_path):
+    rows = make_rows(strategies=("voronoi",), aircraft=(1,), seeds=2)
+    bad = dict(rows[0], key="deadbeef", seed=9, mapping_time_s="", mission_time_s="oops",
+               error="RuntimeError: the solver diverged\nTraceback ...")  # fmt: skip
+    folder = write_csv(tmp_path, [*rows, bad])
+    path = write_report(folder, n_boot=100)
+    md = path.read_text()
+    failed = md.split("## Failed runs")[1]
+    assert "deadbeef" in failed and "RuntimeError: the solver diverged" in failed
+    assert "Traceback" not in failed
+    summary = json.loads((path.parent / "summary.json").read_text())
+    assert summary["runs"] == len(rows) + 1 and summary["failed"] == 1
+    assert 9 not in summary["seeds"]
+
+
+def test_a_figure_is_embedded_not_drawn_or_not_measured():
+    figures = Figures({"fit": Path("/out/fit.png")}, drawable=["fit", "optimum"])
+    assert figures.embed("fit", "The fit") == ["![The fit](fit.png)", ""]
+    assert figures.embed("optimum", "The optimum") == ["*The optimum: not drawn.*", ""]
+    assert figures.embed("baselines", "Baselines") == [
+        "*Baselines: not measured in this sweep.*",
+        "",
+    ]

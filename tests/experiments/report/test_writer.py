@@ -1,0 +1,111 @@
+"""write_report: the files it writes, reproducibly, the same as before the package split."""
+
+import csv
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import swarmsearch
+from swarmsearch.experiments.bounds import lower_bound
+from swarmsearch.experiments.report import FIGURES, write_report
+from swarmsearch.experiments.report.writer import drawable_figures
+from swarmsearch.paper import FT_M
+from swarmsearch.world import load_scenario
+
+from .sweeps import analyse, make_rows, write_csv
+
+GOLDEN = Path(__file__).parent / "data" / "golden"
+
+
+def test_every_run_gets_its_lower_bound_and_efficiency(report):
+    folder, _, summary = report
+    with open(folder / "report" / "bounds.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == summary["runs"] == 72
+    b = lower_bound(load_scenario("mckenna"), speed_mps=5 * FT_M, n_aircraft=2, sensor="laser")
+    row = next(r for r in rows if r["aircraft"] == "2" and float(r["speed_fts"]) == 5)
+    assert float(row["bound_s"]) == pytest.approx(b.bound_s, rel=1e-5)
+    eff = float(row["efficiency"])
+    assert eff == pytest.approx(b.bound_s / float(row["mapping_time_s"]), rel=1e-4)
+    sf = float(row["scale_free_time"])
+    assert sf == pytest.approx(float(row["mapping_time_s"]) / b.sweep_s, rel=1e-4)
+    assert summary["efficiency"]["above_1"] == 0
+
+
+def test_the_report_is_reproducible(report, tmp_path):
+    folder, path, summary = report
+    again = write_report(folder, out_dir=tmp_path / "again")
+    assert json.loads((again.parent / "summary.json").read_text()) == summary
+    assert again.read_text() == path.read_text()
+
+
+def test_the_files_are_those_of_the_single_module_report(tmp_path):
+    # data/golden holds a sweep with two strategies, a failed run, an unfinished run, an
+    # imperfect detection, a close pass and a scenario that cannot be loaded, and the
+    # report.md, summary.json and bounds.csv that report.py wrote for it before it became
+    # a package (main 034324b, n_boot=100). The folder's name is in the title.
+    folder = tmp_path / "golden"
+    folder.mkdir()
+    shutil.copy(GOLDEN / "results.csv", folder)
+    path = write_report(folder, n_boot=100)
+    for name in ("report.md", "summary.json", "bounds.csv"):
+        assert (path.parent / name).read_text() == (GOLDEN / name).read_text(), name
+
+
+def test_one_aircraft_count_and_one_strategy_are_not_measured(tmp_path):
+    rows = make_rows(strategies=("voronoi",), aircraft=(1,))
+    folder = write_csv(tmp_path, rows)
+    path = write_report(folder, n_boot=200)
+    summary = json.loads((path.parent / "summary.json").read_text())
+    got = {c["name"][:3]: c["verdict"] for c in summary["claims"]}
+    assert got["(c)"] == got["(e)"] == "not measured in this sweep"
+    assert got["(a)"] == "shown"
+    assert not (path.parent / "separation.png").exists()
+    assert not (path.parent / "baselines.png").exists()
+    md = path.read_text()
+    assert "Only one strategy (voronoi)" in md
+    assert "separation.png" not in md and "Closest approach" in md
+
+
+def test_the_drawable_figures_follow_the_data(tmp_path):
+    full = analyse(write_csv(tmp_path / "full", make_rows(seeds=2)), n_boot=50)
+    assert drawable_figures(full) == list(FIGURES)
+    one = make_rows(strategies=("voronoi",), aircraft=(1,), seeds=2, speeds=(10, 20))
+    got = drawable_figures(analyse(write_csv(tmp_path / "one", one), n_boot=50))
+    assert got == ["mapping_time", "mission_time", "comms", "bounds", "scale_free"]
+
+
+def test_without_figures_the_text_is_the_same_but_for_the_captions(report, tmp_path):
+    folder, path, _ = report
+    bare = write_report(folder, out_dir=tmp_path / "bare", figures=False)
+    assert not list(bare.parent.glob("*.png"))
+    drawn, plain = path.read_text().splitlines(), bare.read_text().splitlines()
+    assert len(drawn) == len(plain)
+    changed = [(a, b) for a, b in zip(drawn, plain, strict=True) if a != b]
+    assert len(changed) == len(FIGURES)
+    for a, b in changed:
+        assert a.startswith("![") and b.startswith("*") and b.endswith(": not drawn.*")
+    assert (bare.parent / "summary.json").read_text() == (path.parent / "summary.json").read_text()
+
+
+def test_without_figures_no_plotting_is_imported(tmp_path):
+    # (world/ still imports matplotlib.path for its polygons; the plotting is what stays out)
+    folder = write_csv(tmp_path, make_rows(strategies=("voronoi",), aircraft=(1,), seeds=2))
+    code = (
+        "import sys; from swarmsearch.experiments.report import write_report; "
+        f"write_report({str(folder)!r}, n_boot=20, figures=False); "
+        "print(sorted(m for m in ('swarmsearch.viz', 'matplotlib.figure', 'matplotlib.pyplot') "
+        "if m in sys.modules))"
+    )
+    env = os.environ | {"PYTHONPATH": str(Path(swarmsearch.__file__).parents[1])}
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
+    )
+    assert out.stdout.strip() == "[]"
+    assert (folder / "report" / "report.md").is_file()
+    assert not (folder / "report" / "mapping_time.png").exists()

@@ -1,7 +1,7 @@
 """The run's figures: flight path (Fig. 10), Voronoi surface (Figs. 3-4), coverage.
 
 Matplotlib with the Agg backend (no screen); every figure is written atomically.
-Nothing else in the package imports ``viz``.
+Only the command line imports this module (``swarmsearch run``).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """The run's figures: flight path (Fig. 10), Voronoi surface (Figs. 3-4), coverage.
 
 Matplotlib with the Agg backend (no screen); every figure is written atomically.
-Nothing else in the package imports ``viz``.
+Only the command line imports this module (``swarmsearch run``).
 """
 
 from __future__ import annotations
@@ -39,6 +39,15 @@ def save_figure(fig: Figure, path: str | Path, *, dpi: int = 120) -> Path:
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
     plt.close(fig)
     return atomic_write_bytes(path, buf.getvalue())
+
+
+def _two_decimals(x: float | None) -> str:
+    """A score in a figure title: two decimals, or "-" when it was not measured.
+
+    >>> _two_decimals(7 / 9), _two_decimals(None)
+    ('0.78', '-')
+    """
+    return "-" if x is None else f"{x:.2f}"
 
 
 def _extent(grid) -> list[float]:
@@ -217,12 +226,12 @@ def buildings_figure(result: RunResult) -> Figure:
         ax.text(*b.center_xy, str(b.id), color="tab:red", fontsize=8, ha="center", va="center")
     ax.add_patch(_area_patch(result))
     d = result.buildings_dict()
-    iou = d.get("mean_iou")
     ax.set_title(
         f"hiding places: {len(agent.buildings)} detected by aircraft {agent.id}, "
         f"{len(scenario.buildings)} in the truth\n"
-        f"recall {d.get('recall')}, precision {d.get('precision')}, "
-        f"mean IoU {'-' if iou is None else f'{iou:.2f}'} (threshold image in black)"
+        f"recall {_two_decimals(d.get('recall'))}, "
+        f"precision {_two_decimals(d.get('precision'))}, "
+        f"mean IoU {_two_decimals(d.get('mean_iou'))} (threshold image in black)"
     )
     lo, hi = np.asarray(scenario.area_min), np.asarray(scenario.area_max)
     ax.set_xlim(lo[0] - 15, hi[0] + 15)

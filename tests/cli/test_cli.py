@@ -152,7 +152,7 @@ def test_bad_network_preset_is_one_line(tmp_path):
         text=True,
         timeout=120,
     )
-    assert proc.returncode == 2 and "network.preset" in proc.stderr
+    assert proc.returncode == 2 and "--network: expected one of" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
 
 

@@ -88,17 +88,24 @@ def load_world(scenario: str) -> World:
 
 
 def _as_input_error(field: str, fn: Callable[[], T]) -> T:
-    """``fn()``, with a ValueError about the user's value re-raised naming ``field``."""
+    """``fn()``, with an error about the spec's own ``field`` re-raised naming it.
+
+    A scenario helper refuses the team size, the sensors or the fugitive with a
+    ``ParameterError`` whose message starts with the field's name ("fugitive: ..."):
+    that is the spec's field, an :class:`InputError` (the CLI shows it as the option).
+    A parameter record's refusal ("SearchParams.standoff_m: ...") stays what it is.
+    """
     try:
         return fn()
-    except (InputError, ParameterError):
+    except InputError:
         raise
-    except ValueError as exc:
-        detail = str(exc)
-        head, sep, rest = detail.partition(": ")
-        if sep and head.replace(" ", "_") in (field, field.replace("_", " "), "aircraft_count"):
-            detail = rest
-        raise InputError("", field, detail) from None
+    except ValueError as exc:  # ParameterError included
+        head, sep, rest = str(exc).partition(": ")
+        if sep and head.replace(" ", "_") in (field, "aircraft_count"):
+            raise InputError("", field, rest) from None
+        if isinstance(exc, ParameterError):
+            raise
+        raise InputError("", field, str(exc)) from None
 
 
 @dataclass(frozen=True)

@@ -23,19 +23,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from swarmsearch.agent.counters import AgentCounters
+from swarmsearch.agent.terrain_outbox import TerrainOutbox
+from swarmsearch.comms import messages as msg
 from swarmsearch.comms.codec import Decoder, encode, grid_id
-from swarmsearch.comms.messages import (
-    BuildingList,
-    MappingAimpoint,
-    Message,
-    ModeReport,
-    SearchClaim,
-    SearchResult,
-    StateReport,
-    TerrainUpdate,
-)
-from swarmsearch.comms.outbox import TerrainOutbox
 from swarmsearch.mapping.height_map import HeightMap
+from swarmsearch.validate import positive, whole
 
 
 @dataclass(frozen=True)
@@ -49,20 +42,35 @@ class LinkSchedule:
     result_repeats: int = 3
 
     def __post_init__(self) -> None:
-        for name in ("state_rate_hz", "terrain_period_s", "repeat_s"):
-            value = getattr(self, name)
-            if not (value > 0 and math.isfinite(value)):
-                raise ValueError(f"LinkSchedule.{name}: expected a positive number, got {value}")
-        if self.terrain_budget_bytes < 64 or self.result_repeats < 1:
-            raise ValueError("LinkSchedule: terrain_budget_bytes >= 64 and result_repeats >= 1")
+        positive(self, "state_rate_hz", "terrain_period_s", "repeat_s")
+        whole(self, "terrain_budget_bytes", minimum=64)
+        whole(self, "result_repeats", minimum=1)
 
 
 class AgentLink:
-    """Encoder, decoder and send schedule of one aircraft."""
+    """Encoder, decoder and send schedule of one aircraft.
 
-    def __init__(self, aircraft_id: int, height_map: HeightMap, schedule: LinkSchedule) -> None:
+    Parameters
+    ----------
+    aircraft_id : int
+        The own id (the messages' ``sender``).
+    height_map : HeightMap
+        The own map, whose changed cells the terrain outbox sends.
+    schedule : LinkSchedule
+    counters : AgentCounters, optional
+        Where the link counts what it sent and received (a fresh record by default).
+    """
+
+    def __init__(
+        self,
+        aircraft_id: int,
+        height_map: HeightMap,
+        schedule: LinkSchedule,
+        counters: AgentCounters | None = None,
+    ) -> None:
         self.id = aircraft_id
         self.schedule = schedule
+        self.counters = AgentCounters() if counters is None else counters
         self.decoder = Decoder(own_id=aircraft_id, grid_id=grid_id(height_map.grid))
         self.terrain = TerrainOutbox(height_map, aircraft_id)
         self._seq = 0
@@ -77,24 +85,34 @@ class AgentLink:
         self._claim_announced = False
         # (message, sends left, next time); results and building lists are repeated
         self._repeats: list[list] = []
-        self.terrain_log: list[tuple[float, int, int]] = []  # (t, cells, bytes) per update
-        self.messages_sent = 0
-        self.frames_sent = 0
-        self.bytes_offered = 0
 
     def seq(self) -> int:
         s = self._seq
         self._seq = (self._seq + 1) % 65536
         return s
 
-    # -- receiving ---------------------------------------------------------------------
-    def decode(self, frames: list[bytes]) -> list[Message]:
-        """Messages in the frames; bad frames are counted in ``decoder.errors`` and dropped."""
-        return self.decoder.feed_frames(frames) if frames else []
+    @property
+    def terrain_log(self) -> list[tuple[float, int, int]]:
+        """``(t s, cells, bytes)`` per terrain update sent (in :attr:`counters`)."""
+        return self.counters.terrain_log
 
-    def flush(self) -> list[Message]:
+    @property
+    def messages_sent(self) -> int:
+        """Messages handed to the network (in :attr:`counters`)."""
+        return self.counters.messages_sent
+
+    # -- receiving ---------------------------------------------------------------------
+    def decode(self, frames: list[bytes]) -> list[msg.Message]:
+        """Messages in the frames; bad frames are counted in ``decoder.errors`` and dropped."""
+        out = self.decoder.feed_frames(frames) if frames else []
+        self.counters.decode_errors = self.decoder.error_count
+        return out
+
+    def flush(self) -> list[msg.Message]:
         """Partial multi-frame messages whose missing frames were lost in the air."""
-        return self.decoder.flush()
+        out = self.decoder.flush()
+        self.counters.decode_errors = self.decoder.error_count
+        return out
 
     def refused(self, frames: list[bytes]) -> None:
         """Frames the network would not queue: their terrain cells are marked changed again."""
@@ -102,7 +120,7 @@ class AgentLink:
             self.terrain.requeue(frames)
 
     # -- sending -----------------------------------------------------------------------
-    def queue_result(self, t: float, message: Message) -> None:
+    def queue_result(self, t: float, message: msg.Message) -> None:
         """Send ``message`` now and repeat it ``result_repeats - 1`` more times."""
         self._repeats.append([message, self.schedule.result_repeats, t])
 
@@ -119,26 +137,26 @@ class AgentLink:
     ) -> list[bytes]:
         """The frames due at time ``t``, highest priority first."""
         s = self.schedule
-        out: list[Message] = []
+        out: list[msg.Message] = []
         if t >= self._next_state:
             self._next_state = t + 1.0 / s.state_rate_hz
-            out.append(StateReport(self.id, self.seq(), t, position, velocity, heading))
+            out.append(msg.StateReport(self.id, self.seq(), t, position, velocity, heading))
         if mode != self._last_mode or t >= self._next_mode:
             self._last_mode, self._next_mode = mode, t + s.repeat_s
-            out.append(ModeReport(self.id, self.seq(), t, mode))
+            out.append(msg.ModeReport(self.id, self.seq(), t, mode))
         if mode == "MAP" and aimpoint is not None:
             if aimpoint != self._last_aim or t >= self._next_aim:
                 self._last_aim, self._next_aim = aimpoint, t + s.repeat_s
-                out.append(MappingAimpoint(self.id, self.seq(), t, aimpoint))
+                out.append(msg.MappingAimpoint(self.id, self.seq(), t, aimpoint))
         if claim != self._last_claim or (claim is not None and t >= self._next_claim):
             if claim is not None or self._claim_announced:
-                out.append(SearchClaim(self.id, self.seq(), t, claim))
+                out.append(msg.SearchClaim(self.id, self.seq(), t, claim))
                 self._claim_announced = claim is not None
             self._last_claim, self._next_claim = claim, t + s.repeat_s
         for entry in self._repeats:
             message, left, when = entry
             if t >= when and left > 0:
-                if isinstance(message, BuildingList):
+                if isinstance(message, msg.BuildingList):
                     out.append(message)  # same seq on every repeat: fills gaps
                 else:
                     out.append(_with_seq(message, self.seq(), t))
@@ -149,21 +167,24 @@ class AgentLink:
             update = self.terrain.build(t, self.seq(), max_bytes=s.terrain_budget_bytes)
             if update is not None:
                 out.append(update)
+        c = self.counters
         frames: list[bytes] = []
         for m in out:
-            f = encode(m)
+            terrain = isinstance(m, msg.TerrainUpdate)
+            # The outbox encodes its own updates, keeping each frame's cells.
+            f = self.terrain.encode(m) if terrain else encode(m)
             frames.extend(f)
-            if isinstance(m, TerrainUpdate):
-                self.terrain_log.append((t, len(m.flat_idx), sum(len(x) for x in f)))
-            self.messages_sent += 1
-            self.frames_sent += len(f)
-            self.bytes_offered += sum(len(x) for x in f)
+            if terrain:
+                c.terrain_log.append((t, len(m.flat_idx), sum(len(x) for x in f)))
+            c.messages_sent += 1
+            c.frames_sent += len(f)
+            c.bytes_offered += sum(len(x) for x in f)
         return frames
 
 
-def _with_seq(message: Message, seq: int, t: float) -> Message:
-    if isinstance(message, SearchResult):
-        return SearchResult(
+def _with_seq(message: msg.Message, seq: int, t: float) -> msg.Message:
+    if isinstance(message, msg.SearchResult):
+        return msg.SearchResult(
             message.sender, seq, t, message.building_id, message.found, message.fugitive_xyz
         )
     return message

@@ -5,9 +5,10 @@
   (:func:`encode`, :class:`Decoder`, :class:`DecodeError`);
 * :mod:`~swarmsearch.comms.network` and :mod:`~swarmsearch.comms.presets`: the
   simulated radio channel (:class:`SimulatedNetwork`, :class:`LinkParams`,
-  :func:`network_params`);
-* :mod:`~swarmsearch.comms.outbox`: the sender's changed-cell bookkeeping
-  (:class:`TerrainOutbox`).
+  :func:`network_params`).
+
+The radio knows frames and messages, not maps: the sender's changed-cell bookkeeping
+is the agent's (:class:`swarmsearch.agent.terrain_outbox.TerrainOutbox`).
 
 See ``docs/comms.md`` for the wire format, byte sizes and the network model.
 """
@@ -34,7 +35,6 @@ from swarmsearch.comms.messages import (
     TerrainUpdate,
 )
 from swarmsearch.comms.network import LinkParams, NodeCounters, SimulatedNetwork
-from swarmsearch.comms.outbox import TerrainOutbox
 from swarmsearch.comms.presets import DEFAULT_PRESET, PRESETS, network_params
 
 __all__ = [
@@ -54,7 +54,6 @@ __all__ = [
     "SearchResult",
     "SimulatedNetwork",
     "StateReport",
-    "TerrainOutbox",
     "TerrainUpdate",
     "decode",
     "encode",

@@ -99,6 +99,7 @@ __all__ = [
     "FrameInfo",
     "decode",
     "encode",
+    "encode_terrain",
     "frame_info",
     "grid_id",
     "max_terrain_cells",
@@ -332,7 +333,17 @@ def _fits_span(h: NDArray[np.float64]) -> bool:
     return round((float(h.max()) - ref) / HEIGHT_STEP_M) <= _HEIGHT_SPAN_CODES
 
 
-def _encode_terrain(msg: TerrainUpdate) -> list[bytes]:
+def encode_terrain(msg: TerrainUpdate) -> list[tuple[bytes, NDArray[np.int64]]]:
+    """The frames of a terrain update, each with the flat cell indices it carries.
+
+    The same frames as :func:`encode`; a sender keeps the indices so that it can mark a
+    refused frame's cells changed again without reading its own bytes back.
+
+    >>> u = TerrainUpdate(0, 1, 2.0, np.arange(30), np.zeros(30), np.full(30, 0.01),
+    ...                   np.full(30, 2.0))
+    >>> [(len(f), idx.size) for f, idx in encode_terrain(u)]
+    [(260, 26), (62, 4)]
+    """
     n = msg.n_cells
     groups = _terrain_groups(msg.height) if n else [np.arange(0)]
     if len(groups) > _MAX_PARTS:
@@ -367,7 +378,7 @@ def _encode_terrain(msg: TerrainUpdate) -> list[bytes]:
             ref,
             cells,
         )
-        frames.append(_pack(msg, part, m))
+        frames.append((_pack(msg, part, m), msg.flat_idx[g]))
     return frames
 
 
@@ -436,7 +447,7 @@ def encode(message: Message) -> list[bytes]:
     time_ms = _time_ms(getattr(message, "t", 0.0))
     v = PROTOCOL_VERSION
     if isinstance(message, TerrainUpdate):
-        return _encode_terrain(message)
+        return [frame for frame, _ in encode_terrain(message)]
     if isinstance(message, BuildingList):
         return _encode_buildings(message)
     if isinstance(message, StateReport):
@@ -909,15 +920,3 @@ def decode(frames: bytes | Iterable[bytes]) -> list[Message]:
         raise DecodeError("incomplete", f"{d.pending_fragments()} fragments of unfinished messages")
     return out
 
-
-def _terrain_frame_cells(frame: bytes) -> NDArray[np.int64] | None:
-    """Flat cell indices in one of our own terrain frames (unchecked), else ``None``."""
-    info = frame_info(frame)
-    if info is None or info.msg_id != _TERRAIN_ID:
-        return None
-    offs = _OFFSETS[_TERRAIN_ID]
-    payload = bytes(frame[10 : 10 + frame[1]]).ljust(_MAV_CLASS[_TERRAIN_ID].unpacker.size, b"\0")
-    count = min(payload[offs["count"]], TERRAIN_CELLS_PER_FRAME)
-    start = offs["cells"]
-    rec = np.frombuffer(payload[start : start + _CELLS_FIELD_BYTES], dtype=_CELL, count=count)
-    return rec["idx"].astype(np.int64)

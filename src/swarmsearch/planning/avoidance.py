@@ -9,6 +9,13 @@ The guidance commands ``max(mapping altitude, required altitude)``, and the vehi
 climbs at its (faster) climb-rate limit. The map is the aircraft's own 2.5D height
 map: unknown cells (``nan``) are not obstacles, which is what a sensor-based system
 can know.
+
+Other aircraft are kept apart by the paper's collision rule, :func:`separation_velocity`
+(cancel the commanded velocity toward a close aircraft; brake first while still
+closing; slide to the right out of a deadlock). Its inputs come from the others'
+broadcast states: :func:`dead_reckon` moves each report on to now, and
+:func:`stopping_clearance` widens the commanded separation by each pair's stopping
+distance, so an acceleration-limited aircraft stops before the separation.
 """
 
 from __future__ import annotations
@@ -21,6 +28,7 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.geometry.grid import GridSpec
+from swarmsearch.validate import nonnegative
 
 
 @dataclass(frozen=True)
@@ -44,12 +52,7 @@ class TerrainAvoidanceParams:
     lookahead_s: float = 6.0
 
     def __post_init__(self) -> None:
-        for name in ("vertical_clearance_m", "lateral_clearance_m", "lookahead_s"):
-            value = getattr(self, name)
-            if not (value >= 0 and math.isfinite(value)):
-                raise ValueError(
-                    f"TerrainAvoidanceParams.{name}: expected a non-negative number, got {value}"
-                )
+        nonnegative(self, "vertical_clearance_m", "lateral_clearance_m", "lookahead_s")
 
 
 def required_altitude(
@@ -133,6 +136,107 @@ def _max_near_segment(surface, r0, r1, c0, c1, ox, oy, res, x0, y0, x1, y1, reac
             if dx * dx + dy * dy <= reach * reach:
                 best = h
     return best
+
+
+DEAD_RECKONING_HORIZON_S = 2.0
+"""How far past its time a broadcast state is moved on by :func:`dead_reckon`, s: older
+reports are used where they put the aircraft then."""
+
+
+def dead_reckon(
+    positions_xy: ArrayLike,
+    velocities_xy: ArrayLike,
+    report_t: ArrayLike,
+    t: float,
+    *,
+    horizon_s: float = DEAD_RECKONING_HORIZON_S,
+) -> NDArray[np.float64]:
+    """Where other aircraft's last broadcast states put them now.
+
+    Parameters
+    ----------
+    positions_xy, velocities_xy : array_like of shape (M, 2)
+        Reported horizontal positions (m) and velocities (m/s).
+    report_t : array_like of shape (M,)
+        Time of each report, s.
+    t : float
+        Now, s.
+    horizon_s : float, keyword-only
+        Longest extrapolation, s; a report from the future is not moved back.
+
+    Returns
+    -------
+    ndarray of shape (M, 2)
+        ``position + velocity * clip(t - report_t, 0, horizon_s)``, metres.
+
+    >>> dead_reckon([[0.0, 0.0], [10.0, 0.0]], [[1.0, 0.0], [0.0, 2.0]], [9.5, 5.0], 10.0)
+    array([[ 0.5,  0. ],
+           [10. ,  4. ]])
+    """
+    p = np.asarray(positions_xy, dtype=float).reshape(-1, 2)
+    w = np.asarray(velocities_xy, dtype=float).reshape(-1, 2)
+    rt = np.asarray(report_t, dtype=float).reshape(-1)
+    if not (len(p) == len(w) == len(rt)):
+        raise ValueError(
+            f"dead_reckon: expected as many positions, velocities and times, got "
+            f"{len(p)}, {len(w)}, {len(rt)}"
+        )
+    return p + w * np.clip(t - rt, 0.0, horizon_s)[:, None]
+
+
+def stopping_clearance(
+    own_xy: ArrayLike,
+    own_velocity_xy: ArrayLike,
+    others_xy: ArrayLike,
+    others_velocity_xy: ArrayLike,
+    *,
+    separation_m: float,
+    response_time_s: float,
+    braking_accel_mps2: float,
+) -> NDArray[np.float64]:
+    """Per other aircraft, the distance within which the separation rule must act.
+
+    The paper cancels the velocity toward another aircraft "when within a specified
+    clearance distance". Acting only at the commanded separation, an aircraft that
+    can brake at a limited rate would stop inside it; this clearance adds the pair's
+    stopping distance (the vehicle's response lag, then braking) at the larger of the
+    closing speed and the own ground speed.
+
+    Parameters
+    ----------
+    own_xy, own_velocity_xy : array_like of shape (2,)
+        Own position (m) and actual horizontal velocity (m/s).
+    others_xy, others_velocity_xy : array_like of shape (M, 2)
+        The others' positions (m, e.g. from :func:`dead_reckon`) and velocities (m/s).
+    separation_m : float, keyword-only
+        Commanded separation, m (Table 1: 75 ft).
+    response_time_s : float, keyword-only
+        Vehicle response lag before braking starts, s.
+    braking_accel_mps2 : float, keyword-only
+        Deceleration the guidance brakes at, m/s^2.
+
+    Returns
+    -------
+    ndarray of shape (M,)
+        ``separation + v * response_time + v**2 / (2 * braking)`` with ``v`` the larger
+        of the closing speed toward each aircraft and the own ground speed, metres.
+
+    >>> stopping_clearance([0, 0], [2.0, 0.0], [[30.0, 0.0], [0.0, 30.0]], [[-2.0, 0.0], [0, 0]],
+    ...                    separation_m=20.0, response_time_s=1.0, braking_accel_mps2=1.0)
+    array([32., 24.])
+    """
+    p = np.asarray(own_xy, dtype=float)
+    w = np.asarray(own_velocity_xy, dtype=float)
+    d = np.asarray(others_xy, dtype=float).reshape(-1, 2) - p
+    u = d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)[:, None]
+    w_others = np.asarray(others_velocity_xy, dtype=float).reshape(-1, 2)
+    closing = np.maximum(((w - w_others) * u).sum(axis=1), 0.0)
+    v_stop = np.maximum(closing, float(np.hypot(w[0], w[1])))
+    return (
+        separation_m
+        + v_stop * response_time_s
+        + v_stop * v_stop / (2.0 * braking_accel_mps2)
+    )
 
 
 BRAKE_CLOSING_MPS = 0.2

@@ -5,12 +5,16 @@ information at some minimum rate in order to preserve limited wireless bandwidth
 :class:`TerrainOutbox` keeps the set of cells whose map values changed since they were
 last handed to the network, turns them into :class:`~swarmsearch.comms.messages.TerrainUpdate`
 messages of at most a byte budget (oldest-marked cells first, so under a tight budget
-every cell gets its turn), and puts back the cells of frames the network's queue
-refused (:meth:`~swarmsearch.comms.network.SimulatedNetwork.send` returns them), so a
-terrain delta is never lost in the queue. Values are read from the map when the update
+every cell gets its turn), encodes them keeping each frame's cell list, and puts back
+the cells of frames the network's queue refused
+(:meth:`~swarmsearch.comms.network.SimulatedNetwork.send` returns them), so a terrain
+delta is never lost in the queue. Values are read from the map when the update
 is built, so a cell that changed twice is sent once, with its newest value. Loss in the
 air is not repaired: it is silent, as on a real link, and the cell is sent again only
 if it changes again.
+
+It lives on the agent's side because it reads the own map; the radio package
+(:mod:`swarmsearch.comms`) knows frames and messages, not maps.
 """
 
 from __future__ import annotations
@@ -19,21 +23,24 @@ import itertools
 from collections.abc import Iterable
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.comms.codec import (
     TERRAIN_CELLS_PER_FRAME,
-    _terrain_frame_cells,
-    frame_info,
+    encode_terrain,
     grid_id,
     max_terrain_cells,
 )
 from swarmsearch.comms.messages import TerrainUpdate
 from swarmsearch.mapping.height_map import HeightMap
 
-__all__ = ["TerrainOutbox"]
+__all__ = ["RETAIN_BYTES", "TerrainOutbox"]
 
 _MAX_CELLS = 255 * TERRAIN_CELLS_PER_FRAME  # 255 fragments
+
+RETAIN_BYTES = 1 << 20
+"""How many bytes of its latest terrain frames an outbox keeps the cell lists of, by
+default (4 times the largest preset's queue, ``ethernet-11mbps``'s 256 KiB)."""
 
 
 class TerrainOutbox:
@@ -45,6 +52,12 @@ class TerrainOutbox:
         The own-ship map; values are read from it when an update is built.
     sender : int
         The own aircraft id (the updates' ``sender``).
+    retain_bytes : int, keyword-only
+        How many bytes of the frames it encoded, newest first, it keeps the cell lists
+        of. A frame can come back refused as long as it sits in the network's queue;
+        the frames accepted after it sit there too (terrain leaves the queue first in,
+        first out, and an evicted one comes back at once), so a queue limit of at most
+        ``retain_bytes`` means no refused frame is ever forgotten.
 
     Attributes
     ----------
@@ -63,12 +76,12 @@ class TerrainOutbox:
     >>> u = out.build(1.0, seq=0)
     >>> u.flat_idx, u.height, len(out)
     (array([0, 2]), array([4., 2.]), 0)
-    >>> from swarmsearch.comms.codec import encode
-    >>> out.requeue(encode(u)), len(out)     # the network refused the frame
+    >>> frames = out.encode(u)
+    >>> out.requeue(frames), len(out)     # the network refused the frame
     (2, 2)
     """
 
-    def __init__(self, height_map: HeightMap, sender: int) -> None:
+    def __init__(self, height_map: HeightMap, sender: int, *, retain_bytes: int = RETAIN_BYTES):
         if not isinstance(height_map, HeightMap):
             raise ValueError(f"height_map: expected a HeightMap, got {type(height_map).__name__}")
         self._map = height_map
@@ -77,6 +90,10 @@ class TerrainOutbox:
         self._n_cells = height_map.grid.rows * height_map.grid.cols
         # An insertion-ordered set: a cell keeps its place when marked again.
         self._pending: dict[int, None] = {}
+        # The cells of each frame encoded lately, oldest first, and their total size.
+        self._sent: dict[bytes, NDArray[np.int64]] = {}
+        self._sent_bytes = 0
+        self.retain_bytes = int(retain_bytes)
         self.updates_built = 0
         self.cells_built = 0
         self.cells_requeued = 0
@@ -139,11 +156,29 @@ class TerrainOutbox:
         self.cells_built += update.n_cells
         return update
 
+    def encode(self, update: TerrainUpdate) -> list[bytes]:
+        """The update's frames (:func:`~swarmsearch.comms.codec.encode_terrain`), each
+        remembered with its cells until :attr:`retain_bytes` of newer frames follow."""
+        # Forget the oldest first, before this batch: every earlier batch's refusals
+        # have been handed back by now.
+        while self._sent_bytes > self.retain_bytes:
+            oldest = next(iter(self._sent))
+            del self._sent[oldest]
+            self._sent_bytes -= len(oldest)
+        frames = []
+        for frame, cells in encode_terrain(update):
+            if frame not in self._sent:
+                self._sent[frame] = cells
+                self._sent_bytes += len(frame)
+            frames.append(frame)
+        return frames
+
     def requeue(self, refused_frames: Iterable[bytes]) -> int:
         """Mark again the cells of our terrain frames that the network refused.
 
-        Frames that are not this sender's terrain frames are ignored, so the whole
-        list :meth:`~swarmsearch.comms.network.SimulatedNetwork.send` returned may be
+        The cells are those :meth:`encode` kept for each frame; frames it did not
+        encode (other messages, other senders) are ignored, so the whole list
+        :meth:`~swarmsearch.comms.network.SimulatedNetwork.send` returned may be
         passed. The cells go to the front: they have waited longest.
 
         Returns
@@ -153,12 +188,10 @@ class TerrainOutbox:
         """
         cells: list[int] = []
         for frame in refused_frames:
-            info = frame_info(frame)
-            if info is None or info.sender != self.sender:
-                continue
-            got = _terrain_frame_cells(frame)
+            got = self._sent.pop(bytes(frame), None)
             if got is not None:
-                cells.extend(i for i in got.tolist() if 0 <= i < self._n_cells)
+                self._sent_bytes -= len(frame)
+                cells.extend(got.tolist())
         if cells:
             self._pending = dict.fromkeys(cells) | self._pending
             self.cells_requeued += len(cells)

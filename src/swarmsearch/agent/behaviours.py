@@ -1,0 +1,453 @@
+"""One handler per mode of the paper's Fig. 1: what the mode does at a plan tick, and how
+it steers.
+
+Every handler has the same two calls::
+
+    change = handler.plan(t, estimate)                  # a Change (target, reason) or None
+    command = handler.command(t, estimate, altitude_z)  # guidance for this mode
+
+and works on the agent's parts (:class:`Context`): the configuration, the own map, the
+picture of the other aircraft, the link, the counters and the :class:`Mission` record
+that the search modes share. The agent owns the mode and applies the changes; the
+handlers decide them. The transitions and their reasons (``result.json`` records them)::
+
+    MAP         --"mapping complete: <planner's reason>"--> FIND_BLDGS
+    FIND_BLDGS  --"<n> hiding places received from aircraft <j>"--> SELECT_NEXT
+                --"<n> hiding places detected[ (no list from aircraft <j> within <s> s)]"-->
+                  SELECT_NEXT, or LOITER with "no hiding places ..."
+    SELECT_NEXT --"searching building <b>"--> SEARCH
+                --"all <n> hiding places searched, fugitive not found"--> LOITER
+    SEARCH      --"building <b> searched"--> SELECT_NEXT
+    any mode    --"fugitive sighted at (x, y) m" or
+                  "aircraft <j> found the fugitive at (x, y) m"--> CORRAL   (Corral.interrupt)
+    CORRAL, LOITER: terminal
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from swarmsearch.agent.config import AgentConfig
+from swarmsearch.agent.counters import AgentCounters
+from swarmsearch.agent.link import AgentLink
+from swarmsearch.agent.modes import Mode
+from swarmsearch.agent.search_loop import SearchLoop
+from swarmsearch.agent.team import Team
+from swarmsearch.comms.messages import BuildingList, BuildingRecord, SearchResult
+from swarmsearch.geometry.grid import GridSpec
+from swarmsearch.mapping.height_map import HeightMap
+from swarmsearch.planning.aimpoint import MappingPlan
+from swarmsearch.planning.buildings import DetectedBuilding, detect_buildings, estimate_ground
+from swarmsearch.planning.guidance import approach_velocity, orbit_velocity
+from swarmsearch.planning.search_path import perimeter_waypoints
+from swarmsearch.planning.sequencing import select_next
+from swarmsearch.planning.strategies import MappingStrategy
+from swarmsearch.planning.viewpoint import Viewpoint, choose_viewpoint
+from swarmsearch.sensors.readings import Sighting
+from swarmsearch.vehicles.state import Command, State
+
+__all__ = [
+    "Change",
+    "Context",
+    "Corral",
+    "FindBuildings",
+    "Loiter",
+    "MapArea",
+    "Mission",
+    "Search",
+    "SelectNext",
+    "from_record",
+]
+
+
+@dataclass(frozen=True)
+class Change:
+    """A mode change a handler decided: to what, and why (the transition's reason)."""
+
+    target: Mode
+    reason: str
+
+
+@dataclass
+class Mission:
+    """What the aircraft has found and done in the search so far (shared by the modes).
+
+    Attributes
+    ----------
+    buildings : list of DetectedBuilding or None
+        The hiding places (own detection or a received list); None before FIND_BLDGS ends.
+    detected_at : float or None
+        When they became known, s.
+    detected_self : bool
+        Whether this aircraft ran the detection itself.
+    searched : set of int
+        Places searched, by anyone as far as is known.
+    search_order : list of int
+        Places this aircraft chose, in order.
+    claim : int or None
+        The place claimed now (SEARCH).
+    loop : SearchLoop or None
+        The perimeter loop being flown (SEARCH).
+    sighting : Sighting or None
+        Where the fugitive was seen, by the own sensors or another aircraft.
+    found_by_other : int or None
+        The aircraft that found him, when it was not this one.
+    """
+
+    buildings: list[DetectedBuilding] | None = None
+    detected_at: float | None = None
+    detected_self: bool = False
+    searched: set[int] = field(default_factory=set)
+    search_order: list[int] = field(default_factory=list)
+    claim: int | None = None
+    loop: SearchLoop | None = None
+    sighting: Sighting | None = None
+    found_by_other: int | None = None
+
+
+@dataclass(frozen=True)
+class Context:
+    """The agent's parts a mode handler works with."""
+
+    config: AgentConfig
+    map_grid: GridSpec
+    area: tuple[slice, slice]
+    """The search area's block of the map's cells."""
+    height_map: HeightMap
+    team: Team
+    link: AgentLink
+    counters: AgentCounters
+    mission: Mission
+
+    @property
+    def own_id(self) -> int:
+        return self.config.aircraft_id
+
+    def hover(self, altitude_z: float) -> Command:
+        """Hold position at ``altitude_z`` (the modes that compute rather than fly)."""
+        return Command(np.zeros(2), altitude_z, None)
+
+
+class MapArea:
+    """MAP: fly to the mapping planner's aimpoints until the planner says done.
+
+    Attributes
+    ----------
+    aimpoint : ndarray of shape (2,) or None
+        The place to look at, m (announced to the others).
+    viewpoint : Viewpoint or None
+        Where to stand to see it over the own map.
+    last_plan : MappingPlan or None
+        The planner's latest answer (the recorder draws it).
+    """
+
+    def __init__(self, ctx: Context, planner: MappingStrategy) -> None:
+        self.ctx = ctx
+        self.planner = planner
+        self.aimpoint: NDArray[np.float64] | None = None
+        self.viewpoint: Viewpoint | None = None
+        self.last_plan: MappingPlan | None = None
+
+    def plan(self, t: float, est: State) -> Change | None:
+        ctx, cfg = self.ctx, self.ctx.config
+        # Aimpoints announced by aircraft still mapping are avoided (see MappingPlanner).
+        avoid = ctx.team.mapping_aimpoints(t, timeout_s=cfg.contact_timeout_s)
+        # A place set aside whose aimpoint no stand-off can see, even taken as bare
+        # ground, would only come back to fail again: it is given up at once (a
+        # courtyard inside a block, a yard between tall walls), not after every attempt.
+        ctx.counters.places_found_unviewable += self.planner.abandon_set_aside(
+            lambda aim: not self.view(aim, est, cfg.ground_reference_m).clear
+        )
+        observed = ctx.height_map.observed[ctx.area]
+        plan = self.planner.plan(t, observed, est.position[:2], est.yaw, avoid_xy=avoid)
+        self.last_plan = plan
+        if plan.done:
+            self.aimpoint = self.viewpoint = None
+            return Change(Mode.FIND_BLDGS, f"mapping complete: {plan.reason}")
+        self.aimpoint = plan.aimpoint_xy
+        self.viewpoint = None
+        if self.aimpoint is not None:
+            # Where to stand: the nearest stand-off with a clear line of sight over the
+            # own map (recomputed with each plan, at <= 1 Hz). A place that failed once
+            # is aimed at as bare ground: a hole in a roof, first taken for roof, may
+            # be a courtyard.
+            retry = self.planner.current_attempts > 0
+            self.viewpoint = self.view(
+                self.aimpoint, est, cfg.ground_reference_m if retry else None
+            )
+        return None
+
+    def view(self, aim: NDArray[np.float64], est: State, target_z: float | None) -> Viewpoint:
+        """The stand-off from which ``aim`` (2,) m is seen over the own map."""
+        cfg = self.ctx.config
+        return choose_viewpoint(
+            aim,
+            est.position[:2],
+            est.yaw,
+            grid=self.ctx.map_grid,
+            surface=self.ctx.height_map.height,
+            sensor_z_m=cfg.mapping_altitude_z,
+            ground_m=cfg.ground_reference_m,
+            view_range_m=cfg.aimpoint.view_range_m,
+            target_z_m=target_z,
+        )
+
+    def command(self, t: float, est: State, altitude_z: float) -> Command:
+        if self.viewpoint is None:
+            return self.ctx.hover(altitude_z)
+        g = self.ctx.config.guidance
+        v = approach_velocity(
+            est.position[:2],
+            self.viewpoint.xy,
+            self.ctx.config.speed_mps,
+            braking_accel_mps2=g.braking_accel_mps2,
+            arrive_radius_m=g.arrive_radius_m,
+        )
+        return Command(v, altitude_z, self.viewpoint.yaw_rad)
+
+
+class FindBuildings:
+    """FIND_BLDGS: take the lowest-id aircraft's building list, or detect them here.
+
+    The lowest-id aircraft in contact runs the detection and sends the list; the others
+    wait for it, up to ``building_list_timeout_s``, then detect themselves (a lost
+    aircraft does not stall the team).
+    """
+
+    def __init__(self, ctx: Context) -> None:
+        self.ctx = ctx
+        self.received: BuildingList | None = None
+        self.since: float | None = None
+
+    def offer(self, m: BuildingList) -> None:
+        """A building list heard from another aircraft (the first one counts)."""
+        if self.received is None:
+            self.received = m
+
+    def plan(self, t: float, est: State) -> Change | None:
+        ctx, cfg, mission = self.ctx, self.ctx.config, self.ctx.mission
+        if self.since is None:
+            self.since = t
+        if self.received is not None:
+            m = self.received
+            mission.buildings = [from_record(r, ctx.map_grid.cell_area) for r in m.buildings]
+            mission.detected_at = t
+            return self._after(f"received from aircraft {m.sender}")
+        contact = ctx.team.in_contact(t, timeout_s=cfg.contact_timeout_s)
+        leader = min([ctx.own_id, *contact])
+        waited = t - self.since
+        if leader != ctx.own_id and waited < cfg.building_list_timeout_s:
+            return None  # the detecting aircraft's list is on its way
+        mission.buildings = self.detect()
+        mission.detected_at = t
+        mission.detected_self = True
+        records = tuple(
+            BuildingRecord(
+                b.id,
+                (float(b.center_xy[0]), float(b.center_xy[1])),
+                b.length_m,
+                b.width_m,
+                b.heading_rad,
+                b.height_m,
+            )
+            for b in mission.buildings
+        )
+        if contact:
+            link = ctx.link
+            link.queue_result(t, BuildingList(ctx.own_id, link.seq(), t, records))
+        timeout = cfg.building_list_timeout_s
+        why = "" if leader == ctx.own_id else f" (no list from aircraft {leader} within {timeout:g} s)"
+        return self._after("detected", why)
+
+    def detect(self) -> list[DetectedBuilding]:
+        """Hiding places in the own map whose centre lies in the search area."""
+        ctx, s = self.ctx, self.ctx.config.search
+        hm = ctx.height_map
+        ground = estimate_ground(hm.height, hm.observed, ctx.map_grid)
+        found = detect_buildings(
+            hm.height,
+            ctx.map_grid,
+            ground=ground,
+            observed=hm.observed,
+            threshold_m=s.threshold_m,
+            min_cells=s.min_cells,
+            wall_offset_cells=s.wall_offset_cells,
+        )
+        # Only blobs whose centre lies in the search area are hiding places of this
+        # mission; the map reaches beyond the area.
+        lo, hi = np.asarray(ctx.config.area_min), np.asarray(ctx.config.area_max)
+        return [b for b in found if np.all(b.center_xy >= lo) and np.all(b.center_xy <= hi)]
+
+    def _after(self, how: str, why: str = "") -> Change:
+        n = len(self.ctx.mission.buildings or ())
+        if n == 0:
+            return Change(Mode.LOITER, f"no hiding places {how}{why}")
+        return Change(Mode.SELECT_NEXT, f"{n} hiding places {how}{why}")
+
+    def command(self, t: float, est: State, altitude_z: float) -> Command:
+        return self.ctx.hover(altitude_z)
+
+
+class SelectNext:
+    """SELECT_NEXT: the paper's greedy-with-exceptions choice of the next place."""
+
+    def __init__(self, ctx: Context) -> None:
+        self.ctx = ctx
+
+    def plan(self, t: float, est: State) -> Change | None:
+        ctx, mission, s = self.ctx, self.ctx.mission, self.ctx.config.search
+        assert mission.buildings is not None
+        places = {b.id: b.center_xy for b in mission.buildings}
+        if mission.searched >= set(places):
+            return Change(Mode.LOITER, f"all {len(places)} hiding places searched, fugitive not found")
+        choice = select_next(
+            ctx.own_id,
+            est.position[:2],
+            places,
+            mission.searched,
+            ctx.team.sequencing_view(),
+            t=t,
+            claim_timeout_s=s.claim_timeout_s,
+        )
+        if choice is None:
+            return None  # every open place is someone else's for now: wait and re-check
+        b = next(b for b in mission.buildings if b.id == choice)
+        path = perimeter_waypoints(
+            b.center_xy,
+            b.length_m,
+            b.width_m,
+            b.heading_rad,
+            start_xy=est.position[:2],
+            standoff_m=s.standoff_m,
+            spacing_m=s.waypoint_spacing_m,
+            coverage_radius_m=s.surrender_radius_m,
+        )
+        mission.loop = SearchLoop(path, t, s, ctx.counters)
+        mission.claim = choice
+        mission.search_order.append(choice)
+        return Change(Mode.SEARCH, f"searching building {choice}")
+
+    def command(self, t: float, est: State, altitude_z: float) -> Command:
+        return self.ctx.hover(altitude_z)
+
+
+class Search:
+    """SEARCH: fly the claimed place's perimeter loop; report it searched at the end."""
+
+    def __init__(self, ctx: Context) -> None:
+        self.ctx = ctx
+
+    def plan(self, t: float, est: State) -> Change | None:
+        ctx, mission = self.ctx, self.ctx.mission
+        if mission.loop is None or not mission.loop.done(est.position[:2]):
+            return None
+        done = mission.claim
+        assert done is not None
+        mission.searched.add(done)
+        ctx.link.queue_result(t, SearchResult(ctx.own_id, 0, t, done, False, None))
+        mission.claim, mission.loop = None, None
+        return Change(Mode.SELECT_NEXT, f"building {done} searched")
+
+    def command(self, t: float, est: State, altitude_z: float) -> Command:
+        loop = self.ctx.mission.loop
+        if loop is None:
+            return self.ctx.hover(altitude_z)
+        cfg = self.ctx.config
+        speed = min(cfg.speed_mps, cfg.search.loop_speed_mps)
+        v = loop.velocity(
+            t, est.position[:2], speed, braking_accel_mps2=cfg.guidance.braking_accel_mps2
+        )
+        return Command(v, altitude_z, None)
+
+
+class Corral:
+    """CORRAL: hold over the fugitive; entered from any mode once he is sighted."""
+
+    def __init__(self, ctx: Context) -> None:
+        self.ctx = ctx
+
+    def interrupt(self, t: float) -> Change | None:
+        """The change to CORRAL once a sighting is known (the own one is told to the team)."""
+        ctx, mission = self.ctx, self.ctx.mission
+        if mission.sighting is None:
+            return None
+        x, y = mission.sighting.position[:2]
+        if mission.found_by_other is None:
+            # Tell the team; the result names the building being searched (the
+            # sighting may come near another one: he is where the sighting says).
+            b = mission.claim if mission.claim is not None else next(
+                iter(mission.search_order[-1:]), 0
+            )
+            pos = tuple(float(v) for v in mission.sighting.position)
+            ctx.link.queue_result(t, SearchResult(ctx.own_id, 0, t, b, True, pos))
+            why = f"fugitive sighted at ({x:.1f}, {y:.1f}) m"
+        else:
+            why = f"aircraft {mission.found_by_other} found the fugitive at ({x:.1f}, {y:.1f}) m"
+        mission.claim = None
+        return Change(Mode.CORRAL, why)
+
+    def plan(self, t: float, est: State) -> Change | None:
+        return None  # terminal
+
+    def command(self, t: float, est: State, altitude_z: float) -> Command:
+        mission, cfg = self.ctx.mission, self.ctx.config
+        if mission.sighting is None:
+            return self.ctx.hover(altitude_z)
+        p = est.position[:2]
+        goal = mission.sighting.position[:2]
+        if mission.found_by_other is not None:
+            # Support: hold on the own side of him, 1.5 separations out, so the
+            # team surrounds him instead of queueing for the same spot.
+            d = p - goal
+            n = math.hypot(d[0], d[1])
+            if n > 1e-6:
+                goal = goal + d * (1.5 * cfg.separation_m / n)
+        g = cfg.guidance
+        v = approach_velocity(
+            p,
+            goal,
+            cfg.speed_mps,
+            braking_accel_mps2=g.braking_accel_mps2,
+            arrive_radius_m=g.arrive_radius_m,
+        )
+        return Command(v, altitude_z, None)
+
+
+class Loiter:
+    """LOITER: orbit the search area's centre counterclockwise (nothing left to do)."""
+
+    def __init__(self, ctx: Context) -> None:
+        self.ctx = ctx
+        cfg = ctx.config
+        self.center = 0.5 * (np.asarray(cfg.area_min) + np.asarray(cfg.area_max))
+
+    def plan(self, t: float, est: State) -> Change | None:
+        return None  # terminal
+
+    def command(self, t: float, est: State, altitude_z: float) -> Command:
+        cfg = self.ctx.config
+        g = cfg.guidance
+        v = orbit_velocity(
+            est.position[:2], self.center, g.loiter_radius_m, min(cfg.speed_mps, g.loiter_speed_mps)
+        )
+        return Command(v, altitude_z, None)
+
+
+def from_record(r: BuildingRecord, cell_area_m2: float) -> DetectedBuilding:
+    """A received building as the own detection would have described it."""
+    area = r.length_m * r.width_m
+    return DetectedBuilding(
+        id=r.building_id,
+        center_xy=np.array(r.center_xy, dtype=float),
+        length_m=r.length_m,
+        width_m=r.width_m,
+        heading_rad=r.heading_rad,
+        height_m=r.height_m,
+        area_m2=area,
+        cell_count=max(1, round(area / cell_area_m2)),
+        max_height_m=r.height_m,
+    )

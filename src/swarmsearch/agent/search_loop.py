@@ -1,0 +1,93 @@
+"""The perimeter loop an aircraft flies in SEARCH: which waypoint is next, and skips.
+
+A loop is flown at full speed between waypoints and braked into the last one. A
+waypoint not reached within ``SearchParams.waypoint_timeout_s`` (another aircraft
+holding over it, say) is skipped, so every loop ends in bounded time.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from swarmsearch.agent.counters import AgentCounters
+from swarmsearch.agent.search import SearchParams
+from swarmsearch.planning.guidance import approach_velocity
+
+__all__ = ["SearchLoop"]
+
+
+class SearchLoop:
+    """One perimeter loop being flown.
+
+    Parameters
+    ----------
+    path : ndarray of shape (K, 2)
+        The loop's waypoints, metres (:func:`swarmsearch.planning.search_path.perimeter_waypoints`).
+    t : float
+        When the loop starts, s (the first waypoint's clock starts then).
+    params : SearchParams
+    counters : AgentCounters
+        Where skipped waypoints are counted.
+
+    Attributes
+    ----------
+    waypoint : int
+        Index of the waypoint being flown to; ``len(path)`` once the last was skipped.
+    since : float
+        When that waypoint became the target, s.
+
+    >>> loop = SearchLoop(np.array([[0.0, 0.0], [10.0, 0.0]]), 0.0, SearchParams(), AgentCounters())
+    >>> loop.velocity(1.0, np.array([0.0, 0.5]), 3.0, braking_accel_mps2=1.2).round(3).tolist()
+    [2.683, -0.134]
+    >>> loop.done(np.array([9.0, 0.0]))
+    True
+    """
+
+    def __init__(
+        self, path: NDArray[np.float64], t: float, params: SearchParams, counters: AgentCounters
+    ) -> None:
+        self.path = path
+        self.params = params
+        self.counters = counters
+        self.waypoint = 0
+        self.since = t
+
+    def velocity(
+        self, t: float, p: NDArray[np.float64], speed: float, *, braking_accel_mps2: float
+    ) -> NDArray[np.float64]:
+        """Velocity command (2,) m/s along the loop from position ``p`` (2,) m at ``t``."""
+        path = self.path
+        radius = self.params.waypoint_radius_m
+        if self.waypoint >= len(path):  # the last waypoint was skipped: the loop is over
+            return np.zeros(2)
+        while self.waypoint < len(path) - 1 and math.dist(p, path[self.waypoint]) <= radius:
+            self.waypoint += 1
+            self.since = t
+        if t - self.since > self.params.waypoint_timeout_s:
+            # Blocked (an aircraft holding over it, say): skip it. Skipping the last one
+            # ends the loop, so every loop ends in bounded time.
+            self.waypoint += 1
+            self.since = t
+            self.counters.waypoints_skipped += 1
+            if self.waypoint >= len(path):
+                return np.zeros(2)
+        target = path[self.waypoint]
+        if self.waypoint < len(path) - 1:
+            d = target - p
+            n = math.hypot(d[0], d[1])
+            return d * (speed / n) if n > 1e-9 else np.zeros(2)
+        return approach_velocity(
+            p, target, speed, braking_accel_mps2=braking_accel_mps2, arrive_radius_m=radius
+        )
+
+    def done(self, p: NDArray[np.float64]) -> bool:
+        """Whether the loop is over: at the last waypoint from ``p`` (2,) m, or past it."""
+        path = self.path
+        if self.waypoint >= len(path):  # the last waypoint was skipped
+            return True
+        return self.waypoint == len(path) - 1 and (
+            math.dist(p, path[-1]) <= self.params.waypoint_radius_m
+        )

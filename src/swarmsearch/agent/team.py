@@ -1,0 +1,165 @@
+"""The own-ship's picture of the other aircraft, from their messages only.
+
+One :class:`OtherShip` per aircraft heard from holds what its messages said last: its
+broadcast state, its mode, the mapping aimpoint it announced and the hiding place it
+claims. :class:`Team` keeps them and answers the questions the agent asks of the team:
+who is in contact, which aimpoints to leave to others, the others' last broadcast states (for
+the separation rule), and what the sequencing rule needs to know of them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from swarmsearch.comms import messages as msg
+from swarmsearch.planning.sequencing import OtherAircraft
+
+__all__ = ["SEARCH_MODES", "OtherShip", "Team"]
+
+SEARCH_MODES = ("SELECT_NEXT", "SEARCH")
+"""Modes in which an aircraft takes part in the sequencing (a claim is only held there)."""
+
+
+@dataclass
+class OtherShip:
+    """What the own-ship last heard from one other aircraft.
+
+    Attributes
+    ----------
+    aircraft_id : int
+    heard_t : float
+        Own time of the latest message from it (any kind), s.
+    position, velocity : ndarray of shape (3,) or None
+        Its last broadcast state (m, m/s), None until a ``StateReport`` arrived.
+    state_t : float or None
+        That report's time, s.
+    mode : str or None
+        Its last reported mode (a :class:`~swarmsearch.agent.modes.Mode` value).
+    claim : int or None
+        The hiding place it claims; dropped when it reports a mode outside the search.
+    aimpoint_xy : ndarray of shape (2,) or None
+        The mapping aimpoint it announced last, m.
+    aimpoint_t : float or None
+        That announcement's time, s.
+    """
+
+    aircraft_id: int
+    heard_t: float = -math.inf
+    position: NDArray[np.float64] | None = None
+    velocity: NDArray[np.float64] | None = None
+    state_t: float | None = None
+    mode: str | None = None
+    claim: int | None = None
+    aimpoint_xy: NDArray[np.float64] | None = None
+    aimpoint_t: float | None = None
+
+    @property
+    def mapping(self) -> bool:
+        """Whether it is (as far as is known) still mapping: no other mode reported."""
+        return self.mode is None or self.mode == "MAP"
+
+
+class Team:
+    """The other aircraft as the own-ship knows them.
+
+    >>> team = Team()
+    >>> team.hear(3.0, msg.StateReport(1, 0, 2.5, (10.0, 0.0, 22.0), (2.0, 0.0, 0.0), 0.0))
+    >>> team.hear(3.2, msg.ModeReport(1, 1, 3.1, "SEARCH"))
+    >>> team.hear(3.3, msg.SearchClaim(1, 2, 3.2, 4))
+    >>> team[1].claim, team.in_contact(6.0, timeout_s=5.0), team.in_contact(9.0, timeout_s=5.0)
+    (4, [1], [])
+    >>> team.broadcast_states()
+    (array([[10.,  0.]]), array([[2., 0.]]), array([2.5]))
+    """
+
+    def __init__(self) -> None:
+        self._ships: dict[int, OtherShip] = {}
+        # The located ones (a state heard) in the order their first state came: the
+        # order the separation rule sees them in.
+        self._located: dict[int, OtherShip] = {}
+
+    def __len__(self) -> int:
+        return len(self._ships)
+
+    def __getitem__(self, aircraft_id: int) -> OtherShip:
+        return self._ships[aircraft_id]
+
+    def __iter__(self):
+        return iter(self._ships.values())
+
+    @property
+    def located(self) -> list[OtherShip]:
+        """The aircraft whose position has been heard, in the order first located."""
+        return list(self._located.values())
+
+    def hear(self, t: float, m: msg.Message) -> None:
+        """Take one received message into the picture (any kind: each counts as contact).
+
+        Parameters
+        ----------
+        t : float
+            Own time of reception, s.
+        m : Message
+            A decoded message from another aircraft.
+        """
+        sender = m.sender
+        ship = self._ships.get(sender)
+        if ship is None:
+            ship = self._ships[sender] = OtherShip(sender)
+        ship.heard_t = max(ship.heard_t, t)
+        if isinstance(m, msg.StateReport):
+            ship.position, ship.velocity, ship.state_t = (
+                np.array(m.position),
+                np.array(m.velocity),
+                m.t,
+            )
+            self._located.setdefault(sender, ship)
+        elif isinstance(m, msg.ModeReport):
+            ship.mode = m.mode
+            if m.mode not in SEARCH_MODES:
+                ship.claim = None
+        elif isinstance(m, msg.MappingAimpoint):
+            ship.aimpoint_xy, ship.aimpoint_t = np.array(m.xy, dtype=float), m.t
+        elif isinstance(m, msg.SearchClaim):
+            ship.claim = m.building_id
+
+    def in_contact(self, t: float, *, timeout_s: float) -> list[int]:
+        """Ids of the aircraft heard from within ``timeout_s`` before ``t``, ascending."""
+        return sorted(s.aircraft_id for s in self._ships.values() if t - s.heard_t <= timeout_s)
+
+    def mapping_aimpoints(self, t: float, *, timeout_s: float) -> list[NDArray[np.float64]]:
+        """Aimpoints (2,) announced within ``timeout_s`` by aircraft still mapping, m."""
+        return [
+            s.aimpoint_xy
+            for s in self._ships.values()
+            if s.aimpoint_xy is not None and t - s.aimpoint_t <= timeout_s and s.mapping
+        ]
+
+    def broadcast_states(
+        self,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """The located aircraft's last reports: positions (M, 2) m, velocities (M, 2) m/s
+        and report times (M,) s, in the order first located."""
+        ships = self.located
+        return (
+            np.array([s.position[:2] for s in ships]).reshape(-1, 2),
+            np.array([s.velocity[:2] for s in ships]).reshape(-1, 2),
+            np.array([s.state_t for s in ships], dtype=float),
+        )
+
+    def sequencing_view(self) -> dict[int, OtherAircraft]:
+        """The located aircraft as the sequencing rule sees them."""
+        return {
+            s.aircraft_id: OtherAircraft(
+                s.aircraft_id,
+                (float(s.position[0]), float(s.position[1])),
+                report_t=s.state_t,
+                claim=s.claim,
+                choosing=s.mode in SEARCH_MODES,
+            )
+            for s in self.located
+        }

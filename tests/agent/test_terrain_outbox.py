@@ -1,13 +1,13 @@
-"""TerrainOutbox: marking, byte budgets, re-marking refused frames; a map-to-map exchange."""
+"""TerrainOutbox: marking, byte budgets, each frame's cells kept for a refusal; map to map."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from swarmsearch.agent.terrain_outbox import TerrainOutbox
 from swarmsearch.comms.codec import Decoder, encode, max_terrain_cells, terrain_update_bytes
 from swarmsearch.comms.messages import StateReport
-from swarmsearch.comms.outbox import TerrainOutbox
 from swarmsearch.mapping.height_map import HeightMap
 
 
@@ -48,16 +48,17 @@ def test_requeue_puts_refused_cells_first_and_ignores_other_frames():
     out.mark(changed)
     u = out.build(3.0, seq=0, max_bytes=terrain_update_bytes(60))
     out.mark([7, 8])
-    frames = encode(u)
+    frames = out.encode(u)
     other = TerrainOutbox(hm, sender=3)
     other.mark([1, 2])
-    foreign = encode(other.build(3.0, seq=0))  # another sender's terrain: not ours
+    foreign = other.encode(other.build(3.0, seq=0))  # another sender's terrain: not ours
     state = encode(StateReport(0, 1, 3.0, (0, 0, 0), (0, 0, 0), 0.0))
     n = out.requeue(frames[1:] + foreign + state + [b"junk"])
     assert n == u.n_cells - 26
     pending = list(out._pending)
     assert pending[:n] == u.flat_idx[26:].tolist()
     assert out.cells_requeued == n
+    assert out.requeue(frames[1:]) == 0  # a frame's cells come back once
 
 
 def test_validation():
@@ -98,3 +99,46 @@ def test_two_maps_converge_through_the_codec():
         assert a.merge_cells(m.flat_idx, m.height, m.variance, m.time).size == 0
     for x, y in zip(before, (a.height, a.variance, a.time), strict=True):
         np.testing.assert_array_equal(x, y)
+
+
+def test_encode_gives_the_codecs_frames_and_keeps_their_cells():
+    hm, changed = scanned_map(300)
+    out = TerrainOutbox(hm, sender=2)
+    out.mark(changed)
+    u = out.build(3.0, seq=9)
+    frames = out.encode(u)
+    assert len(frames) > 2
+    assert frames == encode(u)  # the same bytes on the wire as the codec's encode
+    # Each refused frame brings back exactly the cells the receiver would decode from it.
+    d = Decoder(grid_id=out.grid_id)
+    (decoded,) = d.feed_frames(frames)
+    for k in (2, 0):
+        start = 26 * k
+        n = out.requeue([frames[k]])
+        assert n == 26
+        assert list(out._pending)[:n] == decoded.flat_idx[start : start + 26].tolist()
+    assert len(out) == 52
+
+
+def test_requeue_never_decodes_a_frame_it_did_not_encode():
+    # A terrain frame of this sender that the outbox did not encode (built elsewhere
+    # from the same update) is ignored: the cells come from the outbox's own record.
+    hm, changed = scanned_map(50)
+    out = TerrainOutbox(hm, sender=0)
+    out.mark(changed)
+    u = out.build(3.0, seq=1)
+    assert out.requeue(encode(u)) == 0 and len(out) == 0
+
+
+def test_the_oldest_frames_are_forgotten_past_the_retained_bytes():
+    hm, changed = scanned_map(400)
+    out = TerrainOutbox(hm, sender=0, retain_bytes=600)
+    out.mark(changed)
+    first = out.encode(out.build(3.0, seq=0, max_bytes=terrain_update_bytes(26)))
+    second = out.encode(out.build(3.0, seq=1, max_bytes=terrain_update_bytes(52)))
+    third = out.encode(out.build(3.0, seq=2, max_bytes=terrain_update_bytes(26)))
+    # 260 + 520 bytes were kept when the third batch came: more than 600, so the
+    # first batch was forgotten; the second is still within reach.
+    assert out.requeue(first) == 0
+    assert out.requeue(second) == 52
+    assert out.requeue(third) == 26

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from swarmsearch.agent.terrain_outbox import TerrainOutbox
 from swarmsearch.comms.codec import Decoder, encode, frame_info
 from swarmsearch.comms.messages import (
     BuildingList,
@@ -16,7 +17,6 @@ from swarmsearch.comms.messages import (
     TerrainUpdate,
 )
 from swarmsearch.comms.network import LinkParams, SimulatedNetwork
-from swarmsearch.comms.outbox import TerrainOutbox
 from swarmsearch.comms.presets import DEFAULT_PRESET, PRESETS, network_params
 from swarmsearch.mapping.height_map import HeightMap
 
@@ -147,7 +147,7 @@ def test_refused_terrain_is_returned_and_the_outbox_marks_it_again():
     outbox.mark(hm.insert_points(pts, np.full(n, 0.01), t=1.0))
     assert len(outbox) == n
     update = outbox.build(1.0, seq=0)
-    frames = encode(update)
+    frames = outbox.encode(update)
     nw = net(bandwidth_bps=115_200.0, queue_limit_bytes=1024)
     refused = nw.send(1.0, 0, frames, None)
     # 1024 bytes hold three full frames and then the small last one; the rest is refused.

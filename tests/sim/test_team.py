@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from swarmsearch.agent import Agent, AgentConfig, Mode
+from swarmsearch.agent.search_loop import SearchLoop
 from swarmsearch.comms.codec import encode
 from swarmsearch.comms.messages import StateReport
 from swarmsearch.comms.presets import network_params
@@ -163,9 +164,10 @@ def test_a_blocked_last_waypoint_is_skipped_and_the_loop_ends():
     cfg = AgentConfig(aircraft_id=0, area_min=(0.0, 0.0), area_max=(30.0, 30.0), speed_mps=5.0)
     a = Agent(cfg)
     a.sense(0.0, State(position=[0.0, 0.0, 22.86]))
-    a.mode, a.claim, a.buildings = Mode.SEARCH, 3, []
-    a._path = np.array([[50.0, 0.0], [60.0, 0.0]])
-    a._waypoint, a._waypoint_since = 1, 0.0
+    a.mode, a.mission.claim, a.mission.buildings = Mode.SEARCH, 3, []
+    loop = SearchLoop(np.array([[50.0, 0.0], [60.0, 0.0]]), 0.0, cfg.search, a.counters)
+    loop.waypoint = 1
+    a.mission.loop = loop
     timeout = cfg.search.waypoint_timeout_s
     for t in (timeout + 1.0, timeout + 1.04, timeout + 2.0):
         c = a.command(t)  # never reached (the aircraft does not move here)

@@ -260,7 +260,11 @@ class FindBuildings:
             link = ctx.link
             link.queue_result(t, BuildingList(ctx.own_id, link.seq(), t, records))
         timeout = cfg.building_list_timeout_s
-        why = "" if leader == ctx.own_id else f" (no list from aircraft {leader} within {timeout:g} s)"
+        why = (
+            ""
+            if leader == ctx.own_id
+            else f" (no list from aircraft {leader} within {timeout:g} s)"
+        )
         return self._after("detected", why)
 
     def detect(self) -> list[DetectedBuilding]:
@@ -303,7 +307,9 @@ class SelectNext:
         assert mission.buildings is not None
         places = {b.id: b.center_xy for b in mission.buildings}
         if mission.searched >= set(places):
-            return Change(Mode.LOITER, f"all {len(places)} hiding places searched, fugitive not found")
+            return Change(
+                Mode.LOITER, f"all {len(places)} hiding places searched, fugitive not found"
+            )
         choice = select_next(
             ctx.own_id,
             est.position[:2],
@@ -379,8 +385,10 @@ class Corral:
         if mission.found_by_other is None:
             # Tell the team; the result names the building being searched (the
             # sighting may come near another one: he is where the sighting says).
-            b = mission.claim if mission.claim is not None else next(
-                iter(mission.search_order[-1:]), 0
+            b = (
+                mission.claim
+                if mission.claim is not None
+                else next(iter(mission.search_order[-1:]), 0)
             )
             pos = tuple(float(v) for v in mission.sighting.position)
             ctx.link.queue_result(t, SearchResult(ctx.own_id, 0, t, b, True, pos))

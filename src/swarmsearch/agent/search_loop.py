@@ -41,7 +41,7 @@ class SearchLoop:
 
     >>> loop = SearchLoop(np.array([[0.0, 0.0], [10.0, 0.0]]), 0.0, SearchParams(), AgentCounters())
     >>> loop.velocity(1.0, np.array([0.0, 0.5]), 3.0, braking_accel_mps2=1.2).round(3).tolist()
-    [2.683, -0.134]
+    [2.996, -0.15]
     >>> loop.done(np.array([9.0, 0.0]))
     True
     """

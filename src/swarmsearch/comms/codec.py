@@ -919,4 +919,3 @@ def decode(frames: bytes | Iterable[bytes]) -> list[Message]:
     if d.pending_fragments():
         raise DecodeError("incomplete", f"{d.pending_fragments()} fragments of unfinished messages")
     return out
-

@@ -40,7 +40,7 @@ Overflow policy (the queue is full)
   counted as superseded, not returned).
 * A terrain frame that does not fit is **refused**: :meth:`SimulatedNetwork.send`
   returns it, so the sender keeps its cells marked as changed
-  (:meth:`swarmsearch.comms.outbox.TerrainOutbox.requeue`). Terrain deltas are never
+  (:meth:`swarmsearch.agent.terrain_outbox.TerrainOutbox.requeue`). Terrain deltas are never
   lost silently in the queue.
 * Any other frame that does not fit first **evicts** the sender's most recently queued
   terrain frames (returned from the same call, so the sender re-marks their cells);

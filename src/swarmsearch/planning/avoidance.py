@@ -232,11 +232,7 @@ def stopping_clearance(
     w_others = np.asarray(others_velocity_xy, dtype=float).reshape(-1, 2)
     closing = np.maximum(((w - w_others) * u).sum(axis=1), 0.0)
     v_stop = np.maximum(closing, float(np.hypot(w[0], w[1])))
-    return (
-        separation_m
-        + v_stop * response_time_s
-        + v_stop * v_stop / (2.0 * braking_accel_mps2)
-    )
+    return separation_m + v_stop * response_time_s + v_stop * v_stop / (2.0 * braking_accel_mps2)
 
 
 BRAKE_CLOSING_MPS = 0.2

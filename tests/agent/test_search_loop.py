@@ -1,0 +1,63 @@
+"""SearchLoop: waypoint advance, skipping a blocked waypoint, the end of the loop."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from swarmsearch.agent.counters import AgentCounters
+from swarmsearch.agent.search import SearchParams
+from swarmsearch.agent.search_loop import SearchLoop
+
+PATH = np.array([[0.0, 0.0], [20.0, 0.0], [20.0, 20.0]])
+
+
+def loop(**kw) -> tuple[SearchLoop, AgentCounters]:
+    c = AgentCounters()
+    return SearchLoop(PATH, 0.0, SearchParams(**kw), c), c
+
+
+def test_full_speed_toward_a_middle_waypoint_and_advance_within_the_radius():
+    lp, _ = loop()
+    v = lp.velocity(0.5, np.array([-10.0, 0.0]), 3.0, braking_accel_mps2=1.2)
+    np.testing.assert_allclose(v, [3.0, 0.0])
+    assert lp.waypoint == 0
+    v = lp.velocity(2.0, np.array([1.0, -3.0]), 3.0, braking_accel_mps2=1.2)  # within 4 m
+    assert lp.waypoint == 1 and lp.since == 2.0
+    np.testing.assert_allclose(v, 3.0 * np.array([19.0, 3.0]) / np.hypot(19.0, 3.0))
+    assert not lp.done(np.array([20.0, 0.0]))  # a middle waypoint does not end the loop
+
+
+def test_the_last_waypoint_is_braked_into_and_ends_the_loop():
+    lp, _ = loop()
+    lp.velocity(1.0, np.array([0.5, 0.0]), 3.0, braking_accel_mps2=1.2)
+    lp.velocity(2.0, np.array([20.0, 1.0]), 3.0, braking_accel_mps2=1.2)
+    assert lp.waypoint == 2
+    near = np.array([20.0, 19.0])
+    slow = lp.velocity(3.0, near, 3.0, braking_accel_mps2=1.2)
+    assert 0.0 <= slow[1] < 3.0 and abs(slow[0]) < 1e-12  # braking: slower than cruise
+    assert lp.done(near) and not lp.done(np.array([20.0, 10.0]))
+
+
+def test_a_waypoint_not_reached_in_time_is_skipped_and_counted():
+    lp, c = loop(waypoint_timeout_s=10.0)
+    far = np.array([-100.0, 0.0])
+    lp.velocity(10.0, far, 3.0, braking_accel_mps2=1.2)
+    assert lp.waypoint == 0 and c.waypoints_skipped == 0  # not yet over the timeout
+    lp.velocity(10.5, far, 3.0, braking_accel_mps2=1.2)
+    assert lp.waypoint == 1 and lp.since == 10.5 and c.waypoints_skipped == 1
+    lp.velocity(21.0, far, 3.0, braking_accel_mps2=1.2)
+    # Skipping the last one ends the loop: zero velocity, done from anywhere.
+    v = lp.velocity(32.0, far, 3.0, braking_accel_mps2=1.2)
+    assert c.waypoints_skipped == 3 and lp.waypoint == len(PATH)
+    np.testing.assert_array_equal(v, [0.0, 0.0])
+    assert lp.done(far)
+    np.testing.assert_array_equal(lp.velocity(40.0, far, 3.0, braking_accel_mps2=1.2), [0, 0])
+    assert c.waypoints_skipped == 3
+
+
+@pytest.mark.parametrize("speed", [1.0, 5.0])
+def test_speed_is_the_commanded_one_between_waypoints(speed):
+    lp, _ = loop()
+    v = lp.velocity(0.0, np.array([5.0, -5.0]), speed, braking_accel_mps2=1.2)
+    assert np.hypot(*v) == pytest.approx(speed)

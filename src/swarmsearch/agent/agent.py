@@ -205,7 +205,8 @@ class Agent:
         return self.team.in_contact(t, timeout_s=self.config.contact_timeout_s)
 
     def others(self, t: float) -> dict[int, OtherAircraft]:
-        """The other aircraft as the sequencing rule sees them."""
+        """The other aircraft as the sequencing rule sees them (every located one: the
+        rule itself lets a stale report's claim lapse, so ``t`` filters nothing)."""
         return self.team.sequencing_view()
 
     # The MAP handler's plan, and the flat names of the mission and the counters.

@@ -10,6 +10,7 @@ the separation rule), and what the sequencing rule needs to know of them.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -88,7 +89,8 @@ class Team:
     def __getitem__(self, aircraft_id: int) -> OtherShip:
         return self._ships[aircraft_id]
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[OtherShip]:
+        """Every aircraft heard from, in the order first heard."""
         return iter(self._ships.values())
 
     @property

@@ -1,7 +1,7 @@
 """The separation rule's inputs: dead-reckoned positions and the stopping clearance.
 
-(The climb rule and :func:`separation_velocity` itself are tested in
-``tests/agent/test_guidance.py``.)
+(The climb rule and :func:`separation_velocity` itself are tested with the guidance,
+in ``test_guidance.py``.)
 """
 
 from __future__ import annotations

@@ -6,7 +6,6 @@ mission inputs an operator would give a real aircraft.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -20,6 +19,7 @@ from swarmsearch.paper import MAPPING_ALTITUDE_M, PLAN_RATE_HZ, SENSOR_RANGE_M, 
 from swarmsearch.planning.aimpoint import AimpointParams
 from swarmsearch.planning.avoidance import TerrainAvoidanceParams
 from swarmsearch.planning.guidance import GuidanceParams
+from swarmsearch.validate import nonnegative, positive, refuse, whole
 
 
 @dataclass(frozen=True)
@@ -98,35 +98,21 @@ class AgentConfig:
     def __post_init__(self) -> None:
         lo = np.asarray(self.area_min, dtype=float)
         hi = np.asarray(self.area_max, dtype=float)
-        if lo.shape != (2,) or hi.shape != (2,) or np.any(hi <= lo):
-            raise ValueError(
-                f"AgentConfig.area: expected min < max in x and y, got {self.area_min}, "
-                f"{self.area_max}"
-            )
+        if lo.shape != (2,) or hi.shape != (2,) or not np.all(hi > lo):
+            refuse(self, "area", f"expected min < max in x and y, got {self.area_min}, "
+                   f"{self.area_max}")  # fmt: skip
         object.__setattr__(self, "area_min", (float(lo[0]), float(lo[1])))
         object.__setattr__(self, "area_max", (float(hi[0]), float(hi[1])))
-        for name in ("speed_mps", "mapping_altitude_m", "plan_rate_hz"):
-            value = getattr(self, name)
-            if not (value > 0 and math.isfinite(value)):
-                raise ValueError(f"AgentConfig.{name}: expected a positive number, got {value}")
-        if not (isinstance(self.team_size, int) and 0 <= self.aircraft_id < self.team_size):
-            raise ValueError(
-                f"AgentConfig: expected 0 <= aircraft_id < team_size, got {self.aircraft_id} "
-                f"and {self.team_size}"
-            )
+        positive(self, "speed_mps", "mapping_altitude_m", "plan_rate_hz")
+        whole(self, "team_size", minimum=1)
+        whole(self, "aircraft_id")
+        if self.aircraft_id >= self.team_size:
+            refuse(self, "aircraft_id", f"expected 0 <= aircraft_id < team_size, got "
+                   f"{self.aircraft_id} and {self.team_size}")  # fmt: skip
         if not self.sensors or any(x not in ("laser", "camera") for x in self.sensors):
-            raise ValueError(
-                f"AgentConfig.sensors: expected 'laser' and/or 'camera', got {self.sensors}"
-            )
-        if not (isinstance(self.evidence_beam_stride, int) and self.evidence_beam_stride >= 1):
-            raise ValueError(
-                "AgentConfig.evidence_beam_stride: expected a whole number >= 1, got "
-                f"{self.evidence_beam_stride}"
-            )
-        if not (self.map_margin_m >= 0 and math.isfinite(self.map_margin_m)):
-            raise ValueError(
-                f"AgentConfig.map_margin_m: expected a non-negative number, got {self.map_margin_m}"
-            )
+            refuse(self, "sensors", f"expected 'laser' and/or 'camera', got {self.sensors}")
+        whole(self, "evidence_beam_stride", minimum=1)
+        nonnegative(self, "map_margin_m")
 
     @property
     def mapping_altitude_z(self) -> float:

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 from swarmsearch.paper import THRESHOLD_HEIGHT_M
+from swarmsearch.validate import fail, nonnegative, positive, whole
 
 
 @dataclass(frozen=True)
@@ -60,24 +61,10 @@ class SearchParams:
     claim_timeout_s: float = 30.0
 
     def __post_init__(self) -> None:
-        for name in (
-            "threshold_m",
-            "waypoint_spacing_m",
-            "waypoint_radius_m",
-            "surrender_radius_m",
-            "claim_timeout_s",
-        ):
-            value = getattr(self, name)
-            if not (value > 0 and math.isfinite(value)):
-                raise ValueError(f"SearchParams.{name}: expected a positive number, got {value}")
-        if not (self.standoff_m >= 0 and math.isfinite(self.standoff_m)):
-            raise ValueError(
-                f"SearchParams.standoff_m: expected a non-negative number, got {self.standoff_m}"
-            )
-        if not (0 <= self.wall_offset_cells < 2 and math.isfinite(self.wall_offset_cells)):
-            raise ValueError(
-                "SearchParams.wall_offset_cells: expected a number in [0, 2), got "
-                f"{self.wall_offset_cells}"
-            )
-        if not (isinstance(self.min_cells, int) and self.min_cells >= 1):
-            raise ValueError(f"SearchParams.min_cells: expected an int >= 1, got {self.min_cells}")
+        positive(self, "threshold_m", "waypoint_spacing_m", "waypoint_radius_m",
+                 "surrender_radius_m", "claim_timeout_s")  # fmt: skip
+        nonnegative(self, "standoff_m")
+        v = self.wall_offset_cells
+        if not (isinstance(v, int | float) and math.isfinite(v) and 0 <= v < 2):
+            fail(self, "wall_offset_cells", "a number in [0, 2)", v)
+        whole(self, "min_cells", minimum=1)

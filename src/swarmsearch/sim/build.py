@@ -93,19 +93,16 @@ def _as_input_error(field: str, fn: Callable[[], T]) -> T:
     A scenario helper refuses the team size, the sensors or the fugitive with a
     ``ParameterError`` whose message starts with the field's name ("fugitive: ..."):
     that is the spec's field, an :class:`InputError` (the CLI shows it as the option).
-    A parameter record's refusal ("SearchParams.standoff_m: ...") stays what it is.
+    A parameter record's refusal ("SearchParams.standoff_m: ...") stays what it is,
+    and any other exception is a bug and surfaces as one.
     """
     try:
         return fn()
-    except InputError:
-        raise
-    except ValueError as exc:  # ParameterError included
+    except ParameterError as exc:
         head, sep, rest = str(exc).partition(": ")
         if sep and head.replace(" ", "_") in (field, "aircraft_count"):
             raise InputError("", field, rest) from None
-        if isinstance(exc, ParameterError):
-            raise
-        raise InputError("", field, str(exc)) from None
+        raise
 
 
 @dataclass(frozen=True)

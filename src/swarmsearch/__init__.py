@@ -1,3 +1,3 @@
 """swarmsearch: collaborative mapping and search by autonomous rotorcraft."""
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"

@@ -60,351 +60,38 @@ into which a converged feature has fallen: cells without texture, or seen only f
 too far or with too little parallax for their features to converge, stay unobserved
 however long they are in view. That is what a feature-based camera can know: it
 cannot tell blank ground it has seen from ground it has not.
+
+This module holds :class:`CameraMapper`, the loop itself. Its parameters
+(:class:`CameraMappingParams`) and its log of converged points
+(:class:`ConvergedPoints`) are in :mod:`swarmsearch.mapping.camera_records`, the
+numba kernels of steps 2 and 4-7 in :mod:`swarmsearch.mapping.tracker_kernels`.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
+# The tracker's records live in camera_records; re-exported here, their old home.
+from swarmsearch.mapping.camera_records import CameraMappingParams, ConvergedPoints
 from swarmsearch.mapping.evidence_grid import EvidenceGrid
 from swarmsearch.mapping.height_map import HeightMap
 
-# The batch kernels and per-row helpers of the EKF module: the tracker runs them on
-# its own arrays in place, without the public wrappers' checks (it builds the arrays).
-from swarmsearch.mapping.inverse_depth import (
-    _init_kernel,
-    _linearity_row,
-    _predict_kernel,
-    _switch_row,
-    _update_kernel,
-    _xyz_cov_row,
+# The batch kernels of the EKF: the tracker runs them on its own arrays in place,
+# without the public wrappers' checks (it builds the arrays).
+from swarmsearch.mapping.inverse_depth_kernels import _predict_kernel, _update_kernel
+from swarmsearch.mapping.tracker_kernels import (
+    _match_kernel,
+    _pair_with_previous,
+    _post_update,
+    _start_kernel,
 )
 from swarmsearch.sensors.readings import CameraFrame
-from swarmsearch.validate import nonnegative, positive, refuse, share, whole
 from swarmsearch.vehicles.state import State
 
 __all__ = ["CameraMapper", "CameraMappingParams", "ConvergedPoints"]
-
-
-@dataclass(frozen=True)
-class CameraMappingParams:
-    """The feature tracker's parameters (see the module docstring).
-
-    Attributes
-    ----------
-    depth_prior_m : float
-        Depth of the inverse-depth prior, metres: ``rho0 = 1 / depth_prior_m``. Default
-        40 m, the slant range of the default camera's optical axis to flat ground at the
-        paper's 75 ft mapping altitude (39 m); aerial depths run from about 15 to 150 m.
-    min_depth_m : float
-        Nearest depth inside the prior's 95% region, metres; it must be at most half
-        of ``depth_prior_m`` so that the region reaches infinity. Default 10 m: the
-        nearest roof below an aircraft at 22.86 m over a 13 m building.
-    gate_chi2 : float
-        Mahalanobis gate on the squared innovation, 2 degrees of freedom (9.21: 99%).
-    max_tracked : int
-        Features tracked at once.
-    max_new_per_frame : int
-        Features initialised per frame at most.
-    max_consecutive_misses : int
-        Frames in view without a match before a feature is deleted.
-    min_match_ratio, min_attempts : float, int
-        A feature matched in fewer than ``min_match_ratio`` of its frames in view,
-        after at least ``min_attempts`` of them, is deleted.
-    max_frames_out_of_view : int
-        Consecutive frames predicted outside the image before a feature is dropped.
-    max_init_motion_px : float
-        A feature starts from two sightings in consecutive frames at most this many
-        pixels apart. Default 60 px: twice the image motion of the nearest ground at
-        the paper's 20 ft/s (about 20 px per frame at 14 m) or of a 30 deg/s turn
-        (31 px per frame at 20 frames/s).
-    linearity_threshold : float
-        Linearity index below which a feature switches to the Euclidean form (0.1).
-    converged_sigma_m : float
-        A feature is converged when the root of the trace of its position covariance
-        is at most this, metres. Default 1 m: under the height map's observed bound
-        (1.016 m), so every converged point marks its cell observed, and a third of a
-        10 ft map cell.
-    anchor_sigma_m : float
-        1-sigma error of the navigation position used as the anchor, metres. Default 0:
-        the simulator's navigation estimate is the true state (DGPS-grade).
-    """
-
-    depth_prior_m: float = 40.0
-    min_depth_m: float = 10.0
-    gate_chi2: float = 9.21
-    max_tracked: int = 300
-    max_new_per_frame: int = 60
-    max_consecutive_misses: int = 5
-    min_match_ratio: float = 0.5
-    min_attempts: int = 10
-    max_frames_out_of_view: int = 5
-    max_init_motion_px: float = 60.0
-    linearity_threshold: float = 0.1
-    converged_sigma_m: float = 1.0
-    anchor_sigma_m: float = 0.0
-
-    def __post_init__(self) -> None:
-        positive(
-            self,
-            "depth_prior_m",
-            "min_depth_m",
-            "gate_chi2",
-            "converged_sigma_m",
-            "max_init_motion_px",
-        )
-        if self.min_depth_m > 0.5 * self.depth_prior_m:
-            refuse(
-                self,
-                "min_depth_m",
-                f"expected at most half of depth_prior_m ({self.depth_prior_m}) so that the "
-                f"prior's 95% region reaches infinity, got {self.min_depth_m}",
-            )
-        for name in (
-            "max_tracked",
-            "max_new_per_frame",
-            "max_consecutive_misses",
-            "min_attempts",
-            "max_frames_out_of_view",
-        ):
-            whole(self, name, minimum=1)
-        share(self, "min_match_ratio")
-        nonnegative(self, "linearity_threshold", "anchor_sigma_m")
-
-    @property
-    def rho0(self) -> float:
-        """Inverse-depth prior, 1/m.
-
-        >>> CameraMappingParams().rho0
-        0.025
-        """
-        return 1.0 / self.depth_prior_m
-
-    @property
-    def sigma_rho(self) -> float:
-        """Inverse-depth prior standard deviation, 1/m.
-
-        >>> round(CameraMappingParams().sigma_rho, 6)
-        0.0375
-        """
-        return 0.5 * (1.0 / self.min_depth_m - self.rho0)
-
-
-@dataclass(frozen=True, eq=False)
-class ConvergedPoints:
-    """The points a tracker has put into the maps, in the order it did.
-
-    Attributes
-    ----------
-    feature_id : ndarray of shape (K,), int64
-        The tracker's id of the feature (ids count up from 0 as features start).
-    t : ndarray of shape (K,), float64
-        Time of the frame in which it converged, s.
-    position : ndarray of shape (K, 3), float64
-        Estimated world ENU point, metres.
-    covariance : ndarray of shape (K, 3, 3), float64
-        Its covariance, m^2.
-    source : ndarray of shape (K, 2), int64
-        (frame number, detection index) the feature was initialised from: frames are
-        numbered from 0 in the order :meth:`CameraMapper.insert_frame` received them.
-    matches : ndarray of shape (K,), int64
-        Updates the feature received.
-    """
-
-    feature_id: NDArray[np.int64]
-    t: NDArray[np.float64]
-    position: NDArray[np.float64]
-    covariance: NDArray[np.float64]
-    source: NDArray[np.int64]
-    matches: NDArray[np.int64]
-
-    def __len__(self) -> int:
-        return int(self.feature_id.shape[0])
-
-
-@njit(cache=True)
-def _match_kernel(
-    desc, alive, uv, S, depth, width, height, det_desc_sorted, det_order, det_uv, gate
-):
-    # Which features are in view (alive, predicted in front of the camera and inside
-    # the image). For each feature in view, the detection with its descriptor nearest in
-    # Mahalanobis distance, if inside the gate (-1 otherwise); whether a detection with
-    # its descriptor lay outside the gate (rejected); and each match's d^2. A detection
-    # claimed twice goes to the smaller d^2. Also, per detection, whether a live
-    # feature carries its descriptor or another detection of the frame shares it
-    # (either way it may not start a feature).
-    n = desc.shape[0]
-    m = det_desc_sorted.shape[0]
-    in_view = np.zeros(n, np.bool_)
-    for i in range(n):
-        in_view[i] = (
-            alive[i] and depth[i] > 0.0 and 0.0 <= uv[i, 0] < width and 0.0 <= uv[i, 1] < height
-        )
-    match = np.full(n, -1, np.int64)
-    rejected = np.zeros(n, np.bool_)
-    d2 = np.full(n, np.inf)
-    taken = np.zeros(det_uv.shape[0], np.bool_)
-    for j in range(1, m):
-        if det_desc_sorted[j] == det_desc_sorted[j - 1]:
-            taken[det_order[j]] = True
-            taken[det_order[j - 1]] = True
-    for i in range(n):
-        if not alive[i]:
-            continue
-        j = np.searchsorted(det_desc_sorted, desc[i])
-        if j >= m or det_desc_sorted[j] != desc[i]:
-            continue
-        if not in_view[i]:
-            while j < m and det_desc_sorted[j] == desc[i]:
-                taken[det_order[j]] = True
-                j += 1
-            continue
-        s00, s01, s11 = S[i, 0, 0], S[i, 0, 1], S[i, 1, 1]
-        det = s00 * s11 - s01 * s01
-        best = -1
-        bd = np.inf
-        while j < m and det_desc_sorted[j] == desc[i]:
-            k = det_order[j]
-            taken[k] = True
-            n0 = det_uv[k, 0] - uv[i, 0]
-            n1 = det_uv[k, 1] - uv[i, 1]
-            q = (s11 * n0 * n0 - 2.0 * s01 * n0 * n1 + s00 * n1 * n1) / det
-            if q < bd:
-                bd = q
-                best = k
-            j += 1
-        if bd <= gate:
-            match[i] = best
-            d2[i] = bd
-        else:
-            rejected[i] = True
-    owner = np.full(det_uv.shape[0], -1, np.int64)
-    for i in range(n):
-        k = match[i]
-        if k < 0:
-            continue
-        o = owner[k]
-        if o < 0:
-            owner[k] = i
-        elif d2[i] < d2[o]:
-            match[o] = -1
-            owner[k] = i
-        else:
-            match[i] = -1
-    return in_view, match, rejected, taken
-
-
-@njit(cache=True)
-def _pair_with_previous(desc, pix, prev_desc_sorted, prev_order, prev_pix, max_motion):
-    # For each detection, the previous frame's detection with the same descriptor
-    # within max_motion pixels, or -1 (none, too far, or the code there twice).
-    n = desc.shape[0]
-    m = prev_desc_sorted.shape[0]
-    out = np.full(n, -1, np.int64)
-    lim2 = max_motion * max_motion
-    for i in range(n):
-        j = np.searchsorted(prev_desc_sorted, desc[i])
-        if j >= m or prev_desc_sorted[j] != desc[i]:
-            continue
-        if j + 1 < m and prev_desc_sorted[j + 1] == desc[i]:
-            continue
-        k = prev_order[j]
-        du = pix[i, 0] - prev_pix[k, 0]
-        dv = pix[i, 1] - prev_pix[k, 1]
-        if du * du + dv * dv <= lim2:
-            out[i] = k
-    return out
-
-
-@njit(cache=True)
-def _start_kernel(
-    pix, pix_before, R_wc_before, r_before, R_cw, r, fx, fy, cx, cy, s2, rho0, s2_rho, s2_anchor,
-    gate,
-):  # fmt: skip
-    # New features from pairs of sightings: initialised from the earlier pixel and pose,
-    # then, if the later pixel is inside the gate, updated with it. Returns which were
-    # kept and the states and covariances of all.
-    x, P = _init_kernel(
-        pix_before, R_wc_before, r_before, fx, fy, cx, cy, s2, rho0, s2_rho, s2_anchor
-    )
-    n = x.shape[0]
-    euclid = np.zeros(n, np.bool_)
-    uv, S, depth = _predict_kernel(x, P, euclid, np.ones(n, np.bool_), R_cw, r, fx, fy, cx, cy, s2)
-    ok = np.zeros(n, np.bool_)
-    for i in range(n):
-        s00, s01, s11 = S[i, 0, 0], S[i, 0, 1], S[i, 1, 1]
-        det = s00 * s11 - s01 * s01
-        n0 = pix[i, 0] - uv[i, 0]
-        n1 = pix[i, 1] - uv[i, 1]
-        d2 = (s11 * n0 * n0 - 2.0 * s01 * n0 * n1 + s00 * n1 * n1) / det
-        ok[i] = depth[i] > 0.0 and d2 <= gate
-    rows = np.flatnonzero(ok)
-    _update_kernel(x, P, euclid, rows, pix[rows], R_cw, r, fx, fy, cx, cy, s2)
-    return ok, x, P
-
-
-@njit(cache=True)
-def _post_update(
-    x, P, euclid, alive, in_view, match, attempts, matches, misses, out, r,
-    max_miss, min_ratio, min_attempts, max_out, lin_threshold, bound2,
-):  # fmt: skip
-    # Per feature, after the EKF updates (in place): counts, deletion, the linearity
-    # switch and the convergence test. Returns the number deleted and switched, and the
-    # converged rows with their points and covariances (they are retired).
-    n = x.shape[0]
-    J = np.empty((3, 6))
-    JP = np.empty((3, 6))
-    p = np.empty(3)
-    C = np.empty((3, 3))
-    conv = np.empty(n, np.int64)
-    pts = np.empty((n, 3))
-    cov = np.empty((n, 3, 3))
-    n_conv = 0
-    n_del = 0
-    n_sw = 0
-    for i in range(n):
-        if not alive[i]:
-            continue
-        hit = match[i] >= 0
-        if in_view[i]:
-            attempts[i] += 1
-            out[i] = 0
-            misses[i] = 0 if hit else misses[i] + 1
-        else:
-            out[i] += 1
-        if hit:
-            matches[i] += 1
-        finite = True
-        for a in range(6):
-            finite &= math.isfinite(x[i, a])
-        if (
-            misses[i] >= max_miss
-            or (attempts[i] >= min_attempts and matches[i] < min_ratio * attempts[i])
-            or out[i] >= max_out
-            or not finite
-        ):
-            alive[i] = False
-            n_del += 1
-            continue
-        if not hit:
-            continue
-        if not euclid[i] and _linearity_row(x[i], P[i], r) < lin_threshold:
-            _switch_row(x[i], P[i], J, JP, p, C)
-            euclid[i] = True
-            n_sw += 1
-        if _xyz_cov_row(x[i], P[i], euclid[i], J, JP, p, C):
-            if C[0, 0] + C[1, 1] + C[2, 2] <= bound2:
-                conv[n_conv] = i
-                pts[n_conv] = p
-                cov[n_conv] = C
-                n_conv += 1
-                alive[i] = False
-    return n_del, n_sw, conv[:n_conv], pts[:n_conv], cov[:n_conv]
 
 
 class CameraMapper:

@@ -32,6 +32,12 @@ agent). Each frame:
 
 Codes of landmarks are drawn at construction from ``[0, 2**62)``, all distinct; new
 codes from ``[2**62, 2**63)``, so they never collide with a landmark's.
+
+This module holds the detector's parameters (:class:`FeatureParams`), its output
+(:class:`Detections`) and the detector (:class:`FeatureDetector`), which drives the
+numba kernels of step 1 (the landmark tiles and the projection,
+:mod:`swarmsearch.sensors.landmark_tiles`) and of steps 2-5 (misses, bucketing, noise
+and descriptors, :mod:`swarmsearch.sensors.detection_kernels`).
 """
 
 from __future__ import annotations
@@ -42,12 +48,13 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.errors import ParameterError
-from swarmsearch.geometry.grid import GridSpec, cell_index
+from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.sensors.camera import Camera, CameraParams
+from swarmsearch.sensors.detection_kernels import _describe, _top_per_bucket
+from swarmsearch.sensors.landmark_tiles import _TILE_M, _project_tiles, _view_box
 from swarmsearch.sensors.raycast import SurfaceBounds, cast_rays, surface_bounds
 from swarmsearch.sensors.readings import CameraFrame
 from swarmsearch.vehicles.state import State
@@ -55,190 +62,6 @@ from swarmsearch.vehicles.state import State
 __all__ = ["Detections", "FeatureDetector", "FeatureParams"]
 
 _CODE_SPLIT = 2**62  # landmark codes below, new (outlier) codes at or above
-
-# Side of the square tiles the landmarks are sorted into, metres: a frame projects only
-# the tiles its view can reach. Measured on McKenna (31 k landmarks, 150 m range):
-# 8-32 m are within 10% of each other.
-_TILE_M = 16.0
-
-
-@njit(cache=True)
-def _clip_to_slab(a, b, zlo, zhi, box):
-    # Grow box (xmin, xmax, ymin, ymax) by the part of segment a-b with zlo <= z <= zhi.
-    s0, s1 = 0.0, 1.0
-    dz = b[2] - a[2]
-    if dz == 0.0:
-        if a[2] < zlo or a[2] > zhi:
-            return
-    else:
-        sa = (zlo - a[2]) / dz
-        sb = (zhi - a[2]) / dz
-        if sa > sb:
-            sa, sb = sb, sa
-        s0 = max(s0, sa)
-        s1 = min(s1, sb)
-        if s0 > s1:
-            return
-    for s in (s0, s1):
-        x = a[0] + s * (b[0] - a[0])
-        y = a[1] + s * (b[1] - a[1])
-        box[0] = min(box[0], x)
-        box[1] = max(box[1], x)
-        box[2] = min(box[2], y)
-        box[3] = max(box[3], y)
-
-
-@njit(cache=True)
-def _view_box(R_wc, r, fx, fy, cx, cy, width, height, depth, zlo, zhi):
-    # x-y bounding box of the view pyramid (apex r, base the image at optical depth
-    # `depth`) cut by the slab zlo <= z <= zhi holding every landmark. Every point
-    # imaged within range lies in it (its optical depth is at most its distance), and
-    # the polytope's vertices lie on the pyramid's 8 edges or are its apex.
-    box = np.array([np.inf, -np.inf, np.inf, -np.inf])
-    corners = np.empty((4, 3))
-    us = (0.0, width, width, 0.0)
-    vs = (0.0, 0.0, height, height)
-    for k in range(4):
-        hx = (us[k] - cx) / fx * depth
-        hy = (vs[k] - cy) / fy * depth
-        for a in range(3):
-            corners[k, a] = r[a] + R_wc[a, 0] * hx + R_wc[a, 1] * hy + R_wc[a, 2] * depth
-    if zlo <= r[2] <= zhi:
-        box[0] = box[1] = r[0]
-        box[2] = box[3] = r[1]
-    for k in range(4):
-        _clip_to_slab(r, corners[k], zlo, zhi, box)
-        _clip_to_slab(corners[k], corners[(k + 1) % 4], zlo, zhi, box)
-    return box
-
-
-@njit(cache=True)
-def _project_tiles(
-    pts, tile_start, x0, y0, side, n_tx, n_ty, box, R_cw, r, fx, fy, cx, cy, width, height,
-    min_depth, max_range,
-):  # fmt: skip
-    # camera.project_points over the landmarks of the tiles that meet `box` and come
-    # within max_range of the camera; pts are sorted by tile (row-major).
-    if not (box[0] <= box[1] and box[2] <= box[3]):  # the view misses every landmark
-        return np.empty(0, np.int64), np.empty((0, 2)), np.empty(0)
-    tx0 = max(cell_index(box[0], x0, side), 0)
-    tx1 = min(cell_index(box[1], x0, side), n_tx - 1)
-    ty0 = max(cell_index(box[2], y0, side), 0)
-    ty1 = min(cell_index(box[3], y0, side), n_ty - 1)
-    cap = 0
-    for ty in range(ty0, ty1 + 1):
-        cap += tile_start[ty * n_tx + tx1 + 1] - tile_start[ty * n_tx + tx0] if tx1 >= tx0 else 0
-    idx = np.empty(cap, np.int64)
-    uv = np.empty((cap, 2))
-    dist = np.empty(cap)
-    k = 0
-    r2max = max_range * max_range
-    r0, r1, r2 = r[0], r[1], r[2]
-    a0, a1, a2 = R_cw[0, 0], R_cw[0, 1], R_cw[0, 2]
-    b0, b1, b2 = R_cw[1, 0], R_cw[1, 1], R_cw[1, 2]
-    c0, c1, c2 = R_cw[2, 0], R_cw[2, 1], R_cw[2, 2]
-    for ty in range(ty0, ty1 + 1):
-        gy = max(y0 + ty * side - r1, 0.0, r1 - (y0 + (ty + 1) * side))
-        for tx in range(tx0, tx1 + 1):
-            gx = max(x0 + tx * side - r0, 0.0, r0 - (x0 + (tx + 1) * side))
-            if gx * gx + gy * gy > r2max:  # the whole tile is out of range
-                continue
-            t = ty * n_tx + tx
-            for i in range(tile_start[t], tile_start[t + 1]):
-                dx = pts[i, 0] - r0
-                dy = pts[i, 1] - r1
-                dz = pts[i, 2] - r2
-                d2 = dx * dx + dy * dy + dz * dz
-                Z = c0 * dx + c1 * dy + c2 * dz
-                fX = fx * (a0 * dx + a1 * dy + a2 * dz)
-                fY = fy * (b0 * dx + b1 * dy + b2 * dz)
-                ok = (
-                    (d2 <= r2max)
-                    & (Z > min_depth)
-                    & (fX >= -cx * Z)
-                    & (fX < (width - cx) * Z)
-                    & (fY >= -cy * Z)
-                    & (fY < (height - cy) * Z)
-                )
-                if ok:
-                    u = cx + fX / Z
-                    v = cy + fY / Z
-                    if 0.0 <= u < width and 0.0 <= v < height:
-                        idx[k] = i
-                        uv[k, 0] = u
-                        uv[k, 1] = v
-                        dist[k] = math.sqrt(d2)
-                        k += 1
-    return idx[:k], uv[:k], dist[:k]
-
-
-@njit(cache=True)
-def _top_per_bucket(uv, u01, p_miss, strength, width, height, bx, by, depth):
-    # Drop the missed candidates (u01 < p_miss); put each other one in its image bucket
-    # and keep the `depth` strongest of each bucket, strongest first. Returns the bucket
-    # of every candidate (-1 if missed), the kept candidates as (bucket, slot) -> row
-    # (-1 where a bucket has fewer), and how many candidates each bucket has. One pass
-    # with a short insertion list per bucket: nearly all candidates cost one comparison.
-    n_buckets = bx * by
-    n = uv.shape[0]
-    bucket = np.full(n, -1, np.int64)
-    top = np.full((n_buckets, depth), -1, np.int64)
-    top_s = np.full((n_buckets, depth), -np.inf)
-    count = np.zeros(n_buckets, np.int64)
-    for i in range(n):
-        if u01[i] < p_miss:
-            continue
-        cu = min(int(uv[i, 0] * (bx / width)), bx - 1)
-        cv = min(int(uv[i, 1] * (by / height)), by - 1)
-        b = cv * bx + cu
-        bucket[i] = b
-        count[b] += 1
-        si = strength[i]
-        if si <= top_s[b, depth - 1]:
-            continue
-        j = depth - 1
-        while j > 0 and top_s[b, j - 1] < si:
-            top_s[b, j] = top_s[b, j - 1]
-            top[b, j] = top[b, j - 1]
-            j -= 1
-        top_s[b, j] = si
-        top[b, j] = i
-    return bucket, top, count
-
-
-@njit(cache=True)
-def _describe(true_uv, codes, normal, u01, fresh, sigma, width, height, p_out, p_wrong):
-    # Steps 4-5 of the module docstring for the selected detections: pixel noise (and
-    # dropping the detections it pushes off the image), then descriptors with outliers.
-    # Returns the kept rows, their noisy pixels, descriptors and outlier flags. The
-    # random inputs are drawn for every selected detection whatever the shares.
-    m0 = true_uv.shape[0]
-    keep = np.empty(m0, np.int64)
-    m = 0
-    for i in range(m0):
-        u = true_uv[i, 0] + sigma * normal[i, 0]
-        v = true_uv[i, 1] + sigma * normal[i, 1]
-        if 0.0 <= u < width and 0.0 <= v < height:
-            keep[m] = i
-            m += 1
-    keep = keep[:m]
-    noisy = np.empty((m, 2))
-    desc = np.empty(m, np.int64)
-    outlier = np.zeros(m, np.bool_)
-    for k in range(m):
-        i = keep[k]
-        noisy[k, 0] = true_uv[i, 0] + sigma * normal[i, 0]
-        noisy[k, 1] = true_uv[i, 1] + sigma * normal[i, 1]
-        desc[k] = codes[i]
-        if u01[0, i] < p_out:
-            outlier[k] = True
-            if m > 1 and u01[1, i] < p_wrong:
-                # Another detection of this frame, uniformly: an offset 1..m-1 away.
-                j = (k + 1 + int(u01[2, i] * (m - 1))) % m
-                desc[k] = codes[keep[j]]
-            else:
-                desc[k] = fresh[i]
-    return keep, noisy, desc, outlier
 
 
 @dataclass(frozen=True)

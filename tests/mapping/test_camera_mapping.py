@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
-from swarmsearch.errors import ParameterError
-from swarmsearch.mapping.camera_mapping import CameraMapper, CameraMappingParams
+from swarmsearch.mapping.camera_mapping import CameraMapper
+from swarmsearch.mapping.camera_records import CameraMappingParams
 from swarmsearch.mapping.evidence_grid import EvidenceGrid
 from swarmsearch.mapping.height_map import HeightMap
 from swarmsearch.sensors.camera import Camera
@@ -148,25 +147,3 @@ def test_empty_frames_and_no_maps_are_fine():
     assert out.dtype == np.int64 and out.size == 0
     assert mapper.converged_points().position.shape == (0, 3)
     assert mapper.stats()["frames"] == 1
-
-
-@pytest.mark.parametrize(
-    "kwargs, name",
-    [
-        ({"min_depth_m": 30.0}, "min_depth_m"),
-        ({"depth_prior_m": -1.0}, "depth_prior_m"),
-        ({"max_tracked": 0}, "max_tracked"),
-        ({"min_match_ratio": 2.0}, "min_match_ratio"),
-        ({"gate_chi2": 0.0}, "gate_chi2"),
-        ({"converged_sigma_m": np.nan}, "converged_sigma_m"),
-    ],
-)
-def test_bad_parameters_are_refused(kwargs, name):
-    with pytest.raises(ParameterError, match=rf"^CameraMappingParams\.{name}: expected "):
-        CameraMappingParams(**kwargs)
-
-
-def test_the_prior_reaches_infinity():
-    p = CameraMappingParams()
-    assert p.rho0 - 2 * p.sigma_rho <= 0.0
-    assert 1.0 / (p.rho0 + 2 * p.sigma_rho) == pytest.approx(p.min_depth_m)

@@ -14,7 +14,7 @@ import numpy as np
 from swarmsearch.agent.link import LinkSchedule
 from swarmsearch.agent.search import SearchParams
 from swarmsearch.mapping.evidence_grid import EvidenceGridParams
-from swarmsearch.mapping.height_map import HeightMapParams
+from swarmsearch.mapping.height_layers import HeightMapParams
 from swarmsearch.mapping.sharing import SharingParams
 from swarmsearch.paper import MAPPING_ALTITUDE_M, PLAN_RATE_HZ, SENSOR_RANGE_M, SEPARATION_M
 from swarmsearch.planning.aimpoint import AimpointParams

@@ -56,7 +56,7 @@ from swarmsearch.experiments.vision_scene import (
     oval_path,
 )
 from swarmsearch.geometry.grid import GridSpec
-from swarmsearch.mapping.camera_mapping import ConvergedPoints
+from swarmsearch.mapping.camera_records import ConvergedPoints
 from swarmsearch.mapping.height_map import HeightMap
 from swarmsearch.sensors.camera import Camera
 from swarmsearch.sensors.features import FeatureDetector

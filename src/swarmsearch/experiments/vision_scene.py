@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from swarmsearch import paper
 from swarmsearch.geometry.grid import cell_index
-from swarmsearch.mapping.camera_mapping import CameraMappingParams
+from swarmsearch.mapping.camera_records import CameraMappingParams
 from swarmsearch.planning.avoidance import TerrainAvoidanceParams
 from swarmsearch.sensors.camera import CameraParams
 from swarmsearch.sensors.features import FeatureParams

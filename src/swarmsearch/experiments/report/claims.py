@@ -235,8 +235,7 @@ def claim_separation(an: Analysis) -> Claim:
     """(e): the aircraft keep their commanded separation (Fig. 14)."""
     name = "(e) separation kept"
     quote = (
-        '"The graph also confirms that the simple collision avoidance logic is effective" '
-        "(Fig. 14)"
+        '"The graph also confirms that the simple collision avoidance logic is effective" (Fig. 14)'
     )
     rule = (
         f"in every run with two or more aircraft, the closest approach >= the commanded "

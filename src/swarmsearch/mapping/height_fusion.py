@@ -99,6 +99,25 @@ def _fuse_one(height, variance, time, r, c, zi, vi, ti, gate, inflation, floor):
     return False
 
 
+@njit(cache=True, inline="always")
+def _note_change(seen, changed, k, f):
+    # Append flat cell f to changed[:k] once per call of a kernel (seen: all False on
+    # entry, reset by _changed_cells); returns the new count.
+    if not seen[f]:
+        seen[f] = True
+        changed[k] = f
+        k += 1
+    return k
+
+
+@njit(cache=True, inline="always")
+def _changed_cells(seen, changed, k):
+    # The sorted flat indices noted by _note_change; leaves seen all False again.
+    for j in range(k):
+        seen[changed[j]] = False
+    return np.sort(changed[:k])
+
+
 @njit(cache=True)
 def _fuse_points_kernel(
     height, variance, time, seen, rows, cols, z, var, t, gate, inflation, floor
@@ -115,14 +134,8 @@ def _fuse_points_kernel(
         if r < 0 or r >= n_rows or c < 0 or c >= n_cols:
             continue
         if _fuse_one(height, variance, time, r, c, z[i], var[i], t[i], gate, inflation, floor):
-            f = r * n_cols + c
-            if not seen[f]:
-                seen[f] = True
-                changed[k] = f
-                k += 1
-    for j in range(k):
-        seen[changed[j]] = False
-    return np.sort(changed[:k])
+            k = _note_change(seen, changed, k, r * n_cols + c)
+    return _changed_cells(seen, changed, k)
 
 
 @njit(cache=True)
@@ -151,14 +164,8 @@ def _insert_points_kernel(
         if r < 0 or r >= n_rows or c < 0 or c >= n_cols:
             continue
         if _fuse_one(height, variance, time, r, c, points[i, 2], var[i], t, gate, inflation, floor):
-            f = r * n_cols + c
-            if not seen[f]:
-                seen[f] = True
-                changed[k] = f
-                k += 1
-    for j in range(k):
-        seen[changed[j]] = False
-    return np.sort(changed[:k])
+            k = _note_change(seen, changed, k, r * n_cols + c)
+    return _changed_cells(seen, changed, k)
 
 
 @njit(cache=True)
@@ -206,13 +213,8 @@ def _fuse_cells_kernel(height, variance, time, seen, flat, z, var, t, gate, infl
             height[r, c] = nh
             variance[r, c] = ns2
             time[r, c] = nt
-            if not seen[flat[i]]:
-                seen[flat[i]] = True
-                changed[k] = flat[i]
-                k += 1
-    for j in range(k):
-        seen[changed[j]] = False
-    return np.sort(changed[:k])
+            k = _note_change(seen, changed, k, flat[i])
+    return _changed_cells(seen, changed, k)
 
 
 # ---------------------------------------------------------------------------------------

@@ -26,7 +26,9 @@ from dataclasses import dataclass
 from swarmsearch.agent.counters import AgentCounters
 from swarmsearch.agent.terrain_outbox import TerrainOutbox
 from swarmsearch.comms import messages as msg
-from swarmsearch.comms.codec import Decoder, encode, grid_id
+from swarmsearch.comms.decoder import Decoder
+from swarmsearch.comms.encoding import encode
+from swarmsearch.comms.terrain_cells import grid_id
 from swarmsearch.mapping.height_map import HeightMap
 from swarmsearch.validate import positive, whole
 

@@ -25,13 +25,9 @@ from collections.abc import Iterable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from swarmsearch.comms.codec import (
-    TERRAIN_CELLS_PER_FRAME,
-    encode_terrain,
-    grid_id,
-    max_terrain_cells,
-)
+from swarmsearch.comms.encoding import encode_terrain
 from swarmsearch.comms.messages import TerrainUpdate
+from swarmsearch.comms.terrain_cells import TERRAIN_CELLS_PER_FRAME, grid_id, max_terrain_cells
 from swarmsearch.mapping.height_map import HeightMap
 
 __all__ = ["RETAIN_BYTES", "TerrainOutbox"]
@@ -62,7 +58,7 @@ class TerrainOutbox:
     Attributes
     ----------
     grid_id : int
-        :func:`swarmsearch.comms.codec.grid_id` of the map's grid, put in every update.
+        :func:`swarmsearch.comms.terrain_cells.grid_id` of the map's grid, put in every update.
     updates_built, cells_built, cells_requeued : int
         Running totals (for the run's comms summary).
 
@@ -130,7 +126,7 @@ class TerrainOutbox:
             The message sequence number to use (the agent's counter).
         max_bytes : int, optional
             Byte budget for the update's frames
-            (:func:`swarmsearch.comms.codec.max_terrain_cells`); default: everything
+            (:func:`swarmsearch.comms.terrain_cells.max_terrain_cells`); default: everything
             waiting, up to 6630 cells (255 frames).
 
         Returns
@@ -157,7 +153,7 @@ class TerrainOutbox:
         return update
 
     def encode(self, update: TerrainUpdate) -> list[bytes]:
-        """The update's frames (:func:`~swarmsearch.comms.codec.encode_terrain`), each
+        """The update's frames (:func:`~swarmsearch.comms.encoding.encode_terrain`), each
         remembered with its cells until :attr:`retain_bytes` of newer frames follow."""
         # Forget the oldest first, before this batch: every earlier batch's refusals
         # have been handed back by now.

@@ -1,8 +1,11 @@
 """Data sharing between aircraft: messages, a MAVLink 2 codec, a simulated network.
 
 * :mod:`~swarmsearch.comms.messages`: what the aircraft share (paper, "Data Sharing");
-* :mod:`~swarmsearch.comms.codec`: messages to MAVLink 2 frames and back
-  (:func:`encode`, :class:`Decoder`, :class:`DecodeError`);
+* the codec, messages to MAVLink 2 frames and back (all re-exported by
+  :mod:`~swarmsearch.comms.codec`): :mod:`~swarmsearch.comms.wire` (the frame format,
+  :class:`DecodeError`), :mod:`~swarmsearch.comms.terrain_cells` (the quantised terrain
+  cells, :func:`grid_id`), :mod:`~swarmsearch.comms.encoding` (:func:`encode`) and
+  :mod:`~swarmsearch.comms.decoder` (:class:`Decoder`);
 * :mod:`~swarmsearch.comms.network` and :mod:`~swarmsearch.comms.presets`: the
   simulated radio channel (:class:`SimulatedNetwork`, :class:`LinkParams`,
   :func:`network_params`).
@@ -13,15 +16,8 @@ is the agent's (:class:`swarmsearch.agent.terrain_outbox.TerrainOutbox`).
 See ``docs/comms.md`` for the wire format, byte sizes and the network model.
 """
 
-from swarmsearch.comms.codec import (
-    DecodeError,
-    Decoder,
-    decode,
-    encode,
-    grid_id,
-    max_terrain_cells,
-    terrain_update_bytes,
-)
+from swarmsearch.comms.decoder import Decoder, decode
+from swarmsearch.comms.encoding import encode
 from swarmsearch.comms.messages import (
     MODES,
     BuildingList,
@@ -36,6 +32,8 @@ from swarmsearch.comms.messages import (
 )
 from swarmsearch.comms.network import LinkParams, NodeCounters, SimulatedNetwork
 from swarmsearch.comms.presets import DEFAULT_PRESET, PRESETS, network_params
+from swarmsearch.comms.terrain_cells import grid_id, max_terrain_cells, terrain_update_bytes
+from swarmsearch.comms.wire import DecodeError
 
 __all__ = [
     "DEFAULT_PRESET",

@@ -155,7 +155,7 @@ class TerrainUpdate:
     time : ndarray of float64, shape (K,)
         Time of the observation that last changed the cell, s, finite and ``<= t``.
     grid_id : int
-        :func:`swarmsearch.comms.codec.grid_id` of the grid the indices refer to, so that
+        :func:`swarmsearch.comms.terrain_cells.grid_id` of the grid the indices refer to, so that
         a receiver on another grid can refuse the cells; 0 means unspecified.
 
     Equality is not defined (arrays); compare the fields.

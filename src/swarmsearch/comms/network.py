@@ -61,8 +61,8 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from swarmsearch.comms.codec import MAX_FRAME_BYTES, MSG_ID, frame_info
 from swarmsearch.comms.messages import StateReport, TerrainUpdate
+from swarmsearch.comms.wire import MAX_FRAME_BYTES, MSG_ID, frame_info
 from swarmsearch.validate import fail, nonnegative
 
 __all__ = ["LinkParams", "NodeCounters", "SimulatedNetwork"]
@@ -264,7 +264,7 @@ class SimulatedNetwork:
         sender : int
             Node id.
         frames : sequence of bytes
-            Encoded frames in order (:func:`swarmsearch.comms.codec.encode`).
+            Encoded frames in order (:func:`swarmsearch.comms.encoding.encode`).
         positions : array_like of shape (n_nodes, 2) or (n_nodes, 3), optional
             Every node's position now, metres (the simulator's truth); needed when
             ``range_m`` is set, kept until the next call that gives them.

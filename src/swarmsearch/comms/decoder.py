@@ -1,0 +1,453 @@
+"""Decoding: MAVLink 2 frames back to swarmsearch messages, a stream parser.
+
+:class:`Decoder` is a stream parser: :meth:`Decoder.feed` takes any bytes (a serial
+stream, split anywhere), :meth:`Decoder.feed_frames` takes datagrams (what
+:meth:`swarmsearch.comms.network.SimulatedNetwork.deliver` returns). A candidate frame
+that fails (bad checksum, unknown id, another component, another protocol version,
+impossible contents, truncated) is a :class:`~swarmsearch.comms.wire.DecodeError`; the
+decoder counts it by reason in :attr:`Decoder.errors`, drops it and resynchronises at
+the next byte, so valid frames after garbage are still found. It never raises unless
+built with ``strict=True``. :func:`decode` is the strict one-shot form.
+
+The wire format is :mod:`swarmsearch.comms.wire` (header, ids, sizes, refusal reasons)
+and :mod:`swarmsearch.comms.terrain_cells` (the quantised cell records); the way there
+is :mod:`swarmsearch.comms.encoding`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Collection, Iterable
+from dataclasses import dataclass
+
+import numpy as np
+
+from swarmsearch.comms.dialect import mavlink
+from swarmsearch.comms.messages import (
+    MODES,
+    BuildingList,
+    BuildingRecord,
+    MappingAimpoint,
+    Message,
+    ModeReport,
+    SearchClaim,
+    SearchResult,
+    StateReport,
+    TerrainUpdate,
+)
+from swarmsearch.comms.terrain_cells import (
+    _CELL,
+    _VAR_OF_CODE,
+    HEIGHT_STEP_M,
+    TERRAIN_CELLS_PER_FRAME,
+    _decoded_times,
+)
+from swarmsearch.comms.wire import (
+    _BUILDINGS_ID,
+    _MAV_CLASS,
+    _NO_BUILDING,
+    _STX,
+    _TERRAIN_ID,
+    BUILDINGS_PER_FRAME,
+    COMPONENT_ID,
+    FRAME_OVERHEAD_BYTES,
+    PROTOCOL_VERSION,
+    DecodeError,
+)
+
+__all__ = ["Decoder", "decode"]
+
+
+@dataclass
+class _Fragment:
+    msg_id: int
+    sender: int
+    seq: int
+    t: float
+    part: int
+    parts: int
+    key_extra: int  # grid id (terrain) or total (buildings): equal in all fragments
+    data: object
+
+
+@dataclass
+class _Pending:
+    first: _Fragment
+    got: dict[int, object]
+
+
+_PARSER = mavlink.MAVLink(None)
+
+
+def _checked(frame: bytearray) -> mavlink.MAVLink_message:
+    """A candidate frame through pymavlink's checks (flags, id, length, CRC_EXTRA)."""
+    flags = frame[2]
+    if flags:
+        raise DecodeError("incompat_flags", f"incompat_flags 0x{flags:02x} not supported")
+    msg_id = frame[7] | (frame[8] << 8) | (frame[9] << 16)
+    if msg_id not in _MAV_CLASS:
+        raise DecodeError("unknown_id", f"message id {msg_id} is not in the dialect")
+    try:
+        return _PARSER.decode(frame)
+    except mavlink.MAVError as e:
+        reason = "crc" if "CRC" in e.message else "malformed"
+        raise DecodeError(reason, e.message) from None
+    except Exception as e:  # pymavlink's unpacking of a checked frame: never expected
+        raise DecodeError("malformed", f"{type(e).__name__}: {e}") from None
+
+
+def _convert(m: mavlink.MAVLink_message) -> Message | _Fragment:
+    """A checked MAVLink message to a swarmsearch message or fragment."""
+    if m.get_srcComponent() != COMPONENT_ID:
+        raise DecodeError("foreign_component", f"component {m.get_srcComponent()}")
+    if m.get_srcSystem() == 0:
+        raise DecodeError("foreign_system", "system id 0")
+    if m.protocol_version != PROTOCOL_VERSION:
+        raise DecodeError("version", f"protocol version {m.protocol_version}")
+    msg_id = m.get_msgId()
+    sender = m.get_srcSystem() - 1
+    seq = m.msg_seq
+    time_ms = m.time_ms
+    t = time_ms / 1000.0
+    try:
+        if msg_id == _TERRAIN_ID:
+            return _parse_terrain(m, sender, seq, time_ms)
+        if msg_id == _BUILDINGS_ID:
+            return _parse_buildings(m, sender, seq, t)
+        if msg_id == mavlink.MAVLINK_MSG_ID_SWARMSEARCH_STATE:
+            return StateReport(sender, seq, t, (m.x, m.y, m.z), (m.vx, m.vy, m.vz), m.heading)
+        if msg_id == mavlink.MAVLINK_MSG_ID_SWARMSEARCH_MODE:
+            if m.mode >= len(MODES):
+                raise DecodeError("malformed", f"mode code {m.mode}")
+            return ModeReport(sender, seq, t, MODES[m.mode])
+        if msg_id == mavlink.MAVLINK_MSG_ID_SWARMSEARCH_CLAIM:
+            bid = None if m.building_id == _NO_BUILDING else m.building_id
+            return SearchClaim(sender, seq, t, bid)
+        if msg_id == mavlink.MAVLINK_MSG_ID_SWARMSEARCH_RESULT:
+            if m.found not in (0, 1):
+                raise DecodeError("malformed", f"found = {m.found}")
+            xyz = (m.x, m.y, m.z) if m.found else None
+            return SearchResult(sender, seq, t, m.building_id, bool(m.found), xyz)
+        return MappingAimpoint(sender, seq, t, (m.x, m.y))
+    except DecodeError:
+        raise
+    except ValueError as e:  # a record's own validation (NaN position, ...)
+        raise DecodeError("malformed", str(e)) from None
+
+
+def _check_parts(m: mavlink.MAVLink_message, capacity: int) -> None:
+    if not (1 <= m.parts and m.part < m.parts and m.count <= capacity):
+        raise DecodeError(
+            "malformed", f"fragment {m.part} of {m.parts} with {m.count} items (max {capacity})"
+        )
+
+
+def _parse_terrain(m, sender: int, seq: int, time_ms: int) -> _Fragment:
+    _check_parts(m, TERRAIN_CELLS_PER_FRAME)
+    rec = np.frombuffer(bytes(m.cells), dtype=_CELL, count=m.count)
+    height = m.height_ref + HEIGHT_STEP_M * rec["h"].astype(np.float64)
+    if np.any(np.abs(height) >= 32000.0):
+        raise DecodeError("malformed", "height beyond 32000 m")
+    cells = (
+        rec["idx"].astype(np.int64),
+        height,
+        _VAR_OF_CODE[rec["sigma"]],
+        _decoded_times(time_ms, rec["age"]),
+    )
+    return _Fragment(_TERRAIN_ID, sender, seq, time_ms / 1000.0, m.part, m.parts, m.grid_id, cells)
+
+
+def _parse_buildings(m, sender: int, seq: int, t: float) -> _Fragment:
+    _check_parts(m, BUILDINGS_PER_FRAME)
+    k = BUILDINGS_PER_FRAME
+    expected = min(k, max(0, m.total - m.part * k))
+    if m.count != expected or m.parts != max(1, math.ceil(m.total / k)):
+        raise DecodeError(
+            "malformed",
+            f"building fragment {m.part} of {m.parts}: {m.count} of {m.total} buildings",
+        )
+    recs = tuple(
+        BuildingRecord(
+            m.building_id[i], (m.x[i], m.y[i]), m.length[i], m.width[i], m.heading[i], m.height[i]
+        )
+        for i in range(m.count)
+    )
+    return _Fragment(_BUILDINGS_ID, sender, seq, t, m.part, m.parts, m.total, recs)
+
+
+class Decoder:
+    """Stream parser: bytes in, messages out; bad frames are counted and dropped.
+
+    Parameters
+    ----------
+    own_id : int, optional
+        The receiving aircraft's id: its own frames coming back (a broadcast medium
+        may echo them) are dropped and counted as ``"own"``.
+    senders : collection of int, optional
+        Aircraft ids to accept; frames from any other system are ``"foreign_system"``.
+        Default: any.
+    grid_id : int, optional
+        :func:`~swarmsearch.comms.terrain_cells.grid_id` of the receiver's map grid;
+        terrain for another grid is refused (``"grid"``). Updates that say 0
+        (unspecified) are accepted.
+    strict : bool
+        Raise the first :class:`~swarmsearch.comms.wire.DecodeError` instead of
+        counting it (for tests and :func:`decode`).
+
+    Attributes
+    ----------
+    errors : dict of str to int
+        Refused candidate frames by reason
+        (:data:`~swarmsearch.comms.wire.DECODE_ERROR_REASONS`); a run of bytes that
+        belongs to no frame counts once as ``"garbage"``.
+    frames, messages : int
+        Frames accepted, messages returned.
+    partial_updates : int
+        Terrain updates returned with fragments missing (lost in the air).
+    incomplete_lists : int
+        Building lists given up because a newer one from the same sender began.
+    duplicates : int
+        Fragments (or whole repeated multi-frame messages) already received.
+    skipped_bytes : int
+        Bytes that were not part of an accepted frame.
+
+    Notes
+    -----
+    Reassembly: fragments of a multi-frame message are collected per sender and
+    message type. A terrain update is returned when its last fragment arrives; if a
+    fragment is lost, the fragments that did arrive are returned as a partial update
+    when the next terrain update from that sender begins, or at :meth:`flush` (every
+    fragment can be merged on its own, so nothing received is thrown away). A building
+    list is returned only whole; a repeat of the same message (same ``seq``) fills the
+    gaps, so a sender may simply send it again.
+
+    Examples
+    --------
+    >>> from swarmsearch.comms.encoding import encode
+    >>> d = Decoder()
+    >>> frames = encode(ModeReport(1, 0, 4.0, "SEARCH"))
+    >>> d.feed(b"noise" + frames[0][:7]), d.feed(frames[0][7:])
+    ([], [ModeReport(sender=1, seq=0, t=4.0, mode='SEARCH')])
+    >>> d.errors
+    {'garbage': 1}
+    """
+
+    def __init__(
+        self,
+        *,
+        own_id: int | None = None,
+        senders: Collection[int] | None = None,
+        grid_id: int | None = None,
+        strict: bool = False,
+    ) -> None:
+        self.own_id = own_id
+        self.senders = None if senders is None else frozenset(int(s) for s in senders)
+        self.grid_id = grid_id
+        self.strict = strict
+        self.errors: dict[str, int] = {}
+        self.frames = 0
+        self.messages = 0
+        self.partial_updates = 0
+        self.incomplete_lists = 0
+        self.duplicates = 0
+        self.skipped_bytes = 0
+        self._buf = bytearray()
+        self._after_reject = False
+        self._pending: dict[tuple[int, int], _Pending] = {}
+        self._done: dict[tuple[int, int], int] = {}
+
+    @property
+    def error_count(self) -> int:
+        """Total refused candidates, all reasons but ``"own"``."""
+        return sum(n for r, n in self.errors.items() if r != "own")
+
+    # -- input -----------------------------------------------------------------------
+    def feed(self, data: bytes) -> list[Message]:
+        """Bytes of a stream, split anywhere; returns the messages completed by them.
+
+        An incomplete frame at the end is kept for the next call.
+        """
+        self._buf += data
+        out: list[Message] = []
+        self._scan(final=False, out=out)
+        return out
+
+    def feed_frames(self, frames: Iterable[bytes]) -> list[Message]:
+        """Datagrams, each parsed on its own (the network delivers whole frames).
+
+        A datagram's trailing bytes that do not make a whole frame are refused
+        (``"truncated"``) instead of waiting for the next one.
+        """
+        out: list[Message] = []
+        for frame in frames:
+            if self._buf:  # a stream remainder does not continue into datagrams
+                self.skipped_bytes += len(self._buf)
+                self._buf = bytearray()
+                self._reject(DecodeError("truncated", "stream bytes left before a datagram"))
+            self._buf += frame
+            self._after_reject = False
+            self._scan(final=True, out=out)
+        return out
+
+    def flush(self) -> list[Message]:
+        """Partial terrain updates still waiting for lost fragments, returned now.
+
+        Pending building lists are kept (a repeat may still complete them).
+        """
+        out: list[Message] = []
+        for key in [k for k in self._pending if k[1] == _TERRAIN_ID]:
+            self._finish(key, out)
+        return out
+
+    # -- internals -------------------------------------------------------------------
+    def _reject(self, err: DecodeError) -> None:
+        if self.strict:
+            raise err
+        self.errors[err.reason] = self.errors.get(err.reason, 0) + 1
+
+    def _skip(self, n: int) -> None:
+        if n <= 0:
+            return
+        self.skipped_bytes += n
+        if not self._after_reject:
+            self._reject(DecodeError("garbage", f"{n} bytes outside any frame"))
+
+    def _scan(self, *, final: bool, out: list[Message]) -> None:
+        buf = self._buf
+        i = 0
+        n = len(buf)
+        while i < n:
+            j = buf.find(_STX, i)
+            if j < 0:
+                self._skip(n - i)
+                i = n
+                break
+            self._skip(j - i)
+            i = j
+            size = None
+            if n - j >= 3:
+                size = FRAME_OVERHEAD_BYTES + buf[j + 1] + (13 if buf[j + 2] & 1 else 0)
+            if size is None or n - j < size:
+                if not final:
+                    break  # wait for the rest
+                self._reject(DecodeError("truncated", f"{n - j} bytes of a frame"))
+                self._after_reject = True
+                self.skipped_bytes += 1
+                i = j + 1
+                continue
+            frame = buf[j : j + size]
+            try:
+                m = _checked(frame)
+            except DecodeError as err:
+                self._reject(err)
+                # Resynchronise at the next byte, not after the claimed length: a
+                # corrupted length byte must not swallow the frames that follow.
+                self._after_reject = True
+                self.skipped_bytes += 1
+                i = j + 1
+                continue
+            # The checksum holds, so the frame's bounds are real: whatever is decided
+            # about its contents, scanning goes on after it.
+            i = j + size
+            self._after_reject = False
+            try:
+                self._accept(_convert(m), out)
+            except DecodeError as err:
+                self.skipped_bytes += size
+                self._reject(err)
+                continue
+            self.frames += 1
+        self._buf = buf[i:]
+
+    def _accept(self, item: Message | _Fragment, out: list[Message]) -> None:
+        sender = item.sender
+        if self.own_id is not None and sender == self.own_id:
+            raise DecodeError("own", f"our own frame (sender {sender})")
+        if self.senders is not None and sender not in self.senders:
+            raise DecodeError("foreign_system", f"sender {sender} is not accepted")
+        if not isinstance(item, _Fragment):
+            self._emit(item, out)
+            return
+        if (
+            item.msg_id == _TERRAIN_ID
+            and self.grid_id is not None
+            and item.key_extra not in (0, self.grid_id)
+        ):
+            raise DecodeError("grid", f"grid id {item.key_extra}, ours is {self.grid_id}")
+        key = (sender, item.msg_id)
+        pend = self._pending.get(key)
+        if pend is not None and pend.first.seq != item.seq:
+            self._finish(key, out)
+            pend = None
+        if pend is None:
+            if self._done.get(key) == item.seq:
+                self.duplicates += 1
+                return
+            pend = self._pending[key] = _Pending(item, {})
+        else:
+            f = pend.first
+            if (item.parts, item.t, item.key_extra) != (f.parts, f.t, f.key_extra):
+                raise DecodeError(
+                    "malformed", f"fragment {item.part} disagrees with its message {item.seq}"
+                )
+        if item.part in pend.got:
+            self.duplicates += 1
+            return
+        pend.got[item.part] = item.data
+        if len(pend.got) == item.parts:
+            self._finish(key, out)
+
+    def _finish(self, key: tuple[int, int], out: list[Message]) -> None:
+        pend = self._pending.pop(key)
+        f = pend.first
+        complete = len(pend.got) == f.parts
+        if complete:
+            self._done[key] = f.seq
+        parts = [pend.got[p] for p in sorted(pend.got)]
+        if f.msg_id == _TERRAIN_ID:
+            if not complete:
+                self.partial_updates += 1
+            cols = [np.concatenate([p[c] for p in parts]) for c in range(4)]
+            msg = TerrainUpdate(f.sender, f.seq, f.t, *cols, grid_id=f.key_extra)
+        else:
+            if not complete:
+                self.incomplete_lists += 1
+                return
+            msg = BuildingList(f.sender, f.seq, f.t, tuple(b for p in parts for b in p))
+        self._emit(msg, out)
+
+    def _emit(self, msg: Message, out: list[Message]) -> None:
+        self.messages += 1
+        out.append(msg)
+
+    def pending_fragments(self) -> int:
+        """Fragments held for messages not yet complete."""
+        return sum(len(p.got) for p in self._pending.values())
+
+
+def decode(frames: bytes | Iterable[bytes]) -> list[Message]:
+    """Decode complete frames, strictly: any refused frame or missing fragment raises.
+
+    Parameters
+    ----------
+    frames : bytes or iterable of bytes
+        A byte string of whole frames, or a list of frames (what
+        :func:`~swarmsearch.comms.encoding.encode` gives).
+
+    Raises
+    ------
+    DecodeError
+        On the first bad frame, or if a multi-frame message is incomplete.
+
+    >>> from swarmsearch.comms.encoding import encode
+    >>> decode(encode(SearchClaim(0, 1, 2.0, None)))
+    [SearchClaim(sender=0, seq=1, t=2.0, building_id=None)]
+    """
+    d = Decoder(strict=True)
+    if isinstance(frames, bytes | bytearray | memoryview):
+        out = d.feed_frames([bytes(frames)])
+    else:
+        out = d.feed_frames(frames)
+    if d.pending_fragments():
+        raise DecodeError("incomplete", f"{d.pending_fragments()} fragments of unfinished messages")
+    return out

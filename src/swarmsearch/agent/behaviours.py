@@ -41,7 +41,8 @@ from swarmsearch.comms.messages import BuildingList, BuildingRecord, SearchResul
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.mapping.height_map import HeightMap
 from swarmsearch.planning.aimpoint import MappingPlan
-from swarmsearch.planning.buildings import DetectedBuilding, detect_buildings, estimate_ground
+from swarmsearch.planning.buildings import DetectedBuilding, detect_buildings
+from swarmsearch.planning.ground import estimate_ground
 from swarmsearch.planning.guidance import approach_velocity, orbit_velocity
 from swarmsearch.planning.search_path import perimeter_waypoints
 from swarmsearch.planning.sequencing import select_next

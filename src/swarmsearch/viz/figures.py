@@ -18,7 +18,8 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 from swarmsearch.fileio import atomic_write_bytes
-from swarmsearch.planning.buildings import estimate_ground, threshold_mask
+from swarmsearch.planning.buildings import threshold_mask
+from swarmsearch.planning.ground import estimate_ground
 from swarmsearch.sim.simulation import RunResult
 
 AIRCRAFT_COLORS = (

@@ -18,11 +18,8 @@ from swarmsearch.experiments.sweep import (
     SweepError,
     SweepInterrupted,
     collect_rows,
-    results_columns,
-    run_point,
     run_sweep,
     sweep_status,
-    write_results_csv,
 )
 
 # A point that passes spec validation (dt_s is a positive number) but fails at run time:
@@ -206,66 +203,7 @@ def test_an_unreachable_scheduler_is_a_sweep_error(tmp_path):
         )
 
 
-# -- run_point and the table --------------------------------------------------------------
-
-
-def test_run_point_resolves_team_sensors_and_network():
-    point = {
-        "scenario": "tiny",
-        "speed_mps": 5.0,
-        "aircraft": 2,
-        "sensors": "camera,laser",
-        "network": "serial-900mhz",
-        "loss": 0.1,
-        "max_time": 4,
-        "fugitive_emerges": "any",
-        "search.standoff_m": 7.0,
-        "seed": 1,
-    }
-    row = run_point(point)
-    assert row["error"] == "", row["error"]
-    assert row["key"] == point_key(point)
-    assert (row["aircraft"], row["sensor"], row["network"]) == (2, "camera,laser", "serial-900mhz")
-    assert row["speed_fts"] == pytest.approx(5.0 / 0.3048) and row["speed_mps"] == 5.0
-    assert row["max_time"] == 4.0 and row["fugitive_emerges"] == "any"
-    assert row["outcome"] == "TIMEOUT" and row["sim_time_s"] == pytest.approx(4.0)
-    assert row["mapping_time_s"] is None and row["separation_min_m"] > 0
-    assert row["search.standoff_m"] == 7.0 and set(METRICS) <= set(row)
-    assert "result" not in row
-    full = run_point(point, full=True)
-    assert full["result"]["aircraft"] == 2
-    assert full["result"]["parameters"]["overrides"] == {"search.standoff_m": 7.0}
-
-
-def test_run_point_records_an_error_instead_of_raising():
-    row = run_point({"scenario": "tiny", "speed_fts": 20, "seed": 0, "sim.dt_s": 0.03}, full=True)
-    assert row["error"].startswith("ParameterError: laser scan period")
-    assert row["outcome"] == "" and row["mapping_time_s"] is None and "\n" not in row["error"]
-    assert "Traceback" in row["traceback"]
-    assert row["speed_mps"] == pytest.approx(20 * 0.3048)
-
-
-def test_results_columns_and_cells(tmp_path):
-    rows = [
-        {"key": "b", "seed": 1, "zeta": 2, "outcome": "LOITER", "mapping_time_s": 0.1, "error": ""},
-        {"key": "a", "seed": 0, "alpha.x": True, "outcome": "", "recall": None, "error": "E: x"},
-    ]
-    cols = results_columns(rows, params=["alpha.x", "zeta"])
-    assert cols == [
-        "key",
-        "alpha.x",
-        "seed",
-        "zeta",
-        "outcome",
-        "mapping_time_s",
-        "recall",
-        "error",
-    ]
-    path = write_results_csv(rows, tmp_path / "t.csv", params=["alpha.x", "zeta"])
-    lines = path.read_text().splitlines()
-    assert lines[1] == "b,,1,2,LOITER,0.1,,"
-    assert lines[2] == "a,true,0,,,,,E: x"
-    assert results_columns([]) == []
+# -- the table of a real sweep (run_point: test_sweep_point.py; columns: test_sweep_table.py)
 
 
 def test_collect_rows_ignores_other_specs_runs(tiny_sweep):

@@ -92,7 +92,7 @@ def _varying(spec) -> list[str]:
 
 
 def _failures(spec, out: Path) -> str:
-    from swarmsearch.experiments.sweep import collect_rows
+    from swarmsearch.experiments.sweep_table import collect_rows
 
     failed = [r for r in collect_rows(spec, out) if r["error"]]
     lines = []

@@ -11,9 +11,10 @@ Layout of the output folder ``OUT``:
 ``OUT/runs/<key>.json``
     One file per run, named by :func:`~swarmsearch.experiments.spec.point_key`, written
     atomically by the sweep's client as each run finishes: the flat row
-    (:func:`run_point`) at the top level, plus ``"result"``, the run's whole
-    ``result.json`` document (:meth:`~swarmsearch.sim.simulation.RunResult.to_dict`,
-    about 10-40 kB), or, for a run that raised, ``"traceback"``.
+    (:func:`~swarmsearch.experiments.sweep_point.run_point`) at the top level, plus
+    ``"result"``, the run's whole ``result.json`` document
+    (:meth:`~swarmsearch.sim.simulation.RunResult.to_dict`, about 10-40 kB), or, for a
+    run that raised, ``"traceback"``.
 ``OUT/results.csv``
     Every run of the spec that has a file, in the spec's point order: ``key``, the
     parameter columns (sorted), the metrics (:data:`METRICS`, in that order), any other
@@ -36,12 +37,15 @@ each; simulations are CPU-bound Python) or an existing cluster by scheduler addr
 Workers need swarmsearch installed and, for a scenario given by path, the same file
 at the same absolute path (a shared file system). Results travel back to the client,
 so only the client writes to ``OUT``.
+
+This module holds the session (:func:`run_sweep`, :func:`sweep_status`, the Dask
+client and the summary); one run is :mod:`swarmsearch.experiments.sweep_point`, the
+run files and the table :mod:`swarmsearch.experiments.sweep_table`. Their public names
+are re-exported here.
 """
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import logging
 import os
@@ -51,7 +55,7 @@ import sys
 import threading
 import time
 import traceback
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
@@ -59,8 +63,27 @@ from pathlib import Path
 from typing import Any
 
 from swarmsearch.experiments.spec import Spec, canonical_json, point_key
+
+# One run and the table live in their own modules since issue #10; their public names
+# are re-exported here so that ``from swarmsearch.experiments.sweep import run_point``
+# keeps working. The underscored ones are the session's own helpers from them.
+from swarmsearch.experiments.sweep_point import (
+    METRICS,
+    RESOLVED_PARAMETERS,
+    _one_line,
+    _speeds,
+    run_point,
+)
+from swarmsearch.experiments.sweep_table import (
+    _RECORD_ONLY,
+    RESULTS_CSV,
+    RUNS_DIR,
+    _read_row,
+    collect_rows,
+    results_columns,
+    write_results_csv,
+)
 from swarmsearch.fileio import atomic_write_text, plain_json, write_json
-from swarmsearch.paper import FT_M
 
 __all__ = [
     "METRICS",
@@ -78,61 +101,9 @@ __all__ = [
     "write_results_csv",
 ]
 
-RUNS_DIR = "runs"
-RESULTS_CSV = "results.csv"
+
 SPEC_COPY = "spec.toml"
 SWEEP_JSON = "sweep.json"
-
-RESOLVED_PARAMETERS: tuple[str, ...] = (
-    "scenario",
-    "scenario_name",
-    "seed",
-    "speed_mps",
-    "speed_fts",
-    "aircraft",
-    "strategy",
-    "sensor",
-    "network",
-    "max_time",
-    "fugitive_emerges",
-)
-"""Parameter columns every row has, resolved from the point and the defaults:
-``sensor`` is the team's sensors in the spec's form (``"camera,laser"``, the last
-repeated), ``network`` the preset's name, ``max_time`` the time limit in seconds."""
-
-METRICS: tuple[str, ...] = (
-    "outcome",
-    "stop_reason",
-    "mapping_time_s",
-    "mission_time_s",
-    "sim_time_s",
-    "wall_time_s",
-    "observed_fraction",
-    "recall",
-    "precision",
-    "mean_iou",
-    "center_error_m_mean",
-    "heading_error_deg_mean",
-    "buildings_truth",
-    "buildings_detected",
-    "fugitive_building",
-    "found_time_s",
-    "found_by",
-    "separation_min_m",
-    "separation_commanded_m",
-    "separation_time_below_s",
-    "comms_messages",
-    "comms_bytes",
-    "comms_bytes_per_s",
-    "comms_dropped",
-    "decode_errors",
-    "terrain_cells_per_update_mean",
-    "distance_flown_m_total",
-)
-"""Metric columns of a row, from the run's ``result.json`` (None where it has none).
-``wall_time_s`` is the whole run on its worker (world, set-up and simulation)."""
-
-_RECORD_ONLY = ("result", "traceback")  # in a run file, not in the row
 
 
 class SweepError(Exception):
@@ -187,192 +158,6 @@ class SweepSummary:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
-
-
-# -- one run -----------------------------------------------------------------------------
-
-
-def _speeds(point: Mapping[str, Any]) -> dict[str, float]:
-    if "speed_mps" in point:
-        return {"speed_mps": point["speed_mps"], "speed_fts": point["speed_mps"] / FT_M}
-    return {"speed_mps": point["speed_fts"] * FT_M, "speed_fts": point["speed_fts"]}
-
-
-def _compact_sensors(kinds: Sequence[str]) -> str:
-    """Per-aircraft sensors in the spec's form: trailing repeats dropped."""
-    kinds = list(kinds)
-    while len(kinds) > 1 and kinds[-1] == kinds[-2]:
-        kinds.pop()
-    return ",".join(kinds)
-
-
-def _simulation(point: Mapping[str, Any], row: dict[str, Any]):
-    """The point's Simulation, built as the CLI builds one; fills the resolved
-    parameters into ``row``."""
-    from swarmsearch.comms.presets import DEFAULT_PRESET
-    from swarmsearch.sim.build import build_simulation
-    from swarmsearch.sim.runspec import RunSpec
-
-    sim = build_simulation(RunSpec.from_point(point))
-    row.update(
-        scenario_name=sim.world.scenario.name,
-        aircraft=len(sim.agents),
-        strategy=sim.strategy,
-        sensor=_compact_sensors(["+".join(s) for s in sim.sensors]),
-        network=point.get("network") or sim.world.scenario.network.get("preset", DEFAULT_PRESET),
-        max_time=sim.config.max_time_s,
-        fugitive_emerges=sim.config.fugitive_emerges,
-    )
-    return sim
-
-
-def _metrics(d: Mapping[str, Any]) -> dict[str, Any]:
-    """The row's metrics from a ``result.json`` document."""
-    b, f, s, c = d["buildings"], d["fugitive"], d["separation"], d["comms"]
-    return {
-        "outcome": d["outcome"],
-        "stop_reason": d["stop_reason"],
-        "mapping_time_s": d["mapping_time_s"],
-        "mission_time_s": d["mission_time_s"],
-        "sim_time_s": d["sim_time_s"],
-        "observed_fraction": d["observed_fraction"],
-        "recall": b.get("recall"),
-        "precision": b.get("precision"),
-        "mean_iou": b.get("mean_iou"),
-        "center_error_m_mean": b.get("center_error_m_mean"),
-        "heading_error_deg_mean": b.get("heading_error_deg_mean"),
-        "buildings_truth": len(b["truth"]),
-        "buildings_detected": None if b["detected"] is None else len(b["detected"]),
-        "fugitive_building": f["building"],
-        "found_time_s": f["found_time_s"],
-        "found_by": f["found_by"],
-        "separation_min_m": s["min_m"],
-        "separation_commanded_m": s["commanded_m"],
-        "separation_time_below_s": s["time_below_commanded_s"],
-        "comms_messages": c["messages"],
-        "comms_bytes": c["bytes"],
-        "comms_bytes_per_s": c["bytes_per_s_mean"],
-        "comms_dropped": c["dropped"],
-        "decode_errors": c["decode_errors"],
-        "terrain_cells_per_update_mean": c["cells_per_terrain_update_mean"],
-        "distance_flown_m_total": float(sum(d["distance_flown_m"])),
-    }
-
-
-def _one_line(exc: BaseException) -> str:
-    text = " ".join(str(exc).split())
-    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
-
-
-def run_point(point: Mapping[str, Any], *, full: bool = False) -> dict[str, Any]:
-    """Fly one point of a spec and return its flat row; never raises for a failed run.
-
-    Parameters
-    ----------
-    point : mapping
-        One of :meth:`Spec.points() <swarmsearch.experiments.spec.Spec.points>`.
-    full : bool
-        Also return the run's ``result.json`` document under ``"result"`` (or, for a
-        failed run, the traceback under ``"traceback"``): the run file's content.
-
-    Returns
-    -------
-    dict
-        The point's parameters, ``key``, the :data:`RESOLVED_PARAMETERS`, the
-        :data:`METRICS` and ``error``: ``""`` on success, else ``"Type: message"``
-        (with ``outcome`` ``""`` and the metrics None).
-    """
-    wall0 = time.perf_counter()
-    row: dict[str, Any] = {**point, "key": point_key(point)}
-    row.update(dict.fromkeys(METRICS))
-    extra: dict[str, Any] = {}
-    try:
-        row.update(_speeds(point))
-        result = _simulation(point, row).run()
-        doc = result.to_dict()
-        row.update(_metrics(doc))
-        row["error"] = ""
-        if full:
-            extra["result"] = doc
-    except Exception as exc:  # recorded, not raised: one bad point must not stop a sweep
-        row["outcome"] = ""
-        row["error"] = _one_line(exc)
-        if full:
-            extra["traceback"] = traceback.format_exc()
-    row["wall_time_s"] = time.perf_counter() - wall0
-    return plain_json({**row, **extra})
-
-
-# -- the table ---------------------------------------------------------------------------
-
-
-def results_columns(rows: Sequence[Mapping[str, Any]], params: Sequence[str] = ()) -> list[str]:
-    """Column order: ``key``, parameters sorted, :data:`METRICS`, others sorted, ``error``.
-
-    ``params`` names the parameter columns beyond :data:`RESOLVED_PARAMETERS` (the
-    spec's keys); a column only appears if some row has it.
-
-    >>> results_columns([{"key": "k", "seed": 0, "outcome": "LOITER", "error": ""}])
-    ['key', 'seed', 'outcome', 'error']
-    """
-    present = set().union(*(r.keys() for r in rows)) - set(_RECORD_ONLY) if rows else set()
-    param_set = (set(RESOLVED_PARAMETERS) | set(params)) & present
-    metrics = [m for m in METRICS if m in present]
-    fixed = {"key", "error"} | param_set | set(metrics)
-    head = ["key"] if "key" in present else []
-    tail = ["error"] if "error" in present else []
-    return head + sorted(param_set) + metrics + sorted(present - fixed) + tail
-
-
-def _cell(value: Any) -> str:
-    if value is None:
-        return ""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float):
-        return repr(value)
-    if isinstance(value, list | dict):
-        return canonical_json(value)
-    return str(value)
-
-
-def write_results_csv(
-    rows: Sequence[Mapping[str, Any]], path: str | Path, *, params: Sequence[str] = ()
-) -> Path:
-    """Write rows as CSV atomically (columns: :func:`results_columns`); returns the path.
-
-    Floats are written in Python's shortest round-trip form, None as an empty cell.
-    """
-    columns = results_columns(rows, params)
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(columns)
-    for row in rows:
-        writer.writerow([_cell(row.get(c)) for c in columns])
-    return atomic_write_text(path, buf.getvalue())
-
-
-def _read_row(path: Path, key: str) -> dict[str, Any] | None:
-    """A run file's row, or None if it is missing or unusable (then the run is redone)."""
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    if not isinstance(doc, dict) or doc.get("key") != key or not isinstance(doc.get("error"), str):
-        return None
-    return {k: v for k, v in doc.items() if k not in _RECORD_ONLY}
-
-
-def collect_rows(spec: Spec, out: str | Path) -> list[dict[str, Any]]:
-    """The rows of every point of ``spec`` that has a run file in ``out``, in point order."""
-    runs = Path(out) / RUNS_DIR
-    rows = []
-    for point in spec.points():
-        key = point_key(point)
-        row = _read_row(runs / f"{key}.json", key)
-        if row is not None:
-            rows.append(row)
-    return rows
 
 
 # -- the sweep ---------------------------------------------------------------------------

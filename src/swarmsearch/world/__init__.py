@@ -110,7 +110,6 @@ from swarmsearch.world.loader import (
 )
 from swarmsearch.world.raster import NO_BUILDING, World, build_world
 from swarmsearch.world.scenario import (
-    FUGITIVE_CHOICES,
     MAX_SLOPE,
     SENSOR_KINDS,
     AircraftStart,
@@ -119,6 +118,9 @@ from swarmsearch.world.scenario import (
     Scenario,
     Vegetation,
     default_aircraft,
+)
+from swarmsearch.world.variants import (
+    FUGITIVE_CHOICES,
     draw_fugitive_building,
     with_aircraft_count,
     with_fugitive,

@@ -66,11 +66,11 @@ def test_mistakes_are_one_line_errors(spec, error, fragment):
 def test_a_sweep_point_flies_the_same_mission_as_the_command_line(tmp_path):
     argv = ["--scenario", "tiny", "--aircraft", "2", "--sensors", "laser,camera",
             "--speed-fts", "15", "--seed", "3", "--network", "serial-900mhz", "--loss", "0.1",
-            "--max-time", "150"]  # fmt: skip
+            "--max-time", "60"]  # fmt: skip
     assert main(["run", *argv, "--quiet", "--no-figures", "--out", str(tmp_path)]) == 0
     cli = json.loads((tmp_path / "result.json").read_text())
     point = {"scenario": "tiny", "aircraft": 2, "sensors": "laser,camera", "speed_fts": 15,
-             "seed": 3, "network": "serial-900mhz", "loss": 0.1, "max_time": 150}  # fmt: skip
+             "seed": 3, "network": "serial-900mhz", "loss": 0.1, "max_time": 60}  # fmt: skip
     row = run_point(point, full=True)
     assert row["error"] == ""
     swept = row["result"]

@@ -21,6 +21,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from swarmsearch import __version__
 from swarmsearch.cli import report as report_cli
@@ -28,8 +29,9 @@ from swarmsearch.cli import sweep as sweep_cli
 from swarmsearch.cli import vision
 from swarmsearch.cli.argtypes import positive_float, positive_int, seed
 from swarmsearch.errors import InputError, ParameterError
-from swarmsearch.sim.runspec import RunSpec, speed_mps
 
+if TYPE_CHECKING:  # the simulation is imported when a run starts: `--help` stays quick
+    from swarmsearch.sim.runspec import RunSpec
 EXIT_USAGE = 2
 
 
@@ -275,6 +277,8 @@ def _settings(items: Sequence[str]) -> dict[str, object]:
 
 def run_spec_from_args(args: argparse.Namespace) -> RunSpec:
     """The :class:`~swarmsearch.sim.runspec.RunSpec` that ``run``'s options describe."""
+    from swarmsearch.sim.runspec import RunSpec, speed_mps
+
     return RunSpec(
         scenario=args.scenario,
         aircraft=args.aircraft,

@@ -20,7 +20,7 @@ run: $(STAMP)  ## the default mission: the paper's pair (two aircraft), laser, 2
 test: $(STAMP)  ## lint, import contracts, the test suite
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/lint-imports
-	MPLBACKEND=Agg $(BIN)/python -m pytest
+	MPLBACKEND=Agg $(BIN)/python -m pytest -n auto
 
 bench: $(STAMP)  ## speed figures (see benchmarks/README.md)
 	MPLBACKEND=Agg $(BIN)/python benchmarks/run_all.py

@@ -90,7 +90,6 @@ def _compact_sensors(kinds: Sequence[str]) -> str:
 def _simulation(point: Mapping[str, Any], row: dict[str, Any]):
     """The point's Simulation, built as the CLI builds one; fills the resolved
     parameters into ``row``."""
-    from swarmsearch.comms.presets import DEFAULT_PRESET
     from swarmsearch.sim.build import build_simulation
     from swarmsearch.sim.runspec import RunSpec
 
@@ -100,7 +99,7 @@ def _simulation(point: Mapping[str, Any], row: dict[str, Any]):
         aircraft=len(sim.agents),
         strategy=sim.strategy,
         sensor=_compact_sensors(["+".join(s) for s in sim.sensors]),
-        network=point.get("network") or sim.world.scenario.network.get("preset", DEFAULT_PRESET),
+        network=sim.setup.network_preset,
         max_time=sim.config.max_time_s,
         fugitive_emerges=sim.config.fugitive_emerges,
     )

@@ -146,7 +146,7 @@ def demo_simulation(cfg: VisionDemoConfig, seed: int, record_depths: bool):
     number of dynamics steps the flight takes."""
     scenario, obstacle = demo_scenario(cfg)
     world = build_world(scenario)
-    ss_land, ss_app, ss_det, ss_net = np.random.SeedSequence(int(seed)).spawn(4)
+    ss_land, ss_app, ss_det, ss_net, ss_fug = np.random.SeedSequence(int(seed)).spawn(5)
     landmarks = generate_landmarks(world, cfg.landmarks, rng=np.random.default_rng(ss_land))
     fparams = cfg.features
     if cfg.outlier_share is not None:
@@ -193,9 +193,10 @@ def demo_simulation(cfg: VisionDemoConfig, seed: int, record_depths: bool):
         camera=cfg.camera,
         navigation=NavigationParams(),
         landmarks=landmarks,
+        network_preset="ideal",
     )
     network = SimulatedNetwork(network_params("ideal"), 1, np.random.default_rng(ss_net))
-    fugitive = Fugitive(world, np.random.default_rng(ss_net), emerges=config.fugitive_emerges)
+    fugitive = Fugitive(world, np.random.default_rng(ss_fug), emerges=config.fugitive_emerges)
     sim = Simulation(world, team, network=network, fugitive=fugitive, setup=setup,
                      initial_states=[start])  # fmt: skip
     return sim, obstacle, fparams, steps

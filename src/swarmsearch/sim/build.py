@@ -29,7 +29,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from swarmsearch.comms.network import SimulatedNetwork
-from swarmsearch.comms.presets import network_params
+from swarmsearch.comms.presets import DEFAULT_PRESET, network_params
 from swarmsearch.errors import InputError, ParameterError
 from swarmsearch.paper import SEPARATION_M
 from swarmsearch.sensors.camera import Camera, CameraParams
@@ -253,5 +253,6 @@ def build_simulation(spec: RunSpec, *, world: World | None = None) -> Simulation
         navigation=navigation,
         landmarks=landmarks,
         separation_m=team[0].agent.config.separation_m if team else SEPARATION_M,
+        network_preset=table.get("preset", DEFAULT_PRESET),
     )
     return Simulation(world, team, network=network, fugitive=fugitive, setup=setup)

@@ -22,12 +22,12 @@ swarmsearch.errors.InputError: strategy: expected one of voronoi, lawnmower, fro
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 from swarmsearch.errors import InputError
+from swarmsearch.inputs import is_number
 from swarmsearch.paper import DEFAULT_SPEED_MPS, FT_M
 from swarmsearch.planning.strategies import STRATEGIES
 from swarmsearch.sim.navigation import NAVIGATION_PRESETS
@@ -61,10 +61,6 @@ def speed_mps(*, mps: float | None = None, fts: float | None = None) -> float:
 
 def _bad(field_name: str, expected: str, got: Any) -> InputError:
     return InputError("", field_name, f"expected {expected}, got {got!r}")
-
-
-def _number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
 @dataclass(frozen=True)
@@ -142,18 +138,18 @@ class RunSpec:
                 if k not in SENSOR_KINDS:
                     raise _bad("sensors", ", ".join(SENSOR_KINDS), k)
             object.__setattr__(self, "sensors", kinds)
-        if not (_number(self.speed_mps) and self.speed_mps > 0):
+        if not (is_number(self.speed_mps) and self.speed_mps > 0):
             raise _bad("speed", "a positive number of m/s", self.speed_mps)
         if not (isinstance(self.seed, int) and not isinstance(self.seed, bool) and self.seed >= 0):
             raise _bad("seed", "a whole number >= 0", self.seed)
         if self.network is not None and not isinstance(self.network, str):
             raise _bad("network", "a preset name", self.network)
-        if self.loss is not None and not (_number(self.loss) and 0.0 <= self.loss <= 1.0):
+        if self.loss is not None and not (is_number(self.loss) and 0.0 <= self.loss <= 1.0):
             raise _bad("loss", "a probability in [0, 1]", self.loss)
-        if self.latency_s is not None and not (_number(self.latency_s) and self.latency_s >= 0):
+        if self.latency_s is not None and not (is_number(self.latency_s) and self.latency_s >= 0):
             raise _bad("latency", "a non-negative number of seconds", self.latency_s)
         if self.bandwidth_bps is not None and not (
-            _number(self.bandwidth_bps) and self.bandwidth_bps > 0
+            is_number(self.bandwidth_bps) and self.bandwidth_bps > 0
         ):
             raise _bad("bandwidth", "a positive number of bit/s", self.bandwidth_bps)
         if self.nav not in NAVIGATION_PRESETS:
@@ -168,7 +164,7 @@ class RunSpec:
         if self.fugitive_emerges not in FUGITIVE_EMERGES:
             raise _bad("fugitive_emerges", "one of " + ", ".join(FUGITIVE_EMERGES),
                        self.fugitive_emerges)  # fmt: skip
-        if not (_number(self.max_time_s) and self.max_time_s > 0):
+        if not (is_number(self.max_time_s) and self.max_time_s > 0):
             raise _bad("max_time", "a positive number of seconds", self.max_time_s)
         pairs = tuple(sorted((str(k), v) for k, v in dict(self.overrides).items()))
         for key, _ in pairs:

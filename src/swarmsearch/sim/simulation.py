@@ -37,6 +37,7 @@ import numpy as np
 
 from swarmsearch.agent import Agent, Mode
 from swarmsearch.comms.network import SimulatedNetwork
+from swarmsearch.comms.presets import DEFAULT_PRESET
 from swarmsearch.fileio import plain_json
 from swarmsearch.paper import SEPARATION_M
 from swarmsearch.sensors.camera import CameraParams
@@ -76,6 +77,8 @@ class RunSetup:
         The truth landmarks the camera aircraft see (None when nobody has a camera).
     separation_m : float
         The commanded separation the recorder measures the team against, m.
+    network_preset : str
+        The network preset the run's link was built from (before per-key overrides).
     """
 
     spec: RunSpec
@@ -86,6 +89,7 @@ class RunSetup:
     navigation: NavigationParams
     landmarks: Landmarks | None = None
     separation_m: float = SEPARATION_M
+    network_preset: str = DEFAULT_PRESET
 
 
 class Simulation:

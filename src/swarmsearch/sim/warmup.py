@@ -20,6 +20,7 @@ from __future__ import annotations
 import hashlib
 import os
 import sys
+import time
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -77,28 +78,23 @@ def compile_seconds():
     from numba.core import event
 
     total = [0.0]
-    depth = [0]
-    start = [0.0]
 
     class _Timer(event.Listener):
+        depth = 0
+        start = 0.0
+
         def on_start(self, ev):
-            if depth[0] == 0:
-                start[0] = _clock()
-            depth[0] += 1
+            if self.depth == 0:
+                self.start = time.perf_counter()
+            self.depth += 1
 
         def on_end(self, ev):
-            depth[0] -= 1
-            if depth[0] == 0:
-                total[0] += _clock() - start[0]
+            self.depth -= 1
+            if self.depth == 0:
+                total[0] += time.perf_counter() - self.start
 
     with event.install_listener("numba:compile", _Timer()):
         yield total
-
-
-def _clock() -> float:
-    import time
-
-    return time.perf_counter()
 
 
 def warm_up(*, force: bool = False) -> float:

@@ -1,7 +1,11 @@
 """Whole missions flown through the command line give the same documents, bit for bit.
 
-The golden files in ``golden/`` were written by the code before the architecture
-redesign (main at cc57715, with ``tests/regression/make_golden.py``); a refactor must
+The golden files in ``golden/`` were first written by the code before the architecture
+redesign (main at cc57715, with ``tests/regression/make_golden.py``) and regenerated
+once on purpose since: when the vehicle link became MAVLink common (the agent reads its
+estimate, and the autopilot its command, in float32 local NED; the first nine missions
+kept their outcome, mapping and mission times but for ``one-frontier``, whose tie
+between equally scored frontiers now breaks the other way). A refactor must
 leave every one of them unchanged: ``result.json`` whole but for ``wall_time_s`` (and
 the keys listed in :data:`ADDED_KEYS`, which a later release added to the parameter
 echo), and the SHA-256 of ``trajectory.csv``. A change that alters results on purpose
@@ -21,21 +25,11 @@ from swarmsearch.cli.main import main
 GOLDEN = Path(__file__).parent / "golden"
 CASES = sorted(p.stem for p in GOLDEN.glob("*.json"))
 
-ADDED_KEYS: tuple[tuple[str, ...], ...] = (
-    ("run_spec",),  # the RunSpec the mission was built from (architecture step, #10)
-    ("parameters", "vehicle", "airframe_max_speed_mps"),  # the speed limit now checked
-)
+ADDED_KEYS: tuple[tuple[str, ...], ...] = ()
 """Paths into ``result.json`` added after the golden files were written: documented
 additions to the parameter echo, not changes of any result."""
 
-CHANGED_ON_PURPOSE: dict[str, dict[tuple[str, ...], float]] = {
-    # The camera's swath had two formulas: the simulation used the horizontal distance
-    # to the footprint's centre (37.04 m), the lower bound the slant distance (45.22 m).
-    # The camera model now owns one formula (slant: the image's width on the ground
-    # along the line of sight), used by both. In this voronoi mission the swath is only
-    # echoed (it sets the lawnmower's lane spacing), so nothing else moves.
-    "one-camera": {("parameters", "agent", "swath_m"): 45.215550096491846},
-}
+CHANGED_ON_PURPOSE: dict[str, dict[tuple[str, ...], float]] = {}
 """Values a documented change altered on purpose: case -> path -> the new value."""
 
 

@@ -260,10 +260,11 @@ def test_a_tiny_mission_on_gps_completes_and_records_its_error(tiny_world):
     )
     for _ in range(25):
         sim.step()
-    # the agent holds the estimate, not the truth
+    # the agent holds the estimate, not the truth (as the vehicle link carries it:
+    # float32, so to within a float32 step of a ~100 m coordinate)
     est = sim.agents[0].estimate
     np.testing.assert_allclose(
-        est.position - sim.states[0].position, sim.navigators[0].position_error, atol=1e-12
+        est.position - sim.states[0].position, sim.navigators[0].position_error, atol=2e-5
     )
     assert np.linalg.norm(sim.navigators[0].position_error) > 0.1
     r = sim.run()

@@ -55,3 +55,60 @@ def rotation_world_body(roll_rad: float, pitch_rad: float, yaw_rad: float) -> ND
     True
     """
     return rot_z(yaw_rad) @ rot_y(pitch_rad) @ rot_x(roll_rad)
+
+
+# ---------------------------------------------------------------------------------------
+# ENU <-> NED: the one place the autopilot convention's frame is converted (MAVLink's
+# LOCAL_NED is x north, y east, z down; heading clockwise from north). Both directions
+# are their own inverse: swapping x and y and negating z, and yaw -> pi/2 - yaw.
+# ---------------------------------------------------------------------------------------
+def enu_to_ned(v_enu: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A vector (or stack of vectors, shape (..., 3)) from world ENU to local NED.
+
+    >>> enu_to_ned(np.array([1.0, 2.0, 3.0])).tolist()
+    [2.0, 1.0, -3.0]
+    """
+    v = np.asarray(v_enu, dtype=np.float64)
+    return np.stack([v[..., 1], v[..., 0], -v[..., 2]], axis=-1)
+
+
+def ned_to_enu(v_ned: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A vector (or stack, shape (..., 3)) from local NED to world ENU (the inverse).
+
+    >>> ned_to_enu(enu_to_ned(np.array([1.0, 2.0, 3.0]))).tolist()
+    [1.0, 2.0, 3.0]
+    """
+    return enu_to_ned(v_ned)
+
+
+def yaw_enu_to_ned(yaw_enu_rad: float) -> float:
+    """Heading counterclockwise from east -> clockwise from north, wrapped to [-pi, pi).
+
+    >>> round(yaw_enu_to_ned(0.0), 6), round(yaw_enu_to_ned(math.pi / 2), 6)
+    (1.570796, 0.0)
+    """
+    return float(wrap_angle(math.pi / 2 - yaw_enu_rad))
+
+
+def yaw_ned_to_enu(yaw_ned_rad: float) -> float:
+    """Heading clockwise from north -> counterclockwise from east (the inverse)."""
+    return float(wrap_angle(math.pi / 2 - yaw_ned_rad))
+
+
+def attitude_enu_to_ned(roll_rad: float, pitch_rad: float, yaw_rad: float) -> tuple:
+    """Attitude (roll, pitch, yaw) of body FLU in ENU -> of body FRD in NED, rad.
+
+    Roll keeps its sign (both lower the right side for a positive roll), pitch flips
+    (ours is positive nose down, the aerospace convention positive nose up) and the
+    heading goes to clockwise from north. Body rates convert the same way (the yaw
+    rate just flips sign). Its own inverse is :func:`attitude_ned_to_enu`.
+
+    >>> [round(a, 6) for a in attitude_enu_to_ned(0.1, 0.2, 0.0)]
+    [0.1, -0.2, 1.570796]
+    """
+    return float(roll_rad), -float(pitch_rad), yaw_enu_to_ned(yaw_rad)
+
+
+def attitude_ned_to_enu(roll_rad: float, pitch_rad: float, yaw_rad: float) -> tuple:
+    """Attitude of body FRD in NED -> of body FLU in ENU, rad (see :func:`attitude_enu_to_ned`)."""
+    return float(roll_rad), -float(pitch_rad), yaw_ned_to_enu(yaw_rad)

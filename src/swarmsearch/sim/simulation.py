@@ -4,15 +4,19 @@ Each dynamics step (``SimConfig.dt_s``), for every aircraft in index order::
 
     state  = vehicles.step(state, command, dt)          pure dynamics
     scan   = laser.scan(truth DSM, state, t, rng)       at the scanner's rate
-    agent.sense(t, nav.estimate(t, state), scan)        own map update, on the estimate
+    agent.sense(t, link(nav.estimate(t, state)), scan)  own map update, on the estimate
     agent.receive(t, network.deliver(t, i))             frames the simulated radio delivered
     agent.plan(t)                                       FSM, <= 1 Hz inside the agent
-    command = nav.command_for_vehicle(agent.command(t)) guidance + climb rule
+    command = nav.command_for_vehicle(link(agent.command(t)))  guidance + climb rule
     agent.refused(network.send(t, i, agent.outbox(t), truth positions))
 
-then the truth-side events: the fugitive's surrender check (an aircraft within his
-surrender radius, horizontally, flushes him out; the sighting reaches that aircraft's
-agent as a sensor reading on the next step) and the recorder. Sensor and plan rates
+``link`` is the vehicle link (:mod:`swarmsearch.vehicles.autopilot_link`): the
+estimate and the command cross it as MAVLink common messages would, local NED in
+float32, so the agent sees exactly what it sees flying as its own process against an
+autopilot endpoint (``swarmsearch fly``). Then the truth-side events: the fugitive's
+surrender check (an aircraft within his surrender radius, horizontally, flushes him
+out; the sighting reaches that aircraft's agent as a sensor reading on the next step)
+and the recorder. Sensor and plan rates
 are independent of the dynamics step; the sensor period must be a whole number of
 steps (checked at construction).
 
@@ -52,6 +56,7 @@ from swarmsearch.sim.recorder import Recorder
 from swarmsearch.sim.result import RunResult
 from swarmsearch.sim.runspec import RunSpec
 from swarmsearch.sim.stop import Outcome, StopReason
+from swarmsearch.vehicles.autopilot_link import roundtrip_command, roundtrip_estimate
 from swarmsearch.vehicles.rotorcraft import RotorcraftParams, step
 from swarmsearch.vehicles.state import Command, State
 from swarmsearch.world import World
@@ -229,10 +234,10 @@ class Simulation:
                 if slot.due(self.step_index, t):
                     readings.append(slot.read(world, state, t, self._dsm_bounds))
             nav = aircraft.navigator
-            agent.sense(t, nav.estimate(t, state), *readings)
+            agent.sense(t, roundtrip_estimate(nav.estimate(t, state)), *readings)
             agent.receive(t, self.network.deliver(t, i))
             planned |= agent.plan(t)
-            self.commands[i] = nav.command_for_vehicle(agent.command(t))
+            self.commands[i] = nav.command_for_vehicle(roundtrip_command(agent.command(t)))
             agent.refused(self.network.send(t, i, agent.outbox(t), self._positions()))
         self.t = t
         found = self.fugitive.surrender_check(t, self.states, self.agents, self.navigators)

@@ -164,6 +164,10 @@ class Simulation:
         self.recorder = Recorder(n, separation_m=setup.separation_m)
         self.t = 0.0
         self.step_index = 0
+        # The vehicle link both ways (what crosses MAVLink common); a flight of
+        # separate processes sets them to the identity: its real link does the rounding.
+        self.estimate_link: Callable[[State], State] = roundtrip_estimate
+        self.command_link: Callable[[Command], Command] = roundtrip_command
 
     @property
     def fugitive_building(self) -> int | None:
@@ -234,10 +238,10 @@ class Simulation:
                 if slot.due(self.step_index, t):
                     readings.append(slot.read(world, state, t, self._dsm_bounds))
             nav = aircraft.navigator
-            agent.sense(t, roundtrip_estimate(nav.estimate(t, state)), *readings)
+            agent.sense(t, self.estimate_link(nav.estimate(t, state)), *readings)
             agent.receive(t, self.network.deliver(t, i))
             planned |= agent.plan(t)
-            self.commands[i] = nav.command_for_vehicle(roundtrip_command(agent.command(t)))
+            self.commands[i] = nav.command_for_vehicle(self.command_link(agent.command(t)))
             agent.refused(self.network.send(t, i, agent.outbox(t), self._positions()))
         self.t = t
         found = self.fugitive.surrender_check(t, self.states, self.agents, self.navigators)
@@ -259,6 +263,11 @@ class Simulation:
 
         ``progress`` (optional) is called with the simulated time every simulated second.
         """
+        stop, wall = self.fly(progress)
+        return self.result(stop, wall)
+
+    def fly(self, progress: Callable[[float], None] | None = None) -> tuple[StopReason, float]:
+        """The loop of :meth:`run` without the result: ``(why it stopped, wall s)``."""
         wall0 = time.perf_counter()
         max_steps = round(self.config.max_time_s / self.config.dt_s)
         per_second = max(1, round(1.0 / self.config.dt_s))
@@ -272,10 +281,10 @@ class Simulation:
                 stop = StopReason.MISSION_COMPLETE
                 break
         self.recorder.record_states(self.t, self.states, self.agents)
-        wall = time.perf_counter() - wall0
-        return self._result(stop, wall)
+        return stop, time.perf_counter() - wall0
 
-    def _result(self, stop: StopReason, wall_s: float) -> RunResult:
+    def result(self, stop: StopReason, wall_s: float) -> RunResult:
+        """The run's result from the agents and the recorder as they are now."""
         agents = self.agents
         map_ends = [
             next((tr.t for tr in a.transitions if tr.source is Mode.MAP), None) for a in agents

@@ -1,0 +1,251 @@
+"""One aircraft's brain as its own process: ``swarmsearch agent --id N``.
+
+The process joins the team's Zenoh network, asks the world for its mission, connects
+to its autopilot endpoint (MAVLink common over UDP) and then, turn by turn::
+
+    wait for the world's turn message (clock/<id>)          the tick, the others' sends
+    wait for this turn's readings (sensor/<id>/*) and the estimate (LOCAL_POSITION_NED,
+        ATTITUDE stamped with the tick's time_boot_ms)
+    replay the others' sends into the emulated channel, take what it delivers
+    agent.sense / receive / plan / command                the same Agent as in-process
+    SET_POSITION_TARGET_LOCAL_NED to the autopilot
+    agent.outbox -> the emulated channel and the air (radio/<id>); refusals back
+    reply (reply/<id>): its mode, whether it planned, the digests of its frames
+
+The world asks it, between turns, for its observed mask (the operator's coverage
+figure), its last mapping plan (the Voronoi snapshot) and, at the end, its whole state
+for the result (queryables ``agent/<id>/...``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import queue
+import struct
+import threading
+import time
+from typing import Any
+
+import numpy as np
+
+from swarmsearch.agent import Agent
+from swarmsearch.flight import safe_pickle
+from swarmsearch.flight.mission import Mission
+from swarmsearch.flight.radio import RadioBus, TurnRecord
+from swarmsearch.flight.readings_wire import ReadingDecoder
+from swarmsearch.flight.session import SessionOptions, Topics, open_session
+from swarmsearch.flight.vehicle_link import VehicleLink
+from swarmsearch.vehicles.autopilot_link import time_boot_ms
+
+__all__ = ["AgentProcessError", "fetch_mission", "run_agent"]
+
+_READING = struct.Struct("<IH")  # tick, index of the reading in the turn
+
+
+class AgentProcessError(RuntimeError):
+    """The agent cannot go on (no mission, a turn's data never came): one line."""
+
+
+def fetch_mission(session, topics: Topics, aircraft_id: int, timeout_s: float) -> Mission:
+    """Ask the world for this aircraft's mission, retrying until ``timeout_s``."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        for reply in session.get(topics.mission(aircraft_id), timeout=2.0):
+            ok = getattr(reply, "ok", None)
+            if ok is not None:
+                mission = safe_pickle.loads(bytes(ok.payload.to_bytes()))
+                if not isinstance(mission, Mission):
+                    raise AgentProcessError("mission: the world sent something else")
+                return mission
+        time.sleep(0.1)
+    raise AgentProcessError(
+        f"aircraft {aircraft_id}: no mission from the world within {timeout_s:g} s"
+    )
+
+
+class _Inbox:
+    """Thread-safe buckets of samples keyed by tick, filled by Zenoh callbacks."""
+
+    def __init__(self) -> None:
+        self._cond = threading.Condition()
+        self._items: dict[int, list[tuple[int, bytes]]] = {}
+
+    def put(self, tick: int, index: int, data: bytes) -> None:
+        with self._cond:
+            self._items.setdefault(tick, []).append((index, data))
+            self._cond.notify_all()
+
+    def take(self, tick: int, count: int, timeout_s: float) -> list[bytes]:
+        deadline = time.monotonic() + timeout_s
+        with self._cond:
+            while len(self._items.get(tick, ())) < count:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise AgentProcessError(
+                        f"readings of tick {tick}: {len(self._items.get(tick, ()))} of "
+                        f"{count} arrived"
+                    )
+                self._cond.wait(min(left, 0.5))
+            items = sorted(self._items.pop(tick, []))
+            for old in [k for k in self._items if k < tick]:  # a restarted turn's leftovers
+                del self._items[old]
+        return [d for _, d in items]
+
+
+class AgentProcess:
+    """The agent of one aircraft and its links (see the module docstring)."""
+
+    def __init__(
+        self,
+        aircraft_id: int,
+        options: SessionOptions,
+        topics: Topics,
+        *,
+        signing: Any = None,
+        timeout_s: float = 30.0,
+    ) -> None:
+        self.id = aircraft_id
+        self.topics = topics
+        self.timeout_s = timeout_s
+        self.session = open_session(options)
+        self._lock = threading.Lock()  # held during a turn: queries wait for it
+        self._clock: queue.Queue = queue.Queue()
+        self._readings = _Inbox()
+        self._decoder = ReadingDecoder()
+        self._decl: list[Any] = []
+        try:
+            self.mission = fetch_mission(self.session, topics, aircraft_id, timeout_s)
+            m = self.mission
+            self.agent = (
+                Agent(m.config, signing=signing) if signing is not None else Agent(m.config)
+            )
+            rng = np.random.default_rng()
+            rng.bit_generator.state = m.rng_state
+            self.radio = RadioBus(
+                self.session,
+                topics.radio,
+                own_id=aircraft_id,
+                n_nodes=m.n_aircraft,
+                link=m.link,
+                rng=rng,
+                cut=m.cut,
+            )
+            host, port = m.autopilot
+            self.vehicle = VehicleLink(host, port, system_id=aircraft_id + 1)
+            s = self.session
+            self._decl += [
+                s.declare_subscriber(topics.clock(aircraft_id), self._on_clock),
+                s.declare_subscriber(topics.sensor(aircraft_id, "*"), self._on_reading),
+                s.declare_queryable(topics.agent(aircraft_id, "*"), self._on_query),
+                s.declare_subscriber(topics.control, self._on_control),
+            ]
+            self._reply = s.declare_publisher(topics.reply(aircraft_id))
+        except BaseException:
+            self.close()
+            raise
+
+    # -- callbacks (Zenoh threads) ---------------------------------------------------
+    def _on_clock(self, sample) -> None:
+        self._clock.put(json.loads(bytes(sample.payload.to_bytes())))
+
+    def _on_control(self, sample) -> None:
+        msg = json.loads(bytes(sample.payload.to_bytes()))
+        if msg.get("stop"):
+            self._clock.put({"stop": True})
+
+    def _on_reading(self, sample) -> None:
+        att = sample.attachment
+        if att is None or len(att.to_bytes()) != _READING.size:
+            return  # not from the world: a sensor speaks only through it
+        tick, index = _READING.unpack(bytes(att.to_bytes()))
+        self._readings.put(tick, index, bytes(sample.payload.to_bytes()))
+
+    def _on_query(self, query) -> None:
+        what = str(query.key_expr).rsplit("/", 1)[-1]
+        with self._lock:
+            a = self.agent
+            if what == "observed":
+                mask = a.observed_area()
+                payload = struct.pack("<II", *mask.shape) + np.packbits(mask).tobytes()
+            elif what == "plan":
+                est = None if a.estimate is None else a.estimate.position[:2].copy()
+                payload = safe_pickle.dumps((a.mode, a.last_plan, est))
+            elif what == "final":
+                node = self.radio.model.counters[self.id]
+                payload = safe_pickle.dumps({"agent": a, "counters": node, "pid": os.getpid()})
+            else:
+                return
+        query.reply(query.key_expr, payload)
+
+    # -- the turn ----------------------------------------------------------------------
+    def hello(self) -> None:
+        """Tell the world this agent is ready for its first turn."""
+        self._reply.put(json.dumps({"hello": True, "pid": os.getpid()}).encode())
+
+    def turn(self, msg: dict[str, Any]) -> None:
+        tick, t = int(msg["tick"]), float(msg["t"])
+        to = self.timeout_s
+        raw = self._readings.take(tick, int(msg["readings"]), to)
+        readings = [self._decoder.decode(r) for r in raw]
+        estimate = self.vehicle.wait_estimate(time_boot_ms(t), to)
+        if estimate is None:
+            raise AgentProcessError(f"tick {tick}: no estimate from the autopilot within {to:g} s")
+        positions = msg.get("positions")
+        pos = None if positions is None else np.array(positions, dtype=np.float64)
+        with self._lock:
+            self.radio.replay([TurnRecord.from_json(r) for r in msg["turns"]], timeout_s=to)
+            frames = self.radio.deliver(t)
+            a = self.agent
+            a.sense(t, estimate, *readings)
+            a.receive(t, frames)
+            planned = a.plan(t)
+            self.vehicle.send_setpoint(a.command(t), t)
+            refused, digests = self.radio.send(t, tick, a.outbox(t), pos)
+            a.refused(refused)
+            mode = a.mode
+        reply = {"tick": tick, "planned": bool(planned), "mode": mode.value, "digests": digests}
+        self._reply.put(json.dumps(reply).encode())
+
+    def run(self) -> None:
+        """Turns until the world says stop (or stops talking)."""
+        self.hello()
+        while True:
+            try:
+                msg = self._clock.get(timeout=self.timeout_s)
+            except queue.Empty:
+                raise AgentProcessError(
+                    f"aircraft {self.id}: no turn from the world within {self.timeout_s:g} s"
+                ) from None
+            if msg.get("stop"):
+                return
+            self.turn(msg)
+
+    def close(self) -> None:
+        for d in self._decl:
+            try:
+                d.undeclare()
+            except Exception:
+                pass
+        for name in ("radio", "vehicle"):
+            obj = getattr(self, name, None)
+            if obj is not None:
+                obj.close()
+        self.session.close()
+
+
+def run_agent(
+    aircraft_id: int,
+    options: SessionOptions,
+    topics: Topics,
+    *,
+    signing: Any = None,
+    timeout_s: float = 30.0,
+) -> int:
+    """The agent process's main: 0 when the world ended the flight."""
+    proc = AgentProcess(aircraft_id, options, topics, signing=signing, timeout_s=timeout_s)
+    try:
+        proc.run()
+    finally:
+        proc.close()
+    return 0

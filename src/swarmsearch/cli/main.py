@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 from swarmsearch import __version__
 from swarmsearch.cli import report as report_cli
 from swarmsearch.cli import sweep as sweep_cli
+from swarmsearch.cli import fly as fly_cli
 from swarmsearch.cli import vision
 from swarmsearch.cli.argtypes import positive_float, positive_int, seed
 from swarmsearch.errors import InputError, ParameterError
@@ -35,16 +36,8 @@ if TYPE_CHECKING:  # the simulation is imported when a run starts: `--help` stay
 EXIT_USAGE = 2
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="swarmsearch",
-        description="Collaborative mapping and search by autonomous rotorcraft "
-        "(after Johnson et al., AHS Forum 69, 2013).",
-    )
-    parser.add_argument("--version", action="version", version=f"swarmsearch {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True)
-
-    run = sub.add_parser("run", help="fly one mission and write its results")
+def add_mission_options(run: argparse.ArgumentParser) -> None:
+    """The options that describe a mission (``run``, ``fly`` and ``world`` share them)."""
     run.add_argument(
         "--scenario",
         default="mckenna",
@@ -135,6 +128,20 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--no-figures", action="store_true", help="write data files only")
     run.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="swarmsearch",
+        description="Collaborative mapping and search by autonomous rotorcraft "
+        "(after Johnson et al., AHS Forum 69, 2013).",
+    )
+    parser.add_argument("--version", action="version", version=f"swarmsearch {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="fly one mission and write its results")
+    add_mission_options(run)
+    fly_cli.add_parsers(sub, add_mission_options)
 
     sub.add_parser("scenarios", help="list the built-in scenarios")
     vision.add_parser(sub)
@@ -366,6 +373,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return sweep_cli.run(args)
         if args.command == report_cli.COMMAND:
             return report_cli.run(args)
+        if args.command in fly_cli.COMMANDS:
+            return fly_cli.run(args)
         return _cmd_run(args)
     except (InputError, ParameterError) as exc:
         # The user's mistake: one line. Anything else is a bug and keeps its traceback.

@@ -340,6 +340,11 @@ class SimulatedNetwork:
         return out
 
     # -- queries -------------------------------------------------------------------
+    def generator_state(self) -> dict:
+        """The loss stream's state (``bit_generator.state``): a receiver-side replica of
+        this channel seeded with it draws the same losses (``swarmsearch fly``)."""
+        return self._rng.bit_generator.state
+
     def queued_bytes(self, sender: int) -> int:
         """Bytes waiting in a sender's queue (for metrics; an agent cannot see it)."""
         self._check_node(sender, "sender")

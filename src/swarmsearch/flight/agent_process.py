@@ -132,7 +132,7 @@ class AgentProcess:
                 cut=m.cut,
             )
             host, port = m.autopilot
-            self.vehicle = VehicleLink(host, port, system_id=aircraft_id + 1)
+            self.vehicle = VehicleLink(host, port, aircraft_id=aircraft_id)
             s = self.session
             self._decl += [
                 s.declare_subscriber(topics.clock(aircraft_id), self._on_clock),

@@ -1,0 +1,153 @@
+"""``swarmsearch fly``, ``world`` and ``agent``: the mission with every brain in its own
+process (see :mod:`swarmsearch.flight`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+
+from swarmsearch.errors import InputError
+
+COMMANDS = ("fly", "world", "agent")
+
+
+def add_parsers(sub, add_mission_options) -> None:
+    fly = sub.add_parser(
+        "fly", help="fly one mission with the world and each aircraft's brain as processes"
+    )
+    add_mission_options(fly)
+    _add_flight_options(fly)
+    world = sub.add_parser("world", help="the world process alone (agents connect to it)")
+    add_mission_options(world)
+    _add_flight_options(world)
+    world.add_argument(
+        "--listen", default="tcp/127.0.0.1:7447", metavar="ENDPOINT",
+        help="Zenoh endpoint the agents connect to (default: tcp/127.0.0.1:7447)",
+    )  # fmt: skip
+    agent = sub.add_parser("agent", help="one aircraft's brain alone (connects to a world)")
+    agent.add_argument("--id", type=int, required=True, help="aircraft id (0-based)")
+    agent.add_argument(
+        "--connect", action="append", default=[], metavar="ENDPOINT",
+        help="Zenoh endpoint of the world or a router (repeatable)",
+    )  # fmt: skip
+    agent.add_argument(
+        "--listen", action="append", default=None, metavar="ENDPOINT",
+        help="Zenoh endpoint to listen on (default: tcp/127.0.0.1:0)",
+    )  # fmt: skip
+    agent.add_argument("--team", default="team", help="team name in the topics (default: team)")
+    agent.add_argument("--timeout", type=float, default=30.0, metavar="S",
+                       help="longest wait for the world, wall s (default: 30)")  # fmt: skip
+
+
+def _add_flight_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("flight")
+    g.add_argument("--team", default=None, help="team name in the topics (default: unique)")
+    g.add_argument("--timeout", type=float, default=30.0, metavar="S",
+                   help="longest wait for an agent's answer, wall s (default: 30)")  # fmt: skip
+    clock = g.add_mutually_exclusive_group()
+    clock.add_argument("--lockstep", action="store_true", default=True,
+                       help="a tick advances when every live agent has answered (default)")
+    g.add_argument(
+        "--partition", action="append", default=[], metavar="A,B|C,D@T1-T2",
+        help="cut the radio between groups of aircraft from T1 to T2 s (repeatable)",
+    )  # fmt: skip
+
+
+def _partitions(specs: list[str]):
+    from swarmsearch.flight.mission import Partition
+
+    out = []
+    for text in specs:
+        try:
+            groups_text, _, when = text.partition("@")
+            t0, _, t1 = when.partition("-")
+            groups = tuple(
+                tuple(int(x) for x in g.split(",") if x.strip()) for g in groups_text.split("|")
+            )
+            if len(groups) < 2 or not all(groups):
+                raise ValueError
+            out.append(Partition(groups, float(t0), float(t1)))
+        except ValueError:
+            raise InputError("", "partition", f"expected A,B|C,D@T1-T2, got {text!r}") from None
+        if not out[-1].t0_s < out[-1].t1_s:
+            raise InputError("", "partition", f"expected T1 < T2 in {text!r}")
+    return tuple(out)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.command == "agent":
+        return _agent(args)
+    return _fly(args, spawn=args.command == "fly")
+
+
+def _agent(args: argparse.Namespace) -> int:
+    from swarmsearch.flight.agent_process import run_agent
+    from swarmsearch.flight.session import SessionOptions, Topics
+
+    options = SessionOptions(listen=args.listen or ["tcp/127.0.0.1:0"], connect=args.connect)
+    return run_agent(args.id, options, Topics(args.team), timeout_s=args.timeout)
+
+
+def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
+    from swarmsearch.cli.main import _as_option, _summary, run_spec_from_args
+    from swarmsearch.flight.session import SessionOptions
+    from swarmsearch.flight.supervisor import AgentProcesses, free_tcp_port
+    from swarmsearch.flight.world_process import FlightSetup, fly_world
+    from swarmsearch.sim.outputs import write_data
+    from swarmsearch.sim.warmup import warm_up
+
+    try:
+        spec = run_spec_from_args(args)
+    except InputError as exc:
+        raise _as_option(exc) from None
+    partitions = _partitions(args.partition)
+    team = args.team or f"fly{os.getpid()}"
+    listen = f"tcp/127.0.0.1:{free_tcp_port()}" if spawn else args.listen
+    setup = FlightSetup(
+        session=SessionOptions(listen=[listen]),
+        team=team,
+        timeout_s=args.timeout,
+        partitions=partitions,
+    )
+    out = args.out or Path("out") / f"fly-{spec.scenario}-seed{spec.seed}"
+    out.mkdir(parents=True, exist_ok=True)
+    compile_s = warm_up()
+    children = AgentProcesses(connect=listen, team=team, log_dir=str(out))
+    processes = [{"role": "world", "pid": os.getpid(), "exit": None}]
+
+    def start_agents(world) -> None:
+        if spawn:
+            for i in range(len(world.sim.team)):
+                children.start(i)
+
+    try:
+        result = fly_world(
+            spec,
+            setup,
+            on_ready=start_agents,
+            check_alive=children.check_alive if spawn else None,
+        )
+        children.wait_all()
+    finally:
+        children.reap()
+    processes[0]["exit"] = 0
+    processes += children.history
+    paths = write_data(result, out)
+    _add_processes(paths["result"], processes)
+    if not args.no_figures:
+        from swarmsearch.viz.figures import write_figures
+
+        paths |= write_figures(result, out)
+    if not args.quiet:
+        print(_summary(result, paths, compile_s=compile_s))
+    return 0
+
+
+def _add_processes(result_path: Path, processes: list[dict]) -> None:
+    from swarmsearch.fileio import write_json
+
+    doc = json.loads(Path(result_path).read_text())
+    doc["processes"] = processes
+    write_json(result_path, doc)

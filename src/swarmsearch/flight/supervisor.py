@@ -1,0 +1,133 @@
+"""``swarmsearch fly``: the world in this process, one agent process per aircraft.
+
+The supervisor starts each agent as ``python -m swarmsearch agent --id N`` connected
+to the world's Zenoh endpoint (loopback, a free port), with its death tied to ours
+(``PR_SET_PDEATHSIG`` on Linux: a ``fly`` killed by SIGKILL takes its agents along),
+and reaps every child on the way out, also on an interrupt or an error. A child
+that exits before the flight is over stops the flight with one line naming it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+from swarmsearch.flight.remote_brain import FlightError
+
+__all__ = ["AgentProcesses", "free_tcp_port"]
+
+
+def free_tcp_port(host: str = "127.0.0.1") -> int:
+    """A TCP port nobody listens on now (bound and released)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind((host, 0))
+        return int(s.getsockname()[1])
+
+
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child
+    try:
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
+@dataclass
+class AgentProcesses:
+    """The agent children of one flight.
+
+    Attributes
+    ----------
+    connect : str
+        The world's Zenoh endpoint.
+    team : str
+    extra_args : sequence of str
+        More options for every ``swarmsearch agent`` (e.g. ``--key FILE``).
+    """
+
+    connect: str
+    team: str
+    extra_args: Sequence[str] = ()
+    log_dir: str | None = None
+    procs: dict[int, subprocess.Popen] = field(default_factory=dict)
+    history: list[dict] = field(default_factory=list)
+    expected_dead: set[int] = field(default_factory=set)
+
+    def start(self, i: int) -> subprocess.Popen:
+        argv = [
+            sys.executable, "-m", "swarmsearch", "agent", "--id", str(i),
+            "--connect", self.connect, "--team", self.team, *self.extra_args,
+        ]  # fmt: skip
+        log = None
+        if self.log_dir is not None:
+            log = open(os.path.join(self.log_dir, f"agent{i}.log"), "ab")  # noqa: SIM115
+        p = subprocess.Popen(
+            argv,
+            stdin=subprocess.DEVNULL,
+            stdout=log or subprocess.DEVNULL,
+            stderr=log or subprocess.DEVNULL,
+            preexec_fn=_die_with_parent,  # noqa: PLW1509 - Linux only, no threads yet
+        )
+        if log is not None:
+            log.close()
+        self.procs[i] = p
+        self.expected_dead.discard(i)
+        self.history.append({"role": "agent", "id": i, "pid": p.pid, "exit": None})
+        return p
+
+    def kill(self, i: int) -> None:
+        """SIGKILL agent ``i`` and wait for it (a fault, on purpose)."""
+        p = self.procs[i]
+        self.expected_dead.add(i)
+        p.kill()
+        p.wait(timeout=10)
+        self._record(p)
+
+    def check_alive(self, i: int) -> None:
+        """Raise FlightError if agent ``i`` died when nobody meant it to."""
+        p = self.procs.get(i)
+        if p is None or i in self.expected_dead:
+            return
+        code = p.poll()
+        if code is not None:
+            self._record(p)
+            raise FlightError(f"aircraft {i}'s agent process (pid {p.pid}) exited with {code}")
+
+    def _record(self, p: subprocess.Popen) -> None:
+        for h in self.history:
+            if h["pid"] == p.pid:
+                h["exit"] = p.returncode
+
+    def wait_all(self, timeout_s: float = 10.0) -> None:
+        """Wait for the children to end by themselves, then kill what is left."""
+        deadline = time.monotonic() + timeout_s
+        for p in self.procs.values():
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                p.wait(timeout=max(0.0, deadline - time.monotonic()))
+        self.reap()
+
+    def reap(self) -> None:
+        """Kill and wait for every child still running (idempotent)."""
+        for p in self.procs.values():
+            if p.poll() is None:
+                p.kill()
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                p.wait(timeout=10)
+            self._record(p)
+
+
+def on_terminate(handler: Callable[[], None]) -> None:
+    """Turn SIGTERM into KeyboardInterrupt, so ``finally`` blocks reap the children."""
+
+    def _raise(signum, frame):  # pragma: no cover - signal path
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, _raise)

@@ -207,6 +207,14 @@ class AgentProcess:
         reply = {"tick": tick, "planned": bool(planned), "mode": mode.value, "digests": digests}
         self._reply.put(json.dumps(reply).encode())
 
+    def flush(self, msg: dict[str, Any]) -> None:
+        """The flight is over: replay the others' last sends (the channel's counters
+        then equal the in-process network's) and say so."""
+        with self._lock:
+            self.radio.replay([TurnRecord.from_json(r) for r in msg["turns"]],
+                              timeout_s=self.timeout_s)  # fmt: skip
+        self._reply.put(json.dumps({"flushed": True}).encode())
+
     def run(self) -> None:
         """Turns until the world says stop (or stops talking)."""
         self.hello()
@@ -219,7 +227,10 @@ class AgentProcess:
                 ) from None
             if msg.get("stop"):
                 return
-            self.turn(msg)
+            if msg.get("flush"):
+                self.flush(msg)
+            else:
+                self.turn(msg)
 
     def close(self) -> None:
         for d in self._decl:

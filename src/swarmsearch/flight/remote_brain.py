@@ -237,5 +237,15 @@ class RemoteBrain:
         return self._plan_cache[1]
 
     def final(self) -> dict[str, Any]:
-        """The agent's whole state and its radio counters, for the result."""
+        """The agent's whole state and its radio counters, for the result.
+
+        First the others' sends after its last turn go to its channel emulator (as the
+        in-process network sees them before the run ends).
+        """
+        turns = self.coord.pending[self.id]
+        self.coord.pending[self.id] = []
+        msg = {"flush": True, "turns": [r.to_json() for r in turns]}
+        self.coord.clock[self.id].put(json.dumps(msg).encode())
+        if not self.coord.reply(self.id, "the end of the flight").get("flushed"):
+            raise FlightError(f"aircraft {self.id}: expected its last reply")
         return safe_pickle.loads(self.coord.ask(self.id, "final"))

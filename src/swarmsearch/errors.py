@@ -74,3 +74,11 @@ class ParameterError(ValueError):
 
     def __init__(self, message: str) -> None:
         super().__init__(one_line(message))
+
+
+class FlightError(RuntimeError):
+    """A flight of separate processes cannot go on: a process died or stopped answering.
+
+    Not a bug of the code but an event of the flight (a crash, a cut link, a timeout);
+    the command line shows it as one line naming the process and exits 1.
+    """

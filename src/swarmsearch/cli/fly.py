@@ -47,8 +47,12 @@ def _add_flight_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--timeout", type=float, default=30.0, metavar="S",
                    help="longest wait for an agent's answer, wall s (default: 30)")  # fmt: skip
     clock = g.add_mutually_exclusive_group()
-    clock.add_argument("--lockstep", action="store_true", default=True,
-                       help="a tick advances when every live agent has answered (default)")
+    clock.add_argument(
+        "--lockstep",
+        action="store_true",
+        default=True,
+        help="a tick advances when every live agent has answered (default)",
+    )
     g.add_argument(
         "--partition", action="append", default=[], metavar="A,B|C,D@T1-T2",
         help="cut the radio between groups of aircraft from T1 to T2 s (repeatable)",

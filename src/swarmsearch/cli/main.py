@@ -24,12 +24,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from swarmsearch import __version__
+from swarmsearch.cli import fly as fly_cli
 from swarmsearch.cli import report as report_cli
 from swarmsearch.cli import sweep as sweep_cli
-from swarmsearch.cli import fly as fly_cli
 from swarmsearch.cli import vision
 from swarmsearch.cli.argtypes import positive_float, positive_int, seed
-from swarmsearch.errors import InputError, ParameterError
+from swarmsearch.errors import FlightError, InputError, ParameterError
 
 if TYPE_CHECKING:  # the simulation is imported when a run starts: `--help` stays quick
     from swarmsearch.sim.runspec import RunSpec
@@ -380,6 +380,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         # The user's mistake: one line. Anything else is a bug and keeps its traceback.
         print(f"swarmsearch: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except FlightError as exc:
+        print(f"swarmsearch: flight stopped: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("swarmsearch: interrupted", file=sys.stderr)
         return 130

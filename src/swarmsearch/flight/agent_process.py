@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from swarmsearch.agent import Agent
+from swarmsearch.errors import FlightError
 from swarmsearch.flight import safe_pickle
 from swarmsearch.flight.mission import Mission
 from swarmsearch.flight.radio import RadioBus, TurnRecord
@@ -43,7 +44,7 @@ __all__ = ["AgentProcessError", "fetch_mission", "run_agent"]
 _READING = struct.Struct("<IH")  # tick, index of the reading in the turn
 
 
-class AgentProcessError(RuntimeError):
+class AgentProcessError(FlightError):
     """The agent cannot go on (no mission, a turn's data never came): one line."""
 
 

@@ -131,7 +131,7 @@ class DatagramParser:
         mav.have_prefix_error = False
         try:
             msgs = mav.parse_buffer(data)
-        except Exception:  # noqa: BLE001 - whatever a peer sends must not raise here
+        except Exception:
             return None
         if not msgs or mav.buf_len() != 0:
             return None

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from swarmsearch.agent import Mode
+from swarmsearch.errors import FlightError
 from swarmsearch.flight import safe_pickle
 from swarmsearch.flight.autopilot import AutopilotEndpoint
 from swarmsearch.flight.radio import TurnRecord
@@ -41,10 +42,6 @@ from swarmsearch.vehicles.state import Command, State
 __all__ = ["Coordinator", "FlightError", "NullNetwork", "RemoteBrain"]
 
 _READING = struct.Struct("<IH")
-
-
-class FlightError(RuntimeError):
-    """An agent process stopped answering (one line naming it)."""
 
 
 class NullNetwork:

@@ -32,7 +32,9 @@ class Topics:
 
     def __post_init__(self) -> None:
         if not self.team or any(c in self.team for c in "/*$#?"):
-            raise ValueError(f"team: expected a name without '/', '*', '$', '#', '?': {self.team!r}")
+            raise ValueError(
+                f"team: expected a name without '/', '*', '$', '#', '?': {self.team!r}"
+            )
 
     @property
     def root(self) -> str:

@@ -20,7 +20,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from swarmsearch.flight.remote_brain import FlightError
+from swarmsearch.errors import FlightError
 
 __all__ = ["AgentProcesses", "free_tcp_port"]
 
@@ -68,13 +68,13 @@ class AgentProcesses:
         ]  # fmt: skip
         log = None
         if self.log_dir is not None:
-            log = open(os.path.join(self.log_dir, f"agent{i}.log"), "ab")  # noqa: SIM115
+            log = open(os.path.join(self.log_dir, f"agent{i}.log"), "ab")
         p = subprocess.Popen(
             argv,
             stdin=subprocess.DEVNULL,
             stdout=log or subprocess.DEVNULL,
             stderr=log or subprocess.DEVNULL,
-            preexec_fn=_die_with_parent,  # noqa: PLW1509 - Linux only, no threads yet
+            preexec_fn=_die_with_parent,
         )
         if log is not None:
             log.close()

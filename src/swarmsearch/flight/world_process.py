@@ -15,10 +15,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from swarmsearch.errors import FlightError
 from swarmsearch.flight import safe_pickle
 from swarmsearch.flight.autopilot import AutopilotEndpoint
 from swarmsearch.flight.mission import Mission, Partition
-from swarmsearch.flight.remote_brain import Coordinator, FlightError, NullNetwork, RemoteBrain
+from swarmsearch.flight.remote_brain import Coordinator, NullNetwork, RemoteBrain
 from swarmsearch.flight.session import SessionOptions, Topics, open_session
 from swarmsearch.sim.build import build_simulation
 from swarmsearch.sim.result import RunResult

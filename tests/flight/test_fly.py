@@ -1,0 +1,97 @@
+"""``swarmsearch fly``: separate processes give what ``run`` gives, and leave nothing behind.
+
+Every flight here is on loopback (the world listens on 127.0.0.1, multicast scouting
+off), bounded by ``--timeout`` and the test's own timeout, and ``fly`` reaps its
+children in a ``finally``; the tests check that no agent process outlives it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from swarmsearch.cli.main import main
+
+
+def _doc(path: Path) -> dict:
+    doc = json.loads((path / "result.json").read_text())
+    doc.pop("wall_time_s")
+    return doc
+
+
+def _agents_of(pid: int) -> list[int]:
+    """Live processes whose command line says they are an agent of ``fly`` ``pid``."""
+    out = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            cmd = (d / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if b"agent" in cmd and f"fly{pid}".encode() in cmd:
+            out.append(int(d.name))
+    return out
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--aircraft", "1", "--seed", "0", "--max-time", "40"],
+        ["--aircraft", "2", "--seed", "1", "--max-time", "40"],
+        ["--aircraft", "2", "--seed", "4", "--network", "serial-900mhz", "--loss", "0.1",
+         "--max-time", "30"],
+    ],
+    ids=["one", "pair", "pair-serial-lossy"],
+)  # fmt: skip
+def test_lockstep_flight_equals_the_in_process_run(tmp_path, argv):
+    assert main(["run", *argv, "--no-figures", "--quiet", "--out", str(tmp_path / "run")]) == 0
+    assert main(["fly", *argv, "--no-figures", "--quiet", "--out", str(tmp_path / "fly")]) == 0
+    run, fly = _doc(tmp_path / "run"), _doc(tmp_path / "fly")
+    processes = fly.pop("processes")
+    assert run == fly
+    ran = (tmp_path / "run" / "trajectory.csv").read_bytes()
+    assert ran == (tmp_path / "fly" / "trajectory.csv").read_bytes()
+    # One world and one agent per aircraft, each with its pid and a clean exit.
+    n = run["aircraft"]
+    assert [p["role"] for p in processes] == ["world"] + ["agent"] * n
+    assert all(p["exit"] == 0 and p["pid"] > 0 for p in processes)
+    assert len({p["pid"] for p in processes}) == n + 1
+    assert not _agents_of(os.getpid())
+
+
+def test_a_child_that_dies_stops_the_flight_with_one_line(tmp_path):
+    """Kill an agent from outside: fly exits non-zero, names it, and leaves no process."""
+    argv = [
+        sys.executable, "-m", "swarmsearch", "fly", "--aircraft", "2", "--max-time", "300",
+        "--no-figures", "--quiet", "--timeout", "20", "--out", str(tmp_path),
+    ]  # fmt: skip
+    fly = subprocess.Popen(argv, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        victims: list[int] = []
+        while time.monotonic() < deadline and len(victims) < 2:
+            victims = _agents_of(fly.pid)
+            time.sleep(0.2)
+        assert len(victims) == 2, "the agents never started"
+        time.sleep(2.0)  # let the flight get going
+        os.kill(victims[1], signal.SIGKILL)
+        _, err = fly.communicate(timeout=60)
+    finally:
+        if fly.poll() is None:
+            os.killpg(fly.pid, signal.SIGKILL)
+            fly.wait(10)
+    assert fly.returncode != 0
+    lines = [ln for ln in err.strip().splitlines() if ln]
+    assert len(lines) == 1, err
+    assert "aircraft" in lines[0] and "exited" in lines[0], lines[0]
+    assert "Traceback" not in err
+    time.sleep(0.5)
+    assert not _agents_of(fly.pid)

@@ -1,0 +1,86 @@
+"""The pieces of a flight that need no process: readings on the wire, pickles, turns,
+partitions."""
+
+from __future__ import annotations
+
+import os
+import pickle
+
+import numpy as np
+import pytest
+
+from swarmsearch.cli.main import main
+from swarmsearch.flight import safe_pickle
+from swarmsearch.flight.mission import Partition
+from swarmsearch.flight.radio import TurnRecord, frame_digest, tag, untag
+from swarmsearch.flight.readings_wire import ReadingDecoder, ReadingEncoder, ReadingError
+from swarmsearch.sensors.readings import CameraFrame, LaserScan, Sighting
+
+
+def _scan(t: float, rng) -> LaserScan:
+    directions = np.array([[1.0, 0.0, -0.5], [0.8, 0.1, -0.6]])
+    ranges = rng.uniform(10, 50, 2)
+    ranges[1] = np.nan
+    return LaserScan(t, ranges, directions, np.array([0.1, 0.0, -0.2]), 200.0, 0.1)
+
+
+def test_readings_travel_bit_for_bit():
+    rng = np.random.default_rng(0)
+    enc, dec = ReadingEncoder(), ReadingDecoder()
+    first = enc.encode(_scan(0.08, rng))
+    second = enc.encode(_scan(0.16, rng))
+    assert len(second) < len(first)  # the repeated beam directions travel once
+    a, b = dec.decode(first), dec.decode(second)
+    assert b.t == 0.16 and np.array_equal(a.directions_body, b.directions_body)
+    assert np.isnan(b.ranges[1]) and b.range_sigma == 0.1
+    frame = CameraFrame(
+        0.05, rng.normal(size=(3, 2)), np.array([1, 2, 3]), 800.0, 800.0, 640.0, 480.0,
+        1280, 960, np.eye(3), np.zeros(3), 0.5,
+    )  # fmt: skip
+    got = dec.decode(enc.encode(frame))
+    assert np.array_equal(got.pixels, frame.pixels) and got.pixels.dtype == np.float64
+    assert got.descriptors.dtype == np.int64 and got.width_px == 1280
+    s = dec.decode(enc.encode(Sighting(3.0, np.array([1.0, 2.0, 3.0]))))
+    assert isinstance(s, Sighting) and s.position.tolist() == [1.0, 2.0, 3.0]
+
+
+def test_a_corrupt_or_dangling_reading_is_a_clear_error():
+    rng = np.random.default_rng(1)
+    enc = ReadingEncoder()
+    enc.encode(_scan(0.0, rng))
+    dangling = enc.encode(_scan(0.08, rng))  # refers to directions this decoder never got
+    with pytest.raises(ReadingError, match="never received"):
+        ReadingDecoder().decode(dangling)
+    with pytest.raises(ReadingError, match="corrupt"):
+        ReadingDecoder().decode(b"\x05\x00\x00\x00{nope")
+
+
+def test_the_pickle_allowlist_refuses_anything_but_our_records():
+    assert safe_pickle.loads(safe_pickle.dumps(Partition(((0,), (1,)), 1.0, 2.0))).t1_s == 2.0
+    with pytest.raises(pickle.UnpicklingError, match="refused"):
+        safe_pickle.loads(pickle.dumps(os.system))
+    with pytest.raises(pickle.UnpicklingError, match="corrupt|truncated"):
+        safe_pickle.loads(b"\x80\x05garbage")
+
+
+def test_turn_records_and_tags_round_trip():
+    rec = TurnRecord(7, 0.28, 1, (frame_digest(b"abc"),), np.array([[0.0, 1.0, 2.0]]))
+    back = TurnRecord.from_json(rec.to_json())
+    assert back.digests == rec.digests and np.array_equal(back.positions, rec.positions)
+    assert untag(tag(7, 1, 3)) == (7, 1, 3)
+    assert untag(b"short") is None and untag(None) is None
+
+
+def test_a_partition_cuts_only_between_its_groups_and_only_in_its_window():
+    p = Partition(((0, 1), (2, 3)), 10.0, 20.0)
+    assert p.cuts(15.0, 0, 2) and p.cuts(15.0, 3, 1)
+    assert not p.cuts(15.0, 0, 1) and not p.cuts(15.0, 2, 3)
+    assert not p.cuts(9.99, 0, 2) and not p.cuts(20.0, 0, 2)
+    assert not p.cuts(15.0, 0, 4)  # aircraft 4 is in no group: it hears everyone
+
+
+@pytest.mark.parametrize("bad", ["0,1@5-9", "0,1|2@9-5", "0|x@1-2", "0|1"])
+def test_a_malformed_partition_is_one_line(bad, capsys):
+    assert main(["fly", "--partition", bad, "--out", "/nonexistent/never"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "partition" in err[0]

@@ -59,7 +59,7 @@ def test_the_pickle_allowlist_refuses_anything_but_our_records():
     assert safe_pickle.loads(safe_pickle.dumps(Partition(((0,), (1,)), 1.0, 2.0))).t1_s == 2.0
     with pytest.raises(pickle.UnpicklingError, match="refused"):
         safe_pickle.loads(pickle.dumps(os.system))
-    with pytest.raises(pickle.UnpicklingError, match="corrupt|truncated"):
+    with pytest.raises(pickle.UnpicklingError, match=r"corrupt|truncated"):
         safe_pickle.loads(b"\x80\x05garbage")
 
 

@@ -5,8 +5,15 @@ Every socket is closed by a fixture or a ``finally``; every wait is bounded.
 
 from __future__ import annotations
 
+import os
+import shutil
+import signal
 import socket
+import subprocess
+import sys
+import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,7 +21,11 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from swarmsearch.flight.autopilot import AutopilotEndpoint, heartbeat_fields, system_id_of
 from swarmsearch.flight.vehicle_link import VehicleLink
-from swarmsearch.vehicles.autopilot_link import roundtrip_command, setpoint_message
+from swarmsearch.vehicles.autopilot_link import (
+    estimate_messages,
+    roundtrip_command,
+    setpoint_message,
+)
 from swarmsearch.vehicles.failsafe import FailsafePhase
 from swarmsearch.vehicles.state import Command, State
 
@@ -73,7 +84,9 @@ def _recv_all(sock, n_datagrams):
 
 
 def _state(k: int) -> State:
-    return State(position=np.array([1.5 * k, -2.0, 30.0]), velocity=np.array([1.5, 0.0, 0.1]), yaw=0.2)
+    return State(
+        position=np.array([1.5 * k, -2.0, 30.0]), velocity=np.array([1.5, 0.0, 0.1]), yaw=0.2
+    )
 
 
 def test_binds_a_free_port_and_closes(endpoint):
@@ -175,11 +188,19 @@ def test_two_peers_both_receive_telemetry(endpoint, link, raw):
     assert endpoint.send_estimate(_state(3), 0.12) == 2
     assert endpoint.counters.peers == 2 and endpoint.counters.datagrams_out == 4
     gcs = _recv_all(raw, 2)
-    assert [m.get_type() for m in gcs] == ["HEARTBEAT", "SYSTEM_TIME", "LOCAL_POSITION_NED", "ATTITUDE"]
+    assert [m.get_type() for m in gcs] == [
+        "HEARTBEAT",
+        "SYSTEM_TIME",
+        "LOCAL_POSITION_NED",
+        "ATTITUDE",
+    ]
     assert all(m.get_srcSystem() == 2 and m.get_srcComponent() == 1 for m in gcs)
     assert gcs[1].time_boot_ms == 1000 and gcs[2].time_boot_ms == 120
     assert link.wait_estimate(120, WAIT_S) is not None
-    assert link.vehicle_status is not None and link.vehicle_status.mav_type == mavlink.MAV_TYPE_HELICOPTER
+    assert (
+        link.vehicle_status is not None
+        and link.vehicle_status.mav_type == mavlink.MAV_TYPE_HELICOPTER
+    )
 
 
 def test_a_silent_peer_is_dropped_and_taken_back(raw):
@@ -215,6 +236,129 @@ def test_the_heartbeat_tells_the_failsafe_phase(endpoint, link, phase, armed, gu
         link.poll()
         time.sleep(0.005)
     st = link.vehicle_status
-    assert (st.armed, st.guided, st.custom_mode, st.system_status) == (armed, guided, phase.code, status)
+    assert (st.armed, st.guided, st.custom_mode, st.system_status) == (
+        armed,
+        guided,
+        phase.code,
+        status,
+    )
     assert st.base_mode == base_mode
     assert heartbeat_fields(phase, armed=False)[0] & mavlink.MAV_MODE_FLAG_SAFETY_ARMED == 0
+
+
+# -- a real ground station: MAVProxy attached headless ------------------------------------
+MAVPROXY = Path(sys.executable).with_name("mavproxy.py")
+if not MAVPROXY.exists() and shutil.which("mavproxy.py"):
+    MAVPROXY = Path(shutil.which("mavproxy.py"))
+
+
+def _fed_state(k: int) -> State:
+    """The fake vehicle's estimate at tick k (25 Hz): flying north-east at 30 m, turning."""
+    t = k * 0.04
+    return State(
+        position=np.array([100.0 + 2.0 * t, -50.0 + 3.0 * t, 30.0 + 0.1 * t]),
+        velocity=np.array([2.0, 3.0, 0.1]),
+        roll=0.05,
+        pitch=-0.02,
+        yaw=0.3 + 0.1 * t,
+        yaw_rate=0.1,
+    )
+
+
+def test_mavproxy_sees_the_heartbeat_and_the_estimate(tmp_path, raw):
+    if not MAVPROXY.exists():
+        pytest.skip(f"MAVProxy is not installed beside {sys.executable} (pip install MAVProxy)")
+    ep = AutopilotEndpoint(2)  # system id 3
+    stop = threading.Event()
+
+    def vehicle() -> None:
+        # The world's loop for one aircraft at 25 Hz: heartbeat at 1 Hz, estimate each tick.
+        k = 0
+        while not stop.is_set() and k < 25 * 15:
+            ep.poll()
+            if k % 25 == 0:
+                ep.send_heartbeat(k * 0.04)
+            ep.send_estimate(_fed_state(k), k * 0.04)
+            k += 1
+            stop.wait(0.04)
+
+    thread = threading.Thread(target=vehicle, daemon=True)
+    proc = None
+    try:
+        thread.start()
+        # MAVProxy headless: no shell (--daemon, --non-interactive), no state or logs
+        # written (--no-state), its home in tmp_path; its master connects out to our
+        # port (so its heartbeats make it a peer) and it forwards all it gets to `raw`.
+        proc = subprocess.Popen(
+            [
+                str(MAVPROXY),
+                f"--master=udpout:127.0.0.1:{ep.port}",
+                f"--out=udpout:127.0.0.1:{raw.getsockname()[1]}",
+                "--daemon",
+                "--non-interactive",
+                "--no-state",
+                f"--state-basedir={tmp_path}",
+            ],
+            cwd=tmp_path,
+            env={**os.environ, "HOME": str(tmp_path)},
+            stdin=subprocess.DEVNULL,
+            stdout=(tmp_path / "mavproxy.txt").open("w"),
+            stderr=subprocess.STDOUT,
+            start_new_session=True,  # its own process group, killed whole below
+        )
+        parser = mavlink.MAVLink(None)
+        heartbeat = lpn = None
+        raw.settimeout(0.5)
+        deadline = time.monotonic() + 15.0
+        while (heartbeat is None or lpn is None) and time.monotonic() < deadline:
+            assert proc.poll() is None, (tmp_path / "mavproxy.txt").read_text()[-2000:]
+            try:
+                data = raw.recv(65535)
+            except TimeoutError:
+                continue
+            for m in parser.parse_buffer(data) or []:
+                if m.get_type() == "HEARTBEAT" and m.get_srcSystem() == 3:
+                    heartbeat = m
+                elif m.get_type() == "LOCAL_POSITION_NED" and m.get_srcSystem() == 3:
+                    lpn = m
+        log = (tmp_path / "mavproxy.txt").read_text()
+        assert heartbeat is not None and lpn is not None, log[-2000:]
+        assert heartbeat.type == mavlink.MAV_TYPE_HELICOPTER
+        assert heartbeat.get_srcComponent() == mavlink.MAV_COMP_ID_AUTOPILOT1
+        assert heartbeat.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+        # The LOCAL_POSITION_NED is the fed state's, in NED, to the float32 bit.
+        k, rest = divmod(lpn.time_boot_ms, 40)
+        assert rest == 0
+        state = _fed_state(k)
+        want, _ = estimate_messages(state, k * 0.04)
+        got = [lpn.x, lpn.y, lpn.z, lpn.vx, lpn.vy, lpn.vz]
+        assert got == [want.x, want.y, want.z, want.vx, want.vy, want.vz]
+        assert got[:3] == pytest.approx(
+            [state.position[1], state.position[0], -state.position[2]], abs=1e-4
+        )
+        assert "Detected vehicle 3:1" in log
+    finally:
+        if proc is not None:
+            _kill_group(proc)
+        stop.set()
+        thread.join(timeout=5.0)
+        # MAVProxy was a peer: a ground station (255) that announced itself as one.
+        gcs = [p for p in ep.peers if p.mav_type == mavlink.MAV_TYPE_GCS]
+        ep.close()
+    assert not thread.is_alive()
+    assert gcs and gcs[0].system_id == 255
+
+
+def _kill_group(proc: subprocess.Popen) -> None:
+    """SIGTERM MAVProxy's process group, SIGKILL it if it lingers; reap it."""
+    for sig, wait_s in ((signal.SIGTERM, 3.0), (signal.SIGKILL, 5.0)):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            break
+        try:
+            proc.wait(timeout=wait_s)
+            break
+        except subprocess.TimeoutExpired:
+            continue
+    proc.wait(timeout=5.0)

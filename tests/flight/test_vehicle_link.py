@@ -154,7 +154,10 @@ def test_the_link_keeps_its_heartbeat_while_it_waits(fake_autopilot):
         hb = beats[0]
         assert hb.get_type() == "HEARTBEAT" and hb.type == mavlink.MAV_TYPE_ONBOARD_CONTROLLER
         assert hb.autopilot == mavlink.MAV_AUTOPILOT_INVALID
-        assert (hb.get_srcSystem(), hb.get_srcComponent()) == (1, mavlink.MAV_COMP_ID_ONBOARD_COMPUTER)
+        assert (hb.get_srcSystem(), hb.get_srcComponent()) == (
+            1,
+            mavlink.MAV_COMP_ID_ONBOARD_COMPUTER,
+        )
     finally:
         vl.close()
 

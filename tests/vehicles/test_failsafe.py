@@ -38,7 +38,12 @@ def test_impossible_parameters_are_refused_in_one_line(field, value):
 
 def test_defaults_are_the_issues_one_second_and_a_five_second_hold():
     p = FailsafeParams()
-    assert (p.link_timeout_s, p.hold_s, p.descent_rate_mps, p.landed_height_m) == (1.0, 5.0, 1.0, 0.5)
+    assert (p.link_timeout_s, p.hold_s, p.descent_rate_mps, p.landed_height_m) == (
+        1.0,
+        5.0,
+        1.0,
+        0.5,
+    )
     assert FailsafeParams(hold_s=0).hold_s == 0.0  # no hold at all is allowed
 
 

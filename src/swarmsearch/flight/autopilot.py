@@ -131,7 +131,7 @@ class DatagramParser:
         mav.have_prefix_error = False
         try:
             msgs = mav.parse_buffer(data)
-        except Exception:  # noqa: BLE001 - whatever a peer sends must not raise here
+        except Exception:  # whatever a peer sends must not raise here
             return None
         if not msgs or mav.buf_len() != 0:
             return None
@@ -397,7 +397,10 @@ class AutopilotEndpoint:
         mid = m.get_msgId()
         if mid == _F.MAVLINK_MSG_ID_HEARTBEAT:
             return
-        if mid != _F.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED or m.target_system != self.system_id:
+        if (
+            mid != _F.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED
+            or m.target_system != self.system_id
+        ):
             self.counters.ignored += 1
             return
         if m.target_component not in (0, self.component_id):

@@ -42,7 +42,7 @@ __all__ = ["Failsafe", "FailsafeEvent", "FailsafeParams", "FailsafePhase"]
 _TIME_EPS_S = 1e-9
 
 
-class FailsafePhase(str, enum.Enum):
+class FailsafePhase(enum.StrEnum):
     """Phase of the lost-link failsafe; the value is what ``result.json`` records."""
 
     NOMINAL = "nominal"

@@ -66,8 +66,8 @@ class FailsafeParams:
     Attributes
     ----------
     link_timeout_s : float
-        Time without a setpoint after which the link counts as lost, s. The issue's
-        1 s; PX4's ``COM_OF_LOSS_T`` (offboard loss timeout) is of the same order.
+        Time without a setpoint after which the link counts as lost, s: the issue's
+        1 s (PX4's counterpart is ``COM_OF_LOSS_T``, its offboard loss timeout).
     hold_s : float
         How long the aircraft hovers in ``HOLD`` before it lands, s (>= 0). 5 s: long
         enough to brake from the fastest search speed (30 ft/s = 9.1 m/s at 5 ft/s^2
@@ -75,12 +75,11 @@ class FailsafeParams:
         hover near where the link was lost, and to ride out a brain that stalled
         (a slow start, a pause of the machine) without losing the aircraft; short
         enough that a dead aircraft is out of the airspace within a minute. It is also
-        ArduPilot's default GCS failsafe timeout (``FS_GCS_TIMEOUT`` = 5 s).
+        the default of ArduPilot's GCS failsafe timeout (``FS_GCS_TIMEOUT``, 5 s).
     descent_rate_mps : float
         Rate of the landing descent, m/s. 1.0 m/s: below the rotorcraft's 1.5 m/s
-        descent limit (so the vehicle follows the ramp) and between ArduPilot's final
-        landing speed (``LAND_SPEED`` 0.5 m/s) and its default descent speed
-        (``WPNAV_SPEED_DN`` 1.5 m/s).
+        descent limit (so the vehicle follows the ramp, with margin) and below
+        ArduPilot's default maximum descent speed (``WPNAV_SPEED_DN``, 1.5 m/s).
     landed_height_m : float
         Height above the ground below which the aircraft counts as landed, m. 0.5 m:
         the vehicle model has no ground contact, so touchdown is "close enough"; the

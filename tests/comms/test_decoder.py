@@ -142,7 +142,9 @@ def _modified(edit) -> bytes:
         (_claim_from(0, COMPONENT_ID), "foreign_system"),
         (_claim_from(1, COMPONENT_ID, version=2), "version"),
         (_modified(lambda f: f.__setitem__(2, 2)), "incompat_flags"),  # a flag we lack
-        (_modified(lambda f: f.__setitem__(2, 1)) + bytes(13), "incompat_flags"),  # signed
+        (_modified(lambda f: f.__setitem__(2, 3)) + bytes(13), "incompat_flags"),  # signed+?
+        # the signed flag set after the fact: the CRC covers the header, so it fails
+        (_modified(lambda f: f.__setitem__(2, 1)) + bytes(13), "crc"),
         (_modified(lambda f: f.__setitem__(12, f[12] ^ 0x10)), "crc"),  # a flipped bit
         (encode(SearchClaim(0, 1, 1.0, 3))[0][:-1], "truncated"),
         (b"hello", "garbage"),
@@ -155,6 +157,30 @@ def test_foreign_or_corrupted_frames_are_refused_and_counted(frame, reason):
     assert d.error_count >= 1
     with pytest.raises(DecodeError, match=reason):
         decode(frame)
+
+
+def test_signed_frames_decode_like_unsigned_ones_in_datagrams_and_streams():
+    from swarmsearch.comms.signing import Signer, SigningKey
+
+    messages = [ModeReport(1, 0, 4.0, "SEARCH"), _terrain(40), SearchClaim(1, 3, 4.0, 7)]
+    frames = [f for m in messages for f in encode(m)]
+    signed = Signer(SigningKey.generate()).sign_frames(frames, 4.0)
+    assert all(len(s) == len(f) + 13 for s, f in zip(signed, frames, strict=True))
+    want = Decoder().feed_frames(frames)
+    d = Decoder()
+    got = d.feed_frames(signed)
+    assert d.errors == {} and len(got) == len(want) == 3
+    assert [type(m) for m in got] == [type(m) for m in want]
+    assert np.array_equal(got[1].flat_idx, want[1].flat_idx)
+    stream = b"".join(signed)
+    d = Decoder()
+    got = d.feed(stream[:100]) + d.feed(stream[100:])  # split inside a signature
+    assert d.errors == {} and len(got) == 3
+    # the CRC is still checked on a signed frame
+    bad = bytearray(signed[0])
+    bad[11] ^= 0x01
+    d = Decoder()
+    assert d.feed_frames([bytes(bad)]) == [] and d.errors == {"crc": 1}
 
 
 def test_a_valid_frame_with_impossible_contents_is_malformed():

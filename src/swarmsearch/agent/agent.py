@@ -63,6 +63,7 @@ from swarmsearch.agent.link import AgentLink
 from swarmsearch.agent.modes import Mode, Transition
 from swarmsearch.agent.team import Team
 from swarmsearch.comms.messages import BuildingList, Message, SearchResult, TerrainUpdate
+from swarmsearch.comms.signing import LinkSigning
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.mapping.camera_mapping import CameraMapper
 from swarmsearch.mapping.evidence_grid import EvidenceGrid
@@ -128,7 +129,7 @@ class Agent:
         When the own sensors last changed each map cell, s (nan: never).
     """
 
-    def __init__(self, config: AgentConfig) -> None:
+    def __init__(self, config: AgentConfig, *, signing: LinkSigning | None = None) -> None:
         self.config = config
         self.map_grid, self.area_grid, self._area = map_grids(config)
         self.height_map = HeightMap(self.map_grid, config.height_map)
@@ -146,7 +147,9 @@ class Agent:
         self.counters = AgentCounters()
         self.team = Team()
         self.mission = bh.Mission()
-        self.link = AgentLink(config.aircraft_id, self.height_map, config.link, self.counters)
+        self.link = AgentLink(
+            config.aircraft_id, self.height_map, config.link, self.counters, signing=signing
+        )
         self.own_time = np.full(self.map_grid.shape, np.nan)  # when own sensors saw a cell
         ctx = bh.Context(
             config,

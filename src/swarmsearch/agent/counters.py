@@ -25,6 +25,10 @@ class AgentCounters:
         Messages decoded from what the network delivered (a multi-frame message once).
     decode_errors : int
         Delivered frames the decoder refused (``Decoder.error_count``).
+    refused_unsigned, refused_bad_signature, refused_replay : int
+        Delivered frames the signature check refused before the decoder
+        (:class:`swarmsearch.comms.signing.Verifier`); always 0 on a team that does not
+        sign.
     terrain_cells_received, terrain_cells_rejected : int
         Terrain cells other aircraft sent, and those the trust rule
         (:func:`swarmsearch.mapping.sharing.accept_other_cells`) turned down.
@@ -42,6 +46,9 @@ class AgentCounters:
     frames_inserted: int = 0
     messages_received: int = 0
     decode_errors: int = 0
+    refused_unsigned: int = 0
+    refused_bad_signature: int = 0
+    refused_replay: int = 0
     terrain_cells_received: int = 0
     terrain_cells_rejected: int = 0
     messages_sent: int = 0

@@ -16,6 +16,12 @@ decisions. The schedule (all :class:`LinkSchedule` fields):
   ``result_repeats`` times ``repeat_s`` apart;
 - ``BuildingList`` (by the aircraft that ran detection), ``result_repeats`` times with
   the same sequence number, so a receiver fills the frames it missed.
+
+Signing (optional, :class:`~swarmsearch.comms.signing.LinkSigning`): every outgoing
+frame is signed after encoding, and every incoming frame goes through the
+:class:`~swarmsearch.comms.signing.Verifier` first; a refused one (unsigned, bad
+signature, replay) never reaches the decoder and is counted in the
+:class:`~swarmsearch.agent.counters.AgentCounters` (``refused_*``).
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ from swarmsearch.agent.terrain_outbox import TerrainOutbox
 from swarmsearch.comms import messages as msg
 from swarmsearch.comms.decoder import Decoder
 from swarmsearch.comms.encoding import encode
+from swarmsearch.comms.signing import LinkSigning, strip_signature
 from swarmsearch.comms.terrain_cells import grid_id
 from swarmsearch.mapping.height_map import HeightMap
 from swarmsearch.validate import positive, whole
@@ -61,6 +68,9 @@ class AgentLink:
     schedule : LinkSchedule
     counters : AgentCounters, optional
         Where the link counts what it sent and received (a fresh record by default).
+    signing : LinkSigning, optional, keyword-only
+        Sign what it sends and verify what it receives with the team key; None
+        (default): frames go unsigned and every frame is handed to the decoder.
     """
 
     def __init__(
@@ -69,8 +79,11 @@ class AgentLink:
         height_map: HeightMap,
         schedule: LinkSchedule,
         counters: AgentCounters | None = None,
+        *,
+        signing: LinkSigning | None = None,
     ) -> None:
         self.id = aircraft_id
+        self.signing = signing
         self.schedule = schedule
         self.counters = AgentCounters() if counters is None else counters
         self.decoder = Decoder(own_id=aircraft_id, grid_id=grid_id(height_map.grid))
@@ -105,7 +118,18 @@ class AgentLink:
 
     # -- receiving ---------------------------------------------------------------------
     def decode(self, frames: list[bytes]) -> list[msg.Message]:
-        """Messages in the frames; bad frames are counted in ``decoder.errors`` and dropped."""
+        """Messages in the frames; bad frames are counted in ``decoder.errors`` and dropped.
+
+        With signing, the verifier sees them first: a refused frame is counted in
+        ``counters.refused_*`` and never decoded.
+        """
+        if frames and self.signing is not None:
+            v = self.signing.verifier
+            frames = v.filter(frames)
+            c = self.counters
+            c.refused_unsigned = v.refused["unsigned"]
+            c.refused_bad_signature = v.refused["bad_signature"]
+            c.refused_replay = v.refused["replay"]
         out = self.decoder.feed_frames(frames) if frames else []
         self.counters.decode_errors = self.decoder.error_count
         return out
@@ -119,6 +143,8 @@ class AgentLink:
     def refused(self, frames: list[bytes]) -> None:
         """Frames the network would not queue: their terrain cells are marked changed again."""
         if frames:
+            if self.signing is not None:  # the outbox knows the frames as encoded
+                frames = [strip_signature(f) for f in frames]
             self.terrain.requeue(frames)
 
     # -- sending -----------------------------------------------------------------------
@@ -175,6 +201,8 @@ class AgentLink:
             terrain = isinstance(m, msg.TerrainUpdate)
             # The outbox encodes its own updates, keeping each frame's cells.
             f = self.terrain.encode(m) if terrain else encode(m)
+            if self.signing is not None:
+                f = self.signing.signer.sign_frames(f, t)
             frames.extend(f)
             if terrain:
                 c.terrain_log.append((t, len(m.flat_idx), sum(len(x) for x in f)))

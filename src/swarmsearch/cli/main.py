@@ -5,7 +5,8 @@
     swarmsearch run [--scenario NAME|PATH] [--aircraft N] [--sensors LIST]
                     [--speed M_PER_S | --speed-fts FT_PER_S] [--seed S] [--max-time S]
                     [--network PRESET] [--loss P] [--latency S] [--bandwidth BPS]
-                    [--fugitive WHERE] [--nav PRESET] [--out DIR] [--no-figures] [--quiet]
+                    [--fugitive WHERE] [--nav PRESET] [--sign] [--key FILE]
+                    [--out DIR] [--no-figures] [--quiet]
     swarmsearch scenarios
     swarmsearch vision-demo [--out DIR] [--seed S] [--small]
     swarmsearch sweep SPEC [--out DIR] [--workers N | --scheduler ADDRESS]
@@ -104,6 +105,19 @@ def build_parser() -> argparse.ArgumentParser:
     net.add_argument(
         "--bandwidth", type=positive_float, default=None, metavar="BPS", help="channel rate, bit/s"
     )
+    sign = run.add_argument_group("radio signing (MAVLink 2, a 32-byte team key)")
+    sign.add_argument(
+        "--sign",
+        action="store_true",
+        help="sign every radio frame and refuse unsigned, forged and replayed ones; "
+        "without --key a fresh key is written beside the results as team.key (0600)",
+    )
+    sign.add_argument(
+        "--key",
+        metavar="FILE",
+        default=None,
+        help="the team key: 32 raw bytes or 64 hex digits (implies --sign)",
+    )
     run.add_argument(
         "--fugitive",
         metavar="WHERE",
@@ -191,6 +205,16 @@ def _comms_line(c: dict) -> str:
     )
 
 
+def _refused_text(c: dict) -> str:
+    """What the signature check refused (a signed run's radio line ends with it)."""
+    n = {k: sum(p[f"refused_{k}"] for p in c["per_aircraft"])
+         for k in ("unsigned", "bad_signature", "replay")}  # fmt: skip
+    return (
+        f"; signed, refused {n['unsigned']} unsigned, {n['bad_signature']} badly signed, "
+        f"{n['replay']} replayed"
+    )
+
+
 def _navigation_line(nav: dict) -> str:
     per = nav["per_aircraft"]
     if nav["preset"] == "truth":
@@ -203,6 +227,7 @@ def _navigation_line(nav: dict) -> str:
 
 def _summary(result, paths: dict[str, Path], *, compile_s: float = 0.0) -> str:
     d = result.to_dict()
+    signed = bool(d["run_spec"] and d["run_spec"]["sign"])
     mt = d["mapping_time_s"]
     of = d["observed_fraction"]
     rows = [
@@ -218,7 +243,7 @@ def _summary(result, paths: dict[str, Path], *, compile_s: float = 0.0) -> str:
         ("mission time", f"{d['mission_time_s']:.1f} s"),
         ("distance flown", ", ".join(f"{x:.0f} m" for x in d["distance_flown_m"])),
         ("separation", _separation_line(d["separation"])),
-        ("radio", _comms_line(d["comms"])),
+        ("radio", _comms_line(d["comms"]) + (_refused_text(d["comms"]) if signed else "")),
         ("navigation", _navigation_line(d["navigation"])),
         (
             "wall time",
@@ -294,6 +319,8 @@ def run_spec_from_args(args: argparse.Namespace) -> RunSpec:
         fugitive=None if args.fugitive is None else args.fugitive.strip(),
         max_time_s=args.max_time,
         overrides=tuple(_settings(args.set).items()),
+        sign=bool(args.sign),
+        key_file=args.key,
     )
 
 
@@ -337,6 +364,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     # Compile (or load from the cache) the numba kernels before the timed run, so the
     # real-time factor measures the mission, not the compiler.
     compile_s = warm_up()
+    key_path = None
+    if spec.sign and spec.key_file is None:  # a fresh key: kept beside the results (0600)
+        key_path = sim.setup.signing_key.write(Path(out) / "team.key")
     bar, progress = (None, None) if args.quiet else _progress_bar(sim, spec, name)
     try:
         result = sim.run(progress=progress)
@@ -344,6 +374,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if bar is not None:
             bar.close()
     paths = write_data(result, out)
+    if key_path is not None:
+        paths["key"] = key_path
     if not args.no_figures:
         from swarmsearch.viz.figures import write_figures
 

@@ -9,6 +9,11 @@ decoder counts it by reason in :attr:`Decoder.errors`, drops it and resynchronis
 the next byte, so valid frames after garbage are still found. It never raises unless
 built with ``strict=True``. :func:`decode` is the strict one-shot form.
 
+Signed frames (MAVLink 2 signing, :mod:`swarmsearch.comms.signing`) decode like unsigned
+ones: the decoder skips their 13-byte signature block and does not check it. On a team
+that signs, the :class:`~swarmsearch.comms.signing.Verifier` checks every frame before
+it reaches the decoder; without one (the default) both kinds decode.
+
 The wire format is :mod:`swarmsearch.comms.wire` (header, ids, sizes, refusal reasons)
 and :mod:`swarmsearch.comms.terrain_cells` (the quantised cell records); the way there
 is :mod:`swarmsearch.comms.encoding`.
@@ -82,7 +87,10 @@ _PARSER = mavlink.MAVLink(None)
 def _checked(frame: bytearray) -> mavlink.MAVLink_message:
     """A candidate frame through pymavlink's checks (flags, id, length, CRC_EXTRA)."""
     flags = frame[2]
-    if flags:
+    # A signed frame (the only flag we know) is decoded with its signature block
+    # ignored: the agent's Verifier (swarmsearch.comms.signing) checked it before.
+    # pymavlink's parser without a secret key checks the CRC over the signed header.
+    if flags & ~mavlink.MAVLINK_IFLAG_SIGNED:
         raise DecodeError("incompat_flags", f"incompat_flags 0x{flags:02x} not supported")
     msg_id = frame[7] | (frame[8] << 8) | (frame[9] << 16)
     if msg_id not in _MAV_CLASS:

@@ -6,8 +6,9 @@ payload length, flags, packet sequence, system id = ``sender + 1``, component id
 :data:`COMPONENT_ID`, 24-bit message id), a payload of at most 255 bytes whose trailing
 zero bytes MAVLink 2 drops, and a 2-byte CRC-16/MCRF4XX over header and payload seeded
 with the message's CRC_EXTRA byte, so a frame of another dialect or another version of
-a message fails the checksum. Frames are unsigned (signing can be switched on later:
-the decoder then has to accept the 13-byte signature block). The header's packet
+a message fails the checksum. Frames are encoded unsigned; a team that signs
+(:mod:`swarmsearch.comms.signing`) sets the signed flag, recomputes the CRC and appends
+the 13-byte signature block, which the decoder skips. The header's packet
 sequence byte is ``(seq + part) mod 256``, so that
 :func:`~swarmsearch.comms.encoding.encode` is a pure function. Every payload starts
 with :data:`PROTOCOL_VERSION`, the sender's message ``seq`` and its time in
@@ -94,7 +95,7 @@ _STX = mavlink.PROTOCOL_MARKER_V2
 DECODE_ERROR_REASONS = (
     "garbage",  # bytes that are not part of any frame
     "truncated",  # a frame cut short (datagram mode)
-    "incompat_flags",  # signed or with flags this receiver does not understand
+    "incompat_flags",  # flags this receiver does not understand (any but signed)
     "unknown_id",  # a message id outside the dialect
     "crc",  # checksum mismatch: corrupted, or another dialect's message
     "foreign_system",  # system id 0 (not a sender) or a sender not accepted

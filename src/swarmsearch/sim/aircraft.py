@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from swarmsearch.agent import Agent, AgentConfig, Mode
+from swarmsearch.comms.signing import LinkSigning, SigningKey
 from swarmsearch.paper import MAPPING_ALTITUDE_M
 from swarmsearch.planning.aimpoint import AimpointParams
 from swarmsearch.sensors.base import Sensor
@@ -181,6 +182,7 @@ def make_team(
     overrides: dict[str, dict[str, Any]],
     scan_every: int,
     frame_period_s: float,
+    signing_key: SigningKey | None = None,
 ) -> list[Aircraft]:
     """Every aircraft of ``world.scenario``, wired.
 
@@ -206,6 +208,10 @@ def make_team(
         Dynamics steps per laser scan.
     frame_period_s : float
         Camera frame period, s.
+    signing_key : SigningKey, optional
+        The team key: every agent signs its frames and verifies what it hears (its own
+        :class:`~swarmsearch.comms.signing.LinkSigning` on simulated time). None:
+        unsigned.
     """
     scenario = world.scenario
     n = len(scenario.aircraft)
@@ -236,7 +242,10 @@ def make_team(
             Aircraft(
                 index=i,
                 kinds=carried,
-                agent=Agent(apply_agent_overrides(cfg, overrides)),
+                agent=Agent(
+                    apply_agent_overrides(cfg, overrides),
+                    signing=None if signing_key is None else LinkSigning.for_team(signing_key),
+                ),
                 navigator=navigators[i],
                 slots=slots,
             )

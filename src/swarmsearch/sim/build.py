@@ -12,7 +12,9 @@ spec means the same mission wherever it is flown. The build path:
    dataclass;
 3. the random streams, spawned from the seed in a fixed order (:class:`Streams`);
 4. the sensors, the fugitive, the network and the team (:func:`~swarmsearch.sim.
-   aircraft.make_team`).
+   aircraft.make_team`), with the team's signing key when the spec signs (read from
+   its key file, else a fresh one: the key decides nothing, so a run stays
+   deterministic; the timestamps come from simulated time).
 
 A mistake in the spec is an :class:`~swarmsearch.errors.InputError` naming the spec's
 field or a :class:`~swarmsearch.errors.ParameterError` naming the parameter.
@@ -30,6 +32,7 @@ import numpy as np
 
 from swarmsearch.comms.network import SimulatedNetwork
 from swarmsearch.comms.presets import DEFAULT_PRESET, network_params
+from swarmsearch.comms.signing import SigningKey
 from swarmsearch.errors import InputError, ParameterError
 from swarmsearch.paper import SEPARATION_M
 from swarmsearch.sensors.camera import Camera, CameraParams
@@ -231,6 +234,9 @@ def build_simulation(spec: RunSpec, *, world: World | None = None) -> Simulation
     navigators = [
         NavigationEstimator(navigation, np.random.default_rng(s)) for s in streams.navigation
     ]
+    key = None
+    if spec.sign:
+        key = SigningKey.load(spec.key_file) if spec.key_file else SigningKey.generate()
     # (an agent block's override is checked by its dataclass as the team is made)
     team = _as_input_error("overrides", lambda: make_team(
         world,
@@ -243,6 +249,7 @@ def build_simulation(spec: RunSpec, *, world: World | None = None) -> Simulation
         overrides=groups,
         scan_every=scan_every,
         frame_period_s=camera_params.frame_period_s,
+        signing_key=key,
     ))  # fmt: skip
     setup = RunSetup(
         spec=spec,
@@ -254,5 +261,6 @@ def build_simulation(spec: RunSpec, *, world: World | None = None) -> Simulation
         landmarks=landmarks,
         separation_m=team[0].agent.config.separation_m if team else SEPARATION_M,
         network_preset=table.get("preset", DEFAULT_PRESET),
+        signing_key=key,
     )
     return Simulation(world, team, network=network, fugitive=fugitive, setup=setup)

@@ -165,6 +165,10 @@ class RunResult:
                     "dropped": c.dropped_frames,
                     "lost_frames": c.lost_frames,
                     "decode_errors": a.link.decoder.error_count,
+                    # refused by the signature check before the decoder (0 unsigned)
+                    "refused_unsigned": a.counters.refused_unsigned,
+                    "refused_bad_signature": a.counters.refused_bad_signature,
+                    "refused_replay": a.counters.refused_replay,
                     "messages_received": a.messages_received,
                     "terrain_updates": len(log),
                     "cells_per_terrain_update_mean": float(np.mean(cells)) if cells else None,

@@ -103,6 +103,13 @@ class RunSpec:
     overrides : tuple of (str, value) pairs
         Any parameter by dotted name (``("search.standoff_m", 7.0)``), sorted by name
         (:mod:`swarmsearch.sim.overrides`); build with :meth:`with_overrides`.
+    sign : bool
+        Sign every radio frame with a team key and refuse frames that fail the check
+        (:mod:`swarmsearch.comms.signing`). Signing changes no decision on a network
+        without a bandwidth limit (frames are 13 bytes longer).
+    key_file : str or None
+        The team key's file (32 raw bytes or 64 hex digits); implies ``sign``. None
+        with ``sign``: a fresh key per run. Only the path is held, never the key.
     """
 
     scenario: str = "mckenna"
@@ -120,6 +127,8 @@ class RunSpec:
     fugitive_emerges: str = "search"
     max_time_s: float = 1800.0
     overrides: tuple[tuple[str, Any], ...] = field(default=())
+    sign: bool = False
+    key_file: str | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.scenario, str) or not self.scenario.strip():
@@ -172,6 +181,12 @@ class RunSpec:
             if not (head and dot and tail) or "." in tail:
                 raise _bad("overrides", "'block.field' names, e.g. 'search.standoff_m'", key)
         object.__setattr__(self, "overrides", pairs)
+        if not isinstance(self.sign, bool):
+            raise _bad("sign", "true or false", self.sign)
+        if self.key_file is not None:
+            if not isinstance(self.key_file, str) or not self.key_file.strip():
+                raise _bad("key", "the path of a key file", self.key_file)
+            object.__setattr__(self, "sign", True)
 
     # -- views --------------------------------------------------------------------------
     @property
@@ -242,4 +257,6 @@ class RunSpec:
             "fugitive_emerges": self.fugitive_emerges,
             "max_time_s": self.max_time_s,
             "overrides": dict(self.overrides),
+            "sign": self.sign,
+            "key_file": self.key_file,  # a path: the key itself is never in a document
         }

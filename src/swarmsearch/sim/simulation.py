@@ -42,6 +42,7 @@ import numpy as np
 from swarmsearch.agent import Agent, Mode
 from swarmsearch.comms.network import SimulatedNetwork
 from swarmsearch.comms.presets import DEFAULT_PRESET
+from swarmsearch.comms.signing import SigningKey
 from swarmsearch.fileio import plain_json
 from swarmsearch.paper import SEPARATION_M
 from swarmsearch.sensors.camera import CameraParams
@@ -84,6 +85,9 @@ class RunSetup:
         The commanded separation the recorder measures the team against, m.
     network_preset : str
         The network preset the run's link was built from (before per-key overrides).
+    signing_key : SigningKey or None
+        The team's radio signing key when the run signs (``RunSpec.sign``); its repr
+        never shows the bytes.
     """
 
     spec: RunSpec
@@ -95,6 +99,7 @@ class RunSetup:
     landmarks: Landmarks | None = None
     separation_m: float = SEPARATION_M
     network_preset: str = DEFAULT_PRESET
+    signing_key: SigningKey | None = None
 
 
 class Simulation:

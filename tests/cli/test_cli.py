@@ -257,3 +257,77 @@ def test_bad_fugitive_is_one_line(tmp_path, where):
     assert proc.returncode == 2 and "--fugitive" in proc.stderr and where in proc.stderr
     assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists()
+
+
+# ---------------------------------------------------------------------------------------
+# --sign and --key: MAVLink 2 signing of the radio
+# ---------------------------------------------------------------------------------------
+_SHORT = ["run", "--scenario", "tiny", "--aircraft", "2", "--max-time", "60", "--no-figures"]
+
+
+def _fly(tmp_path, name, *extra):
+    import hashlib
+
+    out = tmp_path / name
+    assert main([*_SHORT, "--out", str(out), *extra]) == 0
+    doc = json.loads((out / "result.json").read_text())
+    digest = hashlib.sha256((out / "trajectory.csv").read_bytes()).hexdigest()
+    return out, doc, digest
+
+
+def test_a_signed_run_decides_exactly_as_the_unsigned_one_on_the_ideal_network(tmp_path, capsys):
+    import stat
+
+    from swarmsearch.comms.signing import SigningKey
+
+    _, plain, plain_traj = _fly(tmp_path, "plain", "--network", "ideal")
+    capsys.readouterr()
+    out, signed, signed_traj = _fly(tmp_path, "signed", "--network", "ideal", "--sign")
+    text = capsys.readouterr().out
+    key_file = out / "team.key"
+    assert stat.S_IMODE(key_file.stat().st_mode) == 0o600
+    secret = SigningKey.load(key_file).secret.hex()
+    assert secret not in text and secret not in (out / "result.json").read_text()
+    assert "team.key" in text and "refused 0 unsigned, 0 badly signed, 0 replayed" in text
+    assert signed["run_spec"]["sign"] is True and signed["run_spec"]["key_file"] is None
+    for k in ("modes", "transitions", "per_aircraft", "outcome", "mission_time_s", "fugitive"):
+        assert signed[k] == plain[k], k
+    assert signed_traj == plain_traj
+    for p, q in zip(plain["comms"]["per_aircraft"], signed["comms"]["per_aircraft"], strict=True):
+        assert q["messages_received"] == p["messages_received"] > 0
+        assert q["bytes"] > p["bytes"]  # 13 bytes more per frame
+        for k in ("refused_unsigned", "refused_bad_signature", "refused_replay"):
+            assert p[k] == 0 and q[k] == 0
+
+
+def test_a_signed_run_over_the_serial_link_refuses_nothing_as_a_replay(tmp_path):
+    # The radio queues state and control before terrain: one stream per class keeps
+    # each stream's timestamps in order on the air.
+    _, doc, _ = _fly(tmp_path, "serial", "--network", "serial-900mhz", "--loss", "0.2", "--sign")
+    for p in doc["comms"]["per_aircraft"]:
+        assert p["messages_received"] > 0
+        assert (p["refused_unsigned"], p["refused_bad_signature"], p["refused_replay"]) == (0, 0, 0)
+
+
+def test_a_key_file_signs_the_run_and_is_not_copied(tmp_path, capsys):
+    from swarmsearch.comms.signing import SigningKey
+
+    key_file = SigningKey.generate().write(tmp_path / "mine.key")
+    out, doc, traj = _fly(tmp_path, "keyed", "--network", "ideal", "--key", str(key_file))
+    assert not (out / "team.key").exists()
+    assert doc["run_spec"]["sign"] is True and doc["run_spec"]["key_file"] == str(key_file)
+    assert key_file.read_text().strip() not in capsys.readouterr().out
+    _, again, traj2 = _fly(tmp_path, "keyed2", "--network", "ideal", "--key", str(key_file))
+    doc.pop("wall_time_s"), again.pop("wall_time_s")
+    assert doc == again and traj == traj2  # deterministic
+
+
+@pytest.mark.parametrize("content", [b"short", None])
+def test_a_bad_key_file_is_one_line_and_exit_2(tmp_path, capsys, content):
+    key_file = tmp_path / "bad.key"
+    if content is not None:
+        key_file.write_bytes(content)
+    code = main([*_SHORT, "--out", str(tmp_path / "o"), "--key", str(key_file)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "bad.key" in err
+    assert "Traceback" not in err and not (tmp_path / "o").exists()

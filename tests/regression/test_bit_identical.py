@@ -25,9 +25,17 @@ from swarmsearch.cli.main import main
 GOLDEN = Path(__file__).parent / "golden"
 CASES = sorted(p.stem for p in GOLDEN.glob("*.json"))
 
-ADDED_KEYS: tuple[tuple[str, ...], ...] = ()
+ADDED_KEYS: tuple[tuple[str, ...], ...] = (
+    # radio signing (issue 11): the spec's two new fields, and each aircraft's counts of
+    # frames the signature check refused (always 0 in an unsigned run)
+    ("run_spec", "sign"),
+    ("run_spec", "key_file"),
+    ("comms", "per_aircraft", "*", "refused_unsigned"),
+    ("comms", "per_aircraft", "*", "refused_bad_signature"),
+    ("comms", "per_aircraft", "*", "refused_replay"),
+)
 """Paths into ``result.json`` added after the golden files were written: documented
-additions to the parameter echo, not changes of any result."""
+additions to the parameter echo, not changes of any result (``*``: every list item)."""
 
 CHANGED_ON_PURPOSE: dict[str, dict[tuple[str, ...], float]] = {}
 """Values a documented change altered on purpose: case -> path -> the new value."""
@@ -39,11 +47,17 @@ def _get(doc: dict, path: tuple[str, ...]):
     return doc
 
 
-def _drop(doc: dict, path: tuple[str, ...]) -> None:
-    *head, last = path
-    for key in head:
-        doc = doc.get(key, {})
-    doc.pop(last, None)
+def _drop(doc, path: tuple[str, ...]) -> None:
+    if not path:
+        return
+    key, rest = path[0], path[1:]
+    if key == "*":
+        for item in doc if isinstance(doc, list) else ():
+            _drop(item, rest)
+    elif not rest:
+        doc.pop(key, None)
+    else:
+        _drop(doc.get(key, {}), rest)
 
 
 def _first_difference(a, b, where: str = "") -> str | None:

@@ -77,3 +77,22 @@ def test_a_sweep_point_flies_the_same_mission_as_the_command_line(tmp_path):
     for doc in (cli, swept):
         doc.pop("wall_time_s")
     assert swept == cli
+
+
+def test_a_signed_team_shares_one_key_and_each_agent_has_its_own_signer(tmp_path):
+    from swarmsearch.comms.signing import SigningKey
+
+    sim = build_simulation(RunSpec(scenario="tiny", aircraft=3, sign=True))
+    signings = [a.link.signing for a in sim.agents]
+    assert all(s is not None for s in signings)
+    assert all(s.key == sim.setup.signing_key for s in signings)
+    assert len({id(s.signer) for s in signings}) == 3 and len({id(s.verifier) for s in signings}) == 3
+    assert build_simulation(RunSpec(scenario="tiny", sign=True)).setup.signing_key != signings[0].key
+    key = SigningKey.generate()
+    path = key.write(tmp_path / "k")
+    sim = build_simulation(RunSpec(scenario="tiny", aircraft=2, key_file=str(path)))
+    assert sim.setup.signing_key == key and sim.agents[1].link.signing.key == key
+    unsigned = build_simulation(RunSpec(scenario="tiny", aircraft=2))
+    assert unsigned.setup.signing_key is None and unsigned.agents[0].link.signing is None
+    with pytest.raises(InputError, match="nope"):
+        build_simulation(RunSpec(scenario="tiny", key_file=str(tmp_path / "nope")))

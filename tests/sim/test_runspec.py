@@ -97,3 +97,13 @@ def test_a_sweep_point_becomes_the_same_spec_as_the_flags_would():
     doc = spec.to_dict()
     assert doc["sensors"] == ["laser", "camera"] and doc["overrides"] == {"search.standoff_m": 7.0}
     assert RunSpec.from_point({"scenario": "tiny", "seed": 0}) == RunSpec(scenario="tiny")
+
+
+def test_a_key_file_implies_signing_and_only_its_path_is_held():
+    assert RunSpec().sign is False and RunSpec().to_dict()["sign"] is False
+    spec = RunSpec(key_file="keys/team.key")
+    assert spec.sign is True and spec.to_dict()["key_file"] == "keys/team.key"
+    with pytest.raises(InputError, match="key: expected the path of a key file"):
+        RunSpec(key_file="  ")
+    with pytest.raises(InputError, match="sign: expected true or false"):
+        RunSpec(sign="yes")

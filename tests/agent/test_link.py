@@ -14,10 +14,10 @@ from swarmsearch.comms.messages import (
     ModeReport,
     SearchResult,
     StateReport,
+    TerrainUpdate,
 )
 from swarmsearch.comms.signing import LinkSigning, Signer, SigningKey
 from swarmsearch.comms.wire import MSG_ID, frame_info
-from swarmsearch.comms.messages import TerrainUpdate
 from swarmsearch.mapping.height_map import HeightMap
 from swarmsearch.vehicles.state import State
 
@@ -96,7 +96,9 @@ def _agent() -> Agent:
 
 
 def _lies(signer: Signer, t: float) -> list[bytes]:
-    buildings = tuple(BuildingRecord(i, (10.0 + 15 * i, 30.0), 8.0, 6.0, 0.0, 7.0) for i in range(3))
+    buildings = tuple(
+        BuildingRecord(i, (10.0 + 15 * i, 30.0), 8.0, 6.0, 0.0, 7.0) for i in range(3)
+    )
     messages = [
         StateReport(1, 1, t, (2.0, 2.0, 22.86), (0.0, 0.0, 0.0), 0.0),  # right beside us
         ModeReport(1, 2, t, "SEARCH"),

@@ -111,8 +111,12 @@ def test_written_key_is_never_world_readable_even_while_written(tmp_path, monkey
 
 @pytest.mark.parametrize(
     "content",
-    [bytes(range(32)), bytes(range(32)).hex().encode(), bytes(range(32)).hex().encode() + b"\n",
-     bytes(range(32)).hex().upper().encode() + b"\r\n"],  # fmt: skip
+    [
+        bytes(range(32)),
+        bytes(range(32)).hex().encode(),
+        bytes(range(32)).hex().encode() + b"\n",
+        bytes(range(32)).hex().upper().encode() + b"\r\n",
+    ],
 )
 def test_a_key_file_holds_raw_bytes_or_hex(tmp_path, content):
     p = tmp_path / "k"
@@ -122,8 +126,15 @@ def test_a_key_file_holds_raw_bytes_or_hex(tmp_path, content):
 
 @pytest.mark.parametrize(
     "content",
-    [b"", bytes(31), bytes(33), b"ab" * 31 + b"\n", b"zz" * 32, b"ab" * 32 + b"\n\n",
-     "é".encode() * 32],  # fmt: skip
+    [
+        b"",
+        bytes(31),
+        bytes(33),
+        b"ab" * 31 + b"\n",
+        b"zz" * 32,
+        b"ab" * 32 + b"\n\n",
+        "é".encode() * 32,
+    ],
 )
 def test_a_bad_key_file_is_one_input_error_naming_it(tmp_path, content):
     p = tmp_path / "bad.key"
@@ -136,7 +147,7 @@ def test_a_bad_key_file_is_one_input_error_naming_it(tmp_path, content):
 
 
 def test_a_missing_key_file_is_an_input_error(tmp_path):
-    with pytest.raises(InputError, match="nokey.*cannot read the key file"):
+    with pytest.raises(InputError, match=r"nokey.*cannot read the key file"):
         SigningKey.load(tmp_path / "nokey")
 
 
@@ -147,7 +158,7 @@ def test_sign_frame_sets_the_flag_recomputes_the_crc_and_appends_the_block():
     frame = encode(ModeReport(1, 2, 2.0, "MAP"))[0]
     signed = sign_frame(frame, KEY, link_id=7, timestamp=0x0102030405)
     assert len(signed) == len(frame) + SIGNATURE_BYTES
-    assert signed[2] == 0x01 and signed[3:10 + frame[1]] == frame[3:10 + frame[1]]
+    assert signed[2] == 0x01 and signed[3 : 10 + frame[1]] == frame[3 : 10 + frame[1]]
     assert signed[10 + frame[1] : 12 + frame[1]] != frame[-2:]  # the CRC covers the flag
     assert signed[-13] == 7 and signed[-12:-6] == (0x0102030405).to_bytes(6, "little")
     assert sg.frame_timestamp(signed) == (7, 0x0102030405)

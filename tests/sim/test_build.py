@@ -86,8 +86,12 @@ def test_a_signed_team_shares_one_key_and_each_agent_has_its_own_signer(tmp_path
     signings = [a.link.signing for a in sim.agents]
     assert all(s is not None for s in signings)
     assert all(s.key == sim.setup.signing_key for s in signings)
-    assert len({id(s.signer) for s in signings}) == 3 and len({id(s.verifier) for s in signings}) == 3
-    assert build_simulation(RunSpec(scenario="tiny", sign=True)).setup.signing_key != signings[0].key
+    assert (
+        len({id(s.signer) for s in signings}) == 3 and len({id(s.verifier) for s in signings}) == 3
+    )
+    assert (
+        build_simulation(RunSpec(scenario="tiny", sign=True)).setup.signing_key != signings[0].key
+    )
     key = SigningKey.generate()
     path = key.write(tmp_path / "k")
     sim = build_simulation(RunSpec(scenario="tiny", aircraft=2, key_file=str(path)))

@@ -278,12 +278,14 @@ def sign_frame(frame: bytes, key: SigningKey, *, link_id: int, timestamp: int) -
     if frame[2] & SIGNED_FLAG:
         raise ValueError("sign_frame: the frame is already signed")
     if len(frame) != _HEADER + frame[1] + 2:
-        raise ValueError(f"sign_frame: {len(frame)} bytes, the header says {_HEADER + frame[1] + 2}")
+        raise ValueError(
+            f"sign_frame: {len(frame)} bytes, the header says {_HEADER + frame[1] + 2}"
+        )
     if not 0 <= link_id <= 255:
         raise ValueError(f"sign_frame: link_id {link_id} is not in 0-255")
     if not 0 <= timestamp < 1 << 48:
         raise ValueError(f"sign_frame: timestamp {timestamp} does not fit 48 bits")
-    head = bytearray(frame[: -2])
+    head = bytearray(frame[:-2])
     head[2] |= SIGNED_FLAG
     signed = bytes(head) + _crc(head, _msg_id(frame)) + bytes((link_id,))
     signed += timestamp.to_bytes(6, "little")

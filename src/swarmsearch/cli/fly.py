@@ -106,6 +106,10 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
         spec = run_spec_from_args(args)
     except InputError as exc:
         raise _as_option(exc) from None
+    if spec.sign:
+        # The agent processes do not load the team key yet: a signed flight would
+        # refuse every frame. Say so rather than fly unsigned.
+        raise InputError("", "sign", "signing is not built into fly yet (use run --sign)")
     partitions = _partitions(args.partition)
     team = args.team or f"fly{os.getpid()}"
     listen = f"tcp/127.0.0.1:{free_tcp_port()}" if spawn else args.listen

@@ -56,7 +56,9 @@ def test_lockstep_flight_equals_the_in_process_run(tmp_path, argv):
     assert main(["fly", *argv, "--no-figures", "--quiet", "--out", str(tmp_path / "fly")]) == 0
     run, fly = _doc(tmp_path / "run"), _doc(tmp_path / "fly")
     processes = fly.pop("processes")
+    flight = fly.pop("flight")
     assert run == fly
+    assert flight["faults"] == [] and flight["clock"] == "lockstep"
     ran = (tmp_path / "run" / "trajectory.csv").read_bytes()
     assert ran == (tmp_path / "fly" / "trajectory.csv").read_bytes()
     # One world and one agent per aircraft, each with its pid and a clean exit.

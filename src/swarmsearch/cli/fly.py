@@ -54,6 +54,14 @@ def _add_flight_options(p: argparse.ArgumentParser) -> None:
         help="a tick advances when every live agent has answered (default)",
     )
     g.add_argument(
+        "--kill", action="append", default=[], metavar="ID@T",
+        help="SIGKILL aircraft ID's agent process at simulated time T s (repeatable)",
+    )  # fmt: skip
+    g.add_argument(
+        "--restart", action="append", default=[], metavar="ID@T",
+        help="start aircraft ID's agent again (empty memory) at T s (repeatable)",
+    )  # fmt: skip
+    g.add_argument(
         "--partition", action="append", default=[], metavar="A,B|C,D@T1-T2",
         help="cut the radio between groups of aircraft from T1 to T2 s (repeatable)",
     )  # fmt: skip
@@ -80,6 +88,25 @@ def _partitions(specs: list[str]):
     return tuple(out)
 
 
+def _faults(kills: list[str], restarts: list[str]):
+    from swarmsearch.flight.world_process import Fault
+
+    out = []
+    for kind, specs in (("kill", kills), ("restart", restarts)):
+        for text in specs:
+            who, sep, when = text.partition("@")
+            try:
+                if not sep:
+                    raise ValueError
+                aircraft, t = int(who), float(when)
+                if aircraft < 0 or not t >= 0:
+                    raise ValueError
+            except ValueError:
+                raise InputError("", kind, f"expected ID@T (e.g. 1@60), got {text!r}") from None
+            out.append(Fault(kind, aircraft, t))
+    return tuple(out)
+
+
 def run(args: argparse.Namespace) -> int:
     if args.command == "agent":
         return _agent(args)
@@ -95,7 +122,7 @@ def _agent(args: argparse.Namespace) -> int:
 
 
 def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
-    from swarmsearch.cli.main import _as_option, _summary, run_spec_from_args
+    from swarmsearch.cli.mission import _as_option, _summary, run_spec_from_args
     from swarmsearch.flight.session import SessionOptions
     from swarmsearch.flight.supervisor import AgentProcesses, free_tcp_port
     from swarmsearch.flight.world_process import FlightSetup, fly_world
@@ -111,6 +138,7 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
         # refuse every frame. Say so rather than fly unsigned.
         raise InputError("", "sign", "signing is not built into fly yet (use run --sign)")
     partitions = _partitions(args.partition)
+    faults = _faults(args.kill, args.restart)
     team = args.team or f"fly{os.getpid()}"
     listen = f"tcp/127.0.0.1:{free_tcp_port()}" if spawn else args.listen
     setup = FlightSetup(
@@ -118,6 +146,7 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
         team=team,
         timeout_s=args.timeout,
         partitions=partitions,
+        faults=faults,
     )
     out = args.out or Path("out") / f"fly-{spec.scenario}-seed{spec.seed}"
     out.mkdir(parents=True, exist_ok=True)
@@ -136,6 +165,8 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
             setup,
             on_ready=start_agents,
             check_alive=children.check_alive if spawn else None,
+            kill=children.kill if spawn else None,
+            start=children.start if spawn else None,
         )
         children.wait_all()
     finally:

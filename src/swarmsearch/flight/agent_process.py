@@ -115,6 +115,7 @@ class AgentProcess:
         self._readings = _Inbox()
         self._decoder = ReadingDecoder()
         self._decl: list[Any] = []
+        self._told = 1  # transitions reported to the world (the first is the start)
         try:
             self.mission = fetch_mission(self.session, topics, aircraft_id, timeout_s)
             m = self.mission
@@ -205,7 +206,19 @@ class AgentProcess:
             refused, digests = self.radio.send(t, tick, a.outbox(t), pos)
             a.refused(refused)
             mode = a.mode
-        reply = {"tick": tick, "planned": bool(planned), "mode": mode.value, "digests": digests}
+            new = a.transitions[self._told :]
+            self._told = len(a.transitions)
+        reply = {
+            "tick": tick,
+            "planned": bool(planned),
+            "mode": mode.value,
+            "digests": digests,
+            # Its mode changes, so the world knows its history even if it dies.
+            "transitions": [
+                [tr.t, None if tr.source is None else tr.source.value, tr.target.value, tr.reason]
+                for tr in new
+            ],
+        }
         self._reply.put(json.dumps(reply).encode())
 
     def flush(self, msg: dict[str, Any]) -> None:
@@ -220,12 +233,20 @@ class AgentProcess:
         """Turns until the world says stop (or stops talking)."""
         self.hello()
         while True:
-            try:
-                msg = self._clock.get(timeout=self.timeout_s)
-            except queue.Empty:
-                raise AgentProcessError(
-                    f"aircraft {self.id}: no turn from the world within {self.timeout_s:g} s"
-                ) from None
+            deadline = time.monotonic() + self.timeout_s
+            while True:
+                try:
+                    msg = self._clock.get(timeout=0.5)
+                    break
+                except queue.Empty:
+                    # A companion computer keeps its link alive while it waits (the
+                    # world may be slow: starting another aircraft's process).
+                    self.vehicle.send_heartbeat()
+                    if time.monotonic() > deadline:
+                        raise AgentProcessError(
+                            f"aircraft {self.id}: no turn from the world within "
+                            f"{self.timeout_s:g} s"
+                        ) from None
             if msg.get("stop"):
                 return
             if msg.get("flush"):

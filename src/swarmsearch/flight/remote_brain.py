@@ -29,7 +29,8 @@ from typing import Any
 
 import numpy as np
 
-from swarmsearch.agent import Mode
+from swarmsearch.agent import AgentConfig, Mode, map_grids
+from swarmsearch.agent.modes import Transition
 from swarmsearch.errors import FlightError
 from swarmsearch.flight import safe_pickle
 from swarmsearch.flight.autopilot import AutopilotEndpoint
@@ -37,6 +38,7 @@ from swarmsearch.flight.radio import TurnRecord
 from swarmsearch.flight.readings_wire import ReadingEncoder, kind_of
 from swarmsearch.flight.session import Topics
 from swarmsearch.vehicles.autopilot_link import time_boot_ms
+from swarmsearch.vehicles.failsafe import Failsafe, FailsafePhase
 from swarmsearch.vehicles.state import Command, State
 
 __all__ = ["Coordinator", "FlightError", "NullNetwork", "RemoteBrain"]
@@ -140,13 +142,16 @@ class RemoteBrain:
         The world's loop (for the tick and the true positions the radio emulator needs).
     ranged : bool
         Whether the network has a range limit (then the positions travel with turns).
+    config : AgentConfig
+        The mission it was given.
     """
 
     def __init__(
         self, index: int, coordinator: Coordinator, endpoint: AutopilotEndpoint, sim, *,
-        ranged: bool,
+        ranged: bool, config: AgentConfig,
     ) -> None:  # fmt: skip
         self.id = index
+        self.config = config
         self.coord = coordinator
         self.endpoint = endpoint
         self.sim = sim
@@ -161,11 +166,48 @@ class RemoteBrain:
         self._observed: tuple[int, np.ndarray] | None = None
         self._plan_cache: tuple[int, Any] | None = None
         self._per_second = max(1, round(1.0 / sim.config.dt_s))
+        # Faults: whether its process is there, what the world heard of its modes,
+        # and the autopilot's lost-link failsafe (NOMINAL while setpoints come).
+        self.alive = True
+        self.on_turn: Any = None  # on_turn(brain, t): the world's fault schedule
+        self.reported: list[Transition] = [Transition(0.0, None, Mode.MAP, "mission start")]
+        self.failsafe = Failsafe()
+        self.last_setpoint_t: float | None = None
+        self._setpoint: Command | None = None
+        self.restarted_at: float | None = None
+
+    @property
+    def airborne(self) -> bool:
+        """Whether its vehicle is still in the airspace (not landed by the failsafe)."""
+        return not self.failsafe.left_airspace
+
+    def finished(self) -> bool:
+        """Whether the flight may end as far as this aircraft goes."""
+        return (not self.alive) or self.mode.terminal or not self.airborne
+
+    def lose(self) -> None:
+        """Its process is gone: it answers nothing until restarted."""
+        self.alive = False
+        self.coord.pending[self.id] = []
+
+    def rejoin(self, t: float) -> None:
+        """A new process (empty memory) flies it from ``t``."""
+        self.alive = True
+        self.coord.pending[self.id] = []
+        self.encoder.reset()
+        self.reported.append(Transition(t, self.mode, Mode.MAP, "restarted with empty memory"))
+        self.mode = Mode.MAP
+        self.restarted_at = t
 
     # -- the Brain protocol ----------------------------------------------------------
     def sense(self, t: float, estimate: State, *readings: Any) -> None:
         tick = self.sim.step_index
         self._tick, self._t = tick, t
+        self.estimate = estimate
+        if self.on_turn is not None:
+            self.on_turn(self, t)
+        if not self.alive:
+            return
         for k, r in enumerate(readings):
             pub = self.coord.sensor_publisher(self.id, kind_of(r))
             pub.put(self.encoder.encode(r), attachment=_READING.pack(tick, k))
@@ -191,11 +233,17 @@ class RemoteBrain:
         return None  # the radio goes between the agents, not through the world
 
     def plan(self, t: float) -> bool:
+        if not self.alive:
+            return False
         reply = self.coord.reply(self.id, f"tick {self._tick}")
         if reply.get("tick") != self._tick:
             raise FlightError(f"aircraft {self.id}: answered tick {reply.get('tick')} "
                               f"for tick {self._tick}")  # fmt: skip
         self.mode = Mode(reply["mode"])
+        for tt, src, dst, why in reply.get("transitions", []):
+            self.reported.append(
+                Transition(float(tt), None if src is None else Mode(src), Mode(dst), str(why))
+            )
         record = TurnRecord(self._tick, t, self.id, tuple(reply["digests"]), self._positions)
         for j in range(self.coord.n):
             if j != self.id:
@@ -204,10 +252,21 @@ class RemoteBrain:
         return self._planned
 
     def command(self, t: float) -> Command:
-        cmd = self.endpoint.wait_setpoint(time_boot_ms(t), self.coord.timeout_s)
-        if cmd is None:
-            raise FlightError(f"aircraft {self.id}: no setpoint for tick {self._tick}")
-        return cmd
+        if self.alive:
+            cmd = self.endpoint.wait_setpoint(time_boot_ms(t), self.coord.timeout_s)
+            if cmd is None:
+                raise FlightError(f"aircraft {self.id}: no setpoint for tick {self._tick}")
+            self._setpoint, self.last_setpoint_t = cmd, t
+        # The autopilot flies the setpoint while they come (NOMINAL returns it as it
+        # is), else its lost-link failsafe: hold, then land (vehicles/failsafe.py).
+        assert self.estimate is not None
+        ground = float(self.sim.world.surface_height(self.estimate.position[:2]))
+        phase, out = self.failsafe.update(
+            t, self.last_setpoint_t, self.estimate, ground, setpoint=self._setpoint
+        )
+        if phase is not FailsafePhase.NOMINAL and self.sim.airborne is not None:
+            self.sim.airborne[self.id] = self.airborne
+        return out
 
     def outbox(self, t: float) -> list[bytes]:
         return []
@@ -216,6 +275,10 @@ class RemoteBrain:
         return None
 
     def observed_area(self) -> np.ndarray:
+        if not self.alive:  # its memory is gone: the last mask the world had
+            if self._observed is None:
+                return np.zeros(map_grids(self.config)[1].shape, dtype=bool)
+            return self._observed[1]
         if self._observed is None or self._observed[0] != self._tick:
             data = self.coord.ask(self.id, "observed")
             rows, cols = struct.unpack_from("<II", data, 0)
@@ -226,6 +289,8 @@ class RemoteBrain:
 
     @property
     def last_plan(self) -> Any:
+        if not self.alive:
+            return None
         if self._plan_cache is None or self._plan_cache[0] != self._tick:
             _, plan, xy = safe_pickle.loads(self.coord.ask(self.id, "plan"))
             if xy is not None:

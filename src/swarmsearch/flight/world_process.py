@@ -15,9 +15,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from swarmsearch.comms.network import NodeCounters
 from swarmsearch.errors import FlightError
 from swarmsearch.flight import safe_pickle
 from swarmsearch.flight.autopilot import AutopilotEndpoint
+from swarmsearch.flight.lost_agent import LostAgent
 from swarmsearch.flight.mission import Mission, Partition
 from swarmsearch.flight.remote_brain import Coordinator, NullNetwork, RemoteBrain
 from swarmsearch.flight.session import SessionOptions, Topics, open_session
@@ -25,7 +27,24 @@ from swarmsearch.sim.build import build_simulation
 from swarmsearch.sim.result import RunResult
 from swarmsearch.sim.runspec import RunSpec
 
-__all__ = ["FlightSetup", "World", "fly_world"]
+__all__ = ["Fault", "FlightSetup", "World", "fly_world"]
+
+
+@dataclass(frozen=True)
+class Fault:
+    """A fault injected for real at simulated time ``t_s``.
+
+    ``kind``: ``"kill"`` (SIGKILL to the aircraft's agent process) or ``"restart"``
+    (a new agent process for it, with empty memory).
+    """
+
+    kind: str
+    aircraft: int
+    t_s: float
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("kill", "restart"):
+            raise ValueError(f"fault: expected kill or restart, got {self.kind!r}")
 
 
 def _identity(x: Any) -> Any:
@@ -53,16 +72,26 @@ class FlightSetup:
     timeout_s: float = 30.0
     partitions: tuple[Partition, ...] = ()
     sign: bool = False
+    faults: tuple[Fault, ...] = ()
 
 
 class World:
     """The world process's state for one flight (see :func:`fly_world`)."""
 
     def __init__(
-        self, spec: RunSpec, setup: FlightSetup, *, check_alive: Callable | None = None
+        self,
+        spec: RunSpec,
+        setup: FlightSetup,
+        *,
+        check_alive: Callable | None = None,
+        kill: Callable[[int], None] | None = None,
+        start: Callable[[int], None] | None = None,
     ) -> None:
         self.spec = spec
         self.setup = setup
+        self._kill, self._start = kill, start
+        self.fault_log: list[dict[str, Any]] = []
+        self._due = sorted(setup.faults, key=lambda f: (f.t_s, f.aircraft))
         self.sim = build_simulation(spec)
         sim = self.sim
         n = len(sim.team)
@@ -96,9 +125,14 @@ class World:
                 )
             ranged = network.params.range_m is not None
             self.brains = [
-                RemoteBrain(i, self.coord, ep, sim, ranged=ranged)
-                for i, ep in enumerate(self.endpoints)
+                RemoteBrain(i, self.coord, ep, sim, ranged=ranged, config=m.config)
+                for i, (ep, m) in enumerate(zip(self.endpoints, self.missions, strict=True))
             ]
+            for b in self.brains:
+                b.on_turn = self._on_turn
+            sim.airborne = [True] * n
+            # The flight ends when every aircraft still flying and thinking is done.
+            sim.done = lambda: all(b.finished() for b in self.brains)
             for aircraft, brain in zip(sim.team, self.brains, strict=True):
                 aircraft.agent = brain
             sim.agents = list(self.brains)
@@ -117,6 +151,42 @@ class World:
 
         return cb
 
+    def _on_turn(self, brain: RemoteBrain, t: float) -> None:
+        """Apply the faults due for ``brain``'s aircraft by ``t`` (before its turn)."""
+        due = [f for f in self._due if f.aircraft == brain.id and f.t_s <= t + 1e-9]
+        for f in due:
+            self._due.remove(f)
+            self._apply(f, brain, t)
+
+    def _apply(self, f: Fault, brain: RemoteBrain, t: float) -> None:
+        entry: dict[str, Any] = {"fault": f.kind, "aircraft": f.aircraft, "t_s": t}
+        if f.kind == "kill":
+            if not brain.alive or self._kill is None:
+                entry["skipped"] = (
+                    "no live process to kill"
+                    if brain.alive is False
+                    else ("this world did not start the agents")
+                )
+            else:
+                self._kill(f.aircraft)
+                brain.lose()
+                entry["mode"] = brain.mode.value
+        elif f.kind == "restart":
+            if brain.alive or self._start is None:
+                entry["skipped"] = (
+                    "the process is running"
+                    if brain.alive
+                    else ("this world did not start the agents")
+                )
+            elif not brain.airborne:
+                entry["skipped"] = "its vehicle has landed (the failsafe's landing is final)"
+            else:
+                self._start(f.aircraft)
+                self.coord.wait_hello(f.aircraft)
+                brain.rejoin(t)
+                entry["failsafe_phase"] = brain.failsafe.phase.value
+        self.fault_log.append(entry)
+
     def wait_agents(self) -> None:
         """Block until every agent has its mission and its autopilot link."""
         for i, ep in enumerate(self.endpoints):
@@ -128,15 +198,49 @@ class World:
         """Fly the mission to its end; the result, as ``run`` makes it."""
         sim = self.sim
         stop, wall = sim.fly(progress)
-        finals = [b.final() for b in self.brains]
+        agents: list[Any] = []
+        counters = []
+        for b in self.brains:
+            if not b.alive:
+                agents.append(LostAgent(b.config, b.mode, list(b.reported)))
+                counters.append(NodeCounters())
+                continue
+            f = b.final()
+            agent = f["agent"]
+            if b.restarted_at is not None:
+                # Its history: what the world heard before the kill, the restart, then
+                # the new process's own (whose memory starts at the restart).
+                agent.transitions = [
+                    tr for tr in b.reported if tr.t <= b.restarted_at + 1e-9
+                ] + agent.transitions[1:]
+            agents.append(agent)
+            counters.append(f["counters"])
         self.coord.stop()
-        agents = [f["agent"] for f in finals]
         for aircraft, agent in zip(sim.team, agents, strict=True):
             aircraft.agent = agent
         sim.agents = agents
-        self.network.counters = [f["counters"] for f in finals]
+        self.network.counters = counters
         sim.network = self.network
-        return sim.result(stop, wall)
+        result = sim.result(stop, wall)
+        result.flight = self.flight_dict()
+        return result
+
+    def flight_dict(self) -> dict[str, Any]:
+        """The ``flight`` block: the faults injected and what each vehicle did."""
+        return {
+            "clock": "lockstep",
+            "faults": self.fault_log,
+            "aircraft": [
+                {
+                    "id": b.id,
+                    "process_alive_at_end": b.alive,
+                    "restarted_at_s": b.restarted_at,
+                    "airborne_at_end": b.airborne,
+                    "failsafe": b.failsafe.events_as_dicts(),
+                }
+                for b in self.brains
+            ],
+        }
 
     def close(self) -> None:
         coord = getattr(self, "coord", None)
@@ -163,13 +267,15 @@ def fly_world(
     progress: Callable[[float], None] | None = None,
     on_ready: Callable[[World], None] | None = None,
     check_alive: Callable | None = None,
+    kill: Callable[[int], None] | None = None,
+    start: Callable[[int], None] | None = None,
 ) -> RunResult:
     """Build the world of ``spec``, wait for its agents, fly, and return the result.
 
     ``on_ready(world)`` is called once the world listens and serves the missions
     (``fly`` starts the agent processes there).
     """
-    world = World(spec, setup, check_alive=check_alive)
+    world = World(spec, setup, check_alive=check_alive, kill=kill, start=start)
     try:
         if on_ready is not None:
             on_ready(world)

@@ -87,6 +87,8 @@ class Fugitive:
             return None
         fx, fy = self.xy
         for i, (s, a) in enumerate(zip(states, agents, strict=True)):
+            if not getattr(a, "alive", True):
+                continue  # a brain that is gone (a flight's killed process) sees nobody
             if self.emerges == "search" and a.mode is not Mode.SEARCH:
                 continue
             if math.hypot(s.position[0] - fx, s.position[1] - fy) <= self.radius_m:

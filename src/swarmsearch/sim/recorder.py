@@ -66,15 +66,28 @@ class Recorder:
                 self.distance_flown_m[i] += float(np.linalg.norm(s.position - last))
             self._last_xyz[i] = s.position
 
-    def record_separation(self, t: float, states: list[State], dt: float) -> None:
-        """Track the closest pair's horizontal distance (every step) and sample all pairs."""
+    def record_separation(
+        self, t: float, states: list[State], dt: float, airborne: list[bool] | None = None
+    ) -> None:
+        """Track the closest pair's horizontal distance (every step) and sample all pairs.
+
+        ``airborne`` (optional, one flag per aircraft): an aircraft that has left the
+        airspace (landed by its failsafe) is in no pair; its sampled distances are nan.
+        """
         n = len(states)
         if n < 2:
             return
         xy = np.array([s.position[:2] for s in states])
         i, j = np.triu_indices(n, 1)
         d = np.hypot(*(xy[i] - xy[j]).T)
-        dmin = float(d.min())
+        if airborne is not None and not all(airborne):
+            up = np.asarray(airborne, dtype=bool)
+            d = np.where(up[i] & up[j], d, np.nan)
+            if np.isnan(d).all():
+                return
+            dmin = float(np.nanmin(d))
+        else:
+            dmin = float(d.min())
         self.min_separation_m = min(self.min_separation_m, dmin)
         if dmin < self.separation_m:
             self.time_below_separation_s += dt

@@ -28,6 +28,14 @@ from swarmsearch.world import World
 
 __all__ = ["RunResult"]
 
+_COMMS_KEYS = (
+    "messages", "bytes", "offered_bytes", "dropped", "lost_frames", "decode_errors",
+    "refused_unsigned", "refused_bad_signature", "refused_replay", "messages_received",
+    "terrain_updates", "cells_per_terrain_update_mean", "terrain_cells_rejected",
+    "bytes_per_s_mean",
+)  # fmt: skip
+"""The keys of one aircraft's ``comms`` entry (null for a brain lost in flight)."""
+
 
 @dataclass
 class RunResult:
@@ -64,6 +72,8 @@ class RunResult:
     notes: list[str] = field(default_factory=list)
     navigation: dict[str, Any] = field(default_factory=dict)
     spec: RunSpec | None = None
+    flight: dict[str, Any] | None = None
+    """A flight of separate processes: its clock, faults and failsafes (else None)."""
 
     def to_dict(self) -> dict[str, Any]:
         """The ``result.json`` document (keys are a contract; see the README)."""
@@ -84,11 +94,11 @@ class RunResult:
                     "coverage": a.coverage(),
                     "places_abandoned_unviewable": a.places_found_unviewable,
                     "detected_buildings_itself": a.detected_self,
-                    "searched": sorted(a.searched),
+                    "searched": None if a.searched is None else sorted(a.searched),
                     "distance_flown_m": float(rec.distance_flown_m[a.id]),
                 }
             )
-        return {
+        doc = {
             "scenario": scenario.name,
             "seed": self.seed,
             "aircraft": len(self.agents),
@@ -125,7 +135,9 @@ class RunResult:
                 "found_time_s": self.found_time_s,
                 "found_by": self.found_by,
             },
-            "search_order": [list(a.search_order) for a in self.agents],
+            "search_order": [
+                None if a.search_order is None else list(a.search_order) for a in self.agents
+            ],
             "separation": self.separation_dict(),
             "comms": self.comms_dict(),
             "navigation": self.navigation,
@@ -141,6 +153,9 @@ class RunResult:
                 "agent": plain_json(self.agents[0].config) if self.agents else None,
             },
         }
+        if self.flight is not None:
+            doc["flight"] = self.flight
+        return doc
 
     def separation_dict(self) -> dict[str, Any]:
         """The ``separation`` block: closest approach and time below the commanded."""
@@ -153,8 +168,12 @@ class RunResult:
 
     def comms_dict(self) -> dict[str, Any]:
         """The ``comms`` block: traffic and errors, totals and per aircraft."""
-        per = []
+        per: list[dict[str, Any]] = []
         for a, c in zip(self.agents, self.network.counters, strict=True):
+            if getattr(a, "lost", False):
+                # Its process was killed: what only its memory held is unknown.
+                per.append(dict.fromkeys(_COMMS_KEYS) | {"lost": True})
+                continue
             log = a.link.terrain_log
             cells = [n for _, n, _ in log]
             per.append(
@@ -177,7 +196,7 @@ class RunResult:
                 }
             )
         total = {
-            k: sum(p[k] for p in per)
+            k: sum(p[k] for p in per if p[k] is not None)
             for k in ("messages", "bytes", "dropped", "decode_errors", "terrain_updates")
         }
         all_cells = [n for a in self.agents for _, n, _ in a.link.terrain_log]

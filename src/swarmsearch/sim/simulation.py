@@ -173,6 +173,9 @@ class Simulation:
         # separate processes sets them to the identity: its real link does the rounding.
         self.estimate_link: Callable[[State], State] = roundtrip_estimate
         self.command_link: Callable[[Command], Command] = roundtrip_command
+        # Which aircraft are still in the airspace (a flight's failsafe lands the
+        # vehicle of a dead brain); None: all of them, always (in-process).
+        self.airborne: list[bool] | None = None
 
     @property
     def fugitive_building(self) -> int | None:
@@ -253,7 +256,7 @@ class Simulation:
         if found is not None:
             self._pending[found[0]].append(found[1])
         self.recorder.record_motion(self.states)
-        self.recorder.record_separation(t, self.states, dt)
+        self.recorder.record_separation(t, self.states, dt, self.airborne)
         if self.step_index % self._record_every == 0:
             self.recorder.record_states(t, self.states, self.agents)
         if planned:
@@ -291,8 +294,11 @@ class Simulation:
     def result(self, stop: StopReason, wall_s: float) -> RunResult:
         """The run's result from the agents and the recorder as they are now."""
         agents = self.agents
+        # A brain lost in flight (its process killed, never restarted) has no say in
+        # the team's times: the team's mapping ended when the others' did.
+        kept = [a for a in agents if not getattr(a, "lost", False)] or agents
         map_ends = [
-            next((tr.t for tr in a.transitions if tr.source is Mode.MAP), None) for a in agents
+            next((tr.t for tr in a.transitions if tr.source is Mode.MAP), None) for a in kept
         ]
         mapping_time = None if any(m is None for m in map_ends) else max(map_ends)
         observed_fraction = None
@@ -305,9 +311,8 @@ class Simulation:
             outcome = (
                 Outcome.CORRAL if any(a.mode is Mode.CORRAL for a in agents) else Outcome.LOITER
             )
-            mission_time = max(
-                next(tr.t for tr in a.transitions if tr.target.terminal) for a in agents
-            )
+            ends = [next((tr.t for tr in a.transitions if tr.target.terminal), None) for a in kept]
+            mission_time = max((e for e in ends if e is not None), default=self.t)
         else:
             outcome = Outcome.TIMEOUT
             mission_time = self.t

@@ -123,6 +123,7 @@ def _agent(args: argparse.Namespace) -> int:
 
 def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
     from swarmsearch.cli.mission import _as_option, _summary, run_spec_from_args
+    from swarmsearch.fileio import write_json
     from swarmsearch.flight.session import SessionOptions
     from swarmsearch.flight.supervisor import AgentProcesses, free_tcp_port
     from swarmsearch.flight.world_process import FlightSetup, fly_world
@@ -155,6 +156,19 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
     processes = [{"role": "world", "pid": os.getpid(), "exit": None}]
 
     def start_agents(world) -> None:
+        # Where everything listens, for a ground station or a test to attach to.
+        write_json(
+            out / "flight.json",
+            {
+                "team": team,
+                "zenoh": listen,
+                "world_pid": os.getpid(),
+                "autopilot": [
+                    {"id": i, "host": ep.host, "port": ep.port}
+                    for i, ep in enumerate(world.endpoints)
+                ],
+            },
+        )
         if spawn:
             for i in range(len(world.sim.team)):
                 children.start(i)

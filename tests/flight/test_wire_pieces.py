@@ -84,9 +84,3 @@ def test_a_malformed_partition_is_one_line(bad, capsys):
     assert main(["fly", "--partition", bad, "--out", "/nonexistent/never"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "partition" in err[0]
-
-
-def test_fly_refuses_signing_in_one_line_until_the_agents_load_the_key(capsys):
-    assert main(["fly", "--sign", "--out", "/nonexistent/never"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "sign" in err[0] and "run --sign" in err[0]

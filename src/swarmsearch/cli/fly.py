@@ -37,6 +37,10 @@ def add_parsers(sub, add_mission_options) -> None:
         help="Zenoh endpoint to listen on (default: tcp/127.0.0.1:0)",
     )  # fmt: skip
     agent.add_argument("--team", default="team", help="team name in the topics (default: team)")
+    agent.add_argument(
+        "--key", default=None, metavar="FILE",
+        help="the team's signing key (32 raw bytes or 64 hex digits), if the mission signs",
+    )  # fmt: skip
     agent.add_argument("--timeout", type=float, default=30.0, metavar="S",
                        help="longest wait for the world, wall s (default: 30)")  # fmt: skip
 
@@ -118,7 +122,12 @@ def _agent(args: argparse.Namespace) -> int:
     from swarmsearch.flight.session import SessionOptions, Topics
 
     options = SessionOptions(listen=args.listen or ["tcp/127.0.0.1:0"], connect=args.connect)
-    return run_agent(args.id, options, Topics(args.team), timeout_s=args.timeout)
+    signing = None
+    if args.key is not None:
+        from swarmsearch.comms.signing import LinkSigning, SigningKey
+
+        signing = LinkSigning.for_team(SigningKey.load(args.key))
+    return run_agent(args.id, options, Topics(args.team), signing=signing, timeout_s=args.timeout)
 
 
 def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
@@ -134,10 +143,6 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
         spec = run_spec_from_args(args)
     except InputError as exc:
         raise _as_option(exc) from None
-    if spec.sign:
-        # The agent processes do not load the team key yet: a signed flight would
-        # refuse every frame. Say so rather than fly unsigned.
-        raise InputError("", "sign", "signing is not built into fly yet (use run --sign)")
     partitions = _partitions(args.partition)
     faults = _faults(args.kill, args.restart)
     team = args.team or f"fly{os.getpid()}"
@@ -169,6 +174,12 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
                 ],
             },
         )
+        key = world.sim.setup.signing_key
+        if key is not None:
+            # The agents load the team key from a file (never from the command line or
+            # a topic): the given one, or a fresh one beside the results, 0600.
+            path = spec.key_file or str(key.write(out / "team.key"))
+            children.extra_args = ["--key", str(path)]
         if spawn:
             for i in range(len(world.sim.team)):
                 children.start(i)

@@ -119,9 +119,11 @@ class AgentProcess:
         try:
             self.mission = fetch_mission(self.session, topics, aircraft_id, timeout_s)
             m = self.mission
-            self.agent = (
-                Agent(m.config, signing=signing) if signing is not None else Agent(m.config)
-            )
+            if m.sign and signing is None:
+                raise AgentProcessError(
+                    f"aircraft {aircraft_id}: the mission signs its radio: give --key FILE"
+                )
+            self.agent = Agent(m.config, signing=signing if m.sign else None)
             rng = np.random.default_rng()
             rng.bit_generator.state = m.rng_state
             self.radio = RadioBus(

@@ -64,14 +64,13 @@ class FlightSetup:
     timeout_s : float
         The longest wait for an agent's answer, wall s.
     partitions : tuple of Partition
-    sign : bool
+    faults : tuple of Fault
     """
 
     session: SessionOptions = field(default_factory=SessionOptions)
     team: str = "team"
     timeout_s: float = 30.0
     partitions: tuple[Partition, ...] = ()
-    sign: bool = False
     faults: tuple[Fault, ...] = ()
 
 
@@ -115,7 +114,7 @@ class World:
                     rng_state=network.generator_state(),
                     autopilot=(ep.host, ep.port),
                     partitions=setup.partitions,
-                    sign=setup.sign,
+                    sign=spec.sign,
                 )
                 for a, ep in zip(sim.team, self.endpoints, strict=True)
             ]

@@ -330,7 +330,13 @@ class Agent:
     # -- messages ----------------------------------------------------------------------
     def _handle(self, t: float, m: Message) -> None:
         self.counters.messages_received += 1
+        # Someone who missed our terrain (a healed partition, a restarted brain with an
+        # empty map) gets all of it again.
+        gap = self.team.silence(m.sender, t)
+        restarted = self.team.restarted(m)
         self.team.hear(t, m)
+        if restarted or (gap is not None and gap > self.config.contact_timeout_s):
+            self._resync()
         if isinstance(m, TerrainUpdate):
             self._merge_terrain(t, m)
         elif isinstance(m, SearchResult):
@@ -342,6 +348,16 @@ class Agent:
                 self._next_plan_t = -math.inf
         elif isinstance(m, BuildingList):
             self._find.offer(m)
+
+    def _resync(self) -> None:
+        """Queue every cell the own sensors observed for sending again.
+
+        An aircraft heard again after a long silence (a partition that healed, a brain
+        that restarted with an empty map) missed the terrain sent meanwhile: the
+        outbox only sends what changed, so without this the maps would not merge.
+        """
+        self.link.terrain.mark(np.flatnonzero(np.isfinite(self.own_time)))
+        self.counters.terrain_resyncs += 1
 
     def _merge_terrain(self, t: float, m: TerrainUpdate) -> None:
         hm = self.height_map

@@ -38,12 +38,16 @@ class AgentCounters:
         One ``(t s, cells, bytes)`` per terrain update sent.
     places_found_unviewable : int
         Mapping places given up at once: no stand-off can see them.
+    terrain_resyncs : int
+        Times another aircraft was heard again after a silence longer than the contact
+        timeout, and every cell of the own sensors was queued for sending again.
     waypoints_skipped : int
         Perimeter-loop waypoints skipped because they could not be reached in time.
     """
 
     scans_inserted: int = 0
     frames_inserted: int = 0
+    terrain_resyncs: int = 0
     messages_received: int = 0
     decode_errors: int = 0
     refused_unsigned: int = 0

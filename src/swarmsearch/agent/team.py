@@ -46,6 +46,8 @@ class OtherShip:
         The mapping aimpoint it announced last, m.
     aimpoint_t : float or None
         That announcement's time, s.
+    seq : int or None
+        The message sequence number of its latest message.
     """
 
     aircraft_id: int
@@ -57,6 +59,7 @@ class OtherShip:
     claim: int | None = None
     aimpoint_xy: NDArray[np.float64] | None = None
     aimpoint_t: float | None = None
+    seq: int | None = None
 
     @property
     def mapping(self) -> bool:
@@ -113,6 +116,7 @@ class Team:
         if ship is None:
             ship = self._ships[sender] = OtherShip(sender)
         ship.heard_t = max(ship.heard_t, t)
+        ship.seq = m.seq
         if isinstance(m, msg.StateReport):
             ship.position, ship.velocity, ship.state_t = (
                 np.array(m.position),
@@ -128,6 +132,24 @@ class Team:
             ship.aimpoint_xy, ship.aimpoint_t = np.array(m.xy, dtype=float), m.t
         elif isinstance(m, msg.SearchClaim):
             ship.claim = m.building_id
+
+    def restarted(self, m: msg.Message) -> bool:
+        """Whether ``m`` looks like the first words of a restarted sender (before hearing it).
+
+        A new process numbers its messages from 0 again: a sequence number under 32
+        from a sender last heard well past it is a restart, not a reordering (frames
+        overtake each other by far fewer messages). The one false alarm is the
+        counter's wrap at 65536, about once an hour: one extra resync.
+        """
+        ship = self._ships.get(m.sender)
+        return ship is not None and ship.seq is not None and m.seq < 32 and ship.seq > m.seq + 64
+
+    def silence(self, aircraft_id: int, t: float) -> float | None:
+        """Seconds since ``aircraft_id`` was last heard at ``t``; None if never heard."""
+        ship = self._ships.get(aircraft_id)
+        if ship is None or ship.heard_t == -math.inf:
+            return None
+        return t - ship.heard_t
 
     def in_contact(self, t: float, *, timeout_s: float) -> list[int]:
         """Ids of the aircraft heard from within ``timeout_s`` before ``t``, ascending."""

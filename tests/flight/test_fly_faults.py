@@ -1,0 +1,61 @@
+"""Faults injected for real into a flight of three: the team still finishes.
+
+Each flight is mckenna with three aircraft (about 90 s of mapping, CORRAL near 250 s
+simulated, 1-2 minutes of wall time here), every process reaped by ``fly``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from swarmsearch.cli.main import main
+
+ARGV = ["--aircraft", "3", "--seed", "2", "--no-figures", "--quiet", "--timeout", "60"]
+
+
+def _fly(out: Path, *faults: str) -> dict:
+    assert main(["fly", *ARGV, *faults, "--out", str(out)]) == 0
+    return json.loads((out / "result.json").read_text())
+
+
+def test_killed_mid_map_the_others_finish_and_the_lost_aircraft_is_reported(tmp_path):
+    doc = _fly(tmp_path, "--kill", "1@40")
+    assert doc["outcome"] == "CORRAL"
+    flight = doc["flight"]
+    assert flight["faults"] == [{"fault": "kill", "aircraft": 1, "t_s": 40.0, "mode": "MAP"}]
+    lost = flight["aircraft"][1]
+    assert not lost["process_alive_at_end"] and not lost["airborne_at_end"]
+    # The autopilot's failsafe: 1 s without a setpoint -> hold, 5 s later land, then down.
+    assert [e["phase"] for e in lost["failsafe"]] == ["hold", "land", "landed"]
+    assert abs(lost["failsafe"][0]["t_s"] - 40.96) < 1e-6
+    assert doc["comms"]["per_aircraft"][1]["lost"] is True
+    assert doc["per_aircraft"][1]["scans"] is None  # its memory died with it
+    assert doc["per_aircraft"][1]["final_mode"] == "MAP"
+    assert [p["exit"] for p in doc["processes"] if p["role"] == "agent"] == [0, -9, 0]
+    # The survivors mapped everything between them and searched; the team's mapping
+    # time is theirs, not the lost aircraft's (which never ended MAP).
+    assert doc["mapping_time_s"] is not None
+    assert all(doc["per_aircraft"][i]["coverage"] > 0.95 for i in (0, 2))
+    assert doc["fugitive"]["found_by"] in (0, 2)
+
+
+def test_a_restarted_aircraft_maps_and_searches_again_and_a_kill_mid_search(tmp_path):
+    doc = _fly(tmp_path, "--kill", "1@40", "--restart", "1@43", "--kill", "2@150")
+    assert doc["outcome"] == "CORRAL"
+    kinds = [(f["fault"], f["aircraft"]) for f in doc["flight"]["faults"]]
+    assert kinds == [("kill", 1), ("restart", 1), ("kill", 2)]
+    assert doc["flight"]["faults"][2]["mode"] == "SEARCH"  # aircraft 2 died searching
+    restarted = doc["flight"]["aircraft"][1]
+    assert restarted["restarted_at_s"] == 43.0 and restarted["process_alive_at_end"]
+    # Held while its brain was gone, flew again when the new one came (link regained).
+    assert [e["phase"] for e in restarted["failsafe"]] == ["hold", "nominal"]
+    modes = [t["to"] for t in doc["transitions"][1]]
+    reasons = [t["reason"] for t in doc["transitions"][1]]
+    assert "restarted with empty memory" in reasons
+    after = modes[reasons.index("restarted with empty memory") :]
+    assert after[0] == "MAP" and "SEARCH" in after  # it mapped, then searched
+    assert doc["per_aircraft"][1]["searched"]  # and searched something itself
+    assert doc["per_aircraft"][2]["scans"] is None
+    pids = [p for p in doc["processes"] if p["role"] == "agent"]
+    assert [(p["id"], p["exit"]) for p in pids] == [(0, 0), (1, -9), (2, -9), (1, 0)]

@@ -97,3 +97,19 @@ def test_a_child_that_dies_stops_the_flight_with_one_line(tmp_path):
     assert "Traceback" not in err
     time.sleep(0.5)
     assert not _agents_of(fly.pid)
+
+
+def test_a_real_time_flight_is_paced_by_the_wall_clock(tmp_path):
+    """Paced at 4x: the world waits for the wall clock, agents answer when they can."""
+    argv = ["--aircraft", "2", "--seed", "0", "--max-time", "20", "--realtime", "4"]
+    t0 = time.monotonic()
+    assert main(["fly", *argv, "--no-figures", "--quiet", "--out", str(tmp_path)]) == 0
+    wall = time.monotonic() - t0
+    doc = json.loads((tmp_path / "result.json").read_text())
+    assert doc["flight"]["clock"] == "realtime" and doc["flight"]["realtime_factor"] == 4.0
+    assert doc["wall_time_s"] >= 20 / 4 - 0.1  # never faster than the pace
+    assert wall < 120
+    # The agents flew: they mapped (coverage grows) and the vehicles moved.
+    assert doc["coverage_curve"][-1][1] > 0.05
+    assert all(d > 20 for d in doc["distance_flown_m"])
+    assert all(p["exit"] == 0 for p in doc["processes"])

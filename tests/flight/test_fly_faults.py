@@ -59,3 +59,17 @@ def test_a_restarted_aircraft_maps_and_searches_again_and_a_kill_mid_search(tmp_
     assert doc["per_aircraft"][2]["scans"] is None
     pids = [p for p in doc["processes"] if p["role"] == "agent"]
     assert [(p["id"], p["exit"]) for p in pids] == [(0, 0), (1, -9), (2, -9), (1, 0)]
+
+
+def test_four_aircraft_through_a_partition_reach_corral_and_their_maps_merge(tmp_path):
+    argv = ["--aircraft", "4", "--seed", "3", "--no-figures", "--quiet", "--timeout", "60"]
+    out = tmp_path / "four"
+    assert main(["fly", *argv, "--partition", "0,1|2,3@15-55", "--out", str(out)]) == 0
+    doc = json.loads((out / "result.json").read_text())
+    assert doc["outcome"] == "CORRAL"
+    flight = doc["flight"]
+    assert flight["partitions"] == [{"groups": [[0, 1], [2, 3]], "t0_s": 15.0, "t1_s": 55.0}]
+    # When the partition healed, each half heard the other after 40 s of silence and sent
+    # it its whole map again.
+    assert all(a["terrain_resyncs"] >= 1 for a in flight["aircraft"])
+    assert all(p["exit"] == 0 for p in doc["processes"])

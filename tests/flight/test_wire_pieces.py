@@ -84,3 +84,13 @@ def test_a_malformed_partition_is_one_line(bad, capsys):
     assert main(["fly", "--partition", bad, "--out", "/nonexistent/never"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "partition" in err[0]
+
+
+@pytest.mark.parametrize(
+    ("option", "bad"),
+    [("--kill", "1"), ("--kill", "x@5"), ("--restart", "1@-3"), ("--realtime", "0")],
+)
+def test_a_malformed_fault_or_clock_is_one_line(option, bad, capsys):
+    assert main(["fly", option, bad, "--out", "/nonexistent/never"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and option.strip("-") in err[0], err

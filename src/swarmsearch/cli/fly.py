@@ -54,9 +54,13 @@ def _add_flight_options(p: argparse.ArgumentParser) -> None:
     clock.add_argument(
         "--lockstep",
         action="store_true",
-        default=True,
         help="a tick advances when every live agent has answered (default)",
     )
+    clock.add_argument(
+        "--realtime", nargs="?", type=float, const=1.0, default=None, metavar="FACTOR",
+        help="pace the world to the wall clock, FACTOR simulated s per wall s (default 1); "
+        "late agents are late, results vary from run to run",
+    )  # fmt: skip
     g.add_argument(
         "--kill", action="append", default=[], metavar="ID@T",
         help="SIGKILL aircraft ID's agent process at simulated time T s (repeatable)",
@@ -153,6 +157,7 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
         timeout_s=args.timeout,
         partitions=partitions,
         faults=faults,
+        realtime=args.realtime,
     )
     out = args.out or Path("out") / f"fly-{spec.scenario}-seed{spec.seed}"
     out.mkdir(parents=True, exist_ok=True)

@@ -340,6 +340,11 @@ class SimulatedNetwork:
         return out
 
     # -- queries -------------------------------------------------------------------
+    @property
+    def last_time(self) -> float:
+        """Time of the latest call, s (-inf before any): calls must not go back."""
+        return self._t
+
     def generator_state(self) -> dict:
         """The loss stream's state (``bit_generator.state``): a receiver-side replica of
         this channel seeded with it draws the same losses (``swarmsearch fly``)."""

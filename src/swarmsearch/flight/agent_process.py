@@ -34,7 +34,7 @@ from swarmsearch.errors import FlightError
 from swarmsearch.flight import safe_pickle
 from swarmsearch.flight.mission import Mission
 from swarmsearch.flight.radio import RadioBus, TurnRecord
-from swarmsearch.flight.readings_wire import ReadingDecoder
+from swarmsearch.flight.readings_wire import ReadingDecoder, ReadingError
 from swarmsearch.flight.session import SessionOptions, Topics, open_session
 from swarmsearch.flight.vehicle_link import VehicleLink
 from swarmsearch.vehicles.autopilot_link import time_boot_ms
@@ -116,6 +116,7 @@ class AgentProcess:
         self._decoder = ReadingDecoder()
         self._decl: list[Any] = []
         self._told = 1  # transitions reported to the world (the first is the start)
+        self.turns_skipped = 0  # real time: turns it was too late for
         try:
             self.mission = fetch_mission(self.session, topics, aircraft_id, timeout_s)
             m = self.mission
@@ -190,15 +191,36 @@ class AgentProcess:
     def turn(self, msg: dict[str, Any]) -> None:
         tick, t = int(msg["tick"]), float(msg["t"])
         to = self.timeout_s
+        lockstep = self.mission.lockstep
+        if not lockstep:
+            # Real time: a late agent is late. Only the newest turn waiting is flown;
+            # the readings of the turns it skipped are lost, as a busy computer's are.
+            while True:
+                try:
+                    newer = self._clock.get_nowait()
+                except queue.Empty:
+                    break
+                if newer.get("stop") or newer.get("flush"):
+                    self._clock.put(newer)
+                    break
+                msg, tick, t = newer, int(newer["tick"]), float(newer["t"])
+                self.turns_skipped += 1
         raw = self._readings.take(tick, int(msg["readings"]), to)
-        readings = [self._decoder.decode(r) for r in raw]
+        try:
+            readings = [self._decoder.decode(r) for r in raw]
+        except ReadingError as exc:
+            raise AgentProcessError(f"aircraft {self.id}, tick {tick}: {exc}") from None
         estimate = self.vehicle.wait_estimate(time_boot_ms(t), to)
         if estimate is None:
             raise AgentProcessError(f"tick {tick}: no estimate from the autopilot within {to:g} s")
         positions = msg.get("positions")
         pos = None if positions is None else np.array(positions, dtype=np.float64)
         with self._lock:
-            self.radio.replay([TurnRecord.from_json(r) for r in msg["turns"]], timeout_s=to)
+            if lockstep:
+                records = [TurnRecord.from_json(r) for r in msg["turns"]]
+                self.radio.replay(records, timeout_s=to)
+            else:
+                self.radio.catch_up(t, self.mission.dt_s, pos)
             frames = self.radio.deliver(t)
             a = self.agent
             a.sense(t, estimate, *readings)

@@ -204,6 +204,24 @@ class RadioBus:
             self.model.deliver(rec.t, rec.sender)
             self.model.send(rec.t, rec.sender, frames, rec.positions)
 
+    def catch_up(self, t: float, dt_s: float, positions: np.ndarray | None) -> None:
+        """Real-time clock: feed every other sender's frames heard so far (tick order).
+
+        Without the world's turn order the channel is fed in the order the frames'
+        ticks say, at their ticks' times (never before the channel's own clock), with
+        the latest true positions the world sent: an emulation as good as a receiver
+        can make it, not a replica of the in-process run.
+        """
+        with self._lock:
+            ready = sorted(k for k in self._tagged if k[0] * dt_s <= t + 1e-9)
+            batches = [(k, self._tagged.pop(k)) for k in ready]
+        for (tick, sender), frames in batches:
+            if self._cut(tick * dt_s, sender, self.own_id):
+                continue
+            when = max(tick * dt_s, self.model.last_time)
+            self.model.deliver(when, sender)
+            self.model.send(when, sender, frames, positions)
+
     def deliver(self, t: float) -> list[bytes]:
         """What has arrived for the own aircraft by ``t``: the channel's, then foreign."""
         out = self.model.deliver(t, self.own_id)

@@ -54,7 +54,10 @@ def _digest(data: bytes) -> str:
 class ReadingEncoder:
     """Readings -> bytes for one receiver (it remembers what that receiver holds)."""
 
-    def __init__(self) -> None:
+    def __init__(self, *, refer: bool = True) -> None:
+        # refer=False: every message carries all its bytes (a receiver that may skip
+        # messages, as a late real-time agent does, can still read each one alone).
+        self.refer = refer
         self._sent: dict[str, str] = {}  # field -> digest of the last bytes sent
 
     def reset(self) -> None:
@@ -75,7 +78,7 @@ class ReadingEncoder:
                 if f.name in _CACHED:
                     d = _digest(data)
                     entry["digest"] = d
-                    if self._sent.get(f.name) == d:
+                    if self.refer and self._sent.get(f.name) == d:
                         header["arrays"][f.name] = entry  # a reference: no bytes
                         continue
                     self._sent[f.name] = d

@@ -144,13 +144,16 @@ class RemoteBrain:
         Whether the network has a range limit (then the positions travel with turns).
     config : AgentConfig
         The mission it was given.
+    lockstep : bool
+        Wait for its answer every turn (True), or take what has come (real time).
     """
 
     def __init__(
         self, index: int, coordinator: Coordinator, endpoint: AutopilotEndpoint, sim, *,
-        ranged: bool, config: AgentConfig,
+        ranged: bool, config: AgentConfig, lockstep: bool = True,
     ) -> None:  # fmt: skip
         self.id = index
+        self.lockstep = lockstep
         self.config = config
         self.coord = coordinator
         self.endpoint = endpoint
@@ -158,7 +161,7 @@ class RemoteBrain:
         self.ranged = ranged
         self.mode = Mode.MAP
         self.estimate: State | None = None
-        self.encoder = ReadingEncoder()
+        self.encoder = ReadingEncoder(refer=lockstep)
         self._tick = -1
         self._t = 0.0
         self._positions: np.ndarray | None = None
@@ -232,18 +235,32 @@ class RemoteBrain:
     def receive(self, t: float, frames: Any) -> None:
         return None  # the radio goes between the agents, not through the world
 
-    def plan(self, t: float) -> bool:
-        if not self.alive:
-            return False
-        reply = self.coord.reply(self.id, f"tick {self._tick}")
-        if reply.get("tick") != self._tick:
-            raise FlightError(f"aircraft {self.id}: answered tick {reply.get('tick')} "
-                              f"for tick {self._tick}")  # fmt: skip
+    def _take(self, reply: dict[str, Any]) -> None:
         self.mode = Mode(reply["mode"])
         for tt, src, dst, why in reply.get("transitions", []):
             self.reported.append(
                 Transition(float(tt), None if src is None else Mode(src), Mode(dst), str(why))
             )
+
+    def plan(self, t: float) -> bool:
+        if not self.alive:
+            return False
+        if not self.lockstep:
+            # Real time: whatever answers have come by now (the agent may be late).
+            planned = False
+            while True:
+                try:
+                    reply = self.coord.replies[self.id].get_nowait()
+                except queue.Empty:
+                    return planned
+                if "tick" in reply:
+                    self._take(reply)
+                    planned |= bool(reply["planned"])
+        reply = self.coord.reply(self.id, f"tick {self._tick}")
+        if reply.get("tick") != self._tick:
+            raise FlightError(f"aircraft {self.id}: answered tick {reply.get('tick')} "
+                              f"for tick {self._tick}")  # fmt: skip
+        self._take(reply)
         record = TurnRecord(self._tick, t, self.id, tuple(reply["digests"]), self._positions)
         for j in range(self.coord.n):
             if j != self.id:
@@ -252,7 +269,12 @@ class RemoteBrain:
         return self._planned
 
     def command(self, t: float) -> Command:
-        if self.alive:
+        if self.alive and not self.lockstep:
+            self.endpoint.poll()
+            sp = self.endpoint.latest_setpoint
+            if sp is not None:
+                self._setpoint, self.last_setpoint_t = sp.command, sp.time_boot_ms / 1000.0
+        elif self.alive:
             cmd = self.endpoint.wait_setpoint(time_boot_ms(t), self.coord.timeout_s)
             if cmd is None:
                 raise FlightError(f"aircraft {self.id}: no setpoint for tick {self._tick}")
@@ -308,6 +330,6 @@ class RemoteBrain:
         self.coord.pending[self.id] = []
         msg = {"flush": True, "turns": [r.to_json() for r in turns]}
         self.coord.clock[self.id].put(json.dumps(msg).encode())
-        if not self.coord.reply(self.id, "the end of the flight").get("flushed"):
-            raise FlightError(f"aircraft {self.id}: expected its last reply")
+        while not self.coord.reply(self.id, "the end of the flight").get("flushed"):
+            pass  # a real-time turn's late answer
         return safe_pickle.loads(self.coord.ask(self.id, "final"))

@@ -11,12 +11,14 @@ state and radio counters and makes the same result as ``run``.
 
 from __future__ import annotations
 
+import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 from swarmsearch.comms.network import NodeCounters
-from swarmsearch.errors import FlightError
+from swarmsearch.errors import FlightError, InputError
 from swarmsearch.flight import safe_pickle
 from swarmsearch.flight.autopilot import AutopilotEndpoint
 from swarmsearch.flight.lost_agent import LostAgent
@@ -72,6 +74,12 @@ class FlightSetup:
     timeout_s: float = 30.0
     partitions: tuple[Partition, ...] = ()
     faults: tuple[Fault, ...] = ()
+    realtime: float | None = None
+    """None: lockstep. A factor: simulated seconds per wall second (1: as in flight)."""
+
+    def __post_init__(self) -> None:
+        if self.realtime is not None and not (self.realtime > 0 and math.isfinite(self.realtime)):
+            raise InputError("", "realtime", f"expected a factor > 0, got {self.realtime!r}")
 
 
 class World:
@@ -89,6 +97,7 @@ class World:
         self.spec = spec
         self.setup = setup
         self._kill, self._start = kill, start
+        self._check_alive = check_alive
         self.fault_log: list[dict[str, Any]] = []
         self._due = sorted(setup.faults, key=lambda f: (f.t_s, f.aircraft))
         self.sim = build_simulation(spec)
@@ -115,6 +124,7 @@ class World:
                     autopilot=(ep.host, ep.port),
                     partitions=setup.partitions,
                     sign=spec.sign,
+                    lockstep=setup.realtime is None,
                 )
                 for a, ep in zip(sim.team, self.endpoints, strict=True)
             ]
@@ -124,7 +134,15 @@ class World:
                 )
             ranged = network.params.range_m is not None
             self.brains = [
-                RemoteBrain(i, self.coord, ep, sim, ranged=ranged, config=m.config)
+                RemoteBrain(
+                    i,
+                    self.coord,
+                    ep,
+                    sim,
+                    ranged=ranged,
+                    config=m.config,
+                    lockstep=setup.realtime is None,
+                )  # fmt: skip
                 for i, (ep, m) in enumerate(zip(self.endpoints, self.missions, strict=True))
             ]
             for b in self.brains:
@@ -196,6 +214,8 @@ class World:
     def fly(self, progress: Callable[[float], None] | None = None) -> RunResult:
         """Fly the mission to its end; the result, as ``run`` makes it."""
         sim = self.sim
+        if self.setup.realtime is not None:
+            self._pace(self.setup.realtime)
         stop, wall = sim.fly(progress)
         agents: list[Any] = []
         counters = []
@@ -224,11 +244,41 @@ class World:
         result.flight = self.flight_dict()
         return result
 
+    def _pace(self, factor: float) -> None:
+        """Real time: each step waits for its moment on the wall clock (t / factor)."""
+        sim = self.sim
+        step = sim.step
+        wall0 = time.monotonic()
+        self.late_steps = 0
+
+        def paced() -> None:
+            due = wall0 + (sim.step_index + 1) * sim.config.dt_s / factor
+            now = time.monotonic()
+            if now < due:
+                time.sleep(due - now)
+            else:
+                self.late_steps += 1  # the world itself could not keep up
+            if self._check_alive is not None:
+                for b in self.brains:
+                    if b.alive:
+                        self._check_alive(b.id)
+            step()
+
+        sim.step = paced
+
     def flight_dict(self) -> dict[str, Any]:
         """The ``flight`` block: the faults injected and what each vehicle did."""
+        agents = self.sim.agents
+        rt = self.setup.realtime
         return {
-            "clock": "lockstep",
+            "clock": "lockstep" if rt is None else "realtime",
+            "realtime_factor": rt,
+            "world_late_steps": getattr(self, "late_steps", 0) if rt is not None else None,
             "faults": self.fault_log,
+            "partitions": [
+                {"groups": [list(g) for g in p.groups], "t0_s": p.t0_s, "t1_s": p.t1_s}
+                for p in self.setup.partitions
+            ],
             "aircraft": [
                 {
                     "id": b.id,
@@ -236,8 +286,10 @@ class World:
                     "restarted_at_s": b.restarted_at,
                     "airborne_at_end": b.airborne,
                     "failsafe": b.failsafe.events_as_dicts(),
+                    # its whole map sent again to someone who had missed it
+                    "terrain_resyncs": None if not b.alive else a.counters.terrain_resyncs,
                 }
-                for b in self.brains
+                for b, a in zip(self.brains, agents, strict=True)
             ],
         }
 

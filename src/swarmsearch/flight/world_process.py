@@ -142,7 +142,7 @@ class World:
                     ranged=ranged,
                     config=m.config,
                     lockstep=setup.realtime is None,
-                )  # fmt: skip
+                )
                 for i, (ep, m) in enumerate(zip(self.endpoints, self.missions, strict=True))
             ]
             for b in self.brains:

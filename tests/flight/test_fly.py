@@ -113,3 +113,43 @@ def test_a_real_time_flight_is_paced_by_the_wall_clock(tmp_path):
     assert doc["coverage_curve"][-1][1] > 0.05
     assert all(d > 20 for d in doc["distance_flown_m"])
     assert all(p["exit"] == 0 for p in doc["processes"])
+
+
+def test_world_and_agents_started_apart_fly_the_same_mission(tmp_path):
+    """`swarmsearch world` and two `swarmsearch agent` started by hand, as on two
+    machines: the same result as `run`."""
+    from swarmsearch.flight.supervisor import free_tcp_port
+
+    argv = ["--aircraft", "2", "--seed", "1", "--max-time", "20", "--no-figures", "--quiet"]
+    assert main(["run", *argv, "--out", str(tmp_path / "run")]) == 0
+    endpoint = f"tcp/127.0.0.1:{free_tcp_port()}"
+    team = f"apart{os.getpid()}"
+    py = [sys.executable, "-m", "swarmsearch"]
+    world = subprocess.Popen(
+        [*py, "world", *argv, "--listen", endpoint, "--team", team,
+         "--out", str(tmp_path / "world")],
+        stderr=subprocess.PIPE, text=True, start_new_session=True,
+    )  # fmt: skip
+    agents = [
+        subprocess.Popen(
+            [*py, "agent", "--id", str(i), "--connect", endpoint, "--team", team],
+            stderr=subprocess.PIPE,
+            text=True,
+            start_new_session=True,
+        )  # fmt: skip
+        for i in range(2)
+    ]
+    try:
+        assert world.wait(timeout=240) == 0, world.stderr.read()
+        for a in agents:
+            assert a.wait(timeout=30) == 0, a.stderr.read()
+    finally:
+        for p in (world, *agents):
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait(10)
+    doc = _doc(tmp_path / "world")
+    processes = doc.pop("processes")
+    doc.pop("flight")
+    assert [p["role"] for p in processes] == ["world"]  # the agents are not its children
+    assert doc == _doc(tmp_path / "run")

@@ -23,6 +23,14 @@ def add_parsers(sub, add_mission_options) -> None:
     add_mission_options(world)
     _add_flight_options(world)
     world.add_argument(
+        "--connect", action="append", default=[], metavar="ENDPOINT",
+        help="Zenoh endpoint to connect to, e.g. a router's (repeatable)",
+    )  # fmt: skip
+    world.add_argument(
+        "--zenoh-mode", choices=("peer", "client"), default="peer",
+        help="peer to peer (default) or a client of a Zenoh router given in --connect",
+    )  # fmt: skip
+    world.add_argument(
         "--listen", default="tcp/127.0.0.1:7447", metavar="ENDPOINT",
         help="Zenoh endpoint the agents connect to (default: tcp/127.0.0.1:7447)",
     )  # fmt: skip
@@ -37,6 +45,10 @@ def add_parsers(sub, add_mission_options) -> None:
         help="Zenoh endpoint to listen on (default: tcp/127.0.0.1:0)",
     )  # fmt: skip
     agent.add_argument("--team", default="team", help="team name in the topics (default: team)")
+    agent.add_argument(
+        "--zenoh-mode", choices=("peer", "client"), default="peer",
+        help="peer to peer (default) or a client of a Zenoh router given in --connect",
+    )  # fmt: skip
     agent.add_argument(
         "--key", default=None, metavar="FILE",
         help="the team's signing key (32 raw bytes or 64 hex digits), if the mission signs",
@@ -125,7 +137,9 @@ def _agent(args: argparse.Namespace) -> int:
     from swarmsearch.flight.agent_process import run_agent
     from swarmsearch.flight.session import SessionOptions, Topics
 
-    options = SessionOptions(listen=args.listen or ["tcp/127.0.0.1:0"], connect=args.connect)
+    options = SessionOptions(
+        listen=args.listen or ["tcp/127.0.0.1:0"], connect=args.connect, mode=args.zenoh_mode
+    )
     signing = None
     if args.key is not None:
         from swarmsearch.comms.signing import LinkSigning, SigningKey
@@ -151,8 +165,13 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
     faults = _faults(args.kill, args.restart)
     team = args.team or f"fly{os.getpid()}"
     listen = f"tcp/127.0.0.1:{free_tcp_port()}" if spawn else args.listen
+    session = (
+        SessionOptions(listen=[listen])
+        if spawn
+        else SessionOptions(listen=[listen], connect=args.connect, mode=args.zenoh_mode)
+    )
     setup = FlightSetup(
-        session=SessionOptions(listen=[listen]),
+        session=session,
         team=team,
         timeout_s=args.timeout,
         partitions=partitions,

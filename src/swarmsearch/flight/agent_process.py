@@ -109,7 +109,7 @@ class AgentProcess:
         self.id = aircraft_id
         self.topics = topics
         self.timeout_s = timeout_s
-        self.session = open_session(options)
+        self.session = open_session(options, retry_s=timeout_s)
         self._lock = threading.Lock()  # held during a turn: queries wait for it
         self._clock: queue.Queue = queue.Queue()
         self._readings = _Inbox()

@@ -18,8 +18,11 @@ router's endpoint in ``connect`` spans several machines (a ``zenohd`` router).
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+
+from swarmsearch.errors import FlightError
 
 __all__ = ["SessionOptions", "Topics", "open_session"]
 
@@ -98,11 +101,25 @@ class SessionOptions:
         return out
 
 
-def open_session(options: SessionOptions):
-    """A Zenoh session with ``options`` (imported here: only flight needs zenoh)."""
+def open_session(options: SessionOptions, *, retry_s: float = 0.0):
+    """A Zenoh session with ``options`` (imported here: only flight needs zenoh).
+
+    A client whose router (or world) is not up yet is refused at once by Zenoh; the
+    opening is tried again for ``retry_s`` wall seconds, then the failure is a
+    :class:`~swarmsearch.errors.FlightError` naming the endpoints.
+    """
     import zenoh
 
-    config = zenoh.Config()
-    for key, value in options.config_json().items():
-        config.insert_json5(key, value)
-    return zenoh.open(config)
+    deadline = time.monotonic() + retry_s
+    while True:
+        config = zenoh.Config()
+        for key, value in options.config_json().items():
+            config.insert_json5(key, value)
+        try:
+            return zenoh.open(config)
+        except zenoh.ZError as exc:
+            if time.monotonic() >= deadline:
+                where = ", ".join([*options.listen, *options.connect]) or "no endpoint"
+                detail = str(exc).split(" at ", 1)[0]
+                raise FlightError(f"zenoh ({options.mode}, {where}): {detail}") from None
+            time.sleep(0.5)

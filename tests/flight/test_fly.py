@@ -136,7 +136,7 @@ def test_world_and_agents_started_apart_fly_the_same_mission(tmp_path):
             stderr=subprocess.PIPE,
             text=True,
             start_new_session=True,
-        )  # fmt: skip
+        )
         for i in range(2)
     ]
     try:

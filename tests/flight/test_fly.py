@@ -153,3 +153,28 @@ def test_world_and_agents_started_apart_fly_the_same_mission(tmp_path):
     doc.pop("flight")
     assert [p["role"] for p in processes] == ["world"]  # the agents are not its children
     assert doc == _doc(tmp_path / "run")
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupted_flight_leaves_no_process(tmp_path, sig):
+    argv = [
+        sys.executable, "-m", "swarmsearch", "fly", "--aircraft", "2", "--max-time", "300",
+        "--no-figures", "--quiet", "--out", str(tmp_path),
+    ]  # fmt: skip
+    fly = subprocess.Popen(argv, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and len(_agents_of(fly.pid)) < 2:
+            time.sleep(0.2)
+        assert len(_agents_of(fly.pid)) == 2, "the agents never started"
+        time.sleep(1.0)
+        fly.send_signal(sig)
+        _, err = fly.communicate(timeout=60)
+    finally:
+        if fly.poll() is None:
+            os.killpg(fly.pid, signal.SIGKILL)
+            fly.wait(10)
+    assert fly.returncode == 130, err
+    assert err.strip().splitlines() == ["swarmsearch: interrupted"]
+    time.sleep(0.5)
+    assert not _agents_of(fly.pid)

@@ -152,7 +152,11 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
     from swarmsearch.cli.mission import _as_option, _summary, run_spec_from_args
     from swarmsearch.fileio import write_json
     from swarmsearch.flight.session import SessionOptions
-    from swarmsearch.flight.supervisor import AgentProcesses, free_tcp_port
+    from swarmsearch.flight.supervisor import (
+        AgentProcesses,
+        free_tcp_port,
+        terminate_as_interrupt,
+    )
     from swarmsearch.flight.world_process import FlightSetup, fly_world
     from swarmsearch.sim.outputs import write_data
     from swarmsearch.sim.warmup import warm_up
@@ -181,6 +185,7 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
     out = args.out or Path("out") / f"fly-{spec.scenario}-seed{spec.seed}"
     out.mkdir(parents=True, exist_ok=True)
     compile_s = warm_up()
+    terminate_as_interrupt()
     children = AgentProcesses(connect=listen, team=team, log_dir=str(out))
     processes = [{"role": "world", "pid": os.getpid(), "exit": None}]
 

@@ -17,7 +17,7 @@ import socket
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from swarmsearch.errors import FlightError
@@ -124,7 +124,7 @@ class AgentProcesses:
             self._record(p)
 
 
-def on_terminate(handler: Callable[[], None]) -> None:
+def terminate_as_interrupt() -> None:
     """Turn SIGTERM into KeyboardInterrupt, so ``finally`` blocks reap the children."""
 
     def _raise(signum, frame):  # pragma: no cover - signal path

@@ -178,3 +178,28 @@ def test_an_interrupted_flight_leaves_no_process(tmp_path, sig):
     assert err.strip().splitlines() == ["swarmsearch: interrupted"]
     time.sleep(0.5)
     assert not _agents_of(fly.pid)
+
+
+def test_agents_die_with_a_fly_killed_outright(tmp_path):
+    """SIGKILL leaves fly no finally: the kernel ends its agents (PR_SET_PDEATHSIG)."""
+    argv = [
+        sys.executable, "-m", "swarmsearch", "fly", "--aircraft", "2", "--max-time", "300",
+        "--no-figures", "--quiet", "--out", str(tmp_path),
+    ]  # fmt: skip
+    fly = subprocess.Popen(argv, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and len(_agents_of(fly.pid)) < 2:
+            time.sleep(0.2)
+        agents = _agents_of(fly.pid)
+        assert len(agents) == 2, "the agents never started"
+        time.sleep(1.0)
+        fly.kill()
+        fly.wait(10)
+        deadline = time.monotonic() + 10
+        while _agents_of(fly.pid) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not _agents_of(fly.pid)
+    finally:
+        for pid in _agents_of(fly.pid):
+            os.kill(pid, signal.SIGKILL)

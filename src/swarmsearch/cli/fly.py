@@ -45,6 +45,8 @@ def add_parsers(sub, add_mission_options) -> None:
         help="Zenoh endpoint to listen on (default: tcp/127.0.0.1:0)",
     )  # fmt: skip
     agent.add_argument("--team", default="team", help="team name in the topics (default: team)")
+    agent.add_argument("--die-with", type=int, default=None, metavar="PID",
+                       help=argparse.SUPPRESS)  # fly: end with this parent  # fmt: skip
     agent.add_argument(
         "--zenoh-mode", choices=("peer", "client"), default="peer",
         help="peer to peer (default) or a client of a Zenoh router given in --connect",
@@ -134,6 +136,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _agent(args: argparse.Namespace) -> int:
+    if args.die_with is not None:
+        from swarmsearch.flight.supervisor import die_with
+
+        die_with(args.die_with)
     from swarmsearch.flight.agent_process import run_agent
     from swarmsearch.flight.session import SessionOptions, Topics
 

@@ -32,12 +32,20 @@ def free_tcp_port(host: str = "127.0.0.1") -> int:
         return int(s.getsockname()[1])
 
 
-def _die_with_parent() -> None:  # pragma: no cover - runs in the child
+def die_with(parent_pid: int) -> None:
+    """Tie this process's life to ``parent_pid``'s (called first thing in an agent).
+
+    Linux's ``PR_SET_PDEATHSIG``: the kernel sends SIGKILL when the parent dies, even
+    by SIGKILL. Set here rather than in a ``preexec_fn`` (unsafe in a parent that has
+    threads, as ``fly`` has Zenoh's); if the parent is already gone, exit now.
+    """
     try:
         libc = ctypes.CDLL("libc.so.6", use_errno=True)
         libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    except OSError:
+    except OSError:  # not Linux: the supervisor's finally still reaps its children
         pass
+    if os.getppid() != parent_pid:
+        os._exit(1)
 
 
 @dataclass
@@ -64,20 +72,22 @@ class AgentProcesses:
     def start(self, i: int) -> subprocess.Popen:
         argv = [
             sys.executable, "-m", "swarmsearch", "agent", "--id", str(i),
-            "--connect", self.connect, "--team", self.team, *self.extra_args,
+            "--connect", self.connect, "--team", self.team, "--die-with", str(os.getpid()),
+            *self.extra_args,
         ]  # fmt: skip
         log = None
         if self.log_dir is not None:
             log = open(os.path.join(self.log_dir, f"agent{i}.log"), "ab")
-        p = subprocess.Popen(
-            argv,
-            stdin=subprocess.DEVNULL,
-            stdout=log or subprocess.DEVNULL,
-            stderr=log or subprocess.DEVNULL,
-            preexec_fn=_die_with_parent,
-        )
-        if log is not None:
-            log.close()
+        try:
+            p = subprocess.Popen(
+                argv,
+                stdin=subprocess.DEVNULL,
+                stdout=log or subprocess.DEVNULL,
+                stderr=log or subprocess.DEVNULL,
+            )
+        finally:
+            if log is not None:
+                log.close()
         self.procs[i] = p
         self.expected_dead.discard(i)
         self.history.append({"role": "agent", "id": i, "pid": p.pid, "exit": None})

@@ -213,13 +213,19 @@ def _proc_reading(pid: int) -> tuple[float, int] | None:
     return cpu, hwm
 
 
-def run_command(command: str, aircraft: int, max_time: float, seed: int, out: Path) -> dict:
+def run_command(
+    command: str, aircraft: int, max_time: float, seed: int, out: Path, fly_timeout: float
+) -> dict:
     """One ``swarmsearch run`` or ``fly``, timed whole; for fly, each agent's CPU/memory."""
     argv = [
         sys.executable, "-m", "swarmsearch", command, "--scenario", "mckenna",
         "--aircraft", str(aircraft), "--seed", str(seed), "--max-time", f"{max_time:g}",
         "--no-figures", "--quiet", "--out", str(out),
     ]  # fmt: skip
+    if command == "fly":
+        # Eight agents starting at once on a small, busy machine can take longer than
+        # fly's default wait for the first answer.
+        argv += ["--timeout", f"{fly_timeout:g}"]
     agents: dict[int, tuple[float, int]] = {}
     t0 = time.perf_counter()
     proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
@@ -253,7 +259,9 @@ def run_command(command: str, aircraft: int, max_time: float, seed: int, out: Pa
     }
 
 
-def bench_fly(aircraft: list[int], max_time: float, seed: int, repeat: int) -> list[dict]:
+def bench_fly(
+    aircraft: list[int], max_time: float, seed: int, repeat: int, fly_timeout: float
+) -> list[dict]:
     """run and fly alternated for each team size, ``repeat`` pairs each."""
     rows = []
     with tempfile.TemporaryDirectory(prefix="bench_flight_") as tmp:
@@ -261,7 +269,7 @@ def bench_fly(aircraft: list[int], max_time: float, seed: int, repeat: int) -> l
             for r in range(repeat):
                 for command in ("run", "fly"):
                     out = Path(tmp) / f"{command}-{n}-{r}"
-                    row = run_command(command, n, max_time, seed, out)
+                    row = run_command(command, n, max_time, seed, out, fly_timeout)
                     row["repeat"] = r
                     rows.append(row)
                     print(
@@ -312,6 +320,9 @@ def main() -> None:
     ap.add_argument("--max-time", type=float, default=30.0, help="simulated s per mission")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--repeat", type=int, default=1, help="run/fly pairs per team size")
+    ap.add_argument(
+        "--fly-timeout", type=float, default=180.0, help="fly --timeout: the agents' wait, s"
+    )
     ap.add_argument("--json", type=Path, help="also write every figure here")
     args = ap.parse_args()
     doc: dict = {}
@@ -335,7 +346,7 @@ def main() -> None:
             f"{args.max_time:g}, whole processes:",
             flush=True,
         )
-        rows = bench_fly(args.aircraft, args.max_time, args.seed, args.repeat)
+        rows = bench_fly(args.aircraft, args.max_time, args.seed, args.repeat, args.fly_timeout)
         doc["fly"] = rows
         report_fly(rows)
     if args.json:

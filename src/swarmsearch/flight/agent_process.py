@@ -256,8 +256,11 @@ class AgentProcess:
     def run(self) -> None:
         """Turns until the world says stop (or stops talking)."""
         self.hello()
+        # The first turn waits for the whole team to start (see Coordinator.wait_hello).
+        first = self.timeout_s + 10.0 * self.mission.n_aircraft
         while True:
-            deadline = time.monotonic() + self.timeout_s
+            deadline = time.monotonic() + first
+            first = self.timeout_s
             while True:
                 try:
                     msg = self._clock.get(timeout=0.5)

@@ -89,9 +89,10 @@ class Coordinator:
             self._sensor[(i, kind)] = pub
         return pub
 
-    def reply(self, i: int, what: str) -> dict[str, Any]:
+    def reply(self, i: int, what: str, *, timeout_s: float | None = None) -> dict[str, Any]:
         """The next reply of aircraft ``i`` (``what`` names the wait in an error)."""
-        deadline = time.monotonic() + self.timeout_s
+        timeout_s = self.timeout_s if timeout_s is None else timeout_s
+        deadline = time.monotonic() + timeout_s
         while True:
             try:
                 return self.replies[i].get(timeout=0.2)
@@ -100,11 +101,14 @@ class Coordinator:
                     self.check_alive(i)
                 if time.monotonic() > deadline:
                     raise FlightError(
-                        f"aircraft {i} did not answer {what} within {self.timeout_s:g} s"
+                        f"aircraft {i} did not answer {what} within {timeout_s:g} s"
                     ) from None
 
     def wait_hello(self, i: int) -> None:
-        msg = self.reply(i, "the start of the flight")
+        # Starting a process (Python, numpy, numba's cache, Zenoh) takes seconds, and
+        # several at once on a small machine take longer: a start gets 10 s per
+        # aircraft more than a turn.
+        msg = self.reply(i, "the start of the flight", timeout_s=self.timeout_s + 10.0 * self.n)
         if not msg.get("hello"):
             raise FlightError(f"aircraft {i}: expected its hello, got {msg}")
         self.pids[i] = msg.get("pid")

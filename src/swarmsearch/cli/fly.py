@@ -31,6 +31,10 @@ def add_parsers(sub, add_mission_options) -> None:
         help="peer to peer (default) or a client of a Zenoh router given in --connect",
     )  # fmt: skip
     world.add_argument(
+        "--autopilot-host", default="127.0.0.1", metavar="ADDRESS",
+        help="address of the autopilot UDP ports, as the agents reach it (default: 127.0.0.1)",
+    )  # fmt: skip
+    world.add_argument(
         "--listen", default="tcp/127.0.0.1:7447", metavar="ENDPOINT",
         help="Zenoh endpoint the agents connect to (default: tcp/127.0.0.1:7447)",
     )  # fmt: skip
@@ -187,6 +191,7 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
         partitions=partitions,
         faults=faults,
         realtime=args.realtime,
+        autopilot_host=getattr(args, "autopilot_host", "127.0.0.1"),
     )
     out = args.out or Path("out") / f"fly-{spec.scenario}-seed{spec.seed}"
     out.mkdir(parents=True, exist_ok=True)

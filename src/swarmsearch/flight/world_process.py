@@ -76,6 +76,9 @@ class FlightSetup:
     faults: tuple[Fault, ...] = ()
     realtime: float | None = None
     """None: lockstep. A factor: simulated seconds per wall second (1: as in flight)."""
+    autopilot_host: str = "127.0.0.1"
+    """Where the autopilot ports listen, and the address the agents are told (give the
+    world's reachable address when agents fly from other machines)."""
 
     def __post_init__(self) -> None:
         if self.realtime is not None and not (self.realtime > 0 and math.isfinite(self.realtime)):
@@ -108,7 +111,7 @@ class World:
         self.endpoints: list[AutopilotEndpoint] = []
         self._decl: list[Any] = []
         try:
-            self.endpoints = [AutopilotEndpoint(i) for i in range(n)]
+            self.endpoints = [AutopilotEndpoint(i, host=setup.autopilot_host) for i in range(n)]
             self.coord = Coordinator(
                 self.session, self.topics, n, timeout_s=setup.timeout_s, check_alive=check_alive
             )

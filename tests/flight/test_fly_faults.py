@@ -1,7 +1,8 @@
 """Faults injected for real into a flight of three: the team still finishes.
 
-Each flight is mckenna with three aircraft (about 90 s of mapping, CORRAL near 250 s
-simulated, 1-2 minutes of wall time here), every process reaped by ``fly``.
+The kill and restart flights are mckenna with three aircraft (about 75-95 s of mapping,
+CORRAL at 100-250 s simulated, a minute or two of wall time here); the partition flight
+is four aircraft over the tiny town. Every process is reaped by ``fly``.
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ def test_killed_mid_map_the_others_finish_and_the_lost_aircraft_is_reported(tmp_
 
 
 def test_a_restarted_aircraft_maps_and_searches_again_and_a_kill_mid_search(tmp_path):
-    doc = _fly(tmp_path, "--kill", "1@40", "--restart", "1@43", "--kill", "2@150")
+    doc = _fly(tmp_path, "--kill", "1@40", "--restart", "1@43", "--kill", "2@90")
     assert doc["outcome"] == "CORRAL"
     kinds = [(f["fault"], f["aircraft"]) for f in doc["flight"]["faults"]]
     assert kinds == [("kill", 1), ("restart", 1), ("kill", 2)]
@@ -62,14 +63,15 @@ def test_a_restarted_aircraft_maps_and_searches_again_and_a_kill_mid_search(tmp_
 
 
 def test_four_aircraft_through_a_partition_reach_corral_and_their_maps_merge(tmp_path):
-    argv = ["--aircraft", "4", "--seed", "3", "--no-figures", "--quiet", "--timeout", "60"]
+    # The tiny town: four aircraft map it in about 25 s; the radio is cut for 9 s of it.
+    argv = ["--scenario", "tiny", "--aircraft", "4", "--seed", "3", "--no-figures", "--quiet"]
     out = tmp_path / "four"
-    assert main(["fly", *argv, "--partition", "0,1|2,3@15-55", "--out", str(out)]) == 0
+    assert main(["fly", *argv, "--partition", "0,1|2,3@3-12", "--out", str(out)]) == 0
     doc = json.loads((out / "result.json").read_text())
     assert doc["outcome"] == "CORRAL"
     flight = doc["flight"]
-    assert flight["partitions"] == [{"groups": [[0, 1], [2, 3]], "t0_s": 15.0, "t1_s": 55.0}]
-    # When the partition healed, each half heard the other after 40 s of silence and sent
-    # it its whole map again.
+    assert flight["partitions"] == [{"groups": [[0, 1], [2, 3]], "t0_s": 3.0, "t1_s": 12.0}]
+    # When the partition healed, each half heard the other after 9 s of silence (more
+    # than the 5 s contact timeout) and sent it its whole map again.
     assert all(a["terrain_resyncs"] >= 1 for a in flight["aircraft"])
     assert all(p["exit"] == 0 for p in doc["processes"])

@@ -70,10 +70,12 @@ from swarmsearch.mapping.height_map import HeightMap
 from swarmsearch.mapping.scan_points import insert_scan
 from swarmsearch.mapping.sharing import accept_other_cells
 from swarmsearch.planning.avoidance import (
-    dead_reckon,
+    layer_altitude,
+    report_region,
     required_altitude,
     separation_velocity,
     stopping_clearance,
+    vertically_separated,
 )
 from swarmsearch.planning.sequencing import OtherAircraft
 from swarmsearch.planning.strategies import make_mapping_planner
@@ -180,6 +182,8 @@ class Agent:
         }
         self._next_plan_t = -math.inf
         self._clearance_z = -math.inf
+        self._start_t: float | None = None  # the first command: "silent since" for the unheard
+        self._silent: set[int] = set()  # teammates the separation rule treats as silent
 
     # -- queries -----------------------------------------------------------------------
     @property
@@ -279,33 +283,88 @@ class Agent:
         return True
 
     def command(self, t: float) -> Command:
-        """Guidance for the mode, then the separation rule, with the terrain climb applied."""
+        """Guidance for the mode, then the separation rule, with the terrain climb applied.
+
+        Separation (:mod:`swarmsearch.planning.avoidance`): every other aircraft of the
+        team is a region that grows with the age of its last state report
+        (:func:`~swarmsearch.planning.avoidance.report_region`); the rule keeps the
+        commanded separation plus the region's radius plus the own stopping distance
+        from its centre. A teammate silent for ``separation.stale_after_s`` (or never
+        heard) sends the own aircraft to its altitude layer; while it climbs there, or
+        while a never-heard teammate may still be on its way to its own, it holds its
+        horizontal position; once both are layered the silent one is left out of the
+        horizontal rule.
+        """
         est = self.estimate
         if est is None:
             raise RuntimeError("Agent.command called before the first sense()")
+        if self._start_t is None:
+            self._start_t = t
         altitude = max(self.config.mapping_altitude_z, self._clearance_z)
         c = self.handlers[self.mode].command(t, est, altitude)
-        if not self.team.located:
+        ids = [i for i in range(self.config.team_size) if i != self.id]
+        if not ids and not self.team.located:
             return c
-        # Others where their last broadcast states put them now; the rule acts within
-        # the commanded separation plus each pair's stopping distance.
-        p = est.position[:2]
-        positions, velocities, report_t = self.team.broadcast_states()
-        others = dead_reckon(positions, velocities, report_t, t)
+        sp = self.config.separation
+        silent = self._update_silent(t, ids)
+        base_z = self.config.mapping_altitude_z
+        if silent:
+            layer = layer_altitude(self.id, base_z=base_z, spacing_m=sp.layer_spacing_m)
+            c = Command(c.velocity_xy, max(c.altitude, layer), c.yaw)
+        z = float(est.position[2])
+        ages = dict(zip(ids, self.team.report_ages(t, ids, since=self._start_t), strict=True))
+        apart = {
+            i
+            for i in silent
+            if vertically_separated(self.id, z, i, ages[i], base_z=base_z, params=sp)
+        }
+        located = [s for s in self.team.located if s.aircraft_id not in apart]
+        heard = {s.aircraft_id for s in self.team.located}
+        unlocated = [i for i in ids if i not in apart and i not in heard]
+        own_layer = layer_altitude(self.id, base_z=base_z, spacing_m=sp.layer_spacing_m)
+        in_transit = bool(silent - apart) and abs(z - own_layer) > sp.layer_tolerance_m
+        if unlocated or in_transit:
+            # Nowhere known to keep clear of, or on the way to the own layer: hold
+            # (the others keep clear of the last report, which holding stays inside).
+            return Command(np.zeros(2), c.altitude, c.yaw)
+        if not located:
+            return c
+        p, w = est.position[:2], est.velocity[:2]
+        positions = np.array([s.position[:2] for s in located])
+        velocities = np.array([s.velocity[:2] for s in located])
+        report_t = np.array([s.state_t for s in located], dtype=float)
+        centres, radii = report_region(
+            positions,
+            velocities,
+            report_t,
+            t,
+            max_speed_mps=sp.neighbour_speed_mps or self.config.speed_mps,
+            max_accel_mps2=sp.neighbour_accel_mps2,
+        )
         g = self.config.guidance
-        clearance = stopping_clearance(
+        clearance = radii + stopping_clearance(
             p,
-            est.velocity[:2],
-            others,
+            w,
+            centres,
             velocities,
             separation_m=self.config.separation_m,
             response_time_s=g.response_time_s,
             braking_accel_mps2=g.braking_accel_mps2,
         )
-        v = separation_velocity(
-            p, c.velocity_xy, others, separation_m=clearance, own_velocity_xy=est.velocity[:2]
-        )
+        v = separation_velocity(p, c.velocity_xy, centres, separation_m=clearance,
+                                own_velocity_xy=w, region_radius_m=radii)  # fmt: skip
         return Command(v, c.altitude, c.yaw)
+
+    def _update_silent(self, t: float, ids: list[int]) -> set[int]:
+        """The teammates silent now (:class:`SeparationParams`: with hysteresis)."""
+        sp = self.config.separation
+        ages = self.team.report_ages(t, ids, since=self._start_t)
+        for i, age in zip(ids, ages, strict=True):
+            if age > sp.stale_after_s:
+                self._silent.add(i)
+            elif age <= sp.rejoin_after_s:
+                self._silent.discard(i)
+        return set(self._silent)
 
     def outbox(self, t: float) -> list[bytes]:
         """The frames to send now (the schedule is in :mod:`swarmsearch.agent.link`)."""

@@ -17,7 +17,7 @@ from swarmsearch.mapping.height_layers import HeightMapParams
 from swarmsearch.mapping.sharing import SharingParams
 from swarmsearch.paper import MAPPING_ALTITUDE_M, PLAN_RATE_HZ, SENSOR_RANGE_M, SEPARATION_M
 from swarmsearch.planning.aimpoint import AimpointParams
-from swarmsearch.planning.avoidance import TerrainAvoidanceParams
+from swarmsearch.planning.avoidance import SeparationParams, TerrainAvoidanceParams
 from swarmsearch.planning.guidance import GuidanceParams
 from swarmsearch.validate import nonnegative, positive, refuse, whole
 
@@ -58,6 +58,9 @@ class AgentConfig:
         feature points map through :class:`~swarmsearch.mapping.camera_mapping.CameraMapper`).
     separation_m : float
         Commanded separation from other aircraft (Table 1: 75 ft), metres.
+    separation : SeparationParams
+        How the separation rule treats old reports and silent neighbours (the growing
+        region, the altitude layers; :mod:`swarmsearch.planning.avoidance`).
     contact_timeout_s : float
         Another aircraft is "in contact" while its last report is younger than this, s.
     building_list_timeout_s : float
@@ -88,6 +91,7 @@ class AgentConfig:
     aimpoint: AimpointParams = field(default_factory=AimpointParams)
     guidance: GuidanceParams = field(default_factory=GuidanceParams)
     avoidance: TerrainAvoidanceParams = field(default_factory=TerrainAvoidanceParams)
+    separation: SeparationParams = field(default_factory=SeparationParams)
     search: SearchParams = field(default_factory=SearchParams)
     sharing: SharingParams = field(default_factory=SharingParams)
     link: LinkSchedule = field(default_factory=LinkSchedule)
@@ -103,7 +107,7 @@ class AgentConfig:
                    f"{self.area_max}")  # fmt: skip
         object.__setattr__(self, "area_min", (float(lo[0]), float(lo[1])))
         object.__setattr__(self, "area_max", (float(hi[0]), float(hi[1])))
-        positive(self, "speed_mps", "mapping_altitude_m", "plan_rate_hz")
+        positive(self, "speed_mps", "mapping_altitude_m", "plan_rate_hz", "separation_m")
         whole(self, "team_size", minimum=1)
         whole(self, "aircraft_id")
         if self.aircraft_id >= self.team_size:

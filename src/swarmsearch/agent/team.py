@@ -10,7 +10,7 @@ the separation rule), and what the sequencing rule needs to know of them.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -152,6 +152,23 @@ class Team:
             np.array([s.velocity[:2] for s in ships]).reshape(-1, 2),
             np.array([s.state_t for s in ships], dtype=float),
         )
+
+    def report_ages(self, t: float, ids: Sequence[int], *, since: float) -> NDArray[np.float64]:
+        """Age of each listed aircraft's last state report at ``t``, s, shape (len(ids),).
+
+        An aircraft never located counts from ``since`` (the mission's start): the
+        separation rule treats a teammate it never heard as silent since then.
+
+        >>> team = Team()
+        >>> team.hear(3.0, msg.StateReport(1, 0, 2.5, (0.0, 0.0, 22.0), (0.0, 0.0, 0.0), 0.0))
+        >>> team.report_ages(4.0, [1, 2], since=0.0).tolist()
+        [1.5, 4.0]
+        """
+        out = np.empty(len(ids))
+        for k, i in enumerate(ids):
+            ship = self._located.get(i)
+            out[k] = t - (since if ship is None or ship.state_t is None else ship.state_t)
+        return out
 
     def sequencing_view(self) -> dict[int, OtherAircraft]:
         """The located aircraft as the sequencing rule sees them."""

@@ -28,7 +28,8 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.geometry.grid import GridSpec
-from swarmsearch.validate import nonnegative
+from swarmsearch.paper import MAX_ACCEL_MPS2, SEPARATION_M
+from swarmsearch.validate import nonnegative, positive, refuse
 
 
 @dataclass(frozen=True)
@@ -252,6 +253,16 @@ def _cancel_toward(units: NDArray[np.float64], v: NDArray[np.float64]) -> NDArra
     return v if np.all(units @ v <= 1e-12) else np.zeros(2)
 
 
+def _tangent_units(units: NDArray[np.float64], alpha: NDArray[np.float64]) -> NDArray[np.float64]:
+    # The unit vectors (K, 2) turned by +-alpha (K,): the edges of each disc as seen from
+    # the own position. With alpha = 0 the plain directions (the paper's rule, unchanged).
+    if not np.any(alpha > 0.0):
+        return units
+    c, s = np.cos(alpha)[:, None], np.sin(alpha)[:, None]
+    perp = np.stack([-units[:, 1], units[:, 0]], axis=1)
+    return np.concatenate([units * c + perp * s, units * c - perp * s])
+
+
 def separation_velocity(
     own_xy: ArrayLike,
     velocity_xy: ArrayLike,
@@ -260,6 +271,7 @@ def separation_velocity(
     separation_m: float | ArrayLike,
     sidestep: bool = True,
     own_velocity_xy: ArrayLike | None = None,
+    region_radius_m: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
     """The paper's collision rule: cancel the commanded velocity toward close aircraft.
 
@@ -291,6 +303,16 @@ def separation_velocity(
         acceleration goes sideways until the approach has stopped (the paper's rule
         alone, acting on the command, let a pair whose goals swung sideways keep closing
         for seconds). The slide below, too, waits until then.
+    region_radius_m : array_like of shape (M,), optional
+        Radius of the disc each other aircraft may be in (:func:`report_region`), m;
+        ``others_xy`` are then the discs' centres. The rule cancels the components
+        toward *every* point of a close disc, not only toward its centre: toward the
+        two tangents from the own position (half-angle ``asin(R / d)``; inside the disc
+        only straight away is left), and the slide turns away by the same angle. A
+        velocity with no component toward any point of the disc has none toward the
+        aircraft itself, wherever it is in it; with both aircraft under the rule their
+        distance cannot shrink (the cancelled centre direction alone let a pair close
+        at ``v sin(error)``, the error being the dead-reckoning's).
 
     Returns
     -------
@@ -322,17 +344,22 @@ def separation_velocity(
     if not close.any():
         return v
     units = d[close] / dist[close, None]
+    alpha = np.zeros(len(units))
+    if region_radius_m is not None:
+        radius = np.broadcast_to(np.asarray(region_radius_m, dtype=float), dist.shape)[close]
+        alpha = np.arcsin(np.minimum(radius / dist[close], 1.0))
+    edges = _tangent_units(units, alpha)
     v_cmd = v.copy()
     if own_velocity_xy is not None:
         w = np.asarray(own_velocity_xy, dtype=float)
-        if np.any(units @ w > BRAKE_CLOSING_MPS):
+        if np.any(edges @ w > BRAKE_CLOSING_MPS):
             # Still flying toward a close aircraft: command the present velocity less
             # its components toward the close ones. The velocity error then lies along
             # the lines between them, so all of the acceleration brakes the approach;
             # the cancelled command alone (a new goal's sideways velocity, say) would
             # spend most of it sideways while the pair kept closing.
-            return _cancel_toward(units, w)
-    v = _cancel_toward(units, v)
+            return _cancel_toward(edges, w)
+    v = _cancel_toward(edges, v)
     # Deadlock breaker: two aircraft whose goals lie through each other would both stop
     # for good (the livelock RACER's users report). When the rule has taken nearly all
     # of the command, slide to the right of the nearest aircraft, perpendicular to the
@@ -340,8 +367,201 @@ def separation_velocity(
     # each other on the right. The slide has no component toward any close aircraft.
     speed = float(np.hypot(*v_cmd))
     if sidestep and speed > 1e-9 and float(np.hypot(*v)) < 0.25 * speed:
-        u = units[int(np.argmin(dist[close]))]
-        slide = 0.5 * speed * np.array([u[1], -u[0]])
-        if np.all(units @ slide <= 1e-9):
+        k = int(np.argmin(dist[close]))
+        u, a = units[k], alpha[k]
+        # Right of the line, turned away from the disc by its half-angle.
+        slide = 0.5 * speed * (np.array([u[1], -u[0]]) * math.cos(a) - u * math.sin(a))
+        if np.all(edges @ slide <= 1e-9):
             v = slide
     return v
+
+
+# -- separation that survives a bad link ----------------------------------------------
+#
+# The rule above trusts the last report. Over a lossy, late link that report is seconds
+# old, and the aircraft may be anywhere its limits allow since. The functions below make
+# that explicit: each other aircraft is a disc (report_region) that grows with the age of
+# its report, the separation rule keeps clear of the disc (the agent adds its radius to
+# the clearance), and a neighbour silent for longer than ``stale_after_s`` is separated
+# vertically instead (layer_altitude / vertically_separated).
+
+
+@dataclass(frozen=True)
+class SeparationParams:
+    """How the separation rule treats old reports and silent neighbours.
+
+    Attributes
+    ----------
+    neighbour_speed_mps : float or None
+        Speed limit assumed for every other aircraft, m/s; None: the own commanded
+        speed (the team flies one speed; ``RotorcraftParams.max_speed_mps`` is it).
+    neighbour_accel_mps2 : float
+        Acceleration limit assumed for every other aircraft, m/s^2 (Table 1: 5 ft/s^2).
+    stale_after_s : float
+        A neighbour whose last state report is older than this (or that was never
+        heard) is *silent*: the own aircraft takes its altitude layer, s. The default,
+        6 s, is where the region's radius (:func:`report_region`, 24 m at the paper's
+        20 ft/s) passes the commanded separation: beyond it the direction to the
+        region's centre no longer says where the other aircraft is.
+    rejoin_after_s : float
+        A silent neighbour counts as heard again only once its report is younger than
+        this, s (< ``stale_after_s``: hysteresis, so one lucky frame through a bad link
+        does not send the aircraft down and up again).
+    layer_spacing_m : float
+        Height between altitude layers, m: the vertical separation. Default the
+        commanded separation (75 ft), so a layered pair is as far apart as a
+        horizontally separated one whatever their horizontal positions.
+    layer_tolerance_m : float
+        Within this of its layer an aircraft counts as in it, m.
+    layer_transit_s : float
+        How long a silent neighbour may take to reach its layer (a climb of
+        ``layer_spacing_m`` per id at the vehicle's 4 m/s plus settling), s: until
+        then the own aircraft still keeps horizontally clear of it, or holds.
+    """
+
+    neighbour_speed_mps: float | None = None
+    neighbour_accel_mps2: float = MAX_ACCEL_MPS2
+    stale_after_s: float = 6.0
+    rejoin_after_s: float = 3.0
+    layer_spacing_m: float = SEPARATION_M
+    layer_tolerance_m: float = 2.0
+    layer_transit_s: float = 12.0
+
+    def __post_init__(self) -> None:
+        if self.neighbour_speed_mps is not None:
+            positive(self, "neighbour_speed_mps")
+        positive(self, "neighbour_accel_mps2", "stale_after_s", "rejoin_after_s",
+                 "layer_spacing_m", "layer_tolerance_m")  # fmt: skip
+        nonnegative(self, "layer_transit_s")
+        if self.rejoin_after_s > self.stale_after_s:
+            refuse(self, "rejoin_after_s", f"expected at most stale_after_s = "
+                   f"{self.stale_after_s:g} s, got {self.rejoin_after_s:g}")  # fmt: skip
+
+
+def report_region(
+    positions_xy: ArrayLike,
+    velocities_xy: ArrayLike,
+    report_t: ArrayLike,
+    t: float,
+    *,
+    max_speed_mps: float,
+    max_accel_mps2: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Discs that surely hold each other aircraft now, from its last report.
+
+    An aircraft reported at ``p`` with velocity ``w`` at time ``t_r``, whose speed
+    never exceeds ``v`` and whose acceleration never exceeds ``a``, is at ``t = t_r +
+    age`` within ``R`` of ``p + w * tau`` for any ``0 <= tau <= age``, with::
+
+        R(tau) = a tau^2 / 2 + v (age - tau)
+
+    The first term bounds the drift from dead reckoning while the acceleration limit
+    is the tighter one (``|w(s) - w| <= a s``), the second the distance flown after
+    ``tau`` (``|w(s)| <= v``). ``R`` is smallest at ``tau = v / a`` (its derivative is
+    ``a tau - v``), so the report is dead-reckoned for ``min(age, v / a)`` seconds: 4 s
+    at the paper's 20 ft/s and 5 ft/s^2. The bound holds for *any* motion within the
+    limits (the other aircraft need not follow the rule, nor fly straight), so it is
+    conservative; it assumes the report itself is right (navigation error is not in it).
+
+    Parameters
+    ----------
+    positions_xy, velocities_xy : array_like of shape (M, 2)
+        Reported horizontal positions (m) and velocities (m/s).
+    report_t : array_like of shape (M,)
+        Time of each report, s (a report from the future counts as age 0).
+    t : float
+        Now, s.
+    max_speed_mps, max_accel_mps2 : float, keyword-only
+        The other aircraft's horizontal speed (m/s) and acceleration (m/s^2) limits.
+
+    Returns
+    -------
+    centres : ndarray of shape (M, 2)
+        ``p + w * min(age, v / a)``, metres.
+    radii : ndarray of shape (M,)
+        ``R``, metres: 0 for a fresh report, growing as ``a age^2 / 2`` and then
+        ``v`` metres a second.
+
+    >>> c, r = report_region([[0.0, 0.0]], [[2.0, 0.0]], [0.0], 2.0,
+    ...                      max_speed_mps=4.0, max_accel_mps2=1.0)
+    >>> c.tolist(), r.tolist()
+    ([[4.0, 0.0]], [2.0])
+    >>> report_region([[0.0, 0.0]], [[2.0, 0.0]], [0.0], 6.0,
+    ...               max_speed_mps=4.0, max_accel_mps2=1.0)[1].tolist()
+    [16.0]
+    """
+    p = np.asarray(positions_xy, dtype=float).reshape(-1, 2)
+    w = np.asarray(velocities_xy, dtype=float).reshape(-1, 2)
+    rt = np.asarray(report_t, dtype=float).reshape(-1)
+    if not (len(p) == len(w) == len(rt)):
+        raise ValueError(
+            f"report_region: expected as many positions, velocities and times, got "
+            f"{len(p)}, {len(w)}, {len(rt)}"
+        )
+    if not (max_speed_mps > 0.0 and max_accel_mps2 > 0.0):
+        raise ValueError(
+            f"report_region: expected positive limits, got {max_speed_mps}, {max_accel_mps2}"
+        )
+    age = np.maximum(t - rt, 0.0)
+    tau = np.minimum(age, max_speed_mps / max_accel_mps2)
+    radii = 0.5 * max_accel_mps2 * tau * tau + max_speed_mps * (age - tau)
+    return p + w * tau[:, None], radii
+
+
+def layer_altitude(aircraft_id: int, *, base_z: float, spacing_m: float) -> float:
+    """The altitude layer of one aircraft while a neighbour is silent, world z (m).
+
+    Layer ``k`` is ``base_z + k * spacing_m`` for aircraft id ``k``: aircraft 0 stays
+    at the mapping altitude (it keeps mapping, so a team cut apart still ends its
+    mission) and every other aircraft has a band of its own above it, as crewed traffic
+    under lost-link rules keeps its assigned level. Deterministic: it depends on the
+    id alone, so two aircraft that cannot talk still agree on it.
+
+    >>> layer_altitude(0, base_z=22.86, spacing_m=22.86), layer_altitude(2, base_z=22.86, spacing_m=22.86)
+    (22.86, 68.58)
+    """
+    return base_z + aircraft_id * spacing_m
+
+
+def vertically_separated(
+    own_id: int,
+    own_z: float,
+    other_id: int,
+    silent_for_s: float,
+    *,
+    base_z: float,
+    params: SeparationParams,
+) -> bool:
+    """Whether a silent neighbour may be left out of the horizontal rule.
+
+    True once both aircraft are, by the layer rule, in different layers: the own
+    aircraft within ``layer_tolerance_m`` of its layer, and the neighbour silent for
+    ``stale_after_s + layer_transit_s`` (time to have noticed the silence and climbed).
+    The neighbour's altitude is not known (it is silent): this trusts that it flies
+    the same rule, as lost-link procedures do.
+
+    Parameters
+    ----------
+    own_id, other_id : int
+        Aircraft ids (their layers, :func:`layer_altitude`).
+    own_z : float
+        Own altitude, world z (m).
+    silent_for_s : float
+        Age of the neighbour's last report (since mission start if never heard), s.
+    base_z : float, keyword-only
+        Layer 0's altitude, world z (m): the mapping altitude.
+    params : SeparationParams, keyword-only
+
+    >>> p = SeparationParams()
+    >>> vertically_separated(1, 45.5, 0, 30.0, base_z=22.86, params=p)
+    True
+    >>> vertically_separated(1, 30.0, 0, 30.0, base_z=22.86, params=p)  # still climbing
+    False
+    >>> vertically_separated(0, 22.86, 1, 8.0, base_z=22.86, params=p)  # it may be climbing
+    False
+    """
+    if own_id == other_id:
+        return False
+    own_layer = layer_altitude(own_id, base_z=base_z, spacing_m=params.layer_spacing_m)
+    in_layer = abs(own_z - own_layer) <= params.layer_tolerance_m
+    return in_layer and silent_for_s >= params.stale_after_s + params.layer_transit_s

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swarmsearch.planning.avoidance import (
@@ -63,3 +63,136 @@ def test_braking_from_the_clearance_stops_outside_the_separation(v, lag, a):
     flown = v * lag + v * v / (2 * a)
     assert clear - flown == pytest.approx(sep, abs=1e-9)
     assert clear >= sep
+
+
+# -- separation that survives a bad link -----------------------------------------------
+from swarmsearch.errors import ParameterError  # noqa: E402
+from swarmsearch.planning.avoidance import (  # noqa: E402
+    SeparationParams,
+    layer_altitude,
+    report_region,
+    separation_velocity,
+    vertically_separated,
+)
+
+V, A = 6.096, 1.524  # the paper's 20 ft/s and 5 ft/s^2
+
+
+def test_region_grows_with_age_from_zero_and_is_bounded_by_the_speed_limit():
+    ages = np.linspace(0.0, 30.0, 301)
+    _, r = report_region(
+        np.zeros((len(ages), 2)), np.tile([V, 0.0], (len(ages), 1)), -ages, 0.0,
+        max_speed_mps=V, max_accel_mps2=A,
+    )  # fmt: skip
+    assert r[0] == 0.0 and np.all(np.diff(r) > 0)
+    # Never more than flying straight at full speed from the report, never less than
+    # what the acceleration allows in the first seconds.
+    assert np.all(r <= V * ages + 1e-9)
+    early = ages <= V / A
+    np.testing.assert_allclose(r[early], 0.5 * A * ages[early] ** 2)
+    # Past v/a it grows at the speed limit, metre for metre.
+    np.testing.assert_allclose(np.diff(r[~early]), V * np.diff(ages[~early]))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.floats(-V, V), st.floats(-V, V), st.floats(0.0, 20.0),
+    st.lists(st.tuples(st.floats(-A, A), st.floats(-A, A)), min_size=1, max_size=40),
+)  # fmt: skip
+def test_any_motion_within_the_limits_stays_in_the_region(vx, vy, age, accels):
+    # A point mass flown by arbitrary piecewise-constant accelerations (capped at A,
+    # speed capped at V) from the report ends inside the disc.
+    w = np.array([vx, vy])
+    if np.hypot(*w) > V:
+        w *= V / np.hypot(*w)
+    dt = age / len(accels) if age > 0 else 0.0
+    p, v = np.zeros(2), w.copy()
+    for ax, ay in accels:
+        a = np.array([ax, ay])
+        if np.hypot(*a) > A:
+            a *= A / np.hypot(*a)
+        v_new = v + a * dt
+        if np.hypot(*v_new) > V:
+            v_new *= V / np.hypot(*v_new)
+        p = p + 0.5 * (v + v_new) * dt
+        v = v_new
+    c, r = report_region([[0.0, 0.0]], [w], [0.0], age, max_speed_mps=V, max_accel_mps2=A)
+    assert np.hypot(*(p - c[0])) <= r[0] + 1e-6
+
+
+def test_region_of_a_future_report_and_bad_inputs():
+    c, r = report_region([[1.0, 2.0]], [[3.0, 0.0]], [5.0], 4.0, max_speed_mps=V, max_accel_mps2=A)
+    assert c.tolist() == [[1.0, 2.0]] and r.tolist() == [0.0]
+    with pytest.raises(ValueError, match="as many"):
+        report_region([[0.0, 0.0]], [[0.0, 0.0]], [0.0, 1.0], 1.0, max_speed_mps=V, max_accel_mps2=A)
+    with pytest.raises(ValueError, match="positive"):
+        report_region([[0.0, 0.0]], [[0.0, 0.0]], [0.0], 1.0, max_speed_mps=0.0, max_accel_mps2=A)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.floats(-8.0, 8.0), st.floats(-8.0, 8.0), st.floats(0.0, 19.9),
+    st.floats(0.0, 1.0), st.floats(0.0, 6.28),
+)  # fmt: skip
+def test_the_rule_leaves_no_component_toward_any_point_of_a_close_region(vx, vy, r, f, phi):
+    # The other aircraft may be anywhere in its disc: the commanded velocity must not
+    # close on any point of it (the cancelled centre direction alone let a pair close).
+    centre = np.array([20.0, 0.0])
+    v = separation_velocity([0.0, 0.0], [vx, vy], [centre], separation_m=60.0, region_radius_m=[r])
+    q = centre + f * r * np.array([np.cos(phi), np.sin(phi)])  # a point of the disc
+    d = np.hypot(*q)
+    if d > 1e-6:
+        assert float(v @ q) / d <= 1e-6
+
+
+def test_inside_the_region_only_straight_away_is_left():
+    v = separation_velocity([0, 0], [3.0, 4.0], [[10.0, 0.0]], separation_m=40.0,
+                            region_radius_m=[15.0], sidestep=False)  # fmt: skip
+    np.testing.assert_allclose(v, [0.0, 0.0], atol=1e-12)
+    v = separation_velocity([0, 0], [-3.0, 4.0], [[10.0, 0.0]], separation_m=40.0,
+                            region_radius_m=[15.0], sidestep=False)  # fmt: skip
+    np.testing.assert_allclose(v, [-3.0, 0.0], atol=1e-12)
+
+
+def test_a_zero_radius_region_is_the_paper_rule():
+    for cmd in ([3.0, 4.0], [3.0, 0.0], [-1.0, 2.0]):
+        plain = separation_velocity([0, 0], cmd, [[10.0, 0.0]], separation_m=22.86)
+        region = separation_velocity([0, 0], cmd, [[10.0, 0.0]], separation_m=22.86,
+                                     region_radius_m=[0.0])  # fmt: skip
+        np.testing.assert_array_equal(plain, region)
+
+
+def test_slide_turns_away_from_a_region():
+    # Head-on into a wide region: the slide goes right *and* away, never toward it.
+    v = separation_velocity([0, 0], [3.0, 0.0], [[20.0, 0.0]], separation_m=60.0,
+                            region_radius_m=[10.0])  # fmt: skip
+    assert v[1] < 0.0 and v[0] < 0.0
+
+
+def test_layers_are_per_id_and_a_stale_neighbour_is_left_out_only_once_both_are_layered():
+    p = SeparationParams()
+    base = 22.86
+    assert layer_altitude(0, base_z=base, spacing_m=p.layer_spacing_m) == base
+    assert layer_altitude(1, base_z=base, spacing_m=p.layer_spacing_m) == base + p.layer_spacing_m
+    waited = p.stale_after_s + p.layer_transit_s
+    up = base + p.layer_spacing_m
+    assert vertically_separated(1, up, 0, waited, base_z=base, params=p)
+    assert not vertically_separated(1, up, 0, waited - 0.1, base_z=base, params=p)  # it may climb
+    assert not vertically_separated(1, base + 5.0, 0, waited, base_z=base, params=p)  # we climb
+    assert vertically_separated(0, base + 1.0, 1, waited, base_z=base, params=p)
+    assert not vertically_separated(0, base, 0, waited, base_z=base, params=p)
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"stale_after_s": 0.0}, "stale_after_s"),
+        ({"rejoin_after_s": 7.0}, "rejoin_after_s"),
+        ({"layer_spacing_m": -1.0}, "layer_spacing_m"),
+        ({"neighbour_speed_mps": 0.0}, "neighbour_speed_mps"),
+        ({"layer_transit_s": -1.0}, "layer_transit_s"),
+    ],
+)
+def test_separation_params_are_validated(kw, match):
+    with pytest.raises(ParameterError, match=match):
+        SeparationParams(**kw)

@@ -254,13 +254,15 @@ def _cancel_toward(units: NDArray[np.float64], v: NDArray[np.float64]) -> NDArra
 
 
 def _tangent_units(units: NDArray[np.float64], alpha: NDArray[np.float64]) -> NDArray[np.float64]:
-    # The unit vectors (K, 2) turned by +-alpha (K,): the edges of each disc as seen from
-    # the own position. With alpha = 0 the plain directions (the paper's rule, unchanged).
+    # The unit vectors (K, 2) and the same turned by +-alpha (K,): the centre and edges
+    # of each disc as seen from the own position (the centre is implied by the edges
+    # below 90 deg; at 90 deg, inside the disc, it is what leaves only "straight away").
+    # With alpha = 0 the plain directions (the paper's rule, unchanged).
     if not np.any(alpha > 0.0):
         return units
     c, s = np.cos(alpha)[:, None], np.sin(alpha)[:, None]
     perp = np.stack([-units[:, 1], units[:, 0]], axis=1)
-    return np.concatenate([units * c + perp * s, units * c - perp * s])
+    return np.concatenate([units, units * c + perp * s, units * c - perp * s])
 
 
 def separation_velocity(

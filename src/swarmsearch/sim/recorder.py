@@ -50,6 +50,8 @@ class Recorder:
     separation_m: float = 22.86
     min_separation_m: float = float("inf")
     time_below_separation_s: float = 0.0
+    min_separation_3d_m: float = float("inf")
+    time_below_separation_3d_s: float = 0.0
     separation_rows: list[tuple] = field(default_factory=list)
     _last_xyz: list[NDArray[np.float64] | None] = field(init=False)
     _sep_step: int = 0
@@ -67,17 +69,29 @@ class Recorder:
             self._last_xyz[i] = s.position
 
     def record_separation(self, t: float, states: list[State], dt: float) -> None:
-        """Track the closest pair's horizontal distance (every step) and sample all pairs."""
+        """Track the closest pair's distance (every step) and sample all pairs.
+
+        Two measures: the horizontal distance (the paper's Fig. 14, and what the
+        separation rule keeps when the link works) and the 3D distance, which also
+        counts the vertical separation of the altitude layers a silent link sends the
+        aircraft to (two aircraft a layer apart are separated whatever their
+        horizontal positions). The sampled rows are horizontal.
+        """
         n = len(states)
         if n < 2:
             return
-        xy = np.array([s.position[:2] for s in states])
+        xyz = np.array([s.position for s in states])
         i, j = np.triu_indices(n, 1)
-        d = np.hypot(*(xy[i] - xy[j]).T)
+        diff = xyz[i] - xyz[j]
+        d = np.hypot(diff[:, 0], diff[:, 1])
         dmin = float(d.min())
         self.min_separation_m = min(self.min_separation_m, dmin)
         if dmin < self.separation_m:
             self.time_below_separation_s += dt
+        d3 = float(np.sqrt((diff * diff).sum(axis=1)).min())
+        self.min_separation_3d_m = min(self.min_separation_3d_m, d3)
+        if d3 < self.separation_m:
+            self.time_below_separation_3d_s += dt
         self._sep_step += 1
         if self._sep_step % 5 == 1:
             self.separation_rows.append((t, *d.tolist()))

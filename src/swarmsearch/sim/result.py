@@ -149,6 +149,11 @@ class RunResult:
             "min_m": None if not math.isfinite(rec.min_separation_m) else rec.min_separation_m,
             "commanded_m": rec.separation_m,
             "time_below_commanded_s": rec.time_below_separation_s,
+            # 3D: the altitude layers of a silent link count (see Recorder.record_separation)
+            "min_3d_m": (
+                None if not math.isfinite(rec.min_separation_3d_m) else rec.min_separation_3d_m
+            ),
+            "time_below_commanded_3d_s": rec.time_below_separation_3d_s,
         }
 
     def comms_dict(self) -> dict[str, Any]:

@@ -37,8 +37,10 @@ def test_a_teammate_never_heard_sends_the_aircraft_to_its_layer_holding_position
     a.sense(30.0, State(position=[5.0, 5.0, BASE + spacing], velocity=[1.0, 0.0, 0.0]))
     free = a.command(30.0)
     assert free.altitude == pytest.approx(BASE + spacing)
-    assert free.velocity_xy.tolist() == a.handlers[a.mode].command(30.0, a.estimate,
-                                                                   BASE).velocity_xy.tolist()
+    assert (
+        free.velocity_xy.tolist()
+        == a.handlers[a.mode].command(30.0, a.estimate, BASE).velocity_xy.tolist()
+    )
 
 
 def test_a_stale_neighbour_is_kept_clear_of_then_left_to_its_layer_and_heard_again():

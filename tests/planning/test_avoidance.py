@@ -123,8 +123,9 @@ def test_any_motion_within_the_limits_stays_in_the_region(vx, vy, age, accels):
 def test_region_of_a_future_report_and_bad_inputs():
     c, r = report_region([[1.0, 2.0]], [[3.0, 0.0]], [5.0], 4.0, max_speed_mps=V, max_accel_mps2=A)
     assert c.tolist() == [[1.0, 2.0]] and r.tolist() == [0.0]
+    limits = {"max_speed_mps": V, "max_accel_mps2": A}
     with pytest.raises(ValueError, match="as many"):
-        report_region([[0.0, 0.0]], [[0.0, 0.0]], [0.0, 1.0], 1.0, max_speed_mps=V, max_accel_mps2=A)
+        report_region([[0.0, 0.0]], [[0.0, 0.0]], [0.0, 1.0], 1.0, **limits)
     with pytest.raises(ValueError, match="positive"):
         report_region([[0.0, 0.0]], [[0.0, 0.0]], [0.0], 1.0, max_speed_mps=0.0, max_accel_mps2=A)
 

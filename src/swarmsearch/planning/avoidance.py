@@ -16,6 +16,26 @@ closing; slide to the right out of a deadlock). Its inputs come from the others'
 broadcast states: :func:`dead_reckon` moves each report on to now, and
 :func:`stopping_clearance` widens the commanded separation by each pair's stopping
 distance, so an acceleration-limited aircraft stops before the separation.
+
+Over a lossy, late link those reports are seconds old. :func:`report_region` turns each
+into a disc that surely holds the other aircraft now (its speed and acceleration
+limits over the report's age); the agent widens the clearance by the disc's radius and
+:func:`separation_velocity` (given ``region_radius_m``) cancels the motion toward every
+point of the disc. A neighbour silent for ``SeparationParams.stale_after_s`` (or never
+heard) is separated vertically instead: each aircraft flies its own altitude layer
+(:func:`layer_altitude`, by id), holding its horizontal position while it climbs, and
+leaves the silent one out of the horizontal rule once both must be layered
+(:func:`vertically_separated`). Why layers and not holding alone: with the radio cut,
+an aircraft that held until it heard the other would hold for ever and the mission
+never end; layers let every aircraft go on with the mission. Why aircraft 0 keeps the
+mapping altitude: the laser, pitched 30 deg down with a 61 m range, sees the ground only
+from below about 30 m, so a higher layer maps nothing; with aircraft 0 at the mapping
+altitude a team cut apart still maps, searches and ends its mission (the aircraft above
+gives up its places and loiters). Limitations: the layer rule trusts the silent one to
+fly the same rule (it is silent: nothing else is known), a one-way link (A deaf to B,
+B hearing A) leaves B at the mapping altitude while A takes B for layered, and with
+three or more aircraft a climb crosses the layers below; the two-aircraft study
+(:mod:`swarmsearch.experiments.separation_study`) has neither.
 """
 
 from __future__ import annotations
@@ -519,8 +539,8 @@ def layer_altitude(aircraft_id: int, *, base_z: float, spacing_m: float) -> floa
     under lost-link rules keeps its assigned level. Deterministic: it depends on the
     id alone, so two aircraft that cannot talk still agree on it.
 
-    >>> layer_altitude(0, base_z=22.86, spacing_m=22.86), layer_altitude(2, base_z=22.86, spacing_m=22.86)
-    (22.86, 68.58)
+    >>> [layer_altitude(k, base_z=22.86, spacing_m=22.86) for k in (0, 2)]
+    [22.86, 68.58]
     """
     return base_z + aircraft_id * spacing_m
 

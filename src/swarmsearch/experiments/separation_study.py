@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["LINKS", "StudyRun", "fly_one", "main", "table"]
+__all__ = ["LINKS", "StudyRun", "compare", "fly_one", "load_runs", "main", "table"]
 
 LINKS: dict[str, dict[str, Any]] = {
     "loss50-lat2": {"network": "serial-900mhz", "loss": 0.5, "latency_s": 2.0},
@@ -117,6 +117,43 @@ def table(runs: list[StudyRun], separation_m: float = 22.86) -> str:
     return "\n".join(lines)
 
 
+def load_runs(path: Path) -> list[StudyRun]:
+    """The rows a ``--out`` file holds."""
+    return [StudyRun(**row) for row in json.loads(Path(path).read_text())]
+
+
+def compare(before: list[StudyRun], after: list[StudyRun], separation_m: float = 22.86) -> str:
+    """A Markdown table, one row per link: the worst seed and the outcomes, before/after."""
+    lines = [
+        "| link | target m | closest horiz. m before / after | closest 3D m before / after "
+        "| worst time below (horiz.) s before / after | CORRAL before / after "
+        "| median mission s before / after |",
+        "|" + "---|" * 7,
+    ]
+    for link in dict.fromkeys(r.link for r in before + after):
+        b = [r for r in before if r.link == link]
+        a = [r for r in after if r.link == link]
+        target = separation_m - 1.0 if link.startswith("loss50") else 0.5 * separation_m
+
+        def cell(rs: list[StudyRun], f: Any, fmt: str = ".2f") -> str:
+            return "-" if not rs else format(f(rs), fmt)
+
+        lines.append(
+            f"| {link} | {target:.2f} "
+            f"| {cell(b, lambda rs: min(r.min_h_m for r in rs))} / "
+            f"{cell(a, lambda rs: min(r.min_h_m for r in rs))} "
+            f"| {cell(b, lambda rs: min(r.min_3d_m for r in rs))} / "
+            f"{cell(a, lambda rs: min(r.min_3d_m for r in rs))} "
+            f"| {cell(b, lambda rs: max(r.below_h_s for r in rs), '.1f')} / "
+            f"{cell(a, lambda rs: max(r.below_h_s for r in rs), '.1f')} "
+            f"| {sum(r.outcome == 'CORRAL' for r in b)}/{len(b)} / "
+            f"{sum(r.outcome == 'CORRAL' for r in a)}/{len(a)} "
+            f"| {cell(b, lambda rs: float(np.median([r.mission_time_s for r in rs])), '.0f')} / "
+            f"{cell(a, lambda rs: float(np.median([r.mission_time_s for r in rs])), '.0f')} |"
+        )
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Command line: fly the study, print the table, write the rows as JSON."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -125,7 +162,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=2, help="worker processes (2)")
     ap.add_argument("--max-time", type=float, default=1200.0, help="simulated s limit (1200)")
     ap.add_argument("--out", type=Path, default=None, help="JSON file for the rows")
+    ap.add_argument(
+        "--compare",
+        type=Path,
+        nargs=2,
+        metavar=("BEFORE", "AFTER"),
+        help="print the before/after table of two --out files, fly nothing",
+    )
     args = ap.parse_args(argv)
+    if args.compare is not None:
+        print(compare(load_runs(args.compare[0]), load_runs(args.compare[1])))
+        return 0
     links = [x for x in args.links.split(",") if x]
     unknown = [x for x in links if x not in LINKS]
     if unknown or args.seeds < 1 or args.jobs < 1 or not math.isfinite(args.max_time):

@@ -9,7 +9,7 @@ import numpy as np
 from swarmsearch.agent import Agent, AgentConfig, Mode
 from swarmsearch.agent import behaviours as bh
 from swarmsearch.comms.codec import Decoder, encode
-from swarmsearch.comms.messages import BuildingList, BuildingRecord, SearchResult
+from swarmsearch.comms.messages import BuildingList, BuildingRecord, SearchResult, StateReport
 from swarmsearch.sensors.readings import Sighting
 from swarmsearch.vehicles.state import State
 
@@ -80,6 +80,8 @@ def test_an_own_sighting_interrupts_any_mode_and_is_told_to_the_team():
     )
     results = [m for m in sent(a, 2.0) if isinstance(m, SearchResult)]
     assert len(results) == 1 and results[0].found and results[0].fugitive_xyz == (30.0, 40.0, 0.0)
+    # (the teammate heard, far off: a never-heard one would hold it for the layer rule)
+    a.team.hear(2.0, StateReport(1, 0, 2.0, (500.0, 500.0, 22.86), (0.0, 0.0, 0.0), 0.0))
     c = a.command(2.1)  # holds over him
     assert c.velocity_xy[0] > 0 and c.velocity_xy[1] > 0
     assert a.plan(3.0) and a.mode is Mode.CORRAL  # terminal

@@ -5,7 +5,13 @@ redesign (main at cc57715, with ``tests/regression/make_golden.py``) and regener
 once on purpose since: when the vehicle link became MAVLink common (the agent reads its
 estimate, and the autopilot its command, in float32 local NED; the first nine missions
 kept their outcome, mapping and mission times but for ``one-frontier``, whose tie
-between equally scored frontiers now breaks the other way). A refactor must
+between equally scored frontiers now breaks the other way), and again when the
+separation rule learnt to survive a bad link (issue 11 item 7: each other aircraft a
+region growing with its report's age, motion toward any point of it cancelled, an
+altitude layer per id for a silent one; the result gained ``separation.min_3d_m`` and
+``separation.time_below_commanded_3d_s`` and the parameter echo ``agent.separation``:
+the one-aircraft missions keep every number and their trajectories, the pairs fly
+differently, all keep their outcomes; docs/separation.md). A refactor must
 leave every one of them unchanged: ``result.json`` whole but for ``wall_time_s`` (and
 the keys listed in :data:`ADDED_KEYS`, which a later release added to the parameter
 echo), and the SHA-256 of ``trajectory.csv``. A change that alters results on purpose

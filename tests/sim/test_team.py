@@ -55,11 +55,16 @@ def test_a_network_that_delivers_nothing_leaves_each_aircraft_alone(tiny_world):
     spec = RunSpec(speed_mps=6.096, seed=0, aircraft=2, max_time_s=900, network="none")
     sim = build_simulation(spec, world=tiny_world)
     r = sim.run()
-    assert r.outcome is Outcome.CORRAL
-    for a in r.agents:
-        assert a.messages_received == 0
-        assert a.detected_self  # no list could arrive: each ran its own detection
-        assert a.mode.terminal
+    assert all(a.messages_received == 0 for a in r.agents)
+    # The separation rule's fallback (docs/separation.md): aircraft 1 never hears 0 and
+    # flies its altitude layer, a separation above; aircraft 0 keeps the mapping
+    # altitude, maps, detects on its own and finds him. (From 45.7 m the laser sees too
+    # little ground for aircraft 1 to finish mapping this small area within the limit.)
+    a0, a1 = r.agents
+    assert a0.detected_self and a0.mode is Mode.CORRAL
+    spacing = a1.config.separation.layer_spacing_m
+    assert a1.estimate.position[2] == pytest.approx(a1.config.mapping_altitude_z + spacing, abs=2)
+    assert r.to_dict()["separation"]["min_3d_m"] >= r.to_dict()["separation"]["commanded_m"] - 1.0
 
 
 def test_four_aircraft_finish_the_mission_and_keep_apart(tiny_world):

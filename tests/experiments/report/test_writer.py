@@ -2,6 +2,7 @@
 
 import csv
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -52,9 +53,44 @@ def test_the_files_are_those_of_the_single_module_report(tmp_path):
     folder = tmp_path / "golden"
     folder.mkdir()
     shutil.copy(GOLDEN / "results.csv", folder)
+    # Byte for byte but for the last bits of a float: numpy's sums round differently
+    # from release to release and machine to machine (summary.json's bootstrap
+    # intervals moved by ~1e-15 relative with numpy 2.4.6); report.md rounds them.
     path = write_report(folder, n_boot=100)
-    for name in ("report.md", "summary.json", "bounds.csv"):
-        assert (path.parent / name).read_text() == (GOLDEN / name).read_text(), name
+    assert (path.parent / "report.md").read_text() == (GOLDEN / "report.md").read_text()
+    _assert_same_up_to_rounding(
+        json.loads((path.parent / "summary.json").read_text()),
+        json.loads((GOLDEN / "summary.json").read_text()),
+    )
+    with open(path.parent / "bounds.csv") as f, open(GOLDEN / "bounds.csv") as g:
+        got, want = list(csv.reader(f)), list(csv.reader(g))
+    assert got[0] == want[0] and len(got) == len(want)
+    for a, b in zip(got[1:], want[1:], strict=True):
+        _assert_same_up_to_rounding([_number(x) for x in a], [_number(x) for x in b])
+
+
+def _number(text: str) -> float | str:
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def _assert_same_up_to_rounding(got, want, where: str = "") -> None:
+    """Equal documents, floats equal to 1e-9 relative (the libraries' rounding)."""
+    assert type(got) is type(want), where
+    if isinstance(want, dict):
+        assert got.keys() == want.keys(), where
+        for k in want:
+            _assert_same_up_to_rounding(got[k], want[k], f"{where}/{k}")
+    elif isinstance(want, list):
+        assert len(got) == len(want), where
+        for i, (a, b) in enumerate(zip(got, want, strict=True)):
+            _assert_same_up_to_rounding(a, b, f"{where}[{i}]")
+    elif isinstance(want, float) and not math.isnan(want):
+        assert got == pytest.approx(want, rel=1e-9, abs=1e-12), where
+    else:
+        assert got == want or (got != got and want != want), where
 
 
 def test_one_aircraft_count_and_one_strategy_are_not_measured(tmp_path):

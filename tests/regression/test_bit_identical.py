@@ -16,12 +16,20 @@ leave every one of them unchanged: ``result.json`` whole but for ``wall_time_s``
 the keys listed in :data:`ADDED_KEYS`, which a later release added to the parameter
 echo), and the SHA-256 of ``trajectory.csv``. A change that alters results on purpose
 regenerates them (``python tests/regression/make_golden.py``) and says why in its commit.
+
+Bit for bit, with one allowance: a float in ``result.json`` may differ from its golden
+value in the last bits (relative 1e-9), because the same code on another machine or with
+another release of numpy, scipy or GEOS sums and rounds in another order (measured on
+2026-12-19: numpy 2.4.6 and shapely 2.2.0 moved building heights, headings and IoUs by
+about 1e-14 relative, with every trajectory unchanged). The trajectory's hash stays
+exact: a change of behaviour shows there, and in any integer, string or flag.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import math
 from pathlib import Path
 
 import pytest
@@ -42,6 +50,10 @@ ADDED_KEYS: tuple[tuple[str, ...], ...] = (
 )
 """Paths into ``result.json`` added after the golden files were written: documented
 additions to the parameter echo, not changes of any result (``*``: every list item)."""
+
+FLOAT_REL = 1e-9
+FLOAT_ABS = 1e-12
+"""How far a float may move with the libraries' rounding (see the module docstring)."""
 
 CHANGED_ON_PURPOSE: dict[str, dict[tuple[str, ...], float]] = {}
 """Values a documented change altered on purpose: case -> path -> the new value."""
@@ -85,7 +97,17 @@ def _first_difference(a, b, where: str = "") -> str | None:
             if d:
                 return d
         return None
+    if isinstance(a, float) and math.isclose(a, b, rel_tol=FLOAT_REL, abs_tol=FLOAT_ABS):
+        return None
     return None if a == b else f"{where}: {a!r} != {b!r}"
+
+
+def test_the_comparison_forgives_rounding_and_nothing_else():
+    assert _first_difference({"x": [0.8035810815255385]}, {"x": [0.803581081525509]}) is None
+    assert _first_difference({"x": 0.80358108}, {"x": 0.80358109}) == "/x: 0.80358108 != 0.80358109"
+    assert _first_difference({"n": 3}, {"n": 4}) == "/n: 3 != 4"
+    assert _first_difference({"m": "CORRAL"}, {"m": "LOITER"}) is not None
+    assert _first_difference({"x": 1.0}, {"x": 1}) is not None  # a type change is a change
 
 
 def test_the_golden_set_covers_the_promised_missions():

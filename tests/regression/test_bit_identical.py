@@ -11,7 +11,9 @@ region growing with its report's age, motion toward any point of it cancelled, a
 altitude layer per id for a silent one; the result gained ``separation.min_3d_m`` and
 ``separation.time_below_commanded_3d_s`` and the parameter echo ``agent.separation``:
 the one-aircraft missions keep every number and their trajectories, the pairs fly
-differently, all keep their outcomes; docs/separation.md). A refactor must
+differently, all keep their outcomes; docs/separation.md), and once more when they
+were merged onto the MAVLink vehicle link together with the fugitive-found beacon
+(``link.found_period_s``: no trajectory moved; the echo gained the signing fields). A refactor must
 leave every one of them unchanged: ``result.json`` whole but for ``wall_time_s`` (and
 the keys listed in :data:`ADDED_KEYS`, which a later release added to the parameter
 echo), and the SHA-256 of ``trajectory.csv``. A change that alters results on purpose
@@ -39,15 +41,9 @@ from swarmsearch.cli.main import main
 GOLDEN = Path(__file__).parent / "golden"
 CASES = sorted(p.stem for p in GOLDEN.glob("*.json"))
 
-ADDED_KEYS: tuple[tuple[str, ...], ...] = (
-    # radio signing (issue 11): the spec's two new fields, and each aircraft's counts of
-    # frames the signature check refused (always 0 in an unsigned run)
-    ("run_spec", "sign"),
-    ("run_spec", "key_file"),
-    ("comms", "per_aircraft", "*", "refused_unsigned"),
-    ("comms", "per_aircraft", "*", "refused_bad_signature"),
-    ("comms", "per_aircraft", "*", "refused_replay"),
-)
+# Empty since the files were regenerated with the radio signing fields and the link's
+# found_period_s; list here a path a later release adds, ``*`` for every list item.
+ADDED_KEYS: tuple[tuple[str, ...], ...] = ()
 """Paths into ``result.json`` added after the golden files were written: documented
 additions to the parameter echo, not changes of any result (``*``: every list item)."""
 

@@ -392,7 +392,7 @@ class Corral:
                 else next(iter(mission.search_order[-1:]), 0)
             )
             pos = tuple(float(v) for v in mission.sighting.position)
-            ctx.link.queue_result(t, SearchResult(ctx.own_id, 0, t, b, True, pos))
+            ctx.link.announce_found(t, SearchResult(ctx.own_id, 0, t, b, True, pos))
             why = f"fugitive sighted at ({x:.1f}, {y:.1f}) m"
         else:
             why = f"aircraft {mission.found_by_other} found the fugitive at ({x:.1f}, {y:.1f}) m"

@@ -12,8 +12,11 @@ decisions. The schedule (all :class:`LinkSchedule` fields):
 - ``MappingAimpoint`` while mapping, when it changes and every ``repeat_s``;
 - ``SearchClaim`` while it holds a claim (and once with ``None`` when it drops it),
   every ``repeat_s``: the sequencing rule lets a silent aircraft's claim lapse;
-- ``SearchResult`` for each searched building, and the fugitive if found, sent
-  ``result_repeats`` times ``repeat_s`` apart;
+- ``SearchResult`` for each searched building, sent ``result_repeats`` times
+  ``repeat_s`` apart; the own sighting of the fugitive is sent the same way and then
+  again every ``found_period_s`` for as long as the aircraft holds over him (CORRAL
+  is terminal): it is the one message that ends everyone's search, and on a link
+  that loses 90 % of frames three sends all fail one time in four;
 - ``BuildingList`` (by the aircraft that ran detection), ``result_repeats`` times with
   the same sequence number, so a receiver fills the frames it missed.
 
@@ -49,9 +52,10 @@ class LinkSchedule:
     terrain_budget_bytes: int = 4000
     repeat_s: float = 1.0
     result_repeats: int = 3
+    found_period_s: float = 5.0
 
     def __post_init__(self) -> None:
-        positive(self, "state_rate_hz", "terrain_period_s", "repeat_s")
+        positive(self, "state_rate_hz", "terrain_period_s", "repeat_s", "found_period_s")
         whole(self, "terrain_budget_bytes", minimum=64)
         whole(self, "result_repeats", minimum=1)
 
@@ -98,7 +102,8 @@ class AgentLink:
         self._last_aim: tuple[float, float] | None = None
         self._last_claim: int | None = None
         self._claim_announced = False
-        # (message, sends left, next time); results and building lists are repeated
+        # [message, sends left, next time, then every s]; results and building lists
+        # are repeated, the own sighting for ever (sends left = inf)
         self._repeats: list[list] = []
 
     def seq(self) -> int:
@@ -150,7 +155,14 @@ class AgentLink:
     # -- sending -----------------------------------------------------------------------
     def queue_result(self, t: float, message: msg.Message) -> None:
         """Send ``message`` now and repeat it ``result_repeats - 1`` more times."""
-        self._repeats.append([message, self.schedule.result_repeats, t])
+        self._repeats.append([message, self.schedule.result_repeats, t, None])
+
+    def announce_found(self, t: float, message: msg.SearchResult) -> None:
+        """The own sighting: ``result_repeats`` sends, then one every ``found_period_s``."""
+        s = self.schedule
+        self._repeats.append([message, s.result_repeats, t, None])
+        after = t + (s.result_repeats - 1) * s.repeat_s + s.found_period_s
+        self._repeats.append([message, math.inf, after, s.found_period_s])
 
     def frames(
         self,
@@ -182,13 +194,13 @@ class AgentLink:
                 self._claim_announced = claim is not None
             self._last_claim, self._next_claim = claim, t + s.repeat_s
         for entry in self._repeats:
-            message, left, when = entry
+            message, left, when, period = entry
             if t >= when and left > 0:
                 if isinstance(message, msg.BuildingList):
                     out.append(message)  # same seq on every repeat: fills gaps
                 else:
                     out.append(_with_seq(message, self.seq(), t))
-                entry[1], entry[2] = left - 1, t + s.repeat_s
+                entry[1], entry[2] = left - 1, t + (s.repeat_s if period is None else period)
         self._repeats = [e for e in self._repeats if e[1] > 0]
         if t >= self._next_terrain:
             self._next_terrain = t + s.terrain_period_s

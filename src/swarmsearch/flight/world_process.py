@@ -245,6 +245,7 @@ class World:
         sim.network = self.network
         result = sim.result(stop, wall)
         result.flight = self.flight_dict()
+        sim.finish_observers(result)
         return result
 
     def _pace(self, factor: float) -> None:

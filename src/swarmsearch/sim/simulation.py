@@ -53,6 +53,7 @@ from swarmsearch.sim.aircraft import Aircraft
 from swarmsearch.sim.config import SimConfig, steps_per
 from swarmsearch.sim.fugitive import Fugitive
 from swarmsearch.sim.navigation import NavigationParams, preset_name
+from swarmsearch.sim.observers import Observer
 from swarmsearch.sim.recorder import Recorder
 from swarmsearch.sim.result import RunResult
 from swarmsearch.sim.runspec import RunSpec
@@ -176,6 +177,10 @@ class Simulation:
         # Which aircraft are still in the airspace (a flight's failsafe lands the
         # vehicle of a dead brain); None: all of them, always (in-process).
         self.airborne: list[bool] | None = None
+        # Watchers of the mission (recordings, exports; :mod:`swarmsearch.sim.observers`):
+        # they read, never write. The readings of the step are kept only for them.
+        self.observers: list[Observer] = []
+        self.step_readings: list[list] = [[] for _ in team]
 
     @property
     def fugitive_building(self) -> int | None:
@@ -245,6 +250,8 @@ class Simulation:
             for slot in aircraft.slots:
                 if slot.due(self.step_index, t):
                     readings.append(slot.read(world, state, t, self._dsm_bounds))
+            if self.observers:
+                self.step_readings[i] = readings
             nav = aircraft.navigator
             agent.sense(t, self.estimate_link(nav.estimate(t, state)), *readings)
             agent.receive(t, self.network.deliver(t, i))
@@ -261,6 +268,8 @@ class Simulation:
             self.recorder.record_states(t, self.states, self.agents)
         if planned:
             self.recorder.record_plan(t, self.agents)
+        for observer in self.observers:
+            observer.step(self, planned)
 
     def done(self) -> bool:
         """Whether every aircraft has reached a terminal mode."""
@@ -272,7 +281,14 @@ class Simulation:
         ``progress`` (optional) is called with the simulated time every simulated second.
         """
         stop, wall = self.fly(progress)
-        return self.result(stop, wall)
+        result = self.result(stop, wall)
+        self.finish_observers(result)
+        return result
+
+    def finish_observers(self, result: RunResult) -> None:
+        """Hand the result to every observer (the end of the mission for them)."""
+        for observer in self.observers:
+            observer.finish(self, result)
 
     def fly(self, progress: Callable[[float], None] | None = None) -> tuple[StopReason, float]:
         """The loop of :meth:`run` without the result: ``(why it stopped, wall s)``."""
@@ -280,6 +296,8 @@ class Simulation:
         max_steps = round(self.config.max_time_s / self.config.dt_s)
         per_second = max(1, round(1.0 / self.config.dt_s))
         self.recorder.record_states(0.0, self.states, self.agents)
+        for observer in self.observers:
+            observer.start(self)
         stop = StopReason.TIME_LIMIT
         while self.step_index < max_steps:
             self.step()

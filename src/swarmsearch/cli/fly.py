@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 from pathlib import Path
 
 from swarmsearch.errors import InputError
@@ -160,6 +161,7 @@ def _agent(args: argparse.Namespace) -> int:
 
 def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
     from swarmsearch.cli.mission import _as_option, _summary, run_spec_from_args
+    from swarmsearch.cli.watch import Watch
     from swarmsearch.fileio import write_json
     from swarmsearch.flight.session import SessionOptions
     from swarmsearch.flight.supervisor import (
@@ -200,7 +202,10 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
     children = AgentProcesses(connect=listen, team=team, log_dir=str(out))
     processes = [{"role": "world", "pid": os.getpid(), "exit": None}]
 
+    watch = Watch(args, out)
+
     def start_agents(world) -> None:
+        world.sim.observers.extend(watch.observers)
         # Where everything listens, for a ground station or a test to attach to.
         write_json(
             out / "flight.json",
@@ -236,9 +241,12 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
         children.wait_all()
     finally:
         children.reap()
+        if watch.viewer is not None and sys.exc_info()[0] is not None:
+            watch.close()
     processes[0]["exit"] = 0
     processes += children.history
     paths = write_data(result, out)
+    paths |= watch.paths
     _add_processes(paths["result"], processes)
     if not args.no_figures:
         from swarmsearch.viz.figures import write_figures
@@ -246,6 +254,7 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
         paths |= write_figures(result, out)
     if not args.quiet:
         print(_summary(result, paths, compile_s=compile_s))
+    watch.hold()
     return 0
 
 

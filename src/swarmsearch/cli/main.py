@@ -35,6 +35,7 @@ from swarmsearch.cli.mission import (
     add_mission_options,
     run_spec_from_args,
 )
+from swarmsearch.cli.watch import Watch
 from swarmsearch.errors import FlightError, InputError, ParameterError
 
 if TYPE_CHECKING:  # the simulation is imported when a run starts: `--help` stays quick
@@ -115,21 +116,25 @@ def _cmd_run(args: argparse.Namespace) -> int:
     key_path = None
     if spec.sign and spec.key_file is None:  # a fresh key: kept beside the results (0600)
         key_path = sim.setup.signing_key.write(Path(out) / "team.key")
-    bar, progress = (None, None) if args.quiet else _progress_bar(sim, spec, name)
-    try:
-        result = sim.run(progress=progress)
-    finally:
-        if bar is not None:
-            bar.close()
-    paths = write_data(result, out)
-    if key_path is not None:
-        paths["key"] = key_path
-    if not args.no_figures:
-        from swarmsearch.viz.figures import write_figures
+    with Watch(args, Path(out)) as watch:
+        sim.observers.extend(watch.observers)
+        bar, progress = (None, None) if args.quiet else _progress_bar(sim, spec, name)
+        try:
+            result = sim.run(progress=progress)
+        finally:
+            if bar is not None:
+                bar.close()
+        paths = write_data(result, out)
+        paths |= watch.paths
+        if key_path is not None:
+            paths["key"] = key_path
+        if not args.no_figures:
+            from swarmsearch.viz.figures import write_figures
 
-        paths |= write_figures(result, out)
-    if not args.quiet:
-        print(_summary(result, paths, compile_s=compile_s))
+            paths |= write_figures(result, out)
+        if not args.quiet:
+            print(_summary(result, paths, compile_s=compile_s))
+        watch.hold()
     return 0
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from swarmsearch.cli.argtypes import positive_float, positive_int, seed
+from swarmsearch.cli.watch import add_watch_options
 from swarmsearch.errors import InputError
 
 if TYPE_CHECKING:  # the simulation is imported when a run starts: `--help` stays quick
@@ -120,6 +121,7 @@ def add_mission_options(run: argparse.ArgumentParser) -> None:
     )
     run.add_argument("--no-figures", action="store_true", help="write data files only")
     run.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    add_watch_options(run)
 
 
 def _buildings_line(b: dict) -> str:

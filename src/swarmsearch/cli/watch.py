@@ -1,0 +1,146 @@
+"""The watching options of ``run`` and ``fly``: ``--record``, ``--view``, ``--mcap``.
+
+They attach observers (:mod:`swarmsearch.sim.observers`) to the mission: a Rerun
+recording, a live Rerun web viewer on localhost, an MCAP log for Foxglove. All need the
+``view`` extra; without it each says in one line what to install. None changes the
+mission's result.
+"""
+
+from __future__ import annotations
+
+import argparse
+import uuid
+from pathlib import Path
+from typing import Any
+
+from swarmsearch.errors import InputError
+
+__all__ = ["Watch", "add_watch_options"]
+
+_AUTO = "<out>/mission.rrd"
+
+
+def add_watch_options(p: argparse.ArgumentParser) -> None:
+    """The ``watching`` option group (on ``run`` and ``fly``)."""
+    g = p.add_argument_group(
+        "watching the mission (needs the view extra: pip install 'swarmsearch[view]')"
+    )
+    g.add_argument(
+        "--record",
+        nargs="?",
+        const=_AUTO,
+        default=None,
+        metavar="FILE.rrd",
+        help="write a Rerun recording (default file: mission.rrd in the output directory); "
+        "open it with `swarmsearch view FILE.rrd`",
+    )
+    g.add_argument(
+        "--view",
+        action="store_true",
+        help="serve Rerun's web viewer on localhost and stream the mission into it live",
+    )
+    g.add_argument(
+        "--view-port",
+        type=int,
+        default=None,
+        metavar="PORT",
+        help="the web viewer's HTTP port with --view (default: a free one)",
+    )
+    g.add_argument(
+        "--mcap",
+        default=None,
+        metavar="FILE.mcap",
+        help="write an MCAP log with Foxglove's schemas (opens in Foxglove as is)",
+    )
+
+
+def _rrd_path(value: str, out: Path) -> Path:
+    path = out / "mission.rrd" if value == _AUTO else Path(value)
+    if path.suffix != ".rrd":
+        raise InputError("", "record", f"expected a file name ending in .rrd, got {str(path)!r}")
+    return path
+
+
+class Watch:
+    """The observers the options asked for, opened; a context manager that closes them.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed ``run``/``fly`` options (``record``, ``view``, ``view_port``, ``mcap``).
+    out : Path
+        The run's output directory (the default recording goes there).
+    """
+
+    def __init__(self, args: argparse.Namespace, out: Path) -> None:
+        self.observers: list[Any] = []
+        self.paths: dict[str, Path] = {}
+        self.viewer: Any = None
+        self.recording_id: str | None = None
+        self.rrd: Path | None = None
+        record = getattr(args, "record", None)
+        view = bool(getattr(args, "view", False))
+        mcap = getattr(args, "mcap", None)
+        if mcap is not None and Path(mcap).suffix != ".mcap":
+            raise InputError("", "mcap", f"expected a file name ending in .mcap, got {mcap!r}")
+        if record is None and not view and mcap is None:
+            return
+        if record is not None or view:
+            from swarmsearch.viz.rerun_log import RerunRecorder, require_rerun
+
+            rr = require_rerun()
+            self.rrd = None if record is None else _rrd_path(record, out)
+            if self.rrd is not None:
+                self.rrd.parent.mkdir(parents=True, exist_ok=True)
+            stream = None
+            if view:
+                from swarmsearch.viz.viewer import LiveViewer
+
+                self.recording_id = str(uuid.uuid4())
+                stream = rr.RecordingStream("swarmsearch", recording_id=self.recording_id)
+                self.viewer = LiveViewer(stream, web_port=getattr(args, "view_port", None))
+                print(f"swarmsearch: live view at {self.viewer.url}", flush=True)
+            recorder = RerunRecorder(self.rrd, stream=stream, recording_id=self.recording_id)
+            self.recording_id = recorder.recording_id
+            self.observers.append(recorder)
+            if self.rrd is not None:
+                self.paths["recording"] = self.rrd
+        if mcap is not None:
+            try:
+                from swarmsearch.viz.mcap_log import McapLogger
+            except ImportError:
+                raise InputError(
+                    "", "mcap", "needs the view extra: pip install 'swarmsearch[view]'"
+                ) from None
+            path = Path(mcap)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            self.observers.append(McapLogger(path))
+            self.paths["mcap"] = path
+
+    def __enter__(self) -> Watch:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def hold(self) -> None:
+        """With ``--view``: keep serving the viewer after the mission until Ctrl-C."""
+        if self.viewer is None:
+            return
+        print(
+            f"swarmsearch: the mission is over; the live view stays at {self.viewer.url} "
+            "(Ctrl-C to stop)",
+            flush=True,
+        )
+        try:
+            self.viewer.wait()
+        except KeyboardInterrupt:
+            pass
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        """Stop the live viewer (the files are closed by the observers' ``finish``)."""
+        if self.viewer is not None:
+            self.viewer.close()
+            self.viewer = None

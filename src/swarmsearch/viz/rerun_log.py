@@ -1,0 +1,722 @@
+"""A mission as a Rerun recording: the maps growing, the choices, the team (issue 12).
+
+:class:`RerunRecorder` is an :class:`~swarmsearch.sim.observers.Observer`: it reads the
+simulation and the agents and logs, on the ``sim_time`` timeline (a duration, s):
+
+================================  ==================================================
+entity                            what
+================================  ==================================================
+``truth/surface``                 the truth DSM as a mesh (static; the operator would
+                                  not have it: hide it in the viewer)
+``world/aircraft/<i>``            pose (Transform3D, true state) and a body box
+``world/trails/<i>``              one path segment per recorded state (the view shows
+                                  all up to the cursor)
+``world/scans/<i>``               laser returns, world frame, decimated
+``world/commands/<i>``            commanded velocity, an arrow at the aircraft
+``world/buildings``               the team's detections (boxes, ids), coloured by
+                                  status: unsearched, claimed, searched
+``world/fugitive``                where he is, once sighted
+``maps/<i>/height``               the aircraft's own height map (GridMap, 1 Hz at its
+                                  plans), unobserved cells faint, unknown clear
+``maps/<i>/distance``             the Voronoi-like distance transform of its
+                                  unobserved area (while mapping)
+``maps/<i>/candidates``           candidate aimpoints (size = node value)
+``maps/<i>/aimpoint``             the chosen aimpoint; ``maps/<i>/standoff`` the
+                                  stand-off it is viewed from
+``maps/<i>/search_path``          the perimeter loop being flown (SEARCH)
+``maps/<i>/threshold``            the threshold image at detection; the rectangles in
+                                  ``maps/<i>/detections``
+``modes/<i>``                     the mode (StateChange: the state timeline view)
+``log/<i>``                       each transition with its reason; claims, results
+``plots/...``                     closest pair (horizontal, 3D, commanded), coverage
+                                  per aircraft and team, radio bytes sent, terrain
+                                  cells received, dropped and refused frames
+================================  ==================================================
+
+with a blueprint (:func:`mission_blueprint`): the world in 3D, one map panel per
+aircraft, the plots and the mode timeline. Frames: world ENU metres, z up.
+
+The recorder reads and never writes (a test runs a mission with and without it and
+compares ``result.json``). The ``.rrd`` format changes between Rerun's minor versions:
+``pyproject.toml`` pins the minor version the view extra installs.
+"""
+
+from __future__ import annotations
+
+import math
+import uuid
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from swarmsearch.errors import InputError
+from swarmsearch.viz import snapshot as sn
+
+if TYPE_CHECKING:
+    import rerun as rr
+
+    from swarmsearch.sim.result import RunResult
+    from swarmsearch.sim.simulation import Simulation
+
+__all__ = ["RerunRecorder", "mission_blueprint", "require_rerun"]
+
+TIMELINE = "sim_time"
+APPLICATION_ID = "swarmsearch"
+
+# Aircraft colours (RGB), cycled: tab10 without the greys.
+_PALETTE = np.array(
+    [
+        [31, 119, 180],
+        [255, 127, 14],
+        [44, 160, 44],
+        [214, 39, 40],
+        [148, 103, 189],
+        [140, 86, 75],
+        [227, 119, 194],
+        [188, 189, 34],
+        [23, 190, 207],
+    ],
+    dtype=np.uint8,
+)
+_STATUS_RGB = {
+    "unsearched": (150, 150, 150),
+    "claimed": (255, 165, 0),
+    "searched": (60, 180, 75),
+}
+_MODES = ("MAP", "FIND_BLDGS", "SELECT_NEXT", "SEARCH", "CORRAL", "LOITER")
+
+
+def require_rerun() -> Any:
+    """The ``rerun`` module, or a one-line :class:`InputError` saying what to install."""
+    try:
+        import rerun
+    except ImportError:
+        raise InputError(
+            "", "record", "needs the view extra: pip install 'swarmsearch[view]'"
+        ) from None
+    return rerun
+
+
+def aircraft_rgb(i: int) -> tuple[int, int, int]:
+    """The colour of aircraft ``i`` in every view (RGB bytes)."""
+    c = _PALETTE[i % len(_PALETTE)]
+    return int(c[0]), int(c[1]), int(c[2])
+
+
+def _quaternion_xyzw(roll: float, pitch: float, yaw: float) -> list[float]:
+    """Body-to-world rotation as a unit quaternion (x, y, z, w), ZYX Euler angles, rad."""
+    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
+    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
+    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
+    return [
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+        cr * cp * cy + sr * sp * sy,
+    ]
+
+
+def _height_rgba(layers: sn.MapLayers, z_lo: float, z_hi: float) -> NDArray[np.uint8]:
+    """RGBA (R, C, 4) of a height map: viridis by height, observed cells opaque,
+    seen-but-unconfirmed cells faint, unknown cells clear."""
+    from matplotlib import colormaps
+
+    h = layers.height
+    known = np.isfinite(h)
+    span = max(z_hi - z_lo, 1e-6)
+    u = np.clip((np.where(known, h, z_lo) - z_lo) / span, 0.0, 1.0)
+    rgba = (colormaps["viridis"](u) * 255).astype(np.uint8)
+    alpha = np.where(layers.observed, 255, np.where(known, 70, 0)).astype(np.uint8)
+    rgba[..., 3] = alpha
+    return np.ascontiguousarray(rgba)
+
+
+def _distance_rgba(distance: NDArray[np.integer]) -> NDArray[np.uint8]:
+    """RGBA (R, C, 4) of the unobserved-area distance transform: magma by distance,
+    observed cells (distance 0) clear."""
+    from matplotlib import colormaps
+
+    d = np.asarray(distance, dtype=np.float64)
+    top = max(float(d.max()), 1.0)
+    rgba = (colormaps["magma"](d / top) * 255).astype(np.uint8)
+    rgba[..., 3] = np.where(d > 0, 200, 0).astype(np.uint8)
+    return np.ascontiguousarray(rgba)
+
+
+def _grid_map(rr: Any, rgba: NDArray[np.uint8], grid: Any, z: float) -> Any:
+    """A GridMap of an (R, C, 4) raster on ``grid`` at height ``z`` m (row 0 south)."""
+    rows, cols = rgba.shape[:2]
+    return rr.GridMap(
+        data=rgba.tobytes(),
+        format=rr.components.ImageFormat(
+            width=cols, height=rows, color_model="RGBA", channel_datatype="U8"
+        ),
+        cell_size=float(grid.resolution),
+        translation=[float(grid.origin[0]), float(grid.origin[1]), float(z)],
+    )
+
+
+def _surface_mesh(world: Any, *, step_m: float = 1.0) -> tuple[NDArray, NDArray, NDArray]:
+    """The truth DSM as a triangle mesh: vertices (V, 3) m, triangles (T, 3), colours
+    (V, 3) bytes; sampled every ``step_m`` metres (at least one DSM cell)."""
+    from matplotlib import colormaps
+
+    grid = world.grid
+    k = max(1, round(step_m / grid.resolution))
+    z = np.asarray(world.dsm)[::k, ::k]
+    rows, cols = z.shape
+    res = grid.resolution * k
+    xs = grid.origin[0] + (np.arange(cols) + 0.5) * res
+    ys = grid.origin[1] + (np.arange(rows) + 0.5) * res
+    gx, gy = np.meshgrid(xs, ys)
+    verts = np.column_stack([gx.ravel(), gy.ravel(), z.ravel()]).astype(np.float32)
+    idx = np.arange(rows * cols).reshape(rows, cols)
+    a, b = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel()
+    c, d = idx[1:, :-1].ravel(), idx[1:, 1:].ravel()
+    tris = np.concatenate([np.column_stack([a, b, d]), np.column_stack([a, d, c])]).astype(
+        np.uint32
+    )
+    lo, hi = float(z.min()), float(z.max())
+    u = (z.ravel() - lo) / max(hi - lo, 1e-6)
+    colours = (colormaps["cividis"](0.25 + 0.75 * u)[:, :3] * 255).astype(np.uint8)
+    return verts, tris, colours
+
+
+def mission_blueprint(n_aircraft: int) -> Any:
+    """The layout a newcomer sees first: the world in 3D (left), one map panel per
+    aircraft (tabs beside it), the plots and the mode timeline below."""
+    import rerun.blueprint as rrb
+
+    top_down = rrb.EyeControls3D(
+        kind=rrb.Eye3DKind.Orbital, position=[0.0, -60.0, 320.0], look_target=[0.0, 0.0, 0.0]
+    )
+    # Only the trails accumulate; every other entity shows its latest value.
+    world = rrb.Spatial3DView(
+        name="World (hide truth/ for the operator's view)",
+        origin="/",
+        contents=["/world/**", "/truth/**"],
+    )
+    trails = rrb.Spatial3DView(
+        name="Paths",
+        origin="/",
+        contents=["/world/trails/**", "/world/buildings", "/truth/**"],
+        time_ranges=[
+            rrb.VisibleTimeRange(
+                "sim_time",
+                start=rrb.TimeRangeBoundary.infinite(),
+                end=rrb.TimeRangeBoundary.cursor_relative(),
+            )
+        ],
+        eye_controls=top_down,
+    )
+    maps = [
+        rrb.Spatial3DView(
+            name=f"Aircraft {i}: map and plan",
+            origin="/",
+            contents=[f"/maps/{i}/**", f"/world/aircraft/{i}/**", f"/world/commands/{i}"],
+            eye_controls=top_down,
+        )
+        for i in range(n_aircraft)
+    ]
+    plots = rrb.Vertical(
+        rrb.TimeSeriesView(name="Closest pair, m", origin="/plots/separation"),
+        rrb.TimeSeriesView(name="Coverage", origin="/plots/coverage"),
+        rrb.TimeSeriesView(name="Radio", origin="/plots/radio"),
+    )
+    timeline = rrb.Vertical(
+        rrb.StateTimelineView(name="Modes", origin="/modes"),
+        rrb.TextLogView(name="Events", origin="/log"),
+    )
+    return rrb.Blueprint(
+        rrb.Vertical(
+            rrb.Horizontal(
+                rrb.Tabs(world, trails, name="Team"),
+                rrb.Tabs(*maps, name="Aircraft"),
+            ),
+            rrb.Horizontal(plots, timeline),
+            row_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
+
+
+class _Columns:
+    """Rows buffered per entity and sent as columns (``send_columns``): one Python call
+    per entity and flush instead of one per row (logging row by row cost as much as
+    the mission itself)."""
+
+    def __init__(self) -> None:
+        self.rows: dict[str, tuple[str, list[float], dict[str, list]]] = {}
+
+    def add(self, entity: str, kind: str, t: float, **fields: Any) -> None:
+        _, times, cols = self.rows.setdefault(entity, (kind, [], {}))
+        times.append(t)
+        for k, v in fields.items():
+            cols.setdefault(k, []).append(v)
+
+    def flush(self, rr: Any, stream: Any) -> int:
+        """Send every buffered column; returns how many rows went."""
+        sent = 0
+        for entity, (kind, times, cols) in self.rows.items():
+            if not times:
+                continue
+            index = [rr.TimeColumn(TIMELINE, duration=np.asarray(times, dtype=np.float64))]
+            if kind == "transform":
+                columns = rr.Transform3D.columns(
+                    translation=np.asarray(cols["translation"], dtype=np.float64),
+                    quaternion=np.asarray(cols["quaternion"], dtype=np.float64),
+                )
+            elif kind == "scalar":
+                columns = rr.Scalars.columns(scalars=np.asarray(cols["value"], dtype=np.float64))
+            elif kind == "segment":
+                columns = rr.LineStrips3D.columns(
+                    strips=[np.asarray(x, dtype=np.float32) for x in cols["strip"]]
+                ).partition(np.ones(len(times), dtype=np.int64))
+            elif kind == "arrow":
+                columns = rr.Arrows3D.columns(
+                    origins=np.asarray(cols["origin"], dtype=np.float32),
+                    vectors=np.asarray(cols["vector"], dtype=np.float32),
+                )
+            else:  # pragma: no cover - a programming error
+                raise AssertionError(kind)
+            stream.send_columns(entity, indexes=index, columns=columns)
+            sent += len(times)
+            times.clear()
+            cols.clear()
+        return sent
+
+
+class RerunRecorder:
+    """Log a mission into a Rerun recording stream (see the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        Write the recording to this ``.rrd`` file (written as the mission flies; a
+        crash leaves what was logged so far, readable).
+    stream : rerun.RecordingStream, optional
+        Log into this stream instead (a live viewer's); ``path`` and ``stream`` may be
+        given together (both sinks).
+    scan_every : int
+        Log one laser scan in this many of each aircraft's (default 5: 2.5 Hz at the
+        LD-MRS's 12.5 Hz).
+    beam_every : int
+        Keep one beam in this many of a logged scan (default 8).
+    map_period_s : float
+        Least time between two logged maps of one aircraft, s (default 1: the plan
+        rate).
+    flush_period_s : float
+        Poses, trails, commands and the closest pair are buffered and sent as columns
+        every this many simulated seconds (default 2; a live viewer lags by as much).
+    recording_id : str, optional
+        The recording's id (default: a fresh UUID). Processes that log one mission
+        (``fly``) share it, so the viewer shows them as one recording.
+    """
+
+    def __init__(
+        self,
+        path: str | Path | None = None,
+        *,
+        stream: rr.RecordingStream | None = None,
+        scan_every: int = 5,
+        beam_every: int = 8,
+        map_period_s: float = 1.0,
+        flush_period_s: float = 2.0,
+        recording_id: str | None = None,
+    ) -> None:
+        self.rr = require_rerun()
+        for name, v in (("scan_every", scan_every), ("beam_every", beam_every)):
+            if not (isinstance(v, int) and v >= 1):
+                raise ValueError(f"{name}: expected an integer >= 1, got {v!r}")
+        if not (map_period_s >= 0 and math.isfinite(map_period_s)):
+            raise ValueError(f"map_period_s: expected a number >= 0, got {map_period_s!r}")
+        if not (flush_period_s >= 0 and math.isfinite(flush_period_s)):
+            raise ValueError(f"flush_period_s: expected a number >= 0, got {flush_period_s!r}")
+        self.scan_every, self.beam_every, self.map_period_s = scan_every, beam_every, map_period_s
+        self.flush_period_s = flush_period_s
+        self.recording_id = recording_id or str(uuid.uuid4())
+        self.path = None if path is None else Path(path)
+        if stream is None:
+            stream = self.rr.RecordingStream(APPLICATION_ID, recording_id=self.recording_id)
+            if self.path is None:
+                raise ValueError("RerunRecorder: give a path or a stream")
+            stream.save(str(self.path))
+        elif self.path is not None:
+            stream.save(str(self.path))
+        self.stream = stream
+        self._scan_count: list[int] = []
+        self._map_t: list[float] = []
+        self._transitions: list[int] = []
+        self._last_xyz: list[NDArray[np.float64] | None] = []
+        self._buildings_key: Any = None
+        self._threshold_logged: list[bool] = []
+        self._searched: set[int] = set()
+        self._claims: dict[int, int | None] = {}
+        self._fugitive_logged = False
+        self._record_every = 1
+        self._columns = _Columns()
+        self._next_flush_t = 0.0
+        self.messages = 0
+
+    # -- helpers ---------------------------------------------------------------------
+    def _log(self, path: str, *archetypes: Any, static: bool = False) -> None:
+        self.stream.log(path, *archetypes, static=static)
+        self.messages += 1
+
+    def _time(self, t: float) -> None:
+        self.stream.set_time(TIMELINE, duration=float(t))
+
+    # -- the observer calls ----------------------------------------------------------
+    def start(self, sim: Simulation) -> None:
+        rr = self.rr
+        n = len(sim.states)
+        self._scan_count = [0] * n
+        self._map_t = [-math.inf] * n
+        self._transitions = [0] * n
+        self._last_xyz = [None] * n
+        self._threshold_logged = [False] * n
+        self._record_every = sim._record_every
+        self.stream.send_blueprint(mission_blueprint(n))
+        self._log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        verts, tris, colours = _surface_mesh(sim.world)
+        self._log(
+            "truth/surface",
+            rr.Mesh3D(vertex_positions=verts, triangle_indices=tris, vertex_colors=colours),
+            static=True,
+        )
+        scenario = sim.world.scenario
+        lo, hi = np.asarray(scenario.area_min), np.asarray(scenario.area_max)
+        z = float(sim.world.ground_m) + 0.2
+        ring = [[lo[0], lo[1], z], [hi[0], lo[1], z], [hi[0], hi[1], z], [lo[0], hi[1], z]]
+        self._log(
+            "world/search_area",
+            rr.LineStrips3D([[*ring, ring[0]]], colors=[(255, 255, 255)], radii=0.3),
+            static=True,
+        )
+        for i in range(n):
+            self._log(
+                f"world/aircraft/{i}/body",
+                rr.Boxes3D(
+                    half_sizes=[[1.8, 0.5, 0.4]],
+                    colors=[aircraft_rgb(i)],
+                    labels=[f"aircraft {i}"],
+                    fill_mode="solid",
+                ),
+                static=True,
+            )
+            self._log(f"plots/coverage/{i}", rr.SeriesLines(colors=[aircraft_rgb(i)]), static=True)
+            self._log(
+                f"world/trails/{i}",
+                rr.LineStrips3D.from_fields(colors=[aircraft_rgb(i)], radii=[0.25]),
+                static=True,
+            )
+            self._log(
+                f"world/commands/{i}",
+                rr.Arrows3D.from_fields(colors=[aircraft_rgb(i)]),
+                static=True,
+            )
+            self._log(
+                f"world/scans/{i}",
+                rr.Points3D.from_fields(colors=[aircraft_rgb(i)], radii=[0.15]),
+                static=True,
+            )
+        self._log(
+            "plots/separation/commanded",
+            rr.SeriesLines(colors=[(200, 60, 60)], names=["commanded"]),
+            static=True,
+        )
+        self._time(0.0)
+        self._log_states(sim, 0.0)
+        self._log_modes(sim, 0.0)
+
+    def step(self, sim: Simulation, planned: bool) -> None:
+        t = sim.t
+        timed = False  # the stream's clock is set only when something is logged
+        for i, readings in enumerate(sim.step_readings):
+            if readings:
+                if not timed:
+                    self._time(t)
+                    timed = True
+                self._log_readings(sim, i, readings)
+        if sim.step_index % self._record_every == 0:
+            self._log_states(sim, t)
+        if planned:
+            if not timed:
+                self._time(t)
+            self._log_modes(sim, t)
+            self._log_plans(sim, t)
+            self._log_team(sim, t)
+
+    def finish(self, sim: Simulation, result: RunResult) -> None:
+        self._time(sim.t)
+        self._log_states(sim, sim.t)
+        self._log_modes(sim, sim.t)
+        self._log_team(sim, sim.t)
+        self._flush(sim.t)
+        self._log(
+            "log/mission",
+            self.rr.TextLog(
+                f"{result.outcome.value} at {result.mission_time_s:.1f} s "
+                f"(mapping {result.mapping_time_s} s)",
+                level="INFO",
+            ),
+        )
+        self.stream.flush()
+        if self.path is not None:
+            # Closing the stream ends the file (its footer); a live viewer's stream is
+            # its owner's to close.
+            self.stream.disconnect()
+
+    # -- what is logged --------------------------------------------------------------
+    def _log_states(self, sim: Simulation, t: float) -> None:
+        """Pose, trail segment, commanded velocity and closest pair (buffered columns)."""
+        cols = self._columns
+        for i, s in enumerate(sim.states):
+            p = np.asarray(s.position, dtype=np.float64)
+            cols.add(
+                f"world/aircraft/{i}",
+                "transform",
+                t,
+                translation=p,
+                quaternion=_quaternion_xyzw(s.roll, s.pitch, s.yaw),
+            )
+            last = self._last_xyz[i]
+            if last is not None and not np.array_equal(last, p):
+                cols.add(f"world/trails/{i}", "segment", t, strip=[last, p])
+            self._last_xyz[i] = p.copy()
+            v = sim.commands[i].velocity_xy
+            cols.add(
+                f"world/commands/{i}",
+                "arrow",
+                t,
+                origin=p,
+                vector=[2.0 * v[0], 2.0 * v[1], 0.0],
+            )
+        horiz, full = sn.pairwise_distances(sim.states)
+        if math.isfinite(horiz):
+            cols.add("plots/separation/horizontal", "scalar", t, value=horiz)
+            cols.add("plots/separation/3d", "scalar", t, value=full)
+            cols.add("plots/separation/commanded", "scalar", t, value=sim.setup.separation_m)
+        if t >= self._next_flush_t:
+            self._flush(t)
+
+    def _flush(self, t: float) -> None:
+        self.messages += self._columns.flush(self.rr, self.stream)
+        self._next_flush_t = t + self.flush_period_s
+
+    def _log_readings(self, sim: Simulation, i: int, readings: list) -> None:
+        rr = self.rr
+        for scan in sn.laser_scans(readings):
+            k = self._scan_count[i]
+            self._scan_count[i] = k + 1
+            if k % self.scan_every:
+                continue
+            pts = sn.scan_returns(scan, sim.states[i], every=self.beam_every)
+            self._log(f"world/scans/{i}", rr.Points3D(pts.astype(np.float32)))
+        for sighting in sn.sightings(readings):
+            self._log(
+                "world/fugitive",
+                rr.Points3D(
+                    [np.asarray(sighting.position, dtype=np.float64)],
+                    colors=[(255, 0, 0)],
+                    radii=2.0,
+                    labels=["fugitive"],
+                ),
+            )
+            self._log(f"log/{i}", rr.TextLog("sighted the fugitive", level="WARN"))
+
+    def _log_modes(self, sim: Simulation, t: float) -> None:
+        rr = self.rr
+        for i, agent in enumerate(sim.agents):
+            trs = getattr(agent, "transitions", None) or []
+            for tr in trs[self._transitions[i] :]:
+                self._time(tr.t)
+                self._log(f"modes/{i}", rr.StateChange(state=[str(tr.target.value)]))
+                src = "start" if tr.source is None else tr.source.value
+                self._log(f"log/{i}", rr.TextLog(f"{src} -> {tr.target.value}: {tr.reason}"))
+            self._transitions[i] = len(trs)
+        self._time(t)
+
+    def _log_plans(self, sim: Simulation, t: float) -> None:
+        rr = self.rr
+        z_lo = float(sim.world.ground_m)
+        z_hi = z_lo + 15.0
+        for i, agent in enumerate(sim.agents):
+            if t - self._map_t[i] < self.map_period_s - 1e-9:
+                continue
+            self._map_t[i] = t
+            layers = sn.agent_map(agent)
+            base = f"maps/{i}"
+            if layers is not None:
+                self._log(
+                    f"{base}/height",
+                    _grid_map(rr, _height_rgba(layers, z_lo, z_hi), layers.grid, z_lo),
+                )
+                self._log(f"plots/coverage/{i}", rr.Scalars(float(agent.coverage())))
+            plan = getattr(agent, "last_plan", None)
+            mapping = getattr(agent, "mode", None) is not None and agent.mode.value == "MAP"
+            if plan is not None and mapping and layers is not None:
+                # The distance transform is of the search area's cells (area_grid).
+                grid = getattr(agent, "area_grid", layers.grid)
+                distance = np.asarray(plan.distance)
+                if distance.shape == (grid.rows, grid.cols):
+                    self._log(
+                        f"{base}/distance",
+                        _grid_map(rr, _distance_rgba(distance), grid, z_lo + 0.3),
+                    )
+                nodes = np.asarray(plan.nodes_xy, dtype=np.float64).reshape(-1, 2)
+                if len(nodes):
+                    vals = np.asarray(plan.node_values_m, dtype=np.float64)
+                    zc = np.full((len(nodes), 1), z_lo + 1.0)
+                    self._log(
+                        f"{base}/candidates",
+                        rr.Points3D(
+                            np.hstack([nodes, zc]),
+                            radii=np.clip(0.05 * vals, 0.4, 3.0),
+                            colors=[(255, 255, 255)],
+                        ),
+                    )
+                else:
+                    self._log(f"{base}/candidates", rr.Clear(recursive=False))
+                if plan.aimpoint_xy is not None:
+                    a = np.asarray(plan.aimpoint_xy, dtype=np.float64)
+                    self._log(
+                        f"{base}/aimpoint",
+                        rr.Points3D(
+                            [[a[0], a[1], z_lo + 1.5]],
+                            radii=2.0,
+                            colors=[(230, 30, 30)],
+                            labels=[plan.reason.split(" ", 1)[0]],
+                        ),
+                    )
+                view = getattr(agent, "viewpoint", None)
+                if view is not None:
+                    v = np.asarray(view.xy, dtype=np.float64)
+                    zv = float(sim.states[i].position[2])
+                    self._log(
+                        f"{base}/standoff",
+                        rr.Points3D(
+                            [[v[0], v[1], zv]],
+                            radii=1.2,
+                            colors=[aircraft_rgb(i)],
+                            labels=["stand-off"],
+                        ),
+                    )
+            elif mapping is False:
+                for name in ("distance", "candidates", "aimpoint", "standoff"):
+                    self._log(f"{base}/{name}", rr.Clear(recursive=False))
+            path = getattr(agent, "search_path", None)
+            if path is not None:
+                xy = np.asarray(path, dtype=np.float64).reshape(-1, 2)
+                zz = np.full((len(xy), 1), sim.states[i].position[2])
+                self._log(
+                    f"{base}/search_path",
+                    rr.LineStrips3D([np.hstack([xy, zz])], colors=[aircraft_rgb(i)], radii=0.3),
+                )
+            buildings = getattr(agent, "buildings", None)
+            if buildings is not None and not self._threshold_logged[i] and layers is not None:
+                self._threshold_logged[i] = True
+                self._log_detections(sim, i, agent, layers, buildings)
+
+    def _log_detections(
+        self, sim: Simulation, i: int, agent: Any, layers: sn.MapLayers, buildings: Any
+    ) -> None:
+        """The threshold image and the fitted rectangles, once the aircraft has them."""
+        rr = self.rr
+        from swarmsearch.planning.buildings import threshold_mask
+        from swarmsearch.planning.ground import estimate_ground
+
+        z_lo = float(sim.world.ground_m)
+        grid = getattr(agent, "map_grid", layers.grid)
+        ground = estimate_ground(layers.height, layers.observed, grid)
+        mask = threshold_mask(layers.height, ground, observed=layers.observed)
+        rgba = np.zeros((*mask.shape, 4), dtype=np.uint8)
+        rgba[mask] = (255, 255, 255, 160)
+        self._log(f"maps/{i}/threshold", _grid_map(rr, rgba, layers.grid, z_lo + 0.6))
+        boxes = sn.building_boxes(buildings)
+        strips = [
+            np.column_stack([np.vstack([c, c[:1]]), np.full(5, z_lo + h)]) for _, c, h in boxes
+        ]
+        self._log(
+            f"maps/{i}/detections",
+            rr.LineStrips3D(
+                strips, colors=[(255, 255, 0)], radii=0.3, labels=[f"B{b}" for b, _, _ in boxes]
+            ),
+        )
+        self._log(f"log/{i}", rr.TextLog(f"has {len(boxes)} buildings"))
+
+    def _log_team(self, sim: Simulation, t: float) -> None:
+        rr = self.rr
+        agents = sim.agents
+        source = next((a for a in agents if getattr(a, "buildings", None) is not None), None)
+        searched: set[int] = set()
+        claims: dict[int, int | None] = {}
+        for i, a in enumerate(agents):
+            searched |= set(getattr(a, "searched", None) or ())
+            claims[i] = getattr(a, "claim", None)
+        for i, c in claims.items():
+            if c != self._claims.get(i) and c is not None:
+                self._log(f"log/{i}", rr.TextLog(f"claims building {c}"))
+        for b in sorted(searched - self._searched):
+            self._log("log/team", rr.TextLog(f"building {b} searched: empty"))
+        if source is not None:
+            boxes = sn.building_boxes(source.buildings)
+            key = (
+                len(boxes),
+                frozenset(searched),
+                tuple(sorted((k, v) for k, v in claims.items() if v is not None)),
+            )
+            if key != self._buildings_key:
+                self._buildings_key = key
+                claimed = {c for c in claims.values() if c is not None}
+                z0 = float(sim.world.ground_m)
+                centres, halves, quats, colours, labels = [], [], [], [], []
+                for bid, corners, h in boxes:
+                    c = corners.mean(axis=0)
+                    e1, e2 = corners[1] - corners[0], corners[3] - corners[0]
+                    heading = math.atan2(e1[1], e1[0])
+                    centres.append([c[0], c[1], z0 + 0.5 * h])
+                    halves.append([0.5 * np.hypot(*e1), 0.5 * np.hypot(*e2), 0.5 * h])
+                    quats.append(rr.Quaternion(xyzw=_quaternion_xyzw(0.0, 0.0, heading)))
+                    status = (
+                        "searched"
+                        if bid in searched
+                        else ("claimed" if bid in claimed else "unsearched")
+                    )
+                    colours.append(_STATUS_RGB[status])
+                    labels.append(f"B{bid} {status}")
+                self._log(
+                    "world/buildings",
+                    rr.Boxes3D(
+                        centers=centres,
+                        half_sizes=halves,
+                        quaternions=quats,
+                        colors=colours,
+                        labels=labels,
+                    )
+                    if boxes
+                    else rr.Clear(recursive=False),
+                )
+        self._searched, self._claims = searched, claims
+        team_cov = sim.recorder.coverage_curve[-1][1] if sim.recorder.coverage_curve else None
+        if team_cov is not None:
+            self._log("plots/coverage/team", rr.Scalars(float(team_cov)))
+        counters = getattr(sim.network, "counters", None)
+        for i, a in enumerate(agents):
+            ac = getattr(a, "counters", None)
+            if counters is not None and i < len(counters):
+                c = counters[i]
+                self._log(f"plots/radio/sent_bytes/{i}", rr.Scalars(float(c.sent_bytes)))
+                self._log(
+                    f"plots/radio/dropped_frames/{i}",
+                    rr.Scalars(float(c.dropped_frames + c.lost_frames)),
+                )
+            if ac is not None:
+                self._log(
+                    f"plots/radio/terrain_cells_received/{i}",
+                    rr.Scalars(float(ac.terrain_cells_received)),
+                )
+                refused = ac.refused_unsigned + ac.refused_bad_signature + ac.refused_replay
+                self._log(f"plots/radio/refused_frames/{i}", rr.Scalars(float(refused)))

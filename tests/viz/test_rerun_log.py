@@ -1,0 +1,106 @@
+"""The Rerun recording of a mission, read back with Rerun's own reader (issue 12)."""
+
+from __future__ import annotations
+
+import collections
+
+import numpy as np
+import pytest
+
+rr = pytest.importorskip("rerun", reason="the view extra (rerun-sdk) is not installed")
+
+from swarmsearch.sim.build import build_simulation  # noqa: E402
+from swarmsearch.sim.runspec import RunSpec  # noqa: E402
+from swarmsearch.viz.rerun_log import RerunRecorder  # noqa: E402
+
+SPEC = RunSpec(scenario="tiny", aircraft=2, max_time_s=300.0)
+
+
+def _without_wall(d: dict) -> dict:
+    d = dict(d)
+    d.pop("wall_time_s")
+    return d
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    """A recorded tiny mission: (result, the .rrd's chunks, the plain run's result)."""
+    path = tmp_path_factory.mktemp("rrd") / "mission.rrd"
+    sim = build_simulation(SPEC)
+    sim.observers.append(RerunRecorder(path))
+    result = sim.run()
+    plain = build_simulation(SPEC).run()
+    reader = rr.chunk.RrdReader(str(path))
+    stores = reader.recordings()
+    assert len(stores) == 1 and stores[0].application_id == "swarmsearch"
+    chunks = reader.store(store=stores[0]).stream().to_chunks()
+    return result, chunks, plain, reader
+
+
+def _rows(chunks) -> collections.Counter:
+    rows: collections.Counter = collections.Counter()
+    for c in chunks:
+        rows[c.entity_path] += c.num_rows
+    return rows
+
+
+def _times(chunks, entity: str) -> np.ndarray:
+    out = []
+    for c in chunks:
+        if c.entity_path == entity and not c.is_static:
+            rb = c.to_record_batch()
+            out.append(rb.column(rb.schema.names.index("sim_time")).cast("int64").to_numpy())
+    return np.sort(np.concatenate(out)) * 1e-9  # durations are stored in ns
+
+
+def test_recording_does_not_change_the_result(recorded):
+    result, _, plain, _ = recorded
+    assert result.outcome.value == "CORRAL"
+    assert _without_wall(result.to_dict()) == _without_wall(plain.to_dict())
+
+
+def test_the_recording_holds_each_aircraft_its_maps_and_the_team(recorded):
+    result, chunks, _, reader = recorded
+    rows = _rows(chunks)
+    for i in range(2):
+        n_states = sum(1 for r in result.recorder.rows if r[1] == i)
+        assert rows[f"/world/aircraft/{i}"] == n_states  # one pose per trajectory row
+        assert rows[f"/world/trails/{i}"] >= n_states // 2
+        assert rows[f"/world/scans/{i}"] > 0
+        assert rows[f"/maps/{i}/height"] > 0
+        assert rows[f"/maps/{i}/distance"] > 0  # the Voronoi surface while mapping
+        assert rows[f"/maps/{i}/candidates"] > 0
+        # One StateChange per transition: MAP ... CORRAL.
+        agent = result.agents[i]
+        assert rows[f"/modes/{i}"] == len(agent.transitions)
+    assert rows["/truth/surface"] == 1
+    assert rows["/world/buildings"] > 0
+    assert rows["/world/fugitive"] >= 1
+    for plot in ("separation/horizontal", "separation/3d", "coverage/team", "radio/sent_bytes/0"):
+        assert rows[f"/plots/{plot}"] > 0, plot
+    assert len(reader.blueprints()) == 1  # the layout travels with the recording
+
+
+def test_the_time_range_is_the_mission(recorded):
+    result, chunks, _, _ = recorded
+    t = _times(chunks, "/world/aircraft/0")
+    assert t[0] == pytest.approx(0.0)
+    assert t[-1] == pytest.approx(result.sim_time_s, abs=1e-6)
+    assert np.all(np.diff(t) > 0)
+    modes = _times(chunks, "/modes/1")
+    assert modes[0] == pytest.approx(0.0) and modes[-1] <= result.sim_time_s + 1e-9
+
+
+def test_a_pose_matches_the_trajectory(recorded):
+    result, chunks, _, _ = recorded
+    c = next(c for c in chunks if c.entity_path == "/world/aircraft/1")
+    rb = c.to_record_batch()
+    xyz = np.array(rb.column(rb.schema.names.index("Transform3D:translation"))[0][0].as_py())
+    t = rb.column(rb.schema.names.index("sim_time")).cast("int64").to_numpy()[0] * 1e-9
+    row = next(r for r in result.recorder.rows if r[1] == 1 and abs(r[0] - t) < 1e-9)
+    np.testing.assert_allclose(xyz, row[2:5], atol=1e-9)
+
+
+def test_bad_decimation_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="scan_every"):
+        RerunRecorder(tmp_path / "x.rrd", scan_every=0)

@@ -48,5 +48,9 @@ def test_only_viz_may_import_matplotlib():
         if (p.suffix == ".py" and p.stem != "__init__") or (p / "__init__.py").is_file()
     }
     assert set(rule["source_modules"]) == names - {"swarmsearch.viz"}
+    # The recording libraries (the optional view extra) follow the same rule.
+    record = next(c for c in contracts if "rerun" in c.get("forbidden_modules", []))
+    assert set(record["forbidden_modules"]) == {"rerun", "foxglove", "mcap"}
+    assert set(record["source_modules"]) == names - {"swarmsearch.viz"}
     # Only world's point-in-polygon tests (matplotlib.path) are waived, module by module.
     assert all(i.startswith("swarmsearch.world.") for i in rule.get("ignore_imports", []))

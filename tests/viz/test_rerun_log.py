@@ -104,3 +104,35 @@ def test_a_pose_matches_the_trajectory(recorded):
 def test_bad_decimation_is_refused(tmp_path):
     with pytest.raises(ValueError, match="scan_every"):
         RerunRecorder(tmp_path / "x.rrd", scan_every=0)
+
+
+def _entity_rows(path) -> collections.Counter:
+    reader = rr.chunk.RrdReader(str(path))
+    assert len(reader.recordings()) == 1  # one mission, one recording
+    return _rows(reader.store().stream().to_chunks())
+
+
+def test_run_record_writes_the_recording_beside_the_results(tmp_path):
+    from swarmsearch.cli.main import main
+
+    out = tmp_path / "run"
+    argv = ["run", "--scenario", "tiny", "--aircraft", "2", "--no-figures", "--quiet"]
+    assert main([*argv, "--out", str(out), "--record"]) == 0
+    rows = _entity_rows(out / "mission.rrd")
+    assert rows["/world/aircraft/1"] > 0 and rows["/maps/1/height"] > 0
+    assert main([*argv, "--out", str(tmp_path / "bad"), "--record", "x.txt"]) == 2
+
+
+def test_fly_record_merges_each_agent_s_own_map_into_one_recording(tmp_path):
+    """In fly the maps are in the agent processes: each logs its own part, merged at the end."""
+    from swarmsearch.cli.main import main
+
+    out = tmp_path / "fly"
+    argv = ["fly", "--scenario", "tiny", "--aircraft", "2", "--no-figures", "--quiet"]
+    assert main([*argv, "--out", str(out), "--record", "--timeout", "20"]) == 0
+    rows = _entity_rows(out / "mission.rrd")
+    for i in range(2):
+        assert rows[f"/world/aircraft/{i}"] > 0  # the world's part
+        assert rows[f"/maps/{i}/height"] > 0  # agent i's part
+        assert rows[f"/modes/{i}"] >= 2
+    assert not list(out.glob("mission.rrd.agent-*"))

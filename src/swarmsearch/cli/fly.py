@@ -186,6 +186,8 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
         if spawn
         else SessionOptions(listen=[listen], connect=args.connect, mode=args.zenoh_mode)
     )
+    out = args.out or Path("out") / f"fly-{spec.scenario}-seed{spec.seed}"
+    watch = Watch(args, out)
     setup = FlightSetup(
         session=session,
         team=team,
@@ -194,15 +196,13 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
         faults=faults,
         realtime=args.realtime,
         autopilot_host=getattr(args, "autopilot_host", "127.0.0.1"),
+        record=watch.agent_record(),
     )
-    out = args.out or Path("out") / f"fly-{spec.scenario}-seed{spec.seed}"
     out.mkdir(parents=True, exist_ok=True)
     compile_s = warm_up()
     terminate_as_interrupt()
     children = AgentProcesses(connect=listen, team=team, log_dir=str(out))
     processes = [{"role": "world", "pid": os.getpid(), "exit": None}]
-
-    watch = Watch(args, out)
 
     def start_agents(world) -> None:
         world.sim.observers.extend(watch.observers)
@@ -245,6 +245,7 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
             watch.close()
     processes[0]["exit"] = 0
     processes += children.history
+    watch.merge_agent_parts(len(result.agents))
     paths = write_data(result, out)
     paths |= watch.paths
     _add_processes(paths["result"], processes)

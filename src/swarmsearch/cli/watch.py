@@ -117,6 +117,34 @@ class Watch:
             self.observers.append(McapLogger(path))
             self.paths["mcap"] = path
 
+    def agent_record(self) -> dict[str, Any] | None:
+        """What each agent process of a ``fly`` logs into the recording (its own map and
+        plan): a part file beside the recording (merged at the end) and/or the live
+        viewer. None when nothing is recorded."""
+        if self.recording_id is None:
+            return None
+        return {
+            "recording_id": self.recording_id,
+            "path": None if self.rrd is None else f"{self.rrd}.agent-{{id}}.rrd",
+            "grpc": None if self.viewer is None else self.viewer.grpc_url,
+        }
+
+    def merge_agent_parts(self, n_aircraft: int) -> None:
+        """After a ``fly``: merge the agents' part files into the recording (Rerun's own
+        ``rrd merge``), then remove them. A part a killed agent left unfinished is read
+        as far as it goes."""
+        if self.rrd is None:
+            return
+        parts = [Path(f"{self.rrd}.agent-{i}.rrd") for i in range(n_aircraft)]
+        parts = [p for p in parts if p.exists()]
+        if not parts:
+            return
+        from swarmsearch.viz.rerun_log import merge_recordings
+
+        merge_recordings([self.rrd, *parts], self.rrd)
+        for p in parts:
+            p.unlink()
+
     def __enter__(self) -> Watch:
         return self
 

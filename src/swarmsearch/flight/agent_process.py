@@ -44,6 +44,23 @@ __all__ = ["AgentProcessError", "fetch_mission", "run_agent"]
 _READING = struct.Struct("<IH")  # tick, index of the reading in the turn
 
 
+def _map_log(mission: Mission, aircraft_id: int) -> Any:
+    """This aircraft's own map and plan into the mission's Rerun recording, when the
+    flight records (``mission.extra["record"]``); else None."""
+    record = mission.extra.get("record")
+    if not record:
+        return None
+    from swarmsearch.viz.rerun_log import AircraftMapLog
+
+    return AircraftMapLog.open(
+        aircraft_id,
+        recording_id=record["recording_id"],
+        path=None if record.get("path") is None else record["path"].format(id=aircraft_id),
+        grpc=record.get("grpc"),
+        ground_m=float(record.get("ground_m", 0.0)),
+    )
+
+
 class AgentProcessError(FlightError):
     """The agent cannot go on (no mission, a turn's data never came): one line."""
 
@@ -146,6 +163,7 @@ class AgentProcess:
                 s.declare_subscriber(topics.control, self._on_control),
             ]
             self._reply = s.declare_publisher(topics.reply(aircraft_id))
+            self.map_log = _map_log(m, aircraft_id)
         except BaseException:
             self.close()
             raise
@@ -226,6 +244,8 @@ class AgentProcess:
             a.sense(t, estimate, *readings)
             a.receive(t, frames)
             planned = a.plan(t)
+            if planned and self.map_log is not None:  # reads the agent, changes nothing
+                self.map_log.plan(t, a, float(estimate.position[2]))
             self.vehicle.send_setpoint(a.command(t), t)
             refused, digests = self.radio.send(t, tick, a.outbox(t), pos)
             a.refused(refused)
@@ -282,6 +302,10 @@ class AgentProcess:
                 self.turn(msg)
 
     def close(self) -> None:
+        log = getattr(self, "map_log", None)
+        if log is not None:
+            log.close()
+            self.map_log = None
         for d in self._decl:
             try:
                 d.undeclare()

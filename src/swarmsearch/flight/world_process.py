@@ -49,6 +49,11 @@ class Fault:
             raise ValueError(f"fault: expected kill or restart, got {self.kind!r}")
 
 
+def _record_extra(record: dict[str, Any] | None, ground_m: float) -> dict[str, Any]:
+    """The mission's ``extra`` for the agents' recording (display height included)."""
+    return {} if record is None else {"record": {**record, "ground_m": float(ground_m)}}
+
+
 def _identity(x: Any) -> Any:
     return x
 
@@ -79,6 +84,10 @@ class FlightSetup:
     autopilot_host: str = "127.0.0.1"
     """Where the autopilot ports listen, and the address the agents are told (give the
     world's reachable address when agents fly from other machines)."""
+    record: dict[str, Any] | None = None
+    """What the agents log into the mission's Rerun recording (``--record``/``--view``):
+    ``recording_id``, and ``path`` (a file per agent, ``{id}`` in it) and/or ``grpc``
+    (a live viewer's URL). None: nothing."""
 
     def __post_init__(self) -> None:
         if self.realtime is not None and not (self.realtime > 0 and math.isfinite(self.realtime)):
@@ -128,6 +137,7 @@ class World:
                     partitions=setup.partitions,
                     sign=spec.sign,
                     lockstep=setup.realtime is None,
+                    extra=_record_extra(setup.record, sim.world.ground_m),
                 )
                 for a, ep in zip(sim.team, self.endpoints, strict=True)
             ]

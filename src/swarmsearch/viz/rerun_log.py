@@ -60,7 +60,13 @@ if TYPE_CHECKING:
     from swarmsearch.sim.result import RunResult
     from swarmsearch.sim.simulation import Simulation
 
-__all__ = ["RerunRecorder", "mission_blueprint", "require_rerun"]
+__all__ = [
+    "AircraftMapLog",
+    "RerunRecorder",
+    "merge_recordings",
+    "mission_blueprint",
+    "require_rerun",
+]
 
 TIMELINE = "sim_time"
 APPLICATION_ID = "swarmsearch"
@@ -97,6 +103,25 @@ def require_rerun() -> Any:
             "", "record", "needs the view extra: pip install 'swarmsearch[view]'"
         ) from None
     return rerun
+
+
+def merge_recordings(sources: list[Path], target: Path) -> None:
+    """Merge ``.rrd`` files (one mission's parts: the world's and each agent's) into
+    ``target`` with the wheel's own ``rerun rrd merge`` (it keeps the blueprint);
+    written beside the target, then renamed over it."""
+    import subprocess
+    import sys
+
+    tmp = target.with_name(target.name + ".merging")
+    cmd = [sys.executable, "-m", "rerun", "rrd", "merge", "--continue-on-error", "-o", str(tmp)]
+    done = subprocess.run(
+        [*cmd, *map(str, sources)], capture_output=True, text=True, timeout=300, check=False
+    )
+    if done.returncode != 0 or not tmp.exists():
+        tmp.unlink(missing_ok=True)
+        last = (done.stderr.strip().splitlines() or ["no output"])[-1]
+        raise RuntimeError(f"rerun rrd merge failed ({done.returncode}): {last}")
+    tmp.replace(target)
 
 
 def aircraft_rgb(i: int) -> tuple[int, int, int]:
@@ -288,6 +313,176 @@ class _Columns:
         return sent
 
 
+class AircraftMapLog:
+    """One aircraft's own map and plan, logged under ``maps/<i>`` at its plans.
+
+    It reads only what that aircraft's agent holds (its height map, its last mapping
+    plan, its stand-off, its search loop, its detections), so the same code logs from
+    the one loop of ``run`` and from the agent's own process in ``fly``.
+
+    Parameters
+    ----------
+    stream : rerun.RecordingStream
+    aircraft : int
+    ground_m : float
+        Height the map rasters are drawn at, m (display only).
+    map_period_s : float
+        Least time between two logged maps, s.
+    """
+
+    def __init__(
+        self, stream: Any, aircraft: int, *, ground_m: float = 0.0, map_period_s: float = 1.0
+    ) -> None:
+        self.rr = require_rerun()
+        self.stream = stream
+        self.i = aircraft
+        self.ground_m = ground_m
+        self.map_period_s = map_period_s
+        self._map_t = -math.inf
+        self._detections_logged = False
+        self._owns_stream = False
+        self.messages = 0
+
+    @classmethod
+    def open(
+        cls,
+        aircraft: int,
+        *,
+        recording_id: str,
+        path: str | None = None,
+        grpc: str | None = None,
+        ground_m: float = 0.0,
+    ) -> AircraftMapLog:
+        """A log with its own stream into the recording ``recording_id``: to the file
+        ``path`` and/or the live viewer at ``grpc`` (an agent process's, in ``fly``)."""
+        rr = require_rerun()
+        stream = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id)
+        sinks = ([] if grpc is None else [rr.GrpcSink(grpc)]) + (
+            [] if path is None else [rr.FileSink(path)]
+        )
+        stream.set_sinks(*sinks)
+        log = cls(stream, aircraft, ground_m=ground_m)
+        log._owns_stream = True
+        return log
+
+    def close(self) -> None:
+        """Flush; close the stream if this log opened it."""
+        self.stream.flush()
+        if self._owns_stream:
+            self.stream.disconnect()
+
+    def _log(self, path: str, *archetypes: Any) -> None:
+        self.stream.log(path, *archetypes)
+        self.messages += 1
+
+    def plan(self, t: float, agent: Any, altitude_m: float) -> int:
+        """Log the aircraft's map and plan at ``t`` (s) if its period has passed;
+        returns how many messages went."""
+        if t - self._map_t < self.map_period_s - 1e-9:
+            return 0
+        layers = sn.agent_map(agent)
+        if layers is None:
+            return 0
+        before = self.messages
+        self._map_t = t
+        rr, i = self.rr, self.i
+        z_lo = self.ground_m
+        self.stream.set_time(TIMELINE, duration=float(t))
+        base = f"maps/{i}"
+        self._log(
+            f"{base}/height",
+            _grid_map(rr, _height_rgba(layers, z_lo, z_lo + 15.0), layers.grid, z_lo),
+        )
+        self._log(f"plots/coverage/{i}", rr.Scalars(float(agent.coverage())))
+        plan = getattr(agent, "last_plan", None)
+        mapping = agent.mode.value == "MAP"
+        if plan is not None and mapping:
+            # The distance transform is of the search area's cells (area_grid).
+            grid = getattr(agent, "area_grid", layers.grid)
+            distance = np.asarray(plan.distance)
+            if distance.shape == (grid.rows, grid.cols):
+                self._log(
+                    f"{base}/distance", _grid_map(rr, _distance_rgba(distance), grid, z_lo + 0.3)
+                )
+            nodes = np.asarray(plan.nodes_xy, dtype=np.float64).reshape(-1, 2)
+            if len(nodes):
+                vals = np.asarray(plan.node_values_m, dtype=np.float64)
+                zc = np.full((len(nodes), 1), z_lo + 1.0)
+                self._log(
+                    f"{base}/candidates",
+                    rr.Points3D(
+                        np.hstack([nodes, zc]),
+                        radii=np.clip(0.05 * vals, 0.4, 3.0),
+                        colors=[(255, 255, 255)],
+                    ),
+                )
+            else:
+                self._log(f"{base}/candidates", rr.Clear(recursive=False))
+            if plan.aimpoint_xy is not None:
+                a = np.asarray(plan.aimpoint_xy, dtype=np.float64)
+                self._log(
+                    f"{base}/aimpoint",
+                    rr.Points3D(
+                        [[a[0], a[1], z_lo + 1.5]],
+                        radii=2.0,
+                        colors=[(230, 30, 30)],
+                        labels=[plan.reason.split(" ", 1)[0]],
+                    ),
+                )
+            view = getattr(agent, "viewpoint", None)
+            if view is not None:
+                v = np.asarray(view.xy, dtype=np.float64)
+                self._log(
+                    f"{base}/standoff",
+                    rr.Points3D(
+                        [[v[0], v[1], altitude_m]],
+                        radii=1.2,
+                        colors=[aircraft_rgb(i)],
+                        labels=["stand-off"],
+                    ),
+                )
+        elif not mapping:
+            for name in ("distance", "candidates", "aimpoint", "standoff"):
+                self._log(f"{base}/{name}", rr.Clear(recursive=False))
+        path = getattr(agent, "search_path", None)
+        if path is not None:
+            xy = np.asarray(path, dtype=np.float64).reshape(-1, 2)
+            zz = np.full((len(xy), 1), altitude_m)
+            self._log(
+                f"{base}/search_path",
+                rr.LineStrips3D([np.hstack([xy, zz])], colors=[aircraft_rgb(i)], radii=0.3),
+            )
+        buildings = getattr(agent, "buildings", None)
+        if buildings is not None and not self._detections_logged:
+            self._detections_logged = True
+            self._log_detections(agent, layers, buildings)
+        return self.messages - before
+
+    def _log_detections(self, agent: Any, layers: sn.MapLayers, buildings: Any) -> None:
+        """The threshold image and the fitted rectangles, once the aircraft has them."""
+        from swarmsearch.planning.buildings import threshold_mask
+        from swarmsearch.planning.ground import estimate_ground
+
+        rr, i, z_lo = self.rr, self.i, self.ground_m
+        grid = getattr(agent, "map_grid", layers.grid)
+        ground = estimate_ground(layers.height, layers.observed, grid)
+        mask = threshold_mask(layers.height, ground, observed=layers.observed)
+        rgba = np.zeros((*mask.shape, 4), dtype=np.uint8)
+        rgba[mask] = (255, 255, 255, 160)
+        self._log(f"maps/{i}/threshold", _grid_map(rr, rgba, layers.grid, z_lo + 0.6))
+        boxes = sn.building_boxes(buildings)
+        strips = [
+            np.column_stack([np.vstack([c, c[:1]]), np.full(5, z_lo + h)]) for _, c, h in boxes
+        ]
+        self._log(
+            f"maps/{i}/detections",
+            rr.LineStrips3D(
+                strips, colors=[(255, 255, 0)], radii=0.3, labels=[f"B{b}" for b, _, _ in boxes]
+            ),
+        )
+        self._log(f"log/{i}", rr.TextLog(f"has {len(boxes)} buildings"))
+
+
 class RerunRecorder:
     """Log a mission into a Rerun recording stream (see the module docstring).
 
@@ -347,11 +542,9 @@ class RerunRecorder:
             stream.save(str(self.path))
         self.stream = stream
         self._scan_count: list[int] = []
-        self._map_t: list[float] = []
         self._transitions: list[int] = []
         self._last_xyz: list[NDArray[np.float64] | None] = []
         self._buildings_key: Any = None
-        self._threshold_logged: list[bool] = []
         self._searched: set[int] = set()
         self._claims: dict[int, int | None] = {}
         self._fugitive_logged = False
@@ -373,10 +566,9 @@ class RerunRecorder:
         rr = self.rr
         n = len(sim.states)
         self._scan_count = [0] * n
-        self._map_t = [-math.inf] * n
         self._transitions = [0] * n
         self._last_xyz = [None] * n
-        self._threshold_logged = [False] * n
+        self._maps: list[AircraftMapLog | None] = [None] * n
         self._record_every = sim._record_every
         self.stream.send_blueprint(mission_blueprint(n))
         self._log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -530,7 +722,8 @@ class RerunRecorder:
     def _log_modes(self, sim: Simulation, t: float) -> None:
         rr = self.rr
         for i, agent in enumerate(sim.agents):
-            trs = getattr(agent, "transitions", None) or []
+            # A fly stand-in keeps what its agent reported (``reported``).
+            trs = getattr(agent, "transitions", None) or getattr(agent, "reported", None) or []
             for tr in trs[self._transitions[i] :]:
                 self._time(tr.t)
                 self._log(f"modes/{i}", rr.StateChange(state=[str(tr.target.value)]))
@@ -540,112 +733,18 @@ class RerunRecorder:
         self._time(t)
 
     def _log_plans(self, sim: Simulation, t: float) -> None:
-        rr = self.rr
-        z_lo = float(sim.world.ground_m)
-        z_hi = z_lo + 15.0
+        # Only the brains this loop holds (in fly, each agent process logs its own).
         for i, agent in enumerate(sim.agents):
-            if t - self._map_t[i] < self.map_period_s - 1e-9:
+            if getattr(agent, "height_map", None) is None:
                 continue
-            self._map_t[i] = t
-            layers = sn.agent_map(agent)
-            base = f"maps/{i}"
-            if layers is not None:
-                self._log(
-                    f"{base}/height",
-                    _grid_map(rr, _height_rgba(layers, z_lo, z_hi), layers.grid, z_lo),
+            if self._maps[i] is None:
+                self._maps[i] = AircraftMapLog(
+                    self.stream,
+                    i,
+                    ground_m=float(sim.world.ground_m),
+                    map_period_s=self.map_period_s,
                 )
-                self._log(f"plots/coverage/{i}", rr.Scalars(float(agent.coverage())))
-            plan = getattr(agent, "last_plan", None)
-            mapping = getattr(agent, "mode", None) is not None and agent.mode.value == "MAP"
-            if plan is not None and mapping and layers is not None:
-                # The distance transform is of the search area's cells (area_grid).
-                grid = getattr(agent, "area_grid", layers.grid)
-                distance = np.asarray(plan.distance)
-                if distance.shape == (grid.rows, grid.cols):
-                    self._log(
-                        f"{base}/distance",
-                        _grid_map(rr, _distance_rgba(distance), grid, z_lo + 0.3),
-                    )
-                nodes = np.asarray(plan.nodes_xy, dtype=np.float64).reshape(-1, 2)
-                if len(nodes):
-                    vals = np.asarray(plan.node_values_m, dtype=np.float64)
-                    zc = np.full((len(nodes), 1), z_lo + 1.0)
-                    self._log(
-                        f"{base}/candidates",
-                        rr.Points3D(
-                            np.hstack([nodes, zc]),
-                            radii=np.clip(0.05 * vals, 0.4, 3.0),
-                            colors=[(255, 255, 255)],
-                        ),
-                    )
-                else:
-                    self._log(f"{base}/candidates", rr.Clear(recursive=False))
-                if plan.aimpoint_xy is not None:
-                    a = np.asarray(plan.aimpoint_xy, dtype=np.float64)
-                    self._log(
-                        f"{base}/aimpoint",
-                        rr.Points3D(
-                            [[a[0], a[1], z_lo + 1.5]],
-                            radii=2.0,
-                            colors=[(230, 30, 30)],
-                            labels=[plan.reason.split(" ", 1)[0]],
-                        ),
-                    )
-                view = getattr(agent, "viewpoint", None)
-                if view is not None:
-                    v = np.asarray(view.xy, dtype=np.float64)
-                    zv = float(sim.states[i].position[2])
-                    self._log(
-                        f"{base}/standoff",
-                        rr.Points3D(
-                            [[v[0], v[1], zv]],
-                            radii=1.2,
-                            colors=[aircraft_rgb(i)],
-                            labels=["stand-off"],
-                        ),
-                    )
-            elif mapping is False:
-                for name in ("distance", "candidates", "aimpoint", "standoff"):
-                    self._log(f"{base}/{name}", rr.Clear(recursive=False))
-            path = getattr(agent, "search_path", None)
-            if path is not None:
-                xy = np.asarray(path, dtype=np.float64).reshape(-1, 2)
-                zz = np.full((len(xy), 1), sim.states[i].position[2])
-                self._log(
-                    f"{base}/search_path",
-                    rr.LineStrips3D([np.hstack([xy, zz])], colors=[aircraft_rgb(i)], radii=0.3),
-                )
-            buildings = getattr(agent, "buildings", None)
-            if buildings is not None and not self._threshold_logged[i] and layers is not None:
-                self._threshold_logged[i] = True
-                self._log_detections(sim, i, agent, layers, buildings)
-
-    def _log_detections(
-        self, sim: Simulation, i: int, agent: Any, layers: sn.MapLayers, buildings: Any
-    ) -> None:
-        """The threshold image and the fitted rectangles, once the aircraft has them."""
-        rr = self.rr
-        from swarmsearch.planning.buildings import threshold_mask
-        from swarmsearch.planning.ground import estimate_ground
-
-        z_lo = float(sim.world.ground_m)
-        grid = getattr(agent, "map_grid", layers.grid)
-        ground = estimate_ground(layers.height, layers.observed, grid)
-        mask = threshold_mask(layers.height, ground, observed=layers.observed)
-        rgba = np.zeros((*mask.shape, 4), dtype=np.uint8)
-        rgba[mask] = (255, 255, 255, 160)
-        self._log(f"maps/{i}/threshold", _grid_map(rr, rgba, layers.grid, z_lo + 0.6))
-        boxes = sn.building_boxes(buildings)
-        strips = [
-            np.column_stack([np.vstack([c, c[:1]]), np.full(5, z_lo + h)]) for _, c, h in boxes
-        ]
-        self._log(
-            f"maps/{i}/detections",
-            rr.LineStrips3D(
-                strips, colors=[(255, 255, 0)], radii=0.3, labels=[f"B{b}" for b, _, _ in boxes]
-            ),
-        )
-        self._log(f"log/{i}", rr.TextLog(f"has {len(boxes)} buildings"))
+            self.messages += self._maps[i].plan(t, agent, float(sim.states[i].position[2]))
 
     def _log_team(self, sim: Simulation, t: float) -> None:
         rr = self.rr

@@ -15,11 +15,12 @@ observer.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
-if TYPE_CHECKING:
-    from swarmsearch.sim.result import RunResult
-    from swarmsearch.sim.simulation import Simulation
+# The simulation and its result are typed Any here: the loop imports this module, and
+# the package keeps no import circle (not even one for type checkers).
+Simulation = Any
+RunResult = Any
 
 __all__ = ["Observer"]
 

@@ -75,3 +75,7 @@ def test_four_aircraft_through_a_partition_reach_corral_and_their_maps_merge(tmp
     # than the 5 s contact timeout) and sent it its whole map again.
     assert all(a["terrain_resyncs"] >= 1 for a in flight["aircraft"])
     assert all(p["exit"] == 0 for p in doc["processes"])
+    # Separation through the cut (issue 11, item 7: at least half the commanded one in a
+    # partition; measured 22.86 m, the start spacing).
+    sep = doc["separation"]
+    assert sep["min_3d_m"] >= 0.5 * sep["commanded_m"]

@@ -281,3 +281,37 @@ def test_a_spec_built_in_code_is_copied_as_equivalent_toml():
     again = parse_spec(sweep_mod._spec_text(spec))
     assert [point_key(p) for p in again.points()] == [point_key(p) for p in spec.points()]
     assert again.digest() == spec.digest()
+
+
+RECORDED = """
+name = "recorded"
+scenario = "tiny"
+seeds = [0, 1]
+record = [1]
+[fixed]
+speed_fts = 20
+max_time = 20
+"""
+
+
+def test_a_spec_records_the_runs_of_the_seeds_it_names(client, tmp_path):
+    pytest.importorskip("rerun", reason="the view extra (rerun-sdk) is not installed")
+    spec = parse_spec(RECORDED)
+    assert spec.record == (1,)
+    out = tmp_path / "rec"
+    run_sweep(spec, out, client=client, progress=False)
+    keys = {p["seed"]: point_key(p) for p in spec.points()}
+    assert (out / "runs" / f"{keys[1]}.rrd").stat().st_size > 0
+    assert not (out / "runs" / f"{keys[0]}.rrd").exists()
+    # Recording is no parameter: the runs' keys are those of the same spec without it.
+    plain = parse_spec(RECORDED.replace("record = [1]\n", ""))
+    assert [point_key(p) for p in plain.points()] == list(keys.values())
+
+
+@pytest.mark.parametrize(
+    ("value", "message"),
+    [("[7]", "record[0]: seed 7 is not one of the spec's seeds"), ('"yes"', "record: expected")],
+)
+def test_a_bad_record_value_is_named(value, message):
+    with pytest.raises(Exception, match=message.replace("[", r"\[").replace("]", r"\]")):
+        parse_spec(RECORDED.replace("record = [1]", f"record = {value}"))

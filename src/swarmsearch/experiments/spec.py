@@ -13,6 +13,8 @@ Spec file schema
     scenario = "mckenna"              # a built-in name or a path relative to this file;
                                       # or a list of them (the outermost grid dimension)
     seeds = 5                         # a count (seeds 0..4) or a list [0, 3, 7]
+    record = [0]                      # optional: a Rerun recording of the runs of these
+                                      # seeds (runs/<key>.rrd); true: of every run
     [grid]                            # every combination of these lists is run
     speed_fts = [5, 10, 15, 20, 25, 30]   # or speed_mps = [...]
     aircraft = [1, 2]
@@ -113,7 +115,7 @@ PARAMETER_KEYS: tuple[str, ...] = (
 )
 """The plain (undotted) keys allowed in ``[grid]`` and ``[fixed]``."""
 
-_TOP_KEYS = ("name", "description", "scenario", "seeds", "grid", "fixed")
+_TOP_KEYS = ("name", "description", "scenario", "seeds", "record", "grid", "fixed")
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*\Z")
 _DOTTED = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\.[A-Za-z_][A-Za-z0-9_]*\Z")
 # Whole floats below 2**53 are written as integers in the canonical form: exact there.
@@ -208,6 +210,9 @@ class Spec:
         The spec file, if it came from one.
     text : str
         The spec's TOML source (a sweep keeps a copy).
+    record : tuple of int or None
+        The seeds whose runs are recorded (Rerun, ``runs/<key>.rrd``); None: none. A
+        recording changes no result, so it is not part of a point or its key.
     """
 
     name: str
@@ -218,6 +223,11 @@ class Spec:
     description: str = ""
     path: Path | None = None
     text: str = field(default="", repr=False)
+    record: tuple[int, ...] | None = None
+
+    def records(self, point: dict[str, Any]) -> bool:
+        """Whether the run of ``point`` is recorded."""
+        return self.record is not None and point.get("seed") in self.record
 
     @property
     def size(self) -> int:
@@ -355,6 +365,21 @@ def _read_seeds(r: Reader, value: Any) -> tuple[int, ...]:
     if len(set(value)) != len(value):
         dup = next(s for s in value if value.count(s) > 1)
         r.fail("seeds", f"seed {dup} is listed twice")
+    return tuple(value)
+
+
+def _read_record(r: Reader, value: Any, seeds: tuple[int, ...]) -> tuple[int, ...] | None:
+    """``record``: true (every run), false (none) or a list of the spec's seeds."""
+    if value is None or value is False:
+        return None
+    if value is True:
+        return seeds
+    if not isinstance(value, list) or not value:
+        r.expect("record", "true, false or a non-empty list of the spec's seeds", value)
+    for i, s in enumerate(value):
+        r.whole(s, f"record[{i}]", minimum=0)
+        if s not in seeds:
+            r.fail(f"record[{i}]", f"seed {s} is not one of the spec's seeds")
     return tuple(value)
 
 
@@ -510,6 +535,7 @@ def spec_from_dict(
     r.string(description, "description")
     scenarios = _read_scenarios(r, raw.get("scenario"), Path(base_dir))
     seeds = _read_seeds(r, raw.get("seeds"))
+    record = _read_record(r, raw.get("record"), seeds)
 
     grid_raw = _flatten(r, raw.get("grid", {}), "grid")
     fixed = _flatten(r, raw.get("fixed", {}), "fixed")
@@ -547,6 +573,7 @@ def spec_from_dict(
         description=description,
         path=path,
         text=text,
+        record=record,
     )
     _check_points(r, spec, origin)
     return spec

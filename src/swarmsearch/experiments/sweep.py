@@ -388,7 +388,10 @@ def _run_all(client, spec, todo, runs: Path, rows, progress: bool, counts, state
 
     by_future = {}
     for point, key in todo:
-        fut = client.submit(run_point, point, full=True, pure=False, priority=_cost(point))
+        rrd = str(runs / f"{key}.rrd") if spec.records(point) else None
+        fut = client.submit(
+            run_point, point, full=True, record=rrd, pure=False, priority=_cost(point)
+        )
         by_future[fut] = (point, key)
     bar = tqdm(
         total=len(todo),

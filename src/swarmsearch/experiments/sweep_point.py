@@ -144,7 +144,9 @@ def _one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
-def run_point(point: Mapping[str, Any], *, full: bool = False) -> dict[str, Any]:
+def run_point(
+    point: Mapping[str, Any], *, full: bool = False, record: str | None = None
+) -> dict[str, Any]:
     """Fly one point of a spec and return its flat row; never raises for a failed run.
 
     Parameters
@@ -154,6 +156,8 @@ def run_point(point: Mapping[str, Any], *, full: bool = False) -> dict[str, Any]
     full : bool
         Also return the run's ``result.json`` document under ``"result"`` (or, for a
         failed run, the traceback under ``"traceback"``): the run file's content.
+    record : str, optional
+        Write a Rerun recording of the run to this ``.rrd`` path (the view extra).
 
     Returns
     -------
@@ -168,7 +172,12 @@ def run_point(point: Mapping[str, Any], *, full: bool = False) -> dict[str, Any]
     extra: dict[str, Any] = {}
     try:
         row.update(_speeds(point))
-        result = _simulation(point, row).run()
+        sim = _simulation(point, row)
+        if record is not None:
+            from swarmsearch.viz.rerun_log import RerunRecorder
+
+            sim.observers.append(RerunRecorder(record))
+        result = sim.run()
         doc = result.to_dict()
         row.update(_metrics(doc))
         row["error"] = ""

@@ -136,3 +136,16 @@ def test_fly_record_merges_each_agent_s_own_map_into_one_recording(tmp_path):
         assert rows[f"/maps/{i}/height"] > 0  # agent i's part
         assert rows[f"/modes/{i}"] >= 2
     assert not list(out.glob("mission.rrd.agent-*"))
+
+
+def test_without_the_view_extra_record_says_what_to_install(tmp_path, monkeypatch, capsys):
+    import sys
+
+    from swarmsearch.cli.main import main
+
+    monkeypatch.setitem(sys.modules, "rerun", None)  # `import rerun` now fails
+    argv = ["run", "--scenario", "tiny", "--no-figures", "--quiet", "--out", str(tmp_path)]
+    assert main([*argv, "--record"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "pip install 'swarmsearch[view]'" in err[0]
+    assert not (tmp_path / "result.json").exists()  # refused before anything flew

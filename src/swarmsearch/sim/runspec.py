@@ -239,6 +239,37 @@ class RunSpec:
             kwargs["max_time_s"] = float(p["max_time"])
         return cls(**kwargs)
 
+    @classmethod
+    def from_dict(cls, doc: Mapping[str, Any]) -> RunSpec:
+        """The spec :meth:`to_dict` wrote (a ``result.json``'s ``run_spec``), checked.
+
+        Keys left out take their defaults; an unknown key is an
+        :class:`~swarmsearch.errors.InputError` naming it.
+
+        >>> spec = RunSpec(aircraft=3, sensors=("laser", "camera"), max_time_s=60.0,
+        ...                overrides=(("search.standoff_m", 7.0),))
+        >>> RunSpec.from_dict(spec.to_dict()) == spec
+        True
+        """
+        if not isinstance(doc, Mapping):
+            raise _bad("run_spec", "a table of the run's fields", doc)
+        known = set(cls.__dataclass_fields__)
+        unknown = sorted(str(k) for k in doc if k not in known)
+        if unknown:
+            raise InputError("", "run_spec", f"unknown field {unknown[0]!r}")
+        kwargs = dict(doc)
+        sensors = kwargs.get("sensors")
+        if sensors is not None:
+            if not isinstance(sensors, list | tuple):
+                raise _bad("sensors", "a list of sensor kinds", sensors)
+            kwargs["sensors"] = tuple(sensors)
+        overrides = kwargs.pop("overrides", None)
+        if overrides is not None:
+            if not isinstance(overrides, Mapping):
+                raise _bad("overrides", "a table of dotted names", overrides)
+            kwargs["overrides"] = tuple(overrides.items())
+        return cls(**kwargs)
+
     def to_dict(self) -> dict[str, Any]:
         """Plain values, as a JSON document or a log would hold them."""
         return {

@@ -430,3 +430,30 @@ def test_export_without_foxglove_says_how_to_install(tmp_path, monkeypatch, caps
     assert main(["export", str(run_dir), "--mcap", str(tmp_path / "f.mcap")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "pip install 'swarmsearch[view]'" in err[0]
+
+
+def test_a_flights_stand_in_agents_get_poses_and_modes_but_no_map(tmp_path):
+    # `swarmsearch fly`: the world's loop holds a stand-in per agent process (no map,
+    # no buildings; the mode changes its turns reported as `reported`).
+    from types import SimpleNamespace
+
+    from swarmsearch.agent.modes import Mode, Transition
+
+    sim = build_simulation(RunSpec(scenario="tiny", aircraft=1, max_time_s=1.0))
+    start = Transition(0.0, None, Mode.MAP, "mission start")
+    brain = SimpleNamespace(id=0, mode=Mode.MAP, reported=[start])
+    stub = SimpleNamespace(agents=[brain], states=sim.states, config=sim.config, t=0.0,
+                           step_index=0, step_readings=[[]], world=sim.world,
+                           fugitive=sim.fugitive)  # fmt: skip
+    path = tmp_path / "fly.mcap"
+    logger = McapLogger(path)
+    logger.start(stub)
+    for k in range(1, 11):
+        stub.step_index, stub.t = k, k * sim.config.dt_s
+        logger.step(stub, False)
+    brain.reported.append(Transition(stub.t, Mode.MAP, Mode.LOITER, "test"))
+    logger.finish(stub, None)
+    topics = read_mcap(path)
+    assert "/aircraft/0/height_map" not in topics
+    assert len(topics["/aircraft/0/pose"]) == 1 + 10 // logger._record_every + 1
+    assert [m["mode"] for _, _, m in topics["/aircraft/0/mode"]] == ["MAP", "LOITER"]

@@ -326,7 +326,11 @@ class McapLogger:
 
     def _transitions(self, i: int, agent: Any) -> None:
         m = self.fg.messages
-        new = agent.transitions[self._transitions_sent[i] :]
+        # A flight's stand-in for an agent process keeps the changes its turns reported.
+        done = getattr(agent, "transitions", None)
+        if done is None:
+            done = getattr(agent, "reported", ())
+        new = done[self._transitions_sent[i] :]
         for tr in new:
             source = None if tr.source is None else tr.source.value
             ns = _ns(tr.t)
@@ -383,7 +387,9 @@ class McapLogger:
             self._next_map_t[i] += self.map_period_s
 
     def _team_buildings(self, sim: Simulation) -> None:
-        held = next((a.buildings for a in sim.agents if a.buildings is not None), None)
+        held = next(
+            (b for a in sim.agents if (b := getattr(a, "buildings", None)) is not None), None
+        )
         if held is None or held is self._buildings_obj:
             return  # agents replace the list when it changes: same object, same list
         self._buildings_obj = held

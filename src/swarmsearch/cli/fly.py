@@ -241,7 +241,8 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
         children.wait_all()
     finally:
         children.reap()
-        if watch.viewer is not None and sys.exc_info()[0] is not None:
+        if sys.exc_info()[0] is not None:
+            watch.abort()
             watch.close()
     processes[0]["exit"] = 0
     processes += children.history

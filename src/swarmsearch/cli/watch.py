@@ -148,8 +148,18 @@ class Watch:
     def __enter__(self) -> Watch:
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, exc_type: object, *exc: object) -> None:
+        if exc_type is not None:
+            self.abort()
         self.close()
+
+    def abort(self) -> None:
+        """The mission failed: drop the half-written files that can be dropped (the
+        MCAP log's temporary file; a Rerun recording keeps what it has, readable)."""
+        for observer in self.observers:
+            drop = getattr(observer, "abort", None)
+            if drop is not None:
+                drop()
 
     def hold(self) -> None:
         """With ``--view``: keep serving the viewer after the mission until Ctrl-C."""

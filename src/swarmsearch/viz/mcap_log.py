@@ -46,7 +46,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from swarmsearch.viz.snapshot import agent_map, building_boxes, laser_scans, scan_returns
+from swarmsearch.viz.snapshot import (
+    agent_map,
+    building_boxes,
+    laser_scans,
+    quaternion_xyzw,
+    scan_returns,
+)
 
 if TYPE_CHECKING:
     from swarmsearch.sim.result import RunResult
@@ -88,27 +94,6 @@ def import_foxglove() -> Any:
     except ImportError as exc:
         raise ImportError(INSTALL_HINT) from exc
     return foxglove
-
-
-def quaternion_xyzw(state: State) -> tuple[float, float, float, float]:
-    """The attitude of ``state`` as a unit quaternion ``(x, y, z, w)``, body -> world.
-
-    ``R_world_body = Rz(yaw) Ry(pitch) Rx(roll)`` (:class:`~swarmsearch.vehicles.state.
-    State`), composed from the three half-angle rotations.
-
-    >>> from swarmsearch.vehicles.state import State
-    >>> [round(q, 6) for q in quaternion_xyzw(State(position=[0, 0, 0], yaw=math.pi / 2))]
-    [0.0, 0.0, 0.707107, 0.707107]
-    """
-    cr, sr = math.cos(0.5 * state.roll), math.sin(0.5 * state.roll)
-    cp, sp = math.cos(0.5 * state.pitch), math.sin(0.5 * state.pitch)
-    cy, sy = math.cos(0.5 * state.yaw), math.sin(0.5 * state.yaw)
-    return (
-        sr * cp * cy - cr * sp * sy,
-        cr * sp * cy + sr * cp * sy,
-        cr * cp * sy - sr * sp * cy,
-        cr * cp * cy + sr * sp * sy,
-    )
 
 
 def _ns(t: float) -> int:

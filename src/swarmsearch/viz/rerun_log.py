@@ -130,17 +130,9 @@ def aircraft_rgb(i: int) -> tuple[int, int, int]:
     return int(c[0]), int(c[1]), int(c[2])
 
 
-def _quaternion_xyzw(roll: float, pitch: float, yaw: float) -> list[float]:
-    """Body-to-world rotation as a unit quaternion (x, y, z, w), ZYX Euler angles, rad."""
-    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
-    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
-    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
-    return [
-        sr * cp * cy - cr * sp * sy,
-        cr * sp * cy + sr * cp * sy,
-        cr * cp * sy - sr * sp * cy,
-        cr * cp * cy + sr * sp * sy,
-    ]
+def _yaw_quaternion(yaw: float) -> list[float]:
+    """A rotation by ``yaw`` rad about z as a quaternion (x, y, z, w)."""
+    return [0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)]
 
 
 def _height_rgba(layers: sn.MapLayers, z_lo: float, z_hi: float) -> NDArray[np.uint8]:
@@ -672,7 +664,7 @@ class RerunRecorder:
                 "transform",
                 t,
                 translation=p,
-                quaternion=_quaternion_xyzw(s.roll, s.pitch, s.yaw),
+                quaternion=sn.quaternion_xyzw(s),
             )
             last = self._last_xyz[i]
             if last is not None and not np.array_equal(last, p):
@@ -778,7 +770,7 @@ class RerunRecorder:
                     heading = math.atan2(e1[1], e1[0])
                     centres.append([c[0], c[1], z0 + 0.5 * h])
                     halves.append([0.5 * np.hypot(*e1), 0.5 * np.hypot(*e2), 0.5 * h])
-                    quats.append(rr.Quaternion(xyzw=_quaternion_xyzw(0.0, 0.0, heading)))
+                    quats.append(rr.Quaternion(xyzw=_yaw_quaternion(heading)))
                     status = (
                         "searched"
                         if bid in searched

@@ -11,6 +11,7 @@ at the south edge (:class:`~swarmsearch.geometry.grid.GridSpec`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -28,6 +29,7 @@ __all__ = [
     "building_boxes",
     "laser_scans",
     "pairwise_distances",
+    "quaternion_xyzw",
     "scan_returns",
     "sightings",
 ]
@@ -62,6 +64,27 @@ def agent_map(agent: Any) -> MapLayers | None:
     if hm is None:
         return None
     return MapLayers(hm.grid, np.array(hm.height), np.array(hm.observed))
+
+
+def quaternion_xyzw(state: State) -> tuple[float, float, float, float]:
+    """The attitude of ``state`` as a unit quaternion ``(x, y, z, w)``, body -> world.
+
+    ``R_world_body = Rz(yaw) Ry(pitch) Rx(roll)`` (:class:`~swarmsearch.vehicles.state.
+    State`), composed from the three half-angle rotations.
+
+    >>> from swarmsearch.vehicles.state import State
+    >>> [round(q, 6) for q in quaternion_xyzw(State(position=[0, 0, 0], yaw=math.pi / 2))]
+    [0.0, 0.0, 0.707107, 0.707107]
+    """
+    cr, sr = math.cos(0.5 * state.roll), math.sin(0.5 * state.roll)
+    cp, sp = math.cos(0.5 * state.pitch), math.sin(0.5 * state.pitch)
+    cy, sy = math.cos(0.5 * state.yaw), math.sin(0.5 * state.yaw)
+    return (
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+        cr * cp * cy + sr * sp * sy,
+    )
 
 
 def scan_returns(scan: LaserScan, state: State, *, every: int = 1) -> NDArray[np.float64]:

@@ -70,6 +70,7 @@ from swarmsearch.errors import ParameterError  # noqa: E402
 from swarmsearch.planning.avoidance import (  # noqa: E402
     SeparationParams,
     layer_altitude,
+    layer_index,
     report_region,
     separation_velocity,
     vertically_separated,
@@ -170,18 +171,65 @@ def test_slide_turns_away_from_a_region():
     assert v[1] < 0.0 and v[0] < 0.0
 
 
-def test_layers_are_per_id_and_a_stale_neighbour_is_left_out_only_once_both_are_layered():
+def test_a_stale_neighbour_is_left_out_only_once_both_are_layered():
     p = SeparationParams()
     base = 22.86
     assert layer_altitude(0, base_z=base, spacing_m=p.layer_spacing_m) == base
     assert layer_altitude(1, base_z=base, spacing_m=p.layer_spacing_m) == base + p.layer_spacing_m
     waited = p.stale_after_s + p.layer_transit_s
     up = base + p.layer_spacing_m
-    assert vertically_separated(1, up, 0, waited, base_z=base, params=p)
-    assert not vertically_separated(1, up, 0, waited - 0.1, base_z=base, params=p)  # it may climb
-    assert not vertically_separated(1, base + 5.0, 0, waited, base_z=base, params=p)  # we climb
-    assert vertically_separated(0, base + 1.0, 1, waited, base_z=base, params=p)
-    assert not vertically_separated(0, base, 0, waited, base_z=base, params=p)
+    assert vertically_separated(up, up, waited, params=p)
+    assert not vertically_separated(up, up, waited - 0.1, params=p)  # it may still climb
+    assert not vertically_separated(up, base + 5.0, waited, params=p)  # we still climb
+    assert vertically_separated(base, base + 1.0, waited, params=p)
+
+
+def _groups_layers(groups, n, age=30.0):
+    """Each aircraft's layer when the team is cut into ``groups`` (symmetric links)."""
+    out = {}
+    for g in groups:
+        for a in g:
+            silent = {j: age for j in range(n) if j not in g}
+            out[a] = layer_index(a, n, silent, params=SeparationParams())
+    return out
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 5, 6])
+def test_no_two_mutually_silent_aircraft_share_a_layer_in_any_partition(n):
+    """Every way to cut a team of n into groups: aircraft of different groups differ."""
+
+    def partitions(items):
+        if not items:
+            yield []
+            return
+        first, rest = items[0], items[1:]
+        for part in partitions(rest):
+            for k in range(len(part)):
+                yield [*part[:k], [first, *part[k]], *part[k + 1 :]]
+            yield [[first], *part]
+
+    for groups in partitions(list(range(n))):
+        layers = _groups_layers(groups, n)
+        for g in groups:
+            for h in groups:
+                if g is not h:
+                    assert all(layers[a] != layers[b] for a in g for b in h), (groups, layers)
+        assert sum(1 for g in groups if layers[g[0]] == 0) <= 1
+
+
+def test_a_dead_aircraft_leaves_the_others_mapping_and_a_last_one_comes_down():
+    p = SeparationParams()
+    # Aircraft 0 (or 1) of three dies: the two others are the heard majority: layer 0.
+    assert layer_index(1, 3, {0: 30.0}, params=p) == layer_index(2, 3, {0: 30.0}, params=p) == 0
+    assert layer_index(0, 3, {1: 30.0}, params=p) == 0
+    # Aircraft 0 alone: a minority climbs to a layer of its own, until the higher ids
+    # have been silent for presume_lost_s.
+    assert layer_index(0, 3, {1: 30.0, 2: 30.0}, params=p) == 3
+    assert layer_index(0, 3, {1: p.presume_lost_s, 2: p.presume_lost_s}, params=p) == 0
+    # A pair cut apart: aircraft 0 maps, aircraft 1 stays in layer 1 however long.
+    assert layer_index(0, 2, {1: 1e4}, params=p) == 0
+    assert layer_index(1, 2, {0: 1e4}, params=p) == 1
+    assert layer_index(1, 2, {}, params=p) == 0
 
 
 @pytest.mark.parametrize(
@@ -192,6 +240,7 @@ def test_layers_are_per_id_and_a_stale_neighbour_is_left_out_only_once_both_are_
         ({"layer_spacing_m": -1.0}, "layer_spacing_m"),
         ({"neighbour_speed_mps": 0.0}, "neighbour_speed_mps"),
         ({"layer_transit_s": -1.0}, "layer_transit_s"),
+        ({"presume_lost_s": 0.0}, "presume_lost_s"),
     ],
 )
 def test_separation_params_are_validated(kw, match):

@@ -72,6 +72,7 @@ from swarmsearch.mapping.scan_points import insert_scan
 from swarmsearch.mapping.sharing import accept_other_cells
 from swarmsearch.planning.avoidance import (
     layer_altitude,
+    layer_index,
     report_region,
     required_altitude,
     separation_velocity,
@@ -293,7 +294,9 @@ class Agent:
         (:func:`~swarmsearch.planning.avoidance.report_region`); the rule keeps the
         commanded separation plus the region's radius plus the own stopping distance
         from its centre. A teammate silent for ``separation.stale_after_s`` (or never
-        heard) sends the own aircraft to its altitude layer; while it climbs there, or
+        heard) may send the own aircraft to an altitude layer (:func:`~swarmsearch.
+        planning.avoidance.layer_index`: the heard majority keeps mapping); while it
+        climbs there, or
         while a never-heard teammate may still be on its way to its own, it holds its
         horizontal position; once both are layered the silent one is left out of the
         horizontal rule.
@@ -311,20 +314,16 @@ class Agent:
         sp = self.config.separation
         silent = self._update_silent(t, ids)
         base_z = self.config.mapping_altitude_z
-        if silent:
-            layer = layer_altitude(self.id, base_z=base_z, spacing_m=sp.layer_spacing_m)
-            c = Command(c.velocity_xy, max(c.altitude, layer), c.yaw)
         z = float(est.position[2])
         ages = dict(zip(ids, self.team.report_ages(t, ids, since=self._start_t), strict=True))
-        apart = {
-            i
-            for i in silent
-            if vertically_separated(self.id, z, i, ages[i], base_z=base_z, params=sp)
-        }
+        layer = layer_index(self.id, self.config.team_size, {i: ages[i] for i in silent}, params=sp)
+        own_layer = layer_altitude(layer, base_z=base_z, spacing_m=sp.layer_spacing_m)
+        if silent:
+            c = Command(c.velocity_xy, max(c.altitude, own_layer), c.yaw)
+        apart = {i for i in silent if vertically_separated(own_layer, z, ages[i], params=sp)}
         located = [s for s in self.team.located if s.aircraft_id not in apart]
         heard = {s.aircraft_id for s in self.team.located}
         unlocated = [i for i in ids if i not in apart and i not in heard]
-        own_layer = layer_altitude(self.id, base_z=base_z, spacing_m=sp.layer_spacing_m)
         in_transit = bool(silent - apart) and abs(z - own_layer) > sp.layer_tolerance_m
         if unlocated or in_transit:
             # Nowhere known to keep clear of, or on the way to the own layer: hold

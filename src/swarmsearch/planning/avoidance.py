@@ -41,6 +41,7 @@ three or more aircraft a climb crosses the layers below; the two-aircraft study
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -405,7 +406,7 @@ def separation_velocity(
 # that explicit: each other aircraft is a disc (report_region) that grows with the age of
 # its report, the separation rule keeps clear of the disc (the agent adds its radius to
 # the clearance), and a neighbour silent for longer than ``stale_after_s`` is separated
-# vertically instead (layer_altitude / vertically_separated).
+# vertically instead (layer_index / layer_altitude / vertically_separated).
 
 
 @dataclass(frozen=True)
@@ -439,6 +440,12 @@ class SeparationParams:
         How long a silent neighbour may take to reach its layer (a climb of
         ``layer_spacing_m`` per id at the vehicle's 4 m/s plus settling), s: until
         then the own aircraft still keeps horizontally clear of it, or holds.
+    presume_lost_s : float
+        A teammate silent this long, with a higher id than the own, is presumed lost
+        (its vehicle's lost-link failsafe has landed it) by an aircraft that would
+        otherwise stay in a layer above the mapping altitude, s (:func:`layer_index`).
+        The price: a minority cut off for longer than this may descend while the
+        majority maps; the default, 120 s, is twice the fault runs' 60 s partition.
     """
 
     neighbour_speed_mps: float | None = None
@@ -448,12 +455,13 @@ class SeparationParams:
     layer_spacing_m: float = SEPARATION_M
     layer_tolerance_m: float = 2.0
     layer_transit_s: float = 12.0
+    presume_lost_s: float = 120.0
 
     def __post_init__(self) -> None:
         if self.neighbour_speed_mps is not None:
             positive(self, "neighbour_speed_mps")
         positive(self, "neighbour_accel_mps2", "stale_after_s", "rejoin_after_s",
-                 "layer_spacing_m", "layer_tolerance_m")  # fmt: skip
+                 "layer_spacing_m", "layer_tolerance_m", "presume_lost_s")  # fmt: skip
         nonnegative(self, "layer_transit_s")
         if self.rejoin_after_s > self.stale_after_s:
             refuse(self, "rejoin_after_s", f"expected at most stale_after_s = "
@@ -530,60 +538,95 @@ def report_region(
     return p + w * tau[:, None], radii
 
 
-def layer_altitude(aircraft_id: int, *, base_z: float, spacing_m: float) -> float:
-    """The altitude layer of one aircraft while a neighbour is silent, world z (m).
+def layer_index(
+    own_id: int, team_size: int, silent_for_s: Mapping[int, float], *, params: SeparationParams
+) -> int:
+    """The own altitude layer while some teammates are silent (0: the mapping altitude).
 
-    Layer ``k`` is ``base_z + k * spacing_m`` for aircraft id ``k``: aircraft 0 stays
-    at the mapping altitude (it keeps mapping, so a team cut apart still ends its
-    mission) and every other aircraft has a band of its own above it, as crewed traffic
-    under lost-link rules keeps its assigned level. Deterministic: it depends on the
-    id alone, so two aircraft that cannot talk still agree on it.
+    The rule is the lost-link procedure every aircraft of the team flies, so two that
+    cannot talk still agree (``silent_for_s``: each silent teammate's report age, s):
+
+    1. The *heard group* is the own aircraft and every teammate not silent. If it is a
+       strict majority of the team, or exactly half and holding a lower id than every
+       silent one, it keeps layer 0 and maps on. At most one group can (two groups
+       that cannot hear each other see the same comparison from both sides), so a
+       dead aircraft, silent to all, leaves the others mapping at the mapping altitude.
+    2. Else the aircraft takes a layer of its own above it: layer ``own_id``, or
+       ``team_size`` for aircraft 0 (distinct from every other's and from 0).
+    3. A silent teammate with a higher id, silent for ``params.presume_lost_s``, is
+       presumed lost and counts out of the team (so the last aircraft of a team that
+       lost the others comes back down and finishes the mission).
+
+    With symmetric links (A hears B iff B hears A) two mutually silent aircraft are
+    never in the same layer while rule 3 has not fired.
+
+    >>> p = SeparationParams()
+    >>> layer_index(1, 3, {0: 30.0}, params=p)  # aircraft 0 died: 1 and 2 map on
+    0
+    >>> layer_index(0, 3, {1: 30.0, 2: 30.0}, params=p)  # cut off alone: climb
+    3
+    >>> layer_index(0, 3, {1: 130.0, 2: 125.0}, params=p)  # the others presumed lost
+    0
+    >>> layer_index(1, 2, {0: 500.0}, params=p), layer_index(0, 2, {1: 500.0}, params=p)
+    (1, 0)
+    """
+    silent = {j: age for j, age in silent_for_s.items() if j != own_id}
+    if not silent:
+        return 0
+    lost = {j for j, age in silent.items() if j > own_id and age >= params.presume_lost_s}
+    active = set(silent) - lost
+    if not active:
+        return 0
+    n = team_size - len(lost)
+    heard_group = {own_id} | (set(range(team_size)) - set(silent))
+    g = len(heard_group)
+    if 2 * g > n or (2 * g == n and min(heard_group) < min(active)):
+        return 0
+    return own_id if own_id > 0 else team_size
+
+
+def layer_altitude(layer: int, *, base_z: float, spacing_m: float) -> float:
+    """The altitude of layer ``layer`` (:func:`layer_index`), world z (m).
+
+    Layer ``k`` is ``base_z + k * spacing_m``: layer 0 is the mapping altitude, each
+    other layer a band of its own above it, as crewed traffic under lost-link rules
+    keeps its assigned level.
 
     >>> [layer_altitude(k, base_z=22.86, spacing_m=22.86) for k in (0, 2)]
     [22.86, 68.58]
     """
-    return base_z + aircraft_id * spacing_m
+    return base_z + layer * spacing_m
 
 
 def vertically_separated(
-    own_id: int,
-    own_z: float,
-    other_id: int,
-    silent_for_s: float,
-    *,
-    base_z: float,
-    params: SeparationParams,
+    own_layer_z: float, own_z: float, silent_for_s: float, *, params: SeparationParams
 ) -> bool:
     """Whether a silent neighbour may be left out of the horizontal rule.
 
     True once both aircraft are, by the layer rule, in different layers: the own
     aircraft within ``layer_tolerance_m`` of its layer, and the neighbour silent for
-    ``stale_after_s + layer_transit_s`` (time to have noticed the silence and climbed).
-    The neighbour's altitude is not known (it is silent): this trusts that it flies
-    the same rule, as lost-link procedures do.
+    ``stale_after_s + layer_transit_s`` (time to have noticed the silence and taken
+    its own layer, which :func:`layer_index` makes differ from the own). The
+    neighbour's altitude is not known (it is silent): this trusts that it flies the
+    same rule, as lost-link procedures do.
 
     Parameters
     ----------
-    own_id, other_id : int
-        Aircraft ids (their layers, :func:`layer_altitude`).
+    own_layer_z : float
+        The own layer's altitude, world z (m) (:func:`layer_altitude`).
     own_z : float
         Own altitude, world z (m).
     silent_for_s : float
         Age of the neighbour's last report (since mission start if never heard), s.
-    base_z : float, keyword-only
-        Layer 0's altitude, world z (m): the mapping altitude.
     params : SeparationParams, keyword-only
 
     >>> p = SeparationParams()
-    >>> vertically_separated(1, 45.5, 0, 30.0, base_z=22.86, params=p)
+    >>> vertically_separated(45.72, 45.5, 30.0, params=p)
     True
-    >>> vertically_separated(1, 30.0, 0, 30.0, base_z=22.86, params=p)  # still climbing
+    >>> vertically_separated(45.72, 30.0, 30.0, params=p)  # still climbing
     False
-    >>> vertically_separated(0, 22.86, 1, 8.0, base_z=22.86, params=p)  # it may be climbing
+    >>> vertically_separated(22.86, 22.86, 8.0, params=p)  # it may be climbing
     False
     """
-    if own_id == other_id:
-        return False
-    own_layer = layer_altitude(own_id, base_z=base_z, spacing_m=params.layer_spacing_m)
-    in_layer = abs(own_z - own_layer) <= params.layer_tolerance_m
+    in_layer = abs(own_z - own_layer_z) <= params.layer_tolerance_m
     return in_layer and silent_for_s >= params.stale_after_s + params.layer_transit_s

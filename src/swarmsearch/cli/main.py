@@ -11,6 +11,7 @@
     swarmsearch vision-demo [--out DIR] [--seed S] [--small]
     swarmsearch sweep SPEC [--out DIR] [--workers N | --scheduler ADDRESS]
     swarmsearch report DIR [--out DIR]
+    swarmsearch view FILE.rrd [--port N] [--no-browser]
 
 A user's mistake (a bad scenario file, an impossible parameter) is reported on one
 line with a non-zero exit, never with a traceback.
@@ -28,6 +29,7 @@ from swarmsearch import __version__
 from swarmsearch.cli import fly as fly_cli
 from swarmsearch.cli import report as report_cli
 from swarmsearch.cli import sweep as sweep_cli
+from swarmsearch.cli import view as view_cli
 from swarmsearch.cli import vision
 from swarmsearch.cli.mission import (
     _as_option,
@@ -59,6 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
     vision.add_parser(sub)
     sweep_cli.add_parser(sub)
     report_cli.add_parser(sub)
+    view_cli.add_parser(sub)
     return parser
 
 
@@ -146,6 +149,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return sweep_cli.run(args)
         if args.command == report_cli.COMMAND:
             return report_cli.run(args)
+        if args.command == view_cli.COMMAND:
+            return view_cli.run(args)
         if args.command in fly_cli.COMMANDS:
             return fly_cli.run(args)
         return _cmd_run(args)

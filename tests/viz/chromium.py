@@ -123,10 +123,12 @@ class WebSocket:
                 "Sec-WebSocket-Version: 13\r\n\r\n"
             ).encode()
         )
-        self.buf = b""
+        self.buf = bytearray()
         while b"\r\n\r\n" not in self.buf:
             self._fill()
-        head, self.buf = self.buf.split(b"\r\n\r\n", 1)
+        end = self.buf.index(b"\r\n\r\n")
+        head = bytes(self.buf[:end])
+        del self.buf[: end + 4]
         status = head.split(b"\r\n", 1)[0]
         if b" 101 " not in status:
             raise ConnectionError(f"websocket handshake refused: {status!r}")
@@ -140,7 +142,8 @@ class WebSocket:
     def _read(self, n: int) -> bytes:
         while len(self.buf) < n:
             self._fill()
-        out, self.buf = self.buf[:n], self.buf[n:]
+        out = bytes(self.buf[:n])
+        del self.buf[:n]
         return out
 
     def send(self, text: str) -> None:

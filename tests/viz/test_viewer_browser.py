@@ -37,7 +37,9 @@ pytestmark = pytest.mark.skipif(
 
 INSTALL_S = 600.0  # apt-get update + install chromium: 85 s measured
 SERVE_S = 60.0  # `swarmsearch view` up and answering
-BROWSER_S = 100.0  # Chromium started, viewer drawn, screenshot taken: 30-65 s measured
+# Chromium started, viewer drawn, its recording read back: 30-65 s measured with the
+# stand-in on 2 busy cores; a 5.5 MB mission recording takes longer to draw in software.
+BROWSER_S = 100.0 if "SWARMSEARCH_VIEWER_RECORDING" not in os.environ else 300.0
 SATURATED_PIXELS = 5000  # drawn data; the viewer's empty UI has ~600, its loading screen 0
 RECORDING_ID = "viewer-browser-test"
 SRC = Path(__file__).resolve().parents[2] / "src"
@@ -105,7 +107,11 @@ def write_demo_recording(path: Path) -> Path:
 
 @pytest.fixture(scope="module")
 def recording_path(tmp_path_factory) -> Path:
-    """The recording the browser opens (swap in a mission's ``run --record`` file)."""
+    """The recording the browser opens: ``$SWARMSEARCH_VIEWER_RECORDING`` (e.g. a
+    mission's ``run --record`` file), else a small stand-in written here."""
+    named = os.environ.get("SWARMSEARCH_VIEWER_RECORDING")
+    if named:
+        return Path(named)
     return write_demo_recording(tmp_path_factory.mktemp("rrd") / "demo.rrd")
 
 
@@ -209,7 +215,7 @@ def _pixels(png: bytes) -> tuple[int, int]:
 def test_chromium_draws_the_recording(chromium, served, recording_path, artifacts, tmp_path):
     want_ids, want_entities = _entities(recording_path)
     deadline = time.monotonic() + BROWSER_S
-    state: dict = {}
+    state: dict = {"started": False, "error": None, "panicked": False}
     held: set[str] = set()
     png, colours, saturated = b"", 0, 0
     timeline: list[str] = []
@@ -231,21 +237,13 @@ def test_chromium_draws_the_recording(chromium, served, recording_path, artifact
                       deviceScaleFactor=1, mobile=False)  # fmt: skip
             page.call("Page.navigate", url=served)
             note("navigated")
-            while time.monotonic() < deadline:  # the viewer starts and loads the file
+            while time.monotonic() < deadline:  # the viewer starts
                 state = json.loads(page.evaluate(STATE_JS, left()))
-                if state["error"] or state["panicked"]:
+                if state["started"] or state["error"] or state["panicked"]:
                     break
-                if state["started"]:
-                    data = page.evaluate(RECORDING_JS, left())
-                    if data:
-                        got = tmp_path / "held.rrd"
-                        got.write_bytes(base64.b64decode(data))
-                        ids, held = _entities(got)
-                        if ids == want_ids and held >= want_entities:
-                            note(f"viewer holds the recording ({got.stat().st_size} bytes)")
-                            break
                 time.sleep(0.5)
-            while time.monotonic() < deadline:  # it draws (software rendering is slow)
+            note(f"viewer started: {state['started']}")
+            while state["started"] and time.monotonic() < deadline:  # it draws (slowly)
                 shot = page.call("Page.captureScreenshot", left(), format="png")
                 png = base64.b64decode(shot["data"])
                 colours, saturated = _pixels(png)
@@ -253,6 +251,27 @@ def test_chromium_draws_the_recording(chromium, served, recording_path, artifact
                 if saturated >= SATURATED_PIXELS:
                     break
                 time.sleep(1.0)
+            # What it holds, read back once it has drawn: encoding the recording in the
+            # page is not free, polled often it slows a large file's loading down.
+            while state["started"] and time.monotonic() < deadline:
+                data = page.evaluate(RECORDING_JS, left())
+                if data:
+                    got = tmp_path / "held.rrd"
+                    got.write_bytes(base64.b64decode(data))
+                    ids, held = _entities(got)
+                    note(f"viewer holds {len(held)} entities ({got.stat().st_size} bytes)")
+                    if ids == want_ids and held >= want_entities:
+                        break
+                time.sleep(3.0)
+            state = json.loads(page.evaluate(STATE_JS, left()))
+            if saturated >= SATURATED_PIXELS and time.monotonic() < deadline:
+                # The one kept: the viewer with all of the recording loaded.
+                shot = page.call("Page.captureScreenshot", left(), format="png")
+                last = base64.b64decode(shot["data"])
+                if _pixels(last)[1] >= SATURATED_PIXELS:
+                    png = last
+                    colours, saturated = _pixels(png)
+                    note(f"final screenshot: {colours} colours, {saturated} saturated pixels")
     finally:
         (artifacts / "viewer.png").write_bytes(png)
         report = {"url": served, "state": state, "timeline": timeline, "flags": FLAGS,

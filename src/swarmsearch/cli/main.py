@@ -12,6 +12,7 @@
     swarmsearch sweep SPEC [--out DIR] [--workers N | --scheduler ADDRESS]
     swarmsearch report DIR [--out DIR]
     swarmsearch export RUN_DIR --mcap FILE
+    swarmsearch view FILE.rrd [--port N] [--no-browser]
 
 A user's mistake (a bad scenario file, an impossible parameter) is reported on one
 line with a non-zero exit, never with a traceback.
@@ -30,6 +31,7 @@ from swarmsearch.cli import export as export_cli
 from swarmsearch.cli import fly as fly_cli
 from swarmsearch.cli import report as report_cli
 from swarmsearch.cli import sweep as sweep_cli
+from swarmsearch.cli import view as view_cli
 from swarmsearch.cli import vision
 from swarmsearch.cli.mission import (
     _as_option,
@@ -63,6 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep_cli.add_parser(sub)
     report_cli.add_parser(sub)
     export_cli.add_parser(sub)
+    view_cli.add_parser(sub)
     return parser
 
 
@@ -156,6 +159,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return report_cli.run(args)
         if args.command == export_cli.COMMAND:
             return export_cli.run(args)
+        if args.command == view_cli.COMMAND:
+            return view_cli.run(args)
         if args.command in fly_cli.COMMANDS:
             return fly_cli.run(args)
         return _cmd_run(args)

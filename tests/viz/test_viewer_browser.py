@@ -2,7 +2,7 @@
 
 Setup (module fixtures): find headless Chromium, or install Debian's (apt-get, bounded;
 skipped with the reason when it cannot be installed); write a recording
-(:func:`recording_path`: a small stand-in until the test uses a mission's); serve it with
+(:func:`recording_path`: the start of a real tiny mission, ``run --record``); serve it with
 ``swarmsearch view FILE --no-browser --port P`` in a subprocess. Then the page over HTTP
 is Rerun's viewer, the viewer in Chromium holds the recording (its entities read back
 with Rerun's own reader) and its screenshot is not blank. The screenshot, the page's
@@ -37,11 +37,11 @@ pytestmark = pytest.mark.skipif(
 
 INSTALL_S = 600.0  # apt-get update + install chromium: 85 s measured
 SERVE_S = 60.0  # `swarmsearch view` up and answering
-# Chromium started, viewer drawn, its recording read back: 30-65 s measured with the
-# stand-in on 2 busy cores; a 5.5 MB mission recording takes longer to draw in software.
-BROWSER_S = 100.0 if "SWARMSEARCH_VIEWER_RECORDING" not in os.environ else 300.0
+# Chromium started, viewer drawn, its recording read back: ~30 s measured with the tiny
+# mission's start on 2 busy cores (bounded with room for a loaded CI); a 5.5 MB mission
+# recording takes longer to draw in software.
+BROWSER_S = 200.0 if "SWARMSEARCH_VIEWER_RECORDING" not in os.environ else 300.0
 SATURATED_PIXELS = 5000  # drawn data; the viewer's empty UI has ~600, its loading screen 0
-RECORDING_ID = "viewer-browser-test"
 SRC = Path(__file__).resolve().parents[2] / "src"
 
 
@@ -57,62 +57,24 @@ def chromium() -> str:
     return found
 
 
-def write_demo_recording(path: Path) -> Path:
-    """A small recording shaped like a mission's: 3D points, a 2D map, a scalar series.
-
-    Twenty steps of 0.5 s on the ``sim_time`` timeline: a helicopter's trail and a few
-    buildings' roof points (world ENU, m), a height-map image (logged every step, so the
-    viewer shows one at any time) and the covered share.
-    """
-    import rerun as rr
-    import rerun.blueprint as rrb
-
-    rec = rr.RecordingStream("swarmsearch", recording_id=RECORDING_ID)
-    rec.save(str(path))
-    # A mission-like layout; the viewer plays a loaded file from its start, here at 20x,
-    # so that it soon rests on the last step (the screenshot in docs/img shows that).
-    layout = rrb.Horizontal(
-        rrb.Spatial3DView(origin="world", name="world"),
-        rrb.Vertical(
-            rrb.Spatial2DView(origin="maps/0", name="height map"),
-            rrb.TimeSeriesView(origin="plots", name="coverage"),
-        ),
-        column_shares=[3, 2],
-    )
-    rec.send_blueprint(
-        rrb.Blueprint(layout, rrb.TimePanel(timeline="sim_time", playback_speed=20.0))
-    )
-    rng = np.random.default_rng(12)
-    rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-    roofs = np.concatenate(
-        [c + rng.uniform([-6, -6, 0], [6, 6, 0.5], (60, 3)) for c in ([20, 10, 8], [-25, 5, 12])]
-    )
-    rec.log("world/buildings", rr.Points3D(roofs, colors=[230, 120, 40], radii=0.6), static=True)
-    yy, xx = np.mgrid[0:64, 0:64]
-    for k in range(20):
-        t = 0.5 * k
-        rec.set_time("sim_time", duration=t)
-        s = np.linspace(0.0, t, 8 * (k + 1))
-        trail = np.column_stack([30 * np.cos(0.3 * s), 30 * np.sin(0.3 * s), 15 + 0 * s])
-        rec.log("world/trail", rr.Points3D(trail, colors=[40, 120, 255], radii=0.4))
-        seen = (xx < 64 * (k + 1) / 20).astype(np.float64)
-        height = (np.sin(xx / 9.0) + np.cos(yy / 7.0) + 2.0) / 4.0 * seen
-        rgb = np.stack([height, 0.3 + 0.5 * height, 1.0 - height], axis=-1)
-        rec.log("maps/0/height", rr.Image((255 * rgb * seen[..., None]).astype(np.uint8)))
-        rec.log("plots/coverage/team", rr.Scalars(seen.mean()))
-    rec.flush()
-    rec.disconnect()
-    return path
-
-
 @pytest.fixture(scope="module")
 def recording_path(tmp_path_factory) -> Path:
-    """The recording the browser opens: ``$SWARMSEARCH_VIEWER_RECORDING`` (e.g. a
-    mission's ``run --record`` file), else a small stand-in written here."""
+    """The recording the browser opens: ``$SWARMSEARCH_VIEWER_RECORDING`` (e.g. a whole
+    mission's ``run --record`` file), else the start of a tiny mission recorded here."""
     named = os.environ.get("SWARMSEARCH_VIEWER_RECORDING")
     if named:
         return Path(named)
-    return write_demo_recording(tmp_path_factory.mktemp("rrd") / "demo.rrd")
+    return write_mission_recording(tmp_path_factory.mktemp("rrd"))
+
+
+def write_mission_recording(out: Path) -> Path:
+    """A real recording: the tiny town's pair, the first 12 s of its mission
+    (``swarmsearch run --record``), small enough for the software renderer."""
+    from swarmsearch.cli.main import main
+
+    argv = ["run", "--scenario", "tiny", "--aircraft", "2", "--max-time", "12", "--record"]
+    assert main([*argv, "--no-figures", "--quiet", "--out", str(out)]) == 0
+    return out / "mission.rrd"
 
 
 def _free_port() -> int:

@@ -78,6 +78,7 @@ class Watch:
         self.viewer: Any = None
         self.recording_id: str | None = None
         self.rrd: Path | None = None
+        self._merge_after_hold: int | None = None
         record = getattr(args, "record", None)
         view = bool(getattr(args, "view", False))
         mcap = getattr(args, "mcap", None)
@@ -93,14 +94,20 @@ class Watch:
             if self.rrd is not None:
                 self.rrd.parent.mkdir(parents=True, exist_ok=True)
             stream = None
+            path = self.rrd
             if view:
                 from swarmsearch.viz.viewer import LiveViewer
 
                 self.recording_id = str(uuid.uuid4())
                 stream = rr.RecordingStream("swarmsearch", recording_id=self.recording_id)
-                self.viewer = LiveViewer(stream, web_port=getattr(args, "view_port", None))
+                # The viewer's relay and the file are the stream's two sinks, set
+                # together (a later save() would replace the relay).
+                self.viewer = LiveViewer(
+                    stream, web_port=getattr(args, "view_port", None), save_to=self.rrd
+                )
+                path = None
                 print(f"swarmsearch: live view at {self.viewer.url}", flush=True)
-            recorder = RerunRecorder(self.rrd, stream=stream, recording_id=self.recording_id)
+            recorder = RerunRecorder(path, stream=stream, recording_id=self.recording_id)
             self.recording_id = recorder.recording_id
             self.observers.append(recorder)
             if self.rrd is not None:
@@ -134,6 +141,10 @@ class Watch:
         ``rrd merge``), then remove them. A part a killed agent left unfinished is read
         as far as it goes."""
         if self.rrd is None:
+            return
+        if self.viewer is not None:
+            # The live stream writes the world's part until the viewer stops (hold).
+            self._merge_after_hold = n_aircraft
             return
         parts = [Path(f"{self.rrd}.agent-{i}.rrd") for i in range(n_aircraft)]
         parts = [p for p in parts if p.exists()]
@@ -176,6 +187,9 @@ class Watch:
             pass
         finally:
             self.close()
+            n, self._merge_after_hold = self._merge_after_hold, None
+            if n is not None:
+                self.merge_agent_parts(n)
 
     def close(self) -> None:
         """Stop the live viewer (the files are closed by the observers' ``finish``)."""

@@ -484,8 +484,8 @@ class RerunRecorder:
         Write the recording to this ``.rrd`` file (written as the mission flies; a
         crash leaves what was logged so far, readable).
     stream : rerun.RecordingStream, optional
-        Log into this stream instead (a live viewer's); ``path`` and ``stream`` may be
-        given together (both sinks).
+        Log into this stream instead (a live viewer's, whose owner set its sinks: a
+        file beside the relay is ``LiveViewer(save_to=...)``). One of the two.
     scan_every : int
         Log one laser scan in this many of each aircraft's (default 5: 2.5 Hz at the
         LD-MRS's 12.5 Hz).
@@ -525,12 +525,10 @@ class RerunRecorder:
         self.flush_period_s = flush_period_s
         self.recording_id = recording_id or str(uuid.uuid4())
         self.path = None if path is None else Path(path)
+        if (stream is None) == (self.path is None):
+            raise ValueError("RerunRecorder: give a path or a stream, not both")
         if stream is None:
             stream = self.rr.RecordingStream(APPLICATION_ID, recording_id=self.recording_id)
-            if self.path is None:
-                raise ValueError("RerunRecorder: give a path or a stream")
-            stream.save(str(self.path))
-        elif self.path is not None:
             stream.save(str(self.path))
         self.stream = stream
         self._scan_count: list[int] = []

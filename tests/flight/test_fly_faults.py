@@ -79,3 +79,15 @@ def test_four_aircraft_through_a_partition_reach_corral_and_their_maps_merge(tmp
     # partition; measured 22.86 m, the start spacing).
     sep = doc["separation"]
     assert sep["min_3d_m"] >= 0.5 * sep["commanded_m"]
+
+
+def test_the_lowest_id_killed_the_others_map_on_at_the_mapping_altitude(tmp_path):
+    """Aircraft 0 dies: the two others are the heard majority and keep mapping (with the
+    first, id-only layer rule both climbed out of the laser's range: TIMEOUT in MAP)."""
+    argv = ["--scenario", "tiny", "--aircraft", "3", "--seed", "1", "--max-time", "300"]
+    out = tmp_path / "kill0"
+    assert main(["fly", *argv, "--kill", "0@8", "--no-figures", "--quiet", "--out", str(out)]) == 0
+    doc = json.loads((out / "result.json").read_text())
+    assert doc["outcome"] == "CORRAL"
+    assert doc["flight"]["faults"] == [{"fault": "kill", "aircraft": 0, "t_s": 8.0, "mode": "MAP"}]
+    assert doc["separation"]["min_3d_m"] >= doc["separation"]["commanded_m"] - 1.0

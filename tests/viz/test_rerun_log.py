@@ -76,8 +76,13 @@ def test_the_recording_holds_each_aircraft_its_maps_and_the_team(recorded):
     assert rows["/truth/surface"] == 1
     assert rows["/world/buildings"] > 0
     assert rows["/world/fugitive"] >= 1
-    for plot in ("separation/horizontal", "separation/3d", "coverage/team", "radio/sent_bytes/0"):
+    plots = ("separation/horizontal", "separation/3d", "separation/pairs/0-1", "coverage/team",
+             "radio/sent_bytes/0", "radio/cells_per_terrain_update/1")  # fmt: skip
+    for plot in plots:
         assert rows[f"/plots/{plot}"] > 0, plot
+    # One point per terrain update sent, as the aircraft's counters have them.
+    sent = len(result.agents[1].counters.terrain_log)
+    assert rows["/plots/radio/cells_per_terrain_update/1"] == sent > 0
     assert len(reader.blueprints()) == 1  # the layout travels with the recording
 
 

@@ -91,6 +91,8 @@ _STATUS_RGB = {
     "claimed": (255, 165, 0),
     "searched": (60, 180, 75),
 }
+# Up to this many aircraft every pair's horizontal distance is plotted (8: 28 series).
+_MAX_PAIR_PLOTS = 8
 _MODES = ("MAP", "FIND_BLDGS", "SELECT_NEXT", "SEARCH", "CORRAL", "LOITER")
 
 
@@ -540,6 +542,7 @@ class RerunRecorder:
         self._fugitive_logged = False
         self._record_every = 1
         self._columns = _Columns()
+        self._terrain_seen: dict[int, int] = {}
         self._next_flush_t = 0.0
         self.messages = 0
 
@@ -677,6 +680,13 @@ class RerunRecorder:
                 vector=[2.0 * v[0], 2.0 * v[1], 0.0],
             )
         horiz, full = sn.pairwise_distances(sim.states)
+        n = len(sim.states)
+        if 2 <= n <= _MAX_PAIR_PLOTS:
+            xy = np.array([st.position[:2] for st in sim.states], dtype=np.float64)
+            for a in range(n):
+                for b in range(a + 1, n):
+                    d = float(np.hypot(*(xy[a] - xy[b])))
+                    cols.add(f"plots/separation/pairs/{a}-{b}", "scalar", t, value=d)
         if math.isfinite(horiz):
             cols.add("plots/separation/horizontal", "scalar", t, value=horiz)
             cols.add("plots/separation/3d", "scalar", t, value=full)
@@ -803,6 +813,14 @@ class RerunRecorder:
                     rr.Scalars(float(c.dropped_frames + c.lost_frames)),
                 )
             if ac is not None:
+                # One point per terrain update the aircraft sent, at its own time.
+                log = ac.terrain_log
+                for tt, cells, nbytes in log[self._terrain_seen.get(i, 0) :]:
+                    self._columns.add(f"plots/radio/cells_per_terrain_update/{i}", "scalar",
+                                      tt, value=float(cells))  # fmt: skip
+                    self._columns.add(f"plots/radio/bytes_per_terrain_update/{i}", "scalar",
+                                      tt, value=float(nbytes))  # fmt: skip
+                self._terrain_seen[i] = len(log)
                 self._log(
                     f"plots/radio/terrain_cells_received/{i}",
                     rr.Scalars(float(ac.terrain_cells_received)),

@@ -72,9 +72,14 @@ def test_run_view_serves_the_mission_live_and_records_the_same_stream(tmp_path):
 
 
 def test_fly_view_streams_every_process_into_one_viewer(tmp_path):
+    """In fly the maps are in the agent processes: each logs its own part into the live
+    viewer and into a part file, merged into the recording once the viewer stops (this
+    is also the test of ``fly --record``)."""
     out = tmp_path / "fly"
     page, rows = _live(["fly", "--scenario", "tiny", "--aircraft", "2", "--timeout", "20"], out)
     assert "<title>Rerun Viewer</title>" in page
     assert rows["/world/aircraft/0"] > 0
-    assert rows["/maps/0/height"] > 0 and rows["/maps/1/height"] > 0  # the agents' parts
+    for i in range(2):
+        assert rows[f"/maps/{i}/height"] > 0  # agent i's part
+        assert rows[f"/modes/{i}"] >= 2  # the world's
     assert not list(out.glob("mission.rrd.agent-*"))

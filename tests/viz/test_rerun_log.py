@@ -128,21 +128,6 @@ def test_run_record_writes_the_recording_beside_the_results(tmp_path):
     assert main([*argv, "--out", str(tmp_path / "bad"), "--record", "x.txt"]) == 2
 
 
-def test_fly_record_merges_each_agent_s_own_map_into_one_recording(tmp_path):
-    """In fly the maps are in the agent processes: each logs its own part, merged at the end."""
-    from swarmsearch.cli.main import main
-
-    out = tmp_path / "fly"
-    argv = ["fly", "--scenario", "tiny", "--aircraft", "2", "--no-figures", "--quiet"]
-    assert main([*argv, "--out", str(out), "--record", "--timeout", "20"]) == 0
-    rows = _entity_rows(out / "mission.rrd")
-    for i in range(2):
-        assert rows[f"/world/aircraft/{i}"] > 0  # the world's part
-        assert rows[f"/maps/{i}/height"] > 0  # agent i's part
-        assert rows[f"/modes/{i}"] >= 2
-    assert not list(out.glob("mission.rrd.agent-*"))
-
-
 def test_without_the_view_extra_record_says_what_to_install(tmp_path, monkeypatch, capsys):
     import sys
 

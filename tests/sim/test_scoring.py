@@ -289,8 +289,11 @@ def test_empty_inputs_and_json_safety():
     truth = _truth()
     d = score_detections([], truth, map_resolution_m=A).to_dict()
     assert d["recall"] == 0.0 and d["precision"] is None and len(d["matches"]) == 4
+    # No truth (a raster scenario without footprints) scores nothing, and still lists
+    # what was detected.
     d = score_detections(_perfect(truth), [], map_resolution_m=A).to_dict()
-    assert d["recall"] is None and d["precision"] == 0.0
+    assert d["recall"] is None and d["precision"] is None
+    assert d["n_detected"] == 4 and len(d["false_positives"]) == 4
     for key in (
         "recall",
         "precision",

@@ -299,7 +299,8 @@ class DetectionScore:
         Matched resolvable buildings / resolvable buildings; None when there are none.
     precision : float or None
         Matched detections (to any building) / detections; None when nothing was
-        detected.
+        detected or there is no truth building to match (a raster scenario without
+        footprints scores nothing).
     mean_iou, center_error_m_mean, heading_error_deg_mean : float or None
         Means over the matched resolvable buildings (heading: only those eligible, see
         :class:`BuildingMatch`); None when there are none.
@@ -453,7 +454,8 @@ def score_detections(
     n_res_found = sum(1 for i in pairs if resolvable[i])
     return DetectionScore(
         recall=n_res_found / n_res if n_res else None,
-        precision=len(matched_det) / len(det) if det else None,
+        # No truth (a raster scenario without footprints) scores nothing, not 0.
+        precision=len(matched_det) / len(det) if det and truth else None,
         mean_iou=_mean(ious),
         center_error_m_mean=_mean(centre_errors),
         heading_error_deg_mean=_mean(heading_errors),

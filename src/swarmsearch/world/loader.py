@@ -20,7 +20,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from swarmsearch import paper
+from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.inputs import Reader, builtin_names, locate, parse_toml, read_toml, show
+from swarmsearch.world import elevation as rasters
 from swarmsearch.world import geojson, polygons
 from swarmsearch.world import scenario as model
 from swarmsearch.world.errors import ScenarioError
@@ -38,7 +40,7 @@ _TOP_KEYS = (
     *("fugitive", "aircraft", "network", "parameters"),
 )
 _AREA_KEYS = ("min", "max", "size", "lonlat_min")
-_TERRAIN_KEYS = ("resolution", "margin", "ground", "slope")
+_TERRAIN_KEYS = ("resolution", "margin", "ground", "slope", "dsm", "dtm")
 _BUILDING_KEYS = ("center", "size", "heading_deg", "height", "footprint", "name")
 _VEGETATION_KEYS = ("center", "radius", "height")
 _FUGITIVE_KEYS = ("building", "radius")
@@ -200,6 +202,11 @@ def scenario_from_dict(
             "(raise resolution or lower margin)",
         )
     bounds = (world_min, world_max)
+    surface = _read_elevation(
+        r, terrain, lonlat_min, base_dir, (area_min, area_max), (world_min, world_max, resolution)
+    )
+    if surface is not None:
+        ground, slope = float(surface.ground_height(area_min)), np.zeros(2)
 
     buildings = [
         _read_building(r, b, f"buildings[{i}]", bounds)
@@ -208,6 +215,8 @@ def scenario_from_dict(
     if "buildings_geojson" in data:
         buildings += _read_geojson(r, data["buildings_geojson"], lonlat_min, base_dir, bounds)
 
+    if surface is not None and data.get("vegetation"):
+        r.fail("vegetation", "expected no [[vegetation]] with terrain.dsm (the DSM holds crowns)")
     vegetation = [
         _read_vegetation(r, v, f"vegetation[{i}]", bounds)
         for i, v in enumerate(r.tables(data.get("vegetation", []), "vegetation"))
@@ -215,7 +224,7 @@ def scenario_from_dict(
     fugitive = _read_fugitive(r, data.get("fugitive", {}), len(buildings))
     area_center = 0.5 * (area_min + area_max)
     aircraft = [
-        _read_aircraft(r, a, f"aircraft[{i}]", (ground, slope, area_min), area_center)
+        _read_aircraft(r, a, f"aircraft[{i}]", (ground, slope, area_min), area_center, surface)
         for i, a in enumerate(r.tables(data.get("aircraft", []), "aircraft"))
     ]
     network = copy.deepcopy(r.table(data.get("network", {}), "network"))
@@ -237,6 +246,7 @@ def scenario_from_dict(
         aircraft=tuple(aircraft),
         lonlat_min=lonlat_min,
         description=description.strip(),
+        elevation=surface,
         network=network,
         parameters=parameters,
     )
@@ -370,6 +380,46 @@ def _read_geojson(
     return out
 
 
+def _read_elevation(
+    r: Reader,
+    terrain: dict[str, Any],
+    lonlat_min: NDArray | None,
+    base_dir: Path | Traversable | None,
+    area: tuple[NDArray, NDArray],
+    world: tuple[NDArray, NDArray, float],
+) -> rasters.Elevation | None:
+    """The [terrain] dsm and dtm rasters on the truth grid, or None without a dsm."""
+    if "dsm" not in terrain:
+        if "dtm" in terrain:
+            r.missing("terrain.dsm", "dsm = a GeoTIFF path alongside dtm")
+        return None
+    for key in ("ground", "slope"):
+        if key in terrain:
+            r.fail(
+                f"terrain.{key}",
+                "expected no ground or slope with terrain.dsm (the rasters give it)",
+            )
+    if lonlat_min is None:
+        r.fail(
+            "terrain.dsm",
+            "expected [area] lonlat_min and size to place the raster on the map, got min/max",
+        )
+    base = base_dir if base_dir is not None else Path.cwd()
+    paths = []
+    for key in ("dsm", "dtm"):
+        if key not in terrain:
+            paths.append(None)
+            continue
+        rel = r.string(terrain[key], f"terrain.{key}")
+        src = base.joinpath(rel)
+        if not isinstance(src, Path):
+            r.fail(f"terrain.{key}", "expected a raster on the file system, got one in a package")
+        paths.append(src)
+    world_min, world_max, resolution = world
+    grid = GridSpec.covering(world_min, world_max, resolution)
+    return rasters.load_elevation(paths[0], paths[1], grid, lonlat_min, area, filename=r.filename)
+
+
 def _read_vegetation(
     r: Reader, raw: dict[str, Any], field: str, bounds: tuple[NDArray, NDArray]
 ) -> Vegetation:
@@ -420,14 +470,19 @@ def _read_aircraft(
     field: str,
     terrain: tuple[float, NDArray, NDArray],
     area_center: NDArray,
+    surface: rasters.Elevation | None = None,
 ) -> AircraftStart:
-    """One [[aircraft]] table; ``terrain`` is (ground at area_min, slope, area_min)."""
+    """One [[aircraft]] table; ``terrain`` is (ground at area_min, slope, area_min),
+    ``surface`` the elevation rasters if any (then their ground is used)."""
     r.check_keys(raw, f"{field}.", _AIRCRAFT_KEYS)
     if "start" not in raw:
         r.missing(f"{field}.start", "start = [x, y, z]")
     start = r.point(raw["start"], f"{field}.start", 3)
     ground0, slope, area_min = terrain
-    ground = ground0 + float(np.dot(slope, start[:2] - area_min))
+    if surface is not None:
+        ground = float(surface.ground_height(start[:2]))
+    else:
+        ground = ground0 + float(np.dot(slope, start[:2] - area_min))
     if start[2] < ground:
         r.fail(
             f"{field}.start",

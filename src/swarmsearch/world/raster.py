@@ -28,6 +28,8 @@ Rasterisation rules (they decide what "truth" is at the cell scale):
   ``d < r`` from its centre (a crown is round on top, so a laser sees a smooth bump, not
   a step), sampled at cell centres, so the raster's peak may sit a little below ``h``.
   Vegetation never sets ``building_id``; the DSM takes the higher of it and a building.
+- A scenario with elevation rasters (:mod:`swarmsearch.world.elevation`) takes its DSM
+  and ground from them as they are; its footprints only give ``building_id``.
 """
 
 from __future__ import annotations
@@ -171,8 +173,15 @@ def ground_raster(scenario: Scenario, grid: GridSpec) -> NDArray[np.float64]:
     Returns
     -------
     ndarray of shape grid.shape, float64
-        A new array; exactly ``scenario.ground_m`` everywhere on flat ground.
+        A new array; exactly ``scenario.ground_m`` everywhere on flat ground; the
+        raster's ground when the scenario has an elevation raster on this grid.
     """
+    e = scenario.elevation
+    if e is not None and e.grid == grid:
+        return e.ground.copy()
+    if e is not None:
+        x, y = grid.cell_centers()
+        return e.ground_height(np.stack([x, y], axis=-1))
     if not np.any(scenario.slope != 0):
         return np.full(grid.shape, scenario.ground_m)
     x, y = grid.cell_centers()
@@ -311,8 +320,12 @@ def build_world(scenario: Scenario) -> World:
     """
     grid = GridSpec.covering(scenario.world_min, scenario.world_max, scenario.resolution_m)
     b_height, ids = rasterize_buildings(scenario, grid)
-    v_height = rasterize_vegetation(scenario, grid)
-    dsm = ground_raster(scenario, grid) + np.maximum(b_height, v_height)
+    if scenario.elevation is not None:
+        # The raster holds roofs and crowns already; a copy, so the scenario's stays its own.
+        dsm = scenario.elevation.dsm.copy()
+    else:
+        v_height = rasterize_vegetation(scenario, grid)
+        dsm = ground_raster(scenario, grid) + np.maximum(b_height, v_height)
     dsm.setflags(write=False)
     ids.setflags(write=False)
     return World(scenario=scenario, grid=grid, dsm=dsm, building_id=ids, ground_m=scenario.ground_m)

@@ -29,6 +29,7 @@ from swarmsearch import paper
 from swarmsearch.geometry.frames import wrap_angle
 from swarmsearch.validate import finite, nonnegative, one_of, positive, refuse
 from swarmsearch.world import polygons
+from swarmsearch.world.elevation import Elevation
 
 SENSOR_KINDS: tuple[str, ...] = ("laser", "camera", "laser+camera")
 """Sensors an aircraft may carry. ``"camera"`` joins when its model exists."""
@@ -381,6 +382,12 @@ class Scenario(_ArrayEq):
         origin) when the scenario is geo-referenced.
     description : str
         One line for listings.
+    elevation : Elevation or None
+        The surface and ground from GeoTIFF rasters (``[terrain] dsm``, ``dtm``) on the
+        truth grid, or None for the plane of ``ground_m`` and ``slope``. With it
+        ``slope`` is zero, ``ground_m`` is its ground at ``area_min``, and the truth
+        DSM is its ``dsm`` (buildings and vegetation are not drawn on it: the raster
+        holds them; buildings still give ``building_id`` for scoring).
     network, parameters : dict
         Raw tables passed through for the comms and mission code (no unit conversion;
         read ``units_in_file`` to interpret them).
@@ -405,6 +412,7 @@ class Scenario(_ArrayEq):
     aircraft: tuple[AircraftStart, ...] = ()
     lonlat_min: NDArray[np.float64] | None = None
     description: str = ""
+    elevation: Elevation | None = None
     network: dict[str, Any] = field(default_factory=dict)
     parameters: dict[str, Any] = field(default_factory=dict)
 
@@ -441,7 +449,19 @@ class Scenario(_ArrayEq):
         if isinstance(fb, int) and fb >= len(self.buildings):
             n = len(self.buildings)
             refuse(self, "fugitive.building", f"expected an index below {n}, got {fb}")
-        aircraft = tuple(self.aircraft) or (default_aircraft(lo, self.ground_m, slope),)
+        if self.elevation is not None:
+            if np.any(slope != 0):
+                refuse(self, "slope", "expected no slope with an elevation raster")
+            if not isinstance(self.elevation, Elevation):
+                refuse(self, "elevation", f"expected an Elevation, got {self.elevation!r}")
+        if self.aircraft:
+            aircraft = tuple(self.aircraft)
+        elif self.elevation is not None:
+            # 75 ft above the raster's ground under the default start, not at area_min.
+            start = lo - DEFAULT_START_OFFSET_M
+            aircraft = (default_aircraft(lo, float(self.elevation.ground_height(start)), slope),)
+        else:
+            aircraft = (default_aircraft(lo, self.ground_m, slope),)
         object.__setattr__(self, "aircraft", aircraft)
         if self.lonlat_min is not None:
             lonlat = _frozen(self, self.lonlat_min, (2,), "lonlat_min")
@@ -460,7 +480,8 @@ class Scenario(_ArrayEq):
         return 0.5 * (self.area_min + self.area_max)
 
     def ground_height(self, xy: ArrayLike) -> NDArray[np.float64]:
-        """Ground height under world points (the plane of ``ground_m`` and ``slope``).
+        """Ground height under world points (the plane of ``ground_m`` and ``slope``,
+        or the elevation raster's ground, bilinear, when there is one).
 
         Parameters
         ----------
@@ -477,6 +498,8 @@ class Scenario(_ArrayEq):
         >>> s.ground_height([[10.0, 0.0], [20.0, 40.0]]).tolist()
         [2.0, 1.0]
         """
+        if self.elevation is not None:
+            return self.elevation.ground_height(xy)
         p = np.asarray(xy, dtype=float)
         d = p - self.area_min
         return self.ground_m + self.slope[0] * d[..., 0] + self.slope[1] * d[..., 1]

@@ -43,6 +43,11 @@ y north, z up); headings are counterclockwise from east. Unknown keys are errors
     ground = 0.0                  # ground height at area min, default 0
     slope = [0.0, 0.0]            # ground gradient [dz/dx, dz/dy], m per m (never
                                   # scaled by units), magnitude < 0.3, default flat
+    # or the surface from GeoTIFF rasters (needs [area] lonlat_min; no ground, slope
+    # or [[vegetation]] then; see docs/elevation.md and swarmsearch.world.elevation):
+    # dsm = "dsm.tif"             # surface (ground, roofs, crowns), path relative to
+    #                             # this file, any projected CRS, heights in metres
+    # dtm = "dtm.tif"             # optional bare earth; without it a filter of the DSM
 
     [[buildings]]                 # a rotated rectangle ...
     center = [30.0, 40.0]

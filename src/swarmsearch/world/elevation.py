@@ -49,6 +49,9 @@ MAX_NODATA_FRACTION = 0.1
 filled; beyond it the raster is refused (a tenth: a few dark roofs or a pond, not a
 missing tile)."""
 
+LATTICE_STEP = 16
+"""Cells between the exactly transformed cell centres (:func:`_enu_to_crs`)."""
+
 GROUND_WINDOW_M = 30.0
 """Largest window of the ground filter when no DTM is given, m: wider than most
 buildings (the largest built-in, mckenna's, is about 25 m across)."""
@@ -133,16 +136,35 @@ def _fail(filename: str, field: str, name: str, detail: str) -> ScenarioError:
 def _enu_to_crs(
     grid: GridSpec, lonlat_origin: NDArray[np.float64], crs: Any
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Every cell centre of ``grid`` in ``crs`` coordinates, each of shape grid.shape."""
+    """Every cell centre of ``grid`` in ``crs`` coordinates, each of shape grid.shape.
+
+    Exact (pymap3d, then pyproj) on a lattice of every :data:`LATTICE_STEP` th cell
+    centre and the last ones, bilinear between: the map from a tangent plane to a
+    projection bends by about ``d^2 / R``, 1e-5 m across a lattice square, and the
+    exact transform of millions of cells would take seconds.
+    """
     import pyproj
 
-    x, y = grid.cell_centers()
+    def lattice(n: int) -> NDArray[np.int64]:
+        return np.unique(np.r_[np.arange(0, n, LATTICE_STEP), n - 1])
+
+    rows, cols = lattice(grid.rows), lattice(grid.cols)
+    res, (x0, y0) = grid.resolution, grid.origin
+    xs, ys = np.meshgrid(x0 + (cols + 0.5) * res, y0 + (rows + 0.5) * res)
     lat, lon, _ = pymap3d.enu2geodetic(
-        x, y, 0.0, float(lonlat_origin[1]), float(lonlat_origin[0]), 0.0, deg=True
+        xs, ys, 0.0, float(lonlat_origin[1]), float(lonlat_origin[0]), 0.0, deg=True
     )
     to_crs = pyproj.Transformer.from_crs("EPSG:4326", crs.to_wkt(), always_xy=True)
-    cx, cy = to_crs.transform(np.asarray(lon), np.asarray(lat))
-    return np.asarray(cx, dtype=float), np.asarray(cy, dtype=float)
+    cx, cy = (np.asarray(v, dtype=float) for v in to_crs.transform(lon, lat))
+    # Fractional lattice index of every cell, then bilinear on the lattice.
+    ri = np.interp(np.arange(grid.rows), rows, np.arange(len(rows)))
+    ci = np.interp(np.arange(grid.cols), cols, np.arange(len(cols)))
+    rr, cc = np.meshgrid(ri, ci, indexing="ij")
+    at = np.stack([rr, cc])
+    return (
+        ndimage.map_coordinates(cx, at, order=1, mode="nearest"),
+        ndimage.map_coordinates(cy, at, order=1, mode="nearest"),
+    )
 
 
 def read_raster(

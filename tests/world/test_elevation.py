@@ -167,18 +167,45 @@ def test_without_a_dtm_the_ground_is_the_low_envelope(town):
     assert low_envelope(lone, 1.0, 25.0).max() == 0.0
 
 
-def test_the_geotiff_town_flies_and_scores_like_its_toml_twin(town):
-    spec = dict(seed=0, max_time_s=600, speed_mps=6.096)
-    twin = build_simulation(RunSpec(scenario="tiny", **spec)).run()
-    path = scenario_toml(town / "fly.toml")
-    r = build_simulation(RunSpec(scenario=str(path), **spec)).run()
+def step_enu(xy):
+    """A terrace: the ground 4 m higher north of y = 30 m (no building crosses it)."""
+    return BASE_M + 4.0 * (np.asarray(xy)[..., 1] > 30.0)
+
+
+def step_surface_enu(xy):
+    return surface_enu(xy) - ground_enu(xy) + step_enu(xy)
+
+
+FLIGHT = dict(seed=0, max_time_s=600, speed_mps=6.096)
+
+
+@pytest.fixture(scope="module")
+def twin():
+    return build_simulation(RunSpec(scenario="tiny", **FLIGHT)).run()
+
+
+@pytest.mark.parametrize("ground", ["hill", "step"])
+def test_the_geotiff_town_flies_and_scores_like_its_toml_twin(town, twin, ground):
+    if ground == "step":
+        write_tif(town / "step_dsm.tif", step_surface_enu)
+        write_tif(town / "step_dtm.tif", step_enu)
+        path = scenario_toml(town / "step.toml", dsm="step_dsm.tif", dtm="step_dtm.tif")
+    else:
+        path = scenario_toml(town / "fly.toml")
+    r = build_simulation(RunSpec(scenario=str(path), **FLIGHT)).run()
     assert r.outcome is twin.outcome is Outcome.CORRAL
     d, dt = r.buildings_dict(), twin.buildings_dict()
     assert d["recall"] == dt["recall"] == 1.0
     assert d["precision"] == dt["precision"] == 1.0
-    # The hill costs outline accuracy (measured IoU 0.58 against the flat twin's 0.74).
-    assert d["mean_iou"] > 0.5
     assert r.observed_fraction > 0.8
+    if ground == "step":  # measured: IoU 0.76 against the flat twin's 0.74
+        assert d["mean_iou"] > dt["mean_iou"] - 0.05
+    else:
+        # The detector's own ground (a 45 m grey opening) shaves the hill's top, so
+        # the shed 14 m from it grows toward it (measured: its IoU 0.16, the others
+        # 0.77 and 0.81; mean 0.58 against the twin's 0.74). A finding, kept visible.
+        ious = sorted(m["iou"] for m in d["matches"])
+        assert ious[0] < 0.5 and ious[1] > 0.7
 
 
 def test_without_footprints_it_maps_and_searches_but_scores_nothing(town):

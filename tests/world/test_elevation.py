@@ -213,7 +213,9 @@ def test_without_footprints_it_maps_and_searches_but_scores_nothing(town):
     r = build_simulation(RunSpec(scenario=str(path), seed=0, max_time_s=600)).run()
     d = r.buildings_dict()
     assert d["recall"] is None and d["precision"] is None
+    assert d["n_truth"] == 0 and d["n_detected"] == 3  # the three roofs, unscored
     assert r.observed_fraction > 0.8
+    assert r.outcome is Outcome.LOITER and r.fugitive_building is None
 
 
 def _grid():

@@ -246,8 +246,10 @@ def read_raster(
             band = ds.read(1, window=Window(c0, r0, c1 - c0, r1 - r0), masked=True)
     except RasterioError as e:
         raise _fail(
-            filename, field, name, f"expected a readable GeoTIFF, got an error: {e}"
-        ) from None
+            filename, field, name,
+            # GDAL quotes the full path; the convention is the file's name alone.
+            f"expected a readable GeoTIFF, got an error: {str(e).replace(str(src), name)}",
+        ) from None  # fmt: skip
     values = np.asarray(band.filled(np.nan), dtype=float)
     invalid = np.ma.getmaskarray(band) | ~np.isfinite(values)
     if invalid.all():

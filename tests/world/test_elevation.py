@@ -2,6 +2,7 @@
 
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 import pymap3d
@@ -12,7 +13,7 @@ import shapely
 from affine import Affine
 
 from swarmsearch.cli.main import main
-from swarmsearch.errors import InputError
+from swarmsearch.errors import InputError, ParameterError
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.sim.build import build_simulation
 from swarmsearch.sim.runspec import RunSpec
@@ -147,6 +148,10 @@ def test_the_truth_surface_is_the_source_to_the_resampling_error(town):
     assert w.building_at([[15.0, 15.0], [5.0, 5.0]]).tolist() == [0, -1]
     assert float(w.ground_height([30.0, 25.0])) == pytest.approx(BASE_M + HILL_M, abs=0.01)
     assert load_s < 10.0, load_s
+    # A variant that changes the world's extent cannot keep rasters of the old one.
+    with pytest.raises(ParameterError, match="elevation: expected rasters on the world"):
+        replace(s, margin_m=60.0)
+    assert replace(s, aircraft=s.aircraft[:1]) == s
 
 
 def test_without_a_dtm_the_ground_is_the_low_envelope(town):

@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch import paper
 from swarmsearch.geometry.frames import wrap_angle
+from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.validate import finite, nonnegative, one_of, positive, refuse
 from swarmsearch.world import polygons
 from swarmsearch.world.elevation import Elevation
@@ -454,6 +455,10 @@ class Scenario(_ArrayEq):
                 refuse(self, "slope", "expected no slope with an elevation raster")
             if not isinstance(self.elevation, Elevation):
                 refuse(self, "elevation", f"expected an Elevation, got {self.elevation!r}")
+            # The truth raster takes the DSM as it is: it must be on the world's grid.
+            grid = GridSpec.covering(self.world_min, self.world_max, self.resolution_m)
+            if self.elevation.grid != grid:
+                refuse(self, "elevation", f"expected rasters on the world's grid {grid}")
         if self.aircraft:
             aircraft = tuple(self.aircraft)
         elif self.elevation is not None:

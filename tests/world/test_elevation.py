@@ -1,5 +1,6 @@
 """GeoTIFF elevation rasters: the tiny town, on a hill, written in UTM and read back."""
 
+import json
 import math
 import time
 from dataclasses import replace
@@ -278,3 +279,23 @@ def test_the_scenario_file_mistakes_around_rasters(tmp_path):
         load_scenario(toml)
     with pytest.raises(InputError, match=r"terrain\.dsm: missing\.tif: expected an existing"):
         load_scenario(scenario_toml(tmp_path / "c.toml", dsm="missing.tif", dtm=None))
+
+
+def test_geojson_footprints_share_the_rasters_frame(town, tmp_path):
+    # The same footprints as lon/lat GeoJSON: the loader projects them about the same
+    # origin the rasters are resampled to, so each cell keeps its building.
+    feats = []
+    for b in TINY.buildings:
+        x, y = b.footprint[:, 0], b.footprint[:, 1]
+        lat, lon, _ = pymap3d.enu2geodetic(x, y, 0, LONLAT[1], LONLAT[0], 0)
+        ring = [[float(a), float(c)] for a, c in zip(lon, lat, strict=True)]
+        geom = {"type": "Polygon", "coordinates": [ring + ring[:1]]}
+        feats.append({"type": "Feature", "properties": {"height": b.height_m}, "geometry": geom})
+    (town / "tiny.geojson").write_text(json.dumps({"type": "FeatureCollection", "features": feats}))
+    toml = scenario_toml(town / "geo.toml", buildings=False)
+    text = toml.read_text().replace("[area]", 'buildings_geojson = "tiny.geojson"\n[area]')
+    toml.write_text(text.replace('building = "none"', "building = 0"))
+    geo = build_world(load_scenario(toml))
+    tables = build_world(load_scenario(scenario_toml(town / "tab.toml")))
+    assert np.array_equal(geo.dsm, tables.dsm)
+    assert np.mean(geo.building_id != tables.building_id) < 1e-3  # cells on a wall line

@@ -109,7 +109,8 @@ def add_mission_options(run: argparse.ArgumentParser) -> None:
         metavar="NAME",
         default="voronoi",
         help="mapping strategy of every aircraft: voronoi (the paper's, default), "
-        "lawnmower or frontier",
+        "lawnmower, frontier, or an installed plugin's name (entry-point group "
+        "swarmsearch.strategies; docs/strategies.md)",
     )
     run.add_argument(
         "--set",

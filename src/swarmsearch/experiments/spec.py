@@ -180,10 +180,11 @@ def point_key(point: Mapping[str, Any]) -> str:
 
 
 def strategy_names() -> tuple[str, ...]:
-    """The mapping strategies a spec may name (``"voronoi"``, the paper's, first)."""
-    from swarmsearch.planning.strategies import STRATEGIES
+    """The mapping strategies a spec may name (``"voronoi"``, the paper's, first), with
+    the installed ``swarmsearch.strategies`` plugins' names after the built-ins."""
+    from swarmsearch.planning.strategies import strategy_names as names
 
-    return tuple(STRATEGIES)
+    return names()
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,11 @@ retries (REFERENCE.md: explore_lite quitting or RACER livelocking are what to av
 Every planner is a :class:`~swarmsearch.planning.base.Planner`, whose ``plan`` checks
 the inputs, applies the end rule and hands the choice to the planner; this module only
 names them (imports run one way: strategies -> planners -> base).
+
+A strategy from outside the package is an installed plugin in the entry-point group
+``swarmsearch.strategies`` (:mod:`~swarmsearch.planning.plugins`): its name is accepted
+wherever a built-in one is (:func:`strategy_names`), and :func:`make_mapping_planner`
+builds it with its factory. The built-in names win over a plugin's.
 """
 
 from __future__ import annotations
@@ -41,12 +46,42 @@ from swarmsearch.planning.aimpoint import AimpointParams
 from swarmsearch.planning.base import MappingPlan, team_position
 from swarmsearch.planning.frontier import FrontierParams, FrontierPlanner
 from swarmsearch.planning.lawnmower import LawnmowerParams, LawnmowerPlanner
+from swarmsearch.planning.plugins import load_plugin, plugin_entry_points, plugin_error
+from swarmsearch.planning.plugins import strategy_names as _names
 from swarmsearch.planning.voronoi_planner import MappingPlanner
 
-__all__ = ["STRATEGIES", "MappingStrategy", "make_mapping_planner"]
+__all__ = [
+    "STRATEGIES",
+    "MappingStrategy",
+    "describe_choices",
+    "make_mapping_planner",
+    "strategy_names",
+]
 
 STRATEGIES: tuple[str, ...] = ("voronoi", "lawnmower", "frontier")
-"""Names accepted by :func:`make_mapping_planner`; the first is the paper's, the default."""
+"""The built-in strategies' names; the first is the paper's, the default. Installed
+plugins add theirs (:func:`strategy_names`)."""
+
+
+def strategy_names() -> tuple[str, ...]:
+    """Every name :func:`make_mapping_planner` accepts now: :data:`STRATEGIES`, then the
+    installed ``swarmsearch.strategies`` plugins' names (sorted; found afresh each call).
+
+    >>> strategy_names()[:3]
+    ('voronoi', 'lawnmower', 'frontier')
+    """
+    return _names(STRATEGIES)
+
+
+def describe_choices() -> str:
+    """The accepted names for an error message: the built-ins, then any plugins.
+
+    >>> describe_choices()  # with no plugin installed
+    'voronoi, lawnmower, frontier'
+    """
+    plugins = strategy_names()[len(STRATEGIES) :]
+    text = ", ".join(STRATEGIES)
+    return f"{text} or a plugin ({', '.join(plugins)})" if plugins else text
 
 
 @runtime_checkable
@@ -93,8 +128,10 @@ def make_mapping_planner(
 
     Parameters
     ----------
-    strategy : {"voronoi", "lawnmower", "frontier"}
-        One of :data:`STRATEGIES`.
+    strategy : str
+        One of :data:`STRATEGIES` or an installed plugin's name (:func:`strategy_names`);
+        a plugin's factory gets the other arguments as they are given here, with
+        ``aimpoint_params`` defaulted.
     area_grid : GridSpec
         The search area's grid (the ``observed`` masks cover it).
     aimpoint_params : AimpointParams, optional, keyword-only
@@ -118,8 +155,18 @@ def make_mapping_planner(
     -------
     MappingStrategy
         A :class:`~swarmsearch.planning.voronoi_planner.MappingPlanner`,
-        :class:`~swarmsearch.planning.lawnmower.LawnmowerPlanner` or
-        :class:`~swarmsearch.planning.frontier.FrontierPlanner`.
+        :class:`~swarmsearch.planning.lawnmower.LawnmowerPlanner`,
+        :class:`~swarmsearch.planning.frontier.FrontierPlanner`, or what a plugin's
+        factory made.
+
+    Raises
+    ------
+    ValueError
+        An unknown name (the message lists the built-ins and the installed plugins)
+        or a bad argument.
+    swarmsearch.errors.InputError
+        A plugin that fails to load, whose factory fails, or whose factory returns
+        something that is not a :class:`MappingStrategy` (one line naming the plugin).
 
     Examples
     --------
@@ -131,8 +178,11 @@ def make_mapping_planner(
     ...
     ValueError: strategy must be one of 'voronoi', 'lawnmower', 'frontier', got 'spiral'
     """
-    if strategy not in STRATEGIES:
+    plugins = {} if strategy in STRATEGIES else plugin_entry_points(STRATEGIES)
+    if strategy not in STRATEGIES and strategy not in plugins:
         choices = ", ".join(repr(s) for s in STRATEGIES)
+        if plugins:
+            choices += f" or a plugin ({', '.join(map(repr, plugins))})"
         raise ValueError(f"strategy must be one of {choices}, got {strategy!r}")
     if not isinstance(area_grid, GridSpec):
         raise ValueError(f"area_grid must be a GridSpec, got {type(area_grid).__name__}")
@@ -140,6 +190,27 @@ def make_mapping_planner(
     if not isinstance(params, AimpointParams):
         raise ValueError(f"aimpoint_params must be an AimpointParams, got {type(params).__name__}")
     index, count = team_position(aircraft_index, n_aircraft)
+    if strategy in plugins:
+        ep = plugins[strategy]
+        factory = load_plugin(ep)
+        try:
+            planner = factory(
+                area_grid,
+                aimpoint_params=params,
+                aircraft_index=index,
+                n_aircraft=count,
+                swath_m=swath_m,
+            )
+        except Exception as exc:  # the plugin's own code: its failure is named, on one line
+            detail = f"failed to build a planner: {type(exc).__name__}: {exc}"
+            raise plugin_error(ep, detail) from exc
+        if not isinstance(planner, MappingStrategy):
+            raise plugin_error(
+                ep,
+                f"returned a {type(planner).__name__}, not a MappingStrategy "
+                "(due, current_attempts, abandon_set_aside, plan)",
+            )
+        return planner
     if strategy == "voronoi":
         return MappingPlanner(area_grid, params)
     if strategy == "frontier":

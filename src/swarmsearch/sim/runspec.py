@@ -29,7 +29,7 @@ from typing import Any
 from swarmsearch.errors import InputError
 from swarmsearch.inputs import is_number
 from swarmsearch.paper import DEFAULT_SPEED_MPS, FT_M
-from swarmsearch.planning.strategies import STRATEGIES
+from swarmsearch.planning.strategies import STRATEGIES, describe_choices, strategy_names
 from swarmsearch.sim.navigation import NAVIGATION_PRESETS
 from swarmsearch.world.scenario import SENSOR_KINDS
 
@@ -91,7 +91,8 @@ class RunSpec:
     nav : str
         Navigation error preset: ``truth`` (none), ``dgps`` or ``gps``.
     strategy : str
-        Mapping strategy of every aircraft (``voronoi``, the paper's, or a baseline).
+        Mapping strategy of every aircraft (``voronoi``, the paper's, a baseline, or an
+        installed ``swarmsearch.strategies`` plugin's name).
     fugitive : int, str or None
         Where he hides: a building index, ``"seed"`` (drawn from the seed) or
         ``"none"``; None: the scenario's ``[fugitive]`` table.
@@ -163,8 +164,11 @@ class RunSpec:
             raise _bad("bandwidth", "a positive number of bit/s", self.bandwidth_bps)
         if self.nav not in NAVIGATION_PRESETS:
             raise _bad("nav", "one of " + ", ".join(NAVIGATION_PRESETS), self.nav)
-        if self.strategy not in STRATEGIES:
-            raise _bad("strategy", "one of " + ", ".join(STRATEGIES), self.strategy)
+        # A built-in name needs no look-up; any other must be an installed plugin's.
+        if not isinstance(self.strategy, str) or (
+            self.strategy not in STRATEGIES and self.strategy not in strategy_names()
+        ):
+            raise _bad("strategy", "one of " + describe_choices(), self.strategy)
         if self.fugitive is not None and not (
             (isinstance(self.fugitive, int) and not isinstance(self.fugitive, bool))
             or isinstance(self.fugitive, str)

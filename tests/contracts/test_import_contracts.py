@@ -54,3 +54,7 @@ def test_only_viz_may_import_matplotlib():
     assert set(record["source_modules"]) == names - {"swarmsearch.viz"}
     # Only world's point-in-polygon tests (matplotlib.path) are waived, module by module.
     assert all(i.startswith("swarmsearch.world.") for i in rule.get("ignore_imports", []))
+    # The RL libraries (the optional rl extra) only in rl: every other module listed.
+    learn = next(c for c in contracts if "pettingzoo" in c.get("forbidden_modules", []))
+    assert set(learn["forbidden_modules"]) == {"pettingzoo", "gymnasium"}
+    assert set(learn["source_modules"]) == names - {"swarmsearch.rl"}

@@ -80,7 +80,7 @@ from swarmsearch.planning.avoidance import (
     vertically_separated,
 )
 from swarmsearch.planning.sequencing import OtherAircraft
-from swarmsearch.planning.strategies import make_mapping_planner
+from swarmsearch.planning.strategies import MappingStrategy, make_mapping_planner
 from swarmsearch.sensors.readings import CameraFrame, LaserScan, Sighting
 from swarmsearch.vehicles.state import Command, State
 
@@ -197,6 +197,23 @@ class Agent:
     def observed_area(self) -> NDArray[np.bool_]:
         """Observed mask of the search area's map cells, shape (area rows, area cols)."""
         return self.height_map.observed[self._area]
+
+    def area_heights(self) -> NDArray[np.float64]:
+        """The own top-surface map over the search area, m, shape (area rows, area cols);
+        ``nan`` where unknown (a read-only view)."""
+        return self.height_map.height[self._area]
+
+    def use_mapping_planner(self, planner: MappingStrategy) -> None:
+        """Map with ``planner`` from the next plan on, in place of the strategy's own.
+
+        For a harness that chooses the aimpoints from outside (the reinforcement
+        learning environment, :mod:`swarmsearch.rl`); the aircraft still flies, views,
+        ends mapping and searches by its own rules.
+        """
+        if not isinstance(planner, MappingStrategy):
+            raise ValueError(f"planner must be a MappingStrategy, got {type(planner).__name__}")
+        self.mapping = planner
+        self._map_area.planner = planner
 
     def coverage(self) -> float:
         """Share of the search area's map cells observed so far, in [0, 1]."""

@@ -32,7 +32,10 @@ def fixed_episode(seed: int, steps: int = 15):
     corners = [lo + 0.2 * (hi - lo), hi - 0.2 * (hi - lo)]
     trace = []
     for k in range(steps):
-        actions = {a: corners[(k // 5 + n) % 2] for n, a in enumerate(env.agents)}
+        actions = {
+            a: {"aimpoint": corners[(k // 5 + n) % 2], "building": 0}
+            for n, a in enumerate(env.agents)
+        }
         obs, rew, term, trunc, _ = env.step(actions)
         trace.append((obs, rew, term, trunc))
     states = [s.position.copy() for s in env.sim.states]
@@ -94,3 +97,28 @@ def test_the_random_policy_example_runs_episodes_to_their_end(capsys):
     assert main(["--episodes", "2", "--max-time", "20", "--aircraft", "1"]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
     assert len(lines) == 2 and all("over 20 steps (20 s)" in line for line in lines)
+
+
+def search_order(choice: int) -> tuple[list[int], list[int]]:
+    """One aircraft, nobody hiding: its search order when it always asks for row
+    ``choice - 1`` of its building list (0: its own rule), and the list's ids."""
+    env = SwarmSearchEnv(RunSpec(scenario="tiny", aircraft=1, fugitive="none", max_time_s=600.0))
+    env.reset(seed=0)
+    lo, hi = env._area_bounds()
+    rng = np.random.default_rng(0)  # random aimpoints map the tiny town (the same in both)
+    while env.agents:
+        aim = rng.uniform(lo, hi)
+        env.step({"aircraft_0": {"aimpoint": aim, "building": choice}})
+    mission = env.sim.agents[0].mission
+    assert mission.buildings, "the tiny town has buildings"
+    return list(mission.search_order), [b.id for b in mission.buildings]
+
+
+def test_the_building_action_picks_the_next_place_to_search():
+    own, ids = search_order(0)
+    assert sorted(own) == sorted(ids)  # searched everything, then LOITER
+    last = len(ids)  # ask for the last row first, then (once searched) the own rule
+    assert own[0] != ids[last - 1]  # the own rule would start elsewhere
+    asked, _ = search_order(last)
+    assert asked[0] == ids[last - 1]
+    assert sorted(asked) == sorted(ids)

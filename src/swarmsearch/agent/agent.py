@@ -215,6 +215,15 @@ class Agent:
         self.mapping = planner
         self._map_area.planner = planner
 
+    def use_search_chooser(self, chooser: bh.SearchChooser | None) -> None:
+        """Let ``chooser(t, buildings, searched) -> place id or None`` pick the next
+        place to search (:class:`~swarmsearch.agent.behaviours.SelectNext`); None
+        gives the choice back to the paper's rule. A place it may not take (unknown,
+        searched, claimed by another aircraft) is left to the paper's rule."""
+        select = self.handlers[Mode.SELECT_NEXT]
+        assert isinstance(select, bh.SelectNext)
+        select.chooser = chooser
+
     def coverage(self) -> float:
         """Share of the search area's map cells observed so far, in [0, 1]."""
         return float(self.observed_area().mean())

@@ -26,6 +26,7 @@ handlers decide them. The transitions and their reasons (``result.json`` records
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -45,7 +46,7 @@ from swarmsearch.planning.buildings import DetectedBuilding, detect_buildings
 from swarmsearch.planning.ground import estimate_ground
 from swarmsearch.planning.guidance import approach_velocity, orbit_velocity
 from swarmsearch.planning.search_path import perimeter_waypoints
-from swarmsearch.planning.sequencing import select_next
+from swarmsearch.planning.sequencing import legitimate_claims, select_next
 from swarmsearch.planning.strategies import MappingStrategy
 from swarmsearch.planning.viewpoint import Viewpoint, choose_viewpoint
 from swarmsearch.sensors.readings import Sighting
@@ -297,11 +298,25 @@ class FindBuildings:
         return self.ctx.hover(altitude_z)
 
 
+SearchChooser = Callable[[float, list[DetectedBuilding], set[int]], int | None]
+"""A choice of the next place from outside: ``(t, hiding places, searched) -> id``."""
+
+
 class SelectNext:
-    """SELECT_NEXT: the paper's greedy-with-exceptions choice of the next place."""
+    """SELECT_NEXT: the paper's greedy-with-exceptions choice of the next place.
+
+    Attributes
+    ----------
+    chooser : SearchChooser or None
+        A choice from outside (a harness's: the RL environment's): ``chooser(t,
+        buildings, searched)`` names a place id, or None for the own rule. A place
+        that is unknown, searched, or legitimately claimed by another aircraft is not
+        taken: the own rule chooses instead (the claim rule still holds).
+    """
 
     def __init__(self, ctx: Context) -> None:
         self.ctx = ctx
+        self.chooser: SearchChooser | None = None
 
     def plan(self, t: float, est: State) -> Change | None:
         ctx, mission, s = self.ctx, self.ctx.mission, self.ctx.config.search
@@ -311,15 +326,25 @@ class SelectNext:
             return Change(
                 Mode.LOITER, f"all {len(places)} hiding places searched, fugitive not found"
             )
-        choice = select_next(
-            ctx.own_id,
-            est.position[:2],
-            places,
-            mission.searched,
-            ctx.team.sequencing_view(),
-            t=t,
-            claim_timeout_s=s.claim_timeout_s,
-        )
+        view = ctx.team.sequencing_view()
+        choice = None
+        if self.chooser is not None:
+            wanted = self.chooser(t, list(mission.buildings), set(mission.searched))
+            held = legitimate_claims(
+                ctx.own_id, est.position[:2], places, view, t=t, claim_timeout_s=s.claim_timeout_s
+            )
+            if wanted in places and wanted not in mission.searched and wanted not in held:
+                choice = wanted
+        if choice is None:
+            choice = select_next(
+                ctx.own_id,
+                est.position[:2],
+                places,
+                mission.searched,
+                view,
+                t=t,
+                claim_timeout_s=s.claim_timeout_s,
+            )
         if choice is None:
             return None  # every open place is someone else's for now: wait and re-check
         b = next(b for b in mission.buildings if b.id == choice)

@@ -23,14 +23,26 @@ the truth):
 - ``"teammates"``: float32 (N, 5), row ``j`` what it last heard from aircraft ``j``
   (its own row zeros): heard (0/1), x, y (m, its last state report), the report's
   age (s, capped at the time limit) and still mapping (0/1);
+- ``"buildings"``: float32 (B, 4), row ``k`` its own list's ``k``-th hiding place
+  (its detection or the list it received; ``B = max_buildings``): known (0/1), x, y
+  (m, the centre) and searched (0/1); all zeros before the list exists;
 - ``"messages"``: messages received so far, float32 (1,);
 - ``"time"``: simulated time, float32 (1,), s.
 
-Action: a mapping aimpoint, ``Box`` (2,) float32, world (x, y) in m over the search
-area (clipped into it), handed to the aircraft through an
-:class:`~swarmsearch.rl.external.ExternalStrategy`. It is used only while the aircraft
-maps (mode MAP); the end of mapping (the shared end rule), the building detection and
-the search order stay the aircraft's own rules.
+Action (a ``gymnasium.spaces.Dict``):
+
+- ``"aimpoint"``: ``Box`` (2,) float32, world (x, y) in m over the search area
+  (clipped into it), handed to the aircraft through an
+  :class:`~swarmsearch.rl.external.ExternalStrategy`; used while the aircraft maps
+  (mode MAP);
+- ``"building"``: ``Discrete(B + 1)``: 0 leaves the choice of the next place to search
+  to the aircraft's own rule (the paper's greedy-with-exceptions); ``k >= 1`` asks for
+  row ``k - 1`` of the observation's ``"buildings"``. Used when the aircraft chooses
+  (mode SELECT_NEXT); a place it may not take (no such row, already searched, or
+  legitimately claimed by another aircraft) is left to the own rule.
+
+The end of mapping (the shared end rule), the building detection, the stand-offs, the
+perimeter loops and the separation stay the aircraft's own.
 
 Reward (the same for every agent: a team reward): ``-period_s`` per step (-1 per
 simulated second) and ``+found_bonus`` on the step the fugitive is found.
@@ -73,15 +85,23 @@ class SwarmSearchEnv(ParallelEnv):
         ``strategy`` is irrelevant (the agents choose the aimpoints).
     found_bonus : float, keyword-only
         Reward to every agent on the step the fugitive is found (default 100).
+    max_buildings : int, keyword-only
+        ``B``: rows of the ``"buildings"`` observation and choices of the
+        ``"building"`` action (default 32; places beyond are left to the own rule).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"name": "swarmsearch_v0", "render_modes": []}
 
-    def __init__(self, spec: RunSpec | None = None, *, found_bonus: float = 100.0) -> None:
+    def __init__(
+        self, spec: RunSpec | None = None, *, found_bonus: float = 100.0, max_buildings: int = 32
+    ) -> None:
         self.spec = RunSpec(scenario="tiny", aircraft=2, max_time_s=300.0) if spec is None else spec
         if not isinstance(self.spec, RunSpec):
             raise ValueError(f"spec must be a RunSpec, got {type(self.spec).__name__}")
         self.found_bonus = float(found_bonus)
+        if not (isinstance(max_buildings, int) and max_buildings >= 1):
+            raise ValueError(f"max_buildings must be an int >= 1, got {max_buildings!r}")
+        self.max_buildings = max_buildings
         self.render_mode = None
         # One build fixes the team, the area and the plan period (the spaces).
         probe = build_simulation(self.spec)
@@ -96,6 +116,7 @@ class SwarmSearchEnv(ParallelEnv):
         self._seed = self.spec.seed
         self.sim: Simulation | None = None
         self._external: list[ExternalStrategy] = []
+        self._building: list[int] = []  # each aircraft's "building" action (0: own rule)
         self._found = False
 
     # -- spaces (one object per agent, as PettingZoo asks) -----------------------------
@@ -111,15 +132,23 @@ class SwarmSearchEnv(ParallelEnv):
                 "velocity": spaces.Box(-big, big, (3,), np.float32),
                 "mode": spaces.Discrete(len(_MODES)),
                 "teammates": spaces.Box(-big, big, (self._n, 5), np.float32),
+                "buildings": spaces.Box(-big, big, (self.max_buildings, 4), np.float32),
                 "messages": spaces.Box(0, big, (1,), np.float32),
                 "time": spaces.Box(0, big, (1,), np.float32),
             }
         )
 
     @functools.cache  # noqa: B019
-    def action_space(self, agent: str) -> spaces.Box:
+    def action_space(self, agent: str) -> spaces.Dict:
         lo, hi = self._area_bounds()
-        return spaces.Box(lo.astype(np.float32), hi.astype(np.float32), (2,), np.float32)
+        return spaces.Dict(
+            {
+                "aimpoint": spaces.Box(
+                    lo.astype(np.float32), hi.astype(np.float32), (2,), np.float32
+                ),
+                "building": spaces.Discrete(self.max_buildings + 1),
+            }
+        )
 
     def _area_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """The search area's (x, y) extent, m: the aimpoints' range."""
@@ -137,9 +166,11 @@ class SwarmSearchEnv(ParallelEnv):
         spec = dataclasses.replace(self.spec, seed=self._seed)
         self.sim = build_simulation(spec)
         self._external = []
-        for agent in self.sim.agents:
+        self._building = [0] * self._n
+        for i, agent in enumerate(self.sim.agents):
             ext = ExternalStrategy(agent.area_grid, agent.config.aimpoint)
             agent.use_mapping_planner(ext)
+            agent.use_search_chooser(functools.partial(self._choose_building, i))
             self._external.append(ext)
         self._found = False
         self.agents = list(self.possible_agents)
@@ -154,7 +185,9 @@ class SwarmSearchEnv(ParallelEnv):
         live = list(self.agents)
         for name, action in actions.items():
             if name in live:
-                self._external[self.possible_agents.index(name)].set_target(action)
+                i = self.possible_agents.index(name)
+                self._external[i].set_target(action["aimpoint"])
+                self._building[i] = int(action["building"])
         for _ in range(self._steps_per_period):
             if sim.t >= self.max_time_s - 1e-9:
                 break
@@ -176,6 +209,13 @@ class SwarmSearchEnv(ParallelEnv):
 
     def close(self) -> None:
         self.sim = None
+
+    def _choose_building(
+        self, i: int, t: float, buildings: list[Any], searched: set[int]
+    ) -> int | None:
+        """Aircraft ``i``'s search choice from its ``"building"`` action (None: own rule)."""
+        k = self._building[i] - 1
+        return buildings[k].id if 0 <= k < len(buildings) else None
 
     # -- what one agent knows ----------------------------------------------------------
     def _observe(self, i: int) -> dict[str, Any]:
@@ -200,6 +240,10 @@ class SwarmSearchEnv(ParallelEnv):
             age = sim.t - (ship.state_t if ship.state_t is not None else ship.heard_t)
             mates[j] = (1.0, ship.position[0], ship.position[1],
                         min(max(age, 0.0), self.max_time_s), float(ship.mapping))  # fmt: skip
+        places = np.zeros((self.max_buildings, 4), np.float32)
+        mission = agent.mission
+        for k, b in enumerate((mission.buildings or [])[: self.max_buildings]):
+            places[k] = (1.0, b.center_xy[0], b.center_xy[1], float(b.id in mission.searched))
         return {
             "observed": observed.astype(np.int8),
             "height": heights.astype(np.float32),
@@ -207,6 +251,7 @@ class SwarmSearchEnv(ParallelEnv):
             "velocity": np.asarray(velocity, np.float32),
             "mode": _MODES.index(agent.mode),
             "teammates": mates,
+            "buildings": places,
             "messages": np.array([agent.counters.messages_received], np.float32),
             "time": np.array([sim.t], np.float32),
         }

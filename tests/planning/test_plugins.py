@@ -164,3 +164,10 @@ def test_a_sweep_spec_may_name_the_plugin(plugin):
     assert [p["strategy"] for p in spec.points()] == ["voronoi", "mine"]
     with pytest.raises(SpecError, match="'frontier', 'broken', 'mine"):
         parse_spec(text + 'strategy = ["nope"]\n', filename="study.toml")
+
+
+def test_strategies_lists_the_built_ins_and_the_plugins(plugin, capsys):
+    assert main(["strategies"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in lines[:3]] == list(STRATEGIES)
+    assert "mine       plugin (swarmsearch.strategies): mine_strategy:make_planner" in lines

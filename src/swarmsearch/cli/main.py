@@ -8,6 +8,7 @@
                     [--fugitive WHERE] [--nav PRESET] [--sign] [--key FILE]
                     [--out DIR] [--no-figures] [--quiet]
     swarmsearch scenarios
+    swarmsearch strategies
     swarmsearch vision-demo [--out DIR] [--seed S] [--small]
     swarmsearch sweep SPEC [--out DIR] [--workers N | --scheduler ADDRESS]
     swarmsearch report DIR [--out DIR]
@@ -61,6 +62,9 @@ def build_parser() -> argparse.ArgumentParser:
     fly_cli.add_parsers(sub, add_mission_options)
 
     sub.add_parser("scenarios", help="list the built-in scenarios")
+    sub.add_parser(
+        "strategies", help="list the mapping strategies: the built-ins and the installed plugins"
+    )
     vision.add_parser(sub)
     sweep_cli.add_parser(sub)
     report_cli.add_parser(sub)
@@ -76,6 +80,19 @@ def _cmd_scenarios() -> int:
     width = max(len(n) for n in descriptions)
     for name, text in descriptions.items():
         print(f"{name:<{width}}  {text}")
+    return 0
+
+
+def _cmd_strategies() -> int:
+    from swarmsearch.planning.plugins import ENTRY_POINT_GROUP, plugin_entry_points
+    from swarmsearch.planning.strategies import STRATEGIES
+
+    plugins = plugin_entry_points(STRATEGIES)
+    width = max(len(n) for n in (*STRATEGIES, *plugins))
+    for name in STRATEGIES:
+        print(f"{name:<{width}}  built-in")
+    for name, ep in plugins.items():
+        print(f"{name:<{width}}  plugin ({ENTRY_POINT_GROUP}): {ep.value}")
     return 0
 
 
@@ -151,6 +168,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "scenarios":
             return _cmd_scenarios()
+        if args.command == "strategies":
+            return _cmd_strategies()
         if args.command == vision.COMMAND:
             return vision.run(args)
         if args.command == sweep_cli.COMMAND:

@@ -1,8 +1,9 @@
 """Faults injected for real into a flight of three: the team still finishes.
 
-The kill and restart flights are mckenna with three aircraft (about 75-95 s of mapping,
-CORRAL at 100-250 s simulated, a minute or two of wall time here); the partition flight
-is four aircraft over the tiny town. Every process is reaped by ``fly``.
+The kill and restart flights are three aircraft over the tiny town (seed 1: about 30 s
+of mapping, CORRAL at 70-100 s simulated, 20-30 s of wall time here; the mckenna
+flights of docs/flight.md's fault table took 1.5 min each); the partition flight is four
+aircraft over it. Every process is reaped by ``fly``.
 """
 
 from __future__ import annotations
@@ -12,7 +13,8 @@ from pathlib import Path
 
 from swarmsearch.cli.main import main
 
-ARGV = ["--aircraft", "3", "--seed", "2", "--no-figures", "--quiet", "--timeout", "60"]
+ARGV = ["--scenario", "tiny", "--aircraft", "3", "--seed", "1", "--no-figures", "--quiet",
+        "--timeout", "60"]  # fmt: skip
 
 
 def _fly(out: Path, *faults: str) -> dict:
@@ -21,15 +23,15 @@ def _fly(out: Path, *faults: str) -> dict:
 
 
 def test_killed_mid_map_the_others_finish_and_the_lost_aircraft_is_reported(tmp_path):
-    doc = _fly(tmp_path, "--kill", "1@40")
+    doc = _fly(tmp_path, "--kill", "1@10")
     assert doc["outcome"] == "CORRAL"
     flight = doc["flight"]
-    assert flight["faults"] == [{"fault": "kill", "aircraft": 1, "t_s": 40.0, "mode": "MAP"}]
+    assert flight["faults"] == [{"fault": "kill", "aircraft": 1, "t_s": 10.0, "mode": "MAP"}]
     lost = flight["aircraft"][1]
     assert not lost["process_alive_at_end"] and not lost["airborne_at_end"]
     # The autopilot's failsafe: 1 s without a setpoint -> hold, 5 s later land, then down.
     assert [e["phase"] for e in lost["failsafe"]] == ["hold", "land", "landed"]
-    assert abs(lost["failsafe"][0]["t_s"] - 40.96) < 1e-6
+    assert abs(lost["failsafe"][0]["t_s"] - 10.96) < 1e-6
     assert doc["comms"]["per_aircraft"][1]["lost"] is True
     assert doc["per_aircraft"][1]["scans"] is None  # its memory died with it
     assert doc["per_aircraft"][1]["final_mode"] == "MAP"
@@ -42,13 +44,13 @@ def test_killed_mid_map_the_others_finish_and_the_lost_aircraft_is_reported(tmp_
 
 
 def test_a_restarted_aircraft_maps_and_searches_again_and_a_kill_mid_search(tmp_path):
-    doc = _fly(tmp_path, "--kill", "1@40", "--restart", "1@43", "--kill", "2@90")
+    doc = _fly(tmp_path, "--kill", "1@10", "--restart", "1@13", "--kill", "2@38")
     assert doc["outcome"] == "CORRAL"
     kinds = [(f["fault"], f["aircraft"]) for f in doc["flight"]["faults"]]
     assert kinds == [("kill", 1), ("restart", 1), ("kill", 2)]
     assert doc["flight"]["faults"][2]["mode"] == "SEARCH"  # aircraft 2 died searching
     restarted = doc["flight"]["aircraft"][1]
-    assert restarted["restarted_at_s"] == 43.0 and restarted["process_alive_at_end"]
+    assert restarted["restarted_at_s"] == 13.0 and restarted["process_alive_at_end"]
     # Held while its brain was gone, flew again when the new one came (link regained).
     assert [e["phase"] for e in restarted["failsafe"]] == ["hold", "nominal"]
     modes = [t["to"] for t in doc["transitions"][1]]

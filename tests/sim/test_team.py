@@ -52,7 +52,8 @@ def test_hand_off_when_the_detecting_aircraft_is_silent():
 
 
 def test_a_network_that_delivers_nothing_leaves_each_aircraft_alone(tiny_world):
-    spec = RunSpec(speed_mps=6.096, seed=0, aircraft=2, max_time_s=900, network="none")
+    # 200 s: aircraft 0 is in CORRAL at 93 s; aircraft 1 would map on to any limit.
+    spec = RunSpec(speed_mps=6.096, seed=0, aircraft=2, max_time_s=200, network="none")
     sim = build_simulation(spec, world=tiny_world)
     r = sim.run()
     assert all(a.messages_received == 0 for a in r.agents)

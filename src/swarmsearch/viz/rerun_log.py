@@ -96,13 +96,14 @@ _MAX_PAIR_PLOTS = 8
 _MODES = ("MAP", "FIND_BLDGS", "SELECT_NEXT", "SEARCH", "CORRAL", "LOITER")
 
 
-def require_rerun() -> Any:
-    """The ``rerun`` module, or a one-line :class:`InputError` saying what to install."""
+def require_rerun(option: str = "record") -> Any:
+    """The ``rerun`` module, or a one-line :class:`InputError` naming ``option`` and
+    saying what to install."""
     try:
         import rerun
     except ImportError:
         raise InputError(
-            "", "record", "needs the view extra: pip install 'swarmsearch[view]'"
+            "", option, "needs rerun-sdk, not installed: pip install 'swarmsearch[view]'"
         ) from None
     return rerun
 

@@ -61,11 +61,9 @@ INSTALL_HINT = "pip install 'swarmsearch[view]'"
 
 def require_rerun() -> Any:
     """The ``rerun`` module, or an :class:`InputError` naming the extra to install."""
-    try:
-        import rerun
-    except ImportError:
-        raise InputError("", "view", f"needs rerun-sdk, not installed: {INSTALL_HINT}") from None
-    return rerun
+    from swarmsearch.viz.rerun_log import require_rerun as _require
+
+    return _require("view")
 
 
 def check_recording(path: str | Path) -> Path:

@@ -139,3 +139,16 @@ def test_without_the_view_extra_record_says_what_to_install(tmp_path, monkeypatc
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "pip install 'swarmsearch[view]'" in err[0]
     assert not (tmp_path / "result.json").exists()  # refused before anything flew
+
+
+def test_without_the_view_extra_mcap_says_what_to_install(tmp_path, monkeypatch, capsys):
+    import sys
+
+    from swarmsearch.cli.main import main
+
+    monkeypatch.setitem(sys.modules, "foxglove", None)  # `import foxglove` now fails
+    argv = ["run", "--scenario", "tiny", "--no-figures", "--quiet", "--out", str(tmp_path)]
+    assert main([*argv, "--mcap", str(tmp_path / "m.mcap")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "pip install 'swarmsearch[view]'" in err[0]
+    assert not (tmp_path / "result.json").exists()

@@ -113,12 +113,12 @@ class Watch:
             if self.rrd is not None:
                 self.paths["recording"] = self.rrd
         if mcap is not None:
+            from swarmsearch.viz.mcap_log import McapLogger, import_foxglove
+
             try:
-                from swarmsearch.viz.mcap_log import McapLogger
-            except ImportError:
-                raise InputError(
-                    "", "mcap", "needs the view extra: pip install 'swarmsearch[view]'"
-                ) from None
+                import_foxglove()  # the module imports without it; the logger needs it
+            except ImportError as exc:
+                raise InputError("", "mcap", str(exc)) from None
             path = Path(mcap)
             path.parent.mkdir(parents=True, exist_ok=True)
             self.observers.append(McapLogger(path))

@@ -52,6 +52,7 @@ from swarmsearch.viz.snapshot import (
     laser_scans,
     quaternion_xyzw,
     scan_returns,
+    yaw_quaternion,
 )
 
 if TYPE_CHECKING:
@@ -379,22 +380,21 @@ class McapLogger:
             return  # agents replace the list when it changes: same object, same list
         self._buildings_obj = held
         boxes = building_boxes(held)
-        key = tuple((bid, c.round(6).tobytes(), round(h, 6)) for bid, c, h in boxes)
+        key = tuple((b.id, b.corners.round(6).tobytes(), round(b.height_m, 6)) for b in boxes)
         if key == self._buildings_key:
             return
         self._buildings_key = key
         m = self.fg.messages
         cubes, texts = [], []
-        for bid, corners, height in boxes:
-            cx, cy = corners.mean(axis=0)
-            along, across = corners[1] - corners[0], corners[2] - corners[1]
-            heading = math.atan2(along[1], along[0])
+        for b in boxes:
+            cx, cy = b.center_xy
+            height = b.height_m
             ground = float(sim.world.ground_height(np.array([[cx, cy]]))[0])
-            q = (0.0, 0.0, math.sin(0.5 * heading), math.cos(0.5 * heading))
+            q = yaw_quaternion(b.heading_rad)
             cubes.append(
                 m.CubePrimitive(
                     pose=self._pose_msg((cx, cy, ground + 0.5 * height), q),
-                    size=m.Vector3(x=float(np.hypot(*along)), y=float(np.hypot(*across)), z=height),
+                    size=m.Vector3(x=b.length_m, y=b.width_m, z=height),
                     color=self._color(_BUILDING_RGBA),
                 )
             )
@@ -405,7 +405,7 @@ class McapLogger:
                     font_size=14.0,
                     scale_invariant=True,
                     color=self._color(_WHITE),
-                    text=f"building {bid}",
+                    text=f"building {b.id}",
                 )
             )
         entity = m.SceneEntity(

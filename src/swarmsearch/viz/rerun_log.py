@@ -93,7 +93,6 @@ _STATUS_RGB = {
 }
 # Up to this many aircraft every pair's horizontal distance is plotted (8: 28 series).
 _MAX_PAIR_PLOTS = 8
-_MODES = ("MAP", "FIND_BLDGS", "SELECT_NEXT", "SEARCH", "CORRAL", "LOITER")
 
 
 def require_rerun(option: str = "record") -> Any:
@@ -131,11 +130,6 @@ def aircraft_rgb(i: int) -> tuple[int, int, int]:
     """The colour of aircraft ``i`` in every view (RGB bytes)."""
     c = _PALETTE[i % len(_PALETTE)]
     return int(c[0]), int(c[1]), int(c[2])
-
-
-def _yaw_quaternion(yaw: float) -> list[float]:
-    """A rotation by ``yaw`` rad about z as a quaternion (x, y, z, w)."""
-    return [0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)]
 
 
 def _height_rgba(layers: sn.MapLayers, z_lo: float, z_hi: float) -> NDArray[np.uint8]:
@@ -187,10 +181,7 @@ def _surface_mesh(world: Any, *, step_m: float = 1.0) -> tuple[NDArray, NDArray,
     k = max(1, round(step_m / grid.resolution))
     z = np.asarray(world.dsm)[::k, ::k]
     rows, cols = z.shape
-    res = grid.resolution * k
-    xs = grid.origin[0] + (np.arange(cols) + 0.5) * res
-    ys = grid.origin[1] + (np.arange(rows) + 0.5) * res
-    gx, gy = np.meshgrid(xs, ys)
+    gx, gy = (c[::k, ::k] for c in grid.cell_centers())
     verts = np.column_stack([gx.ravel(), gy.ravel(), z.ravel()]).astype(np.float32)
     idx = np.arange(rows * cols).reshape(rows, cols)
     a, b = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel()
@@ -467,12 +458,13 @@ class AircraftMapLog:
         self._log(f"maps/{i}/threshold", _grid_map(rr, rgba, layers.grid, z_lo + 0.6))
         boxes = sn.building_boxes(buildings)
         strips = [
-            np.column_stack([np.vstack([c, c[:1]]), np.full(5, z_lo + h)]) for _, c, h in boxes
+            np.column_stack([np.vstack([b.corners, b.corners[:1]]), np.full(5, z_lo + b.height_m)])
+            for b in boxes
         ]
         self._log(
             f"maps/{i}/detections",
             rr.LineStrips3D(
-                strips, colors=[(255, 255, 0)], radii=0.3, labels=[f"B{b}" for b, _, _ in boxes]
+                strips, colors=[(255, 255, 0)], radii=0.3, labels=[f"B{b.id}" for b in boxes]
             ),
         )
         self._log(f"log/{i}", rr.TextLog(f"has {len(boxes)} buildings"))
@@ -540,7 +532,6 @@ class RerunRecorder:
         self._buildings_key: Any = None
         self._searched: set[int] = set()
         self._claims: dict[int, int | None] = {}
-        self._fugitive_logged = False
         self._record_every = 1
         self._columns = _Columns()
         self._terrain_seen: dict[int, int] = {}
@@ -680,17 +671,13 @@ class RerunRecorder:
                 origin=p,
                 vector=[2.0 * v[0], 2.0 * v[1], 0.0],
             )
-        horiz, full = sn.pairwise_distances(sim.states)
-        n = len(sim.states)
-        if 2 <= n <= _MAX_PAIR_PLOTS:
-            xy = np.array([st.position[:2] for st in sim.states], dtype=np.float64)
-            for a in range(n):
-                for b in range(a + 1, n):
-                    d = float(np.hypot(*(xy[a] - xy[b])))
-                    cols.add(f"plots/separation/pairs/{a}-{b}", "scalar", t, value=d)
-        if math.isfinite(horiz):
-            cols.add("plots/separation/horizontal", "scalar", t, value=horiz)
-            cols.add("plots/separation/3d", "scalar", t, value=full)
+        pairs, horiz, full = sn.pair_distances(sim.states)
+        if len(sim.states) <= _MAX_PAIR_PLOTS:
+            for (a, b), d in zip(pairs, horiz.tolist(), strict=True):
+                cols.add(f"plots/separation/pairs/{a}-{b}", "scalar", t, value=d)
+        if pairs:
+            cols.add("plots/separation/horizontal", "scalar", t, value=float(horiz.min()))
+            cols.add("plots/separation/3d", "scalar", t, value=float(full.min()))
             cols.add("plots/separation/commanded", "scalar", t, value=sim.setup.separation_m)
         if t >= self._next_flush_t:
             self._flush(t)
@@ -773,20 +760,18 @@ class RerunRecorder:
                 claimed = {c for c in claims.values() if c is not None}
                 z0 = float(sim.world.ground_m)
                 centres, halves, quats, colours, labels = [], [], [], [], []
-                for bid, corners, h in boxes:
-                    c = corners.mean(axis=0)
-                    e1, e2 = corners[1] - corners[0], corners[3] - corners[0]
-                    heading = math.atan2(e1[1], e1[0])
-                    centres.append([c[0], c[1], z0 + 0.5 * h])
-                    halves.append([0.5 * np.hypot(*e1), 0.5 * np.hypot(*e2), 0.5 * h])
-                    quats.append(rr.Quaternion(xyzw=_yaw_quaternion(heading)))
+                for b in boxes:
+                    h = b.height_m
+                    centres.append([b.center_xy[0], b.center_xy[1], z0 + 0.5 * h])
+                    halves.append([0.5 * b.length_m, 0.5 * b.width_m, 0.5 * h])
+                    quats.append(rr.Quaternion(xyzw=sn.yaw_quaternion(b.heading_rad)))
                     status = (
                         "searched"
-                        if bid in searched
-                        else ("claimed" if bid in claimed else "unsearched")
+                        if b.id in searched
+                        else ("claimed" if b.id in claimed else "unsearched")
                     )
                     colours.append(_STATUS_RGB[status])
-                    labels.append(f"B{bid} {status}")
+                    labels.append(f"B{b.id} {status}")
                 self._log(
                     "world/buildings",
                     rr.Boxes3D(

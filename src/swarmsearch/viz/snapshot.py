@@ -24,14 +24,17 @@ from swarmsearch.sensors.readings import LaserScan, Sighting
 from swarmsearch.vehicles.state import State
 
 __all__ = [
+    "BuildingBox",
     "MapLayers",
     "agent_map",
     "building_boxes",
     "laser_scans",
+    "pair_distances",
     "pairwise_distances",
     "quaternion_xyzw",
     "scan_returns",
     "sightings",
+    "yaw_quaternion",
 ]
 
 
@@ -113,21 +116,69 @@ def laser_scans(readings: list) -> list[LaserScan]:
     return [r for r in readings if isinstance(r, LaserScan)]
 
 
-def building_boxes(buildings: Any) -> list[tuple[int, NDArray[np.float64], float]]:
-    """``(id, corners (4, 2) m, height above ground m)`` of each detected building."""
-    out = []
-    for b in buildings or ():
-        out.append((int(b.id), np.asarray(b.corners(), dtype=np.float64), float(b.height_m)))
-    return out
+@dataclass(frozen=True)
+class BuildingBox:
+    """One detected building as the recorders draw it.
+
+    Attributes
+    ----------
+    id : int
+    center_xy : ndarray of shape (2,)
+        Rectangle centre, world ENU m.
+    length_m, width_m : float
+        Sides, m, the length along ``heading_rad`` (rad, counterclockwise from east).
+    height_m : float
+        Height above ground, m.
+    corners : ndarray of shape (4, 2)
+        The rectangle's corners, m, counterclockwise.
+    """
+
+    id: int
+    center_xy: NDArray[np.float64]
+    length_m: float
+    width_m: float
+    heading_rad: float
+    height_m: float
+    corners: NDArray[np.float64]
+
+
+def building_boxes(buildings: Any) -> list[BuildingBox]:
+    """The :class:`BuildingBox` of each detected building (empty: none)."""
+    return [
+        BuildingBox(
+            id=int(b.id),
+            center_xy=np.asarray(b.center_xy, dtype=np.float64),
+            length_m=float(b.length_m),
+            width_m=float(b.width_m),
+            heading_rad=float(b.heading_rad),
+            height_m=float(b.height_m),
+            corners=np.asarray(b.corners(), dtype=np.float64),
+        )
+        for b in buildings or ()
+    ]
+
+
+def yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
+    """A rotation by ``yaw`` rad about z as a unit quaternion ``(x, y, z, w)``."""
+    return (0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw))
+
+
+def pair_distances(
+    states: list[State],
+) -> tuple[list[tuple[int, int]], NDArray[np.float64], NDArray[np.float64]]:
+    """Every pair ``(a, b)``, ``a < b``, and its horizontal and 3D distances (P,), m."""
+    n = len(states)
+    p = np.array([s.position for s in states], dtype=np.float64).reshape(n, 3)
+    a, b = np.triu_indices(n, 1)
+    d = p[a] - p[b]
+    horiz = np.sqrt((d[:, :2] ** 2).sum(-1))
+    full = np.sqrt((d**2).sum(-1))
+    return list(zip(a.tolist(), b.tolist(), strict=True)), horiz, full
 
 
 def pairwise_distances(states: list[State]) -> tuple[float, float]:
     """The team's closest pair now: ``(horizontal m, 3D m)``; ``(inf, inf)`` for one."""
-    if len(states) < 2:
+    _, horiz, full = pair_distances(states)
+    if not horiz.size:
         return float("inf"), float("inf")
-    p = np.array([s.position for s in states], dtype=np.float64)
-    d = p[:, None, :] - p[None, :, :]
-    iu = np.triu_indices(len(states), 1)
-    horiz = np.sqrt((d[..., :2] ** 2).sum(-1))[iu]
-    full = np.sqrt((d**2).sum(-1))[iu]
     return float(horiz.min()), float(full.min())

@@ -36,6 +36,9 @@ from urllib.parse import quote
 
 from swarmsearch.errors import InputError
 
+# The OS's pick of a free port, as fly picks its Zenoh port (another process may take it).
+from swarmsearch.flight.supervisor import free_tcp_port as free_port
+
 if TYPE_CHECKING:
     import rerun as rr
 
@@ -93,13 +96,6 @@ def check_recording(path: str | Path) -> Path:
             detail = "not a Rerun .rrd recording (it does not start with RRF2)"
         raise InputError(p.name, "", detail)
     return p.resolve()
-
-
-def free_port(host: str = LOCALHOST) -> int:
-    """A TCP port free on ``host`` now (the OS's pick; another process may take it)."""
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind((host, 0))
-        return int(s.getsockname()[1])
 
 
 def _check_port(port: int, option: str) -> int:

@@ -398,16 +398,8 @@ class McapLogger:
                     color=self._color(_BUILDING_RGBA),
                 )
             )
-            texts.append(
-                m.TextPrimitive(
-                    pose=self._pose_msg((cx, cy, ground + height + 2.0), _IDENTITY),
-                    billboard=True,
-                    font_size=14.0,
-                    scale_invariant=True,
-                    color=self._color(_WHITE),
-                    text=f"building {b.id}",
-                )
-            )
+            texts.append(self._label((cx, cy, ground + height + 2.0), f"building {b.id}",
+                                     _WHITE, 14.0))  # fmt: skip
         entity = m.SceneEntity(
             timestamp=self._timestamp(sim.t),
             frame_id="world",
@@ -418,6 +410,17 @@ class McapLogger:
         # The entity replaces the previous one of the same id: dropped buildings go too.
         self._buildings.log(m.SceneUpdate(entities=[entity]), log_time=_ns(sim.t))
         self.messages += 1
+
+    def _label(self, xyz: tuple[float, float, float], text: str, rgba: Any, size: float) -> Any:
+        """A billboard text of ``size`` points at ``xyz`` (world m), facing the viewer."""
+        return self.fg.messages.TextPrimitive(
+            pose=self._pose_msg(xyz, _IDENTITY),
+            billboard=True,
+            font_size=size,
+            scale_invariant=True,
+            color=self._color(rgba),
+            text=text,
+        )
 
     def _found(self, sim: Simulation) -> None:
         fugitive = sim.fugitive
@@ -441,13 +444,11 @@ class McapLogger:
                 )
             ],
             texts=[
-                m.TextPrimitive(
-                    pose=self._pose_msg((x, y, ground + d + 2.0), _IDENTITY),
-                    billboard=True,
-                    font_size=16.0,
-                    scale_invariant=True,
-                    color=self._color(_LABEL_RED),
-                    text=f"fugitive (found by aircraft {fugitive.found_by})",
+                self._label(
+                    (x, y, ground + d + 2.0),
+                    f"fugitive (found by aircraft {fugitive.found_by})",
+                    _LABEL_RED,
+                    16.0,
                 )
             ],
         )

@@ -276,3 +276,31 @@ def test_a_valid_frame_after_garbage_is_found(garbage, msg):
     d = Decoder()
     out = d.feed_frames([garbage + frames[0], *frames[1:]]) + d.flush()
     assert len(out) == 1 and type(out[0]) is type(msg)
+
+
+def test_a_frame_parsed_once_is_judged_by_each_receiver_on_its_own():
+    # The parse is memoised across decoders (a broadcast reaches N - 1 of them); what
+    # each receiver decides about the frame must not travel with the cache.
+    from swarmsearch.comms import decoder as dec
+
+    frames = encode(ModeReport(1, 0, 4.0, "SEARCH"))
+    first, own, foreign = Decoder(), Decoder(own_id=1), Decoder(senders=[2])
+    assert first.feed_frames(frames) == [ModeReport(1, 0, 4.0, "SEARCH")]
+    assert bytes(frames[0]) in dec._PARSED
+    assert own.feed_frames(frames) == [] and own.errors == {"own": 1}
+    assert foreign.feed_frames(frames) == [] and foreign.errors == {"foreign_system": 1}
+    # A corrupted copy is refused and not cached; the good one still decodes.
+    bad = bytearray(frames[0])
+    bad[-1] ^= 0xFF
+    assert first.feed_frames([bytes(bad)]) == [] and first.errors == {"crc": 1}
+    assert bytes(bad) not in dec._PARSED
+
+
+def test_the_parse_cache_stays_bounded():
+    from swarmsearch.comms import decoder as dec
+
+    d = Decoder()
+    for k in range(dec._PARSED_MAX + 50):
+        d.feed_frames(encode(StateReport(1, k % 65536, float(k), (k, 0, 0), (0, 0, 0), 0.0)))
+    assert len(dec._PARSED) <= dec._PARSED_MAX
+    assert d.messages == dec._PARSED_MAX + 50

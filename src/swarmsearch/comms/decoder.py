@@ -83,6 +83,46 @@ class _Pending:
 
 _PARSER = mavlink.MAVLink(None)
 
+# Decoding is a pure function of a frame's bytes, and on a broadcast medium every
+# receiver gets the same frame: a team of N decodes each one N - 1 times (the
+# simulator's single process held 32 aircraft to a third of real time on this alone).
+# So the parse (pymavlink's checks, then the conversion to our message) is memoised by
+# the bytes, across decoders. Only what is shared is cached: the messages are frozen
+# and a fragment's arrays are never written (reassembly concatenates them into new
+# ones); everything a receiver decides (own frames, senders, grid, duplicates,
+# reassembly, the counters) stays per decoder. Refused frames are not cached. Bounded
+# and first-in-first-out, so memory stays flat and the order of eviction is fixed.
+_PARSED: dict[bytes, Message | _Fragment] = {}
+_PARSED_MAX = 4096
+
+
+def _parse(frame: bytes) -> Message | _Fragment:
+    """``_convert(_checked(frame))``, memoised by the frame's bytes.
+
+    Raises :class:`_Unchecked` (wrapping the DecodeError) when pymavlink's checks refuse
+    the frame, and ``_convert``'s DecodeError as it is; neither is cached.
+    """
+    hit = _PARSED.get(frame)
+    if hit is not None:
+        return hit
+    try:
+        m = _checked(bytearray(frame))  # pymavlink pads a truncated payload in place
+    except DecodeError as err:
+        raise _Unchecked(err) from None
+    item = _convert(m)
+    if len(_PARSED) >= _PARSED_MAX:
+        del _PARSED[next(iter(_PARSED))]
+    _PARSED[frame] = item
+    return item
+
+
+class _Unchecked(Exception):
+    """A candidate frame refused by pymavlink's checks (resynchronise at the next byte)."""
+
+    def __init__(self, err: DecodeError) -> None:
+        super().__init__(err)
+        self.err = err
+
 
 def _checked(frame: bytearray) -> mavlink.MAVLink_message:
     """A candidate frame through pymavlink's checks (flags, id, length, CRC_EXTRA)."""
@@ -343,23 +383,29 @@ class Decoder:
                 self.skipped_bytes += 1
                 i = j + 1
                 continue
-            frame = buf[j : j + size]
+            frame = bytes(buf[j : j + size])
             try:
-                m = _checked(frame)
-            except DecodeError as err:
-                self._reject(err)
+                item = _parse(frame)
+            except _Unchecked as bad:
+                self._reject(bad.err)
                 # Resynchronise at the next byte, not after the claimed length: a
                 # corrupted length byte must not swallow the frames that follow.
                 self._after_reject = True
                 self.skipped_bytes += 1
                 i = j + 1
                 continue
+            except DecodeError as err:  # the checksum held but the contents did not
+                i = j + size
+                self._after_reject = False
+                self.skipped_bytes += size
+                self._reject(err)
+                continue
             # The checksum holds, so the frame's bounds are real: whatever is decided
             # about its contents, scanning goes on after it.
             i = j + size
             self._after_reject = False
             try:
-                self._accept(_convert(m), out)
+                self._accept(item, out)
             except DecodeError as err:
                 self.skipped_bytes += size
                 self._reject(err)

@@ -246,3 +246,48 @@ def test_a_dead_aircraft_leaves_the_others_mapping_and_a_last_one_comes_down():
 def test_separation_params_are_validated(kw, match):
     with pytest.raises(ParameterError, match=match):
         SeparationParams(**kw)
+
+
+def test_the_near_filter_never_drops_an_aircraft_the_rule_acts_on():
+    # The agent passes only may_be_close's aircraft through the rule; the command must
+    # be the same bits as with all of them, and every aircraft within its clearance kept.
+    from swarmsearch.planning.avoidance import (
+        may_be_close,
+        report_region,
+        separation_velocity,
+        stopping_clearance,
+    )
+
+    rng = np.random.default_rng(11)
+    kw = dict(max_speed_mps=6.1, max_accel_mps2=1.5)
+    stop = dict(separation_m=22.86, response_time_s=1.0, braking_accel_mps2=1.5)
+    kept_some = dropped_some = 0
+    for _ in range(400):
+        m = int(rng.integers(1, 12))
+        t = 100.0
+        p, w = rng.uniform(-60, 60, 2), rng.normal(0, 3, 2)
+        pos, vel = rng.uniform(-120, 120, (m, 2)), rng.normal(0, 3, (m, 2))
+        rt = t - rng.exponential(3.0, m)
+        cmd = rng.normal(0, 4, 2)
+
+        def rule(idx, pos=pos, vel=vel, rt=rt, p=p, w=w, cmd=cmd):
+            c, r = report_region(pos[idx], vel[idx], rt[idx], t, **kw)
+            clear = r + stopping_clearance(p, w, c, vel[idx], **stop)
+            d = np.hypot(*(c - p).T)
+            out = separation_velocity(p, cmd, c, separation_m=clear, own_velocity_xy=w,
+                                      region_radius_m=r)  # fmt: skip
+            return out, d < clear
+
+        keep = may_be_close(
+            tuple(p), float(np.hypot(*w)), [(*pos[k], *vel[k], rt[k]) for k in range(m)], t,
+            **kw, **stop,
+        )  # fmt: skip
+        keep = np.array(keep)
+        full, close = rule(np.arange(m))
+        assert np.all(keep[close])
+        sub = np.flatnonzero(keep)
+        got = rule(sub)[0] if len(sub) else np.array(cmd, dtype=float)
+        assert got.tobytes() == full.tobytes()
+        kept_some += int(keep.any())
+        dropped_some += int((~keep).any())
+    assert kept_some > 50 and dropped_some > 50  # both branches exercised

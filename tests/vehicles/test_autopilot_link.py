@@ -130,3 +130,24 @@ def test_a_setpoint_in_another_frame_is_refused():
 def test_time_boot_ms_is_whole_milliseconds():
     assert time_boot_ms(0.04 * 25) == 1000
     assert time_boot_ms(0.0) == 0
+
+
+def test_the_short_roundtrip_gives_the_bits_of_the_field_path():
+    # roundtrip_estimate takes a short way for speed; it must equal the message fields
+    # and back bit for bit (signed zeros included), or results would change.
+    import struct
+
+    from swarmsearch.vehicles.autopilot_link import _roundtrip_estimate_by_fields
+
+    rng = np.random.default_rng(7)
+    specials = [0.0, -0.0, 1e-40, -3.4e38, np.pi, -np.pi]
+    for k in range(300):
+        vals = rng.normal(0.0, 10.0 ** rng.uniform(-3, 4), size=10)
+        if k < len(specials):
+            vals[:] = specials[k]
+        s = State(vals[0:3], vals[3:6], roll=vals[6], pitch=vals[7], yaw=vals[8], yaw_rate=vals[9])
+        a, b = roundtrip_estimate(s), _roundtrip_estimate_by_fields(s)
+        assert a.position.tobytes() == b.position.tobytes()
+        assert a.velocity.tobytes() == b.velocity.tobytes()
+        for name in ("roll", "pitch", "yaw", "yaw_rate"):
+            assert struct.pack("d", getattr(a, name)) == struct.pack("d", getattr(b, name)), name

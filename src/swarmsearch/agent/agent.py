@@ -73,6 +73,7 @@ from swarmsearch.mapping.sharing import accept_other_cells
 from swarmsearch.planning.avoidance import (
     layer_altitude,
     layer_index,
+    may_be_close,
     report_region,
     required_altitude,
     separation_velocity,
@@ -358,6 +359,24 @@ class Agent:
         if not located:
             return c
         p, w = est.position[:2], est.velocity[:2]
+        g = self.config.guidance
+        max_speed = sp.neighbour_speed_mps or self.config.speed_mps
+        # Only the aircraft the rule could act on go through it (the others cannot
+        # change the command, and the numpy path costs per call, not per aircraft).
+        near = may_be_close(
+            (float(p[0]), float(p[1])),
+            math.hypot(float(w[0]), float(w[1])),
+            [(*s.position[:2], *s.velocity[:2], s.state_t) for s in located],
+            t,
+            max_speed_mps=max_speed,
+            max_accel_mps2=sp.neighbour_accel_mps2,
+            separation_m=self.config.separation_m,
+            response_time_s=g.response_time_s,
+            braking_accel_mps2=g.braking_accel_mps2,
+        )
+        located = [s for s, keep in zip(located, near, strict=True) if keep]
+        if not located:
+            return c
         positions = np.array([s.position[:2] for s in located])
         velocities = np.array([s.velocity[:2] for s in located])
         report_t = np.array([s.state_t for s in located], dtype=float)
@@ -366,10 +385,9 @@ class Agent:
             velocities,
             report_t,
             t,
-            max_speed_mps=sp.neighbour_speed_mps or self.config.speed_mps,
+            max_speed_mps=max_speed,
             max_accel_mps2=sp.neighbour_accel_mps2,
         )
-        g = self.config.guidance
         clearance = radii + stopping_clearance(
             p,
             w,

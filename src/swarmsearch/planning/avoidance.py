@@ -538,6 +538,76 @@ def report_region(
     return p + w * tau[:, None], radii
 
 
+def may_be_close(
+    own_xy: tuple[float, float],
+    own_speed_mps: float,
+    others: list[tuple[float, float, float, float, float]],
+    t: float,
+    *,
+    max_speed_mps: float,
+    max_accel_mps2: float,
+    separation_m: float,
+    response_time_s: float,
+    braking_accel_mps2: float,
+    margin_m: float = 1.0,
+) -> list[bool]:
+    """Which other aircraft the separation rule could act on now: a cheap, safe filter.
+
+    The rule (:func:`report_region`, :func:`stopping_clearance`,
+    :func:`separation_velocity`) is elementwise over the other aircraft and acts only on
+    those whose region centre is nearer than their clearance, so leaving out aircraft
+    that are certainly farther changes nothing, bit for bit. This bounds each from below
+    and above in plain floats, per aircraft, without numpy's per-call cost (the agent
+    runs it at 25 Hz against every teammate): the centre is at least ``|p - p_i| -
+    |w_i| tau`` away, and the clearance is at most the region's radius plus the
+    separation plus the stopping distance at ``|w| + |w_i|`` (the closing speed's
+    bound). ``margin_m`` absorbs the rounding of doing it in another order.
+
+    Parameters
+    ----------
+    own_xy : tuple of 2 float
+        Own horizontal position, m.
+    own_speed_mps : float
+        Own ground speed, m/s.
+    others : list of (x, y, vx, vy, report_t) tuples
+        Each other aircraft's last reported horizontal position (m), velocity (m/s)
+        and report time (s).
+    t : float
+        Now, s.
+    max_speed_mps, max_accel_mps2, separation_m, response_time_s, braking_accel_mps2
+        As for :func:`report_region` and :func:`stopping_clearance`.
+    margin_m : float
+        Slack added to every bound, m.
+
+    Returns
+    -------
+    list of bool
+        True where the rule may act (keep that aircraft), False where it cannot.
+
+    >>> may_be_close((0.0, 0.0), 0.0, [(30.0, 0.0, 0.0, 0.0, 0.0), (300.0, 0.0, 0.0, 0.0, 0.0)],
+    ...              0.0, max_speed_mps=6.1, max_accel_mps2=1.5, separation_m=22.86,
+    ...              response_time_s=1.0, braking_accel_mps2=1.5)
+    [True, False]
+    """
+    x, y = own_xy
+    t_full = max_speed_mps / max_accel_mps2
+    out = []
+    for ox, oy, vx, vy, rt in others:
+        age = max(t - rt, 0.0)
+        tau = min(age, t_full)
+        radius = 0.5 * max_accel_mps2 * tau * tau + max_speed_mps * (age - tau)
+        w_other = math.hypot(vx, vy)
+        v_stop = own_speed_mps + w_other
+        reach = (
+            radius
+            + separation_m
+            + v_stop * response_time_s
+            + v_stop * v_stop / (2.0 * braking_accel_mps2)
+        )
+        out.append(math.hypot(ox - x, oy - y) - w_other * tau < reach + margin_m)
+    return out
+
+
 def layer_index(
     own_id: int, team_size: int, silent_for_s: Mapping[int, float], *, params: SeparationParams
 ) -> int:

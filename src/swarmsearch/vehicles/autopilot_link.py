@@ -131,6 +131,25 @@ def roundtrip_estimate(state: State) -> State:
     Equal, field for field, to ``state_from_messages(*estimate_messages(state, t))``
     after packing and parsing (a test checks it).
     """
+    # The simulator calls this for every aircraft at 25 Hz, so it takes the short way
+    # to the same bits: swapping axes and negating are exact and float32 rounding is
+    # symmetric (-f32(-x) == f32(x)), so every field but the heading comes back as its
+    # own float32 rounding; the heading goes through the NED convention and back. A
+    # test checks it against the field-by-field path on random states.
+    pv = np.concatenate((state.position, state.velocity)).astype(np.float32).astype(np.float64)
+    yaw_ned = _f32(yaw_enu_to_ned(state.yaw))
+    return State(
+        position=pv[:3],
+        velocity=pv[3:],
+        roll=_f32(state.roll),
+        pitch=_f32(state.pitch),
+        yaw=yaw_ned_to_enu(yaw_ned),
+        yaw_rate=_f32(state.yaw_rate),
+    )
+
+
+def _roundtrip_estimate_by_fields(state: State) -> State:
+    """:func:`roundtrip_estimate` the long way: the message fields and back (for tests)."""
     lpn, att = _estimate_fields(state)
     return _state_from_fields(lpn, att)
 

@@ -262,9 +262,9 @@ def test_the_near_filter_never_drops_an_aircraft_the_rule_acts_on():
     kw = dict(max_speed_mps=6.1, max_accel_mps2=1.5)
     stop = dict(separation_m=22.86, response_time_s=1.0, braking_accel_mps2=1.5)
     kept_some = dropped_some = 0
+    t = 100.0
     for _ in range(400):
         m = int(rng.integers(1, 12))
-        t = 100.0
         p, w = rng.uniform(-60, 60, 2), rng.normal(0, 3, 2)
         pos, vel = rng.uniform(-120, 120, (m, 2)), rng.normal(0, 3, (m, 2))
         rt = t - rng.exponential(3.0, m)

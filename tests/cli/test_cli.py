@@ -39,8 +39,13 @@ def test_run_writes_every_output(tmp_path, capsys):
     assert (out / "path.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     doc = json.loads((out / "result.json").read_text())
     assert doc["seed"] == 1 and doc["speed_fts"] == pytest.approx(20.0)
-    text = capsys.readouterr().out
-    assert "outcome" in text and str(out) in text
+    captured = capsys.readouterr()
+    assert "outcome" in captured.out and str(out) in captured.out
+    # stderr is no terminal here (as in a CI log): progress comes as plain lines, and
+    # the last one says where the run stopped.
+    lines = [ln for ln in captured.err.splitlines() if "of 400 sim s" in ln]
+    assert lines and lines[-1].startswith("tiny (1 ac): ")
+    assert "\r" not in captured.err
 
 
 @pytest.mark.parametrize(

@@ -239,8 +239,12 @@ def test_cli_reports_failed_runs_with_exit_1(client, tmp_path, capsys):
     address = client.scheduler_info()["address"]
     args = parse(["sweep", str(spec_file), "--out", str(tmp_path / "o"), "--scheduler", address])
     assert args.command_run(args) == 1
-    out = capsys.readouterr().out
-    assert "1 done, 1 failed" in out and "ParameterError: laser scan period" in out
+    captured = capsys.readouterr()
+    assert "1 done, 1 failed" in captured.out
+    assert "ParameterError: laser scan period" in captured.out
+    # Not a terminal: progress as lines (the last when nothing remains), no bar redraws.
+    assert "done 1, failed 1, remaining 0" in captured.err.splitlines()[-1]
+    assert "\r" not in captured.err
 
 
 @pytest.mark.parametrize(

@@ -160,7 +160,7 @@ def _agent(args: argparse.Namespace) -> int:
 
 
 def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
-    from swarmsearch.cli.mission import _as_option, _summary, run_spec_from_args
+    from swarmsearch.cli.mission import _as_option, _notice, _summary, run_spec_from_args
     from swarmsearch.cli.watch import Watch
     from swarmsearch.fileio import write_json
     from swarmsearch.flight.session import SessionOptions
@@ -171,6 +171,7 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
     )
     from swarmsearch.flight.world_process import FlightSetup, fly_world
     from swarmsearch.sim.outputs import write_data
+    from swarmsearch.sim.progress import RunProgress
     from swarmsearch.sim.warmup import warm_up
 
     try:
@@ -199,7 +200,7 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
         record=watch.agent_record(),
     )
     out.mkdir(parents=True, exist_ok=True)
-    compile_s = warm_up()
+    compile_s = warm_up(notice=None if args.quiet else _notice)
     terminate_as_interrupt()
     children = AgentProcesses(connect=listen, team=team, log_dir=str(out))
     processes = [{"role": "world", "pid": os.getpid(), "exit": None}]
@@ -228,6 +229,14 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
         if spawn:
             for i in range(len(world.sim.team)):
                 children.start(i)
+        if not args.quiet:
+            watching.append(RunProgress(world.sim, spec.max_time_s, world.sim.world.scenario.name))
+
+    watching: list[RunProgress] = []  # the world's progress, once it exists
+
+    def progress(t: float) -> None:
+        if watching:
+            watching[0](t)
 
     try:
         result = fly_world(
@@ -237,9 +246,12 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
             check_alive=children.check_alive if spawn else None,
             kill=children.kill if spawn else None,
             start=children.start if spawn else None,
+            progress=progress,
         )
         children.wait_all()
     finally:
+        for bar in watching:
+            bar.close()
         children.reap()
         if sys.exc_info()[0] is not None:
             watch.abort()

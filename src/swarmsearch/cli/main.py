@@ -25,7 +25,6 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from swarmsearch import __version__
 from swarmsearch.cli import export as export_cli
@@ -36,6 +35,7 @@ from swarmsearch.cli import view as view_cli
 from swarmsearch.cli import vision
 from swarmsearch.cli.mission import (
     _as_option,
+    _notice,
     _summary,
     add_mission_options,
     run_spec_from_args,
@@ -43,8 +43,6 @@ from swarmsearch.cli.mission import (
 from swarmsearch.cli.watch import Watch
 from swarmsearch.errors import FlightError, InputError, ParameterError
 
-if TYPE_CHECKING:  # the simulation is imported when a run starts: `--help` stays quick
-    from swarmsearch.sim.runspec import RunSpec
 EXIT_USAGE = 2
 
 
@@ -96,33 +94,10 @@ def _cmd_strategies() -> int:
     return 0
 
 
-def _progress_bar(sim, spec: RunSpec, name: str):
-    """A tqdm bar on stderr (only on a terminal) and its per-second callback."""
-    from tqdm import tqdm
-
-    bar = tqdm(
-        total=round(spec.max_time_s),
-        unit="sim s",
-        desc=f"{name} ({len(sim.agents)} ac)",
-        leave=False,
-        mininterval=0.5,
-        file=sys.stderr,
-        disable=not sys.stderr.isatty(),
-    )
-    last = [0]
-
-    def progress(t: float) -> None:
-        bar.update(round(t) - last[0])
-        last[0] = round(t)
-        if sim.agents:
-            bar.set_postfix_str(f"{100 * sim.agents[0].coverage():.0f}% mapped", refresh=False)
-
-    return bar, progress
-
-
 def _cmd_run(args: argparse.Namespace) -> int:
     from swarmsearch.sim.build import build_simulation
     from swarmsearch.sim.outputs import write_data
+    from swarmsearch.sim.progress import RunProgress
     from swarmsearch.sim.warmup import warm_up
 
     try:
@@ -135,18 +110,18 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = args.out or Path("out") / f"{name}-{n}ac-{spec.speed_fts:.0f}fts-seed{spec.seed}"
     # Compile (or load from the cache) the numba kernels before the timed run, so the
     # real-time factor measures the mission, not the compiler.
-    compile_s = warm_up()
+    compile_s = warm_up(notice=None if args.quiet else _notice)
     key_path = None
     if spec.sign and spec.key_file is None:  # a fresh key: kept beside the results (0600)
         key_path = sim.setup.signing_key.write(Path(out) / "team.key")
     with Watch(args, Path(out)) as watch:
         sim.observers.extend(watch.observers)
-        bar, progress = (None, None) if args.quiet else _progress_bar(sim, spec, name)
+        progress = None if args.quiet else RunProgress(sim, spec.max_time_s, name)
         try:
             result = sim.run(progress=progress)
         finally:
-            if bar is not None:
-                bar.close()
+            if progress is not None:
+                progress.close()
         paths = write_data(result, out)
         paths |= watch.paths
         if key_path is not None:

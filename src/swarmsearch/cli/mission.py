@@ -4,6 +4,7 @@ and ``world`` (the run spec, the one-line summary, option names in errors)."""
 from __future__ import annotations
 
 import argparse
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -181,6 +182,11 @@ def _navigation_line(nav: dict) -> str:
         f"{p['rms_horizontal_m']:.2f} m / {p['rms_vertical_m']:.2f} m" for p in per if p["samples"]
     )
     return f"{nav['preset'] or 'custom'}: RMS error horizontal / vertical {rms or '-'}"
+
+
+def _notice(line: str) -> None:
+    """A one-off line on stderr (what the command is doing before its progress starts)."""
+    print(line, file=sys.stderr, flush=True)
 
 
 def _summary(result, paths: dict[str, Path], *, compile_s: float = 0.0) -> str:

@@ -84,6 +84,7 @@ from swarmsearch.experiments.sweep_table import (
     write_results_csv,
 )
 from swarmsearch.fileio import atomic_write_text, plain_json, write_json
+from swarmsearch.sim.progress import Ticker, is_terminal
 
 __all__ = [
     "METRICS",
@@ -393,19 +394,27 @@ def _run_all(client, spec, todo, runs: Path, rows, progress: bool, counts, state
             run_point, point, full=True, record=rrd, pure=False, priority=_cost(point)
         )
         by_future[fut] = (point, key)
+    # A bar on a terminal; elsewhere (a CI log) a line every few seconds instead.
+    terminal = progress and is_terminal(sys.stderr)
     bar = tqdm(
         total=len(todo),
         desc=f"sweep {spec.name}",
         unit="run",
         file=sys.stderr,
-        disable=not progress,
+        disable=not terminal,
         dynamic_ncols=True,
         smoothing=0.05,
     )
+    ticker = Ticker(sys.stderr) if progress and not terminal else None
+    wall0 = time.monotonic()
 
     def show(refresh: bool) -> None:
         done, failed, remaining = counts()
-        bar.set_postfix_str(f"done {done}, failed {failed}, remaining {remaining}", refresh=refresh)
+        text = f"done {done}, failed {failed}, remaining {remaining}"
+        bar.set_postfix_str(text, refresh=refresh)
+        if ticker is not None:
+            elapsed = time.monotonic() - wall0
+            ticker(f"sweep {spec.name}: {text}, {elapsed:.0f} s elapsed", force=remaining == 0)
 
     show(True)
     pending = as_completed(list(by_future))

@@ -21,6 +21,7 @@ import hashlib
 import os
 import sys
 import time
+from collections.abc import Callable
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -97,13 +98,16 @@ def compile_seconds():
         yield total
 
 
-def warm_up(*, force: bool = False) -> float:
+def warm_up(*, force: bool = False, notice: Callable[[str], None] | None = None) -> float:
     """Make sure every kernel is compiled before a timed run; the compile time (s).
 
     Parameters
     ----------
     force
         Fly the warm-up mission even when the stamp says the cache is warm.
+    notice
+        Told a line before the warm-up mission flies, and its cost after (the first run
+        on a machine would otherwise sit silent while numba compiles).
 
     Returns
     -------
@@ -122,8 +126,16 @@ def warm_up(*, force: bool = False) -> float:
     from swarmsearch.sim.runspec import RunSpec
 
     spec = RunSpec(scenario="tiny", aircraft=1, sensors=("laser+camera",), seed=0)
+    if notice is not None:
+        notice("warming up: compiling the numba kernels, or loading them from their cache")
+    wall0 = time.perf_counter()
     with compile_seconds() as compiled:
         build_simulation(spec).run()
     _warm_in_this_process = True
     _write_stamp(key)
+    if notice is not None:
+        notice(
+            f"warmed up in {time.perf_counter() - wall0:.1f} s "
+            f"({compiled[0]:.1f} s compiling); the run's timing leaves it out"
+        )
     return compiled[0]

@@ -339,10 +339,12 @@ class Agent:
         if not ids and not self.team.located:
             return c
         sp = self.config.separation
-        silent = self._update_silent(t, ids)
+        ages = dict(
+            zip(ids, self.team.report_ages(t, ids, since=self._start_t).tolist(), strict=True)
+        )
+        silent = self._update_silent(ages)
         base_z = self.config.mapping_altitude_z
         z = float(est.position[2])
-        ages = dict(zip(ids, self.team.report_ages(t, ids, since=self._start_t), strict=True))
         layer = layer_index(self.id, self.config.team_size, {i: ages[i] for i in silent}, params=sp)
         own_layer = layer_altitude(layer, base_z=base_z, spacing_m=sp.layer_spacing_m)
         if silent:
@@ -366,7 +368,7 @@ class Agent:
         near = may_be_close(
             (float(p[0]), float(p[1])),
             math.hypot(float(w[0]), float(w[1])),
-            [(*s.position[:2], *s.velocity[:2], s.state_t) for s in located],
+            [s.kinematics for s in located],
             t,
             max_speed_mps=max_speed,
             max_accel_mps2=sp.neighbour_accel_mps2,
@@ -401,11 +403,11 @@ class Agent:
                                 own_velocity_xy=w, region_radius_m=radii)  # fmt: skip
         return Command(v, c.altitude, c.yaw)
 
-    def _update_silent(self, t: float, ids: list[int]) -> set[int]:
-        """The teammates silent now (:class:`SeparationParams`: with hysteresis)."""
+    def _update_silent(self, ages: dict[int, float]) -> set[int]:
+        """The teammates silent now, from their report ages (s; :class:`SeparationParams`:
+        with hysteresis)."""
         sp = self.config.separation
-        ages = self.team.report_ages(t, ids, since=self._start_t)
-        for i, age in zip(ids, ages, strict=True):
+        for i, age in ages.items():
             if age > sp.stale_after_s:
                 self._silent.add(i)
             elif age <= sp.rejoin_after_s:

@@ -48,6 +48,9 @@ class OtherShip:
         That announcement's time, s.
     seq : int or None
         The message sequence number of its latest message.
+    kinematics : tuple of 5 float or None
+        The last state as plain floats ``(x, y, vx, vy, state_t)`` (m, m/s, s): what the
+        separation filter reads at 25 Hz without unpacking arrays.
     """
 
     aircraft_id: int
@@ -60,6 +63,7 @@ class OtherShip:
     aimpoint_xy: NDArray[np.float64] | None = None
     aimpoint_t: float | None = None
     seq: int | None = None
+    kinematics: tuple[float, float, float, float, float] | None = None
 
     @property
     def mapping(self) -> bool:
@@ -123,6 +127,8 @@ class Team:
                 np.array(m.velocity),
                 m.t,
             )
+            (x, y, _), (vx, vy, _) = m.position, m.velocity
+            ship.kinematics = (float(x), float(y), float(vx), float(vy), float(m.t))
             self._located.setdefault(sender, ship)
         elif isinstance(m, msg.ModeReport):
             ship.mode = m.mode

@@ -244,6 +244,10 @@ class SimulatedNetwork:
         self._positions: NDArray[np.float64] | None = None
         self._free_t = -math.inf  # when the channel is next free
         self._rr = 0  # round-robin pointer
+        # The earliest head-of-queue ready time over all senders, or None when a queue
+        # changed since it was taken: _advance runs twice per aircraft and tick, and
+        # mostly finds nothing due, which this answers without visiting every sender.
+        self._first_ready: float | None = None
         self._t = -math.inf
         self.counters = [NodeCounters() for _ in range(n_nodes)]
 
@@ -284,6 +288,8 @@ class SimulatedNetwork:
         self._advance(t)
         s = self._senders[sender]
         c = self.counters[sender]
+        if frames:
+            self._first_ready = None
         ready = self._slot(s, t) if frames else t
         limit = self.params.queue_limit_bytes
         refused: list[bytes] = []
@@ -426,12 +432,15 @@ class SimulatedNetwork:
         n = self.n_nodes
         bw = self.params.bandwidth_bps
         while True:
-            first = min(sd.head_ready() for sd in senders)
+            first = self._first_ready
+            if first is None:
+                first = self._first_ready = min(sd.head_ready() for sd in senders)
             if first == math.inf:
                 return
             start = max(self._free_t, first)
             if start > t:
                 return
+            self._first_ready = None  # a frame leaves a queue below
             for k in range(n):
                 i = (self._rr + k) % n
                 if senders[i].head_ready() <= start:

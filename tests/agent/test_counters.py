@@ -89,8 +89,9 @@ def test_alone_nothing_is_sent_or_counted():
     assert a.counters.messages_sent == a.counters.frames_sent == 0
 
 
-def test_scans_are_counted():
-    a = agent(team_size=1)
+@pytest.mark.parametrize("team_size", [1, 2])
+def test_scans_are_counted(team_size):
+    a = agent(team_size=team_size)
     est = State(position=[15.0, 15.0, 22.86])
     n = 8
     down = np.tile([0.0, 0.0, -1.0], (n, 1))  # straight down onto flat ground
@@ -98,4 +99,6 @@ def test_scans_are_counted():
     a.sense(0.1, est, scan)
     assert a.scans_inserted == a.counters.scans_inserted == 1
     assert a.frames_inserted == 0
-    assert len(a.link.terrain) > 0  # the changed cells wait for the next terrain update
+    # In a team the changed cells wait for the next terrain update; alone nothing is
+    # ever sent, so nothing is queued.
+    assert (len(a.link.terrain) > 0) == (team_size > 1)

@@ -502,7 +502,8 @@ class Agent:
     def _map_changed(self, changed: NDArray[np.int64], t: float, estimate: State) -> None:
         if changed.size:
             self.own_time.ravel()[changed] = t
-            self.link.terrain.mark(changed)
+            if self.config.team_size > 1:  # alone, nothing is ever sent
+                self.link.terrain.mark(changed)
         # The climb rule looks at the own map; recomputed at the sensor rate.
         self._clearance_z = required_altitude(
             self.map_grid,

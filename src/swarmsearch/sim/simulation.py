@@ -138,6 +138,9 @@ class Simulation:
         self.world = world
         self.team = team
         self.network = network
+        # Whether the network reads positions (a range limit); unknown kinds get them.
+        params = getattr(network, "params", None)
+        self._ranged = params is None or getattr(params, "range_m", 0.0) is not None
         self.fugitive = fugitive
         self.setup = setup
         self.config = setup.config
@@ -257,7 +260,10 @@ class Simulation:
             agent.receive(t, self.network.deliver(t, i))
             planned |= agent.plan(t)
             self.commands[i] = nav.command_for_vehicle(self.command_link(agent.command(t)))
-            agent.refused(self.network.send(t, i, agent.outbox(t), self._positions()))
+            # Positions matter to the channel only with a range limit (an array of all
+            # of them per sender and tick otherwise costs N^2 for nothing).
+            where = self._positions() if self._ranged else None
+            agent.refused(self.network.send(t, i, agent.outbox(t), where))
         self.t = t
         found = self.fugitive.surrender_check(t, self.states, self.agents, self.navigators)
         if found is not None:

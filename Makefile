@@ -4,7 +4,7 @@ VENV   ?= .venv
 BIN     = $(VENV)/bin
 STAMP   = $(VENV)/.installed-test
 
-.PHONY: run test lint bench clean
+.PHONY: run test lint bench bench-open3d clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +24,10 @@ test: $(STAMP)  ## lint, import contracts, the test suite
 
 bench: $(STAMP)  ## speed figures (see benchmarks/README.md)
 	MPLBACKEND=Agg $(BIN)/python benchmarks/run_all.py
+
+bench-open3d: $(STAMP)  ## our ray caster against Open3D's (installs the bench extra)
+	$(BIN)/python -m pip install --quiet -e '.[bench]'
+	$(BIN)/python benchmarks/bench_raycast.py --against-open3d --heightfield
 
 clean:
 	rm -rf $(VENV) build src/*.egg-info .pytest_cache .ruff_cache out

@@ -148,7 +148,7 @@ def surface_bounds(dsm: ArrayLike, *, tile_cells: int = DEFAULT_TILE_CELLS) -> S
     )
 
 
-@njit(cache=True, fastmath=False, error_model="numpy")
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
 def _flat_hit(oz: float, dz: float, ta: float, tb: float, height: float) -> float:
     """First t in [ta, tb] where the ray is at or below a flat surface; nan if none."""
     if oz + ta * dz <= height:
@@ -160,7 +160,7 @@ def _flat_hit(oz: float, dz: float, ta: float, tb: float, height: float) -> floa
     return np.nan
 
 
-@njit(cache=True, fastmath=False, error_model="numpy")
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
 def _dda(
     hts: NDArray[np.float64],
     x0: float,
@@ -240,7 +240,7 @@ def _dda(
         z_enter = z_exit
 
 
-@njit(cache=True, fastmath=False, error_model="numpy")
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
 def _dda_tiled(
     dsm: NDArray[np.float64],
     tiles: NDArray[np.float64],
@@ -322,7 +322,7 @@ def _dda_tiled(
         z_enter = z_exit
 
 
-@njit(cache=True, fastmath=False, error_model="numpy")
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
 def _cast_one(
     dsm: NDArray[np.float64],
     tiles: NDArray[np.float64],
@@ -340,19 +340,18 @@ def _cast_one(
     t_max: float,
     outside_h: float,
     top: float,
+    h_here: float,
 ) -> float:
-    """Range along one unit ray to the surface; nan when nothing is hit by ``t_max``."""
+    """Range along one unit ray to the surface; nan when nothing is hit by ``t_max``.
+
+    ``h_here`` is the surface height under the origin (:func:`_height_under`), which
+    the caller computes once for rays that share an origin.
+    """
     n_rows, n_cols = dsm.shape
     x1 = x0 + n_cols * res
     y1 = y0 + n_rows * res
 
     # An origin at or under the surface of its own column sees nothing: range 0.
-    if x0 <= ox < x1 and y0 <= oy < y1:
-        c = clamped_cell_index(ox, x0, res, 0, n_cols)
-        r = clamped_cell_index(oy, y0, res, 0, n_rows)
-        h_here = dsm[r, c]
-    else:
-        h_here = outside_h
     if oz <= h_here:
         return 0.0
 
@@ -368,34 +367,49 @@ def _cast_one(
     if t0 > t1:
         return np.nan
 
-    # Slab clip of the ray's x-y shadow against the raster's rectangle: the ray is
-    # over the raster for t in [t_in, t_out] (empty when t_in >= t_out).
-    t_in = -np.inf
-    t_out = np.inf
-    if dx != 0.0:
-        ta = (x0 - ox) / dx
-        tb = (x1 - ox) / dx
-        t_in = max(t_in, min(ta, tb))
-        t_out = min(t_out, max(ta, tb))
-    elif not (x0 <= ox < x1):
-        t_in = np.inf
-    if dy != 0.0:
-        ta = (y0 - oy) / dy
-        tb = (y1 - oy) / dy
-        t_in = max(t_in, min(ta, tb))
-        t_out = min(t_out, max(ta, tb))
-    elif not (y0 <= oy < y1):
-        t_in = np.inf
+    if x0 < ox < x1 and y0 < oy < y1:
+        # The origin strictly inside the raster (the simulator's case): the ray is over
+        # it from t = 0 (<= t0) to its exit, the positive one of each axis' two slab
+        # parameters, the same quotient the general clip below takes as its max.
+        t_out = np.inf
+        if dx > 0.0:
+            t_out = (x1 - ox) / dx
+        elif dx < 0.0:
+            t_out = (x0 - ox) / dx
+        if dy > 0.0:
+            t_out = min(t_out, (y1 - oy) / dy)
+        elif dy < 0.0:
+            t_out = min(t_out, (y0 - oy) / dy)
+        ta = t0
+    else:
+        # Slab clip of the ray's x-y shadow against the raster's rectangle: the ray
+        # is over the raster for t in [t_in, t_out] (empty when t_in >= t_out).
+        t_in = -np.inf
+        t_out = np.inf
+        if dx != 0.0:
+            ta = (x0 - ox) / dx
+            tb = (x1 - ox) / dx
+            t_in = max(t_in, min(ta, tb))
+            t_out = min(t_out, max(ta, tb))
+        elif not (x0 <= ox < x1):
+            t_in = np.inf
+        if dy != 0.0:
+            ta = (y0 - oy) / dy
+            tb = (y1 - oy) / dy
+            t_in = max(t_in, min(ta, tb))
+            t_out = min(t_out, max(ta, tb))
+        elif not (y0 <= oy < y1):
+            t_in = np.inf
 
-    if t_in >= t_out:  # never over the raster: flat outside ground only
-        return _flat_hit(oz, dz, t0, t1, outside_h)
+        if t_in >= t_out:  # never over the raster: flat outside ground only
+            return _flat_hit(oz, dz, t0, t1, outside_h)
 
-    if t_in > t0:  # before the raster: outside ground
-        t = _flat_hit(oz, dz, t0, min(t_in, t1), outside_h)
-        if t == t:
-            return t
+        if t_in > t0:  # before the raster: outside ground
+            t = _flat_hit(oz, dz, t0, min(t_in, t1), outside_h)
+            if t == t:
+                return t
+        ta = max(t_in, t0)
 
-    ta = max(t_in, t0)
     tb = min(t_out, t1)
     if ta <= tb:  # over the raster
         if b > 1:
@@ -410,34 +424,84 @@ def _cast_one(
     return np.nan
 
 
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _height_under(dsm, x0, y0, res, outside_h, ox, oy):  # pragma: no cover - jitted
+    """Surface height of the column holding (ox, oy); ``outside_h`` off the raster."""
+    n_rows, n_cols = dsm.shape
+    if x0 <= ox < x0 + n_cols * res and y0 <= oy < y0 + n_rows * res:
+        c = clamped_cell_index(ox, x0, res, 0, n_cols)
+        r = clamped_cell_index(oy, y0, res, 0, n_rows)
+        return dsm[r, c]
+    return outside_h
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _bad_ray(origins, dirs):  # pragma: no cover - jitted
+    """0 when all rays are valid; else 1 + (index of a non-unit direction) or -1 - (index
+    of a non-finite origin). Done in the kernel: numpy's checks cost more per scan than
+    casting it."""
+    for k in range(origins.shape[0]):
+        if not (
+            math.isfinite(origins[k, 0])
+            and math.isfinite(origins[k, 1])
+            and math.isfinite(origins[k, 2])
+        ):
+            return -1 - k
+    for i in range(dirs.shape[0]):
+        n2 = dirs[i, 0] * dirs[i, 0] + dirs[i, 1] * dirs[i, 1] + dirs[i, 2] * dirs[i, 2]
+        if not abs(n2 - 1.0) <= 2 * _UNIT_TOL:  # also catches nan
+            return 1 + i
+    return 0
+
+
 @njit(cache=True, fastmath=False, error_model="numpy")
 def _cast_serial(
     dsm, tiles, tiles_lo, b, x0, y0, res, origins, dirs, t_max, outside_h, top, out
 ):  # pragma: no cover
+    bad = _bad_ray(origins, dirs)
+    if bad != 0:
+        return bad
+    # The height under the origin, kept while consecutive rays share it (a scan).
+    px = np.nan
+    py = np.nan
+    h_here = outside_h
     o_step = 0 if origins.shape[0] == 1 else 1  # one shared origin, or one per ray
     for i in range(dirs.shape[0]):
         k = i * o_step
+        ox = origins[k, 0]
+        oy = origins[k, 1]
+        if ox != px or oy != py:
+            h_here = _height_under(dsm, x0, y0, res, outside_h, ox, oy)
+            px = ox
+            py = oy
         out[i] = _cast_one(
             dsm, tiles, tiles_lo, b, x0, y0, res,
-            origins[k, 0], origins[k, 1], origins[k, 2],
+            ox, oy, origins[k, 2],
             dirs[i, 0], dirs[i, 1], dirs[i, 2],
-            t_max, outside_h, top,
+            t_max, outside_h, top, h_here,
         )  # fmt: skip
+    return 0
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
 def _cast_parallel(
     dsm, tiles, tiles_lo, b, x0, y0, res, origins, dirs, t_max, outside_h, top, out
 ):  # pragma: no cover
+    bad = _bad_ray(origins, dirs)
+    if bad != 0:
+        return bad
     o_step = 0 if origins.shape[0] == 1 else 1
     for i in prange(dirs.shape[0]):
         k = i * o_step
+        ox = origins[k, 0]
+        oy = origins[k, 1]
         out[i] = _cast_one(
             dsm, tiles, tiles_lo, b, x0, y0, res,
-            origins[k, 0], origins[k, 1], origins[k, 2],
+            ox, oy, origins[k, 2],
             dirs[i, 0], dirs[i, 1], dirs[i, 2],
-            t_max, outside_h, top,
+            t_max, outside_h, top, _height_under(dsm, x0, y0, res, outside_h, ox, oy),
         )  # fmt: skip
+    return 0
 
 
 def _as_dsm(dsm: ArrayLike) -> NDArray[np.float64]:
@@ -531,15 +595,10 @@ def cast_rays(
     out = np.empty(n, dtype=np.float64)
     if n == 0:
         return out
-    if not np.all(np.isfinite(o)):
-        raise ValueError("origins must be finite")
-    norm2 = np.einsum("ij,ij->i", d, d)
-    if not np.all(np.abs(norm2 - 1.0) <= 2 * _UNIT_TOL):  # also catches nan
-        raise ValueError("directions must be unit vectors (|d| = 1 within 1e-6)")
     if bounds is None:
         bounds = surface_bounds(a)
     kernel = _cast_parallel if parallel else _cast_serial
-    kernel(
+    bad = kernel(
         a,
         bounds.tile_max,
         bounds.tile_min,
@@ -554,4 +613,8 @@ def cast_rays(
         max(bounds.top, float(outside_height)),
         out,
     )
+    if bad < 0:
+        raise ValueError("origins must be finite")
+    if bad > 0:
+        raise ValueError("directions must be unit vectors (|d| = 1 within 1e-6)")
     return out

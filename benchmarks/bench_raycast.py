@@ -1,4 +1,4 @@
-"""Laser rays cast per second against the McKenna DSM, one core.
+"""Laser rays cast per second against the McKenna DSM, one core; and against Open3D.
 
 Fires the default LD-MRS-like pattern (4 layers x 340 azimuths = 1,360 rays a scan,
 60.96 m range) from aircraft positions over the area at the paper's 22.86 m mapping
@@ -7,9 +7,24 @@ and as one large batch: the plain DDA, with the max-height start (REFERENCE.md m
 3.2 M and 6.6 M rays/s on this machine), and with the default 16 x 16-cell tile level
 (flat tiles in closed form) on top. The machine is shared: each row is the best of 5.
 
+``--against-open3d`` (issue 13) casts the same rays with Open3D's Embree ray caster,
+``open3d.t.geometry.RaycastingScene`` with ``cast_rays(rays, nthreads=1)``
+(https://www.open3d.org/html/python_api/open3d.t.geometry.RaycastingScene.html), on
+an exact box mesh of the same DSM (:func:`box_mesh`: the piecewise-constant surface our
+caster intersects, as merged roof rectangles, walls between cells of different
+height and the flat outside ground) and, with ``--heightfield``, on the usual
+heightfield mesh of the raster. Ours and Open3D's are timed alternately in the same
+run, per scan and in one batch, by CPU time (both single-threaded; ``--wall`` for the
+wall clock), best of 5; it prints M rays/s, the ratio and the agreement (the share of
+rays whose ranges agree within 0.5 m, a ray neither returns within the maximum range
+counting as agreeing). It needs the ``bench`` extra (``pip install '.[bench]'``:
+open3d-cpu and the libusb-package wheel for the libusb-1.0 the open3d wheel links;
+``apt-get install libusb-1.0-0`` does as well) and skips with one line without it.
+
 Usage::
 
     .venv/bin/python benchmarks/bench_raycast.py [--rays 1360000] [--seed 0] [--parallel]
+    .venv/bin/python benchmarks/bench_raycast.py --against-open3d [--heightfield] [--wall]
 
 Falls back to a synthetic 0.5 m DSM of a 306 x 322 m world with 15 box buildings of
 4-13 m when ``swarmsearch.world`` cannot build the McKenna scenario yet.
@@ -240,8 +255,15 @@ def agreement(ours: np.ndarray, theirs: np.ndarray, max_range: float) -> tuple[f
     return float(agree.mean()), float(diff[both_hit].max()) if both_hit.any() else 0.0
 
 
-def against_open3d(dsm, grid, ground, rays, r_max, bounds, *, heightfield: bool, repeat: int):
-    """Ours and Open3D's RaycastingScene on the same rays, one thread, best of ``repeat``."""
+def against_open3d(
+    dsm, grid, ground, rays, r_max, bounds, *, heightfield: bool, repeat: int, wall: bool
+):
+    """Ours and Open3D's RaycastingScene on the same rays, one thread, best of ``repeat``.
+
+    Timed by the process's CPU time (both run on one thread), so that time the shared
+    machine gives to other processes is not counted; ``wall``: by the wall clock.
+    """
+    clock = time.perf_counter if wall else time.process_time
     o3d, why = import_open3d()
     if o3d is None:
         print(f"skipped --against-open3d: open3d is not installed ({why}); pip install '.[bench]'")
@@ -263,36 +285,36 @@ def against_open3d(dsm, grid, ground, rays, r_max, bounds, *, heightfield: bool,
         meshes.append(("heightfield mesh", heightfield_mesh))
 
     def ours_scan() -> float:
-        t0 = time.perf_counter()
+        t0 = clock()
         for o, d in rays:
             cast_rays(dsm, grid, o, d, r_max, outside_height=ground, bounds=bounds)
-        return time.perf_counter() - t0
+        return clock() - t0
 
     def ours_batch() -> float:
-        t0 = time.perf_counter()
+        t0 = clock()
         cast_rays(dsm, grid, big_o, big_d, r_max, outside_height=ground, bounds=bounds)
-        return time.perf_counter() - t0
+        return clock() - t0
 
     ours = cast_rays(dsm, grid, big_o, big_d, r_max, outside_height=ground, bounds=bounds)
     print(f"Open3D {o3d.__version__} t.geometry.RaycastingScene (Embree), cast_rays(nthreads=1)")
     for mesh_name, build in meshes:
-        t0 = time.perf_counter()
+        t0 = clock()
         v, tri = build(dsm, grid, ground, reach)
-        t_mesh = time.perf_counter() - t0
+        t_mesh = clock() - t0
         scene = o3d.t.geometry.RaycastingScene(nthreads=1)
         scene.add_triangles(o3d.core.Tensor(v), o3d.core.Tensor(tri))
         theirs = scene.cast_rays(batch, nthreads=1)["t_hit"].numpy()  # also builds the BVH
 
         def o3d_scan(scene=scene) -> float:
-            t0 = time.perf_counter()
+            t0 = clock()
             for r in scans:
                 scene.cast_rays(r, nthreads=1)
-            return time.perf_counter() - t0
+            return clock() - t0
 
         def o3d_batch(scene=scene) -> float:
-            t0 = time.perf_counter()
+            t0 = clock()
             scene.cast_rays(batch, nthreads=1)
-            return time.perf_counter() - t0
+            return clock() - t0
 
         # Alternated, so that a burst of load on the shared machine hits both.
         best = {"ours scan": np.inf, "ours batch": np.inf, "o3d scan": np.inf, "o3d batch": np.inf}
@@ -309,7 +331,8 @@ def against_open3d(dsm, grid, ground, rays, r_max, bounds, *, heightfield: bool,
         o3d_best = max(rate["o3d scan"], rate["o3d batch"])
         print(
             f"\n{mesh_name}: {len(tri):,} triangles (built in {t_mesh:.1f} s); "
-            f"best of {repeat}; CPU/wall {threads:.2f} (1.00 = one thread)"
+            f"best of {repeat} by {'wall' if wall else 'CPU'} time; "
+            f"CPU/wall {threads:.2f} (<= 1: one thread)"
         )
         print(f"{'pattern':<24} {'ours':>8} {'Open3D':>8} {'ours/Open3D':>12} {'/its best':>10}")
         for label, key in (("per scan (1,360 rays)", "scan"), (f"one batch ({n:,})", "batch")):
@@ -336,6 +359,9 @@ def main() -> None:
         "--heightfield", action="store_true", help="with --against-open3d: also a heightfield mesh"
     )
     ap.add_argument("--repeat", type=int, default=5, help="timings per row; the best is shown")
+    ap.add_argument(
+        "--wall", action="store_true", help="with --against-open3d: wall-clock, not CPU, time"
+    )
     args = ap.parse_args()
 
     dsm, grid, ground, label = load_dsm(args.seed)
@@ -370,7 +396,15 @@ def main() -> None:
         print(f"scene: {label}; dsm {dsm.shape} at {grid.resolution} m, tallest {h_top:.1f} m")
         print(f"{n_scans * scanner.n_rays:,} rays = {n_scans} scans at {z} m")
         against_open3d(
-            dsm, grid, ground, rays, r_max, tiled, heightfield=args.heightfield, repeat=args.repeat
+            dsm,
+            grid,
+            ground,
+            rays,
+            r_max,
+            tiled,
+            heightfield=args.heightfield,
+            repeat=args.repeat,
+            wall=args.wall,
         )
         return
 

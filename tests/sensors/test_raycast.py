@@ -387,3 +387,251 @@ def test_surface_bounds_hold_tile_maxima():
     np.testing.assert_array_equal(b.tile_max, [[16.0, 19.0, 20.0], [30.0, 33.0, 34.0]])
     np.testing.assert_array_equal(b.tile_min, [[0.0, 3.0, 6.0], [21.0, 24.0, 27.0]])
     assert not b.tile_max.flags.writeable and not b.tile_min.flags.writeable
+
+
+# --- the kernel against its former self ---------------------------------------------
+# Issue 13 rewrote the kernel for speed (one function body, the ground shortcut) with
+# the HARD rule that no range changes by a single bit. The oracle below is the former
+# three-function kernel (ray clip, tile DDA, cell DDA), transcribed to plain Python:
+# the same IEEE operations in the same order, so the same doubles.
+
+
+def _o_flat_hit(oz, dz, ta, tb, height):
+    if oz + ta * dz <= height:
+        return ta
+    if dz < 0.0:
+        th = (oz - height) / -dz
+        if th <= tb:
+            return th
+    return math.nan
+
+
+def _o_index(x, x0, res, lo, hi):
+    return min(max(math.floor((x - x0) / res), lo), hi - 1)
+
+
+def _o_steps(c, r, x0, y0, side, ox, oy, dx, dy):
+    if dx > 0.0:
+        sx, tmx, tdx = 1, (x0 + (c + 1) * side - ox) / dx, side / dx
+    elif dx < 0.0:
+        sx, tmx, tdx = -1, (x0 + c * side - ox) / dx, -side / dx
+    else:
+        sx, tmx, tdx = 0, math.inf, math.inf
+    if dy > 0.0:
+        sy, tmy, tdy = 1, (y0 + (r + 1) * side - oy) / dy, side / dy
+    elif dy < 0.0:
+        sy, tmy, tdy = -1, (y0 + r * side - oy) / dy, -side / dy
+    else:
+        sy, tmy, tdy = 0, math.inf, math.inf
+    return sx, tmx, tdx, sy, tmy, tdy
+
+
+def _o_dda(hts, x0, y0, cell, ox, oy, oz, dx, dy, dz, ta, tb, r_lo, r_hi, c_lo, c_hi):
+    c = _o_index(ox + ta * dx, x0, cell, c_lo, c_hi)
+    r = _o_index(oy + ta * dy, y0, cell, r_lo, r_hi)
+    sx, tmx, tdx, sy, tmy, tdy = _o_steps(c, r, x0, y0, cell, ox, oy, dx, dy)
+    t_enter, z_enter = ta, oz + ta * dz
+    while True:
+        t_exit = tmx if tmx < tmy else tmy
+        last = t_exit >= tb
+        if last:
+            t_exit = tb
+        h = hts[r, c]
+        if z_enter <= h:
+            return t_enter
+        z_exit = oz + t_exit * dz
+        if z_exit <= h:
+            return max(t_enter, (oz - h) / -dz)
+        if last:
+            return math.nan
+        if tmx < tmy:
+            c, tmx = c + sx, tmx + tdx
+        else:
+            r, tmy = r + sy, tmy + tdy
+        if c < c_lo or c >= c_hi or r < r_lo or r >= r_hi:
+            return math.nan
+        t_enter, z_enter = t_exit, z_exit
+
+
+def _o_dda_tiled(dsm, tiles, lo, b, x0, y0, res, ox, oy, oz, dx, dy, dz, ta, tb):
+    n_rows, n_cols = dsm.shape
+    n_trows, n_tcols = tiles.shape
+    side = res * b
+    c = _o_index(ox + ta * dx, x0, side, 0, n_tcols)
+    r = _o_index(oy + ta * dy, y0, side, 0, n_trows)
+    sx, tmx, tdx, sy, tmy, tdy = _o_steps(c, r, x0, y0, side, ox, oy, dx, dy)
+    t_enter, z_enter = ta, oz + ta * dz
+    while True:
+        t_exit = tmx if tmx < tmy else tmy
+        last = t_exit >= tb
+        if last:
+            t_exit = tb
+        h = tiles[r, c]
+        z_exit = oz + t_exit * dz
+        if z_enter <= h or z_exit <= h:
+            if lo[r, c] == h:
+                return t_enter if z_enter <= h else max(t_enter, (oz - h) / -dz)
+            t = _o_dda(
+                dsm, x0, y0, res, ox, oy, oz, dx, dy, dz, t_enter, t_exit,
+                r * b, min(r * b + b, n_rows), c * b, min(c * b + b, n_cols),
+            )  # fmt: skip
+            if t == t:
+                return t
+        if last:
+            return math.nan
+        if tmx < tmy:
+            c, tmx = c + sx, tmx + tdx
+        else:
+            r, tmy = r + sy, tmy + tdy
+        if c < 0 or c >= n_tcols or r < 0 or r >= n_trows:
+            return math.nan
+        t_enter, z_enter = t_exit, z_exit
+
+
+def oracle(dsm, grid, bounds, o, d, t_max, outside_h):
+    """The former kernel, ray by ray (``o`` of shape (N, 3) or (3,))."""
+    dsm, tiles, lo, b = dsm.tolist(), bounds.tile_max, bounds.tile_min, bounds.tile_cells
+    dsm = np.asarray(dsm)
+    x0, y0, res = grid.origin[0], grid.origin[1], grid.resolution
+    n_rows, n_cols = dsm.shape
+    x1, y1 = x0 + n_cols * res, y0 + n_rows * res
+    top = max(bounds.top, outside_h)
+    o = np.atleast_2d(o)
+    out = np.empty(len(d))
+    for i in range(len(d)):
+        ox, oy, oz = (float(v) for v in o[0 if len(o) == 1 else i])
+        dx, dy, dz = (float(v) for v in d[i])
+        out[i] = _o_cast_one(dsm, tiles, lo, b, x0, y0, res, x1, y1, ox, oy, oz, dx, dy, dz,
+                             t_max, outside_h, top)  # fmt: skip
+    return out
+
+
+def _o_cast_one(dsm, tiles, lo, b, x0, y0, res, x1, y1, ox, oy, oz, dx, dy, dz, t_max, oh, top):
+    n_rows, n_cols = dsm.shape
+    if x0 <= ox < x1 and y0 <= oy < y1:
+        h_here = dsm[_o_index(oy, y0, res, 0, n_rows), _o_index(ox, x0, res, 0, n_cols)]
+    else:
+        h_here = oh
+    if oz <= h_here:
+        return 0.0
+    t0, t1 = 0.0, t_max
+    if oz > top:
+        if dz >= 0.0:
+            return math.nan
+        t0 = (oz - top) / -dz
+    elif dz > 0.0:
+        t1 = min(t1, (top - oz) / dz)
+    if t0 > t1:
+        return math.nan
+    t_in, t_out = -math.inf, math.inf
+    for a0, a1, oa, da in ((x0, x1, ox, dx), (y0, y1, oy, dy)):
+        if da != 0.0:
+            ta, tb = (a0 - oa) / da, (a1 - oa) / da
+            t_in, t_out = max(t_in, min(ta, tb)), min(t_out, max(ta, tb))
+        elif not (a0 <= oa < a1):
+            t_in = math.inf
+    if t_in >= t_out:
+        return _o_flat_hit(oz, dz, t0, t1, oh)
+    if t_in > t0:
+        t = _o_flat_hit(oz, dz, t0, min(t_in, t1), oh)
+        if t == t:
+            return t
+    ta, tb = max(t_in, t0), min(t_out, t1)
+    if ta <= tb:
+        if b > 1:
+            t = _o_dda_tiled(dsm, tiles, lo, b, x0, y0, res, ox, oy, oz, dx, dy, dz, ta, tb)
+        else:
+            t = _o_dda(dsm, x0, y0, res, ox, oy, oz, dx, dy, dz, ta, tb, 0, n_rows, 0, n_cols)
+        if t == t:
+            return t
+    if t_out < t1:
+        return _o_flat_hit(oz, dz, max(t_out, t0), t1, oh)
+    return math.nan
+
+
+def bits(a):
+    """The doubles' bit patterns, +0 for -0 (Python's and numba's max may pick either)."""
+    return np.where(a == 0.0, 0.0, a).view(np.int64)
+
+
+def oracle_scenes(seed):
+    """Ground with boxes (the shortcut's home ground), random rays, edge-aligned ones."""
+    rng = np.random.default_rng(seed)
+    for k in range(6):
+        rows, cols = (int(v) for v in rng.integers(8, 60, size=2))
+        res = float(rng.choice([0.5, 1.0, 0.3]))
+        grid = GridSpec((float(rng.choice([0.0, -7.5])), float(rng.choice([0.0, 2.25]))), res,
+                        (rows, cols))  # fmt: skip
+        g = float(rng.choice([0.0, 1.5]))
+        dsm = np.full((rows, cols), g)
+        for _ in range(int(rng.integers(0, 5))):
+            r, c = rng.integers(0, rows), rng.integers(0, cols)
+            dsm[r : r + rng.integers(1, 6), c : c + rng.integers(1, 6)] = g + rng.choice(
+                [-0.5, 3.0, 8.0]
+            )
+        n = 400
+        ext = np.array([cols, rows]) * res
+        o = np.column_stack(
+            [grid.origin + rng.uniform(0, 1, (n, 2)) * ext, g + rng.uniform(0.1, 25, n)]
+        )
+        if k % 2:  # origins on cell edges and centres
+            o[:, :2] = grid.origin + np.round((o[:, :2] - grid.origin) / res * 2) / 2 * res
+        az, el = rng.uniform(0, 2 * np.pi, n), -rng.uniform(0.02, 1.5, n)
+        d = np.column_stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+        if k % 3 == 2:  # ground crossings exactly on cell edges: the shortcut's guard
+            t = (o[:, 2] - g) / -d[:, 2]
+            p = o[:, :2] + t[:, None] * d[:, :2]
+            p = grid.origin + np.round((p - grid.origin) / res) * res
+            d = np.column_stack([p - o[:, :2], np.full(n, g) - o[:, 2]])
+        d[: n // 4] = rng.normal(size=(n // 4, 3))  # any direction, upward too
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        yield dsm, grid, o, d, float(rng.choice([g, g - 1.0])), float(rng.choice([8.0, 60.0]))
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_ranges_are_those_of_the_former_kernel_bit_for_bit(seed):
+    for dsm, grid, o, d, outside, max_range in oracle_scenes(seed):
+        for tile in (1, 3, 16):
+            bounds = surface_bounds(dsm, tile_cells=tile)
+            for origins in (o, o[0]):
+                want = oracle(dsm, grid, bounds, origins, d, max_range, outside)
+                got = cast_rays(dsm, grid, origins, d, max_range, outside_height=outside,
+                                bounds=bounds)  # fmt: skip
+                np.testing.assert_array_equal(bits(got), bits(want))
+
+
+def test_ground_shortcut_changes_no_range_and_answers_open_ground():
+    grid = GridSpec((0.0, 0.0), 0.5, (200, 240))
+    dsm = np.zeros(grid.shape)
+    dsm[90:110, 100:130] = 9.0  # one building in a field
+    rng = np.random.default_rng(4)
+    n = 20_000
+    o = np.column_stack([rng.uniform(5, 115, n), rng.uniform(5, 95, n), np.full(n, 22.86)])
+    az, el = rng.uniform(0, 2 * np.pi, n), -rng.uniform(0.3, 1.2, n)
+    d = np.column_stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+    with_map = surface_bounds(dsm)
+    without = surface_bounds(dsm, clearance=False)
+    assert without.clearance is None and with_map.ground == 0.0
+    a = cast_rays(dsm, grid, o, d, 60.0, bounds=with_map)
+    b = cast_rays(dsm, grid, o, d, 60.0, bounds=without)
+    np.testing.assert_array_equal(a.view(np.int64), b.view(np.int64))
+    # Most of these rays land on open ground: their range is the crossing of z = 0.
+    ground = np.isclose(a, 22.86 / -d[:, 2])
+    assert ground.mean() > 0.5
+
+
+def test_clearance_is_the_chessboard_distance_to_another_height():
+    from scipy import ndimage
+
+    rng = np.random.default_rng(2)
+    dsm = np.zeros((70, 300))
+    dsm[rng.random(dsm.shape) < 0.002] = 3.0
+    b = surface_bounds(dsm)
+    assert b.ground == 0.0
+    want = ndimage.distance_transform_cdt(dsm == 0.0, metric="chessboard")
+    np.testing.assert_array_equal(b.clearance, np.minimum(want, 255))
+    assert b.clearance.dtype == np.uint8 and not b.clearance.flags.writeable
+    dsm[10, 10] = -1.0  # the ground is the lowest height: now a single cell
+    b = surface_bounds(dsm)
+    assert b.ground == -1.0 and b.clearance[10, 10] == 1 and b.clearance.sum() == 1
+    assert surface_bounds(np.zeros((3, 600))).clearance.max() == 255  # capped

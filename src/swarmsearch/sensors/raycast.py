@@ -11,7 +11,7 @@ ray's height is monotone, so comparing the cell's height with the ray's height w
 it enters and leaves the cell decides the hit and gives its exact parameter (the
 entry point for a wall, the crossing of the roof height for a roof or the ground).
 
-Three shortcuts keep the traversal short; none changes a result:
+Four shortcuts keep the traversal short; none changes a result:
 
 1. A ray cannot hit anything while it is above the tallest surface, so it starts
    where it first descends to that height and stops where it climbs above it
@@ -21,11 +21,38 @@ Three shortcuts keep the traversal short; none changes a result:
    whose maximum heights form a coarse raster; the coarse DDA steps over the tiles
    the ray passes above and visits cells only inside the others. A tile whose
    minimum equals its maximum is flat, and the hit in it is found in closed form:
-   over open ground a beam crosses a handful of tiles and no cells at all.
+   over open ground a beam crosses a handful of tiles and no cells at all. (With
+   ``tile_cells=1`` every tile is one cell and flat: the plain DDA.)
 3. Outside the raster the surface is flat, so that part is intersected analytically.
+4. The ground shortcut (issue 13): :func:`surface_bounds` also maps, for each cell at
+   the DSM's lowest height ``g`` (the ground), the Chebyshev distance to the nearest
+   cell of another height. A descending ray from inside the raster whose crossing
+   of height ``g``, ``ts = (oz - g) / -dz``, lands in a cell whose clearance exceeds
+   the stretch it descends over (``(ts - t0) / res + 3`` cells, ``t0`` where it
+   drops below the tallest roof) passes only over ground cells before ``ts``, so the
+   traversal would find exactly that crossing: ``ts`` is returned, the same quotient
+   the traversal computes there, bit for bit. Guards keep it exact under rounding:
+   the crossing must lie 1e-6 m (10^7 times the traversal's rounding) from every cell
+   edge, from ``t0`` and from the maximum range, and the ray must descend (dz <
+   -1e-3). On the McKenna DSM it answers about 45% of the LD-MRS beams.
 
-The bounds come from :func:`surface_bounds`, one pass over the DSM: compute it once
-for a static scene and pass it to every :func:`cast_rays` call.
+Speed (issue 13, ``benchmarks/bench_raycast.py --against-open3d``): the kernel is one
+function body, :func:`_cast_range`, with the clip, the tile and the cell traversal
+written out in it. numba reference-counts an array each time it is handed to another
+jitted function, inlined or not (atomic operations per ray that cost as much as the
+traversal over open ground); without those calls the same arithmetic runs about 15%
+faster, and the ground shortcut pays off (without that, the check cost what it
+saved). The origin's column height is looked up once per run of rays that share it
+(a scan), an origin inside the raster skips two of the slab clip's four divisions
+(the positive quotient is the one the general clip takes), and the ray checks (unit
+directions, finite origins) run in the kernel instead of as numpy passes, which cost
+more per 1,360-ray scan than tracing it. Every range is the same bit for bit as
+before (``tests/sensors/test_raycast.py`` keeps the former three-function kernel as
+its oracle, and ``tests/regression`` the missions). On the 2-core machine this made
+the kernel about 2x faster (CPU time, A/B in one process) and 1.7x Open3D's Embree
+caster on an exact box mesh of the same town (benchmarks/README.md). Tried and
+dropped, no faster: branch-free DDA steps, multiplications for the power-of-two
+divisions.
 
 This module takes the truth as plain arrays (dsm + GridSpec + outside height), never
 a world object, so sensors stay independent of :mod:`swarmsearch.world`. The numba
@@ -50,6 +77,14 @@ __all__ = ["SurfaceBounds", "cast_rays", "surface_bounds"]
 # How far from unit length a direction may be before we refuse it: ranges are
 # parameters along the direction, so they are metres only for unit vectors.
 _UNIT_TOL = 1e-6
+
+# The ground shortcut's guards: rays descending at least this steeply (|dz|, a unit
+# vector's z) ...
+_STEEP = 1e-3
+# ... whose ground crossing lies this far (metres, along each axis) from every cell
+# edge, the raster's edge, the start of the search and the maximum range. Rounding in
+# the traversal moves its boundaries by ~1e-13 m; this margin is 10^7 times that.
+_MARGIN_M = 1e-6
 
 # Tile side of the coarse level, cells. Measured on the 0.5 m McKenna DSM with the
 # LD-MRS fan from 22.86 m (benchmarks/bench_raycast.py): 8, 12 and 16 are within 5%
@@ -77,6 +112,14 @@ class SurfaceBounds:
         Maximum and minimum height in each tile, metres, float64, read-only (edge
         tiles may be partial). Where they are equal the tile is flat and a ray's hit
         in it is found in closed form, without visiting its cells.
+    ground : float
+        The DSM's lowest height, metres: the level of :attr:`clearance`.
+    clearance : ndarray of shape (R, C), uint8, read-only, or None
+        For each cell at height :attr:`ground`, the Chebyshev distance in cells to the
+        nearest cell of any other height (0 for those cells; capped at 255). A ray
+        whose crossing of the ground level lands in a cell with enough clearance for
+        the stretch it descends over has that crossing as its range, in closed form
+        (see the module docstring). None: no such shortcut.
     """
 
     shape: tuple[int, int]
@@ -84,6 +127,8 @@ class SurfaceBounds:
     tile_cells: int
     tile_max: NDArray[np.float64]
     tile_min: NDArray[np.float64]
+    ground: float = math.nan
+    clearance: NDArray[np.uint8] | None = None
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
@@ -109,7 +154,51 @@ def _tile_extrema(dsm, b):  # pragma: no cover - jitted
     return hi, lo, finite
 
 
-def surface_bounds(dsm: ArrayLike, *, tile_cells: int = DEFAULT_TILE_CELLS) -> SurfaceBounds:
+@njit(cache=True, fastmath=False, error_model="numpy")
+def _clearance(dsm, g):  # pragma: no cover - jitted
+    """Chebyshev distance (cells, capped at 255) from each cell to one not at height g.
+
+    The two-pass chamfer transform with unit weights on all 8 neighbours, which is
+    exact for the chessboard metric. Beyond the raster counts as far.
+    """
+    n_rows, n_cols = dsm.shape
+    d = np.empty((n_rows, n_cols), dtype=np.int32)
+    big = 255
+    for r in range(n_rows):
+        for c in range(n_cols):
+            if dsm[r, c] != g:
+                d[r, c] = 0
+                continue
+            v = big
+            if r > 0:
+                v = min(v, d[r - 1, c] + 1)
+                if c > 0:
+                    v = min(v, d[r - 1, c - 1] + 1)
+                if c + 1 < n_cols:
+                    v = min(v, d[r - 1, c + 1] + 1)
+            if c > 0:
+                v = min(v, d[r, c - 1] + 1)
+            d[r, c] = v
+    for r in range(n_rows - 1, -1, -1):
+        for c in range(n_cols - 1, -1, -1):
+            v = d[r, c]
+            if v == 0:
+                continue
+            if r + 1 < n_rows:
+                v = min(v, d[r + 1, c] + 1)
+                if c > 0:
+                    v = min(v, d[r + 1, c - 1] + 1)
+                if c + 1 < n_cols:
+                    v = min(v, d[r + 1, c + 1] + 1)
+            if c + 1 < n_cols:
+                v = min(v, d[r, c + 1] + 1)
+            d[r, c] = v
+    return d.astype(np.uint8)
+
+
+def surface_bounds(
+    dsm: ArrayLike, *, tile_cells: int = DEFAULT_TILE_CELLS, clearance: bool = True
+) -> SurfaceBounds:
     """Precompute the height bounds :func:`cast_rays` uses to skip empty space.
 
     Parameters
@@ -118,6 +207,10 @@ def surface_bounds(dsm: ArrayLike, *, tile_cells: int = DEFAULT_TILE_CELLS) -> S
         Surface heights, metres; must be finite.
     tile_cells : int, keyword-only
         Side of a coarse tile, cells (>= 1; 1 switches the coarse level off).
+    clearance : bool, keyword-only
+        Also compute the ground clearance map (:attr:`SurfaceBounds.clearance`; about
+        1 ms on the McKenna DSM), which gives most rays over open ground their range
+        in closed form. The ranges are the same with or without it, bit for bit.
 
     Returns
     -------
@@ -139,12 +232,19 @@ def surface_bounds(dsm: ArrayLike, *, tile_cells: int = DEFAULT_TILE_CELLS) -> S
         raise ValueError("dsm must hold finite heights (found nan or inf)")
     hi.setflags(write=False)
     lo.setflags(write=False)
+    ground = float(lo.min())
+    clear = None
+    if clearance:
+        clear = _clearance(a, ground)
+        clear.setflags(write=False)
     return SurfaceBounds(
         shape=(int(a.shape[0]), int(a.shape[1])),
         top=float(hi.max()),
         tile_cells=int(tile_cells),
         tile_max=hi,
         tile_min=lo,
+        ground=ground,
+        clearance=clear,
     )
 
 
@@ -160,279 +260,245 @@ def _flat_hit(oz: float, dz: float, ta: float, tb: float, height: float) -> floa
     return np.nan
 
 
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _dda(
-    hts: NDArray[np.float64],
-    x0: float,
-    y0: float,
-    cell: float,
-    ox: float,
-    oy: float,
-    oz: float,
-    dx: float,
-    dy: float,
-    dz: float,
-    ta: float,
-    tb: float,
-    r_lo: int,
-    r_hi: int,
-    c_lo: int,
-    c_hi: int,
-) -> float:
-    """First t in [ta, tb] where the ray meets a column of ``hts``; nan if none.
+@njit(cache=True, fastmath=False, error_model="numpy")
+def _cast_range(
+    dsm, tiles, tiles_lo, b, x0, y0, res, origins, dirs, t_max, outside_h, top, out, start, stop,
+    clear, ground,
+):  # fmt: skip  # pragma: no cover - jitted
+    """Rays ``start <= i < stop`` into ``out[i]``: the whole cast in one function.
 
-    Traverses only the block of cells rows [r_lo, r_hi) x cols [c_lo, c_hi) of the
-    raster ``hts`` whose cells have side ``cell`` from origin (x0, y0); the caller
-    guarantees the ray is over that block for t in [ta, tb].
+    Written out in one body, without calls that take arrays (see the module
+    docstring). The arithmetic is, operation for operation, that of the three-function
+    form it replaced (ray clip, tile traversal, cell traversal), so every range is the
+    same bit for bit; ``tests/sensors/test_raycast.py`` holds that form as its oracle.
+    ``clear`` and ``ground`` are :attr:`SurfaceBounds.clearance` and ``.ground`` (an
+    empty ``clear``: no ground shortcut).
     """
-    # Clamped because the entry point lies on the block's edge up to rounding.
-    c = clamped_cell_index(ox + ta * dx, x0, cell, c_lo, c_hi)
-    r = clamped_cell_index(oy + ta * dy, y0, cell, r_lo, r_hi)
-    # Parameters of the next x and y cell boundaries, and their spacing.
-    if dx > 0.0:
-        sx = 1
-        tmx = (x0 + (c + 1) * cell - ox) / dx
-        tdx = cell / dx
-    elif dx < 0.0:
-        sx = -1
-        tmx = (x0 + c * cell - ox) / dx
-        tdx = -cell / dx
-    else:
-        sx = 0
-        tmx = np.inf
-        tdx = np.inf
-    if dy > 0.0:
-        sy = 1
-        tmy = (y0 + (r + 1) * cell - oy) / dy
-        tdy = cell / dy
-    elif dy < 0.0:
-        sy = -1
-        tmy = (y0 + r * cell - oy) / dy
-        tdy = -cell / dy
-    else:
-        sy = 0
-        tmy = np.inf
-        tdy = np.inf
-
-    t_enter = ta
-    z_enter = oz + ta * dz
-    while True:
-        t_exit = tmx if tmx < tmy else tmy
-        last = t_exit >= tb
-        if last:
-            t_exit = tb
-        h = hts[r, c]
-        if z_enter <= h:  # the ray meets the column's wall where it enters
-            return t_enter
-        z_exit = oz + t_exit * dz
-        if z_exit <= h:  # it descends through the top inside the cell (so dz < 0)
-            return max(t_enter, (oz - h) / -dz)
-        if last:
-            return np.nan
-        step_x = tmx < tmy
-        c = c + sx if step_x else c
-        r = r if step_x else r + sy
-        tmx = tmx + tdx if step_x else tmx
-        tmy = tmy if step_x else tmy + tdy
-        if c < c_lo or c >= c_hi or r < r_lo or r >= r_hi:
-            return np.nan
-        t_enter = t_exit
-        z_enter = z_exit
-
-
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _dda_tiled(
-    dsm: NDArray[np.float64],
-    tiles: NDArray[np.float64],
-    tiles_lo: NDArray[np.float64],
-    b: int,
-    x0: float,
-    y0: float,
-    res: float,
-    ox: float,
-    oy: float,
-    oz: float,
-    dx: float,
-    dy: float,
-    dz: float,
-    ta: float,
-    tb: float,
-) -> float:
-    """Two-level DDA: over the tiles, and into the cells of the tiles the ray dips into."""
     n_rows, n_cols = dsm.shape
     n_trows, n_tcols = tiles.shape
-    side = res * b
-    c = clamped_cell_index(ox + ta * dx, x0, side, 0, n_tcols)
-    r = clamped_cell_index(oy + ta * dy, y0, side, 0, n_trows)
-    if dx > 0.0:
-        sx = 1
-        tmx = (x0 + (c + 1) * side - ox) / dx
-        tdx = side / dx
-    elif dx < 0.0:
-        sx = -1
-        tmx = (x0 + c * side - ox) / dx
-        tdx = -side / dx
-    else:
-        sx = 0
-        tmx = np.inf
-        tdx = np.inf
-    if dy > 0.0:
-        sy = 1
-        tmy = (y0 + (r + 1) * side - oy) / dy
-        tdy = side / dy
-    elif dy < 0.0:
-        sy = -1
-        tmy = (y0 + r * side - oy) / dy
-        tdy = -side / dy
-    else:
-        sy = 0
-        tmy = np.inf
-        tdy = np.inf
-
-    t_enter = ta
-    z_enter = oz + ta * dz
-    while True:
-        t_exit = tmx if tmx < tmy else tmy
-        last = t_exit >= tb
-        if last:
-            t_exit = tb
-        h = tiles[r, c]
-        z_exit = oz + t_exit * dz
-        if z_enter <= h or z_exit <= h:  # the ray dips below the tile's top: look inside
-            if tiles_lo[r, c] == h:  # a flat tile: the first hit in closed form
-                if z_enter <= h:
-                    return t_enter
-                return max(t_enter, (oz - h) / -dz)
-            t = _dda(
-                dsm, x0, y0, res, ox, oy, oz, dx, dy, dz, t_enter, t_exit,
-                r * b, min(r * b + b, n_rows), c * b, min(c * b + b, n_cols),
-            )  # fmt: skip
-            if t == t:  # not nan
-                return t
-        if last:
-            return np.nan
-        step_x = tmx < tmy
-        c = c + sx if step_x else c
-        r = r if step_x else r + sy
-        tmx = tmx + tdx if step_x else tmx
-        tmy = tmy if step_x else tmy + tdy
-        if c < 0 or c >= n_tcols or r < 0 or r >= n_trows:
-            return np.nan
-        t_enter = t_exit
-        z_enter = z_exit
-
-
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _cast_one(
-    dsm: NDArray[np.float64],
-    tiles: NDArray[np.float64],
-    tiles_lo: NDArray[np.float64],
-    b: int,
-    x0: float,
-    y0: float,
-    res: float,
-    ox: float,
-    oy: float,
-    oz: float,
-    dx: float,
-    dy: float,
-    dz: float,
-    t_max: float,
-    outside_h: float,
-    top: float,
-    h_here: float,
-) -> float:
-    """Range along one unit ray to the surface; nan when nothing is hit by ``t_max``.
-
-    ``h_here`` is the surface height under the origin (:func:`_height_under`), which
-    the caller computes once for rays that share an origin.
-    """
-    n_rows, n_cols = dsm.shape
     x1 = x0 + n_cols * res
     y1 = y0 + n_rows * res
+    side = res * b
+    inv_res = 1.0 / res  # for the shortcut's checks only, never for a range
+    m_cells = _MARGIN_M * inv_res
+    shortcut = clear.shape[0] == n_rows and clear.shape[1] == n_cols
+    o_step = 0 if origins.shape[0] == 1 else 1  # one shared origin, or one per ray
+    # The height under the origin, kept while consecutive rays share it (a scan).
+    px = np.nan
+    py = np.nan
+    h_here = outside_h
+    for i in range(start, stop):
+        k = i * o_step
+        ox = origins[k, 0]
+        oy = origins[k, 1]
+        oz = origins[k, 2]
+        dx = dirs[i, 0]
+        dy = dirs[i, 1]
+        dz = dirs[i, 2]
+        if ox != px or oy != py:
+            h_here = outside_h
+            if x0 <= ox < x1 and y0 <= oy < y1:
+                c = clamped_cell_index(ox, x0, res, 0, n_cols)
+                r = clamped_cell_index(oy, y0, res, 0, n_rows)
+                h_here = dsm[r, c]
+            px = ox
+            py = oy
+        out[i] = np.nan
+        # An origin at or under the surface of its own column sees nothing: range 0.
+        if oz <= h_here:
+            out[i] = 0.0
+            continue
 
-    # An origin at or under the surface of its own column sees nothing: range 0.
-    if oz <= h_here:
-        return 0.0
+        # Only the stretch of the ray at or below the tallest surface can hit anything.
+        t0 = 0.0
+        t1 = t_max
+        if oz > top:
+            if dz >= 0.0:
+                continue
+            t0 = (oz - top) / -dz
+        elif dz > 0.0:
+            t1 = min(t1, (top - oz) / dz)
+        if t0 > t1:
+            continue
 
-    # Only the stretch of the ray at or below the tallest surface can hit anything.
-    t0 = 0.0
-    t1 = t_max
-    if oz > top:
-        if dz >= 0.0:
-            return np.nan
-        t0 = (oz - top) / -dz
-    elif dz > 0.0:
-        t1 = min(t1, (top - oz) / dz)
-    if t0 > t1:
-        return np.nan
-
-    if x0 < ox < x1 and y0 < oy < y1:
-        # The origin strictly inside the raster (the simulator's case): the ray is over
-        # it from t = 0 (<= t0) to its exit, the positive one of each axis' two slab
-        # parameters, the same quotient the general clip below takes as its max.
-        t_out = np.inf
-        if dx > 0.0:
-            t_out = (x1 - ox) / dx
-        elif dx < 0.0:
-            t_out = (x0 - ox) / dx
-        if dy > 0.0:
-            t_out = min(t_out, (y1 - oy) / dy)
-        elif dy < 0.0:
-            t_out = min(t_out, (y0 - oy) / dy)
-        ta = t0
-    else:
-        # Slab clip of the ray's x-y shadow against the raster's rectangle: the ray
-        # is over the raster for t in [t_in, t_out] (empty when t_in >= t_out).
-        t_in = -np.inf
-        t_out = np.inf
-        if dx != 0.0:
-            ta = (x0 - ox) / dx
-            tb = (x1 - ox) / dx
-            t_in = max(t_in, min(ta, tb))
-            t_out = min(t_out, max(ta, tb))
-        elif not (x0 <= ox < x1):
-            t_in = np.inf
-        if dy != 0.0:
-            ta = (y0 - oy) / dy
-            tb = (y1 - oy) / dy
-            t_in = max(t_in, min(ta, tb))
-            t_out = min(t_out, max(ta, tb))
-        elif not (y0 <= oy < y1):
-            t_in = np.inf
-
-        if t_in >= t_out:  # never over the raster: flat outside ground only
-            return _flat_hit(oz, dz, t0, t1, outside_h)
-
-        if t_in > t0:  # before the raster: outside ground
-            t = _flat_hit(oz, dz, t0, min(t_in, t1), outside_h)
-            if t == t:
-                return t
-        ta = max(t_in, t0)
-
-    tb = min(t_out, t1)
-    if ta <= tb:  # over the raster
-        if b > 1:
-            t = _dda_tiled(dsm, tiles, tiles_lo, b, x0, y0, res, ox, oy, oz, dx, dy, dz, ta, tb)
+        if x0 < ox < x1 and y0 < oy < y1:
+            if shortcut and dz < -_STEEP:
+                # The ground shortcut (module docstring): the ray's crossing of the
+                # ground level, when the ground around it is clear far enough and the
+                # crossing keeps its margins from every boundary the traversal uses.
+                ts = (oz - ground) / -dz  # the traversal's own quotient for that height
+                if t0 + _MARGIN_M < ts < t1 - _MARGIN_M:
+                    fx = (ox + ts * dx - x0) * inv_res
+                    fy = (oy + ts * dy - y0) * inv_res
+                    if 0.0 < fx < n_cols and 0.0 < fy < n_rows:
+                        cx = int(fx)
+                        cy = int(fy)
+                        ex = fx - cx
+                        ey = fy - cy
+                        if m_cells < ex < 1.0 - m_cells and m_cells < ey < 1.0 - m_cells:
+                            if clear[cy, cx] > (ts - t0) * inv_res + 3.0:
+                                out[i] = ts
+                                continue
+            # The origin strictly inside the raster (the simulator's case): the ray is
+            # over it from t = 0 (<= t0) to its exit, the positive one of each axis'
+            # two slab parameters, the same quotient the general clip takes as its max.
+            t_out = np.inf
+            if dx > 0.0:
+                t_out = (x1 - ox) / dx
+            elif dx < 0.0:
+                t_out = (x0 - ox) / dx
+            if dy > 0.0:
+                t_out = min(t_out, (y1 - oy) / dy)
+            elif dy < 0.0:
+                t_out = min(t_out, (y0 - oy) / dy)
+            ta = t0
         else:
-            t = _dda(dsm, x0, y0, res, ox, oy, oz, dx, dy, dz, ta, tb, 0, n_rows, 0, n_cols)
-        if t == t:
-            return t
+            # Slab clip of the ray's x-y shadow against the raster's rectangle: the ray
+            # is over the raster for t in [t_in, t_out] (empty when t_in >= t_out).
+            t_in = -np.inf
+            t_out = np.inf
+            if dx != 0.0:
+                ta = (x0 - ox) / dx
+                tb = (x1 - ox) / dx
+                t_in = max(t_in, min(ta, tb))
+                t_out = min(t_out, max(ta, tb))
+            elif not (x0 <= ox < x1):
+                t_in = np.inf
+            if dy != 0.0:
+                ta = (y0 - oy) / dy
+                tb = (y1 - oy) / dy
+                t_in = max(t_in, min(ta, tb))
+                t_out = min(t_out, max(ta, tb))
+            elif not (y0 <= oy < y1):
+                t_in = np.inf
+            if t_in >= t_out:  # never over the raster: flat outside ground only
+                out[i] = _flat_hit(oz, dz, t0, t1, outside_h)
+                continue
+            if t_in > t0:  # before the raster: outside ground
+                t = _flat_hit(oz, dz, t0, min(t_in, t1), outside_h)
+                if t == t:
+                    out[i] = t
+                    continue
+            ta = max(t_in, t0)
 
-    if t_out < t1:  # after the raster: outside ground
-        return _flat_hit(oz, dz, max(t_out, t0), t1, outside_h)
-    return np.nan
+        tb = min(t_out, t1)
+        if ta <= tb:  # over the raster: the tile traversal, t = its first hit
+            t = np.nan
+            c = clamped_cell_index(ox + ta * dx, x0, side, 0, n_tcols)
+            r = clamped_cell_index(oy + ta * dy, y0, side, 0, n_trows)
+            # Parameters of the next x and y tile boundaries, and their spacing.
+            if dx > 0.0:
+                sx = 1
+                tmx = (x0 + (c + 1) * side - ox) / dx
+                tdx = side / dx
+            elif dx < 0.0:
+                sx = -1
+                tmx = (x0 + c * side - ox) / dx
+                tdx = -side / dx
+            else:
+                sx = 0
+                tmx = np.inf
+                tdx = np.inf
+            if dy > 0.0:
+                sy = 1
+                tmy = (y0 + (r + 1) * side - oy) / dy
+                tdy = side / dy
+            elif dy < 0.0:
+                sy = -1
+                tmy = (y0 + r * side - oy) / dy
+                tdy = -side / dy
+            else:
+                sy = 0
+                tmy = np.inf
+                tdy = np.inf
+            t_enter = ta
+            z_enter = oz + ta * dz
+            while True:
+                t_exit = tmx if tmx < tmy else tmy
+                last = t_exit >= tb
+                if last:
+                    t_exit = tb
+                h = tiles[r, c]
+                z_exit = oz + t_exit * dz
+                if z_enter <= h or z_exit <= h:  # the ray dips below the tile's top
+                    if tiles_lo[r, c] == h:  # a flat tile: the first hit in closed form
+                        if z_enter <= h:
+                            t = t_enter
+                        else:
+                            t = max(t_enter, (oz - h) / -dz)
+                        break
+                    # Look inside: the cells of this tile, for t in [t_enter, t_exit].
+                    r_lo = r * b
+                    r_hi = min(r * b + b, n_rows)
+                    c_lo = c * b
+                    c_hi = min(c * b + b, n_cols)
+                    # Clamped because the entry point lies on the tile's edge up to
+                    # rounding.
+                    cc = clamped_cell_index(ox + t_enter * dx, x0, res, c_lo, c_hi)
+                    cr = clamped_cell_index(oy + t_enter * dy, y0, res, r_lo, r_hi)
+                    if dx > 0.0:
+                        cmx = (x0 + (cc + 1) * res - ox) / dx
+                        cdx = res / dx
+                    elif dx < 0.0:
+                        cmx = (x0 + cc * res - ox) / dx
+                        cdx = -res / dx
+                    else:
+                        cmx = np.inf
+                        cdx = np.inf
+                    if dy > 0.0:
+                        cmy = (y0 + (cr + 1) * res - oy) / dy
+                        cdy = res / dy
+                    elif dy < 0.0:
+                        cmy = (y0 + cr * res - oy) / dy
+                        cdy = -res / dy
+                    else:
+                        cmy = np.inf
+                        cdy = np.inf
+                    ct_enter = t_enter
+                    cz_enter = oz + t_enter * dz
+                    while True:
+                        ct_exit = cmx if cmx < cmy else cmy
+                        c_last = ct_exit >= t_exit
+                        if c_last:
+                            ct_exit = t_exit
+                        hc = dsm[cr, cc]
+                        if cz_enter <= hc:  # the ray meets the column's wall where it enters
+                            t = ct_enter
+                            break
+                        cz_exit = oz + ct_exit * dz
+                        if cz_exit <= hc:  # it descends through the top inside the cell
+                            t = max(ct_enter, (oz - hc) / -dz)
+                            break
+                        if c_last:
+                            break
+                        step_x = cmx < cmy
+                        cc = cc + sx if step_x else cc
+                        cr = cr if step_x else cr + sy
+                        cmx = cmx + cdx if step_x else cmx
+                        cmy = cmy if step_x else cmy + cdy
+                        if cc < c_lo or cc >= c_hi or cr < r_lo or cr >= r_hi:
+                            break
+                        ct_enter = ct_exit
+                        cz_enter = cz_exit
+                    if t == t:  # not nan
+                        break
+                if last:
+                    break
+                step_x = tmx < tmy
+                c = c + sx if step_x else c
+                r = r if step_x else r + sy
+                tmx = tmx + tdx if step_x else tmx
+                tmy = tmy if step_x else tmy + tdy
+                if c < 0 or c >= n_tcols or r < 0 or r >= n_trows:
+                    break
+                t_enter = t_exit
+                z_enter = z_exit
+            if t == t:
+                out[i] = t
+                continue
 
-
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _height_under(dsm, x0, y0, res, outside_h, ox, oy):  # pragma: no cover - jitted
-    """Surface height of the column holding (ox, oy); ``outside_h`` off the raster."""
-    n_rows, n_cols = dsm.shape
-    if x0 <= ox < x0 + n_cols * res and y0 <= oy < y0 + n_rows * res:
-        c = clamped_cell_index(ox, x0, res, 0, n_cols)
-        r = clamped_cell_index(oy, y0, res, 0, n_rows)
-        return dsm[r, c]
-    return outside_h
+        if t_out < t1:  # after the raster: outside ground
+            out[i] = _flat_hit(oz, dz, max(t_out, t0), t1, outside_h)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
@@ -456,52 +522,37 @@ def _bad_ray(origins, dirs):  # pragma: no cover - jitted
 
 @njit(cache=True, fastmath=False, error_model="numpy")
 def _cast_serial(
-    dsm, tiles, tiles_lo, b, x0, y0, res, origins, dirs, t_max, outside_h, top, out
+    dsm, tiles, tiles_lo, b, x0, y0, res, origins, dirs, t_max, outside_h, top, out, clear, ground
 ):  # pragma: no cover
     bad = _bad_ray(origins, dirs)
-    if bad != 0:
-        return bad
-    # The height under the origin, kept while consecutive rays share it (a scan).
-    px = np.nan
-    py = np.nan
-    h_here = outside_h
-    o_step = 0 if origins.shape[0] == 1 else 1  # one shared origin, or one per ray
-    for i in range(dirs.shape[0]):
-        k = i * o_step
-        ox = origins[k, 0]
-        oy = origins[k, 1]
-        if ox != px or oy != py:
-            h_here = _height_under(dsm, x0, y0, res, outside_h, ox, oy)
-            px = ox
-            py = oy
-        out[i] = _cast_one(
-            dsm, tiles, tiles_lo, b, x0, y0, res,
-            ox, oy, origins[k, 2],
-            dirs[i, 0], dirs[i, 1], dirs[i, 2],
-            t_max, outside_h, top, h_here,
+    if bad == 0:
+        _cast_range(
+            dsm, tiles, tiles_lo, b, x0, y0, res, origins, dirs, t_max, outside_h, top, out,
+            0, dirs.shape[0], clear, ground,
         )  # fmt: skip
-    return 0
+    return bad
+
+
+_CHUNK = 256  # rays per task of the parallel kernel
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
 def _cast_parallel(
-    dsm, tiles, tiles_lo, b, x0, y0, res, origins, dirs, t_max, outside_h, top, out
+    dsm, tiles, tiles_lo, b, x0, y0, res, origins, dirs, t_max, outside_h, top, out, clear, ground
 ):  # pragma: no cover
     bad = _bad_ray(origins, dirs)
     if bad != 0:
         return bad
-    o_step = 0 if origins.shape[0] == 1 else 1
-    for i in prange(dirs.shape[0]):
-        k = i * o_step
-        ox = origins[k, 0]
-        oy = origins[k, 1]
-        out[i] = _cast_one(
-            dsm, tiles, tiles_lo, b, x0, y0, res,
-            ox, oy, origins[k, 2],
-            dirs[i, 0], dirs[i, 1], dirs[i, 2],
-            t_max, outside_h, top, _height_under(dsm, x0, y0, res, outside_h, ox, oy),
+    n = dirs.shape[0]
+    for j in prange((n + _CHUNK - 1) // _CHUNK):
+        _cast_range(
+            dsm, tiles, tiles_lo, b, x0, y0, res, origins, dirs, t_max, outside_h, top, out,
+            j * _CHUNK, min(n, (j + 1) * _CHUNK), clear, ground,
         )  # fmt: skip
     return 0
+
+
+_NO_CLEARANCE = np.zeros((0, 0), dtype=np.uint8)  # no shortcut: its shape never matches
 
 
 def _as_dsm(dsm: ArrayLike) -> NDArray[np.float64]:
@@ -596,7 +647,8 @@ def cast_rays(
     if n == 0:
         return out
     if bounds is None:
-        bounds = surface_bounds(a)
+        bounds = surface_bounds(a, clearance=False)  # the map would cost more than it saves
+    clear = _NO_CLEARANCE if bounds.clearance is None else bounds.clearance
     kernel = _cast_parallel if parallel else _cast_serial
     bad = kernel(
         a,
@@ -612,6 +664,8 @@ def cast_rays(
         float(outside_height),
         max(bounds.top, float(outside_height)),
         out,
+        clear,
+        bounds.ground,
     )
     if bad < 0:
         raise ValueError("origins must be finite")

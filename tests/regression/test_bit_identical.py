@@ -45,7 +45,13 @@ CASES = sorted(p.stem for p in GOLDEN.glob("*.json"))
 # found_period_s: the separation rule's presume_lost_s (the majority layer rule; no
 # golden mission has a teammate silent long enough to use a layer). List here a path a
 # later release adds, ``*`` for every list item.
-ADDED_KEYS: tuple[tuple[str, ...], ...] = (("parameters", "agent", "separation", "presume_lost_s"),)
+ADDED_KEYS: tuple[tuple[str, ...], ...] = (
+    ("parameters", "agent", "separation", "presume_lost_s"),
+    # Allocated search (issue 15 item 2): the rule and its parameters; greedy by default.
+    ("run_spec", "search"),
+    ("parameters", "agent", "search_rule"),
+    ("parameters", "agent", "allocation"),
+)
 """Paths into ``result.json`` added after the golden files were written: documented
 additions to the parameter echo, not changes of any result (``*``: every list item)."""
 

@@ -42,6 +42,7 @@ from swarmsearch.comms.messages import BuildingList, BuildingRecord, SearchResul
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.mapping.height_map import HeightMap
 from swarmsearch.planning.aimpoint import MappingPlan
+from swarmsearch.planning.allocation import Allocation, loop_time_s, select_allocated
 from swarmsearch.planning.buildings import DetectedBuilding, detect_buildings
 from swarmsearch.planning.ground import estimate_ground
 from swarmsearch.planning.guidance import approach_velocity, orbit_velocity
@@ -312,11 +313,18 @@ class SelectNext:
         buildings, searched)`` names a place id, or None for the own rule. A place
         that is unknown, searched, or legitimately claimed by another aircraft is not
         taken: the own rule chooses instead (the claim rule still holds).
+    allocation : Allocation or None
+        With ``config.search_rule == "allocated"``: the team's allocation of the open
+        places computed at the last plan (the own choice is the first of its own
+        route); None with the greedy rule.
     """
 
     def __init__(self, ctx: Context) -> None:
         self.ctx = ctx
         self.chooser: SearchChooser | None = None
+        self.allocation: Allocation | None = None
+        self._loops: tuple[object, dict[int, float]] | None = None  # (buildings, loop s)
+        self._empty_since: float | None = None  # own route empty while places are open
 
     def plan(self, t: float, est: State) -> Change | None:
         ctx, mission, s = self.ctx, self.ctx.mission, self.ctx.config.search
@@ -335,6 +343,8 @@ class SelectNext:
             )
             if wanted in places and wanted not in mission.searched and wanted not in held:
                 choice = wanted
+        if choice is None and ctx.config.search_rule == "allocated":
+            choice = self._allocated(t, est, places, view)
         if choice is None:
             choice = select_next(
                 ctx.own_id,
@@ -345,7 +355,7 @@ class SelectNext:
                 t=t,
                 claim_timeout_s=s.claim_timeout_s,
             )
-        if choice is None:
+        if choice is None or choice == _WAIT:
             return None  # every open place is someone else's for now: wait and re-check
         b = next(b for b in mission.buildings if b.id == choice)
         path = perimeter_waypoints(
@@ -363,8 +373,68 @@ class SelectNext:
         mission.search_order.append(choice)
         return Change(Mode.SEARCH, f"searching building {choice}")
 
+    def _allocated(self, t: float, est: State, places: dict, view: dict) -> int | None:
+        """The allocated rule's choice; None to fall back to the greedy rule below.
+
+        Falls back when the solver gave no answer, or when the own route has stayed
+        empty for ``allocation.stall_s`` while places are open (the team's inputs
+        disagree and no one takes them). Otherwise an empty own route means waiting:
+        a sentinel -1 that :meth:`plan` reads as "no place now".
+        """
+        ctx, mission, cfg = self.ctx, self.ctx.mission, self.ctx.config
+        speed = min(cfg.speed_mps, cfg.search.loop_speed_mps)
+        choice, self.allocation = select_allocated(
+            ctx.own_id,
+            est.position[:2],
+            places,
+            mission.searched,
+            view,
+            self._loop_times(speed),
+            t=t,
+            claim_timeout_s=cfg.search.claim_timeout_s,
+            speed_mps=speed,
+            params=cfg.allocation,
+        )
+        if choice is not None or self.allocation is None:
+            self._empty_since = None
+            return choice
+        if self._empty_since is None:
+            self._empty_since = t
+        if t - self._empty_since >= cfg.allocation.stall_s:
+            return None  # stalled: the greedy rule decides
+        return _WAIT
+
+    def _loop_times(self, speed_mps: float) -> dict[int, float]:
+        """Each known place's perimeter loop time, s (computed once per building list)."""
+        buildings = self.ctx.mission.buildings
+        if (
+            self._loops is None
+            or self._loops[0] is not buildings
+            or len(self._loops[1]) != len(buildings or ())
+        ):
+            s = self.ctx.config.search
+            times = {
+                b.id: loop_time_s(
+                    b.center_xy,
+                    b.length_m,
+                    b.width_m,
+                    b.heading_rad,
+                    speed_mps=speed_mps,
+                    standoff_m=s.standoff_m,
+                    spacing_m=s.waypoint_spacing_m,
+                    coverage_radius_m=s.surrender_radius_m,
+                )
+                for b in buildings or ()
+            }
+            self._loops = (buildings, times)
+        return self._loops[1]
+
     def command(self, t: float, est: State, altitude_z: float) -> Command:
         return self.ctx.hover(altitude_z)
+
+
+_WAIT = -1
+"""The allocated rule's "the others take every open place sooner: wait" (not a place id)."""
 
 
 class Search:

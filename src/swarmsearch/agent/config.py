@@ -17,9 +17,10 @@ from swarmsearch.mapping.height_layers import HeightMapParams
 from swarmsearch.mapping.sharing import SharingParams
 from swarmsearch.paper import MAPPING_ALTITUDE_M, PLAN_RATE_HZ, SENSOR_RANGE_M, SEPARATION_M
 from swarmsearch.planning.aimpoint import AimpointParams
+from swarmsearch.planning.allocation import SEARCH_RULES, AllocationParams
 from swarmsearch.planning.avoidance import SeparationParams, TerrainAvoidanceParams
 from swarmsearch.planning.guidance import GuidanceParams
-from swarmsearch.validate import nonnegative, positive, refuse, whole
+from swarmsearch.validate import nonnegative, one_of, positive, refuse, whole
 
 
 @dataclass(frozen=True)
@@ -47,6 +48,12 @@ class AgentConfig:
     strategy : str
         Mapping strategy: ``"voronoi"`` (the paper's) or a baseline
         (:data:`swarmsearch.planning.strategies.STRATEGIES`).
+    search_rule : str
+        How the next hiding place is chosen in SELECT_NEXT: ``"greedy"`` (the paper's
+        greedy-with-exceptions, the default) or ``"allocated"`` (the first place of the
+        own route in the team's allocation, :mod:`swarmsearch.planning.allocation`).
+    allocation : AllocationParams
+        Who counts in the allocation and how it is solved (``search_rule="allocated"``).
     team_size : int
         How many aircraft fly the mission (a mission input; the lawnmower baseline
         splits the area by it).
@@ -83,6 +90,7 @@ class AgentConfig:
     plan_rate_hz: float = PLAN_RATE_HZ
     sensors: tuple[str, ...] = ("laser",)
     strategy: str = "voronoi"
+    search_rule: str = "greedy"
     team_size: int = 1
     swath_m: float = 80.0
     evidence_beam_stride: int = 4
@@ -93,6 +101,7 @@ class AgentConfig:
     avoidance: TerrainAvoidanceParams = field(default_factory=TerrainAvoidanceParams)
     separation: SeparationParams = field(default_factory=SeparationParams)
     search: SearchParams = field(default_factory=SearchParams)
+    allocation: AllocationParams = field(default_factory=AllocationParams)
     sharing: SharingParams = field(default_factory=SharingParams)
     link: LinkSchedule = field(default_factory=LinkSchedule)
     separation_m: float = SEPARATION_M
@@ -115,6 +124,7 @@ class AgentConfig:
                    f"{self.aircraft_id} and {self.team_size}")  # fmt: skip
         if not self.sensors or any(x not in ("laser", "camera") for x in self.sensors):
             refuse(self, "sensors", f"expected 'laser' and/or 'camera', got {self.sensors}")
+        one_of(self, "search_rule", SEARCH_RULES)
         whole(self, "evidence_beam_stride", minimum=1)
         nonnegative(self, "map_margin_m")
 

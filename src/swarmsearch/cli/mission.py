@@ -113,6 +113,14 @@ def add_mission_options(run: argparse.ArgumentParser) -> None:
         "swarmsearch.strategies; docs/strategies.md)",
     )
     run.add_argument(
+        "--search",
+        metavar="RULE",
+        default="greedy",
+        help="how each aircraft picks its next hiding place: greedy (the paper's "
+        "greedy-with-exceptions, default) or allocated (an OR-Tools allocation of the open "
+        "places to the team with each one's order; needs the alloc extra)",
+    )
+    run.add_argument(
         "--set",
         action="append",
         default=[],
@@ -274,6 +282,7 @@ def run_spec_from_args(args: argparse.Namespace) -> RunSpec:
         bandwidth_bps=args.bandwidth,
         nav=args.nav,
         strategy=args.strategy,
+        search=args.search,
         fugitive=None if args.fugitive is None else args.fugitive.strip(),
         max_time_s=args.max_time,
         overrides=tuple(_settings(args.set).items()),

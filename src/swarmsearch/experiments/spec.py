@@ -32,6 +32,8 @@ value); a key may be in one of the two tables, not both:
 ``speed_mps``           the same in m/s; exactly one of the two, in grid or fixed
 ``aircraft``            team size (whole number >= 1; default: the scenario's)
 ``strategy``            mapping strategy: ``"voronoi"`` (the paper's) or a baseline
+``search``              next hiding place: ``"greedy"`` (the paper's, default) or
+                        ``"allocated"`` (:mod:`swarmsearch.planning.allocation`)
 ``sensors``             ``"laser"``, ``"camera,laser"``, ...: one per aircraft, the last
                         repeated (each ``laser``, ``camera`` or ``laser+camera``)
 ``network``             a network preset (:data:`swarmsearch.comms.presets.PRESETS`)
@@ -103,6 +105,7 @@ PARAMETER_KEYS: tuple[str, ...] = (
     "speed_mps",
     "aircraft",
     "strategy",
+    "search",
     "sensors",
     "network",
     "loss",
@@ -285,6 +288,11 @@ def _check_value(r: Reader, key: str, value: Any, where: str) -> None:
         names = strategy_names()
         if not isinstance(value, str) or value not in names:
             r.expect(where, f"one of {', '.join(map(repr, names))}", value)
+    elif key == "search":
+        from swarmsearch.planning.allocation import SEARCH_RULES
+
+        if not isinstance(value, str) or value not in SEARCH_RULES:
+            r.expect(where, f"one of {', '.join(map(repr, SEARCH_RULES))}", value)
     elif key == "network":
         from swarmsearch.comms.presets import PRESETS
 
@@ -333,8 +341,8 @@ def _flatten(r: Reader, table: Any, section: str) -> dict[str, Any]:
         r.expect(section, f"a table [{section}]", table)
     out: dict[str, Any] = {}
     for key, value in table.items():
-        if key in PARAMETER_KEYS:
-            out[key] = value
+        if key in PARAMETER_KEYS and not isinstance(value, dict):
+            out[key] = value  # (``search`` is a key and a block: a table is the block)
         elif isinstance(value, dict) and "." not in key:
             # ``search.standoff_m = 7`` unquoted (or [fixed.search]) parses as a sub-table.
             for sub, v in value.items():

@@ -183,6 +183,7 @@ def make_team(
     scan_every: int,
     frame_period_s: float,
     signing_key: SigningKey | None = None,
+    search_rule: str = "greedy",
 ) -> list[Aircraft]:
     """Every aircraft of ``world.scenario``, wired.
 
@@ -212,6 +213,8 @@ def make_team(
         The team key: every agent signs its frames and verifies what it hears (its own
         :class:`~swarmsearch.comms.signing.LinkSigning` on simulated time). None:
         unsigned.
+    search_rule : str
+        How every aircraft picks its next hiding place (``AgentConfig.search_rule``).
     """
     scenario = world.scenario
     n = len(scenario.aircraft)
@@ -230,6 +233,7 @@ def make_team(
             sensors=carried,
             aimpoint=AimpointParams(view_range_m=primary.view_range_m(MAPPING_ALTITUDE_M)),
             strategy=strategy,
+            search_rule=search_rule,
             team_size=n,
             swath_m=primary.swath_m(MAPPING_ALTITUDE_M),
         )

@@ -250,6 +250,7 @@ def build_simulation(spec: RunSpec, *, world: World | None = None) -> Simulation
         scan_every=scan_every,
         frame_period_s=camera_params.frame_period_s,
         signing_key=key,
+        search_rule=spec.search,
     ))  # fmt: skip
     setup = RunSetup(
         spec=spec,

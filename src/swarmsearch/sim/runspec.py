@@ -29,6 +29,7 @@ from typing import Any
 from swarmsearch.errors import InputError
 from swarmsearch.inputs import is_number
 from swarmsearch.paper import DEFAULT_SPEED_MPS, FT_M
+from swarmsearch.planning.allocation import SEARCH_RULES, ensure_solver
 from swarmsearch.planning.strategies import STRATEGIES, describe_choices, strategy_names
 from swarmsearch.sim.navigation import NAVIGATION_PRESETS
 from swarmsearch.world.scenario import SENSOR_KINDS
@@ -93,6 +94,11 @@ class RunSpec:
     strategy : str
         Mapping strategy of every aircraft (``voronoi``, the paper's, a baseline, or an
         installed ``swarmsearch.strategies`` plugin's name).
+    search : str
+        How every aircraft picks its next hiding place: ``greedy`` (the paper's
+        greedy-with-exceptions, the default) or ``allocated`` (an OR-Tools allocation
+        of the open places to the team, :mod:`swarmsearch.planning.allocation`; needs
+        the ``alloc`` extra).
     fugitive : int, str or None
         Where he hides: a building index, ``"seed"`` (drawn from the seed) or
         ``"none"``; None: the scenario's ``[fugitive]`` table.
@@ -124,6 +130,7 @@ class RunSpec:
     bandwidth_bps: float | None = None
     nav: str = "truth"
     strategy: str = "voronoi"
+    search: str = "greedy"
     fugitive: int | str | None = None
     fugitive_emerges: str = "search"
     max_time_s: float = 1800.0
@@ -169,6 +176,10 @@ class RunSpec:
             self.strategy not in STRATEGIES and self.strategy not in strategy_names()
         ):
             raise _bad("strategy", "one of " + describe_choices(), self.strategy)
+        if self.search not in SEARCH_RULES:
+            raise _bad("search", "one of " + ", ".join(SEARCH_RULES), self.search)
+        if self.search == "allocated":
+            ensure_solver("search")
         if self.fugitive is not None and not (
             (isinstance(self.fugitive, int) and not isinstance(self.fugitive, bool))
             or isinstance(self.fugitive, str)
@@ -214,7 +225,7 @@ class RunSpec:
 
         Keys: ``scenario``, ``seed``, ``speed_mps`` or ``speed_fts``, ``aircraft``,
         ``sensors`` (``"laser,camera"``), ``fugitive``, ``network``, ``loss``,
-        ``latency``, ``bandwidth``, ``nav``, ``strategy``, ``fugitive_emerges``,
+        ``latency``, ``bandwidth``, ``nav``, ``strategy``, ``search``, ``fugitive_emerges``,
         ``max_time``, and dotted parameter names.
 
         >>> RunSpec.from_point({"scenario": "tiny", "seed": 1, "speed_fts": 10,
@@ -233,6 +244,7 @@ class RunSpec:
             "bandwidth_bps": p.get("bandwidth"),
             "nav": p.get("nav", "truth"),
             "strategy": p.get("strategy", "voronoi"),
+            "search": p.get("search", "greedy"),
             "fugitive": p.get("fugitive"),
             "fugitive_emerges": p.get("fugitive_emerges", "search"),
             "overrides": tuple((k, v) for k, v in p.items() if "." in k),
@@ -288,6 +300,7 @@ class RunSpec:
             "bandwidth_bps": self.bandwidth_bps,
             "nav": self.nav,
             "strategy": self.strategy,
+            "search": self.search,
             "fugitive": self.fugitive,
             "fugitive_emerges": self.fugitive_emerges,
             "max_time_s": self.max_time_s,

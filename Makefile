@@ -11,7 +11,7 @@ $(BIN)/python:
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
 $(STAMP): pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e '.[test,view,rl]'
+	$(BIN)/python -m pip install --quiet -e '.[test,view,rl,alloc]'
 	touch $(STAMP)
 
 run: $(STAMP)  ## the default mission: the paper's pair (two aircraft), laser, 20 ft/s, mckenna, seed 0

@@ -1,0 +1,191 @@
+"""Allocated search: the open places shared among the team with each one's order."""
+
+from __future__ import annotations
+
+import itertools
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("ortools")
+
+from swarmsearch.agent import Agent, AgentConfig, Mode  # noqa: E402
+from swarmsearch.agent import behaviours as bh  # noqa: E402
+from swarmsearch.cli.main import main  # noqa: E402
+from swarmsearch.comms.codec import encode  # noqa: E402
+from swarmsearch.comms.messages import BuildingRecord, ModeReport, StateReport  # noqa: E402
+from swarmsearch.errors import InputError, ParameterError  # noqa: E402
+from swarmsearch.experiments.spec import SpecError, load_spec, parse_spec  # noqa: E402
+from swarmsearch.planning.allocation import (  # noqa: E402
+    AllocationParams,
+    Vehicle,
+    allocate,
+    route_time_s,
+    select_allocated,
+    team_vehicles,
+)
+from swarmsearch.planning.sequencing import OtherAircraft  # noqa: E402
+from swarmsearch.sim.runspec import RunSpec  # noqa: E402
+from swarmsearch.vehicles.state import State  # noqa: E402
+
+
+def town(n: int = 12, seed: int = 4) -> tuple[dict, dict]:
+    rng = np.random.default_rng(seed)
+    places = {int(k): tuple(rng.uniform(0.0, 150.0, 2)) for k in range(n)}
+    service = {k: float(rng.uniform(8.0, 30.0)) for k in places}
+    return places, service
+
+
+def test_every_open_place_is_in_exactly_one_route():
+    places, service = town()
+    fleet = [Vehicle(0, (0.0, 0.0)), Vehicle(1, (150.0, 150.0)), Vehicle(2, (0.0, 150.0), 20.0)]
+    a = allocate(fleet, places, service, speed_mps=4.0)
+    assert a is not None and a.status == "ROUTING_SUCCESS"
+    visited = [p for r in a.routes.values() for p in r]
+    assert sorted(visited) == sorted(places) and len(set(visited)) == len(visited)
+    assert set(a.routes) == {0, 1, 2}
+    # The reported done times are the cost model's, route by route.
+    for v in fleet:
+        times = route_time_s(v.start_xy, a.routes[v.aircraft_id], places, service, speed_mps=4.0)
+        for p, t_done in zip(a.routes[v.aircraft_id], times, strict=True):
+            assert a.done_s[p] == pytest.approx(t_done + v.ready_s, abs=0.1 * (len(places) + 1))
+
+
+def test_searched_and_claimed_places_are_left_out():
+    places, service = town(8)
+    other = OtherAircraft(1, (140.0, 140.0), report_t=9.0, claim=3)
+    _, a = select_allocated(
+        0, (0.0, 0.0), places, {0, 5}, {1: other}, service,
+        t=10.0, claim_timeout_s=30.0, speed_mps=4.0,
+    )  # fmt: skip
+    visited = sorted(p for r in a.routes.values() for p in r)
+    assert visited == [1, 2, 4, 6, 7]  # not 0, 5 (searched) nor 3 (claimed by 1)
+    # Aircraft 1 takes part from its claimed place, once that loop is expected done.
+    v1 = next(v for v in team_vehicles(0, (0, 0), {1: other}, places, {3: 1}, service,
+                                       t=10.0, speed_mps=4.0, presume_lost_s=30.0)
+              if v.aircraft_id == 1)  # fmt: skip
+    assert v1.start_xy == pytest.approx(places[3]) and v1.ready_s > 0.5 * service[3]
+
+
+def test_the_allocation_is_deterministic():
+    places, service = town(15, seed=9)
+    fleet = [Vehicle(k, (40.0 * k, 10.0)) for k in range(4)]
+    first = allocate(fleet, places, service, speed_mps=4.0)
+    for _ in range(3):
+        again = allocate(list(reversed(fleet)), dict(reversed(places.items())), service,
+                         speed_mps=4.0)  # fmt: skip
+        assert again.routes == first.routes and again.done_s == first.done_s
+
+
+def test_a_silent_aircraft_gets_nothing_and_its_places_go_to_the_rest():
+    places, service = town(10)
+    near = {p for p, xy in places.items() if xy[0] > 75.0}
+    heard = OtherAircraft(1, (150.0, 75.0), report_t=99.0)
+    silent = OtherAircraft(1, (150.0, 75.0), report_t=50.0)  # 50 s before t = 100
+    _, with_it = select_allocated(0, (0.0, 75.0), places, set(), {1: heard}, service, t=100.0,
+                                  claim_timeout_s=30.0, speed_mps=4.0)  # fmt: skip
+    assert set(with_it.routes[1]) & near  # heard: it takes the places on its side
+    _, without = select_allocated(0, (0.0, 75.0), places, set(), {1: silent}, service, t=100.0,
+                                  claim_timeout_s=30.0, speed_mps=4.0,
+                                  params=AllocationParams(presume_lost_s=30.0))  # fmt: skip
+    assert set(without.routes) == {0} and sorted(without.routes[0]) == sorted(places)
+
+
+def _latency(start, route, places, service) -> float:
+    return sum(route_time_s(start, route, places, service, speed_mps=4.0))
+
+
+def test_alone_it_is_a_tour_at_least_as_good_as_nearest_neighbour():
+    for seed in range(3):
+        places, service = town(8, seed=seed)
+        start = (0.0, 0.0)
+        a = allocate([Vehicle(0, start)], places, service, speed_mps=4.0)
+        route = a.routes[0]
+        assert sorted(route) == sorted(places)
+        nn, here, left = [], start, dict(places)
+        while left:
+            p = min(left, key=lambda k: (np.hypot(*np.subtract(left[k], here)), k))
+            nn.append(p)
+            here = left.pop(p)
+        # The objective is the sum of done times (plus the route's length, a tie-breaker).
+        assert _latency(start, route, places, service) <= _latency(start, nn, places, service) + 1
+        if seed == 0:  # and on a small case, within 2 % of the best of every order
+            best = min(
+                _latency(start, perm, places, service)
+                for perm in itertools.permutations(list(places)[:6])
+            )
+            small = {k: places[k] for k in list(places)[:6]}
+            r6 = allocate([Vehicle(0, start)], small, service, speed_mps=4.0).routes[0]
+            assert _latency(start, r6, small, service) <= 1.02 * best
+
+
+def _agent(rule: str) -> Agent:
+    cfg = AgentConfig(
+        aircraft_id=0, team_size=2, area_min=(0.0, 0.0), area_max=(200.0, 60.0),
+        speed_mps=5.0, search_rule=rule,
+    )  # fmt: skip
+    a = Agent(cfg)
+    a.sense(0.0, State(position=[5.0, 30.0, 22.86]))
+    # Five houses in a row; aircraft 1 (searching too) sits at the far end.
+    recs = [BuildingRecord(k, (20.0 + 40 * k, 30.0), 8.0, 6.0, 0.0, 5.0) for k in range(5)]
+    a.mission.buildings = [bh.from_record(r, a.map_grid.cell_area) for r in recs]
+    a.mode = Mode.SELECT_NEXT
+    a.receive(0.5, encode(StateReport(1, 0, 0.5, (190.0, 30.0, 22.86), (0, 0, 0), 0.0)))
+    a.receive(0.5, encode(ModeReport(1, 1, 0.5, "SELECT_NEXT")))
+    return a
+
+
+def test_select_next_with_the_allocated_rule_takes_the_first_place_of_its_own_route():
+    a = _agent("allocated")
+    a.plan(1.0)
+    select = a.handlers[Mode.SELECT_NEXT]
+    own = select.allocation.routes[0]
+    assert own and a.mode is Mode.SEARCH and a.claim == own[0] == a.search_order[0]
+    assert set(own) | set(select.allocation.routes[1]) == set(range(5))
+    assert own[0] == 0  # the near end of the row; aircraft 1 starts from the far end
+    g = _agent("greedy")
+    g.plan(1.0)
+    assert g.handlers[Mode.SELECT_NEXT].allocation is None and g.claim == 0
+
+
+def test_bad_values_are_one_line_errors():
+    with pytest.raises(InputError, match=r"^search: expected one of greedy, allocated, got 'x'$"):
+        RunSpec(search="x")
+    assert RunSpec.from_point({"search": "allocated"}).search == "allocated"
+    assert RunSpec.from_dict(RunSpec(search="allocated").to_dict()).search == "allocated"
+    with pytest.raises(ParameterError, match="search_rule"):
+        AgentConfig(aircraft_id=0, area_min=(0, 0), area_max=(1, 1), speed_mps=1.0,
+                    search_rule="auction")  # fmt: skip
+    with pytest.raises(ParameterError, match="presume_lost_s"):
+        AllocationParams(presume_lost_s=0.0)
+    with pytest.raises(SpecError, match=r"grid\.search\[1\]"):
+        parse_spec(
+            'scenario = "tiny"\nseeds = 1\n[grid]\nsearch = ["greedy", "best"]\n'
+            "[fixed]\nspeed_fts = 20\n"
+        )
+    # A search.* parameter block still parses beside the key.
+    spec = parse_spec(
+        'scenario = "tiny"\nseeds = 1\n[fixed]\nspeed_fts = 20\nsearch = "allocated"\n'
+        '"search.standoff_m" = 6.0\n'
+    )
+    assert spec.points()[0]["search"] == "allocated"
+    assert load_spec("allocated-search").size == 180
+
+
+def test_cli_refuses_a_bad_rule_on_one_line(capsys):
+    assert main(["run", "--scenario", "tiny", "--search", "nearest", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--search" in err and "allocated" in err
+
+
+def test_a_tiny_mission_completes_with_the_allocated_rule(tmp_path):
+    out = tmp_path / "run"
+    argv = ["run", "--scenario", "tiny", "--aircraft", "2", "--search", "allocated",
+            "--no-figures", "--quiet", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    doc = json.loads((out / "result.json").read_text())
+    assert doc["outcome"] == "CORRAL" and doc["run_spec"]["search"] == "allocated"
+    assert doc["parameters"]["agent"]["search_rule"] == "allocated"
+    order = [p for per in doc["search_order"] for p in per]
+    assert order and len(order) == len(set(order))

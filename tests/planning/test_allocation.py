@@ -10,14 +10,14 @@ import pytest
 
 pytest.importorskip("ortools")
 
-from swarmsearch.agent import Agent, AgentConfig, Mode  # noqa: E402
-from swarmsearch.agent import behaviours as bh  # noqa: E402
-from swarmsearch.cli.main import main  # noqa: E402
-from swarmsearch.comms.codec import encode  # noqa: E402
-from swarmsearch.comms.messages import BuildingRecord, ModeReport, StateReport  # noqa: E402
-from swarmsearch.errors import InputError, ParameterError  # noqa: E402
-from swarmsearch.experiments.spec import SpecError, load_spec, parse_spec  # noqa: E402
-from swarmsearch.planning.allocation import (  # noqa: E402
+from swarmsearch.agent import Agent, AgentConfig, Mode
+from swarmsearch.agent import behaviours as bh
+from swarmsearch.cli.main import main
+from swarmsearch.comms.codec import encode
+from swarmsearch.comms.messages import BuildingRecord, ModeReport, StateReport
+from swarmsearch.errors import InputError, ParameterError
+from swarmsearch.experiments.spec import SpecError, load_spec, parse_spec
+from swarmsearch.planning.allocation import (
     AllocationParams,
     Vehicle,
     allocate,
@@ -25,9 +25,9 @@ from swarmsearch.planning.allocation import (  # noqa: E402
     select_allocated,
     team_vehicles,
 )
-from swarmsearch.planning.sequencing import OtherAircraft  # noqa: E402
-from swarmsearch.sim.runspec import RunSpec  # noqa: E402
-from swarmsearch.vehicles.state import State  # noqa: E402
+from swarmsearch.planning.sequencing import OtherAircraft
+from swarmsearch.sim.runspec import RunSpec
+from swarmsearch.vehicles.state import State
 
 
 def town(n: int = 12, seed: int = 4) -> tuple[dict, dict]:
@@ -189,3 +189,10 @@ def test_a_tiny_mission_completes_with_the_allocated_rule(tmp_path):
     assert doc["parameters"]["agent"]["search_rule"] == "allocated"
     order = [p for per in doc["search_order"] for p in per]
     assert order and len(order) == len(set(order))
+
+
+def test_an_unquoted_search_block_in_a_spec_is_still_the_parameter_block():
+    spec = parse_spec(
+        'scenario = "tiny"\nseeds = 1\n[fixed]\nspeed_fts = 20\nsearch.standoff_m = 6.0\n'
+    )
+    assert spec.points()[0]["search.standoff_m"] == 6.0 and "search" not in spec.points()[0]

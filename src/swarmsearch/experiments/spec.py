@@ -341,7 +341,7 @@ def _flatten(r: Reader, table: Any, section: str) -> dict[str, Any]:
         r.expect(section, f"a table [{section}]", table)
     out: dict[str, Any] = {}
     for key, value in table.items():
-        if key in PARAMETER_KEYS and not isinstance(value, dict):
+        if key in PARAMETER_KEYS and not (key == "search" and isinstance(value, dict)):
             out[key] = value  # (``search`` is a key and a block: a table is the block)
         elif isinstance(value, dict) and "." not in key:
             # ``search.standoff_m = 7`` unquoted (or [fixed.search]) parses as a sub-table.

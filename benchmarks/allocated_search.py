@@ -1,0 +1,174 @@
+"""Greedy against allocated search: the time to find the fugitive in each building.
+
+    python benchmarks/allocated_search.py [--aircraft 1 2 4] [--seeds 0 1 2]
+                                          [--scenario mckenna] [--out FILE.json]
+
+Until the fugitive gives himself up, a mission does not depend on where he hides: he
+only waits (his spot is drawn from his own random stream), and nothing he does reaches
+the aircraft before his surrender. So one mission with nobody hiding, flown until
+every building is searched (LOITER), gives the find time for every building at once:
+an observer applies his own surrender test (``Fugitive.surrender_check``: an aircraft
+in SEARCH within his radius, horizontally, in index order) to each building's hiding
+spot at every step, exactly where the loop applies it. The spot of building ``b`` is
+the one a run with ``--fugitive b`` draws. A run with him in building ``b`` ends its
+mission (MAP to CORRAL) at that find time plus the radio's hand-on to the rest of the
+team (0.04-0.1 s); ``--check N`` flies N such runs in full and compares.
+
+Prints one table row per team size and rule (mean, median and worst find time over
+the buildings and seeds) and the paired difference; ``--out`` keeps every find time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import time
+from dataclasses import replace
+
+from swarmsearch.agent.modes import Mode
+from swarmsearch.sim.build import build_simulation
+from swarmsearch.sim.runspec import RunSpec
+
+
+class FindTimes:
+    """Observer: when each hiding spot's surrender test first passes (it changes nothing)."""
+
+    def __init__(self, spots: dict[int, tuple[float, float]], radius_m: float) -> None:
+        self.spots = dict(spots)
+        self.radius_m = radius_m
+        self.found: dict[int, tuple[float, int]] = {}
+
+    def start(self, sim) -> None:
+        pass
+
+    def step(self, sim, planned: bool) -> None:
+        for b, (fx, fy) in self.spots.items():
+            if b in self.found:
+                continue
+            for i, (s, a) in enumerate(zip(sim.states, sim.agents, strict=True)):
+                if a.mode is not Mode.SEARCH:
+                    continue
+                if math.hypot(s.position[0] - fx, s.position[1] - fy) <= self.radius_m:
+                    self.found[b] = (sim.t, i)
+                    break
+
+    def finish(self, sim, result) -> None:
+        pass
+
+
+def spots_for(spec: RunSpec) -> tuple[dict[int, tuple[float, float]], float]:
+    """Each building's hiding spot as a run of ``spec`` with him there draws it."""
+    n = len(build_simulation(spec).world.scenario.buildings)
+    spots, radius = {}, 0.0
+    for b in range(n):
+        f = build_simulation(replace(spec, fugitive=b)).fugitive
+        spots[b], radius = f.xy, f.radius_m
+    return spots, radius
+
+
+def one(scenario: str, aircraft: int, rule: str, seed: int) -> dict:
+    spec = RunSpec(scenario=scenario, aircraft=aircraft, seed=seed, search=rule)
+    spots, radius = spots_for(spec)
+    sim = build_simulation(replace(spec, fugitive="none"))
+    obs = FindTimes(spots, radius)
+    sim.observers.append(obs)
+    wall = time.perf_counter()
+    d = sim.run().to_dict()
+    return {
+        "aircraft": aircraft,
+        "search": rule,
+        "seed": seed,
+        "outcome": d["outcome"],
+        "mapping_time_s": d["mapping_time_s"],
+        "loiter_time_s": d["mission_time_s"],
+        "found": {str(b): list(v) for b, v in sorted(obs.found.items())},
+        "missed": sorted(set(spots) - set(obs.found)),
+        "wall_s": time.perf_counter() - wall,
+        "separation_min_m": d["separation"]["min_m"],
+    }
+
+
+def check(scenario: str, rows: list[dict], n: int) -> None:
+    """Fly ``n`` missions with the fugitive placed and compare with the find times."""
+    for r in rows[:n]:
+        b = int(next(iter(r["found"])))
+        spec = RunSpec(scenario=scenario, aircraft=r["aircraft"], seed=r["seed"],
+                       search=r["search"], fugitive=b)  # fmt: skip
+        d = build_simulation(spec).run().to_dict()
+        print(f"check: {r['aircraft']} aircraft, {r['search']}, seed {r['seed']}, building {b}: "
+              f"observer {r['found'][str(b)][0]:.2f} s, run found {d['fugitive']['found_time_s']} s"
+              f", mission {d['mission_time_s']:.2f} s")  # fmt: skip
+
+
+def _min_sep(rs: list[dict]) -> str:
+    seps = [r["separation_min_m"] for r in rs if r["separation_min_m"] is not None]
+    return f"{min(seps):.2f}" if seps else "-"
+
+
+def table(rows: list[dict]) -> None:
+    print("| aircraft | search | runs | buildings found | mean find (s) | median (s) | worst (s) "
+          "| mapping (s) | min separation (m) |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|")
+    keyed = {}
+    for n in sorted({r["aircraft"] for r in rows}):
+        for rule in ("greedy", "allocated"):
+            rs = [r for r in rows if r["aircraft"] == n and r["search"] == rule]
+            if not rs:
+                continue
+            times = [v[0] for r in rs for v in r["found"].values()]
+            keyed[n, rule] = {(r["seed"], b): v[0] for r in rs for b, v in r["found"].items()}
+            found = sum(len(r["found"]) for r in rs)
+            total = found + sum(len(r["missed"]) for r in rs)
+            print(f"| {n} | {rule} | {len(rs)} | {found}/{total} | {statistics.mean(times):.1f} | "
+                  f"{statistics.median(times):.1f} | {max(times):.1f} | "
+                  f"{statistics.mean(r['mapping_time_s'] for r in rs):.1f} | "
+                  f"{_min_sep(rs)} |")  # fmt: skip
+    for n in sorted({r["aircraft"] for r in rows}):
+        g, a = keyed.get((n, "greedy")), keyed.get((n, "allocated"))
+        if not g or not a:
+            continue
+        common = sorted(set(g) & set(a))
+        diff = [a[k] - g[k] for k in common]
+        better = sum(d < -0.5 for d in diff)
+        worse = sum(d > 0.5 for d in diff)
+        mg = statistics.mean(g[k] for k in common)
+        ma = statistics.mean(a[k] for k in common)
+        print(f"{n} aircraft: allocated - greedy, paired over {len(common)} (seed, building): "
+              f"mean {statistics.mean(diff):+.1f} s ({100 * (ma - mg) / mg:+.1f} %), "
+              f"faster in {better}, slower in {worse}")  # fmt: skip
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default="mckenna")
+    ap.add_argument("--aircraft", type=int, nargs="+", default=[1, 2, 4])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--out", default=None, help="write every find time here (JSON)")
+    ap.add_argument("--check", type=int, default=0, help="fly this many placed runs to compare")
+    ap.add_argument("--table", default=None, help="only print the table of this JSON file")
+    args = ap.parse_args()
+    if args.table:
+        with open(args.table) as fh:
+            table(json.load(fh))
+        return
+    rows: list[dict] = []
+    for seed in args.seeds:
+        for n in args.aircraft:
+            for rule in ("greedy", "allocated"):
+                rows.append(one(args.scenario, n, rule, seed))
+                r = rows[-1]
+                print(f"seed {seed}, {n} aircraft, {rule}: {r['outcome']} at "
+                      f"{r['loiter_time_s']:.1f} s, mapping {r['mapping_time_s']:.1f} s, "
+                      f"{len(r['found'])} found, wall {r['wall_s']:.0f} s", flush=True)  # fmt: skip
+                if args.out:
+                    with open(args.out, "w") as fh:
+                        json.dump(rows, fh, indent=1)
+    table(rows)
+    if args.check:
+        check(args.scenario, rows, args.check)
+
+
+if __name__ == "__main__":
+    main()

@@ -135,9 +135,26 @@ def table(rows: list[dict]) -> None:
         worse = sum(d > 0.5 for d in diff)
         mg = statistics.mean(g[k] for k in common)
         ma = statistics.mean(a[k] for k in common)
+        half = 1.96 * statistics.stdev(diff) / math.sqrt(len(diff)) if len(diff) > 1 else math.nan
+        seeds = sorted({k[0] for k in common})
+        per_seed = [
+            statistics.mean(a[k] for k in common if k[0] == s)
+            - statistics.mean(g[k] for k in common if k[0] == s)
+            for s in seeds
+        ]
         print(f"{n} aircraft: allocated - greedy, paired over {len(common)} (seed, building): "
-              f"mean {statistics.mean(diff):+.1f} s ({100 * (ma - mg) / mg:+.1f} %), "
+              f"mean {statistics.mean(diff):+.1f} s [{statistics.mean(diff) - half:+.1f}, "
+              f"{statistics.mean(diff) + half:+.1f}] ({100 * (ma - mg) / mg:+.1f} %), "
               f"faster in {better}, slower in {worse}")  # fmt: skip
+        if len(per_seed) > 1:
+            from scipy.stats import t as student
+
+            m = statistics.mean(per_seed)
+            h = student.ppf(0.975, len(per_seed) - 1) * statistics.stdev(per_seed)
+            h /= math.sqrt(len(per_seed))
+            print(f"  the expected find time (mean over the buildings), per seed: "
+                  f"{', '.join(f'{d:+.1f}' for d in per_seed)} s; over the {len(per_seed)} "
+                  f"seeds {m:+.1f} s, 95 % t-interval [{m - h:+.1f}, {m + h:+.1f}]")  # fmt: skip
 
 
 def main() -> None:

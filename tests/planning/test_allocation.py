@@ -196,3 +196,12 @@ def test_an_unquoted_search_block_in_a_spec_is_still_the_parameter_block():
         'scenario = "tiny"\nseeds = 1\n[fixed]\nspeed_fts = 20\nsearch.standoff_m = 6.0\n'
     )
     assert spec.points()[0]["search.standoff_m"] == 6.0 and "search" not in spec.points()[0]
+
+
+def test_an_aircraft_with_an_empty_route_waits_for_the_one_that_is_nearer():
+    a = _agent("allocated")
+    a.mission.searched.update({0, 1, 2, 3})  # only building 4 is open, next to aircraft 1
+    a.plan(1.0)
+    select = a.handlers[Mode.SELECT_NEXT]
+    assert select.allocation.routes == {0: (), 1: (4,)}
+    assert a.mode is Mode.SELECT_NEXT and a.claim is None  # waiting, not doubling up

@@ -357,6 +357,7 @@ class SelectNext:
             )
         if choice is None or choice == _WAIT:
             return None  # every open place is someone else's for now: wait and re-check
+        self._empty_since = None  # (a stall ends with a choice, whichever rule made it)
         b = next(b for b in mission.buildings if b.id == choice)
         path = perimeter_waypoints(
             b.center_xy,

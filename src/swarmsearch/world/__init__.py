@@ -12,7 +12,8 @@ Quick start::
 
 Built-ins (``builtin_scenarios()``): ``mckenna`` (the paper's 480 ft x 530 ft area with
 an ASSUMED 15-building village after McKenna MOUT), ``tiny`` (60 m x 60 m, for tests),
-``geojson-demo`` (buildings from a GeoJSON file).
+``geojson-demo`` (buildings from a GeoJSON file), ``city`` (a GENERATED 1 km x 1 km
+town of about 700 buildings, :mod:`swarmsearch.world.city`, ``docs/city.md``).
 
 Scenario file schema
 --------------------
@@ -64,6 +65,12 @@ y north, z up); headings are counterclockwise from east. Unknown keys are errors
     radius = 2.0
     height = 2.5
 
+    [generate]                    # optional: a generated town over the whole [area]
+    kind = "city"                 # required: the generator (swarmsearch.world.city)
+    seed = 0                      # optional, default 0: same seed, same town
+    block_size = [80.0, 150.0]    # optional city parameters, lengths in the file's
+    min_gap = 7.0                 # unit (all keys: swarmsearch.world.city.CITY_KEYS)
+
     [fugitive]                    # optional table
     building = 1                  # 0-based index; omitted: drawn from the run's seed;
                                   # "none": nobody hides
@@ -87,6 +94,13 @@ features in WGS84 lon/lat. Each needs a ``height`` property (metres, whatever
 MultiPolygon is one building per polygon. They need ``[area] lonlat_min`` and are
 projected onto the ENU tangent plane there (:func:`pymap3d.geodetic2enu`). They come
 AFTER the ``[[buildings]]`` tables in the building index (for ``fugitive.building``).
+
+``[generate]`` draws a town (streets, blocks, parcels, buildings, park bushes) over the
+search area from its seed (:func:`swarmsearch.world.city.generate_city`); its buildings
+come after the ``[[buildings]]`` and GeoJSON ones, its bushes after ``[[vegetation]]``.
+Not with ``terrain.dsm``. A bad parameter is a :class:`ScenarioError` naming the key
+(``town.toml: generate.block_size: expected a range with max >= min, got min 150, max 80``;
+lengths in the detail are metres).
 
 Ground: the plane ``ground(x, y) = ground + sx * (x - min_x) + sy * (y - min_y)``
 (:meth:`Scenario.ground_height`, :meth:`World.ground_height`). Buildings and

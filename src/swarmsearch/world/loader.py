@@ -20,10 +20,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from swarmsearch import paper
+from swarmsearch.errors import ParameterError
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.inputs import Reader, builtin_names, locate, parse_toml, read_toml, show
+from swarmsearch.world import city, geojson, polygons
 from swarmsearch.world import elevation as rasters
-from swarmsearch.world import geojson, polygons
 from swarmsearch.world import scenario as model
 from swarmsearch.world.errors import ScenarioError
 from swarmsearch.world.scenario import AircraftStart, Building, FugitiveSpec, Scenario, Vegetation
@@ -36,7 +37,7 @@ resolution or margin is almost surely a typo (a 2.5 km square at 0.5 m fits)."""
 # are passed through to the comms and mission code).
 _TOP_KEYS = (
     *("name", "description", "units"),
-    *("area", "terrain", "buildings", "buildings_geojson", "vegetation"),
+    *("area", "terrain", "buildings", "buildings_geojson", "generate", "vegetation"),
     *("fugitive", "aircraft", "network", "parameters"),
 )
 _AREA_KEYS = ("min", "max", "size", "lonlat_min")
@@ -45,6 +46,8 @@ _BUILDING_KEYS = ("center", "size", "heading_deg", "height", "footprint", "name"
 _VEGETATION_KEYS = ("center", "radius", "height")
 _FUGITIVE_KEYS = ("building", "radius")
 _AIRCRAFT_KEYS = ("start", "heading_deg", "sensor")
+_GENERATORS = ("city",)
+"""The ``[generate]`` kinds: a generated town (:mod:`swarmsearch.world.city`)."""
 _UNITS = {"m": 1.0, "ft": paper.FT_M}
 
 
@@ -221,6 +224,12 @@ def scenario_from_dict(
         _read_vegetation(r, v, f"vegetation[{i}]", bounds)
         for i, v in enumerate(r.tables(data.get("vegetation", []), "vegetation"))
     ]
+    if "generate" in data:
+        if surface is not None:
+            r.fail("generate", "expected no [generate] with terrain.dsm (the DSM holds the town)")
+        town = _generate(r, data["generate"], area_min, area_max)
+        buildings += town.buildings
+        vegetation += town.vegetation
     fugitive = _read_fugitive(r, data.get("fugitive", {}), len(buildings))
     area_center = 0.5 * (area_min + area_max)
     aircraft = [
@@ -378,6 +387,29 @@ def _read_geojson(
             )
         out.append(b)
     return out
+
+
+def _generate(r: Reader, raw: Any, area_min: NDArray, area_max: NDArray) -> city.CityLayout:
+    """The [generate] table's town over the search area (ScenarioError for any mistake)."""
+    raw = r.table(raw, "generate")
+    r.check_keys(raw, "generate.", ("kind", "seed", *city.CITY_KEYS))
+    kind = raw.get("kind")
+    if kind is None:
+        r.missing("generate.kind", " or ".join(f'"{k}"' for k in _GENERATORS))
+    if kind not in _GENERATORS:
+        r.expect("generate.kind", " or ".join(f'"{k}"' for k in _GENERATORS), kind)
+    seed = r.whole(raw.get("seed", 0), "generate.seed", minimum=0)
+    try:
+        params = city.CityParams(**city.params_from_table(raw, r.scale))
+        return city.generate_city(area_min, area_max, seed=seed, params=params)
+    except ParameterError as e:
+        # "CityParams.block_max_m: expected ..." -> the file's key, in the file's unit.
+        name, _, detail = str(e).partition(": ")
+        record, _, attr = name.partition(".")
+        if record not in ("CityParams", "city"):
+            raise  # a generated record refused: a bug in the generator, not the file
+        field = "area" if attr == "area" else f"generate.{city.toml_key(attr)}"
+        r.fail(field, detail)
 
 
 def _read_elevation(

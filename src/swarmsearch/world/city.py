@@ -35,8 +35,8 @@ amount of work:
 
 Not modelled: terraced (touching) rows, pitched roofs, street furniture, cars, trees
 over roofs, curved streets. The order of the buildings (the index the fugitive's
-``building`` uses) is block by block, south to north then west to east, each block's
-edges counterclockwise.
+``building`` uses) is block by block, the blocks by their centroid's northing (then
+easting), each block's edges counterclockwise from its first kerb corner.
 
 Use it from a scenario file with a ``[generate]`` table (:mod:`swarmsearch.world`,
 built-in ``city``), or in code with :func:`generate_city`.
@@ -293,7 +293,7 @@ def generate_city(
     ]
     town = shapely.difference(shapely.box(*lo, *hi), shapely.union_all(streets))
     pieces = [g for g in shapely.get_parts(town) if g.area > p.footprint_min_m**2]
-    # A fixed order (south to north, then west to east) whatever GEOS returns.
+    # A fixed order (by northing, then easting) whatever order GEOS returns them in.
     pieces.sort(key=lambda g: (round(g.centroid.y, 3), round(g.centroid.x, 3)))
     centre, reach = 0.5 * (lo + hi), 0.5 * float(np.hypot(*(hi - lo)))
 

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import resource
+import signal
 import sys
 import time
 from collections import Counter
@@ -36,6 +37,14 @@ from swarmsearch.sim.runspec import RunSpec
 from swarmsearch.sim.stop import StopReason
 
 MIB = 1024.0 * 1024.0
+
+
+class Stopped(Exception):
+    """SIGTERM (``timeout`` sends it): stop flying and report what was measured."""
+
+
+def _stop(signum: int, frame: object) -> None:
+    raise Stopped
 
 
 def peak_mib() -> float:
@@ -78,6 +87,31 @@ def agent_memory(agent: object) -> dict[str, float]:
     hm = array_bytes(agent.height_map, seen)  # type: ignore[attr-defined]
     rest = array_bytes(agent, seen)
     return {"evidence_grid": ev / MIB, "height_map": hm / MIB, "other": rest / MIB}
+
+
+def _fly(sim, args, max_steps: int, every: int, wall0: float, cpu0: float) -> None:
+    """Step until the limit, the mission's end or (``--mapping-only``) the team's MAP end."""
+    map_end = None
+    while sim.step_index < max_steps:
+        sim.step()
+        if map_end is None and not any(a.mode is Mode.MAP for a in sim.agents):
+            map_end = sim.t
+            print(f"  t {sim.t:7.1f} s: the team's MAP ended", flush=True)
+            if args.mapping_only:
+                break
+        if sim.step_index % every == 0:
+            wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+            modes = Counter(a.mode.name for a in sim.agents)
+            cov = sim.recorder.coverage_curve[-1][1] if sim.recorder.coverage_curve else 0.0
+            print(
+                f"  t {sim.t:7.1f} s  wall {wall:8.1f} s  cpu {cpu:8.1f} s  "
+                f"rtf {sim.t / wall:5.2f} (cpu {sim.t / cpu:5.2f})  "
+                f"coverage {cov:5.3f}  peak {peak_mib():6.0f} MiB  "
+                + " ".join(f"{k}:{v}" for k, v in sorted(modes.items())),
+                flush=True,
+            )
+        if sim.done():
+            break
 
 
 def main() -> None:
@@ -127,29 +161,16 @@ def main() -> None:
     every = max(1, round(args.every / dt))
     sim.recorder.record_states(0.0, sim.states, sim.agents)
     stop = StopReason.TIME_LIMIT
-    map_end = None
+    stopped = False
+    signal.signal(signal.SIGTERM, _stop)
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    while sim.step_index < max_steps:
-        sim.step()
-        if map_end is None and not any(a.mode is Mode.MAP for a in sim.agents):
-            map_end = sim.t
-            print(f"  t {sim.t:7.1f} s: the team's MAP ended", flush=True)
-            if args.mapping_only:
-                break
-        if sim.step_index % every == 0:
-            wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
-            modes = Counter(a.mode.name for a in sim.agents)
-            cov = sim.recorder.coverage_curve[-1][1] if sim.recorder.coverage_curve else 0.0
-            print(
-                f"  t {sim.t:7.1f} s  wall {wall:8.1f} s  cpu {cpu:8.1f} s  "
-                f"rtf {sim.t / wall:5.2f} (cpu {sim.t / cpu:5.2f})  "
-                f"coverage {cov:5.3f}  peak {peak_mib():6.0f} MiB  "
-                + " ".join(f"{k}:{v}" for k, v in sorted(modes.items())),
-                flush=True,
-            )
-        if sim.done():
-            stop = StopReason.MISSION_COMPLETE
-            break
+    try:
+        _fly(sim, args, max_steps, every, wall0, cpu0)
+    except Stopped:
+        stopped = True
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if sim.done():
+        stop = StopReason.MISSION_COMPLETE
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     sim.recorder.record_states(sim.t, sim.states, sim.agents)
     result = sim.result(stop, wall)
@@ -157,12 +178,17 @@ def main() -> None:
     print(
         f"scenario {args.scenario}, {args.aircraft} aircraft, {args.speed_fts:g} ft/s, "
         f"seed {args.seed}, max {args.max_time:g} s"
+        + (" (stopped by SIGTERM: the figures so far)" if stopped else "")
     )
     mapping = "not reached" if result.mapping_time_s is None else f"{result.mapping_time_s:.1f} s"
     print(f"  mapping time     {mapping}")
     print(f"  outcome          {result.outcome.value} ({result.stop_reason.value})")
     found = "-" if result.found_time_s is None else f"{result.found_time_s:.1f} s"
     print(f"  fugitive found   {found}")
+    detected = max((len(a.buildings or ()) for a in sim.agents), default=0)
+    searched = set().union(*(a.searched or () for a in sim.agents))
+    truth = len(sim.world.scenario.buildings)
+    print(f"  buildings        {detected} detected (truth {truth}), {len(searched)} searched")
     print(f"  simulated        {sim.t:9.1f} s")
     print(f"  wall             {wall:9.1f} s")
     print(f"  cpu              {cpu:9.1f} s (this process; the machine is shared)")

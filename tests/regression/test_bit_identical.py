@@ -45,7 +45,26 @@ CASES = sorted(p.stem for p in GOLDEN.glob("*.json"))
 # found_period_s: the separation rule's presume_lost_s (the majority layer rule; no
 # golden mission has a teammate silent long enough to use a layer). List here a path a
 # later release adds, ``*`` for every list item.
-ADDED_KEYS: tuple[tuple[str, ...], ...] = (("parameters", "agent", "separation", "presume_lost_s"),)
+ADDED_KEYS: tuple[tuple[str, ...], ...] = (
+    ("parameters", "agent", "separation", "presume_lost_s"),
+    # Issue 14, buildings as they are (docs/buildings.md): each detection's outline, the
+    # outline IoU, split and merge errors, the method comparison, the new search options.
+    ("buildings", "detected", "*", "outline"),
+    ("buildings", "detected", "*", "holes"),
+    ("buildings", "matches", "*", "outline_iou"),
+    ("buildings", "outline_mean_iou"),
+    ("buildings", "split_errors"),
+    ("buildings", "merge_errors"),
+    ("buildings", "split"),
+    ("buildings", "merged"),
+    ("buildings", "method"),
+    ("buildings", "methods"),
+    ("parameters", "agent", "search", "detection"),
+    ("parameters", "agent", "search", "loop"),
+    ("parameters", "agent", "search", "split_step_m"),
+    ("parameters", "agent", "search", "split_neck_cells"),
+    ("parameters", "agent", "search", "split_min_part_cells"),
+)
 """Paths into ``result.json`` added after the golden files were written: documented
 additions to the parameter echo, not changes of any result (``*``: every list item)."""
 

@@ -42,10 +42,10 @@ from swarmsearch.comms.messages import BuildingList, BuildingRecord, SearchResul
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.mapping.height_map import HeightMap
 from swarmsearch.planning.aimpoint import MappingPlan
-from swarmsearch.planning.buildings import DetectedBuilding, detect_buildings
+from swarmsearch.planning.buildings import DETECTION_METHODS, DetectedBuilding, detect_buildings
 from swarmsearch.planning.ground import estimate_ground
 from swarmsearch.planning.guidance import approach_velocity, orbit_velocity
-from swarmsearch.planning.search_path import perimeter_waypoints
+from swarmsearch.planning.search_path import loop_waypoints
 from swarmsearch.planning.sequencing import legitimate_claims, select_next
 from swarmsearch.planning.strategies import MappingStrategy
 from swarmsearch.planning.viewpoint import Viewpoint, choose_viewpoint
@@ -98,6 +98,10 @@ class Mission:
         Where the fugitive was seen, by the own sensors or another aircraft.
     found_by_other : int or None
         The aircraft that found him, when it was not this one.
+    by_method : dict of str to list of DetectedBuilding
+        The own detection by every method (``SearchParams.detection`` chooses the
+        hiding places among them; the result compares the others); empty when the
+        list was received.
     """
 
     buildings: list[DetectedBuilding] | None = None
@@ -109,6 +113,7 @@ class Mission:
     loop: SearchLoop | None = None
     sighting: Sighting | None = None
     found_by_other: int | None = None
+    by_method: dict[str, list[DetectedBuilding]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -274,19 +279,29 @@ class FindBuildings:
         ctx, s = self.ctx, self.ctx.config.search
         hm = ctx.height_map
         ground = estimate_ground(hm.height, hm.observed, ctx.map_grid)
-        found = detect_buildings(
-            hm.height,
-            ctx.map_grid,
-            ground=ground,
-            observed=hm.observed,
-            threshold_m=s.threshold_m,
-            min_cells=s.min_cells,
-            wall_offset_cells=s.wall_offset_cells,
-        )
-        # Only blobs whose centre lies in the search area are hiding places of this
-        # mission; the map reaches beyond the area.
         lo, hi = np.asarray(ctx.config.area_min), np.asarray(ctx.config.area_max)
-        return [b for b in found if np.all(b.center_xy >= lo) and np.all(b.center_xy <= hi)]
+        # Every method on the same map (a few ms each): the chosen one gives the hiding
+        # places, the others are kept for the result's comparison.
+        for method in DETECTION_METHODS:
+            found = detect_buildings(
+                hm.height,
+                ctx.map_grid,
+                ground=ground,
+                observed=hm.observed,
+                threshold_m=s.threshold_m,
+                min_cells=s.min_cells,
+                wall_offset_cells=s.wall_offset_cells,
+                method=method,
+                step_m=s.split_step_m,
+                neck_cells=s.split_neck_cells,
+                min_part_cells=s.split_min_part_cells,
+            )
+            # Only blobs whose centre lies in the search area are hiding places of this
+            # mission; the map reaches beyond the area.
+            ctx.mission.by_method[method] = [
+                b for b in found if np.all(b.center_xy >= lo) and np.all(b.center_xy <= hi)
+            ]
+        return ctx.mission.by_method[s.detection]
 
     def _after(self, how: str, why: str = "") -> Change:
         n = len(self.ctx.mission.buildings or ())
@@ -348,11 +363,9 @@ class SelectNext:
         if choice is None:
             return None  # every open place is someone else's for now: wait and re-check
         b = next(b for b in mission.buildings if b.id == choice)
-        path = perimeter_waypoints(
-            b.center_xy,
-            b.length_m,
-            b.width_m,
-            b.heading_rad,
+        path = loop_waypoints(
+            b,
+            shape=s.loop,
             start_xy=est.position[:2],
             standoff_m=s.standoff_m,
             spacing_m=s.waypoint_spacing_m,

@@ -6,7 +6,10 @@ import math
 from dataclasses import dataclass
 
 from swarmsearch.paper import THRESHOLD_HEIGHT_M
-from swarmsearch.validate import fail, nonnegative, positive, whole
+from swarmsearch.planning.buildings import DETECTION_METHODS
+from swarmsearch.planning.outlines import DEFAULT_MIN_PART_CELLS, DEFAULT_NECK_CELLS, DEFAULT_STEP_M
+from swarmsearch.planning.search_path import LOOP_SHAPES
+from swarmsearch.validate import fail, nonnegative, one_of, positive, whole
 
 
 @dataclass(frozen=True)
@@ -47,6 +50,23 @@ class SearchParams:
         number the simulator's fugitive uses by default (15 m).
     claim_timeout_s : float
         Another aircraft's claim lapses when its report is older than this, seconds.
+    detection : {"rectangle", "split"}
+        How blobs become buildings: ``"rectangle"`` (default), the paper's, every blob
+        one building; ``"split"``, blobs split between roofs of different heights and at
+        narrow necks first (:mod:`swarmsearch.planning.outlines`, docs/buildings.md).
+    loop : {"rectangle", "outline"}
+        What the perimeter loop follows: ``"rectangle"`` (default), the paper's loop
+        round the fitted rectangle; ``"outline"``, the building's outline grown by the
+        stand-off, with inner passes where it is wide (a building received over the
+        radio carries no outline: its rectangle is flown).
+    split_step_m : float
+        The split method's roof step: neighbouring cells further apart in height are
+        on different roofs, metres.
+    split_neck_cells : int
+        The split method's neck test depth: bridges up to twice this many cells wide
+        are cut (0: no neck test).
+    split_min_part_cells : int
+        The split method's smallest part, cells; smaller parts rejoin a neighbour.
     """
 
     threshold_m: float = THRESHOLD_HEIGHT_M
@@ -59,6 +79,11 @@ class SearchParams:
     waypoint_timeout_s: float = 30.0
     surrender_radius_m: float = 15.0
     claim_timeout_s: float = 30.0
+    detection: str = "rectangle"
+    loop: str = "rectangle"
+    split_step_m: float = DEFAULT_STEP_M
+    split_neck_cells: int = DEFAULT_NECK_CELLS
+    split_min_part_cells: int = DEFAULT_MIN_PART_CELLS
 
     def __post_init__(self) -> None:
         positive(self, "threshold_m", "waypoint_spacing_m", "waypoint_radius_m",
@@ -68,3 +93,8 @@ class SearchParams:
         if not (isinstance(v, int | float) and math.isfinite(v) and 0 <= v < 2):
             fail(self, "wall_offset_cells", "a number in [0, 2)", v)
         whole(self, "min_cells", minimum=1)
+        one_of(self, "detection", DETECTION_METHODS)
+        one_of(self, "loop", LOOP_SHAPES)
+        positive(self, "split_step_m")
+        whole(self, "split_neck_cells")
+        whole(self, "split_min_part_cells", minimum=1)

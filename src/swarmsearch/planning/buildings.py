@@ -15,15 +15,24 @@ its flat test site:
   rise above the threshold: a minimum footprint (``min_area_m2``) and a minimum share
   of flat roof (``min_flat_fraction``); both off by default;
 * an optional correction (``wall_offset_cells``) for the top-surface map's habit of
-  widening a blob by half a cell beyond each wall; off by default (the paper's fit).
+  widening a blob by half a cell beyond each wall; off by default (the paper's fit);
+* two methods (``method``): ``"rectangle"``, the paper's (every blob is a building),
+  the default, and ``"split"``, which first splits blobs between roofs of different
+  heights and at narrow necks (:func:`swarmsearch.planning.outlines.split_blobs`);
+* an outline per building with either method: the blob's cells as a polygon, holes
+  kept, moved in by the wall offset and simplified
+  (:func:`swarmsearch.planning.outlines.blob_outline`).
 
 Pipeline (:func:`detect_buildings`)::
 
     height (R, C) --- estimate_ground --> ground (R, C)
     height - ground > threshold_m     --> binary image            (threshold_mask)
-    scipy.ndimage.label               --> blobs; fewer than min_cells cells dropped
+    scipy.ndimage.label               --> blobs
+    [method "split": split_blobs      --> blobs cut at roof steps and necks]
+    fewer than min_cells cells dropped
     moments of each blob              --> centre, principal axes, length, width
                                           (fit_rectangles), median height
+    cells of each blob                --> outline and holes   (blob_outline)
 
 Why 8-connectivity by default (``connectivity=2``): the map's cells are 3 m, so a
 building's wall at an angle becomes a staircase of cells, and a narrow rotated wing
@@ -49,6 +58,14 @@ from scipy import ndimage
 
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.paper import THRESHOLD_HEIGHT_M
+from swarmsearch.planning.outlines import (
+    DEFAULT_MIN_PART_CELLS,
+    DEFAULT_NECK_CELLS,
+    DEFAULT_SIMPLIFY_CELLS,
+    DEFAULT_STEP_M,
+    blob_outline,
+    split_blobs,
+)
 
 # The ground estimate lives in planning.ground; its names are re-exported here (issue
 # #10 split this module) so that ``from swarmsearch.planning.buildings import
@@ -61,6 +78,7 @@ from swarmsearch.planning.ground import (
 )
 
 __all__ = [
+    "DETECTION_METHODS",
     "DEFAULT_GROUND_TOLERANCE_M",
     "DEFAULT_GROUND_WINDOW_M",
     "ROOF_TOLERANCE_M",
@@ -81,6 +99,10 @@ SQUARE_ASPECT = 1.1
 """A fitted rectangle with ``length / width`` below this has no meaningful heading: its
 two principal moments differ by under 21%, and one cell more or less on a staircase
 edge can turn the axis by tens of degrees."""
+
+DETECTION_METHODS = ("rectangle", "split")
+"""The detection methods: ``"rectangle"``, the paper's (every blob one building, its
+moment rectangle), and ``"split"`` (blobs split at roof steps and necks first)."""
 
 _STRUCTURES = {1: ndimage.generate_binary_structure(2, 1), 2: np.ones((3, 3), dtype=bool)}
 
@@ -119,6 +141,12 @@ class DetectedBuilding:
         Share of the blob's cells within :data:`ROOF_TOLERANCE_M` of its median height:
         1 for a flat roof, about the larger part's share for a building of two roof
         levels, low for a tree crown (a dome).
+    outline : ndarray of shape (K, 2), float64, or None
+        The blob's outline, the outer ring counterclockwise, each vertex once, metres
+        (:func:`~swarmsearch.planning.outlines.blob_outline`); None when not known (a
+        building received over the radio as a rectangle).
+    holes : tuple of ndarray of shape (K_i, 2)
+        The outline's interior rings (courtyards), clockwise, metres.
     """
 
     id: int
@@ -132,6 +160,8 @@ class DetectedBuilding:
     max_height_m: float
     fill_ratio: float = 1.0
     flat_fraction: float = 1.0
+    outline: NDArray[np.float64] | None = None
+    holes: tuple[NDArray[np.float64], ...] = ()
 
     def __post_init__(self) -> None:
         c = np.array(self.center_xy, dtype=float)
@@ -139,13 +169,31 @@ class DetectedBuilding:
             raise ValueError(f"center_xy: expected shape (2,), got {c.shape}")
         c.setflags(write=False)
         object.__setattr__(self, "center_xy", c)
+        rings = []
+        for name, ring in [("outline", self.outline), *(("holes", h) for h in self.holes)]:
+            if ring is None:
+                continue
+            r = np.array(ring, dtype=float)
+            if r.ndim != 2 or r.shape[1] != 2 or len(r) < 3:
+                raise ValueError(f"{name}: expected a ring of shape (K >= 3, 2), got {r.shape}")
+            r.setflags(write=False)
+            rings.append(r)
+        if self.outline is not None:
+            object.__setattr__(self, "outline", rings.pop(0))
+        object.__setattr__(self, "holes", tuple(rings))
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, DetectedBuilding):
             return NotImplemented
+        if len(self.holes) != len(other.holes) or (self.outline is None) != (
+            other.outline is None
+        ):
+            return False
         return all(
-            np.array_equal(getattr(self, f), getattr(other, f)) for f in self.__dataclass_fields__
-        )
+            np.array_equal(getattr(self, f), getattr(other, f))
+            for f in self.__dataclass_fields__
+            if f != "holes"
+        ) and all(np.array_equal(a, b) for a, b in zip(self.holes, other.holes, strict=True))
 
     __hash__ = None  # type: ignore[assignment]  # an array inside: not hashable
 
@@ -172,7 +220,9 @@ class DetectedBuilding:
         """JSON-ready description (the ``result.json`` building record).
 
         Keys: ``id``, ``center_m`` [x, y], ``length_m``, ``width_m``, ``heading_deg``
-        (length axis, [0, 180)), ``height_m``, ``area_m2``, ``cells``.
+        (length axis, [0, 180)), ``height_m``, ``area_m2``, ``cells``, ``outline``
+        (the outer ring ``[[x, y], ...]``, metres, or None) and ``holes`` (a list of
+        such rings).
         """
         return {
             "id": int(self.id),
@@ -183,6 +233,8 @@ class DetectedBuilding:
             "height_m": float(self.height_m),
             "area_m2": float(self.area_m2),
             "cells": int(self.cell_count),
+            "outline": None if self.outline is None else self.outline.tolist(),
+            "holes": [h.tolist() for h in self.holes],
         }
 
 
@@ -320,6 +372,11 @@ def detect_buildings(
     min_flat_fraction: float = 0.0,
     wall_offset_cells: float = 0.0,
     ground_window_m: float = DEFAULT_GROUND_WINDOW_M,
+    method: str = "rectangle",
+    step_m: float = DEFAULT_STEP_M,
+    neck_cells: int = DEFAULT_NECK_CELLS,
+    min_part_cells: int = DEFAULT_MIN_PART_CELLS,
+    simplify_cells: float = DEFAULT_SIMPLIFY_CELLS,
 ) -> list[DetectedBuilding]:
     """Find the buildings in a 2.5D height map (the paper's hide-location detection).
 
@@ -367,6 +424,16 @@ def detect_buildings(
         cell across the axis), never below half a cell.
     ground_window_m : float
         ``window_m`` of :func:`estimate_ground` when ``ground`` is None.
+    method : {"rectangle", "split"}
+        ``"rectangle"`` (default): the paper's, every blob is one building.
+        ``"split"``: blobs are first split between roofs more than ``step_m`` apart in
+        height and at necks (:func:`~swarmsearch.planning.outlines.split_blobs`).
+    step_m, neck_cells, min_part_cells : float, int, int
+        The split method's roof step (metres), neck erosion depth (cells) and smallest
+        part (cells); unused by ``"rectangle"``.
+    simplify_cells : float
+        The outlines' simplification tolerance, cells (``wall_offset_cells`` moves
+        their walls in too; :func:`~swarmsearch.planning.outlines.blob_outline`).
 
     Returns
     -------
@@ -403,6 +470,8 @@ def detect_buildings(
         raise ValueError(f"min_flat_fraction: expected a number in [0, 1], got {min_flat_fraction}")
     if not (min_area_m2 >= 0 and math.isfinite(min_area_m2)):
         raise ValueError(f"min_area_m2: expected a non-negative number of m^2, got {min_area_m2}")
+    if method not in DETECTION_METHODS:
+        raise ValueError(f"method: expected one of {', '.join(DETECTION_METHODS)}, got {method!r}")
     obs = None if observed is None else np.asarray(observed, dtype=bool)
     if ground is None:
         known = np.isfinite(h) if obs is None else obs
@@ -413,9 +482,18 @@ def detect_buildings(
     labels, n = ndimage.label(mask, structure=_STRUCTURES[connectivity])
     if n == 0:
         return []
+    above = h - np.broadcast_to(g, h.shape)
+    if method == "split":
+        labels, n = split_blobs(
+            labels,
+            above,
+            connectivity=connectivity,
+            step_m=step_m,
+            neck_cells=neck_cells,
+            min_part_cells=min_part_cells,
+        )
     index = np.arange(1, n + 1)
     count = np.bincount(labels.ravel(), minlength=n + 1)[1:]
-    above = h - np.broadcast_to(g, h.shape)
     in_blob = labels > 0
     blob_of = labels[in_blob] - 1
     med = np.atleast_1d(ndimage.median(above, labels, index))
@@ -440,6 +518,15 @@ def detect_buildings(
         length = np.maximum(length - shrink, 0.5 * a)
         width = np.maximum(width - shrink, 0.5 * a)
     top = np.atleast_1d(ndimage.maximum(above, labels, np.arange(1, m + 1)))
+    outlines = [
+        blob_outline(
+            labels[sl] == i + 1,
+            _sub_grid(grid, sl),
+            wall_offset_cells=wall_offset_cells,
+            simplify_cells=simplify_cells,
+        )
+        for i, sl in enumerate(ndimage.find_objects(labels, max_label=m))
+    ]
     return [
         DetectedBuilding(
             id=i,
@@ -453,6 +540,20 @@ def detect_buildings(
             max_height_m=float(top[i]),
             fill_ratio=float(fill[i]),
             flat_fraction=float(flat[i]),
+            outline=outlines[i][0],
+            holes=outlines[i][1],
         )
         for i in range(m)
     ]
+
+
+def _sub_grid(grid: GridSpec, sl: tuple[slice, slice]) -> GridSpec:
+    """The block ``sl`` of ``grid`` as a grid of its own (same cells, same metres)."""
+    rows, cols = sl
+    x0, y0 = grid.xy_min
+    a = grid.resolution
+    return GridSpec(
+        (x0 + cols.start * a, y0 + rows.start * a),
+        a,
+        (rows.stop - rows.start, cols.stop - cols.start),
+    )

@@ -225,10 +225,20 @@ class RunResult:
             self.world.scenario.buildings,
             map_resolution_m=agent.map_grid.resolution,
         )
+        # Every detection method on the detecting aircraft's map at detection time,
+        # scored alike (docs/buildings.md); the hiding places are the chosen one's.
+        methods = {
+            m: score_detections(
+                found, self.world.scenario.buildings, map_resolution_m=agent.map_grid.resolution
+            ).summary()
+            for m, found in agent.mission.by_method.items()
+        }
         return {
             "detected_by": agent.id,
             "detected_time_s": agent.detected_at,
             "detected": [b.to_dict() for b in agent.buildings],
             "truth": truth,
             **score.to_dict(),
+            "method": agent.config.search.detection,
+            "methods": methods,
         }

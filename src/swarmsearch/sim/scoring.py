@@ -22,6 +22,13 @@ Truth buildings too small for the map (footprint under ``min_resolvable_cells`` 
 cells) are ``unresolvable``: not misses (recall ignores them), not scored for IoU or
 centre error, but a detection matched to one is not a false positive either.
 
+Outlines (issue 14): a detection that carries an outline (a polygon with holes,
+:attr:`DetectedBuilding.outline`) is also scored by the IoU of its outline with the
+footprint it was matched to (``outline_iou``; the match itself is still the
+rectangles'), and split and merge errors are counted on the outlines (the rectangles
+when there is none) by :func:`split_merge_errors`. These areas come from shapely: they
+are new keys, not pinned by the golden missions.
+
 How a true footprint is described (:func:`truth_building_dicts`, and the heading
 error): a rectangle by its own centre, sides and heading, the longer side as the
 length; any other polygon by the rectangle with its area moments (centroid, principal
@@ -37,6 +44,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import shapely
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linear_sum_assignment
 
@@ -46,6 +54,8 @@ from swarmsearch.world.scenario import Building
 
 __all__ = [
     "DEFAULT_MIN_IOU",
+    "DEFAULT_MIN_SHARE",
+    "SplitMerge",
     "HEADING_ASPECT",
     "BuildingMatch",
     "DetectionScore",
@@ -53,11 +63,16 @@ __all__ = [
     "intersection_area",
     "polygon_rectangle",
     "score_detections",
+    "split_merge_errors",
     "truth_building_dicts",
 ]
 
 DEFAULT_MIN_IOU = 0.1
 """Smallest IoU of a detected rectangle and a footprint that counts as a match."""
+
+DEFAULT_MIN_SHARE = 0.25
+"""Share of a footprint (of a detection) that a detection (a footprint) must cover to
+count in the split and merge errors (:func:`split_merge_errors`)."""
 
 HEADING_ASPECT = 1.2
 """A true rectangle's length / width must exceed this for its heading error to count:
@@ -269,6 +284,9 @@ class BuildingMatch:
     heading_error_deg : float or None
         Angle between the length axes, degrees in [0, 90]; None unless the truth is a
         rectangle with length / width above :data:`HEADING_ASPECT`.
+    outline_iou : float or None
+        Intersection over union of the matched detection's outline and the footprint;
+        None when the detection has no outline.
     """
 
     truth: int
@@ -277,6 +295,7 @@ class BuildingMatch:
     iou: float | None = None
     center_error_m: float | None = None
     heading_error_deg: float | None = None
+    outline_iou: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -286,6 +305,7 @@ class BuildingMatch:
             "iou": _none_if_nan(self.iou),
             "center_error_m": _none_if_nan(self.center_error_m),
             "heading_error_deg": _none_if_nan(self.heading_error_deg),
+            "outline_iou": _none_if_nan(self.outline_iou),
         }
 
 
@@ -313,6 +333,11 @@ class DetectionScore:
     n_truth, n_detected : int
     min_iou : float
         The matching floor used.
+    outline_mean_iou : float or None
+        Mean :attr:`BuildingMatch.outline_iou` over the matched resolvable buildings
+        whose detection has an outline; None when there are none.
+    split_merge : SplitMerge or None
+        Split and merge errors (:func:`split_merge_errors`).
     """
 
     recall: float | None
@@ -326,9 +351,12 @@ class DetectionScore:
     n_truth: int
     n_detected: int
     min_iou: float
+    outline_mean_iou: float | None = None
+    split_merge: SplitMerge | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe (None, never nan): the ``result.json`` ``buildings`` scores."""
+        sm = self.split_merge
         return {
             "recall": _none_if_nan(self.recall),
             "precision": _none_if_nan(self.precision),
@@ -341,7 +369,133 @@ class DetectionScore:
             "n_truth": self.n_truth,
             "n_detected": self.n_detected,
             "min_iou": self.min_iou,
+            "outline_mean_iou": _none_if_nan(self.outline_mean_iou),
+            **({} if sm is None else sm.to_dict()),
         }
+
+    def summary(self) -> dict[str, Any]:
+        """The headline numbers only (one method's line in the ``methods`` block)."""
+        d = self.to_dict()
+        keys = ("recall", "precision", "mean_iou", "outline_mean_iou", "split_errors",
+                "merge_errors", "n_detected")  # fmt: skip
+        return {k: d.get(k) for k in keys}
+
+
+@dataclass(frozen=True)
+class SplitMerge:
+    """Split and merge errors of a detection against the truth.
+
+    Attributes
+    ----------
+    split_errors : int
+        Detections sharing a true building: for each building, the detections whose
+        main building it is, less one, summed.
+    merge_errors : int
+        True buildings sharing a detection: for each detection, the buildings whose
+        main detection it is, less one, summed.
+    split : tuple of int
+        True buildings split among several detections.
+    merged : tuple of int
+        Detections that hold several true buildings.
+    """
+
+    split_errors: int
+    merge_errors: int
+    split: tuple[int, ...]
+    merged: tuple[int, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "split_errors": self.split_errors,
+            "merge_errors": self.merge_errors,
+            "split": list(self.split),
+            "merged": list(self.merged),
+        }
+
+
+def _shape(d: DetectedBuilding) -> shapely.Polygon:
+    """A detection's outline as a polygon, or its rectangle when it has none."""
+    if d.outline is not None:
+        return shapely.Polygon(d.outline, d.holes)
+    return shapely.Polygon(d.corners())
+
+
+def _overlaps(det: Sequence[DetectedBuilding], truth: Sequence[Building]):
+    """(intersection areas (T, D), detection areas (D,), footprint areas (T,)), m^2."""
+    shapes = [_shape(d) for d in det]
+    feet = [shapely.Polygon(b.footprint, b.holes) for b in truth]
+    inter = np.zeros((len(truth), len(det)))
+    for i, f in enumerate(feet):
+        for j, p in enumerate(shapes):
+            if f.intersects(p):
+                inter[i, j] = f.intersection(p).area
+    return inter, np.array([p.area for p in shapes]), np.array([f.area for f in feet])
+
+
+def split_merge_errors(
+    detected: Sequence[DetectedBuilding],
+    truth_buildings: Sequence[Building],
+    *,
+    min_share: float = DEFAULT_MIN_SHARE,
+    counted: Sequence[bool] | None = None,
+) -> SplitMerge:
+    """Count split and merge errors by overlap (outlines, else rectangles).
+
+    Each true building's *main detection* is the one covering most of its footprint,
+    if that covers at least ``min_share`` of it; each detection's *main building* is
+    the footprint covering most of it, if at least ``min_share`` of the detection.
+    Buildings sharing a main detection are merge errors, detections sharing a main
+    building split errors (see :class:`SplitMerge`).
+
+    Parameters
+    ----------
+    detected : sequence of DetectedBuilding
+    truth_buildings : sequence of Building
+    min_share : float
+        In (0, 1].
+    counted : sequence of bool, optional
+        Which true buildings take part (default all; the score passes the resolvable).
+
+    >>> truth = [Building.rectangle([5, 5], [8, 8], 0.0, height_m=4.0),
+    ...          Building.rectangle([15, 5], [8, 8], 0.0, height_m=6.0)]
+    >>> both = DetectedBuilding(0, np.array([10.0, 5.0]), 18.0, 8.0, 0.0, 5.0, 144.0, 16, 6.0)
+    >>> split_merge_errors([both], truth).merge_errors
+    1
+    """
+    if not 0 < min_share <= 1:
+        raise ValueError(f"min_share: expected a number in (0, 1], got {min_share}")
+    det, truth = list(detected), list(truth_buildings)
+    ok = np.ones(len(truth), bool) if counted is None else np.asarray(counted, dtype=bool)
+    if not det or not ok.any():
+        return SplitMerge(0, 0, (), ())
+    inter, a_det, a_truth = _overlaps(det, truth)
+    inter[~ok] = 0.0
+    main_det = {}  # truth -> detection
+    for i in np.flatnonzero(ok):
+        j = int(np.argmax(inter[i]))
+        if inter[i, j] >= min_share * a_truth[i] and inter[i, j] > 0:
+            main_det[int(i)] = j
+    main_truth = {}  # detection -> truth
+    for j in range(len(det)):
+        i = int(np.argmax(inter[:, j]))
+        if a_det[j] > 0 and inter[i, j] >= min_share * a_det[j] and inter[i, j] > 0:
+            main_truth[j] = i
+    per_det = np.bincount(list(main_det.values()), minlength=len(det))
+    per_truth = np.bincount(list(main_truth.values()), minlength=len(truth))
+    return SplitMerge(
+        split_errors=int(np.maximum(per_truth - 1, 0).sum()),
+        merge_errors=int(np.maximum(per_det - 1, 0).sum()),
+        split=tuple(int(i) for i in np.flatnonzero(per_truth > 1)),
+        merged=tuple(int(det[j].id) for j in np.flatnonzero(per_det > 1)),
+    )
+
+
+def _outline_iou(d: DetectedBuilding, b: Building) -> float | None:
+    if d.outline is None:
+        return None
+    p, f = _shape(d), shapely.Polygon(b.footprint, b.holes)
+    union = p.union(f).area
+    return float(p.intersection(f).area / union) if union > 0 else 0.0
 
 
 def _bbox_overlap(a: NDArray, b: NDArray) -> bool:
@@ -421,6 +575,7 @@ def score_detections(
 
     matches = []
     ious: list[float] = []
+    outline_ious: list[float] = []
     centre_errors: list[float] = []
     heading_errors: list[float] = []
     for i, b in enumerate(truth):
@@ -434,6 +589,7 @@ def score_detections(
         he = None
         if b.source == "rectangle" and length > HEADING_ASPECT * width:
             he = _heading_error_deg(d.heading_rad, heading)
+        oiou = _outline_iou(d, b)
         matches.append(
             BuildingMatch(
                 truth=i,
@@ -442,9 +598,12 @@ def score_detections(
                 iou=float(iou[i, j]),
                 center_error_m=ce,
                 heading_error_deg=he,
+                outline_iou=oiou,
             )
         )
         if resolvable[i]:
+            if oiou is not None:
+                outline_ious.append(oiou)
             ious.append(float(iou[i, j]))
             centre_errors.append(ce)
             if he is not None:
@@ -465,4 +624,6 @@ def score_detections(
         n_truth=len(truth),
         n_detected=len(det),
         min_iou=float(min_iou),
+        outline_mean_iou=_mean(outline_ious),
+        split_merge=split_merge_errors(det, truth, counted=resolvable),
     )

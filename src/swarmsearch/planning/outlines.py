@@ -1,0 +1,323 @@
+"""Buildings as they are: blobs split between roofs and at necks, and their outlines.
+
+The paper's detection (:mod:`swarmsearch.planning.buildings`) calls every connected
+blob of the threshold image one building and describes it by its moment rectangle.
+Real towns have neighbours a few metres apart (their blobs touch through the 3 m
+cells that hold both walls) and buildings of several heights wall to wall. This
+module adds the ``"split"`` method and the outline of every blob:
+
+* :func:`split_blobs`: within each blob, (1) **roof steps**: cells are grown into
+  regions over neighbours whose heights differ by at most ``step_m`` (region growing
+  on roof height: a flat or gently sloped roof is one region, a wall between roofs
+  of different heights a boundary), and (2) **necks**: each region is eroded by
+  ``neck_cells`` cells (the cells whose Euclidean distance to the blob's outside is
+  at most that go); when two or more cores are left, every cell goes back to the
+  core nearest it along the region (a geodesic growth), so a bridge up to
+  ``2 * neck_cells`` cells wide is cut and the wide parts stay. An L-shaped or
+  courtyard building (arms and wings wider than the neck) erodes to one connected
+  core and stays one. Parts smaller than ``min_part_cells`` go back to the
+  neighbouring part they share the longest border with (a chimney, a ragged edge).
+* :func:`blob_outline`: the union of a blob's cells as a polygon (holes kept), moved
+  in by the wall offset (the top-surface map widens a blob by half a cell beyond each
+  wall on average; a mitred negative buffer) and simplified (Douglas-Peucker, holes and
+  topology kept) so a staircase of cells along a slanted wall becomes a straight edge.
+
+What it cannot do: two buildings of the same height whose gap is narrower than a map
+cell are one wall-to-wall blob on a top-surface map (the cell holding the gap holds
+a roof edge too), with no neck and no step: nothing in the height map tells them
+apart. A building of two roof levels is two buildings to the split method.
+
+Nothing here reads the world or the simulator; ``docs/buildings.md`` has the numbers.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from shapely.geometry import Polygon
+from shapely.geometry.polygon import orient
+
+from swarmsearch.geometry.grid import GridSpec
+
+__all__ = [
+    "DEFAULT_MIN_PART_CELLS",
+    "DEFAULT_NECK_CELLS",
+    "DEFAULT_SIMPLIFY_CELLS",
+    "DEFAULT_STEP_M",
+    "blob_outline",
+    "blob_polygon",
+    "split_blobs",
+]
+
+DEFAULT_STEP_M = 1.0
+"""Largest height difference between neighbouring cells of one roof, metres: ten laser
+noise sigmas (10 cm) and well under a storey (about 3 m)."""
+
+DEFAULT_NECK_CELLS = 1
+"""Erosion depth of the neck test, cells: bridges up to two cells (6 m) wide are cut."""
+
+DEFAULT_MIN_PART_CELLS = 6
+"""Smallest part a blob is split into, cells (6 cells of 10 ft are 56 m^2, smaller than
+the smallest McKenna house's 15-cell blob); smaller parts rejoin a neighbour."""
+
+DEFAULT_SIMPLIFY_CELLS = 0.5
+"""Douglas-Peucker tolerance of an outline, cells: half a cell straightens a staircase."""
+
+# Neighbour offsets (drow, dcol), each pair once: 4- and 8-connectivity.
+_OFFSETS = {1: ((0, 1), (1, 0)), 2: ((0, 1), (1, 0), (1, 1), (1, -1))}
+
+
+def _pairs(mask: NDArray[np.bool_], connectivity: int):
+    """Neighbouring cell pairs inside ``mask``: (flat index a, flat index b) arrays."""
+    rows, cols = mask.shape
+    idx = np.arange(mask.size).reshape(mask.shape)
+    out_a, out_b = [], []
+    for dr, dc in _OFFSETS[connectivity]:
+        r0, r1 = 0, rows - dr
+        c0, c1 = max(0, -dc), cols - max(0, dc)
+        a = (slice(r0, r1), slice(c0, c1))
+        b = (slice(r0 + dr, r1 + dr), slice(c0 + dc, c1 + dc))
+        both = mask[a] & mask[b]
+        out_a.append(idx[a][both])
+        out_b.append(idx[b][both])
+    return np.concatenate(out_a), np.concatenate(out_b)
+
+
+def _components(n_nodes: int, a: NDArray, b: NDArray) -> NDArray[np.int64]:
+    g = coo_matrix((np.ones(len(a)), (a, b)), shape=(n_nodes, n_nodes))
+    return connected_components(g, directed=False)[1]
+
+
+def _merge_small(part: NDArray[np.int64], mask: NDArray[np.bool_], connectivity: int,
+                 min_cells: int) -> NDArray[np.int64]:  # fmt: skip
+    """Parts (labels >= 1 in ``part``, 0 outside ``mask``) under ``min_cells`` join the
+    neighbouring part with the longest shared border, smallest first, until none is
+    left (or one part is all there is)."""
+    part = part.copy()
+    a, b = _pairs(mask, connectivity)
+    flat = part.ravel()
+    while True:
+        ids, counts = np.unique(flat[flat > 0], return_counts=True)
+        if len(ids) <= 1:
+            return part
+        small = ids[counts < min_cells]
+        if len(small) == 0:
+            return part
+        # The smallest (ties: the lowest id) goes first: deterministic.
+        k = int(small[np.argmin(counts[np.isin(ids, small)])])
+        pa, pb = flat[a], flat[b]
+        other = np.concatenate([pb[(pa == k) & (pb != k)], pa[(pb == k) & (pa != k)]])
+        if len(other) == 0:
+            return part  # not touching anything (cannot happen inside one blob)
+        nb, nc = np.unique(other, return_counts=True)
+        flat[flat == k] = int(nb[np.argmax(nc)])
+
+
+def _grow(seeds: NDArray[np.int64], mask: NDArray[np.bool_], connectivity: int):
+    """Every cell of ``mask`` to the seed label nearest it along ``mask`` (breadth-first,
+    in rounds; a cell reached by two labels in one round takes the lower)."""
+    lab = np.where(mask, seeds, 0)
+    structure = ndimage.generate_binary_structure(2, connectivity)
+    big = np.iinfo(np.int64).max
+    while True:
+        todo = mask & (lab == 0)
+        if not todo.any():
+            return lab
+        # The lowest neighbouring label: a grey erosion of labels with 0 read as "big".
+        cand = ndimage.grey_erosion(np.where(lab > 0, lab, big), footprint=structure,
+                                    mode="constant", cval=big)  # fmt: skip
+        take = todo & (cand < big)
+        if not take.any():
+            return lab  # cells cut off from every seed (cannot happen in a region)
+        lab[take] = cand[take]
+
+
+def _split_one(region: NDArray[np.bool_], connectivity: int, neck_cells: int):
+    """Labels 1..k of one connected region cut at its necks (k = 1 if it has none)."""
+    padded = np.pad(region, 1)
+    dist = ndimage.distance_transform_edt(padded)[1:-1, 1:-1]
+    core = region & (dist > neck_cells)
+    structure = ndimage.generate_binary_structure(2, connectivity)
+    seeds, k = ndimage.label(core, structure=structure)
+    if k < 2:
+        return region.astype(np.int64), 1
+    return _grow(seeds.astype(np.int64), region, connectivity), k
+
+
+def split_blobs(
+    labels: NDArray[np.integer],
+    above: NDArray[np.floating],
+    *,
+    connectivity: int = 2,
+    step_m: float = DEFAULT_STEP_M,
+    neck_cells: int = DEFAULT_NECK_CELLS,
+    min_part_cells: int = DEFAULT_MIN_PART_CELLS,
+) -> tuple[NDArray[np.int64], int]:
+    """Split labelled blobs between roofs of different heights and at narrow necks.
+
+    Parameters
+    ----------
+    labels : ndarray of shape (R, C), int
+        0 for background, 1..n for blobs (:func:`scipy.ndimage.label`).
+    above : ndarray of shape (R, C), float
+        Height above the ground, metres (finite on every blob cell).
+    connectivity : {1, 2}
+        The blobs' neighbourhood (as they were labelled).
+    step_m : float
+        Neighbouring cells whose heights differ by more than this are on different
+        roofs, metres (> 0; ``inf`` turns the roof test off).
+    neck_cells : int
+        Erosion depth of the neck test, cells (>= 0; 0 turns it off).
+    min_part_cells : int
+        Parts smaller than this rejoin a neighbouring part, cells (>= 1).
+
+    Returns
+    -------
+    labels : ndarray of shape (R, C), int64
+        0 for background, 1..m for the parts, numbered in the order of their first
+        cell in a row-major scan from the south-west corner (as ``ndimage.label``).
+    m : int
+
+    >>> lab = np.zeros((4, 9), int); lab[:, :] = 1
+    >>> above = np.full((4, 9), 5.0); above[:, 5:] = 8.0   # two roofs wall to wall
+    >>> new, m = split_blobs(lab, above)
+    >>> m, new[0].tolist()
+    (2, [1, 1, 1, 1, 1, 2, 2, 2, 2])
+    """
+    lab = np.asarray(labels)
+    h = np.asarray(above, dtype=float)
+    if not step_m > 0:
+        raise ValueError(f"step_m: expected a positive number of metres, got {step_m}")
+    if int(neck_cells) != neck_cells or neck_cells < 0:
+        raise ValueError(f"neck_cells: expected a whole number >= 0, got {neck_cells!r}")
+    if int(min_part_cells) != min_part_cells or min_part_cells < 1:
+        raise ValueError(f"min_part_cells: expected a whole number >= 1, got {min_part_cells!r}")
+    out = np.zeros(lab.shape, dtype=np.int64)
+    next_id = 1
+    for k, sl in enumerate(ndimage.find_objects(lab), start=1):
+        if sl is None:
+            continue
+        # One cell of margin so that the neck test's distances see the outside.
+        sl = tuple(slice(max(s.start - 1, 0), s.stop + 1) for s in sl)
+        blob = lab[sl] == k
+        hb = np.where(blob, h[sl], np.nan)
+        # (1) roof regions: neighbours within step_m of each other.
+        a, b = _pairs(blob, connectivity)
+        same = np.abs(hb.ravel()[a] - hb.ravel()[b]) <= step_m
+        comp = _components(blob.size, a[same], b[same])
+        part = np.where(blob, comp.reshape(blob.shape) + 1, 0)
+        part = _merge_small(part, blob, connectivity, min_part_cells)
+        # (2) necks, region by region.
+        pieces = np.zeros(blob.shape, dtype=np.int64)
+        n_pieces = 0
+        for r in np.unique(part[part > 0]):
+            sub, m = _split_one(part == r, connectivity, int(neck_cells)) if neck_cells else (
+                (part == r).astype(np.int64), 1)  # fmt: skip
+            pieces[sub > 0] = sub[sub > 0] + n_pieces
+            n_pieces += m
+        pieces = _merge_small(pieces, blob, connectivity, min_part_cells)
+        view = out[sl]
+        # Unique ids across blobs (renumbered in scan order below).
+        ids = np.unique(pieces[blob])
+        remap = np.zeros(int(pieces.max()) + 1, dtype=np.int64)
+        remap[ids] = np.arange(next_id, next_id + len(ids))
+        view[blob] = remap[pieces[blob]]
+        next_id += len(ids)
+    # Renumber in row-major order of first cells (deterministic, like ndimage.label).
+    flat = out.ravel()
+    nz = flat[flat > 0]
+    _, first = np.unique(nz, return_index=True)
+    order = np.unique(nz)[np.argsort(first)]
+    remap = np.zeros(int(out.max(initial=0)) + 1, dtype=np.int64)
+    remap[order] = np.arange(1, len(order) + 1)
+    return remap[out], len(order)
+
+
+def blob_polygon(mask: NDArray[np.bool_], grid: GridSpec) -> shapely.Geometry:
+    """The union of a blob's cells as a polygon (or several), world metres.
+
+    Built from each row's runs of cells, then :func:`shapely.union_all`: exact, holes
+    included.
+    """
+    m = np.asarray(mask, dtype=bool)
+    a = grid.resolution
+    x0, y0 = grid.xy_min
+    boxes = []
+    for r in np.flatnonzero(m.any(axis=1)):
+        row = np.concatenate([[False], m[r], [False]]).astype(np.int8)
+        d = np.diff(row)
+        starts, stops = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+        for c0, c1 in zip(starts, stops, strict=True):
+            boxes.append(shapely.box(x0 + c0 * a, y0 + r * a, x0 + c1 * a, y0 + (r + 1) * a))
+    return shapely.union_all(boxes)
+
+
+def _largest(geom: shapely.Geometry) -> Polygon | None:
+    polys = [g for g in getattr(geom, "geoms", [geom]) if isinstance(g, Polygon) and not g.is_empty]
+    return max(polys, key=lambda p: p.area) if polys else None
+
+
+def blob_outline(
+    mask: NDArray[np.bool_],
+    grid: GridSpec,
+    *,
+    wall_offset_cells: float = 0.0,
+    simplify_cells: float = DEFAULT_SIMPLIFY_CELLS,
+) -> tuple[NDArray[np.float64], tuple[NDArray[np.float64], ...]]:
+    """A blob's outline: its cells' polygon moved in by the wall offset, simplified.
+
+    Parameters
+    ----------
+    mask : ndarray of shape (R, C), bool
+        The blob's cells.
+    grid : GridSpec
+        The map's grid.
+    wall_offset_cells : float
+        How far the walls move in, cells (>= 0): a mitred negative buffer of
+        ``wall_offset_cells * resolution`` (0.5 undoes the top-surface map's widening;
+        0 is the cells' own boundary).
+    simplify_cells : float
+        Douglas-Peucker tolerance, cells (>= 0), topology kept.
+
+    Returns
+    -------
+    outer : ndarray of shape (K, 2)
+        The outer ring, counterclockwise, each vertex once, metres. When the offset
+        leaves several pieces, the largest; when it leaves nothing (a blob under about
+        two cells across), the cells' own polygon.
+    holes : tuple of ndarray of shape (K_i, 2)
+        The interior rings (courtyards), clockwise.
+
+    >>> g = GridSpec((0.0, 0.0), 3.0, (4, 5))
+    >>> m = np.zeros(g.shape, bool); m[1:3, 1:4] = True
+    >>> outer, holes = blob_outline(m, g, wall_offset_cells=0.5)
+    >>> sorted(map(tuple, outer.tolist())), holes
+    ([(4.5, 4.5), (4.5, 7.5), (10.5, 4.5), (10.5, 7.5)], ())
+    """
+    if not (wall_offset_cells >= 0 and math.isfinite(wall_offset_cells)):
+        raise ValueError(f"wall_offset_cells: expected a number >= 0, got {wall_offset_cells}")
+    if not (simplify_cells >= 0 and math.isfinite(simplify_cells)):
+        raise ValueError(f"simplify_cells: expected a number >= 0, got {simplify_cells}")
+    a = grid.resolution
+    cells = _largest(blob_polygon(mask, grid))
+    if cells is None:
+        raise ValueError("mask: expected at least one cell")
+    poly = cells
+    if wall_offset_cells > 0:
+        moved = _largest(cells.buffer(-wall_offset_cells * a, join_style="mitre"))
+        if moved is not None and moved.area > 0.05 * cells.area:
+            poly = moved
+    if simplify_cells > 0:
+        simple = _largest(poly.simplify(simplify_cells * a, preserve_topology=True))
+        if simple is not None:
+            poly = simple
+    poly = orient(poly, 1.0)
+    outer = np.asarray(poly.exterior.coords, dtype=float)[:-1]
+    holes = tuple(np.asarray(r.coords, dtype=float)[:-1] for r in poly.interiors)
+    return outer, holes

@@ -58,14 +58,6 @@ from scipy import ndimage
 
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.paper import THRESHOLD_HEIGHT_M
-from swarmsearch.planning.outlines import (
-    DEFAULT_MIN_PART_CELLS,
-    DEFAULT_NECK_CELLS,
-    DEFAULT_SIMPLIFY_CELLS,
-    DEFAULT_STEP_M,
-    blob_outline,
-    split_blobs,
-)
 
 # The ground estimate lives in planning.ground; its names are re-exported here (issue
 # #10 split this module) so that ``from swarmsearch.planning.buildings import
@@ -76,11 +68,19 @@ from swarmsearch.planning.ground import (
     _check_map,
     estimate_ground,
 )
+from swarmsearch.planning.outlines import (
+    DEFAULT_MIN_PART_CELLS,
+    DEFAULT_NECK_CELLS,
+    DEFAULT_SIMPLIFY_CELLS,
+    DEFAULT_STEP_M,
+    blob_outline,
+    split_blobs,
+)
 
 __all__ = [
-    "DETECTION_METHODS",
     "DEFAULT_GROUND_TOLERANCE_M",
     "DEFAULT_GROUND_WINDOW_M",
+    "DETECTION_METHODS",
     "ROOF_TOLERANCE_M",
     "SQUARE_ASPECT",
     "DetectedBuilding",
@@ -185,9 +185,7 @@ class DetectedBuilding:
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, DetectedBuilding):
             return NotImplemented
-        if len(self.holes) != len(other.holes) or (self.outline is None) != (
-            other.outline is None
-        ):
+        if len(self.holes) != len(other.holes) or (self.outline is None) != (other.outline is None):
             return False
         return all(
             np.array_equal(getattr(self, f), getattr(other, f))

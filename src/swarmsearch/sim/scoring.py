@@ -55,10 +55,10 @@ from swarmsearch.world.scenario import Building
 __all__ = [
     "DEFAULT_MIN_IOU",
     "DEFAULT_MIN_SHARE",
-    "SplitMerge",
     "HEADING_ASPECT",
     "BuildingMatch",
     "DetectionScore",
+    "SplitMerge",
     "clip_to_convex",
     "intersection_area",
     "polygon_rectangle",

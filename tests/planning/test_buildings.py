@@ -420,6 +420,8 @@ def test_record_corners_and_flags():
         "height_m": 5.0,
         "area_m2": 32.0,
         "cells": 4,
+        "outline": None,  # a record without an outline (as received over the radio)
+        "holes": [],
     }
     json.dumps(d)
     assert b.heading_defined and b.aspect_ratio == 2.0
@@ -457,7 +459,10 @@ def test_detected_records_are_json_ready():
         "height_m",
         "area_m2",
         "cells",
+        "outline",
+        "holes",
     }
+    assert d["holes"] == [] and len(d["outline"]) == 4  # the 6 x 3 cell block's outline
     assert 0.0 <= d["heading_deg"] < 180.0
     assert d["area_m2"] == pytest.approx(18 * A * A) and d["cells"] == 18
 

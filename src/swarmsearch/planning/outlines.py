@@ -124,7 +124,7 @@ def _grow(seeds: NDArray[np.int64], mask: NDArray[np.bool_], connectivity: int):
     in rounds; a cell reached by two labels in one round takes the lower)."""
     lab = np.where(mask, seeds, 0)
     structure = ndimage.generate_binary_structure(2, connectivity)
-    big = np.iinfo(np.int64).max
+    big = int(lab.max(initial=0)) + 1  # "no label yet" (a small sentinel: no overflow)
     while True:
         todo = mask & (lab == 0)
         if not todo.any():

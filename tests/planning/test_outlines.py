@@ -1,0 +1,221 @@
+"""Buildings as they are (issue 14): the split method, outlines and outline loops.
+
+Synthetic top-surface maps: footprints rasterised at 0.25 m and each 10 ft map cell
+given the highest roof in it (the aircraft's height-map rule, no noise), so blobs
+widen and merge exactly as on a live map.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+from scipy import ndimage
+from shapely import affinity
+
+from swarmsearch.agent.search import SearchParams
+from swarmsearch.errors import ParameterError
+from swarmsearch.geometry.grid import GridSpec
+from swarmsearch.paper import THRESHOLD_HEIGHT_M
+from swarmsearch.planning.buildings import detect_buildings, fit_rectangles
+from swarmsearch.planning.outlines import blob_outline, split_blobs
+from swarmsearch.planning.search_path import loop_waypoints, outline_waypoints
+
+A = 3.048
+GRID = GridSpec((0.0, 0.0), A, (24, 24))
+
+
+def top_surface(shapes, grid=GRID, fine=0.25):
+    """Heights (R, C): each cell the highest roof of ``shapes`` [(polygon, height)] in it."""
+    h = np.zeros(grid.shape)
+    x0, y0 = grid.xy_min
+    for poly, z in shapes:
+        minx, miny, maxx, maxy = poly.bounds
+        xs = np.arange(minx + fine / 2, maxx, fine)
+        ys = np.arange(miny + fine / 2, maxy, fine)
+        x, y = np.meshgrid(xs, ys)
+        inside = shapely.contains_xy(poly, x, y)
+        r = np.floor((y[inside] - y0) / A).astype(int)
+        c = np.floor((x[inside] - x0) / A).astype(int)
+        np.maximum.at(h, (r, c), z)
+    return h
+
+
+def iou(outline, holes, poly):
+    p = shapely.Polygon(outline, holes)
+    return p.intersection(poly).area / p.union(poly).area
+
+
+def both(shapes, **kw):
+    h = top_surface(shapes)
+    rect = detect_buildings(h, GRID, ground=0.0, wall_offset_cells=0.5, **kw)
+    split = detect_buildings(h, GRID, ground=0.0, wall_offset_cells=0.5, method="split", **kw)
+    return rect, split
+
+
+def test_two_roofs_of_different_height_wall_to_wall_come_apart():
+    west, east = shapely.box(20.3, 30.2, 34.3, 40.2), shapely.box(34.3, 30.2, 46.3, 40.2)
+    rect, split = both([(west, 5.0), (east, 8.0)])
+    assert len(rect) == 1  # the paper's method: one blob, one building
+    assert len(split) == 2
+    assert sorted(round(b.height_m) for b in split) == [5, 8]
+    assert sorted(b.max_height_m for b in split) == [5.0, 8.0]
+    # Each part's outline lies on its own roof.
+    for b in split:
+        truth = west if b.height_m < 6 else east
+        assert iou(b.outline, b.holes, truth) > 0.6
+
+
+def test_two_roofs_3m_apart_of_different_heights_come_apart():
+    a, b = shapely.box(20.3, 30.2, 32.3, 40.2), shapely.box(35.3, 30.2, 47.3, 40.2)
+    rect, split = both([(a, 5.0), (b, 9.0)])
+    assert (len(rect), len(split)) == (1, 2)
+
+
+@pytest.mark.parametrize("angle", [15, 30])
+def test_two_boxes_6m_apart_touching_through_a_staircase_come_apart(angle):
+    """Rotated, their blobs touch at a few staircase cells (8-connected): a neck. Over
+    placements across a cell, the split method always parts them; the paper's mostly
+    does not."""
+    merged = 0
+    for dx, dy in [(0.0, 0.0), (0.8, 1.9), (1.6, 0.5), (2.3, 2.7), (2.9, 1.2)]:
+        a, b = (
+            shapely.box(14 + dx, 30 + dy, 26 + dx, 40 + dy),
+            shapely.box(32 + dx, 30 + dy, 44 + dx, 40 + dy),
+        )
+        shapes = [(affinity.rotate(p, angle, origin=(30, 35)), 6.0) for p in (a, b)]
+        rect, split = both(shapes)
+        merged += len(rect) == 1
+        assert len(split) == 2
+        for d in split:
+            assert max(iou(d.outline, d.holes, p) for p, _ in shapes) > 0.55
+    assert merged >= 3
+
+
+def test_same_height_3m_apart_stays_one_the_documented_limit():
+    """The cell holding a 3 m gap holds both roof edges: no neck, no step to cut at."""
+    a, b = shapely.box(20.3, 30.2, 32.3, 40.2), shapely.box(35.3, 30.2, 47.3, 40.2)
+    rect, split = both([(a, 6.0), (b, 6.0)])
+    assert (len(rect), len(split)) == (1, 1)
+
+
+def test_an_l_shape_stays_one_and_its_outline_fits_better_than_its_rectangle():
+    ell = shapely.Polygon([(20, 20), (45, 20), (45, 28), (28, 28), (28, 45), (20, 45)])
+    ell = affinity.translate(ell, 0.4, 0.7)
+    rect, split = both([(ell, 7.0)])
+    assert (len(rect), len(split)) == (1, 1)
+    b = split[0]
+    assert b.holes == ()
+    outline_iou = iou(b.outline, (), ell)
+    rect_iou = iou(b.corners(), (), ell)
+    assert outline_iou > 0.75 and rect_iou < 0.6
+    assert len(b.outline) <= 10  # simplified: the staircase is gone
+
+
+def test_a_courtyard_building_stays_one_with_one_hole():
+    outer = [(15, 15), (51, 15), (51, 51), (15, 51)]
+    court = [(25, 25), (25, 41), (41, 41), (41, 25)]
+    ring = shapely.Polygon(outer, [court])
+    rect, split = both([(ring, 8.0)])
+    assert (len(rect), len(split)) == (1, 1)
+    b = split[0]
+    assert len(b.holes) == 1
+    assert iou(b.outline, b.holes, ring) > 0.75
+    hole = shapely.Polygon(b.holes[0])
+    assert hole.area == pytest.approx(16 * 16, rel=0.35)
+    # Orientation: the outer ring counterclockwise, the hole clockwise.
+    assert shapely.Polygon(b.outline).exterior.is_ccw and not shapely.LinearRing(b.holes[0]).is_ccw
+
+
+def test_the_rectangle_method_is_the_paper_fit_unchanged():
+    """The default method, its records' rectangle fields, and the split method's
+    agreement where there is nothing to split."""
+    west, east = shapely.box(20.3, 30.2, 34.3, 40.2), shapely.box(34.3, 30.2, 46.3, 40.2)
+    h = top_surface([(west, 5.0), (east, 8.0)])
+    default = detect_buildings(h, GRID, ground=0.0)
+    assert default == detect_buildings(h, GRID, ground=0.0, method="rectangle")
+    [b] = default
+    labels, n = ndimage.label(h > THRESHOLD_HEIGHT_M, structure=np.ones((3, 3)))
+    center, length, width, heading = fit_rectangles(labels, GRID, n)
+    assert n == 1 and np.array_equal(b.center_xy, center[0])
+    assert (b.length_m, b.width_m, b.heading_rad) == (length[0], width[0], heading[0])
+    assert b.cell_count == int((labels > 0).sum())
+    single = top_surface([(west, 5.0)])
+    r = detect_buildings(single, GRID, ground=0.0)
+    s = detect_buildings(single, GRID, ground=0.0, method="split")
+    assert r == s
+    d = r[0].to_dict()
+    assert set(d) == {"id", "center_m", "length_m", "width_m", "heading_deg", "height_m",
+                      "area_m2", "cells", "outline", "holes"}  # fmt: skip
+    assert d["holes"] == [] and len(d["outline"]) == 4
+
+
+def test_small_parts_rejoin_and_bad_parameters_are_refused():
+    lab = np.ones((5, 8), dtype=int)
+    above = np.full((5, 8), 6.0)
+    above[0, 0] = 9.0  # a chimney: one cell, rejoins the roof
+    new, m = split_blobs(lab, above)
+    assert m == 1 and (new == 1).all()
+    with pytest.raises(ValueError, match="step_m"):
+        split_blobs(lab, above, step_m=0.0)
+    with pytest.raises(ValueError, match="method"):
+        detect_buildings(above, GridSpec((0, 0), 1.0, (5, 8)), ground=0.0, method="watershed")
+    with pytest.raises(ValueError, match="mask"):
+        blob_outline(np.zeros((3, 3), bool), GridSpec((0, 0), 1.0, (3, 3)))
+    with pytest.raises(ParameterError, match="detection"):
+        SearchParams(detection="blobs")
+    with pytest.raises(ParameterError, match="loop"):
+        SearchParams(loop="circle")
+
+
+# -- the outline loop ------------------------------------------------------------------
+
+
+def test_outline_loop_circles_an_l_at_the_standoff():
+    ell = shapely.Polygon([(0, 0), (25, 0), (25, 8), (8, 8), (8, 25), (0, 25)])
+    path = outline_waypoints(
+        np.asarray(ell.exterior.coords)[:-1], start_xy=[40, 40], standoff_m=5.0, spacing_m=10.0
+    )
+    assert np.allclose(path[0], path[-1])
+    line = shapely.LineString(path)
+    # Never closer than the stand-off, and it hugs the L (not its bounding rectangle).
+    assert line.distance(ell) == pytest.approx(5.0, abs=0.05)
+    assert max(shapely.Point(p).distance(ell) for p in path) < 5.0 * 2**0.5 + 0.1
+    assert shapely.Polygon(path).contains(ell)
+    assert not shapely.Polygon(path).contains(shapely.Point(20, 20))  # the yard is outside
+    assert shapely.LinearRing(path).is_ccw
+    assert np.max(np.hypot(*np.diff(path, axis=0).T)) <= 10.0 + 1e-9
+
+
+def test_outline_loop_adds_inner_passes_over_a_wide_building():
+    wide = [(0, 0), (60, 0), (60, 50), (0, 50)]
+    path = outline_waypoints(wide, start_xy=[0, -20], standoff_m=5.0, coverage_radius_m=15.0)
+    poly = shapely.Polygon(wide)
+    covered = shapely.LineString(path).buffer(15.0 + 1e-6)
+    assert covered.contains(poly)
+    plain = outline_waypoints(wide, start_xy=[0, -20], standoff_m=5.0)
+    assert len(path) > len(plain)
+    # A narrow one needs none.
+    narrow = [(0, 0), (40, 0), (40, 18), (0, 18)]
+    assert len(outline_waypoints(narrow, start_xy=[0, 0], coverage_radius_m=15.0)) == len(
+        outline_waypoints(narrow, start_xy=[0, 0])
+    )
+
+
+def test_loop_waypoints_dispatch_and_fallback():
+    ell = shapely.Polygon([(20, 20), (45, 20), (45, 28), (28, 28), (28, 45), (20, 45)])
+    [b] = detect_buildings(top_surface([(ell, 7.0)]), GRID, ground=0.0, wall_offset_cells=0.5)
+    rect = loop_waypoints(b, shape="rectangle", start_xy=[0, 0])
+    out = loop_waypoints(b, shape="outline", start_xy=[0, 0])
+    # The outline's loop holds the L and leaves its yard; the moment rectangle's (at
+    # 45 degrees, round the crook) cuts the L's arm ends off.
+    assert shapely.Polygon(out).contains(ell) and not shapely.Polygon(out).contains(
+        shapely.Point(40, 40)
+    )
+    assert not shapely.Polygon(rect).contains(ell)
+    from dataclasses import replace
+
+    bare = replace(b, outline=None, holes=())  # as received over the radio
+    assert np.array_equal(loop_waypoints(bare, shape="outline", start_xy=[0, 0]), rect)
+    with pytest.raises(ValueError, match="shape"):
+        loop_waypoints(b, shape="spiral", start_xy=[0, 0])

@@ -42,7 +42,12 @@ from swarmsearch.comms.messages import BuildingList, BuildingRecord, SearchResul
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.mapping.height_map import HeightMap
 from swarmsearch.planning.aimpoint import MappingPlan
-from swarmsearch.planning.buildings import DETECTION_METHODS, DetectedBuilding, detect_buildings
+from swarmsearch.planning.buildings import (
+    DETECTION_METHODS,
+    DetectedBuilding,
+    adopt_outlines,
+    detect_buildings,
+)
 from swarmsearch.planning.ground import estimate_ground
 from swarmsearch.planning.guidance import approach_velocity, orbit_velocity
 from swarmsearch.planning.search_path import loop_waypoints
@@ -242,6 +247,11 @@ class FindBuildings:
         if self.received is not None:
             m = self.received
             mission.buildings = [from_record(r, ctx.map_grid.cell_area) for r in m.buildings]
+            if cfg.search.loop == "outline":
+                # The radio carries rectangles: the outlines come from the own map.
+                own = self.detect()
+                mission.by_method = {}
+                mission.buildings = adopt_outlines(mission.buildings, own)
             mission.detected_at = t
             return self._after(f"received from aircraft {m.sender}")
         contact = ctx.team.in_contact(t, timeout_s=cfg.contact_timeout_s)

@@ -53,6 +53,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import shapely
 from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
@@ -84,6 +85,7 @@ __all__ = [
     "ROOF_TOLERANCE_M",
     "SQUARE_ASPECT",
     "DetectedBuilding",
+    "adopt_outlines",
     "detect_buildings",
     "estimate_ground",
     "fit_rectangles",
@@ -555,3 +557,37 @@ def _sub_grid(grid: GridSpec, sl: tuple[slice, slice]) -> GridSpec:
         a,
         (rows.stop - rows.start, cols.stop - cols.start),
     )
+
+
+def adopt_outlines(
+    received: list[DetectedBuilding], own: list[DetectedBuilding], *, min_share: float = 0.5
+) -> list[DetectedBuilding]:
+    """Received buildings (rectangles only) with the outlines of the own detections.
+
+    A building list over the radio carries rectangles; an aircraft that flies outline
+    loops takes each received building's outline from its own detection (same method,
+    on its own map, which the shared terrain makes much the same): the own building
+    whose outline overlaps the received rectangle most, if that overlap is at least
+    ``min_share`` of the smaller of the two. The rest keep no outline (their rectangle
+    loop is flown). Ids, rectangles and heights stay the received ones.
+
+    >>> b = DetectedBuilding(0, [5.0, 5.0], 10.0, 10.0, 0.0, 6.0, 100.0, 11, 6.0)
+    >>> mine = DetectedBuilding(3, [5.0, 5.0], 10.0, 10.0, 0.0, 6.0, 100.0, 11, 6.0,
+    ...                         outline=[[0, 0], [10, 0], [10, 10], [0, 10]])
+    >>> adopt_outlines([b], [mine])[0].outline.tolist()
+    [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]]
+    """
+    shapes = [(d, shapely.Polygon(d.outline, d.holes)) for d in own if d.outline is not None]
+    out = []
+    for r in received:
+        rect = shapely.Polygon(r.corners())
+        best, best_area = None, 0.0
+        for d, poly in shapes:
+            area = rect.intersection(poly).area if rect.intersects(poly) else 0.0
+            if area > best_area:
+                best, best_area = (d, poly), area
+        if best is not None and best_area >= min_share * min(rect.area, best[1].area):
+            d = best[0]
+            r = DetectedBuilding(**{**r.__dict__, "outline": d.outline, "holes": d.holes})
+        out.append(r)
+    return out

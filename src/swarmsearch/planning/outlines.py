@@ -62,9 +62,11 @@ noise sigmas (10 cm) and well under a storey (about 3 m)."""
 DEFAULT_NECK_CELLS = 1
 """Erosion depth of the neck test, cells: bridges up to two cells (6 m) wide are cut."""
 
-DEFAULT_MIN_PART_CELLS = 6
-"""Smallest part a blob is split into, cells (6 cells of 10 ft are 56 m^2, smaller than
-the smallest McKenna house's 15-cell blob); smaller parts rejoin a neighbour."""
+DEFAULT_MIN_PART_CELLS = 4
+"""Smallest part a blob is split into, cells; smaller parts rejoin a neighbour. Four
+10 ft cells are 37 m^2: an 8 m wide terrace house between two taller ones keeps only
+its one middle column of cells (the top-surface rule gives both edge columns to the
+taller roofs), four cells deep."""
 
 DEFAULT_SIMPLIFY_CELLS = 0.5
 """Douglas-Peucker tolerance of an outline, cells: half a cell straightens a staircase."""

@@ -1,0 +1,141 @@
+"""Buildings as they are (issue 14): the paper's rectangle method against the split one.
+
+Flies every (scenario, team size, seed) once with the defaults and once with
+``search.detection = "split"`` and ``search.loop = "outline"``. Every run's
+``result.json`` scores both detection methods on the detecting aircraft's map at
+detection time (``buildings.methods``), so the detection table comes from the default
+runs; the second set shows the split method and the outline loop flying the whole
+mission (outcome, mission time) and checks that the mapping, hence the detections,
+are the same.
+
+Run (about 20-40 min on two cores)::
+
+    PYTHONPATH=src .venv/bin/python benchmarks/buildings_study.py --out out/buildings-study
+    PYTHONPATH=src .venv/bin/python benchmarks/buildings_study.py --out out/buildings-study --table
+
+Results go to ``OUT/runs.jsonl`` (one line a run; a run already there is not flown
+again) and the markdown tables to stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+from pathlib import Path
+
+import numpy as np
+
+SCENARIOS = ("mckenna", "geojson-demo", "tests/data/close-town.toml")
+VARIANTS = {
+    "default": {},
+    "split+outline": {"search.detection": "split", "search.loop": "outline"},
+}
+KEYS = ("recall", "precision", "mean_iou", "outline_mean_iou", "split_errors", "merge_errors")
+
+
+def fly(job: tuple[str, int, int, str]) -> dict:
+    from swarmsearch.sim.build import build_simulation
+    from swarmsearch.sim.runspec import RunSpec
+
+    scenario, aircraft, seed, variant = job
+    spec = RunSpec(scenario=scenario, aircraft=aircraft, seed=seed,
+                   overrides=dict(VARIANTS[variant]))  # fmt: skip
+    d = build_simulation(spec).run().to_dict()
+    b = d["buildings"]
+    return {
+        "scenario": scenario,
+        "aircraft": aircraft,
+        "seed": seed,
+        "variant": variant,
+        "outcome": d["outcome"],
+        "mapping_time_s": d["mapping_time_s"],
+        "mission_time_s": d["mission_time_s"],
+        "n_truth": len(b["truth"]),
+        "methods": b.get("methods"),
+        "wall_time_s": d["wall_time_s"],
+    }
+
+
+def _fmt(v: float | None, digits: int = 2) -> str:
+    return "-" if v is None or not np.isfinite(v) else f"{v:.{digits}f}"
+
+
+def table(rows: list[dict]) -> str:
+    out = [
+        "| scenario | aircraft | method | runs | recall | precision | rectangle IoU | "
+        "outline IoU | split errors | merge errors |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    base = [r for r in rows if r["variant"] == "default" and r["methods"]]
+    for scenario in SCENARIOS:
+        for n in (1, 2):
+            runs = [r for r in base if r["scenario"] == scenario and r["aircraft"] == n]
+            if not runs:
+                continue
+            for method in ("rectangle", "split"):
+                vals = {k: [r["methods"][method][k] for r in runs] for k in KEYS}
+                cells = []
+                for k in KEYS:
+                    v = [x for x in vals[k] if x is not None]
+                    digits = 1 if k.endswith("errors") else 2
+                    cells.append(_fmt(float(np.mean(v)) if v else None, digits))
+                name = Path(scenario).stem
+                out.append(f"| {name} | {n} | {method} | {len(runs)} | " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
+def mission_table(rows: list[dict]) -> str:
+    out = [
+        "| scenario | aircraft | variant | runs | CORRAL | mission time (s) | same detections |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for scenario in SCENARIOS:
+        for n in (1, 2):
+            for variant in VARIANTS:
+                runs = [r for r in rows if (r["scenario"], r["aircraft"], r["variant"]) ==
+                        (scenario, n, variant)]  # fmt: skip
+                if not runs:
+                    continue
+                corral = sum(r["outcome"] == "CORRAL" for r in runs)
+                t = np.mean([r["mission_time_s"] for r in runs])
+                same = "-"
+                if variant != "default":
+                    base = {(r["seed"]): r["methods"] for r in rows if (r["scenario"],
+                            r["aircraft"], r["variant"]) == (scenario, n, "default")}  # fmt: skip
+                    pairs = [(r["methods"], base.get(r["seed"])) for r in runs]
+                    same = f"{sum(a == b for a, b in pairs if b is not None)}/{len(pairs)}"
+                name = Path(scenario).stem
+                out.append(f"| {name} | {n} | {variant} | {len(runs)} | {corral}/{len(runs)} | "
+                           f"{t:.0f} | {same} |")  # fmt: skip
+    return "\n".join(out)
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--out", type=Path, default=Path("out/buildings-study"))
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--table", action="store_true", help="only print the tables")
+    a = p.parse_args()
+    a.out.mkdir(parents=True, exist_ok=True)
+    log = a.out / "runs.jsonl"
+    rows = [json.loads(x) for x in log.read_text().splitlines()] if log.exists() else []
+    if not a.table:
+        done = {(r["scenario"], r["aircraft"], r["seed"], r["variant"]) for r in rows}
+        jobs = [(s, n, seed, v) for v in VARIANTS for s in SCENARIOS for n in (1, 2)
+                for seed in a.seeds if (s, n, seed, v) not in done]  # fmt: skip
+        with mp.get_context("spawn").Pool(a.workers, maxtasksperchild=1) as pool:
+            for r in pool.imap_unordered(fly, jobs):
+                rows.append(r)
+                with log.open("a") as f:
+                    f.write(json.dumps(r) + "\n")
+                print(r["scenario"], r["aircraft"], r["seed"], r["variant"], r["outcome"],
+                      f"{r['wall_time_s']:.0f} s", flush=True)  # fmt: skip
+    print(table(rows))
+    print()
+    print(mission_table(rows))
+
+
+if __name__ == "__main__":
+    main()

@@ -219,3 +219,21 @@ def test_loop_waypoints_dispatch_and_fallback():
     assert np.array_equal(loop_waypoints(bare, shape="outline", start_xy=[0, 0]), rect)
     with pytest.raises(ValueError, match="shape"):
         loop_waypoints(b, shape="spiral", start_xy=[0, 0])
+
+
+def test_a_neck_of_unseen_cells_does_not_cut_a_building():
+    """Half an arm not yet observed: the seen blob narrows to one cell there, but the
+    unseen cells may be roof, so the L stays one; seen ground there would cut it."""
+    g = GridSpec((0.0, 0.0), A, (14, 14))
+    above = np.zeros(g.shape)
+    above[2:6, 2:12] = 7.0  # the L's foot, 4 cells deep
+    above[6:12, 2:6] = 7.0  # its arm, 4 cells wide
+    seen = np.ones(g.shape, bool)
+    seen[6:8, 2:5] = False  # three of the arm's cells in two rows unseen: a 1-cell neck
+    h = np.where(seen, above, np.nan)
+    lab = (np.nan_to_num(h) > 3).astype(int)
+    assert split_blobs(lab, np.nan_to_num(h), unknown=~seen)[1] == 1
+    # The same shape with the cells seen as ground is two buildings.
+    assert split_blobs(lab, np.nan_to_num(h))[1] == 2
+    found = detect_buildings(h, g, ground=0.0, observed=seen, method="split")
+    assert len(found) == 1

@@ -491,6 +491,7 @@ def detect_buildings(
             step_m=step_m,
             neck_cells=neck_cells,
             min_part_cells=min_part_cells,
+            unknown=~np.isfinite(h) if obs is None else ~obs,
         )
     index = np.arange(1, n + 1)
     count = np.bincount(labels.ravel(), minlength=n + 1)[1:]

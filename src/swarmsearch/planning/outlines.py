@@ -9,7 +9,9 @@ module adds the ``"split"`` method and the outline of every blob:
 * :func:`split_blobs`: within each blob, (1) **roof steps**: cells are grown into
   regions over neighbours whose heights differ by at most ``step_m`` (region growing
   on roof height: a flat or gently sloped roof is one region, a wall between roofs
-  of different heights a boundary), and (2) **necks**: each region is eroded by
+  of different heights a boundary); a region that is not a roof (under half its cells
+  within 0.5 m of its median: the wall returns at mid-height round a tall building,
+  a tree crown's dome) rejoins its neighbour; and (2) **necks**: each region is eroded by
   ``neck_cells`` cells (the cells whose Euclidean distance to the blob's outside is
   at most that go); when two or more cores are left, every cell goes back to the
   core nearest it along the region (a geodesic growth), so a bridge up to
@@ -59,6 +61,15 @@ DEFAULT_STEP_M = 1.0
 """Largest height difference between neighbouring cells of one roof, metres: ten laser
 noise sigmas (10 cm) and well under a storey (about 3 m)."""
 
+ROOF_TOLERANCE_M = 0.5
+"""A part's cell within this of the part's median height is on its roof, metres (as
+:data:`swarmsearch.planning.buildings.ROOF_TOLERANCE_M`)."""
+
+MIN_ROOF_FLAT = 0.5
+"""A part of a roof-step split must have at least this share of its cells on its roof
+(within :data:`ROOF_TOLERANCE_M` of its median); a rougher part (the mid-height wall
+returns round a tower, a tree's dome) rejoins a neighbour."""
+
 DEFAULT_NECK_CELLS = 1
 """Erosion depth of the neck test, cells: bridges up to two cells (6 m) wide are cut."""
 
@@ -96,8 +107,9 @@ def _components(n_nodes: int, a: NDArray, b: NDArray) -> NDArray[np.int64]:
     return connected_components(g, directed=False)[1]
 
 
-def _merge_small(part: NDArray[np.int64], mask: NDArray[np.bool_], connectivity: int,
-                 min_cells: int) -> NDArray[np.int64]:  # fmt: skip
+def _merge_small(
+    part: NDArray[np.int64], mask: NDArray[np.bool_], connectivity: int, min_cells: int
+) -> NDArray[np.int64]:
     """Parts (labels >= 1 in ``part``, 0 outside ``mask``) under ``min_cells`` join the
     neighbouring part with the longest shared border, smallest first, until none is
     left (or one part is all there is)."""
@@ -121,6 +133,70 @@ def _merge_small(part: NDArray[np.int64], mask: NDArray[np.bool_], connectivity:
         flat[flat == k] = int(nb[np.argmax(nc)])
 
 
+def _merge_rough(
+    part: NDArray[np.int64],
+    mask: NDArray[np.bool_],
+    h: NDArray[np.float64],
+    connectivity: int,
+    tol_m: float,
+    min_flat: float,
+) -> NDArray[np.int64]:
+    """Parts that are not a roof (under ``min_flat`` of their cells within ``tol_m`` of
+    their median height: wall returns at mid-height round a tall building, a tree's
+    dome) join the neighbouring part with the longest shared border, smallest first,
+    until every part is a roof or one part is left."""
+    part = part.copy()
+    a, b = _pairs(mask, connectivity)
+    flat = part.ravel()
+    hv = h.ravel()
+    while True:
+        ids, counts = np.unique(flat[flat > 0], return_counts=True)
+        if len(ids) <= 1:
+            return part
+        rough = []
+        for k, n in zip(ids, counts, strict=True):
+            hk = hv[flat == k]
+            if np.mean(np.abs(hk - np.median(hk)) <= tol_m) < min_flat:
+                rough.append((n, k))
+        if not rough:
+            return part
+        k = min(rough)[1]
+        pa, pb = flat[a], flat[b]
+        other = np.concatenate([pb[(pa == k) & (pb != k)], pa[(pb == k) & (pa != k)]])
+        if len(other) == 0:
+            return part
+        nb, nc = np.unique(other, return_counts=True)
+        flat[flat == k] = int(nb[np.argmax(nc)])
+
+
+def _merge_alike(
+    part: NDArray[np.int64],
+    mask: NDArray[np.bool_],
+    h: NDArray[np.float64],
+    connectivity: int,
+    step_m: float,
+) -> NDArray[np.int64]:
+    """Touching parts whose median heights are within ``step_m`` are one roof: merged,
+    the closest pair first (two parts of one roof that met only through a rough cell,
+    once that cell has joined one of them)."""
+    part = part.copy()
+    a, b = _pairs(mask, connectivity)
+    flat = part.ravel()
+    hv = h.ravel()
+    while True:
+        pa, pb = flat[a], flat[b]
+        cross = pa != pb
+        if not cross.any():
+            return part
+        pairs = np.unique(np.sort(np.stack([pa[cross], pb[cross]], axis=1), axis=1), axis=0)
+        med = {int(k): float(np.median(hv[flat == k])) for k in np.unique(pairs)}
+        gaps = [(abs(med[int(i)] - med[int(j)]), int(i), int(j)) for i, j in pairs]
+        d, i, j = min(gaps)
+        if d > step_m:
+            return part
+        flat[flat == j] = i
+
+
 def _grow(seeds: NDArray[np.int64], mask: NDArray[np.bool_], connectivity: int):
     """Every cell of ``mask`` to the seed label nearest it along ``mask`` (breadth-first,
     in rounds; a cell reached by two labels in one round takes the lower)."""
@@ -140,16 +216,29 @@ def _grow(seeds: NDArray[np.int64], mask: NDArray[np.bool_], connectivity: int):
         lab[take] = cand[take]
 
 
-def _split_one(region: NDArray[np.bool_], connectivity: int, neck_cells: int):
-    """Labels 1..k of one connected region cut at its necks (k = 1 if it has none)."""
-    padded = np.pad(region, 1)
-    dist = ndimage.distance_transform_edt(padded)[1:-1, 1:-1]
-    core = region & (dist > neck_cells)
+def _split_one(
+    region: NDArray[np.bool_], unknown: NDArray[np.bool_], connectivity: int, neck_cells: int
+):
+    """Labels 1..k of one connected region cut at its necks (k = 1 if it has none).
+
+    Unknown cells next to the region count as roof for the test: a neck of cells the
+    map has not seen yet is no evidence of a gap between buildings."""
     structure = ndimage.generate_binary_structure(2, connectivity)
+    ext = region | (unknown & ndimage.binary_dilation(region, structure=structure))
+    padded = np.pad(ext, 1)
+    dist = ndimage.distance_transform_edt(padded)[1:-1, 1:-1]
+    core = ext & (dist > neck_cells)
     seeds, k = ndimage.label(core, structure=structure)
     if k < 2:
         return region.astype(np.int64), 1
-    return _grow(seeds.astype(np.int64), region, connectivity), k
+    grown = _grow(seeds.astype(np.int64), ext, connectivity)
+    grown = np.where(region, grown, 0)
+    ids = np.unique(grown[grown > 0])
+    if len(ids) < 2:
+        return region.astype(np.int64), 1
+    remap = np.zeros(int(grown.max()) + 1, dtype=np.int64)
+    remap[ids] = np.arange(1, len(ids) + 1)
+    return remap[grown], len(ids)
 
 
 def split_blobs(
@@ -160,6 +249,7 @@ def split_blobs(
     step_m: float = DEFAULT_STEP_M,
     neck_cells: int = DEFAULT_NECK_CELLS,
     min_part_cells: int = DEFAULT_MIN_PART_CELLS,
+    unknown: NDArray[np.bool_] | None = None,
 ) -> tuple[NDArray[np.int64], int]:
     """Split labelled blobs between roofs of different heights and at narrow necks.
 
@@ -178,6 +268,9 @@ def split_blobs(
         Erosion depth of the neck test, cells (>= 0; 0 turns it off).
     min_part_cells : int
         Parts smaller than this rejoin a neighbouring part, cells (>= 1).
+    unknown : ndarray of shape (R, C), bool, optional
+        Cells the map has not observed: they count as roof in the neck test, so a
+        building half seen is not cut where the unseen part narrows it.
 
     Returns
     -------
@@ -200,6 +293,9 @@ def split_blobs(
         raise ValueError(f"neck_cells: expected a whole number >= 0, got {neck_cells!r}")
     if int(min_part_cells) != min_part_cells or min_part_cells < 1:
         raise ValueError(f"min_part_cells: expected a whole number >= 1, got {min_part_cells!r}")
+    unk = np.zeros(lab.shape, bool) if unknown is None else np.asarray(unknown, dtype=bool)
+    if unk.shape != lab.shape:
+        raise ValueError(f"unknown: expected shape {lab.shape}, got {unk.shape}")
     out = np.zeros(lab.shape, dtype=np.int64)
     next_id = 1
     for k, sl in enumerate(ndimage.find_objects(lab), start=1):
@@ -215,12 +311,17 @@ def split_blobs(
         comp = _components(blob.size, a[same], b[same])
         part = np.where(blob, comp.reshape(blob.shape) + 1, 0)
         part = _merge_small(part, blob, connectivity, min_part_cells)
+        part = _merge_rough(part, blob, hb, connectivity, ROOF_TOLERANCE_M, MIN_ROOF_FLAT)
+        part = _merge_alike(part, blob, hb, connectivity, step_m)
         # (2) necks, region by region.
         pieces = np.zeros(blob.shape, dtype=np.int64)
         n_pieces = 0
         for r in np.unique(part[part > 0]):
-            sub, m = _split_one(part == r, connectivity, int(neck_cells)) if neck_cells else (
-                (part == r).astype(np.int64), 1)  # fmt: skip
+            sub, m = (
+                _split_one(part == r, unk[sl] & ~blob, connectivity, int(neck_cells))
+                if neck_cells
+                else ((part == r).astype(np.int64), 1)
+            )
             pieces[sub > 0] = sub[sub > 0] + n_pieces
             n_pieces += m
         pieces = _merge_small(pieces, blob, connectivity, min_part_cells)

@@ -237,3 +237,14 @@ def test_a_neck_of_unseen_cells_does_not_cut_a_building():
     assert split_blobs(lab, np.nan_to_num(h))[1] == 2
     found = detect_buildings(h, g, ground=0.0, observed=seen, method="split")
     assert len(found) == 1
+
+
+def test_a_band_of_wall_returns_on_the_rim_is_no_roof_but_a_narrow_terrace_house_is():
+    lab = np.ones((6, 10), dtype=int)
+    above = np.full((6, 10), 9.0)
+    above[0, 2:8] = 7.8  # walls seen at mid-height along the south side, one cell deep
+    assert split_blobs(lab, above)[1] == 1
+    terrace = np.full((6, 10), 9.0)
+    terrace[:, 4] = 6.0  # a lower house one column wide between two higher ones
+    terrace[:, 5:] = 8.5
+    assert split_blobs(lab, terrace)[1] == 3

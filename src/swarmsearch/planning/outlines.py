@@ -11,7 +11,8 @@ module adds the ``"split"`` method and the outline of every blob:
   on roof height: a flat or gently sloped roof is one region, a wall between roofs
   of different heights a boundary); a region that is not a roof (under half its cells
   within 0.5 m of its median: the wall returns at mid-height round a tall building,
-  a tree crown's dome; or all its cells on the blob's rim: a band of wall returns)
+  a tree crown's dome; or a band one or two cells thick, mostly on the blob's rim:
+  wall returns)
   rejoins its neighbour; and (2) **necks**: each region is eroded by
   ``neck_cells`` cells (the cells whose Euclidean distance to the blob's outside is
   at most that go); when two or more cores are left, every cell goes back to the
@@ -145,9 +146,10 @@ def _merge_rough(
     """Parts that are not a roof join the neighbouring part with the longest shared
     border, smallest first, until every part is a roof or one part is left. Not a roof:
     under ``min_flat`` of its cells within ``tol_m`` of its median height (wall returns
-    at mid-height round a tall building, a tree's dome), or every cell on the blob's
-    rim (a band of wall returns one cell deep along the outside; a lower roof between
-    two higher ones, like a narrow terrace house, has cells off the rim)."""
+    at mid-height round a tall building, a tree's dome), or thin (no cell with all four
+    neighbours in the part) with at least half its cells on the blob's rim (a band of
+    wall returns along the outside; a lower roof between two higher ones, like a
+    narrow terrace house, has most of its cells off the rim)."""
     part = part.copy()
     a, b = _pairs(mask, connectivity)
     flat = part.ravel()
@@ -161,7 +163,10 @@ def _merge_rough(
         rough = []
         for k, n in zip(ids, counts, strict=True):
             hk = hv[flat == k]
-            if np.mean(np.abs(hk - np.median(hk)) <= tol_m) < min_flat or rim[flat == k].all():
+            mine = (flat == k).reshape(mask.shape)
+            thin = not ndimage.binary_erosion(mine, structure=cross, border_value=0).any()
+            band = thin and rim[flat == k].mean() >= 0.5
+            if band or np.mean(np.abs(hk - np.median(hk)) <= tol_m) < min_flat:
                 rough.append((n, k))
         if not rough:
             return part

@@ -51,6 +51,23 @@ ADDED_KEYS: tuple[tuple[str, ...], ...] = (
     ("run_spec", "search"),
     ("parameters", "agent", "search_rule"),
     ("parameters", "agent", "allocation"),
+    # Issue 14, buildings as they are (docs/buildings.md): each detection's outline, the
+    # outline IoU, split and merge errors, the method comparison, the new search options.
+    ("buildings", "detected", "*", "outline"),
+    ("buildings", "detected", "*", "holes"),
+    ("buildings", "matches", "*", "outline_iou"),
+    ("buildings", "outline_mean_iou"),
+    ("buildings", "split_errors"),
+    ("buildings", "merge_errors"),
+    ("buildings", "split"),
+    ("buildings", "merged"),
+    ("buildings", "method"),
+    ("buildings", "methods"),
+    ("parameters", "agent", "search", "detection"),
+    ("parameters", "agent", "search", "loop"),
+    ("parameters", "agent", "search", "split_step_m"),
+    ("parameters", "agent", "search", "split_neck_cells"),
+    ("parameters", "agent", "search", "split_min_part_cells"),
 )
 """Paths into ``result.json`` added after the golden files were written: documented
 additions to the parameter echo, not changes of any result (``*``: every list item)."""

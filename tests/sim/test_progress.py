@@ -53,3 +53,14 @@ def test_a_run_that_never_started_writes_nothing_at_close():
     prog = RunProgress(SimpleNamespace(agents=[]), 10.0, "tiny", stream=out, terminal=False)
     prog.close()
     assert out.getvalue() == ""
+
+
+def test_proxies_of_agent_processes_show_their_modes_only():
+    # In fly the world holds proxies (flight.remote_brain.RemoteBrain): modes, no maps.
+    out, clock = io.StringIO(), _Clock()
+    sim = SimpleNamespace(agents=[SimpleNamespace(mode=Mode.MAP), SimpleNamespace(mode=Mode.MAP)])
+    prog = RunProgress(sim, 60.0, "tiny", stream=out, terminal=False, clock=clock)
+    clock.now += 2.0
+    prog(4.0)
+    prog.close()
+    assert out.getvalue().splitlines()[-1].startswith("tiny (2 ac): 4 of 60 sim s, MAP 2, ")

@@ -584,7 +584,7 @@ def may_be_close(
     list of bool
         True where the rule may act (keep that aircraft), False where it cannot.
 
-    >>> may_be_close((0.0, 0.0), 0.0, [(30.0, 0.0, 0.0, 0.0, 0.0), (300.0, 0.0, 0.0, 0.0, 0.0)],
+    >>> may_be_close((0.0, 0.0), 0.0, [(20.0, 0.0, 0.0, 0.0, 0.0), (30.0, 0.0, 0.0, 0.0, 0.0)],
     ...              0.0, max_speed_mps=6.1, max_accel_mps2=1.5, separation_m=22.86,
     ...              response_time_s=1.0, braking_accel_mps2=1.5)
     [True, False]

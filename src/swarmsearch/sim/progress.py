@@ -43,7 +43,8 @@ class Ticker:
     >>> import io
     >>> out, now = io.StringIO(), [0.0]
     >>> tick = Ticker(out, every_s=5.0, clock=lambda: now[0])
-    >>> tick("a"); now[0] = 2.0; tick("b"); now[0] = 6.0; tick("c")
+    >>> tick("a"), tick("b"), now.__setitem__(0, 6.0), tick("c")
+    (True, False, None, True)
     >>> out.getvalue()
     'a\\nc\\n'
     """
@@ -143,9 +144,12 @@ class RunProgress:
         """``"45% mapped, MAP 6 SEARCH 2, real-time factor 3.1"``: the state now."""
         agents = self.sim.agents
         parts = []
-        if agents:
+        # In fly the agents are proxies of other processes (their maps are there): show
+        # what they answer.
+        if agents and hasattr(agents[0], "coverage"):
             parts.append(f"{100 * agents[0].coverage():.0f}% mapped")
-            modes = Counter(a.mode.value for a in agents)
+        modes = Counter(a.mode.value for a in agents if getattr(a, "mode", None) is not None)
+        if modes:
             parts.append(" ".join(f"{m} {n}" for m, n in modes.items()))
         wall = self.clock() - self._t0
         if wall > 0 and self._t > 0:

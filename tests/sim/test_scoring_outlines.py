@@ -8,10 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.planning.buildings import DetectedBuilding, detect_buildings
 from swarmsearch.sim.scoring import score_detections, split_merge_errors
 from swarmsearch.world import Building, build_world, load_scenario
+
+from .test_scoring import standin_map  # a perfect 10 ft map from the truth
 
 DATA = Path(__file__).parents[1] / "data"
 A = 3.048
@@ -89,20 +90,6 @@ def test_the_score_carries_outline_iou_and_the_errors():
     bare = DetectedBuilding(0, c, length, width, heading, 6.0, ell.area_m2, 36, 6.0)
     s = score_detections([bare], [ell], map_resolution_m=A)
     assert s.matches[0].outline_iou is None and s.outline_mean_iou is None
-
-
-def standin_map(world, margin_m=15.0):
-    """A perfect 10 ft map (as tests/sim/test_scoring.py's): each map cell the highest
-    0.5 m truth cell in it."""
-    s = world.scenario
-    g = GridSpec.covering(s.area_min - margin_m, s.area_max + margin_m, A)
-    x, y = world.grid.cell_centers()
-    r, c = g.world_to_cell(np.stack([x, y], axis=-1))
-    ok = g.contains_cell(r, c)
-    out = np.full(g.shape, -np.inf)
-    np.maximum.at(out, (r[ok], c[ok]), world.dsm[ok])
-    out[np.isinf(out)] = np.nan
-    return out, g
 
 
 @pytest.fixture(scope="module")

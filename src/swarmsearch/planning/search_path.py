@@ -48,6 +48,22 @@ def rectangle_corners(
     )
 
 
+def _closed_loop(vertices: NDArray[np.float64], start_xy: ArrayLike, spacing_m: float):
+    """A closed loop through ``vertices`` (K, 2), m, starting at the one nearest
+    ``start_xy`` and back to it, each edge cut into steps of at most ``spacing_m``;
+    shape (M, 2)."""
+    start = np.asarray(start_xy, dtype=float)
+    first = int(np.argmin(np.hypot(*(vertices - start).T)))
+    ring = np.roll(vertices, -first, axis=0)
+    ring = np.vstack([ring, ring[:1]])
+    points = [ring[0]]
+    for a, b in itertools.pairwise(ring):
+        n = max(1, math.ceil(math.dist(a, b) / spacing_m))
+        for k in range(1, n + 1):
+            points.append(a + (b - a) * (k / n))
+    return np.array(points)
+
+
 def perimeter_waypoints(
     center_xy: ArrayLike,
     length_m: float,
@@ -100,16 +116,7 @@ def perimeter_waypoints(
     corners = rectangle_corners(
         center_xy, length_m + 2 * standoff_m, width_m + 2 * standoff_m, heading_rad
     )
-    start = np.asarray(start_xy, dtype=float)
-    first = int(np.argmin(np.hypot(*(corners - start).T)))
-    ring = np.roll(corners, -first, axis=0)
-    ring = np.vstack([ring, ring[:1]])
-    points = [ring[0]]
-    for a, b in itertools.pairwise(ring):
-        n = max(1, math.ceil(math.dist(a, b) / spacing_m))
-        for k in range(1, n + 1):
-            points.append(a + (b - a) * (k / n))
-    path = np.array(points)
+    path = _closed_loop(corners, start_xy, spacing_m)
     if coverage_radius_m is not None and 0.5 * width_m + standoff_m > coverage_radius_m:
         path = np.vstack(
             [
@@ -204,17 +211,7 @@ def outline_waypoints(
     grown = shell.buffer(standoff_m, join_style="mitre", mitre_limit=2.0) if standoff_m else shell
     grown = grown.simplify(0.1 * max(standoff_m, 1.0))
     grown = orient(grown, 1.0)
-    ring = np.asarray(grown.exterior.coords, dtype=float)[:-1]
-    start = np.asarray(start_xy, dtype=float)
-    first = int(np.argmin(np.hypot(*(ring - start).T)))
-    ring = np.roll(ring, -first, axis=0)
-    ring = np.vstack([ring, ring[:1]])
-    points = [ring[0]]
-    for a, b in itertools.pairwise(ring):
-        n = max(1, math.ceil(math.dist(a, b) / spacing_m))
-        for k in range(1, n + 1):
-            points.append(a + (b - a) * (k / n))
-    path = np.array(points)
+    path = _closed_loop(np.asarray(grown.exterior.coords, dtype=float)[:-1], start_xy, spacing_m)
     if coverage_radius_m is None:
         return path
     loop_line = shapely.LineString(path)

@@ -127,12 +127,23 @@ def _merge_small(
             return part
         # The smallest (ties: the lowest id) goes first: deterministic.
         k = int(small[np.argmin(counts[np.isin(ids, small)])])
-        pa, pb = flat[a], flat[b]
-        other = np.concatenate([pb[(pa == k) & (pb != k)], pa[(pb == k) & (pa != k)]])
-        if len(other) == 0:
+        if not _join_neighbour(flat, a, b, k):
             return part  # not touching anything (cannot happen inside one blob)
-        nb, nc = np.unique(other, return_counts=True)
-        flat[flat == k] = int(nb[np.argmax(nc)])
+
+
+def _join_neighbour(
+    flat: NDArray[np.int64], a: NDArray[np.int64], b: NDArray[np.int64], k: int
+) -> bool:
+    """Relabel part ``k`` (in ``flat``, in place) as the part it shares the longest border
+    with, over the neighbouring cell pairs ``(a, b)``; ties: the lowest id. False (and
+    nothing changed) when ``k`` touches no other part."""
+    pa, pb = flat[a], flat[b]
+    other = np.concatenate([pb[(pa == k) & (pb != k)], pa[(pb == k) & (pa != k)]])
+    if len(other) == 0:
+        return False
+    nb, nc = np.unique(other, return_counts=True)
+    flat[flat == k] = int(nb[np.argmax(nc)])
+    return True
 
 
 def _merge_rough(
@@ -171,12 +182,8 @@ def _merge_rough(
         if not rough:
             return part
         k = min(rough)[1]
-        pa, pb = flat[a], flat[b]
-        other = np.concatenate([pb[(pa == k) & (pb != k)], pa[(pb == k) & (pa != k)]])
-        if len(other) == 0:
+        if not _join_neighbour(flat, a, b, k):
             return part
-        nb, nc = np.unique(other, return_counts=True)
-        flat[flat == k] = int(nb[np.argmax(nc)])
 
 
 def _merge_alike(

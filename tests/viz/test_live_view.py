@@ -50,7 +50,9 @@ def _live(argv: list[str], out: Path, timeout_s: float = 240.0) -> tuple[str, di
             page = r.read().decode()
         assert proc.poll() is None  # it serves on after the mission
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(timeout=60) == 0
+        # Closing the stream and merging the agents' parts (a fresh interpreter running
+        # `rerun rrd merge`) took over 60 s once beside the rest of the suite on 2 cores.
+        assert proc.wait(timeout=150) == 0
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)

@@ -52,7 +52,8 @@ def _live(argv: list[str], out: Path, timeout_s: float = 240.0) -> tuple[str, di
         proc.send_signal(signal.SIGINT)
         # Closing the stream and merging the agents' parts (a fresh interpreter running
         # `rerun rrd merge`) took over 60 s once beside the rest of the suite on 2 cores.
-        assert proc.wait(timeout=150) == 0
+        code = proc.wait(timeout=150)
+        assert code == 0, f"exit {code}: " + proc.stdout.read()[-3000:]
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)

@@ -9,7 +9,10 @@ mission's result.
 from __future__ import annotations
 
 import argparse
+import signal
+import threading
 import uuid
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -59,6 +62,20 @@ def _rrd_path(value: str, out: Path) -> Path:
     if path.suffix != ".rrd":
         raise InputError("", "record", f"expected a file name ending in .rrd, got {str(path)!r}")
     return path
+
+
+@contextmanager
+def _signals_deferred():
+    """SIGINT and SIGTERM ignored inside the block (main thread only), restored after."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    saved = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
 
 
 class Watch:
@@ -186,10 +203,14 @@ class Watch:
         except KeyboardInterrupt:
             pass
         finally:
-            self.close()
-            n, self._merge_after_hold = self._merge_after_hold, None
-            if n is not None:
-                self.merge_agent_parts(n)
+            # The stop was asked for: finish the files it leaves (closing the stream,
+            # merging the agents' parts) without a second Ctrl-C or a SIGTERM (turned into
+            # KeyboardInterrupt in fly) cutting the merge short and losing the parts.
+            with _signals_deferred():
+                self.close()
+                n, self._merge_after_hold = self._merge_after_hold, None
+                if n is not None:
+                    self.merge_agent_parts(n)
 
     def close(self) -> None:
         """Stop the live viewer (the files are closed by the observers' ``finish``)."""

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import signal
 import threading
+import time
 import uuid
 from contextlib import contextmanager
 from pathlib import Path
@@ -65,12 +66,17 @@ def _rrd_path(value: str, out: Path) -> Path:
 
 
 @contextmanager
-def _signals_deferred():
-    """SIGINT and SIGTERM ignored inside the block (main thread only), restored after."""
+def _signals_to(flags: list[int]):
+    """Inside the block SIGINT and SIGTERM append their number to ``flags`` instead of
+    interrupting (main thread only); the former handlers are restored after."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    saved = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, signal.SIGTERM)}
+
+    def note(signum: int, _frame: object) -> None:
+        flags.append(signum)
+
+    saved = {sig: signal.signal(sig, note) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
@@ -193,24 +199,23 @@ class Watch:
         """With ``--view``: keep serving the viewer after the mission until Ctrl-C."""
         if self.viewer is None:
             return
-        print(
-            f"swarmsearch: the mission is over; the live view stays at {self.viewer.url} "
-            "(Ctrl-C to stop)",
-            flush=True,
-        )
-        try:
-            self.viewer.wait()
-        except KeyboardInterrupt:
-            pass
-        finally:
-            # The stop was asked for: finish the files it leaves (closing the stream,
-            # merging the agents' parts) without a second Ctrl-C or a SIGTERM (turned into
-            # KeyboardInterrupt in fly) cutting the merge short and losing the parts.
-            with _signals_deferred():
-                self.close()
-                n, self._merge_after_hold = self._merge_after_hold, None
-                if n is not None:
-                    self.merge_agent_parts(n)
+        # Ctrl-C (or SIGTERM) only sets a flag from here on, so no interrupt can land in
+        # the middle of closing the stream and merging the agents' parts (a library's
+        # own handler may deliver it twice: exit 130 and lost parts, seen under load).
+        stop: list[int] = []
+        with _signals_to(stop):
+            print(
+                f"swarmsearch: the mission is over; the live view stays at {self.viewer.url} "
+                "(Ctrl-C to stop)",
+                flush=True,
+            )
+            alive = getattr(self.viewer, "alive", None)
+            while not stop and (alive is None or alive()):
+                time.sleep(0.1)
+            self.close()
+            n, self._merge_after_hold = self._merge_after_hold, None
+            if n is not None:
+                self.merge_agent_parts(n)
 
     def close(self) -> None:
         """Stop the live viewer (the files are closed by the observers' ``finish``)."""

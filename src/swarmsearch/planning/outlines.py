@@ -173,10 +173,11 @@ def _merge_rough(
             return part
         rough = []
         for k, n in zip(ids, counts, strict=True):
-            hk = hv[flat == k]
-            mine = (flat == k).reshape(mask.shape)
+            own = flat == k
+            hk = hv[own]
+            mine = own.reshape(mask.shape)
             thin = not ndimage.binary_erosion(mine, structure=cross, border_value=0).any()
-            band = thin and rim[flat == k].mean() >= 0.5
+            band = thin and rim[own].mean() >= 0.5
             if band or np.mean(np.abs(hk - np.median(hk)) <= tol_m) < min_flat:
                 rough.append((n, k))
         if not rough:

@@ -42,7 +42,7 @@ KEYS = ("recall", "precision", "mean_iou", "vegetation_detections")
 def fly(job: tuple[str, int, int, float | None]) -> dict:
     from swarmsearch.sim.build import build_simulation
     from swarmsearch.sim.runspec import RunSpec
-    from swarmsearch.sim.scoring import on_vegetation
+    from swarmsearch.sim.shape_overlaps import on_vegetation
 
     scenario, aircraft, seed, k = job
     spec = RunSpec(scenario=scenario, aircraft=aircraft, seed=seed)

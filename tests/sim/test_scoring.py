@@ -15,14 +15,13 @@ from hypothesis import strategies as st
 from swarmsearch import paper
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.planning.buildings import DetectedBuilding, detect_buildings
-from swarmsearch.sim.scoring import (
-    HEADING_ASPECT,
+from swarmsearch.sim.footprints import (
     clip_to_convex,
     intersection_area,
     polygon_rectangle,
-    score_detections,
     truth_building_dicts,
 )
+from swarmsearch.sim.scoring import HEADING_ASPECT, score_detections
 from swarmsearch.world import Building, build_world, load_scenario
 from swarmsearch.world.polygons import as_polygon, rectangle_corners, signed_area
 

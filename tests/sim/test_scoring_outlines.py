@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from swarmsearch.planning.buildings import DetectedBuilding, detect_buildings
-from swarmsearch.sim.scoring import score_detections, split_merge_errors
+from swarmsearch.sim.scoring import score_detections
+from swarmsearch.sim.shape_overlaps import split_merge_errors
 from swarmsearch.world import Building, build_world, load_scenario
 
 from .test_scoring import standin_map  # a perfect 10 ft map from the truth
@@ -70,7 +71,7 @@ def test_the_score_carries_outline_iou_and_the_errors():
         height_m=6.0,
     )
     # The exact outline, with its moment rectangle as the rectangle fields.
-    from swarmsearch.sim.scoring import polygon_rectangle
+    from swarmsearch.sim.footprints import polygon_rectangle
 
     c, length, width, heading = polygon_rectangle(ell.footprint)
     d = DetectedBuilding(0, c, length, width, heading, 6.0, ell.area_m2, 36, 6.0,

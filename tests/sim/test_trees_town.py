@@ -12,7 +12,8 @@ import pytest
 
 from swarmsearch.sim.build import build_simulation
 from swarmsearch.sim.runspec import RunSpec
-from swarmsearch.sim.scoring import score_detections, vegetation_detections
+from swarmsearch.sim.scoring import score_detections
+from swarmsearch.sim.shape_overlaps import vegetation_detections
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 TREES = str(DATA / "trees-town.toml")

@@ -20,10 +20,12 @@ from swarmsearch.fileio import plain_json
 from swarmsearch.paper import FT_M
 from swarmsearch.sensors.laser import LaserParams
 from swarmsearch.sim.config import SimConfig
+from swarmsearch.sim.footprints import truth_building_dicts
 from swarmsearch.sim.map_error import height_error
 from swarmsearch.sim.recorder import Recorder
 from swarmsearch.sim.runspec import RunSpec
-from swarmsearch.sim.scoring import score_detections, truth_building_dicts, vegetation_detections
+from swarmsearch.sim.scoring import score_detections
+from swarmsearch.sim.shape_overlaps import vegetation_detections
 from swarmsearch.sim.stop import Outcome, StopReason
 from swarmsearch.vehicles.rotorcraft import RotorcraftParams
 from swarmsearch.world import World

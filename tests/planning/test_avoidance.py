@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from swarmsearch.planning.avoidance import (
+from swarmsearch.planning.separation import (
     DEAD_RECKONING_HORIZON_S,
     dead_reckon,
     stopping_clearance,
@@ -67,12 +67,12 @@ def test_braking_from_the_clearance_stops_outside_the_separation(v, lag, a):
 
 # -- separation that survives a bad link -----------------------------------------------
 from swarmsearch.errors import ParameterError  # noqa: E402
-from swarmsearch.planning.avoidance import (  # noqa: E402
+from swarmsearch.planning.separation import separation_velocity  # noqa: E402
+from swarmsearch.planning.stale_reports import (  # noqa: E402
     SeparationParams,
     layer_altitude,
     layer_index,
     report_region,
-    separation_velocity,
     vertically_separated,
 )
 
@@ -251,12 +251,8 @@ def test_separation_params_are_validated(kw, match):
 def test_the_near_filter_never_drops_an_aircraft_the_rule_acts_on():
     # The agent passes only may_be_close's aircraft through the rule; the command must
     # be the same bits as with all of them, and every aircraft within its clearance kept.
-    from swarmsearch.planning.avoidance import (
-        may_be_close,
-        report_region,
-        separation_velocity,
-        stopping_clearance,
-    )
+    from swarmsearch.planning.separation import separation_velocity, stopping_clearance
+    from swarmsearch.planning.stale_reports import may_be_close, report_region
 
     rng = np.random.default_rng(11)
     kw = dict(max_speed_mps=6.1, max_accel_mps2=1.5)

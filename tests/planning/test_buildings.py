@@ -16,13 +16,12 @@ from scipy import ndimage
 from swarmsearch import paper
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.planning.buildings import (
-    SQUARE_ASPECT,
-    DetectedBuilding,
     detect_buildings,
     estimate_ground,
     fit_rectangles,
     threshold_mask,
 )
+from swarmsearch.planning.detected_building import SQUARE_ASPECT, DetectedBuilding
 
 A = paper.MAP_RESOLUTION_M  # the paper's 10 ft cell
 

@@ -9,11 +9,10 @@ import pytest
 
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.mapping.echo_counts import MIN_ECHO_GAP_M, EchoCounts
-from swarmsearch.planning.buildings import (
-    DETECTION_METHODS,
+from swarmsearch.planning.buildings import DETECTION_METHODS, detect_buildings
+from swarmsearch.planning.foliage import (
     FOLIAGE_ECHO_FRACTION,
     MIN_FOLIAGE_ECHOES,
-    detect_buildings,
     vegetation_blobs,
 )
 from swarmsearch.sensors.readings import LaserScan

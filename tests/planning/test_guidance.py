@@ -71,7 +71,7 @@ def test_required_altitude_off_the_map():
     others=st.lists(st.tuples(st.floats(-40, 40), st.floats(-40, 40)), min_size=1, max_size=6),
 )
 def test_separation_rule_never_increases_the_closing_speed(vx, vy, others):
-    from swarmsearch.planning.avoidance import separation_velocity
+    from swarmsearch.planning.separation import separation_velocity
 
     v0 = np.array([vx, vy])
     o = np.array(others)
@@ -96,7 +96,7 @@ def test_separation_rule_never_increases_the_closing_speed(vx, vy, others):
     others=st.lists(st.tuples(st.floats(-40, 40), st.floats(-40, 40)), min_size=1, max_size=6),
 )
 def test_separation_rule_with_the_own_velocity_never_commands_an_approach(vx, vy, wx, wy, others):
-    from swarmsearch.planning.avoidance import BRAKE_CLOSING_MPS, separation_velocity
+    from swarmsearch.planning.separation import BRAKE_CLOSING_MPS, separation_velocity
 
     o = np.array(others)
     w = np.array([wx, wy])
@@ -117,8 +117,8 @@ def _closest_approach(rule: str) -> float:
     while its guidance asks for 9 m/s (30 ft/s) at right angles: the closest A comes to
     B under the paper's rule alone ("paper"), braking first ("brake"), or a plain stop
     command ("stop", the best an acceleration-limited vehicle can do)."""
-    from swarmsearch.planning.avoidance import separation_velocity
     from swarmsearch.planning.guidance import GuidanceParams
+    from swarmsearch.planning.separation import separation_velocity
     from swarmsearch.vehicles.rotorcraft import RotorcraftParams, step
     from swarmsearch.vehicles.state import Command, State
 

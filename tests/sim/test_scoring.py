@@ -14,7 +14,8 @@ from hypothesis import strategies as st
 
 from swarmsearch import paper
 from swarmsearch.geometry.grid import GridSpec
-from swarmsearch.planning.buildings import DetectedBuilding, detect_buildings
+from swarmsearch.planning.buildings import detect_buildings
+from swarmsearch.planning.detected_building import DetectedBuilding
 from swarmsearch.sim.footprints import (
     clip_to_convex,
     intersection_area,

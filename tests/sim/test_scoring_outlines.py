@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swarmsearch.planning.buildings import DetectedBuilding, detect_buildings
+from swarmsearch.planning.buildings import detect_buildings
+from swarmsearch.planning.detected_building import DetectedBuilding
 from swarmsearch.sim.scoring import score_detections
 from swarmsearch.sim.shape_overlaps import split_merge_errors
 from swarmsearch.world import Building, build_world, load_scenario

@@ -21,7 +21,9 @@ its flat test site:
   heights and at narrow necks (:func:`swarmsearch.planning.outlines.split_blobs`);
 * an outline per building with either method: the blob's cells as a polygon, holes
   kept, moved in by the wall offset and simplified
-  (:func:`swarmsearch.planning.outlines.blob_outline`).
+  (:func:`swarmsearch.planning.outlines.blob_outline`);
+* the ``-foliage`` methods: blobs the laser saw through (tree crowns) dropped first
+  (:mod:`swarmsearch.planning.foliage`).
 
 Pipeline (:func:`detect_buildings`)::
 
@@ -49,8 +51,6 @@ buildings, trees and slopes, with numbers: ``docs/building-detection.md``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import shapely
@@ -59,6 +59,16 @@ from scipy import ndimage
 
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.paper import THRESHOLD_HEIGHT_M
+
+# DetectedBuilding is what detect_buildings returns: re-exported here, where the agent
+# imports it from.
+from swarmsearch.planning.detected_building import ROOF_TOLERANCE_M, DetectedBuilding
+from swarmsearch.planning.foliage import (
+    FOLIAGE_ECHO_FRACTION,
+    MIN_FOLIAGE_ECHOES,
+    blob_echo_shares,
+    without_foliage,
+)
 
 # The ground estimate lives in planning.ground; its names are re-exported here (issue
 # #10 split this module) so that ``from swarmsearch.planning.buildings import
@@ -82,28 +92,14 @@ __all__ = [
     "DEFAULT_GROUND_TOLERANCE_M",
     "DEFAULT_GROUND_WINDOW_M",
     "DETECTION_METHODS",
-    "FOLIAGE_ECHO_FRACTION",
-    "ROOF_TOLERANCE_M",
-    "SQUARE_ASPECT",
     "DetectedBuilding",
     "adopt_outlines",
-    "blob_echo_shares",
     "detect_buildings",
     "estimate_ground",
     "fit_rectangles",
     "threshold_mask",
-    "vegetation_blobs",
 ]
 
-ROOF_TOLERANCE_M = 0.5
-"""A blob's cell within this of the blob's median height counts as flat roof, metres
-(see :attr:`DetectedBuilding.flat_fraction`): several laser noise sigmas (10 cm), a
-sixth of the 10 ft threshold height."""
-
-SQUARE_ASPECT = 1.1
-"""A fitted rectangle with ``length / width`` below this has no meaningful heading: its
-two principal moments differ by under 21%, and one cell more or less on a staircase
-edge can turn the axis by tens of degrees."""
 
 DETECTION_METHODS = ("rectangle", "split", "rectangle-foliage", "split-foliage")
 """The detection methods: ``"rectangle"``, the paper's (every blob one building, its
@@ -114,164 +110,8 @@ with ``-foliage``: blobs the laser saw through (tree crowns) dropped first
 FOLIAGE_SUFFIX = "-foliage"
 """A method name ending so drops blobs that look like vegetation to the laser."""
 
-FOLIAGE_ECHO_FRACTION = 0.1
-"""A blob is vegetation when more than this share of the first echoes in its cells had
-a second echo behind them (:mod:`swarmsearch.mapping.echo_counts`). Measured on
-tests/data/trees-town.toml (benchmarks/trees_study.py, docs/vegetation.md): every
-building's share is 0 (the simulated beam has no width, so a roof edge never splits
-it), a crown's 0.15-0.44 at k = 0.1 / m, 0.26-0.83 at 0.3 / m, 0.33-0.84 at 1 / m. 0.2
-let 3 of 30 thin crowns (k = 0.1 / m) through; 0.1 drops them all. A real scanner's
-beam, 0.8 deg tall, splits on roof edges too: re-measure this on real scans."""
-
-MIN_FOLIAGE_ECHOES = 5
-"""Fewest first echoes in a blob for its echo share to decide: fewer, and the blob is
-kept (a building is never dropped on a handful of beams)."""
-
-MIN_FOLIAGE_CELL_ECHOES = 3
-"""Fewest first echoes in one cell for its own share to cut it off a blob (a crown
-touching a roof)."""
-
-MIN_REMNANT_CELLS = 3
-"""Smallest piece kept of a blob that lost leafy cells, cells (28 m^2 on 10 ft cells).
-A crown's low rim, where most first echoes come from the ground seen through it, has
-a share under the threshold; two such cells were left of a crown against a roof in one
-of ten runs of tests/data/trees-touch.toml and reported as a building."""
 
 _STRUCTURES = {1: ndimage.generate_binary_structure(2, 1), 2: np.ones((3, 3), dtype=bool)}
-
-
-@dataclass(frozen=True, eq=False)
-class DetectedBuilding:
-    """One detected building: a blob of the threshold image and its fitted rectangle.
-
-    Attributes
-    ----------
-    id : int
-        0, 1, ... in the order of the blobs' first cells in a row-major scan from the
-        map's south-west corner (row 0 is south): deterministic for a given map.
-    center_xy : ndarray of shape (2,), float64, read-only
-        Centre of mass of the blob's cells (x, y), metres, world ENU.
-    length_m, width_m : float
-        Sides of the rectangle with the blob's second moments, metres,
-        ``length_m >= width_m``.
-    heading_rad : float
-        Direction of the length axis, radians counterclockwise from east, in [0, pi).
-        Meaningless when the blob is nearly square (see :attr:`heading_defined`).
-    height_m : float
-        Median height of the blob's cells above the estimated ground, metres (the roof
-        of a flat-roofed building; a steeple or chimney does not move it).
-    area_m2 : float
-        Blob footprint: ``cell_count`` times the cell area, m^2.
-    cell_count : int
-        Number of map cells in the blob (>= ``min_cells``).
-    max_height_m : float
-        Highest cell of the blob above the estimated ground, metres.
-    fill_ratio : float
-        Blob area over the area of its moment rectangle (before any ``wall_offset_cells``
-        correction): 1 for a rectangle, pi/3 for a disc, well under 1 for L-shapes and
-        merged buildings, whose mass lies far from the centre.
-    flat_fraction : float
-        Share of the blob's cells within :data:`ROOF_TOLERANCE_M` of its median height:
-        1 for a flat roof, about the larger part's share for a building of two roof
-        levels, low for a tree crown (a dome).
-    outline : ndarray of shape (K, 2), float64, or None
-        The blob's outline, the outer ring counterclockwise, each vertex once, metres
-        (:func:`~swarmsearch.planning.outlines.blob_outline`); None when not known (a
-        building received over the radio as a rectangle).
-    holes : tuple of ndarray of shape (K_i, 2)
-        The outline's interior rings (courtyards), clockwise, metres.
-    echo_share : float
-        Share of the laser's first echoes in the blob's cells that had a second echo
-        behind them (``detect_buildings(echoes=...)``; a crown's mark, docs/vegetation.md);
-        nan when not known. Not part of :meth:`to_dict`.
-    """
-
-    id: int
-    center_xy: NDArray[np.float64]
-    length_m: float
-    width_m: float
-    heading_rad: float
-    height_m: float
-    area_m2: float
-    cell_count: int
-    max_height_m: float
-    fill_ratio: float = 1.0
-    flat_fraction: float = 1.0
-    outline: NDArray[np.float64] | None = None
-    holes: tuple[NDArray[np.float64], ...] = ()
-    echo_share: float = math.nan
-
-    def __post_init__(self) -> None:
-        c = np.array(self.center_xy, dtype=float)
-        if c.shape != (2,):
-            raise ValueError(f"center_xy: expected shape (2,), got {c.shape}")
-        c.setflags(write=False)
-        object.__setattr__(self, "center_xy", c)
-        rings = []
-        for name, ring in [("outline", self.outline), *(("holes", h) for h in self.holes)]:
-            if ring is None:
-                continue
-            r = np.array(ring, dtype=float)
-            if r.ndim != 2 or r.shape[1] != 2 or len(r) < 3:
-                raise ValueError(f"{name}: expected a ring of shape (K >= 3, 2), got {r.shape}")
-            r.setflags(write=False)
-            rings.append(r)
-        if self.outline is not None:
-            object.__setattr__(self, "outline", rings.pop(0))
-        object.__setattr__(self, "holes", tuple(rings))
-
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, DetectedBuilding):
-            return NotImplemented
-        if len(self.holes) != len(other.holes) or (self.outline is None) != (other.outline is None):
-            return False
-        return all(
-            np.array_equal(getattr(self, f), getattr(other, f), equal_nan=f == "echo_share")
-            for f in self.__dataclass_fields__
-            if f != "holes"
-        ) and all(np.array_equal(a, b) for a, b in zip(self.holes, other.holes, strict=True))
-
-    __hash__ = None  # type: ignore[assignment]  # an array inside: not hashable
-
-    @property
-    def aspect_ratio(self) -> float:
-        """``length_m / width_m``, >= 1."""
-        return self.length_m / self.width_m
-
-    @property
-    def heading_defined(self) -> bool:
-        """Whether the blob is elongated enough (aspect >= :data:`SQUARE_ASPECT`) for
-        its heading to mean anything."""
-        return self.aspect_ratio >= SQUARE_ASPECT
-
-    def corners(self) -> NDArray[np.float64]:
-        """Corners of the fitted rectangle, metres, shape (4, 2), counterclockwise,
-        starting at the rear right (as :func:`swarmsearch.world.polygons.rectangle_corners`)."""
-        hl, hw = 0.5 * self.length_m, 0.5 * self.width_m
-        local = np.array([[-hl, -hw], [hl, -hw], [hl, hw], [-hl, hw]])
-        c, s = math.cos(self.heading_rad), math.sin(self.heading_rad)
-        return local @ np.array([[c, s], [-s, c]]) + self.center_xy
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready description (the ``result.json`` building record).
-
-        Keys: ``id``, ``center_m`` [x, y], ``length_m``, ``width_m``, ``heading_deg``
-        (length axis, [0, 180)), ``height_m``, ``area_m2``, ``cells``, ``outline``
-        (the outer ring ``[[x, y], ...]``, metres, or None) and ``holes`` (a list of
-        such rings).
-        """
-        return {
-            "id": int(self.id),
-            "center_m": [float(self.center_xy[0]), float(self.center_xy[1])],
-            "length_m": float(self.length_m),
-            "width_m": float(self.width_m),
-            "heading_deg": math.degrees(self.heading_rad),
-            "height_m": float(self.height_m),
-            "area_m2": float(self.area_m2),
-            "cells": int(self.cell_count),
-            "outline": None if self.outline is None else self.outline.tolist(),
-            "holes": [h.tolist() for h in self.holes],
-        }
 
 
 def threshold_mask(
@@ -541,7 +381,7 @@ def detect_buildings(
         return []
     if foliage:
         structure = _STRUCTURES[connectivity]
-        mask = _without_foliage(mask, labels, n, echoes, max_echo_fraction, structure)
+        mask = without_foliage(mask, labels, n, echoes, max_echo_fraction, structure)
         labels, n = ndimage.label(mask, structure=_STRUCTURES[connectivity])
         if n == 0:
             return []
@@ -615,113 +455,6 @@ def detect_buildings(
         )
         for i in range(m)
     ]
-
-
-def _without_foliage(
-    mask: NDArray[np.bool_],
-    labels: NDArray[np.integer],
-    n: int,
-    echoes: tuple[ArrayLike, ArrayLike],
-    max_echo_fraction: float,
-    structure: NDArray[np.bool_],
-) -> NDArray[np.bool_]:
-    """The threshold image less the crowns: whole ones, and those touching roofs.
-
-    A cell is leafy when at least :data:`MIN_FOLIAGE_CELL_ECHOES` first echoes landed
-    in it and more than ``max_echo_fraction`` of them had a second. A blob most of
-    whose echoed cells are leafy (the median cell share above the threshold) is a
-    crown and goes whole, rim and all. From the others (a roof, or a roof with a crown
-    against it: one blob on 10 ft cells) the leafy cells are cut; a roof cell has no
-    second echoes, so the building keeps its cells but those under the crown. What is
-    left of a blob that lost cells stays only where the laser vouches for it: at least
-    :data:`MIN_FOLIAGE_ECHOES` first echoes, a share at most the threshold, and
-    :data:`MIN_REMNANT_CELLS` cells (the rim of a crown goes with the crown).
-    """
-    first = np.asarray(echoes[0])
-    multi = np.asarray(echoes[1])
-    echoed = mask & (first >= MIN_FOLIAGE_CELL_ECHOES)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        cell_share = np.where(echoed, multi / np.maximum(first, 1), 0.0)
-    leafy = echoed & (cell_share > max_echo_fraction)
-    if not leafy.any():
-        return mask
-    n_first, _ = blob_echo_shares(labels, n, echoes)
-    index = np.arange(1, n + 1)
-    n_echoed = np.bincount(labels[echoed], minlength=n + 1)[1:]
-    med = np.atleast_1d(ndimage.median(cell_share, np.where(echoed, labels, 0), index))
-    crown = (n_echoed > 0) & (n_first >= MIN_FOLIAGE_ECHOES) & (med > max_echo_fraction)
-    whole = np.concatenate([[False], crown])[labels]
-    cut = np.zeros(n + 1, dtype=bool)
-    cut[np.unique(labels[leafy])] = True
-    cut[0] = False
-    rest = mask & ~whole & ~leafy
-    pieces, m = ndimage.label(rest, structure=structure)
-    if m == 0:
-        return rest
-    n_first, share = blob_echo_shares(pieces, m, echoes)
-    size = np.bincount(pieces.ravel(), minlength=m + 1)[1:]
-    # The original blob of each piece (a piece lies inside one blob).
-    first_cell = ndimage.minimum(labels, pieces, np.arange(1, m + 1))
-    from_cut = cut[np.asarray(first_cell, dtype=np.int64)]
-    vouched = (
-        (n_first >= MIN_FOLIAGE_ECHOES) & (share <= max_echo_fraction) & (size >= MIN_REMNANT_CELLS)
-    )
-    drop = from_cut & ~vouched
-    return rest & ~np.concatenate([[False], drop])[pieces]
-
-
-def vegetation_blobs(
-    labels: NDArray[np.integer],
-    n: int,
-    echoes: tuple[ArrayLike, ArrayLike],
-    max_echo_fraction: float = FOLIAGE_ECHO_FRACTION,
-) -> NDArray[np.bool_]:
-    """Which of blobs 1..n the laser saw through: vegetation, not a hiding place.
-
-    Parameters
-    ----------
-    labels : ndarray of shape (R, C), int
-        Blob labels, 0 outside any blob.
-    n : int
-        Number of blobs.
-    echoes : (first, multi) of array_like of shape (R, C), int
-        Per cell, first echoes and first echoes with a second echo behind.
-    max_echo_fraction : float
-        A blob is vegetation above this share of multi-echo beams.
-
-    Returns
-    -------
-    ndarray of shape (n,), bool
-
-    >>> labels = np.array([[1, 1, 0, 2, 2]])
-    >>> first = np.array([[10, 10, 4, 6, 6]]); multi = np.array([[0, 1, 4, 5, 3]])
-    >>> vegetation_blobs(labels, 2, (first, multi)).tolist()
-    [False, True]
-    """
-    n_first, share = blob_echo_shares(labels, n, echoes)
-    return (n_first >= MIN_FOLIAGE_ECHOES) & (share > max_echo_fraction)
-
-
-def blob_echo_shares(
-    labels: NDArray[np.integer], n: int, echoes: tuple[ArrayLike, ArrayLike]
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """First echoes in each of blobs 1..n and the share of them with a second echo.
-
-    Returns
-    -------
-    n_first, share : ndarray of shape (n,), float64
-        ``share`` is nan for a blob without echoes.
-    """
-    first = np.asarray(echoes[0])
-    multi = np.asarray(echoes[1])
-    if first.shape != labels.shape or multi.shape != labels.shape:
-        raise ValueError(f"echoes: expected two arrays of shape {labels.shape}")
-    flat = np.asarray(labels).ravel()
-    n_first = np.bincount(flat, weights=first.ravel(), minlength=n + 1)[1 : n + 1]
-    n_multi = np.bincount(flat, weights=multi.ravel(), minlength=n + 1)[1 : n + 1]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        share = np.where(n_first > 0, n_multi / np.maximum(n_first, 1), np.nan)
-    return n_first, share
 
 
 def _sub_grid(grid: GridSpec, sl: tuple[slice, slice]) -> GridSpec:

@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
-from swarmsearch.planning.buildings import DetectedBuilding
+from swarmsearch.planning.detected_building import DetectedBuilding
 from swarmsearch.sim.footprints import intersection_area, truth_rectangle
 from swarmsearch.sim.shape_overlaps import SplitMerge, outline_iou, split_merge_errors
 from swarmsearch.world.scenario import Building

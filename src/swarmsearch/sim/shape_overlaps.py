@@ -1,7 +1,7 @@
 """Scores from the overlaps of detected shapes with the truth (shapely).
 
 A detection's shape is its outline (a polygon with holes,
-:attr:`~swarmsearch.planning.buildings.DetectedBuilding.outline`), or its rectangle
+:attr:`~swarmsearch.planning.detected_building.DetectedBuilding.outline`), or its rectangle
 when it has none. From their overlaps with the true footprints (and the crowns):
 split and merge errors (:func:`split_merge_errors`), the outline IoU of a match
 (:func:`outline_iou`) and the detections that are trees
@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-from swarmsearch.planning.buildings import DetectedBuilding
+from swarmsearch.planning.detected_building import DetectedBuilding
 from swarmsearch.world.scenario import Building, Vegetation
 
 __all__ = [
@@ -101,7 +101,7 @@ def vegetation_detections(
     (its radius grown by ``margin_m``) and no true footprint. Issue 14's done-when for
     vegetation asks this to be 0 with trees above the threshold (docs/vegetation.md).
 
-    >>> from swarmsearch.planning.buildings import DetectedBuilding
+    >>> from swarmsearch.planning.detected_building import DetectedBuilding
     >>> d = DetectedBuilding(0, (50.0, 50.0), 6.0, 6.0, 0.0, 7.0, 36.0, 4, 7.0)
     >>> vegetation_detections([d], [], [Vegetation(np.array([51.0, 50.0]), 3.0, 7.0)])
     1

@@ -46,8 +46,8 @@ from swarmsearch.experiments.vision_demo import (
 from swarmsearch.mapping import EvidenceGrid, HeightMap
 from swarmsearch.mapping.camera_mapping import CameraMapper
 from swarmsearch.sensors.camera import Camera
+from swarmsearch.sensors.dsm_bounds import surface_bounds
 from swarmsearch.sensors.features import FeatureDetector
-from swarmsearch.sensors.raycast import surface_bounds
 from swarmsearch.vehicles.state import State
 from swarmsearch.world import build_world, load_scenario
 from swarmsearch.world.landmarks import generate_landmarks

@@ -11,7 +11,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from swarmsearch.geometry.grid import GridSpec
-from swarmsearch.sensors.raycast import cast_rays, surface_bounds
+from swarmsearch.sensors.dsm_bounds import surface_bounds
+from swarmsearch.sensors.raycast import cast_rays
 
 TILES = [1, 3, 16]  # no coarse level, partial edge tiles, the default
 

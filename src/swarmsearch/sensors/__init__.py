@@ -7,8 +7,9 @@ never a world object; the readings they return (:mod:`swarmsearch.sensors.readin
 carry no truth.
 """
 
+from swarmsearch.sensors.dsm_bounds import SurfaceBounds, surface_bounds
 from swarmsearch.sensors.laser import LaserParams, LaserScanner
-from swarmsearch.sensors.raycast import SurfaceBounds, cast_rays, surface_bounds
+from swarmsearch.sensors.raycast import cast_rays
 from swarmsearch.sensors.readings import LaserScan
 
 __all__ = [

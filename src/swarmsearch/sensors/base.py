@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from swarmsearch.geometry.grid import GridSpec
-from swarmsearch.sensors.raycast import SurfaceBounds
+from swarmsearch.sensors.dsm_bounds import SurfaceBounds
 from swarmsearch.vehicles.state import State
 
 __all__ = ["Sensor"]

@@ -54,8 +54,9 @@ from swarmsearch.errors import ParameterError
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.sensors.camera import Camera, CameraParams
 from swarmsearch.sensors.detection_kernels import _describe, _top_per_bucket
+from swarmsearch.sensors.dsm_bounds import SurfaceBounds, surface_bounds
 from swarmsearch.sensors.landmark_tiles import _TILE_M, _project_tiles, _view_box
-from swarmsearch.sensors.raycast import SurfaceBounds, cast_rays, surface_bounds
+from swarmsearch.sensors.raycast import cast_rays
 from swarmsearch.sensors.readings import CameraFrame
 from swarmsearch.vehicles.state import State
 

@@ -26,7 +26,8 @@ from swarmsearch import paper
 from swarmsearch.geometry.frames import rot_y
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.sensors.canopy import CanopyBounds, canopy_bounds, cast_canopy
-from swarmsearch.sensors.raycast import SurfaceBounds, cast_rays, surface_bounds
+from swarmsearch.sensors.dsm_bounds import SurfaceBounds, surface_bounds
+from swarmsearch.sensors.raycast import cast_rays
 from swarmsearch.sensors.readings import LaserScan
 from swarmsearch.validate import fail, refuse
 from swarmsearch.vehicles.state import State

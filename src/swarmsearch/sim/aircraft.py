@@ -24,7 +24,7 @@ from swarmsearch.comms.signing import LinkSigning, SigningKey
 from swarmsearch.paper import MAPPING_ALTITUDE_M
 from swarmsearch.planning.aimpoint import AimpointParams
 from swarmsearch.sensors.base import Sensor
-from swarmsearch.sensors.raycast import SurfaceBounds
+from swarmsearch.sensors.dsm_bounds import SurfaceBounds
 from swarmsearch.sim.navigation import NavigationEstimator
 from swarmsearch.sim.overrides import apply_agent_overrides
 from swarmsearch.vehicles.state import Command, State

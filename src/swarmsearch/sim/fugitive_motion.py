@@ -44,7 +44,8 @@ from typing import Any
 import numpy as np
 
 from swarmsearch.agent import Agent
-from swarmsearch.sensors.raycast import cast_rays, surface_bounds
+from swarmsearch.sensors.dsm_bounds import surface_bounds
+from swarmsearch.sensors.raycast import cast_rays
 from swarmsearch.sensors.readings import Sighting
 from swarmsearch.sim.navigation import NavigationEstimator
 from swarmsearch.vehicles.state import State

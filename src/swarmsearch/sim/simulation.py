@@ -46,8 +46,8 @@ from swarmsearch.comms.signing import SigningKey
 from swarmsearch.fileio import plain_json
 from swarmsearch.paper import SEPARATION_M
 from swarmsearch.sensors.camera import CameraParams
+from swarmsearch.sensors.dsm_bounds import surface_bounds
 from swarmsearch.sensors.laser import LaserParams
-from swarmsearch.sensors.raycast import surface_bounds
 from swarmsearch.sensors.readings import Sighting
 from swarmsearch.sim.aircraft import Aircraft
 from swarmsearch.sim.config import SimConfig, steps_per

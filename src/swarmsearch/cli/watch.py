@@ -110,7 +110,8 @@ class Watch:
         if record is None and not view and mcap is None:
             return
         if record is not None or view:
-            from swarmsearch.viz.rerun_log import RerunRecorder, require_rerun
+            from swarmsearch.viz.rerun_log import RerunRecorder
+            from swarmsearch.viz.rerun_setup import require_rerun
 
             rr = require_rerun()
             self.rrd = None if record is None else _rrd_path(record, out)
@@ -173,7 +174,7 @@ class Watch:
         parts = [p for p in parts if p.exists()]
         if not parts:
             return
-        from swarmsearch.viz.rerun_log import merge_recordings
+        from swarmsearch.viz.rerun_setup import merge_recordings
 
         merge_recordings([self.rrd, *parts], self.rrd)
         for p in parts:

@@ -50,7 +50,7 @@ def _map_log(mission: Mission, aircraft_id: int) -> Any:
     record = mission.extra.get("record")
     if not record:
         return None
-    from swarmsearch.viz.rerun_log import AircraftMapLog
+    from swarmsearch.viz.rerun_maps import AircraftMapLog
 
     return AircraftMapLog.open(
         aircraft_id,

@@ -33,8 +33,11 @@ entity                            what
                                   cells received, dropped and refused frames
 ================================  ==================================================
 
-with a blueprint (:func:`mission_blueprint`): the world in 3D, one map panel per
-aircraft, the plots and the mode timeline. Frames: world ENU metres, z up.
+with a blueprint (:func:`~swarmsearch.viz.rerun_setup.mission_blueprint`): the world in
+3D, one map panel per aircraft, the plots and the mode timeline. Frames: world ENU
+metres, z up. The ``maps/<i>`` entities are each aircraft's
+:class:`~swarmsearch.viz.rerun_maps.AircraftMapLog`; colours, rasters and the surface
+mesh come from :mod:`swarmsearch.viz.rerun_drawing`.
 
 The recorder reads and never writes (a test runs a mission with and without it and
 compares ``result.json``). The ``.rrd`` format changes between Rerun's minor versions:
@@ -51,8 +54,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from swarmsearch.errors import InputError
 from swarmsearch.viz import snapshot as sn
+from swarmsearch.viz.rerun_drawing import aircraft_rgb, surface_mesh
+from swarmsearch.viz.rerun_maps import AircraftMapLog
+from swarmsearch.viz.rerun_setup import APPLICATION_ID, TIMELINE, mission_blueprint, require_rerun
 
 if TYPE_CHECKING:
     import rerun as rr
@@ -60,32 +65,9 @@ if TYPE_CHECKING:
     from swarmsearch.sim.result import RunResult
     from swarmsearch.sim.simulation import Simulation
 
-__all__ = [
-    "AircraftMapLog",
-    "RerunRecorder",
-    "merge_recordings",
-    "mission_blueprint",
-    "require_rerun",
-]
+__all__ = ["RerunRecorder"]
 
-TIMELINE = "sim_time"
-APPLICATION_ID = "swarmsearch"
 
-# Aircraft colours (RGB), cycled: tab10 without the greys.
-_PALETTE = np.array(
-    [
-        [31, 119, 180],
-        [255, 127, 14],
-        [44, 160, 44],
-        [214, 39, 40],
-        [148, 103, 189],
-        [140, 86, 75],
-        [227, 119, 194],
-        [188, 189, 34],
-        [23, 190, 207],
-    ],
-    dtype=np.uint8,
-)
 _STATUS_RGB = {
     "unsearched": (150, 150, 150),
     "claimed": (255, 165, 0),
@@ -93,164 +75,6 @@ _STATUS_RGB = {
 }
 # Up to this many aircraft every pair's horizontal distance is plotted (8: 28 series).
 _MAX_PAIR_PLOTS = 8
-
-
-def require_rerun(option: str = "record") -> Any:
-    """The ``rerun`` module, or a one-line :class:`InputError` naming ``option`` and
-    saying what to install."""
-    try:
-        import rerun
-    except ImportError:
-        raise InputError(
-            "", option, "needs rerun-sdk, not installed: pip install 'swarmsearch[view]'"
-        ) from None
-    return rerun
-
-
-def merge_recordings(sources: list[Path], target: Path) -> None:
-    """Merge ``.rrd`` files (one mission's parts: the world's and each agent's) into
-    ``target`` with the wheel's own ``rerun rrd merge`` (it keeps the blueprint);
-    written beside the target, then renamed over it."""
-    import subprocess
-    import sys
-
-    tmp = target.with_name(target.name + ".merging")
-    cmd = [sys.executable, "-m", "rerun", "rrd", "merge", "--continue-on-error", "-o", str(tmp)]
-    done = subprocess.run(
-        [*cmd, *map(str, sources)], capture_output=True, text=True, timeout=300, check=False
-    )
-    if done.returncode != 0 or not tmp.exists():
-        tmp.unlink(missing_ok=True)
-        last = (done.stderr.strip().splitlines() or ["no output"])[-1]
-        raise RuntimeError(f"rerun rrd merge failed ({done.returncode}): {last}")
-    tmp.replace(target)
-
-
-def aircraft_rgb(i: int) -> tuple[int, int, int]:
-    """The colour of aircraft ``i`` in every view (RGB bytes)."""
-    c = _PALETTE[i % len(_PALETTE)]
-    return int(c[0]), int(c[1]), int(c[2])
-
-
-def _height_rgba(layers: sn.MapLayers, z_lo: float, z_hi: float) -> NDArray[np.uint8]:
-    """RGBA (R, C, 4) of a height map: viridis by height, observed cells opaque,
-    seen-but-unconfirmed cells faint, unknown cells clear."""
-    from matplotlib import colormaps
-
-    h = layers.height
-    known = np.isfinite(h)
-    span = max(z_hi - z_lo, 1e-6)
-    u = np.clip((np.where(known, h, z_lo) - z_lo) / span, 0.0, 1.0)
-    rgba = (colormaps["viridis"](u) * 255).astype(np.uint8)
-    alpha = np.where(layers.observed, 255, np.where(known, 70, 0)).astype(np.uint8)
-    rgba[..., 3] = alpha
-    return np.ascontiguousarray(rgba)
-
-
-def _distance_rgba(distance: NDArray[np.integer]) -> NDArray[np.uint8]:
-    """RGBA (R, C, 4) of the unobserved-area distance transform: magma by distance,
-    observed cells (distance 0) clear."""
-    from matplotlib import colormaps
-
-    d = np.asarray(distance, dtype=np.float64)
-    top = max(float(d.max()), 1.0)
-    rgba = (colormaps["magma"](d / top) * 255).astype(np.uint8)
-    rgba[..., 3] = np.where(d > 0, 200, 0).astype(np.uint8)
-    return np.ascontiguousarray(rgba)
-
-
-def _grid_map(rr: Any, rgba: NDArray[np.uint8], grid: Any, z: float) -> Any:
-    """A GridMap of an (R, C, 4) raster on ``grid`` at height ``z`` m (row 0 south)."""
-    rows, cols = rgba.shape[:2]
-    return rr.GridMap(
-        data=rgba.tobytes(),
-        format=rr.components.ImageFormat(
-            width=cols, height=rows, color_model="RGBA", channel_datatype="U8"
-        ),
-        cell_size=float(grid.resolution),
-        translation=[float(grid.origin[0]), float(grid.origin[1]), float(z)],
-    )
-
-
-def _surface_mesh(world: Any, *, step_m: float = 1.0) -> tuple[NDArray, NDArray, NDArray]:
-    """The truth DSM as a triangle mesh: vertices (V, 3) m, triangles (T, 3), colours
-    (V, 3) bytes; sampled every ``step_m`` metres (at least one DSM cell)."""
-    from matplotlib import colormaps
-
-    grid = world.grid
-    k = max(1, round(step_m / grid.resolution))
-    z = np.asarray(world.dsm)[::k, ::k]
-    rows, cols = z.shape
-    gx, gy = (c[::k, ::k] for c in grid.cell_centers())
-    verts = np.column_stack([gx.ravel(), gy.ravel(), z.ravel()]).astype(np.float32)
-    idx = np.arange(rows * cols).reshape(rows, cols)
-    a, b = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel()
-    c, d = idx[1:, :-1].ravel(), idx[1:, 1:].ravel()
-    tris = np.concatenate([np.column_stack([a, b, d]), np.column_stack([a, d, c])]).astype(
-        np.uint32
-    )
-    lo, hi = float(z.min()), float(z.max())
-    u = (z.ravel() - lo) / max(hi - lo, 1e-6)
-    colours = (colormaps["cividis"](0.25 + 0.75 * u)[:, :3] * 255).astype(np.uint8)
-    return verts, tris, colours
-
-
-def mission_blueprint(n_aircraft: int) -> Any:
-    """The layout a newcomer sees first: the world in 3D (left), one map panel per
-    aircraft (tabs beside it), the plots and the mode timeline below."""
-    import rerun.blueprint as rrb
-
-    top_down = rrb.EyeControls3D(
-        kind=rrb.Eye3DKind.Orbital, position=[0.0, -60.0, 320.0], look_target=[0.0, 0.0, 0.0]
-    )
-    # Only the trails accumulate; every other entity shows its latest value.
-    world = rrb.Spatial3DView(
-        name="World (hide truth/ for the operator's view)",
-        origin="/",
-        contents=["/world/**", "/truth/**"],
-    )
-    trails = rrb.Spatial3DView(
-        name="Paths",
-        origin="/",
-        contents=["/world/trails/**", "/world/buildings", "/truth/**"],
-        time_ranges=[
-            rrb.VisibleTimeRange(
-                "sim_time",
-                start=rrb.TimeRangeBoundary.infinite(),
-                end=rrb.TimeRangeBoundary.cursor_relative(),
-            )
-        ],
-        eye_controls=top_down,
-    )
-    maps = [
-        rrb.Spatial3DView(
-            name=f"Aircraft {i}: map and plan",
-            origin="/",
-            contents=[f"/maps/{i}/**", f"/world/aircraft/{i}/**", f"/world/commands/{i}"],
-            eye_controls=top_down,
-        )
-        for i in range(n_aircraft)
-    ]
-    plots = rrb.Vertical(
-        rrb.TimeSeriesView(name="Closest pair, m", origin="/plots/separation"),
-        rrb.TimeSeriesView(name="Coverage", origin="/plots/coverage"),
-        rrb.TimeSeriesView(name="Radio", origin="/plots/radio"),
-    )
-    timeline = rrb.Vertical(
-        rrb.StateTimelineView(name="Modes", origin="/modes"),
-        rrb.TextLogView(name="Events", origin="/log"),
-    )
-    return rrb.Blueprint(
-        rrb.Vertical(
-            rrb.Horizontal(
-                rrb.Tabs(world, trails, name="Team"),
-                rrb.Tabs(*maps, name="Aircraft"),
-            ),
-            rrb.Horizontal(plots, timeline),
-            row_shares=[3, 2],
-        ),
-        collapse_panels=True,
-    )
 
 
 class _Columns:
@@ -297,177 +121,6 @@ class _Columns:
             times.clear()
             cols.clear()
         return sent
-
-
-class AircraftMapLog:
-    """One aircraft's own map and plan, logged under ``maps/<i>`` at its plans.
-
-    It reads only what that aircraft's agent holds (its height map, its last mapping
-    plan, its stand-off, its search loop, its detections), so the same code logs from
-    the one loop of ``run`` and from the agent's own process in ``fly``.
-
-    Parameters
-    ----------
-    stream : rerun.RecordingStream
-    aircraft : int
-    ground_m : float
-        Height the map rasters are drawn at, m (display only).
-    map_period_s : float
-        Least time between two logged maps, s.
-    """
-
-    def __init__(
-        self, stream: Any, aircraft: int, *, ground_m: float = 0.0, map_period_s: float = 1.0
-    ) -> None:
-        self.rr = require_rerun()
-        self.stream = stream
-        self.i = aircraft
-        self.ground_m = ground_m
-        self.map_period_s = map_period_s
-        self._map_t = -math.inf
-        self._detections_logged = False
-        self._owns_stream = False
-        self.messages = 0
-
-    @classmethod
-    def open(
-        cls,
-        aircraft: int,
-        *,
-        recording_id: str,
-        path: str | None = None,
-        grpc: str | None = None,
-        ground_m: float = 0.0,
-    ) -> AircraftMapLog:
-        """A log with its own stream into the recording ``recording_id``: to the file
-        ``path`` and/or the live viewer at ``grpc`` (an agent process's, in ``fly``)."""
-        rr = require_rerun()
-        stream = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id)
-        sinks = ([] if grpc is None else [rr.GrpcSink(grpc)]) + (
-            [] if path is None else [rr.FileSink(path)]
-        )
-        stream.set_sinks(*sinks)
-        log = cls(stream, aircraft, ground_m=ground_m)
-        log._owns_stream = True
-        return log
-
-    def close(self) -> None:
-        """Flush; close the stream if this log opened it."""
-        self.stream.flush()
-        if self._owns_stream:
-            self.stream.disconnect()
-
-    def _log(self, path: str, *archetypes: Any) -> None:
-        self.stream.log(path, *archetypes)
-        self.messages += 1
-
-    def plan(self, t: float, agent: Any, altitude_m: float) -> int:
-        """Log the aircraft's map and plan at ``t`` (s) if its period has passed;
-        returns how many messages went."""
-        if t - self._map_t < self.map_period_s - 1e-9:
-            return 0
-        layers = sn.agent_map(agent)
-        if layers is None:
-            return 0
-        before = self.messages
-        self._map_t = t
-        rr, i = self.rr, self.i
-        z_lo = self.ground_m
-        self.stream.set_time(TIMELINE, duration=float(t))
-        base = f"maps/{i}"
-        self._log(
-            f"{base}/height",
-            _grid_map(rr, _height_rgba(layers, z_lo, z_lo + 15.0), layers.grid, z_lo),
-        )
-        self._log(f"plots/coverage/{i}", rr.Scalars(float(agent.coverage())))
-        plan = getattr(agent, "last_plan", None)
-        mapping = agent.mode.value == "MAP"
-        if plan is not None and mapping:
-            # The distance transform is of the search area's cells (area_grid).
-            grid = getattr(agent, "area_grid", layers.grid)
-            distance = np.asarray(plan.distance)
-            if distance.shape == (grid.rows, grid.cols):
-                self._log(
-                    f"{base}/distance", _grid_map(rr, _distance_rgba(distance), grid, z_lo + 0.3)
-                )
-            nodes = np.asarray(plan.nodes_xy, dtype=np.float64).reshape(-1, 2)
-            if len(nodes):
-                vals = np.asarray(plan.node_values_m, dtype=np.float64)
-                zc = np.full((len(nodes), 1), z_lo + 1.0)
-                self._log(
-                    f"{base}/candidates",
-                    rr.Points3D(
-                        np.hstack([nodes, zc]),
-                        radii=np.clip(0.05 * vals, 0.4, 3.0),
-                        colors=[(255, 255, 255)],
-                    ),
-                )
-            else:
-                self._log(f"{base}/candidates", rr.Clear(recursive=False))
-            if plan.aimpoint_xy is not None:
-                a = np.asarray(plan.aimpoint_xy, dtype=np.float64)
-                self._log(
-                    f"{base}/aimpoint",
-                    rr.Points3D(
-                        [[a[0], a[1], z_lo + 1.5]],
-                        radii=2.0,
-                        colors=[(230, 30, 30)],
-                        labels=[plan.reason.split(" ", 1)[0]],
-                    ),
-                )
-            view = getattr(agent, "viewpoint", None)
-            if view is not None:
-                v = np.asarray(view.xy, dtype=np.float64)
-                self._log(
-                    f"{base}/standoff",
-                    rr.Points3D(
-                        [[v[0], v[1], altitude_m]],
-                        radii=1.2,
-                        colors=[aircraft_rgb(i)],
-                        labels=["stand-off"],
-                    ),
-                )
-        elif not mapping:
-            for name in ("distance", "candidates", "aimpoint", "standoff"):
-                self._log(f"{base}/{name}", rr.Clear(recursive=False))
-        path = getattr(agent, "search_path", None)
-        if path is not None:
-            xy = np.asarray(path, dtype=np.float64).reshape(-1, 2)
-            zz = np.full((len(xy), 1), altitude_m)
-            self._log(
-                f"{base}/search_path",
-                rr.LineStrips3D([np.hstack([xy, zz])], colors=[aircraft_rgb(i)], radii=0.3),
-            )
-        buildings = getattr(agent, "buildings", None)
-        if buildings is not None and not self._detections_logged:
-            self._detections_logged = True
-            self._log_detections(agent, layers, buildings)
-        return self.messages - before
-
-    def _log_detections(self, agent: Any, layers: sn.MapLayers, buildings: Any) -> None:
-        """The threshold image and the fitted rectangles, once the aircraft has them."""
-        from swarmsearch.planning.buildings import threshold_mask
-        from swarmsearch.planning.ground import estimate_ground
-
-        rr, i, z_lo = self.rr, self.i, self.ground_m
-        grid = getattr(agent, "map_grid", layers.grid)
-        ground = estimate_ground(layers.height, layers.observed, grid)
-        mask = threshold_mask(layers.height, ground, observed=layers.observed)
-        rgba = np.zeros((*mask.shape, 4), dtype=np.uint8)
-        rgba[mask] = (255, 255, 255, 160)
-        self._log(f"maps/{i}/threshold", _grid_map(rr, rgba, layers.grid, z_lo + 0.6))
-        boxes = sn.building_boxes(buildings)
-        strips = [
-            np.column_stack([np.vstack([b.corners, b.corners[:1]]), np.full(5, z_lo + b.height_m)])
-            for b in boxes
-        ]
-        self._log(
-            f"maps/{i}/detections",
-            rr.LineStrips3D(
-                strips, colors=[(255, 255, 0)], radii=0.3, labels=[f"B{b.id}" for b in boxes]
-            ),
-        )
-        self._log(f"log/{i}", rr.TextLog(f"has {len(boxes)} buildings"))
 
 
 class RerunRecorder:
@@ -557,7 +210,7 @@ class RerunRecorder:
         self._record_every = sim._record_every
         self.stream.send_blueprint(mission_blueprint(n))
         self._log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        verts, tris, colours = _surface_mesh(sim.world)
+        verts, tris, colours = surface_mesh(sim.world)
         self._log(
             "truth/surface",
             rr.Mesh3D(vertex_positions=verts, triangle_indices=tris, vertex_colors=colours),

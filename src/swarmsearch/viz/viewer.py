@@ -64,7 +64,7 @@ INSTALL_HINT = "pip install 'swarmsearch[view]'"
 
 def require_rerun() -> Any:
     """The ``rerun`` module, or an :class:`InputError` naming the extra to install."""
-    from swarmsearch.viz.rerun_log import require_rerun as _require
+    from swarmsearch.viz.rerun_setup import require_rerun as _require
 
     return _require("view")
 

@@ -22,6 +22,7 @@ __all__ = [
     "DEAD_RECKONING_HORIZON_S",
     "dead_reckon",
     "separation_velocity",
+    "state_reports",
     "stopping_clearance",
 ]
 
@@ -61,15 +62,25 @@ def dead_reckon(
     array([[ 0.5,  0. ],
            [10. ,  4. ]])
     """
+    p, w, rt = state_reports("dead_reckon", positions_xy, velocities_xy, report_t)
+    return p + w * np.clip(t - rt, 0.0, horizon_s)[:, None]
+
+
+def state_reports(
+    caller: str, positions_xy: ArrayLike, velocities_xy: ArrayLike, report_t: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Other aircraft's broadcast states as arrays: positions (M, 2) m, velocities
+    (M, 2) m/s, report times (M,) s; a ``ValueError`` naming ``caller`` when their
+    counts differ."""
     p = np.asarray(positions_xy, dtype=float).reshape(-1, 2)
     w = np.asarray(velocities_xy, dtype=float).reshape(-1, 2)
     rt = np.asarray(report_t, dtype=float).reshape(-1)
     if not (len(p) == len(w) == len(rt)):
         raise ValueError(
-            f"dead_reckon: expected as many positions, velocities and times, got "
+            f"{caller}: expected as many positions, velocities and times, got "
             f"{len(p)}, {len(w)}, {len(rt)}"
         )
-    return p + w * np.clip(t - rt, 0.0, horizon_s)[:, None]
+    return p, w, rt
 
 
 def stopping_clearance(

@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.paper import MAX_ACCEL_MPS2, SEPARATION_M
+from swarmsearch.planning.separation import state_reports
 from swarmsearch.validate import nonnegative, positive, refuse
 
 __all__ = [
@@ -158,14 +159,7 @@ def report_region(
     ...               max_speed_mps=4.0, max_accel_mps2=1.0)[1].tolist()
     [16.0]
     """
-    p = np.asarray(positions_xy, dtype=float).reshape(-1, 2)
-    w = np.asarray(velocities_xy, dtype=float).reshape(-1, 2)
-    rt = np.asarray(report_t, dtype=float).reshape(-1)
-    if not (len(p) == len(w) == len(rt)):
-        raise ValueError(
-            f"report_region: expected as many positions, velocities and times, got "
-            f"{len(p)}, {len(w)}, {len(rt)}"
-        )
+    p, w, rt = state_reports("report_region", positions_xy, velocities_xy, report_t)
     if not (max_speed_mps > 0.0 and max_accel_mps2 > 0.0):
         raise ValueError(
             f"report_region: expected positive limits, got {max_speed_mps}, {max_accel_mps2}"

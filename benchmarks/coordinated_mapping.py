@@ -2,7 +2,8 @@
 
     python benchmarks/coordinated_mapping.py [--aircraft 1 2 4 8] [--seeds 10]
         [--strategies voronoi lawnmower frontier partition] [--speed-fts 20]
-        [--loss 0.0] [--scenario mckenna] [--workers 2] [--out FILE.json]
+        [--loss 0.0] [--scenario mckenna] [--guidance stop pass coverage] [--workers 2]
+        [--out FILE.json]
 
 Each run flies the mission (nobody hiding) only until every aircraft has left MAP, so
 a study of many runs takes minutes, and reports the team's mapping time (the last
@@ -36,10 +37,17 @@ from swarmsearch.sim.build import build_simulation, load_world
 from swarmsearch.sim.runspec import RunSpec
 
 EXISTING = ("voronoi", "lawnmower", "frontier")
+GUIDANCE = {
+    "stop": {},
+    "pass": {"guidance.mapping": "pass"},
+    "coverage": {"guidance.viewpoint": "coverage"},
+    "pass-coverage": {"guidance.mapping": "pass", "guidance.viewpoint": "coverage"},
+}
+"""MAP guidance variants (``--guidance``): the dotted overrides of each."""
 
 
 def one_run(job: tuple) -> dict:
-    scenario, strategy, n, seed, speed_fts, loss, max_time = job
+    scenario, strategy, n, seed, speed_fts, loss, max_time, guidance, extra = job
     spec = RunSpec(
         scenario=scenario,
         aircraft=n,
@@ -50,6 +58,7 @@ def one_run(job: tuple) -> dict:
         max_time_s=max_time,
         loss=loss,
     )
+    spec = spec.with_overrides({**GUIDANCE[guidance], **dict(extra)})
     sim = build_simulation(spec)
     wall = time.perf_counter()
     while sim.t < max_time and any(a.mode is Mode.MAP for a in sim.agents):
@@ -59,7 +68,7 @@ def one_run(job: tuple) -> dict:
     mapping = None if any(e is None for e in ends) else max(ends)
     observed = float(np.mean([a.observed_area().mean() for a in sim.agents]))
     return {
-        "strategy": strategy,
+        "strategy": strategy if guidance == "stop" else f"{strategy}+{guidance}",
         "aircraft": n,
         "seed": seed,
         "loss": loss,
@@ -69,6 +78,14 @@ def one_run(job: tuple) -> dict:
         "closest_m": None if not math.isfinite(closest) else closest,
         "wall_s": time.perf_counter() - wall,
     }
+
+
+def _value(text: str) -> object:
+    """A ``--set`` value: a number when it reads as one, else the word."""
+    try:
+        return float(text)
+    except ValueError:
+        return text
 
 
 def interval(diffs: list[float]) -> tuple[float, float, float]:
@@ -142,13 +159,30 @@ def main() -> None:
     ap.add_argument("--loss", type=float, default=None, help="frame loss (default: the preset's)")
     ap.add_argument("--max-time", type=float, default=600.0)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument(
+        "--guidance",
+        nargs="+",
+        default=["stop"],
+        choices=list(GUIDANCE),
+        help="MAP's stand-off guidance (guidance.mapping, guidance.viewpoint); a strategy "
+        "flown with another than 'stop' is reported as STRATEGY+VARIANT",
+    )
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a dotted parameter override for every run (a number or a word), repeatable",
+    )
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
+    extra = tuple((k, _value(v)) for k, v in (a.split("=", 1) for a in args.set))
     jobs = [
-        (args.scenario, s, n, seed, args.speed_fts, args.loss, args.max_time)
+        (args.scenario, s, n, seed, args.speed_fts, args.loss, args.max_time, g, extra)
         for n in args.aircraft
         for seed in range(args.seeds)
         for s in args.strategies
+        for g in args.guidance
     ]
     with ProcessPoolExecutor(args.workers) as pool:
         rows = list(pool.map(one_run, jobs))

@@ -176,3 +176,43 @@ def test_a_roof_hole_taken_as_ground_is_a_courtyard_no_stand_off_sees():
     assert choose_viewpoint(aim, [0.0, float(aim[1])], 0.0, **kw).clear
     vp = choose_viewpoint(aim, [0.0, float(aim[1])], 0.0, target_z_m=0.0, **kw)
     assert not vp.clear and math.dist(vp.xy, aim) == pytest.approx(40.0)
+
+
+def _corridor():
+    """An east-west gap (y 44..70) between two 7 m blocks; its middle unobserved."""
+    surface = np.zeros(GRID.shape)
+    surface[35:40, 10:40] = 7.0  # north block, y 70..80, x 20..80
+    surface[15:22, 10:40] = 7.0  # south block, y 30..44
+    unobserved = np.zeros(GRID.shape, bool)
+    unobserved[22:35, 24:36] = True  # the gap, x 48..72
+    return surface, unobserved
+
+
+def _view(surface, unobserved, **kw):
+    return choose_viewpoint(
+        [60.0, 55.0], [60.0, 119.0], 0.0, grid=GRID, surface=surface, sensor_z_m=22.86,
+        ground_m=0.0, view_range_m=40.0, unobserved=unobserved, **kw,
+    )  # fmt: skip
+
+
+def test_the_coverage_rule_views_a_pocket_along_its_gap():
+    surface, unobserved = _corridor()
+    nearest = _view(surface, None)
+    # From the north (the aircraft's side) the aimpoint is in view, but the north
+    # block's shadow (12 m at the fan's 30 degree slant) hides a third of the gap.
+    np.testing.assert_allclose(nearest.xy, [60.0, 95.0])
+    best = _view(surface, unobserved, pocket_radius_m=12.0, near_best=1.0)
+    assert best.clear and abs(best.xy[1] - 55.0) <= 20.0 + 1e-9  # along the gap
+    assert best.yaw_rad == pytest.approx(math.atan2(55.0 - best.xy[1], 60.0 - best.xy[0]))
+    # The default takes the nearest stand-off that sees 80 % of the best: off the north.
+    near = _view(surface, unobserved, pocket_radius_m=12.0)
+    assert near.clear and near.xy[1] < 95.0 - 1.0
+    assert math.hypot(*(near.xy - [60.0, 55.0])) == pytest.approx(40.0)
+
+
+def test_the_coverage_rule_falls_back_to_the_nearest_without_a_pocket():
+    surface, unobserved = _corridor()
+    nearest = _view(surface, None)
+    for mask, radius in ((np.zeros(GRID.shape, bool), 12.0), (unobserved, 0.0)):
+        vp = _view(surface, mask, pocket_radius_m=radius)
+        np.testing.assert_allclose(vp.xy, nearest.xy)

@@ -74,6 +74,11 @@ ADDED_KEYS: tuple[tuple[str, ...], ...] = (
     ("mapping",),
     ("parameters", "agent", "mapping"),
     ("parameters", "agent", "nav_accuracy"),
+    # Issue 15, MAP's guidance options (docs/strategies.md): the paper's by default.
+    ("parameters", "agent", "guidance", "mapping"),
+    ("parameters", "agent", "guidance", "pass_s"),
+    ("parameters", "agent", "guidance", "viewpoint"),
+    ("parameters", "agent", "guidance", "pocket_radius_m"),
 )
 """Paths into ``result.json`` added after the golden files were written: documented
 additions to the parameter echo, not changes of any result (``*``: every list item)."""

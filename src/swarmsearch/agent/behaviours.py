@@ -54,7 +54,7 @@ from swarmsearch.planning.buildings import (
     detect_buildings,
 )
 from swarmsearch.planning.ground import estimate_ground
-from swarmsearch.planning.guidance import approach_velocity, orbit_velocity
+from swarmsearch.planning.guidance import PassThrough, approach_velocity, orbit_velocity
 from swarmsearch.planning.search_path import loop_waypoints
 from swarmsearch.planning.sequencing import legitimate_claims, select_next
 from swarmsearch.planning.strategies import MappingStrategy, TeamAwareStrategy
@@ -205,6 +205,11 @@ class MapArea:
         self.aimpoint: NDArray[np.float64] | None = None
         self.viewpoint: Viewpoint | None = None
         self.last_plan: MappingPlan | None = None
+        g = ctx.config.guidance
+        # The pass guidance keeps its phase per goal; the paper's needs no state.
+        self.passing = (
+            PassThrough(g, ctx.config.aimpoint.set_aside_radius_m) if g.mapping == "pass" else None
+        )
 
     def plan(self, t: float, est: State) -> Change | None:
         ctx, cfg = self.ctx, self.ctx.config
@@ -233,12 +238,18 @@ class MapArea:
             # be a courtyard.
             retry = self.planner.current_attempts > 0
             self.viewpoint = self.view(
-                self.aimpoint, est, cfg.ground_reference_m if retry else None
+                self.aimpoint,
+                est,
+                cfg.ground_reference_m if retry else None,
+                pocket=cfg.guidance.viewpoint == "coverage",
             )
         return None
 
-    def view(self, aim: NDArray[np.float64], est: State, target_z: float | None) -> Viewpoint:
-        """The stand-off from which ``aim`` (2,) m is seen over the own map."""
+    def view(
+        self, aim: NDArray[np.float64], est: State, target_z: float | None, *, pocket: bool = False
+    ) -> Viewpoint:
+        """The stand-off from which ``aim`` (2,) m is seen over the own map (``pocket``:
+        the one that sees nearly the most of the unobserved cells round it)."""
         cfg = self.ctx.config
         return choose_viewpoint(
             aim,
@@ -251,19 +262,31 @@ class MapArea:
             ground_m=cfg.ground_reference_m + self.ctx.mission.map_frame_z,
             view_range_m=cfg.aimpoint.view_range_m,
             target_z_m=target_z,
+            unobserved=~self.ctx.height_map.observed if pocket else None,
+            pocket_radius_m=cfg.guidance.pocket_radius_m,
         )
 
     def command(self, t: float, est: State, altitude_z: float) -> Command:
         if self.viewpoint is None:
             return self.ctx.hover(altitude_z)
         g = self.ctx.config.guidance
-        v = approach_velocity(
-            est.position[:2],
-            self.viewpoint.xy,
-            self.ctx.config.speed_mps,
-            braking_accel_mps2=g.braking_accel_mps2,
-            arrive_radius_m=g.arrive_radius_m,
-        )
+        if self.passing is not None and self.aimpoint is not None:
+            v = self.passing.velocity(
+                t,
+                est.position[:2],
+                est.velocity[:2],
+                self.viewpoint.xy,
+                self.aimpoint,
+                self.ctx.config.speed_mps,
+            )
+        else:
+            v = approach_velocity(
+                est.position[:2],
+                self.viewpoint.xy,
+                self.ctx.config.speed_mps,
+                braking_accel_mps2=g.braking_accel_mps2,
+                arrive_radius_m=g.arrive_radius_m,
+            )
         return Command(v, altitude_z, self.viewpoint.yaw_rad)
 
 

@@ -21,8 +21,19 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from swarmsearch.paper import MAX_ACCEL_MPS2
-from swarmsearch.validate import positive
+from swarmsearch.paper import MAP_RESOLUTION_M, MAX_ACCEL_MPS2
+from swarmsearch.validate import one_of, positive
+
+VIEWPOINT_RULES = ("nearest", "coverage")
+"""Where MAP stands to view an aimpoint: ``nearest`` (the nearest stand-off with a
+clear line of sight to it) or ``coverage`` (the nearest of those that see nearly the
+most of the unobserved pocket round it;
+:func:`~swarmsearch.planning.viewpoint.choose_viewpoint`)."""
+
+MAPPING_GUIDANCE = ("stop", "pass")
+"""How MAP flies to a stand-off: ``stop`` (the paper's: arrive and hold until the
+planner chooses another aimpoint) or ``pass`` (fly through it at speed; see
+:class:`PassThrough`)."""
 
 
 @dataclass(frozen=True)
@@ -43,6 +54,19 @@ class GuidanceParams:
         Radius of the LOITER orbit, metres.
     loiter_speed_mps : float
         Upper bound on the LOITER orbit speed, m/s.
+    mapping : str
+        MAP's approach to a stand-off, one of :data:`MAPPING_GUIDANCE`. Default
+        ``"stop"``, the paper's.
+    viewpoint : str
+        Where MAP stands, one of :data:`VIEWPOINT_RULES`. Default ``"nearest"``.
+    pocket_radius_m : float
+        With ``viewpoint = "coverage"``: radius of the pocket round the aimpoint
+        whose unobserved cells a stand-off is scored by, m. Default 4 map cells.
+    pass_s : float
+        With ``mapping = "pass"``: how long the aircraft keeps its speed beyond the
+        stand-off before it turns back to hold there, s. Default 1.5 s: a plan update
+        (at most 1 Hz) falls in it, so an aimpoint the pass has seen is replaced
+        before the aircraft slows.
     """
 
     braking_accel_mps2: float = 0.8 * MAX_ACCEL_MPS2
@@ -50,6 +74,10 @@ class GuidanceParams:
     response_time_s: float = 1.0
     loiter_radius_m: float = 40.0
     loiter_speed_mps: float = 4.0
+    mapping: str = "stop"
+    pass_s: float = 1.5
+    viewpoint: str = "nearest"
+    pocket_radius_m: float = 4 * MAP_RESOLUTION_M
 
     def __post_init__(self) -> None:
         positive(
@@ -59,7 +87,11 @@ class GuidanceParams:
             "response_time_s",
             "loiter_radius_m",
             "loiter_speed_mps",
+            "pass_s",
+            "pocket_radius_m",
         )
+        one_of(self, "mapping", MAPPING_GUIDANCE)
+        one_of(self, "viewpoint", VIEWPOINT_RULES)
 
 
 def approach_velocity(
@@ -115,3 +147,98 @@ def orbit_velocity(
     v = tangent * speed_mps - radial * (gain_per_s * (dist - radius_m))
     n = math.hypot(v[0], v[1])
     return v * (speed_mps / n) if n > speed_mps else v
+
+
+class PassThrough:
+    """MAP's ``pass`` guidance: fly through each stand-off at speed, come back if needed.
+
+    A forward-looking pushbroom (the LD-MRS: four layers over 3.2 degrees, pitched
+    down) sees the ground in a band a few metres deep at its view range. An aircraft
+    that brakes to a hold at the stand-off (``stop``, the paper's) sees that same band
+    while it waits for the planner, and it slows for each aimpoint. One that flies
+    through the stand-off at speed sweeps the band over the aimpoint as it crosses the
+    view range; the next plan update (at most a second later) replaces an aimpoint so
+    seen, and the aircraft turns for the next one without having stopped.
+
+    Three phases per goal:
+
+    1. *approach*: full speed toward the stand-off, no braking;
+    2. *through*: once it is crossed (within ``arrive_radius_m``, or the stand-off
+       falls behind the aircraft's velocity), the crossing's velocity is held for
+       ``pass_s``;
+    3. *back*: the paper's approach (:func:`approach_velocity`) to the stand-off,
+       braking and holding there, for an aimpoint the pass did not see (a pocket the
+       band crossed too fast, or saw only from the stand-off itself).
+
+    A new goal (an aimpoint more than ``same_goal_m`` from the last) starts again at
+    the approach. The state is the aircraft's own (one per MAP handler).
+
+    Parameters
+    ----------
+    params : GuidanceParams
+        ``braking_accel_mps2``, ``arrive_radius_m`` and ``pass_s`` are read.
+    same_goal_m : float
+        An aimpoint this close to the previous one is the same goal, m (the planner's
+        place radius: an unobserved region's node moves as it shrinks).
+    """
+
+    CATCH_M = 10.0
+    """The stand-off counts as crossed only within this distance, m (an aircraft
+    flying away from a far stand-off has not passed it)."""
+
+    def __init__(self, params: GuidanceParams, same_goal_m: float) -> None:
+        self.params = params
+        self.same_goal_m = float(same_goal_m)
+        self.phase = "approach"
+        self._aim: tuple[float, float] | None = None
+        self._through_until = -math.inf
+        self._through_v = np.zeros(2)
+
+    def velocity(
+        self,
+        t: float,
+        position_xy: NDArray[np.float64],
+        velocity_xy: NDArray[np.float64],
+        stand_off_xy: NDArray[np.float64],
+        aim_xy: NDArray[np.float64],
+        speed_mps: float,
+    ) -> NDArray[np.float64]:
+        """Velocity command (2,) m/s at time ``t`` (s), from the estimated position and
+        velocity (2,) toward ``stand_off_xy`` (2,) for viewing ``aim_xy`` (2,), all m."""
+        ax, ay = float(aim_xy[0]), float(aim_xy[1])
+        if self._aim is None or math.hypot(ax - self._aim[0], ay - self._aim[1]) > self.same_goal_m:
+            self.phase = "approach"
+        self._aim = (ax, ay)
+        prm = self.params
+        d = np.asarray(stand_off_xy, dtype=float) - np.asarray(position_xy, dtype=float)
+        dist = math.hypot(d[0], d[1])
+        if self.phase == "approach":
+            # Crossed: at the stand-off, past it along the track, or at the view range
+            # (the stand-off is re-chosen as the nearest clear one at every plan, so
+            # it can keep a few metres ahead of an aircraft flying toward it).
+            near = dist < self.CATCH_M
+            behind = near and float(d @ velocity_xy) <= 0.0
+            reach = math.hypot(stand_off_xy[0] - ax, stand_off_xy[1] - ay)
+            inside = near and math.hypot(position_xy[0] - ax, position_xy[1] - ay) <= reach
+            if dist > prm.arrive_radius_m and not behind and not inside:
+                return d * (speed_mps / dist)
+            # Crossed: keep the way it was going (or, from a standstill, the way to
+            # the stand-off) at full speed for a moment.
+            v = np.asarray(velocity_xy, dtype=float)
+            n = math.hypot(v[0], v[1])
+            if n < 0.1 * speed_mps:
+                v, n = d, dist
+            self._through_v = v * (speed_mps / n) if n > 0.0 else np.zeros(2)
+            self._through_until = t + prm.pass_s
+            self.phase = "through"
+        if self.phase == "through":
+            if t < self._through_until:
+                return self._through_v.copy()
+            self.phase = "back"
+        return approach_velocity(
+            position_xy,
+            stand_off_xy,
+            speed_mps,
+            braking_accel_mps2=prm.braking_accel_mps2,
+            arrive_radius_m=prm.arrive_radius_m,
+        )

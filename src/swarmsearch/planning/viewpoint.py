@@ -165,6 +165,39 @@ def line_of_sight_clear(
     )
 
 
+@njit(cache=True)
+def _visible_counts(
+    surface: NDArray[np.float64],
+    ox: float,
+    oy: float,
+    res: float,
+    sources_xy: NDArray[np.float64],
+    source_z: float,
+    targets_xy: NDArray[np.float64],
+    target_z: float,
+    skip_end_m: float,
+) -> NDArray[np.int64]:
+    # For each source (K, 2), how many targets (M, 2) it sees over the surface.
+    out = np.zeros(sources_xy.shape[0], np.int64)
+    for k in range(sources_xy.shape[0]):
+        for m in range(targets_xy.shape[0]):
+            if not _line_blocked(
+                surface,
+                ox,
+                oy,
+                res,
+                sources_xy[k, 0],
+                sources_xy[k, 1],
+                source_z,
+                targets_xy[m, 0],
+                targets_xy[m, 1],
+                target_z,
+                skip_end_m,
+            ):
+                out[k] += 1
+    return out
+
+
 def target_height(
     surface: NDArray[np.float64], row: int, col: int, ground_m: float, *, window: int = 7
 ) -> float:
@@ -242,6 +275,9 @@ def choose_viewpoint(
     view_range_m: float,
     n_bearings: int = 24,
     target_z_m: float | None = None,
+    unobserved: NDArray[np.bool_] | None = None,
+    pocket_radius_m: float = 0.0,
+    near_best: float = 0.8,
 ) -> Viewpoint:
     """The nearest stand-off from the aimpoint with a clear line of sight.
 
@@ -270,6 +306,18 @@ def choose_viewpoint(
     target_z_m : float, optional
         The height to aim at, metres; default :func:`target_height` (e.g. ``ground_m``
         to view a hole in a roof as a courtyard).
+    unobserved : ndarray of shape (R, C), bool, optional
+        The own map's unobserved cells. Given (with ``pocket_radius_m`` > 0), the
+        stand-offs are scored by how many unobserved cells within
+        ``pocket_radius_m`` of the aimpoint each one sees over the map (at the
+        target's height), and the nearest of those that see at least ``near_best``
+        of the best count wins: a pocket between two buildings is seen from along
+        the gap, not from the nearest stand-off that clears only its centre. When no
+        stand-off sees any of them, the rule above applies.
+    pocket_radius_m : float
+        Radius of the pocket round the aimpoint, metres.
+    near_best : float
+        Share of the best count that a stand-off must see to be taken, in (0, 1].
 
     Examples
     --------
@@ -298,6 +346,13 @@ def choose_viewpoint(
     standoff = standoff_distance(view_range_m, sensor_z_m, target_z, ground_m)
     best: tuple[float, NDArray[np.float64]] | None = None
     fallback = aim + standoff * np.array([math.cos(direct), math.sin(direct)])
+    if unobserved is not None and pocket_radius_m > 0.0:
+        seen = _best_coverage(
+            aim, p, bearings, standoff, grid, surface, sensor_z_m, target_z,
+            unobserved, pocket_radius_m, near_best,
+        )  # fmt: skip
+        if seen is not None:
+            return seen
     for b in bearings:
         xy = aim + standoff * np.array([math.cos(b), math.sin(b)])
         if not line_of_sight_clear(
@@ -314,3 +369,48 @@ def choose_viewpoint(
     chosen, clear = (fallback, False) if best is None else (best[1], True)
     yaw = math.atan2(aim[1] - chosen[1], aim[0] - chosen[0])
     return Viewpoint(chosen, yaw, clear)
+
+
+def _best_coverage(
+    aim: NDArray[np.float64],
+    position: NDArray[np.float64],
+    bearings: list[float],
+    standoff: float,
+    grid: GridSpec,
+    surface: NDArray[np.float64],
+    sensor_z_m: float,
+    target_z: float,
+    unobserved: NDArray[np.bool_],
+    radius_m: float,
+    near_best: float,
+) -> Viewpoint | None:
+    """The nearest stand-off that sees nearly the most of the pocket, or None if none
+    sees any of it (see :func:`choose_viewpoint`)."""
+    r, c = (int(v) for v in grid.world_to_cell(aim))
+    k = int(math.ceil(radius_m / grid.resolution))
+    r0, r1 = max(r - k, 0), min(r + k + 1, grid.rows)
+    c0, c1 = max(c - k, 0), min(c + k + 1, grid.cols)
+    rows, cols = np.nonzero(unobserved[r0:r1, c0:c1])
+    cells = grid.cell_to_world(rows + r0, cols + c0)
+    cells = cells[np.hypot(cells[:, 0] - aim[0], cells[:, 1] - aim[1]) <= radius_m]
+    if cells.shape[0] == 0:
+        return None
+    sources = aim + standoff * np.column_stack([np.cos(bearings), np.sin(bearings)])
+    counts = _visible_counts(
+        np.ascontiguousarray(surface, dtype=np.float64),
+        grid.origin[0],
+        grid.origin[1],
+        grid.resolution,
+        np.ascontiguousarray(sources),
+        sensor_z_m,
+        np.ascontiguousarray(cells, dtype=np.float64),
+        target_z,
+        1.5 * grid.resolution,
+    )
+    top = int(counts.max())
+    if top == 0:
+        return None
+    good = np.flatnonzero(counts >= near_best * top)
+    travel = np.hypot(sources[good, 0] - position[0], sources[good, 1] - position[1])
+    xy = sources[good[int(np.argmin(travel))]]
+    return Viewpoint(xy, math.atan2(aim[1] - xy[1], aim[0] - xy[0]), True)

@@ -7,7 +7,8 @@
 Reads ``DIR/results.csv`` (written by ``swarmsearch sweep``) and writes ``report.md``,
 ``summary.json``, ``bounds.csv`` and the figures into ``--out`` (default
 ``DIR/report``), atomically (:func:`swarmsearch.experiments.report.write_report`).
-Prints where the report is and the verdict on each of the paper's claims. A missing,
+Prints where the report is and the verdict on each of the paper's claims and of the
+strategy study's claims (s1)-(s7). A missing,
 empty or malformed ``results.csv`` gets one line on stderr and exit status 2.
 
 This module exposes :func:`add_parser` (registers the subcommand on the main
@@ -75,6 +76,6 @@ def run(args: argparse.Namespace) -> int:
         summary = json.loads((path.parent / "summary.json").read_text(encoding="utf-8"))
         print(f"report written to {path}")
         print(f"  {summary['runs']} runs, {summary['failed']} failed")
-        for claim in summary["claims"]:
+        for claim in summary["claims"] + summary.get("strategy_claims", []):
             print(f"  {claim['name']}: {claim['verdict']}")
     return 0

@@ -43,6 +43,10 @@ value); a key may be in one of the two tables, not both:
 ``max_time``            simulated time limit, s (> 0; default 1800)
 ``fugitive_emerges``    ``"search"`` or ``"any"`` (:class:`~swarmsearch.sim.simulation.SimConfig`)
 ``fugitive_moves``      ``true``: he runs between buildings unseen (docs/fugitive.md)
+``fugitive_speed``      his running speed, m/s (> 0), replacing the scenario's
+                        ``[fugitive] speed``; only with ``fugitive_moves = true``
+``fugitive_rate``       how often he decides to run, per s (>= 0), replacing
+                        ``[fugitive] move_rate``; only with ``fugitive_moves = true``
 ``fugitive``            where he hides: a building index of the scenario, ``"seed"``
                         (drawn from the run's seed, the default) or ``"none"`` (nobody)
 ``nav``                 navigation error preset: ``"truth"`` (default), ``"dgps"``, ``"gps"``
@@ -68,13 +72,15 @@ such; a scenario file by its absolute path (so a study folder that moves gets ne
 keys). :func:`point_key` is the first 16 hex digits of the SHA-256 of the point's
 canonical JSON (sorted keys, no spaces, ASCII; a whole float written as an integer,
 so ``20`` and ``20.0`` are one point).
+
+The keys are made in :mod:`swarmsearch.experiments.spec_keys` and the parameters
+checked in :mod:`swarmsearch.experiments.spec_params`; their public names are
+re-exported here.
 """
 
 from __future__ import annotations
 
-import hashlib
 import itertools
-import json
 import math
 import re
 from collections.abc import Mapping
@@ -84,8 +90,16 @@ from importlib.resources.abc import Traversable
 from pathlib import Path
 from typing import Any
 
-from swarmsearch.errors import InputError, ParameterError
-from swarmsearch.inputs import Reader, builtin_names, is_number, locate, parse_toml, read_toml, show
+from swarmsearch.errors import InputError
+from swarmsearch.experiments.spec_keys import canonical_json, point_key
+from swarmsearch.experiments.spec_params import (
+    PARAMETER_KEYS,
+    check_overrides,
+    check_points,
+    check_value,
+    strategy_names,
+)
+from swarmsearch.inputs import Reader, builtin_names, locate, parse_toml, read_toml, show
 
 __all__ = [
     "PARAMETER_KEYS",
@@ -101,30 +115,9 @@ __all__ = [
     "strategy_names",
 ]
 
-PARAMETER_KEYS: tuple[str, ...] = (
-    "speed_fts",
-    "speed_mps",
-    "aircraft",
-    "strategy",
-    "search",
-    "sensors",
-    "network",
-    "loss",
-    "latency",
-    "bandwidth",
-    "max_time",
-    "fugitive_emerges",
-    "fugitive_moves",
-    "nav",
-    "fugitive",
-)
-"""The plain (undotted) keys allowed in ``[grid]`` and ``[fixed]``."""
-
 _TOP_KEYS = ("name", "description", "scenario", "seeds", "record", "grid", "fixed")
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*\Z")
 _DOTTED = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\.[A-Za-z_][A-Za-z0-9_]*\Z")
-# Whole floats below 2**53 are written as integers in the canonical form: exact there.
-_EXACT_INT = 2.0**53
 
 
 class SpecError(InputError):
@@ -136,60 +129,6 @@ class SpecError(InputError):
     >>> str(SpecError("a.toml", "grid.aircraft[0]", "expected a whole number >= 1, got 0"))
     'a.toml: grid.aircraft[0]: expected a whole number >= 1, got 0'
     """
-
-
-def _normalise(value: Any) -> Any:
-    """A JSON-ready value with whole floats as integers (``20.0`` -> ``20``)."""
-    if value is None or isinstance(value, bool | str):
-        return value
-    if isinstance(value, int):
-        return int(value)
-    if isinstance(value, float):
-        if not math.isfinite(value):
-            raise ValueError(f"expected a finite number, got {value!r}")
-        if value.is_integer() and abs(value) < _EXACT_INT:
-            return int(value)
-        return value
-    if hasattr(value, "item") and callable(value.item):  # numpy scalars
-        return _normalise(value.item())
-    if isinstance(value, list | tuple):
-        return [_normalise(v) for v in value]
-    if isinstance(value, Mapping):
-        return {str(k): _normalise(v) for k, v in value.items()}
-    raise TypeError(f"cannot put a {type(value).__name__} in a point: {value!r}")
-
-
-def canonical_json(value: Any) -> str:
-    """The canonical JSON text of a point (or any plain value) that keys are hashed from.
-
-    Sorted keys, no spaces, ASCII only, whole floats as integers; other floats in
-    Python's shortest round-trip form (the same on every platform and version).
-
-    >>> canonical_json({"speed_fts": 20.0, "aircraft": 1, "loss": 0.25})
-    '{"aircraft":1,"loss":0.25,"speed_fts":20}'
-    """
-    return json.dumps(
-        _normalise(value), sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False
-    )
-
-
-def point_key(point: Mapping[str, Any]) -> str:
-    """A run's stable name: the first 16 hex digits of SHA-256 of its canonical JSON.
-
-    >>> point_key({"scenario": "tiny", "speed_fts": 20, "seed": 0})
-    'f3f108675b061839'
-    >>> point_key({"seed": 0, "speed_fts": 20.0, "scenario": "tiny"})
-    'f3f108675b061839'
-    """
-    return hashlib.sha256(canonical_json(dict(point)).encode("ascii")).hexdigest()[:16]
-
-
-def strategy_names() -> tuple[str, ...]:
-    """The mapping strategies a spec may name (``"voronoi"``, the paper's, first), with
-    the installed ``swarmsearch.strategies`` plugins' names after the built-ins."""
-    from swarmsearch.planning.strategies import strategy_names as names
-
-    return names()
 
 
 @dataclass(frozen=True)
@@ -273,71 +212,6 @@ class Spec:
                 "fixed": self.fixed,
             }
         )
-
-
-def _check_value(r: Reader, key: str, value: Any, where: str) -> None:
-    """Check one plain parameter's value (dotted ones are checked per point)."""
-    if key in ("speed_fts", "speed_mps", "max_time", "bandwidth"):
-        r.number(value, where, sign="positive")
-    elif key == "aircraft":
-        r.whole(value, where, minimum=1)
-    elif key == "loss":
-        if not (is_number(value) and 0 <= value <= 1):
-            r.expect(where, "a probability in [0, 1]", value)
-    elif key == "latency":
-        r.number(value, where, sign="nonnegative", expected="a number of seconds >= 0")
-    elif key == "strategy":
-        names = strategy_names()
-        if not isinstance(value, str) or value not in names:
-            r.expect(where, f"one of {', '.join(map(repr, names))}", value)
-    elif key == "search":
-        from swarmsearch.planning.allocation import SEARCH_RULES
-
-        if not isinstance(value, str) or value not in SEARCH_RULES:
-            r.expect(where, f"one of {', '.join(map(repr, SEARCH_RULES))}", value)
-    elif key == "network":
-        from swarmsearch.comms.presets import PRESETS
-
-        if not isinstance(value, str) or value not in PRESETS:
-            r.expect(where, f"a network preset, one of {', '.join(PRESETS)}", value)
-    elif key == "fugitive_emerges":
-        from swarmsearch.sim.runspec import FUGITIVE_EMERGES
-
-        if not isinstance(value, str) or value not in FUGITIVE_EMERGES:
-            r.expect(where, f"one of {', '.join(map(repr, FUGITIVE_EMERGES))}", value)
-    elif key == "fugitive_moves":
-        if not isinstance(value, bool):
-            r.expect(where, "true or false", value)
-    elif key == "fugitive":
-        from swarmsearch.world import FUGITIVE_CHOICES
-
-        index = isinstance(value, int) and not isinstance(value, bool) and value >= 0
-        if not (index or (isinstance(value, str) and value in FUGITIVE_CHOICES)):
-            r.expect(where, 'a building index >= 0, "seed" or "none"', value)
-    elif key == "nav":
-        from swarmsearch.sim.navigation import NAVIGATION_PRESETS
-
-        if not isinstance(value, str) or value not in NAVIGATION_PRESETS:
-            r.expect(where, f"a navigation preset, one of {', '.join(NAVIGATION_PRESETS)}", value)
-    elif key == "sensors":
-        from swarmsearch.world import SENSOR_KINDS
-
-        kinds = value.split(",") if isinstance(value, str) else None
-        if not kinds or any(k.strip() not in SENSOR_KINDS for k in kinds):
-            r.expect(
-                where,
-                f"a comma-separated list of {', '.join(SENSOR_KINDS)} (one per aircraft)",
-                value,
-            )
-    elif not _plain(value):
-        r.expect(where, "a finite number, string, boolean or a list of them", value)
-
-
-def _plain(value: Any) -> bool:
-    """Whether a dotted parameter's value is one a point can hold (and hash): no NaN."""
-    if isinstance(value, list):
-        return all(_plain(v) for v in value)
-    return isinstance(value, str | bool) or is_number(value)
 
 
 def _flatten(r: Reader, table: Any, section: str) -> dict[str, Any]:
@@ -433,99 +307,6 @@ def _read_scenarios(r: Reader, value: Any, base_dir: Path) -> tuple[str, ...]:
     return tuple(out)
 
 
-def _check_points(r: Reader, spec: Spec, origin: dict[str, str]) -> None:
-    """Build each point's network and dotted parameters once, as the run will."""
-    from swarmsearch.comms.presets import network_params
-    from swarmsearch.world import load_scenario, with_fugitive
-
-    scenarios = {s: load_scenario(s) for s in spec.scenarios}
-    networks = {s: sc.network for s, sc in scenarios.items()}
-    hiding: set[str] = set()
-    seen: set[str] = set()
-    for point in spec.points():
-        if "fugitive" in point:
-            probe = canonical_json([point["scenario"], point["fugitive"]])
-            if probe not in hiding:
-                hiding.add(probe)
-                try:
-                    with_fugitive(scenarios[point["scenario"]], point["fugitive"])
-                except ParameterError as exc:
-                    r.fail(origin["fugitive"], f"{exc} (scenario {point['scenario']})")
-        net = {k: point[k] for k in ("network", "loss", "latency", "bandwidth") if k in point}
-        dotted = {k: v for k, v in point.items() if "." in k}
-        probe = canonical_json([point["scenario"], net, dotted])
-        if probe in seen:
-            continue
-        seen.add(probe)
-        table = dict(networks[point["scenario"]])
-        if "network" in net:
-            table["preset"] = net["network"]
-        try:
-            network_params(
-                table,
-                loss=net.get("loss"),
-                latency=net.get("latency"),
-                bandwidth=net.get("bandwidth"),
-            )
-        except (InputError, ParameterError) as exc:
-            keys = [k for k in net if k != "network"] or ["network"]
-            r.fail(origin[keys[0]], f"{exc} (for {canonical_json(net)})")
-        try:
-            check_overrides(dotted)
-        except InputError as exc:  # an unknown key or a wrong type: it names the key
-            r.fail(origin.get(exc.field, "fixed"), exc.detail)
-        except ValueError as exc:  # a ParameterError; some records still raise ValueError
-            msg = str(exc)
-            # The key the message is about: named whole, else by its field's name.
-            named = [k for k in dotted if k in msg] or [
-                k for k in dotted if k.partition(".")[2] in msg
-            ]
-            bad = (named or list(dotted) or [""])[0]
-            r.fail(origin.get(bad, "fixed"), msg)
-
-
-def check_overrides(overrides: Mapping[str, Any]) -> None:
-    """Check dotted parameters by applying them to default instances of their records.
-
-    An unknown key or a value of the wrong type is an
-    :class:`~swarmsearch.errors.InputError` naming the key in its ``field``; a value
-    the record refuses is its :class:`~swarmsearch.errors.ParameterError`.
-
-    The overrides are applied the way :class:`~swarmsearch.sim.simulation.Simulation`
-    applies them; checks that need a whole mission (a ``sim.dt_s`` that does not
-    divide the laser's scan period) fail at run time instead.
-
-    >>> check_overrides({"search.standoff_m": 7.0})
-    >>> check_overrides({"search.stand_off": 7.0})  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    swarmsearch.errors.InputError: search.stand_off: unknown parameter (did you mean ...)
-    """
-    if not overrides:
-        return
-    from swarmsearch.agent import AgentConfig
-    from swarmsearch.sensors.camera import CameraParams
-    from swarmsearch.sensors.laser import LaserParams
-    from swarmsearch.sim.navigation import NavigationParams
-    from swarmsearch.sim.overrides import apply_agent_overrides, group_overrides, replace_fields
-    from swarmsearch.sim.simulation import SimConfig
-    from swarmsearch.vehicles.rotorcraft import RotorcraftParams
-
-    groups = group_overrides(overrides)
-    plain = {
-        "sim": SimConfig,
-        "vehicle": RotorcraftParams,
-        "laser": LaserParams,
-        "camera": CameraParams,
-        "navigation": NavigationParams,
-    }
-    for head, cls in plain.items():
-        if head in groups:
-            replace_fields(cls(), groups[head], where=head)
-    agent = AgentConfig(aircraft_id=0, area_min=(0.0, 0.0), area_max=(1.0, 1.0), speed_mps=1.0)
-    apply_agent_overrides(agent, groups)
-
-
 def spec_from_dict(
     raw: Mapping[str, Any],
     *,
@@ -563,7 +344,7 @@ def spec_from_dict(
             r.expect(where, "a non-empty list of values (one value: put it in [fixed])", values)
         seen: dict[str, int] = {}
         for i, v in enumerate(values):
-            _check_value(r, key, v, f"{where}[{i}]")
+            check_value(r, key, v, f"{where}[{i}]")
             c = canonical_json(v)
             if c in seen:
                 r.fail(f"{where}[{i}]", f"{show(v)} is the same value as {where}[{seen[c]}]")
@@ -571,7 +352,7 @@ def spec_from_dict(
         grid[key] = tuple(values)
         origin[key] = where
     for key, value in fixed.items():
-        _check_value(r, key, value, f"fixed.{key}")
+        check_value(r, key, value, f"fixed.{key}")
         origin[key] = f"fixed.{key}"
     speeds = [k for k in ("speed_fts", "speed_mps") if k in origin]
     if len(speeds) == 2:
@@ -589,7 +370,7 @@ def spec_from_dict(
         text=text,
         record=record,
     )
-    _check_points(r, spec, origin)
+    check_points(r, spec, origin)
     return spec
 
 

@@ -21,7 +21,7 @@ from swarmsearch.experiments.spec import point_key
 from swarmsearch.fileio import plain_json
 from swarmsearch.paper import FT_M
 
-__all__ = ["METRICS", "RESOLVED_PARAMETERS", "run_point"]
+__all__ = ["METRICS", "MOTION_METRICS", "RESOLVED_PARAMETERS", "run_point"]
 
 RESOLVED_PARAMETERS: tuple[str, ...] = (
     "scenario",
@@ -71,6 +71,28 @@ METRICS: tuple[str, ...] = (
 )
 """Metric columns of a row, from the run's ``result.json`` (None where it has none).
 ``wall_time_s`` is the whole run on its worker (world, set-up and simulation)."""
+
+MOTION_METRICS: tuple[str, ...] = (
+    "fugitive_speed_mps",
+    "fugitive_move_rate_per_s",
+    "fugitive_move_count",
+    "fugitive_refused_seen",
+    "fugitive_time_in_open_s",
+    "fugitive_sightings",
+    "fugitive_found",
+    "fugitive_found_how",
+    "fugitive_running_at_end",
+    "fugitive_in_sight_fraction",
+    "fugitive_reopened_places",
+)
+"""Columns of a run whose fugitive moves (``fugitive_moves``), from ``fugitive.moving``
+in its ``result.json`` (docs/fugitive.md): his speed (m/s) and decision rate (per s),
+his runs started and the decisions he gave up because he would have been seen, his
+time in the open (s), the sightings, whether and how (``open`` or ``inside``) he was
+found, whether he was running at the end, the share of the hold after the find in
+which he was in sight, and the places the team's belief opened again (summed over the
+aircraft). A row has them only when its run has that block: the paper's runs keep
+their columns."""
 
 
 def _speeds(point: Mapping[str, Any]) -> dict[str, float]:
@@ -136,6 +158,29 @@ def _metrics(d: Mapping[str, Any]) -> dict[str, Any]:
         "decode_errors": c["decode_errors"],
         "terrain_cells_per_update_mean": c["cells_per_terrain_update_mean"],
         "distance_flown_m_total": float(sum(d["distance_flown_m"])),
+        **_motion_metrics(f.get("moving")),
+    }
+
+
+def _motion_metrics(m: Mapping[str, Any] | None) -> dict[str, Any]:
+    """The :data:`MOTION_METRICS` of a ``fugitive.moving`` block (none without one)."""
+    if m is None:
+        return {}
+    reopened = m.get("reopened_places")
+    return {
+        "fugitive_speed_mps": m["speed_mps"],
+        "fugitive_move_rate_per_s": m["move_rate_per_s"],
+        "fugitive_move_count": m["moves"],
+        "fugitive_refused_seen": m["refused_seen"],
+        "fugitive_time_in_open_s": m["time_in_open_s"],
+        "fugitive_sightings": m["sightings"],
+        "fugitive_found": m["found"],
+        "fugitive_found_how": m["found_how"],
+        "fugitive_running_at_end": m["running_at_end"],
+        "fugitive_in_sight_fraction": m["in_sight_fraction"],
+        "fugitive_reopened_places": (
+            None if reopened is None else sum(x for x in reopened if x is not None)
+        ),
     }
 
 
@@ -163,8 +208,9 @@ def run_point(
     -------
     dict
         The point's parameters, ``key``, the :data:`RESOLVED_PARAMETERS`, the
-        :data:`METRICS` and ``error``: ``""`` on success, else ``"Type: message"``
-        (with ``outcome`` ``""`` and the metrics None).
+        :data:`METRICS` (and :data:`MOTION_METRICS` for a fugitive who moves) and
+        ``error``: ``""`` on success, else ``"Type: message"`` (with ``outcome`` ``""``
+        and the metrics None).
     """
     wall0 = time.perf_counter()
     row: dict[str, Any] = {**point, "key": point_key(point)}

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from swarmsearch.experiments.spec import Spec, canonical_json, point_key
-from swarmsearch.experiments.sweep_point import METRICS, RESOLVED_PARAMETERS
+from swarmsearch.experiments.sweep_point import METRICS, MOTION_METRICS, RESOLVED_PARAMETERS
 from swarmsearch.fileio import atomic_write_text
 
 __all__ = ["RESULTS_CSV", "RUNS_DIR", "collect_rows", "results_columns", "write_results_csv"]
@@ -31,7 +31,8 @@ _RECORD_ONLY = ("result", "traceback")  # in a run file, not in the row
 
 
 def results_columns(rows: Sequence[Mapping[str, Any]], params: Sequence[str] = ()) -> list[str]:
-    """Column order: ``key``, parameters sorted, :data:`METRICS`, others sorted, ``error``.
+    """Column order: ``key``, parameters sorted, :data:`METRICS`, :data:`MOTION_METRICS`,
+    others sorted, ``error``.
 
     ``params`` names the parameter columns beyond :data:`RESOLVED_PARAMETERS` (the
     spec's keys); a column only appears if some row has it.
@@ -41,7 +42,7 @@ def results_columns(rows: Sequence[Mapping[str, Any]], params: Sequence[str] = (
     """
     present = set().union(*(r.keys() for r in rows)) - set(_RECORD_ONLY) if rows else set()
     param_set = (set(RESOLVED_PARAMETERS) | set(params)) & present
-    metrics = [m for m in METRICS if m in present]
+    metrics = [m for m in (*METRICS, *MOTION_METRICS) if m in present]
     fixed = {"key", "error"} | param_set | set(metrics)
     head = ["key"] if "key" in present else []
     tail = ["error"] if "error" in present else []

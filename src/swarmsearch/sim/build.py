@@ -157,6 +157,18 @@ def _scenario_for(spec: RunSpec, world: World) -> World:
         if isinstance(where, str) and where.strip().isdigit():
             where = int(where.strip())
         scenario = _as_input_error("fugitive", lambda: with_fugitive(s1, where))
+    motion = {
+        k: v
+        for k, v in (
+            ("speed_mps", spec.fugitive_speed_mps),
+            ("move_rate_per_s", spec.fugitive_rate_per_s),
+        )
+        if v is not None
+    }
+    if motion:  # a moving fugitive's speed or rate, in place of the scenario's
+        s2 = scenario
+        fugitive = _as_input_error("fugitive", lambda: replace(s2.fugitive, **motion))
+        scenario = replace(scenario, fugitive=fugitive)
     return replace(world, scenario=scenario)
 
 

@@ -109,6 +109,10 @@ class RunSpec:
         He may run from building to building when no aircraft sees him go, at the
         scenario's ``[fugitive]`` speed and rate, and the team re-searches by its belief
         over where he can be (docs/fugitive.md); off by default (the paper's fugitive).
+    fugitive_speed_mps, fugitive_rate_per_s : float or None
+        With ``fugitive_moves``: his running speed, m/s (> 0), and how often he decides
+        to run, per s (>= 0), replacing the scenario's ``[fugitive]`` ``speed`` and
+        ``move_rate`` (the team's belief takes the rate too); None: the scenario's.
     max_time_s : float
         Simulated time limit, s.
     overrides : tuple of (str, value) pairs
@@ -138,6 +142,8 @@ class RunSpec:
     fugitive: int | str | None = None
     fugitive_emerges: str = "search"
     fugitive_moves: bool = False
+    fugitive_speed_mps: float | None = None
+    fugitive_rate_per_s: float | None = None
     max_time_s: float = 1800.0
     overrides: tuple[tuple[str, Any], ...] = field(default=())
     sign: bool = False
@@ -195,6 +201,7 @@ class RunSpec:
                        self.fugitive_emerges)  # fmt: skip
         if not isinstance(self.fugitive_moves, bool):
             raise _bad("fugitive_moves", "true or false", self.fugitive_moves)
+        self._check_motion()
         if not (is_number(self.max_time_s) and self.max_time_s > 0):
             raise _bad("max_time", "a positive number of seconds", self.max_time_s)
         pairs = tuple(sorted((str(k), v) for k, v in dict(self.overrides).items()))
@@ -209,6 +216,19 @@ class RunSpec:
             if not isinstance(self.key_file, str) or not self.key_file.strip():
                 raise _bad("key", "the path of a key file", self.key_file)
             object.__setattr__(self, "sign", True)
+
+    def _check_motion(self) -> None:
+        """A moving fugitive's speed (> 0) and rate (>= 0), only with ``fugitive_moves``."""
+        for name, value, sign in (
+            ("fugitive_speed", self.fugitive_speed_mps, "a positive number of m/s"),
+            ("fugitive_rate", self.fugitive_rate_per_s, "a number of decisions per s >= 0"),
+        ):
+            if value is None:
+                continue
+            if not is_number(value) or value < 0 or (value == 0 and "positive" in sign):
+                raise _bad(name, sign, value)
+            if not self.fugitive_moves:
+                raise InputError("", name, "applies only to a fugitive who moves (fugitive_moves)")
 
     # -- views --------------------------------------------------------------------------
     @property
@@ -233,7 +253,8 @@ class RunSpec:
         Keys: ``scenario``, ``seed``, ``speed_mps`` or ``speed_fts``, ``aircraft``,
         ``sensors`` (``"laser,camera"``), ``fugitive``, ``network``, ``loss``,
         ``latency``, ``bandwidth``, ``nav``, ``strategy``, ``search``, ``fugitive_emerges``,
-        ``fugitive_moves``, ``max_time``, and dotted parameter names.
+        ``fugitive_moves``, ``fugitive_speed`` (m/s), ``fugitive_rate`` (per s),
+        ``max_time``, and dotted parameter names.
 
         >>> RunSpec.from_point({"scenario": "tiny", "seed": 1, "speed_fts": 10,
         ...                     "search.standoff_m": 7.0}).overrides
@@ -255,6 +276,8 @@ class RunSpec:
             "fugitive": p.get("fugitive"),
             "fugitive_emerges": p.get("fugitive_emerges", "search"),
             "fugitive_moves": p.get("fugitive_moves", False),
+            "fugitive_speed_mps": p.get("fugitive_speed"),
+            "fugitive_rate_per_s": p.get("fugitive_rate"),
             "overrides": tuple((k, v) for k, v in p.items() if "." in k),
         }
         if "sensors" in p:
@@ -297,7 +320,8 @@ class RunSpec:
     def to_dict(self) -> dict[str, Any]:
         """Plain values, as a JSON document or a log would hold them.
 
-        ``fugitive_moves`` appears only when on (a paper run's document is unchanged).
+        ``fugitive_moves`` appears only when on, his speed and rate only when given (a
+        paper run's document is unchanged).
         """
         doc = {
             "scenario": self.scenario,
@@ -321,4 +345,8 @@ class RunSpec:
         }
         if self.fugitive_moves:
             doc["fugitive_moves"] = True
+        if self.fugitive_speed_mps is not None:
+            doc["fugitive_speed_mps"] = self.fugitive_speed_mps
+        if self.fugitive_rate_per_s is not None:
+            doc["fugitive_rate_per_s"] = self.fugitive_rate_per_s
         return doc

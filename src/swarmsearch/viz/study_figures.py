@@ -1,4 +1,4 @@
-"""The sweep report's nine figures, drawn from an :class:`Analysis` of ``results.csv``.
+"""The sweep report's ten figures, drawn from an :class:`Analysis` of ``results.csv``.
 
 ``swarmsearch report`` (:func:`swarmsearch.experiments.report.write_report`) decides
 which figures the sweep's data allow and calls :func:`write_study_figures`; each
@@ -14,6 +14,8 @@ figure is a PNG written atomically into the report's folder:
 ``bounds``        each run's lower bound against its mapping time; efficiency by speed
 ``scale_free``    mapping time and the scale-free time of the paper's strategy's curves
 ``baselines``     mapping time per strategy with the lower bound, a panel per team size
+``fugitive_speed`` the found fraction of a fugitive who moves against his speed, 95 %
+                  Wilson intervals, a line per strategy and team (docs/fugitive.md)
 
 The figures use matplotlib's object-oriented API (:class:`matplotlib.figure.Figure`,
 no pyplot): nothing here selects a backend or keeps a figure registry, so importing
@@ -41,6 +43,7 @@ from swarmsearch.experiments.report.claims import (
     PAPER_OPTIMUM_FTS,
     SEPARATION_TOLERANCE_M,
 )
+from swarmsearch.experiments.report.strategy_claims import FOUND_MIN, found_against_speed
 from swarmsearch.fileio import atomic_write_bytes
 
 __all__ = [
@@ -50,6 +53,7 @@ __all__ = [
     "bounds_figure",
     "comms_figure",
     "fit_figure",
+    "fugitive_speed_figure",
     "mapping_time_figure",
     "mission_time_figure",
     "optimum_figure",
@@ -407,6 +411,44 @@ def baselines_figure(an: Analysis) -> Figure:
     return fig
 
 
+def fugitive_speed_figure(an: Analysis) -> Figure:
+    """Found fraction of a fugitive who moves against his speed (m/s), with 95 % Wilson
+    intervals: a line per strategy, team size, search speed and his decision rate (as
+    many as the sweep varies), and the 90 % target."""
+    table = found_against_speed(an)
+    groups: dict[tuple, list[dict[str, Any]]] = defaultdict(list)
+    for row in table:
+        groups[(row["strategy"], row["aircraft"], row["speed_fts"], row["rate_per_s"])].append(row)
+    varies = [len({k[i] for k in groups}) > 1 for i in range(4)]
+    fig = _figure(6.4, 4.2)
+    ax = fig.add_subplot()
+    for j, (key, rows) in enumerate(sorted(groups.items())):
+        x = np.array([r["fugitive_speed_mps"] for r in rows])
+        y = np.array([r["fraction"] for r in rows])
+        lo = np.array([r["interval"][0] for r in rows])
+        hi = np.array([r["interval"][1] for r in rows])
+        parts = [key[0]]
+        if varies[1]:
+            parts.append(f"{key[1]} aircraft")
+        if varies[2]:
+            parts.append(f"{key[2]:g} ft/s")
+        if varies[3]:
+            parts.append(f"rate {key[3]:.3g}/s")
+        colour = matplotlib.colormaps["tab10"](j % 10)
+        # (clipped: the Wilson ends of 0 and 1 may miss the fraction by a rounding)
+        err = [np.clip(y - lo, 0, None), np.clip(hi - y, 0, None)]
+        ax.errorbar(x, y, yerr=err, fmt="o" + LINE_STYLES[j // 10 % 4],
+                    color=colour, capsize=3, label=", ".join(parts))  # fmt: skip
+    ax.axhline(FOUND_MIN, color="tab:red", lw=1, ls="--", label=f"target {FOUND_MIN:.0%}")
+    ax.set_xlabel("fugitive's running speed, m/s")
+    ax.set_ylabel("fraction of runs he was found")
+    ax.set_ylim(-0.02, 1.05)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title("A fugitive who moves: found against his speed")
+    return fig
+
+
 FIGURE_MAKERS: dict[str, Callable[[Analysis], Figure]] = {
     "mapping_time": mapping_time_figure,
     "fit": fit_figure,
@@ -417,6 +459,7 @@ FIGURE_MAKERS: dict[str, Callable[[Analysis], Figure]] = {
     "bounds": bounds_figure,
     "scale_free": scale_free_figure,
     "baselines": baselines_figure,
+    "fugitive_speed": fugitive_speed_figure,
 }
 """Every figure by its name (the PNG's stem), in the report's order."""
 

@@ -9,7 +9,8 @@ from swarmsearch.experiments.report.markdown import Figures
 from .sweeps import make_rows, write_csv
 
 SECTIONS = (
-    "## Claims", "## Mapping time against speed", "## Quadratic fit and the optimum speed",
+    "## Claims", "## Strategy claims", "## A fugitive who moves: found against his speed",
+    "## Mapping time against speed", "## Quadratic fit and the optimum speed",
     "## Two aircraft against one", "## Mission time and time to find the fugitive",
     "## Separation", "## Communication", "## Lower bound and efficiency",
     "## Scale-independent measure", "## Baselines", "## Failed runs",

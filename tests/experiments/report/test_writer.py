@@ -110,7 +110,8 @@ def test_one_aircraft_count_and_one_strategy_are_not_measured(tmp_path):
 
 def test_the_drawable_figures_follow_the_data(tmp_path):
     full = analyse(write_csv(tmp_path / "full", make_rows(seeds=2)), n_boot=50)
-    assert drawable_figures(full) == list(FIGURES)
+    # every figure but the moving fugitive's: nobody in this sweep moves
+    assert drawable_figures(full) == [f for f in FIGURES if f != "fugitive_speed"]
     one = make_rows(strategies=("voronoi",), aircraft=(1,), seeds=2, speeds=(10, 20))
     got = drawable_figures(analyse(write_csv(tmp_path / "one", one), n_boot=50))
     assert got == ["mapping_time", "mission_time", "comms", "bounds", "scale_free"]
@@ -123,7 +124,7 @@ def test_without_figures_the_text_is_the_same_but_for_the_captions(report, tmp_p
     drawn, plain = path.read_text().splitlines(), bare.read_text().splitlines()
     assert len(drawn) == len(plain)
     changed = [(a, b) for a, b in zip(drawn, plain, strict=True) if a != b]
-    assert len(changed) == len(FIGURES)
+    assert len(changed) == len(FIGURES) - 1  # all but fugitive_speed (nobody moves)
     for a, b in changed:
         assert a.startswith("![") and b.startswith("*") and b.endswith(": not drawn.*")
     assert (bare.parent / "summary.json").read_text() == (path.parent / "summary.json").read_text()

@@ -51,6 +51,7 @@ def render_markdown(
     gains: list[dict[str, Any]],
     figures: Figures,
     collapse: dict[str, Any],
+    strategy: tuple[list[Claim], dict[str, Any]] | None = None,
 ) -> str:
     """The whole of ``report.md``.
 
@@ -65,10 +66,18 @@ def render_markdown(
         Which figures were written, and which the data allow.
     collapse : dict
         :func:`~swarmsearch.experiments.report.analysis.collapse`.
+    strategy : (list of Claim, dict), optional
+        The strategy study's claims and tables
+        (:func:`~swarmsearch.experiments.report.strategy_claims.evaluate_strategy_claims`);
+        without them the report has no strategy sections.
     """
+    s_claims, s_tables = strategy if strategy is not None else ([], {})
     sections = (
         _header(an),
         _claims_section(claims),
+        _strategy_claims_section(s_claims),
+        _gain_by_team_section(s_tables.get("gain_by_team")),
+        _moving_fugitive_section(s_tables.get("found_against_speed"), figures),
         _mapping_time_section(an, figures),
         _fit_section(an, figures),
         _gain_section(gains),
@@ -167,6 +176,79 @@ def _claims_section(claims: list[Claim]) -> list[str]:
             "",
         ]
     return lines
+
+
+def _cell(text: str) -> str:
+    """Text for a Markdown table cell: no pipes, one line."""
+    return " ".join(str(text).replace("|", "/").split())
+
+
+def _strategy_claims_section(claims: list[Claim]) -> list[str]:
+    """The strategy study's claims (issue 15) as one table: claim, verdict, rule, data."""
+    if not claims:
+        return []
+    rows = [[_cell(c.name), f"**{c.verdict}**", _cell(c.rule), _cell(c.evidence)] for c in claims]
+    return [
+        "## Strategy claims",
+        "",
+        "Issue 15's targets for the strategies beyond the paper's, against this sweep, each "
+        "by the rule stated (`swarmsearch.experiments.report.strategy_claims`; rules "
+        "tabled in docs/experiments.md). Coordinated: a strategy told the team's "
+        "positions (`partition`, `sweep`); baseline: the others but `voronoi`, the paper's "
+        "(uncoordinated) rule. Savings are `1 - T/T_other` of the mapping time, paired by "
+        "seed.",
+        "",
+        *_table(["claim", "verdict", "rule", "this sweep"], rows),
+    ]
+
+
+def _gain_by_team_section(table: list[dict[str, Any]] | None) -> list[str]:
+    """The best coordinated strategy's saving against voronoi by team size (claim (s4))."""
+    if not table or not any(row["aircraft"] for row in table):
+        return []
+    rows = [
+        [row["context"], row["strategy"],
+         ", ".join(f"{n}: {g:+.1%}" for n, g in zip(row["aircraft"], row["gain"], strict=True))]
+        for row in table
+    ]  # fmt: skip
+    return [
+        "### Coordinated saving against voronoi by team size",
+        "",
+        *_table(["context", "strategy", "saving by aircraft (mean, paired by seed)"], rows),
+    ]
+
+
+def _moving_fugitive_section(table: list[dict[str, Any]] | None, figures: Figures) -> list[str]:
+    """A fugitive who moves: the found fraction against his speed."""
+    if table is None:
+        return []
+    lines = ["## A fugitive who moves: found against his speed", ""]
+    if not table:
+        return [*lines, f"{NOT_MEASURED.capitalize()}: no run with `fugitive_moves`.", ""]
+    rows = [
+        [
+            row["strategy"], row["aircraft"], f"{row['speed_fts']:g}",
+            f"{row['rate_per_s']:.4g}", f"{row['fugitive_speed_mps']:g}", row["runs"],
+            f"{row['found']} ({row['fraction']:.0%})",
+            f"[{row['interval'][0]:.0%}, {row['interval'][1]:.0%}]",
+            _fmt(row["median_found_s"]), row["found_in_open"],
+            _fmt(row["in_sight_mean"], ".2f"),
+        ]
+        for row in table
+    ]  # fmt: skip
+    header = [
+        "strategy", "aircraft", "speed ft/s", "his rate /s", "his speed m/s", "runs", "found",
+        "95% Wilson", "median find s", "found in open", "in sight (hold)",
+    ]  # fmt: skip
+    caption = "Found fraction against the fugitive's speed, 95% Wilson intervals"
+    return [
+        *lines,
+        "Runs with `fugitive_moves` (docs/fugitive.md); a failed run counts as not found. "
+        "Find times are from the mission's start.",
+        "",
+        *_table(header, rows),
+        *figures.embed("fugitive_speed", caption),
+    ]
 
 
 def _mapping_time_section(an: Analysis, figures: Figures) -> list[str]:

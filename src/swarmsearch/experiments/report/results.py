@@ -41,8 +41,17 @@ CORE_COLUMNS = (
 )
 """Parameters the report reads itself: the rest become part of a run's condition."""
 
-PARAMETER_COLUMNS = (*CORE_COLUMNS, "max_time", "fugitive_emerges")
-"""The parameter columns the report knows by name (the sweep's resolved parameters)."""
+PARAMETER_COLUMNS = (
+    *CORE_COLUMNS,
+    "max_time",
+    "fugitive_emerges",
+    "loss",
+    "fugitive_moves",
+    "fugitive_speed",
+    "fugitive_rate",
+)
+"""The parameter columns the report knows by name: the sweep's resolved parameters, and
+the spec keys the strategy claims read (message loss, a fugitive who moves)."""
 
 METRIC_COLUMNS = (
     "mapping_time_s",
@@ -71,10 +80,24 @@ METRIC_COLUMNS = (
     "comms_dropped",
     "decode_errors",
     "distance_flown_m_total",
+    # a fugitive who moves (swarmsearch.experiments.sweep_point.MOTION_METRICS)
+    "fugitive_speed_mps",
+    "fugitive_move_rate_per_s",
+    "fugitive_move_count",
+    "fugitive_refused_seen",
+    "fugitive_time_in_open_s",
+    "fugitive_sightings",
+    "fugitive_found",
+    "fugitive_running_at_end",
+    "fugitive_in_sight_fraction",
+    "fugitive_reopened_places",
 )
 """The numeric metric columns the report knows by name (empty string = missing)."""
 
-TEXT_METRIC_COLUMNS = ("key", "outcome", "stop_reason", "error")
+BOOLEAN_METRIC_COLUMNS = ("fugitive_found", "fugitive_running_at_end")
+"""Metric columns written ``true``/``false``: read as 1.0/0.0."""
+
+TEXT_METRIC_COLUMNS = ("key", "outcome", "stop_reason", "error", "fugitive_found_how")
 REQUIRED_COLUMNS = ("scenario", "aircraft", "seed", "mapping_time_s")
 
 PAPER_STRATEGY = "voronoi"
@@ -100,7 +123,8 @@ class Run:
     or a path) and ``scenario_name`` its display name; ``params`` the other parameter
     columns (name, raw text) sorted by name, which together with the scenario,
     strategy, sensor and network make the run's *condition*; ``metrics`` every numeric
-    metric (None when missing).
+    metric (None when missing); ``found_how`` how a fugitive who moves was found
+    (``open``, ``inside``, or empty).
     """
 
     row: int
@@ -118,6 +142,7 @@ class Run:
     outcome: str = ""
     stop_reason: str = ""
     error: str = ""
+    found_how: str = ""
 
     @property
     def speed_fts(self) -> float:
@@ -148,6 +173,11 @@ class Run:
     def get(self, name: str) -> float | None:
         """The metric ``name``, or None when the run does not report it."""
         return self.metrics.get(name)
+
+    def param(self, name: str) -> str | None:
+        """The parameter column ``name`` as written (None when absent or empty)."""
+        value = dict(self.params).get(name)
+        return value or None
 
 
 Where = tuple[str, str]
@@ -282,8 +312,12 @@ def _parse_run(
         raise ReportError(*where("speed_mps"), "expected a positive speed")
     metrics: dict[str, float | None] = {}
     for col in metric_columns:
+        text = rec.get(col, "")
+        if col in BOOLEAN_METRIC_COLUMNS and text.strip().lower() in ("true", "false"):
+            metrics[col] = 1.0 if text.strip().lower() == "true" else 0.0
+            continue
         try:
-            metrics[col] = _number(rec.get(col, ""), where=where(col))
+            metrics[col] = _number(text, where=where(col))
         except ReportError:
             # A failed run's leftovers, or a measure the report does not know,
             # need not be numbers.
@@ -310,6 +344,7 @@ def _parse_run(
         outcome=rec.get("outcome", "").strip(),
         stop_reason=rec.get("stop_reason", "").strip(),
         error=error,
+        found_how=rec.get("fugitive_found_how", "").strip(),
     )
 
 

@@ -19,6 +19,7 @@ from swarmsearch.experiments.report.claims import Claim, evaluate_claims
 from swarmsearch.experiments.report.markdown import Figures, render_markdown
 from swarmsearch.experiments.report.results import read_results
 from swarmsearch.experiments.report.stats import N_BOOT
+from swarmsearch.experiments.report.strategy_claims import evaluate_strategy_claims, moves
 from swarmsearch.fileio import atomic_write_text, plain_json, write_json
 
 __all__ = ["BOUNDS_COLUMNS", "FIGURES", "drawable_figures", "summary", "write_report"]
@@ -33,6 +34,7 @@ FIGURES = (
     "bounds",
     "scale_free",
     "baselines",
+    "fugitive_speed",
 )
 """The report's figures (PNG stems), in the order they are drawn."""
 
@@ -93,6 +95,7 @@ def write_report(
     # The order matters: the fits (in Analysis), the claims and then the optimum
     # figure draw from one generator.
     claims, gain_tables = evaluate_claims(an)
+    strategy = evaluate_strategy_claims(an)  # draws nothing from the generator
     drawable = drawable_figures(an)
     written: dict[str, Path] = {}
     if figures:
@@ -101,9 +104,10 @@ def write_report(
         written = write_study_figures(an, out, drawable)
     spread = collapse(an)
     _write_bounds_csv(an, out / "bounds.csv")
-    md = render_markdown(an, claims, gain_tables, Figures(written, drawable), spread)
+    md = render_markdown(an, claims, gain_tables, Figures(written, drawable), spread, strategy)
     path = atomic_write_text(out / "report.md", md)
-    write_json(out / "summary.json", plain_json(summary(an, claims, gain_tables, spread)))
+    doc = summary(an, claims, gain_tables, spread, strategy)
+    write_json(out / "summary.json", plain_json(doc))
     return path
 
 
@@ -111,7 +115,8 @@ def drawable_figures(an: Analysis) -> list[str]:
     """The figures of :data:`FIGURES` the sweep holds data for, in that order.
 
     Separation needs a team of two or more that reports its closest approach,
-    baselines two strategies; a sweep without them gets "not measured in this sweep".
+    baselines two strategies, the fugitive's speed a run in which he moves; a sweep
+    without them gets "not measured in this sweep".
     """
     runs = an.runs
     has_data = {
@@ -124,6 +129,7 @@ def drawable_figures(an: Analysis) -> list[str]:
         "bounds": any(an.efficiency(r) is not None for r in runs),
         "scale_free": any(an.scale_free(r) is not None for r in runs),
         "baselines": len(an.strategies) >= 2,
+        "fugitive_speed": any(moves(r) for r in an.all_runs),
     }
     return [name for name in FIGURES if has_data[name]]
 
@@ -167,10 +173,23 @@ def _fit_summary(fit: dict[str, Any]) -> dict[str, Any]:
     return entry
 
 
+def _claim_docs(claims: list[Claim]) -> list[dict[str, str]]:
+    return [
+        {"name": c.name, "verdict": c.verdict, "rule": c.rule, "evidence": c.evidence}
+        for c in claims
+    ]
+
+
 def summary(
-    an: Analysis, claims: list[Claim], gains: list[dict[str, Any]], spread: dict[str, Any]
+    an: Analysis,
+    claims: list[Claim],
+    gains: list[dict[str, Any]],
+    spread: dict[str, Any],
+    strategy: tuple[list[Claim], dict[str, Any]] | None = None,
 ) -> dict[str, Any]:
-    """The content of ``summary.json``: counts, claims, fits, gains, efficiency, collapse.
+    """The content of ``summary.json``: counts, claims, fits, gains, efficiency, collapse,
+    and with ``strategy`` the strategy study's claims (``strategy_claims``) and tables
+    (``gain_by_team``, ``found_against_speed``).
 
     Values may be numpy scalars; :func:`swarmsearch.fileio.plain_json` makes them JSON.
     """
@@ -183,10 +202,10 @@ def summary(
         "aircraft": an.aircraft_counts,
         "speeds_fts": an.speeds,
         "seeds": an.seeds,
-        "claims": [
-            {"name": c.name, "verdict": c.verdict, "rule": c.rule, "evidence": c.evidence}
-            for c in claims
-        ],
+        "claims": _claim_docs(claims),
+        **(
+            {} if strategy is None else {"strategy_claims": _claim_docs(strategy[0]), **strategy[1]}
+        ),
         "fits": [_fit_summary(fit) for fit in an.fits.values()],
         "two_aircraft_gain": gains,
         "efficiency": {

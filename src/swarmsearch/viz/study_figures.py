@@ -414,7 +414,7 @@ def baselines_figure(an: Analysis) -> Figure:
 def fugitive_speed_figure(an: Analysis) -> Figure:
     """Found fraction of a fugitive who moves against his speed (m/s), with 95 % Wilson
     intervals: a line per strategy, team size, search speed and his decision rate (as
-    many as the sweep varies), and the 90 % target."""
+    many as the sweep varies; drawn a little apart at each speed), and the 90 % target."""
     table = found_against_speed(an)
     groups: dict[tuple, list[dict[str, Any]]] = defaultdict(list)
     for row in table:
@@ -422,8 +422,12 @@ def fugitive_speed_figure(an: Analysis) -> Figure:
     varies = [len({k[i] for k in groups}) > 1 for i in range(4)]
     fig = _figure(6.4, 4.2)
     ax = fig.add_subplot()
+    speeds = [r["fugitive_speed_mps"] for r in table]
+    # Lines side by side at each speed (a found fraction of 1 is common to many).
+    step = 0.012 * ((max(speeds) - min(speeds)) or 1.0) if speeds else 0.0
     for j, (key, rows) in enumerate(sorted(groups.items())):
-        x = np.array([r["fugitive_speed_mps"] for r in rows])
+        shift = step * (j - (len(groups) - 1) / 2)
+        x = np.array([r["fugitive_speed_mps"] for r in rows]) + shift
         y = np.array([r["fraction"] for r in rows])
         lo = np.array([r["interval"][0] for r in rows])
         hi = np.array([r["interval"][1] for r in rows])

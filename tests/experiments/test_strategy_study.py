@@ -100,3 +100,20 @@ def test_the_strategy_studies_hold_the_claims_data():
     assert set(moving.grid["strategy"]) == set(STRATEGIES)
     assert moving.fixed["fugitive_moves"] is True and 1.5 in moving.grid["fugitive_speed"]
     assert moving.size == 60
+
+
+def test_run_takes_his_speed_and_rate_on_the_command_line(tmp_path, capsys):
+    import json
+
+    from swarmsearch.cli.main import main
+
+    base = ["run", "--scenario", "tiny", "--max-time", "5", "--no-figures", "--quiet"]
+    out = tmp_path / "run"
+    argv = [*base, "--fugitive-moves", "--fugitive-speed", "2.5", "--fugitive-rate", "0.1"]
+    assert main([*argv, "--out", str(out)]) == 0
+    doc = json.loads((out / "result.json").read_text())
+    assert doc["fugitive"]["moving"]["speed_mps"] == 2.5
+    assert doc["fugitive"]["moving"]["move_rate_per_s"] == 0.1
+    assert doc["run_spec"]["fugitive_speed_mps"] == 2.5
+    assert main([*base, "--fugitive-speed", "2", "--out", str(tmp_path / "bad")]) == 2
+    assert "--fugitive-speed: applies only to a fugitive who moves" in capsys.readouterr().err

@@ -5,7 +5,8 @@
     swarmsearch run [--scenario NAME|PATH] [--aircraft N] [--sensors LIST]
                     [--speed M_PER_S | --speed-fts FT_PER_S] [--seed S] [--max-time S]
                     [--network PRESET] [--loss P] [--latency S] [--bandwidth BPS]
-                    [--fugitive WHERE] [--nav PRESET] [--sign] [--key FILE]
+                    [--fugitive WHERE] [--fugitive-moves [--fugitive-speed M/S]
+                    [--fugitive-rate PER_S]] [--nav PRESET] [--sign] [--key FILE]
                     [--out DIR] [--no-figures] [--quiet]
     swarmsearch scenarios
     swarmsearch strategies

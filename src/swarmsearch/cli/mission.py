@@ -106,6 +106,21 @@ def add_mission_options(run: argparse.ArgumentParser) -> None:
         "belief over where he can be (docs/fugitive.md)",
     )
     run.add_argument(
+        "--fugitive-speed",
+        metavar="M/S",
+        type=float,
+        default=None,
+        help="with --fugitive-moves: his running speed, m/s (default: the scenario's)",
+    )
+    run.add_argument(
+        "--fugitive-rate",
+        metavar="PER_S",
+        type=float,
+        default=None,
+        help="with --fugitive-moves: how often he decides to run, per s (default: the "
+        "scenario's, 1/120)",
+    )
+    run.add_argument(
         "--nav",
         metavar="PRESET",
         default="truth",
@@ -306,6 +321,8 @@ def run_spec_from_args(args: argparse.Namespace) -> RunSpec:
         search=args.search,
         fugitive=None if args.fugitive is None else args.fugitive.strip(),
         fugitive_moves=bool(getattr(args, "fugitive_moves", False)),
+        fugitive_speed_mps=getattr(args, "fugitive_speed", None),
+        fugitive_rate_per_s=getattr(args, "fugitive_rate", None),
         max_time_s=args.max_time,
         overrides=tuple(_settings(args.set).items()),
         sign=bool(args.sign),

@@ -6,7 +6,8 @@ and writes into the output folder (default ``<sweep>/report``), every file atomi
 
 =======================  ==============================================================
 ``report.md``            the report, with a "Claims" section stating for each of the
-                         paper's claims whether this sweep shows it, and by which rule
+                         paper's claims whether this sweep shows it, and by which rule,
+                         and a "Strategy claims" table of issue 15's (s1)-(s7)
 ``summary.json``         the same numbers, machine-readable (fits, optima, claims)
 ``bounds.csv``           every run's lower bound, efficiency and scale-free time
 ``mapping_time.png``     mapping time against speed, 95% bands, a line per aircraft
@@ -21,6 +22,8 @@ and writes into the output folder (default ``<sweep>/report``), every file atomi
 ``scale_free.png``       mapping time and the scale-free time (units of a perfect sweep)
 ``baselines.png``        mapping time per strategy with the bound beside (several
                          strategies only)
+``fugitive_speed.png``   the found fraction of a fugitive who moves against his speed
+                         (runs with ``fugitive_moves`` only)
 =======================  ==============================================================
 
 A figure whose data the sweep does not hold (separation with one aircraft, baselines
@@ -36,6 +39,9 @@ The package, in the order the report is made:
     :class:`Analysis`: series, fits, lower bounds, the scale-free collapse
 :mod:`~swarmsearch.experiments.report.claims`
     the paper's five claims, each judged by a stated rule
+:mod:`~swarmsearch.experiments.report.strategy_claims`
+    the strategy study's claims (s1)-(s7) (issue 15), each judged by a stated rule, and
+    the found fraction of a fugitive who moves against his speed
 :mod:`~swarmsearch.experiments.report.markdown`
     ``report.md``, one function per section
 :mod:`~swarmsearch.experiments.report.writer`
@@ -63,6 +69,10 @@ from swarmsearch.experiments.report.stats import (
     minimising_speed,
     t_interval,
 )
+from swarmsearch.experiments.report.strategy_claims import (
+    evaluate_strategy_claims,
+    found_against_speed,
+)
 from swarmsearch.experiments.report.writer import FIGURES, write_report
 
 __all__ = [
@@ -80,7 +90,9 @@ __all__ = [
     "Series",
     "bootstrap_quadratic",
     "evaluate_claims",
+    "evaluate_strategy_claims",
     "fit_quadratic",
+    "found_against_speed",
     "minimising_speed",
     "read_results",
     "t_interval",

@@ -21,6 +21,9 @@ def test_cli_writes_the_report_and_says_where(tmp_path, capsys):
     assert _cli(["report", str(folder), "--out", str(out), "--bootstrap", "100"]) == 0
     text = capsys.readouterr().out
     assert str(out / "report.md") in text and "(b) optimum" in text
+    # the strategy claims too; one strategy: nothing to compare
+    assert "(s1) best coordinated strategy" in text and "(s7) a fugitive who moves" in text
+    assert "(s6) separation kept by every strategy in every run: shown" in text
     assert (out / "mapping_time.png").read_bytes()[:8] == PNG
 
 

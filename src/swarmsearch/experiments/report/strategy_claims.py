@@ -618,8 +618,8 @@ def claim_moving_fugitive(table: list[dict[str, Any]]) -> Claim:
     here = [
         row
         for row in table
-        if abs(row["fugitive_speed_mps"] - DEFAULT_FUGITIVE_SPEED_MPS) < 1e-6
-        and abs(row["rate_per_s"] - DEFAULT_FUGITIVE_MOVE_RATE_PER_S) < 1e-9
+        if math.isclose(row["fugitive_speed_mps"], DEFAULT_FUGITIVE_SPEED_MPS, rel_tol=1e-6)
+        and math.isclose(row["rate_per_s"], DEFAULT_FUGITIVE_MOVE_RATE_PER_S, rel_tol=1e-6)
         and abs(row["speed_fts"] - STUDY_SPEED_FTS) < 1e-6
     ]
     if not here:

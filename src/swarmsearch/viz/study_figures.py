@@ -43,7 +43,7 @@ from swarmsearch.experiments.report.claims import (
     PAPER_OPTIMUM_FTS,
     SEPARATION_TOLERANCE_M,
 )
-from swarmsearch.experiments.report.strategy_claims import FOUND_MIN, found_against_speed
+from swarmsearch.experiments.report.fugitive_claims import FOUND_MIN, found_against_speed
 from swarmsearch.fileio import atomic_write_bytes
 
 __all__ = [

@@ -6,12 +6,9 @@ import pytest
 
 from swarmsearch.experiments.report import write_report
 from swarmsearch.experiments.report.claims import NOT_MEASURED
-from swarmsearch.experiments.report.strategy_claims import (
-    evaluate_strategy_claims,
-    found_against_speed,
-    strategy_role,
-    welch_interval,
-)
+from swarmsearch.experiments.report.fugitive_claims import found_against_speed
+from swarmsearch.experiments.report.stats import welch_interval, wilson_interval
+from swarmsearch.experiments.report.strategy_claims import evaluate_strategy_claims, strategy_role
 from swarmsearch.paper import FT_M
 
 from .sweeps import PNG, analyse, write_csv
@@ -264,3 +261,9 @@ def test_a_sweep_without_moving_runs_draws_no_fugitive_figure(tmp_path):
     assert not (path.parent / "fugitive_speed.png").exists()
     assert "no run with `fugitive_moves`" in path.read_text()
     assert found_against_speed(analyse(folder)) == []
+
+
+def test_wilson_interval_of_a_proportion():
+    lo, hi = wilson_interval(9, 10)
+    assert lo == pytest.approx(0.596, abs=1e-3) and hi == pytest.approx(0.982, abs=1e-3)
+    assert wilson_interval(0, 5)[0] == 0.0 and wilson_interval(5, 5)[1] == 1.0

@@ -40,8 +40,9 @@ The package, in the order the report is made:
 :mod:`~swarmsearch.experiments.report.claims`
     the paper's five claims, each judged by a stated rule
 :mod:`~swarmsearch.experiments.report.strategy_claims`
-    the strategy study's claims (s1)-(s7) (issue 15), each judged by a stated rule, and
-    the found fraction of a fugitive who moves against his speed
+    the strategy study's claims (s1)-(s7) (issue 15), each judged by a stated rule
+:mod:`~swarmsearch.experiments.report.fugitive_claims`
+    (s7) and the found fraction of a fugitive who moves against his speed
 :mod:`~swarmsearch.experiments.report.markdown`
     ``report.md``, one function per section
 :mod:`~swarmsearch.experiments.report.writer`
@@ -53,6 +54,7 @@ package that imports matplotlib is :mod:`swarmsearch.viz`).
 
 from swarmsearch.experiments.report.analysis import Analysis, Point, Series
 from swarmsearch.experiments.report.claims import Claim, evaluate_claims
+from swarmsearch.experiments.report.fugitive_claims import found_against_speed
 from swarmsearch.experiments.report.results import (
     METRIC_COLUMNS,
     PARAMETER_COLUMNS,
@@ -69,10 +71,7 @@ from swarmsearch.experiments.report.stats import (
     minimising_speed,
     t_interval,
 )
-from swarmsearch.experiments.report.strategy_claims import (
-    evaluate_strategy_claims,
-    found_against_speed,
-)
+from swarmsearch.experiments.report.strategy_claims import evaluate_strategy_claims
 from swarmsearch.experiments.report.writer import FIGURES, write_report
 
 __all__ = [

@@ -26,6 +26,8 @@ __all__ = [
     "minimising_speed",
     "percentile_interval",
     "t_interval",
+    "welch_interval",
+    "wilson_interval",
 ]
 
 CONFIDENCE = 0.95
@@ -206,3 +208,38 @@ def percentile_interval(x: ArrayLike) -> tuple[float, float]:
     """
     lo, hi = np.percentile(x, [50 * (1 - CONFIDENCE), 50 * (1 + CONFIDENCE)])
     return float(lo), float(hi)
+
+
+def welch_interval(
+    a: ArrayLike, b: ArrayLike, *, confidence: float = CONFIDENCE
+) -> tuple[float, float, float]:
+    """``mean(a) - mean(b)`` and its Welch t interval (nan ends with < 2 of either).
+
+    >>> d, lo, hi = welch_interval(np.array([1.0, 2.0, 3.0]), np.array([0.0, 1.0, 2.0]))
+    >>> d, round(lo, 3), round(hi, 3)
+    (1.0, -1.267, 3.267)
+    """
+    from scipy import stats
+
+    d = float(np.mean(a) - np.mean(b))
+    if len(a) < 2 or len(b) < 2:
+        return d, math.nan, math.nan
+    va, vb = np.var(a, ddof=1) / len(a), np.var(b, ddof=1) / len(b)
+    se = math.sqrt(va + vb)
+    if se == 0:
+        return d, d, d
+    df = (va + vb) ** 2 / (va**2 / (len(a) - 1) + vb**2 / (len(b) - 1))
+    h = float(stats.t.ppf(0.5 + confidence / 2, df)) * se
+    return d, d - h, d + h
+
+
+def wilson_interval(k: int, n: int, *, z: float = 1.959964) -> tuple[float, float]:
+    """The 95 % Wilson score interval of a proportion ``k / n`` (n >= 1).
+
+    >>> [round(x, 3) for x in wilson_interval(9, 10)]
+    [0.596, 0.982]
+    """
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)

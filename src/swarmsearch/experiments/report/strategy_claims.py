@@ -15,9 +15,11 @@ sweep of the mapping strategies (the ``baselines`` and ``strategies`` studies, t
 (s7)  a fugitive who moves is found in >= 90 % of runs at the default speeds
 ====  =========================================================================
 
-and :func:`found_against_speed` tables the found fraction against his speed (the
-report's table and figure). The verdicts are the paper claims' words; a claim whose
-runs the sweep does not hold is :data:`~swarmsearch.experiments.report.claims.NOT_MEASURED`.
+and :func:`~swarmsearch.experiments.report.fugitive_claims.found_against_speed` tables
+the found fraction against his speed (the report's table and figure; (s7) and that
+table live in :mod:`~swarmsearch.experiments.report.fugitive_claims`). The verdicts
+are the paper claims' words; a claim whose runs the sweep does not hold is
+:data:`~swarmsearch.experiments.report.claims.NOT_MEASURED`.
 
 Which strategy is which: ``voronoi`` is the paper's rule (and the *uncoordinated* rule
 the coordinated ones fall back to); a strategy is *coordinated* when its planner is a
@@ -44,12 +46,17 @@ from numpy.typing import NDArray
 
 from swarmsearch.experiments.report.analysis import Analysis
 from swarmsearch.experiments.report.claims import NOT_MEASURED, SEPARATION_TOLERANCE_M, Claim
+from swarmsearch.experiments.report.fugitive_claims import (
+    claim_moving_fugitive,
+    float_param,
+    found_against_speed,
+    moves,
+)
 from swarmsearch.experiments.report.results import PAPER_STRATEGY, Run
-from swarmsearch.experiments.report.stats import CONFIDENCE, t_interval
+from swarmsearch.experiments.report.stats import CONFIDENCE, t_interval, welch_interval
 
 __all__ = [
     "EFFICIENCY_MIN",
-    "FOUND_MIN",
     "GAIN_VS_BASELINE",
     "GAIN_VS_PAPER",
     "LOSS_STUDIED",
@@ -57,16 +64,15 @@ __all__ = [
     "STUDY_AIRCRAFT",
     "STUDY_SPEED_FTS",
     "evaluate_strategy_claims",
-    "found_against_speed",
+    "lossy",
+    "nominal",
     "strategy_role",
-    "welch_interval",
-    "wilson_interval",
 ]
 
 STUDY_AIRCRAFT = 2
 """The team size of claims (s1)-(s3)."""
 STUDY_SPEED_FTS = 20.0
-"""The search speed of claims (s1)-(s4) and (s7), ft/s (the paper's default)."""
+"""The search speed of claims (s1)-(s4), ft/s (the paper's default)."""
 GAIN_VS_PAPER = 0.25
 """(s1): the least relative saving in mapping time, ``1 - T/T_voronoi``."""
 GAIN_VS_BASELINE = 0.10
@@ -80,8 +86,6 @@ LOSS_STUDIED = 0.5
 NOMINAL_LOSS_MAX = 0.05
 """Mapping claims use runs with no ``loss`` parameter (the preset's, at most 2 %) or one
 at most this."""
-FOUND_MIN = 0.9
-"""(s7): the least share of runs in which a fugitive who moves is found."""
 
 _TOL = 1e-9
 
@@ -114,29 +118,16 @@ def strategy_role(name: str) -> str:
     return "coordinated" if isinstance(planner, TeamAwareStrategy) else "baseline"
 
 
-def _float_param(r: Run, name: str) -> float | None:
-    text = r.param(name)
-    try:
-        return None if text is None else float(text)
-    except ValueError:
-        return None
-
-
-def moves(r: Run) -> bool:
-    """Whether the run's fugitive moves (its ``fugitive_moves`` parameter is true)."""
-    return (r.param("fugitive_moves") or "").lower() == "true"
-
-
 def nominal(r: Run) -> bool:
     """A run for the mapping claims: his fugitive stays put, the loss is the preset's or
     at most :data:`NOMINAL_LOSS_MAX`."""
-    loss = _float_param(r, "loss")
+    loss = float_param(r, "loss")
     return not moves(r) and (loss is None or loss <= NOMINAL_LOSS_MAX + _TOL)
 
 
 def lossy(r: Run) -> bool:
     """A run of claim (s5): loss :data:`LOSS_STUDIED`, a fugitive who stays put."""
-    loss = _float_param(r, "loss")
+    loss = float_param(r, "loss")
     return not moves(r) and loss is not None and abs(loss - LOSS_STUDIED) < _TOL
 
 
@@ -179,41 +170,6 @@ def _interval(x: NDArray[np.float64]) -> tuple[float, float, float]:
     """Mean and the 95 % Student-t interval (nan ends for fewer than two values)."""
     m, h = t_interval(x)
     return m, m - h, m + h
-
-
-def welch_interval(
-    a: NDArray[np.float64], b: NDArray[np.float64], *, confidence: float = CONFIDENCE
-) -> tuple[float, float, float]:
-    """``mean(a) - mean(b)`` and its Welch t interval (nan ends with < 2 of either).
-
-    >>> d, lo, hi = welch_interval(np.array([1.0, 2.0, 3.0]), np.array([0.0, 1.0, 2.0]))
-    >>> d, round(lo, 3), round(hi, 3)
-    (1.0, -1.267, 3.267)
-    """
-    from scipy import stats
-
-    d = float(np.mean(a) - np.mean(b))
-    if len(a) < 2 or len(b) < 2:
-        return d, math.nan, math.nan
-    va, vb = np.var(a, ddof=1) / len(a), np.var(b, ddof=1) / len(b)
-    se = math.sqrt(va + vb)
-    if se == 0:
-        return d, d, d
-    df = (va + vb) ** 2 / (va**2 / (len(a) - 1) + vb**2 / (len(b) - 1))
-    h = float(stats.t.ppf(0.5 + confidence / 2, df)) * se
-    return d, d - h, d + h
-
-
-def wilson_interval(k: int, n: int, *, z: float = 1.959964) -> tuple[float, float]:
-    """The 95 % Wilson score interval of a proportion ``k / n`` (n >= 1).
-
-    >>> [round(x, 3) for x in wilson_interval(9, 10)]
-    [0.596, 0.982]
-    """
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def _pct(x: float) -> str:
@@ -528,113 +484,6 @@ def claim_separation_by_strategy(an: Analysis) -> Claim:
         )
     verdict = "not shown" if bad else "shown"
     return Claim(name, "issue 15: done when", rule, verdict, "; ".join(lines))
-
-
-# -- (s7) a fugitive who moves -----------------------------------------------------------
-
-
-def _fugitive_speed(r: Run) -> float:
-    """His running speed, m/s: as the run reports it, else as the sweep set it, else the
-    scenario default (a failed run reports nothing)."""
-    from swarmsearch.world.scenario import DEFAULT_FUGITIVE_SPEED_MPS
-
-    v = r.get("fugitive_speed_mps")
-    if v is None:
-        v = _float_param(r, "fugitive_speed")
-    return DEFAULT_FUGITIVE_SPEED_MPS if v is None else v
-
-
-def _fugitive_rate(r: Run) -> float:
-    from swarmsearch.world.scenario import DEFAULT_FUGITIVE_MOVE_RATE_PER_S
-
-    v = r.get("fugitive_move_rate_per_s")
-    if v is None:
-        v = _float_param(r, "fugitive_rate")
-    return DEFAULT_FUGITIVE_MOVE_RATE_PER_S if v is None else v
-
-
-def _found(r: Run) -> bool:
-    return not r.failed and r.get("found_time_s") is not None
-
-
-def found_against_speed(an: Analysis) -> list[dict[str, Any]]:
-    """The found fraction of a fugitive who moves against his speed.
-
-    Returns
-    -------
-    list of dict
-        One per (strategy, aircraft, search speed, his decision rate, his speed), in
-        that order: ``strategy``, ``aircraft``, ``speed_fts``, ``rate_per_s``,
-        ``fugitive_speed_mps``, ``runs`` (failed ones included: they count as not
-        found), ``found``, ``fraction``, ``interval`` (95 % Wilson), ``median_found_s``,
-        ``found_in_open``, ``in_sight_mean`` (the hold's mean in-sight share, or None).
-    """
-    groups: dict[tuple, list[Run]] = defaultdict(list)
-    for r in an.all_runs:
-        if moves(r):
-            rate = round(_fugitive_rate(r), 9)
-            key = (r.strategy, r.aircraft, r.speed_key, rate, round(_fugitive_speed(r), 6))
-            groups[key].append(r)
-    out = []
-    for key in sorted(groups):
-        rs = groups[key]
-        found = [r for r in rs if _found(r)]
-        times = [r.get("found_time_s") for r in found]
-        sight = [x for r in found if (x := r.get("fugitive_in_sight_fraction")) is not None]
-        out.append(
-            {
-                "strategy": key[0],
-                "aircraft": key[1],
-                "speed_fts": key[2],
-                "rate_per_s": key[3],
-                "fugitive_speed_mps": key[4],
-                "runs": len(rs),
-                "found": len(found),
-                "fraction": len(found) / len(rs),
-                "interval": list(wilson_interval(len(found), len(rs))),
-                "median_found_s": float(np.median(times)) if times else None,
-                "found_in_open": sum(r.found_how == "open" for r in found),
-                "in_sight_mean": float(np.mean(sight)) if sight else None,
-            }
-        )
-    return out
-
-
-def claim_moving_fugitive(table: list[dict[str, Any]]) -> Claim:
-    """(s7): a fugitive who moves is found in >= 90 % of runs at the default speeds."""
-    from swarmsearch.world.scenario import (
-        DEFAULT_FUGITIVE_MOVE_RATE_PER_S,
-        DEFAULT_FUGITIVE_SPEED_MPS,
-    )
-
-    name = f"(s7) a fugitive who moves is found in >= {FOUND_MIN:.0%} of runs"
-    rule = (
-        f"runs with fugitive_moves at the default speeds (his {DEFAULT_FUGITIVE_SPEED_MPS:g} "
-        f"m/s and decision rate {DEFAULT_FUGITIVE_MOVE_RATE_PER_S:.4g}/s, the team's "
-        f"{STUDY_SPEED_FTS:g} ft/s), per strategy and team size, a failed run counting as "
-        f"not found: shown if every one finds him in >= {FOUND_MIN:.0%} of its runs; not "
-        "shown otherwise"
-    )
-    here = [
-        row
-        for row in table
-        if math.isclose(row["fugitive_speed_mps"], DEFAULT_FUGITIVE_SPEED_MPS, rel_tol=1e-6)
-        and math.isclose(row["rate_per_s"], DEFAULT_FUGITIVE_MOVE_RATE_PER_S, rel_tol=1e-6)
-        and abs(row["speed_fts"] - STUDY_SPEED_FTS) < 1e-6
-    ]
-    if not here:
-        why = "no run with a fugitive who moves" if not table else "none at the default speeds"
-        return Claim(name, "issue 15: done when", rule, NOT_MEASURED, why)
-    lines, ok = [], True
-    for row in here:
-        lo, hi = row["interval"]
-        ok &= row["fraction"] >= FOUND_MIN - _TOL
-        lines.append(
-            f"{row['strategy']}, {row['aircraft']} aircraft: {row['found']}/{row['runs']} "
-            f"({row['fraction']:.0%}, 95% Wilson [{lo:.0%}, {hi:.0%}])"
-        )
-    return Claim(name, "issue 15: done when", rule, "shown" if ok else "not shown",
-                 "; ".join(lines))  # fmt: skip
 
 
 def evaluate_strategy_claims(an: Analysis) -> tuple[list[Claim], dict[str, Any]]:

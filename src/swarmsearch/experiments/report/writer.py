@@ -16,10 +16,11 @@ import numpy as np
 
 from swarmsearch.experiments.report.analysis import Analysis, collapse
 from swarmsearch.experiments.report.claims import Claim, evaluate_claims
+from swarmsearch.experiments.report.fugitive_claims import moves
 from swarmsearch.experiments.report.markdown import Figures, render_markdown
 from swarmsearch.experiments.report.results import read_results
 from swarmsearch.experiments.report.stats import N_BOOT
-from swarmsearch.experiments.report.strategy_claims import evaluate_strategy_claims, moves
+from swarmsearch.experiments.report.strategy_claims import evaluate_strategy_claims
 from swarmsearch.fileio import atomic_write_text, plain_json, write_json
 
 __all__ = ["BOUNDS_COLUMNS", "FIGURES", "drawable_figures", "summary", "write_report"]

@@ -3,6 +3,8 @@
     python benchmarks/allocated_search.py [--aircraft 1 2 4] [--seeds 0 1 2]
                                           [--scenario mckenna] [--out FILE.json]
                                           [--strategy voronoi] [--rules greedy allocated]
+                                          [--configs voronoi/greedy voronoi/greedy+early
+                                                     partition/allocated+early ...]
 
 Until the fugitive gives himself up, a mission does not depend on where he hides: he
 only waits (his spot is drawn from his own random stream), and nothing he does reaches
@@ -15,8 +17,14 @@ the one a run with ``--fugitive b`` draws. A run with him in building ``b`` ends
 mission (MAP to CORRAL) at that find time plus the radio's hand-on to the rest of the
 team (0.04-0.1 s); ``--check N`` flies N such runs in full and compares.
 
-Prints one table row per team size and rule (mean, median and worst find time over
-the buildings and seeds) and the paired difference; ``--out`` keeps every find time.
+``--configs`` names each configuration as ``STRATEGY/RULE`` with ``+early`` for
+searching while mapping (``--search-while-mapping``; an early search is flown in SEARCH,
+so the same surrender test applies); without it, ``--strategy`` with each of ``--rules``.
+
+Prints one table row per team size and configuration (mean, median and worst find time
+over the buildings and seeds) and the paired differences against the first
+configuration and of each ``+early`` against the same one without; ``--out`` keeps every
+find time.
 """
 
 from __future__ import annotations
@@ -69,8 +77,28 @@ def spots_for(spec: RunSpec) -> tuple[dict[int, tuple[float, float]], float]:
     return spots, radius
 
 
-def one(scenario: str, aircraft: int, rule: str, seed: int, strategy: str = "voronoi") -> dict:
-    spec = RunSpec(scenario=scenario, aircraft=aircraft, seed=seed, search=rule, strategy=strategy)
+def parse_config(name: str) -> tuple[str, str, bool]:
+    """``"partition/allocated+early"`` -> ``("partition", "allocated", True)``."""
+    early = name.endswith("+early")
+    strategy, _, rule = name.removesuffix("+early").partition("/")
+    return strategy, rule or "greedy", early
+
+
+def label(r: dict) -> str:
+    """A row's configuration name (rows of older files have no ``early``)."""
+    return f"{r['strategy']}/{r['search']}" + ("+early" if r.get("early") else "")
+
+
+def one(
+    scenario: str,
+    aircraft: int,
+    rule: str,
+    seed: int,
+    strategy: str = "voronoi",
+    early: bool = False,
+) -> dict:
+    spec = RunSpec(scenario=scenario, aircraft=aircraft, seed=seed, search=rule,
+                   strategy=strategy, search_while_mapping=early)  # fmt: skip
     spots, radius = spots_for(spec)
     sim = build_simulation(replace(spec, fugitive="none"))
     obs = FindTimes(spots, radius)
@@ -81,6 +109,7 @@ def one(scenario: str, aircraft: int, rule: str, seed: int, strategy: str = "vor
         "aircraft": aircraft,
         "search": rule,
         "strategy": strategy,
+        "early": early,
         "seed": seed,
         "outcome": d["outcome"],
         "mapping_time_s": d["mapping_time_s"],
@@ -89,6 +118,7 @@ def one(scenario: str, aircraft: int, rule: str, seed: int, strategy: str = "vor
         "missed": sorted(set(spots) - set(obs.found)),
         "wall_s": time.perf_counter() - wall,
         "separation_min_m": d["separation"]["min_m"],
+        "early_searches": sum(len(x) for x in d.get("early_searches") or ()),
     }
 
 
@@ -97,9 +127,10 @@ def check(scenario: str, rows: list[dict], n: int) -> None:
     for r in rows[:n]:
         b = int(next(iter(r["found"])))
         spec = RunSpec(scenario=scenario, aircraft=r["aircraft"], seed=r["seed"],
-                       search=r["search"], fugitive=b)  # fmt: skip
+                       search=r["search"], strategy=r["strategy"],
+                       search_while_mapping=bool(r.get("early")), fugitive=b)  # fmt: skip
         d = build_simulation(spec).run().to_dict()
-        print(f"check: {r['aircraft']} aircraft, {r['search']}, seed {r['seed']}, building {b}: "
+        print(f"check: {r['aircraft']} aircraft, {label(r)}, seed {r['seed']}, building {b}: "
               f"observer {r['found'][str(b)][0]:.2f} s, run found {d['fugitive']['found_time_s']} s"
               f", mission {d['mission_time_s']:.2f} s")  # fmt: skip
 
@@ -110,53 +141,66 @@ def _min_sep(rs: list[dict]) -> str:
 
 
 def table(rows: list[dict]) -> None:
-    print("| aircraft | search | runs | buildings found | mean find (s) | median (s) | worst (s) "
-          "| mapping (s) | min separation (m) |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| aircraft | configuration | runs | buildings found | mean find (s) | median (s) "
+          "| worst (s) | mapping (s) | early searches | min separation (m) |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    configs = list(dict.fromkeys(label(r) for r in rows))
     keyed = {}
     for n in sorted({r["aircraft"] for r in rows}):
-        for rule in ("greedy", "allocated"):
-            rs = [r for r in rows if r["aircraft"] == n and r["search"] == rule]
+        for c in configs:
+            rs = [r for r in rows if r["aircraft"] == n and label(r) == c]
             if not rs:
                 continue
             times = [v[0] for r in rs for v in r["found"].values()]
-            keyed[n, rule] = {(r["seed"], b): v[0] for r in rs for b, v in r["found"].items()}
+            keyed[n, c] = {(r["seed"], b): v[0] for r in rs for b, v in r["found"].items()}
             found = sum(len(r["found"]) for r in rs)
             total = found + sum(len(r["missed"]) for r in rs)
-            print(f"| {n} | {rule} | {len(rs)} | {found}/{total} | {statistics.mean(times):.1f} | "
+            early = sum(r.get("early_searches", 0) for r in rs) / len(rs)
+            print(f"| {n} | {c} | {len(rs)} | {found}/{total} | {statistics.mean(times):.1f} | "
                   f"{statistics.median(times):.1f} | {max(times):.1f} | "
-                  f"{statistics.mean(r['mapping_time_s'] for r in rs):.1f} | "
+                  f"{statistics.mean(r['mapping_time_s'] for r in rs):.1f} | {early:.1f} | "
                   f"{_min_sep(rs)} |")  # fmt: skip
+    pairs = [(configs[0], c) for c in configs[1:]]
+    for c in configs:
+        base = c.removesuffix("+early")
+        if c.endswith("+early") and base in configs and (base, c) not in pairs:
+            pairs.append((base, c))
     for n in sorted({r["aircraft"] for r in rows}):
-        g, a = keyed.get((n, "greedy")), keyed.get((n, "allocated"))
-        if not g or not a:
-            continue
-        common = sorted(set(g) & set(a))
-        diff = [a[k] - g[k] for k in common]
-        better = sum(d < -0.5 for d in diff)
-        worse = sum(d > 0.5 for d in diff)
-        mg = statistics.mean(g[k] for k in common)
-        ma = statistics.mean(a[k] for k in common)
-        half = 1.96 * statistics.stdev(diff) / math.sqrt(len(diff)) if len(diff) > 1 else math.nan
-        seeds = sorted({k[0] for k in common})
-        per_seed = [
-            statistics.mean(a[k] for k in common if k[0] == s)
-            - statistics.mean(g[k] for k in common if k[0] == s)
-            for s in seeds
-        ]
-        print(f"{n} aircraft: allocated - greedy, paired over {len(common)} (seed, building): "
-              f"mean {statistics.mean(diff):+.1f} s [{statistics.mean(diff) - half:+.1f}, "
-              f"{statistics.mean(diff) + half:+.1f}] ({100 * (ma - mg) / mg:+.1f} %), "
-              f"faster in {better}, slower in {worse}")  # fmt: skip
-        if len(per_seed) > 1:
-            from scipy.stats import t as student
+        for g_name, a_name in pairs:
+            g, a = keyed.get((n, g_name)), keyed.get((n, a_name))
+            if g and a:
+                paired(n, g_name, g, a_name, a)
 
-            m = statistics.mean(per_seed)
-            h = student.ppf(0.975, len(per_seed) - 1) * statistics.stdev(per_seed)
-            h /= math.sqrt(len(per_seed))
-            print(f"  the expected find time (mean over the buildings), per seed: "
-                  f"{', '.join(f'{d:+.1f}' for d in per_seed)} s; over the {len(per_seed)} "
-                  f"seeds {m:+.1f} s, 95 % t-interval [{m - h:+.1f}, {m + h:+.1f}]")  # fmt: skip
+
+def paired(n: int, g_name: str, g: dict, a_name: str, a: dict) -> None:
+    """The paired difference ``a - g`` of two configurations' find times (s)."""
+    common = sorted(set(g) & set(a))
+    diff = [a[k] - g[k] for k in common]
+    better = sum(d < -0.5 for d in diff)
+    worse = sum(d > 0.5 for d in diff)
+    mg = statistics.mean(g[k] for k in common)
+    ma = statistics.mean(a[k] for k in common)
+    half = 1.96 * statistics.stdev(diff) / math.sqrt(len(diff)) if len(diff) > 1 else math.nan
+    worst = max(a[k] for k in common) - max(g[k] for k in common)
+    seeds = sorted({k[0] for k in common})
+    per_seed = [
+        statistics.mean(a[k] for k in common if k[0] == s)
+        - statistics.mean(g[k] for k in common if k[0] == s)
+        for s in seeds
+    ]
+    print(f"{n} aircraft: {a_name} - {g_name}, paired over {len(common)} (seed, building): "
+          f"mean {statistics.mean(diff):+.1f} s [{statistics.mean(diff) - half:+.1f}, "
+          f"{statistics.mean(diff) + half:+.1f}] ({100 * (ma - mg) / mg:+.1f} %), "
+          f"worst {worst:+.1f} s, faster in {better}, slower in {worse}")  # fmt: skip
+    if len(per_seed) > 1:
+        from scipy.stats import t as student
+
+        m = statistics.mean(per_seed)
+        h = student.ppf(0.975, len(per_seed) - 1) * statistics.stdev(per_seed)
+        h /= math.sqrt(len(per_seed))
+        print(f"  the expected find time (mean over the buildings), per seed: "
+              f"{', '.join(f'{d:+.1f}' for d in per_seed)} s; over the {len(per_seed)} "
+              f"seeds {m:+.1f} s, 95 % t-interval [{m - h:+.1f}, {m + h:+.1f}]")  # fmt: skip
 
 
 def main() -> None:
@@ -168,6 +212,12 @@ def main() -> None:
     ap.add_argument(
         "--rules", nargs="+", default=["greedy", "allocated"], help="search rules to fly"
     )
+    ap.add_argument(
+        "--configs",
+        nargs="+",
+        default=None,
+        help="configurations STRATEGY/RULE[+early] (in place of --strategy and --rules)",
+    )
     ap.add_argument("--out", default=None, help="write every find time here (JSON)")
     ap.add_argument("--check", type=int, default=0, help="fly this many placed runs to compare")
     ap.add_argument("--table", default=None, help="only print the table of this JSON file")
@@ -176,13 +226,18 @@ def main() -> None:
         with open(args.table) as fh:
             table(json.load(fh))
         return
+    configs = (
+        [parse_config(c) for c in args.configs]
+        if args.configs
+        else [(args.strategy, rule, False) for rule in args.rules]
+    )
     rows: list[dict] = []
     for seed in args.seeds:
         for n in args.aircraft:
-            for rule in args.rules:
-                rows.append(one(args.scenario, n, rule, seed, args.strategy))
+            for strategy, rule, early in configs:
+                rows.append(one(args.scenario, n, rule, seed, strategy, early))
                 r = rows[-1]
-                print(f"seed {seed}, {n} aircraft, {rule}: {r['outcome']} at "
+                print(f"seed {seed}, {n} aircraft, {label(r)}: {r['outcome']} at "
                       f"{r['loiter_time_s']:.1f} s, mapping {r['mapping_time_s']:.1f} s, "
                       f"{len(r['found'])} found, wall {r['wall_s']:.0f} s", flush=True)  # fmt: skip
                 if args.out:

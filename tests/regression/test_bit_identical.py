@@ -51,6 +51,8 @@ ADDED_KEYS: tuple[tuple[str, ...], ...] = (
     ("run_spec", "search"),
     ("parameters", "agent", "search_rule"),
     ("parameters", "agent", "allocation"),
+    # Searching while mapping (issue 15 item 3): its parameter block, off by default.
+    ("parameters", "agent", "early_search"),
     # Issue 14, buildings as they are (docs/buildings.md): each detection's outline, the
     # outline IoU, split and merge errors, the method comparison, the new search options.
     ("buildings", "detected", "*", "outline"),

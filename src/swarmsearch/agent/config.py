@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from swarmsearch.agent.link import LinkSchedule
-from swarmsearch.agent.search import SearchParams
+from swarmsearch.agent.search import EarlySearchParams, SearchParams
 from swarmsearch.mapping.evidence_grid import EvidenceGridParams
 from swarmsearch.mapping.height_layers import HeightMapParams
 from swarmsearch.mapping.registration import NavAccuracy, NavMappingParams
@@ -55,6 +55,9 @@ class AgentConfig:
         own route in the team's allocation, :mod:`swarmsearch.planning.allocation`).
     allocation : AllocationParams
         Who counts in the allocation and how it is solved (``search_rule="allocated"``).
+    early_search : EarlySearchParams
+        Searching while mapping (off by default: the paper's strict phase order;
+        :mod:`swarmsearch.agent.early_search`).
     team_size : int
         How many aircraft fly the mission (a mission input; the lawnmower baseline
         splits the area by it).
@@ -108,6 +111,7 @@ class AgentConfig:
     separation: SeparationParams = field(default_factory=SeparationParams)
     search: SearchParams = field(default_factory=SearchParams)
     allocation: AllocationParams = field(default_factory=AllocationParams)
+    early_search: EarlySearchParams = field(default_factory=EarlySearchParams)
     sharing: SharingParams = field(default_factory=SharingParams)
     link: LinkSchedule = field(default_factory=LinkSchedule)
     mapping: NavMappingParams = field(default_factory=NavMappingParams)

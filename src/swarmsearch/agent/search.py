@@ -9,7 +9,7 @@ from swarmsearch.paper import THRESHOLD_HEIGHT_M
 from swarmsearch.planning.buildings import DETECTION_METHODS
 from swarmsearch.planning.outlines import DEFAULT_MIN_PART_CELLS, DEFAULT_NECK_CELLS, DEFAULT_STEP_M
 from swarmsearch.planning.search_path import LOOP_SHAPES
-from swarmsearch.validate import fail, nonnegative, one_of, positive, whole
+from swarmsearch.validate import fail, nonnegative, one_of, positive, share, whole
 
 
 @dataclass(frozen=True)
@@ -100,3 +100,62 @@ class SearchParams:
         positive(self, "split_step_m")
         whole(self, "split_neck_cells")
         whole(self, "split_min_part_cells", minimum=1)
+
+
+@dataclass(frozen=True)
+class EarlySearchParams:
+    """Searching while mapping (``--search-while-mapping``; issue 15 item 3).
+
+    Off by default: the paper's strict phase order, MAP for the whole area, then the
+    building list, then SEARCH. On, an aircraft still mapping may fly the perimeter loop
+    of a building it has already mapped completely (the rule:
+    :mod:`swarmsearch.agent.early_search`, docs/strategies.md "Searching while mapping").
+
+    Attributes
+    ----------
+    enabled : bool
+        Whether an aircraft may search before the building list exists.
+    margin_cells : int
+        A blob is complete when every cell within this many cells of it (8-neighbour,
+        the blob included) is observed in the own map: no unknown cell can still grow
+        it, so its detection now is its detection in the final map (>= 1).
+    max_detour_m : float
+        The loop's first waypoint must be within this distance of the aircraft, m.
+    max_share : float
+        The trip's time (to the loop at the mapping speed, round it at the loop speed)
+        must be at most this share of the remaining mapping time the aircraft expects
+        (the time mapped so far times the unobserved over the observed share of the
+        area): near the end of mapping the list, and the team's own ordered search,
+        are close; a long loop then only delays them.
+    match_m : float
+        An early search and a building of the final list are the same building when
+        the early centre lies in the listed rectangle (grown by half a cell) and the
+        two centres are within this distance, m (default two 10 ft cells; an early
+        centre heard over the radio is the centre of its cell, within 0.71 cell).
+    check_period_s : float
+        How often the own map is checked for complete blobs while mapping, s.
+    rate_window_s : float
+        The remaining mapping time is the unobserved share over the rate the observed
+        share grew at in this last window, s (the mapping slows down at its end: a
+        rate over the whole mapping would promise the end too soon).
+    min_coverage : float
+        No early search before this share of the area is observed (the remaining-time
+        estimate needs a mapping rate to go by).
+    """
+
+    enabled: bool = False
+    margin_cells: int = 1
+    max_detour_m: float = 40.0
+    max_share: float = 1.0
+    match_m: float = 6.096
+    check_period_s: float = 2.0
+    rate_window_s: float = 20.0
+    min_coverage: float = 0.05
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.enabled, bool):
+            fail(self, "enabled", "true or false", self.enabled)
+        whole(self, "margin_cells", minimum=1)
+        positive(self, "max_detour_m", "max_share", "match_m", "check_period_s",
+                 "rate_window_s")  # fmt: skip
+        share(self, "min_coverage")

@@ -130,6 +130,13 @@ def add_mission_options(run: argparse.ArgumentParser) -> None:
         "places to the team with each one's order; needs the alloc extra)",
     )
     run.add_argument(
+        "--search-while-mapping",
+        action="store_true",
+        help="an aircraft still mapping may search a building it has already mapped "
+        "completely, when it is near and the loop is short against the mapping left "
+        "(docs/strategies.md); off by default: the paper's strict phase order",
+    )
+    run.add_argument(
         "--set",
         action="append",
         default=[],
@@ -306,6 +313,7 @@ def run_spec_from_args(args: argparse.Namespace) -> RunSpec:
         search=args.search,
         fugitive=None if args.fugitive is None else args.fugitive.strip(),
         fugitive_moves=bool(getattr(args, "fugitive_moves", False)),
+        search_while_mapping=bool(getattr(args, "search_while_mapping", False)),
         max_time_s=args.max_time,
         overrides=tuple(_settings(args.set).items()),
         sign=bool(args.sign),

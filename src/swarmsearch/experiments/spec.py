@@ -43,6 +43,8 @@ value); a key may be in one of the two tables, not both:
 ``max_time``            simulated time limit, s (> 0; default 1800)
 ``fugitive_emerges``    ``"search"`` or ``"any"`` (:class:`~swarmsearch.sim.simulation.SimConfig`)
 ``fugitive_moves``      ``true``: he runs between buildings unseen (docs/fugitive.md)
+``search_while_mapping`` ``true``: search completely mapped buildings while mapping
+                        (:mod:`swarmsearch.agent.early_search`)
 ``fugitive``            where he hides: a building index of the scenario, ``"seed"``
                         (drawn from the run's seed, the default) or ``"none"`` (nobody)
 ``nav``                 navigation error preset: ``"truth"`` (default), ``"dgps"``, ``"gps"``
@@ -115,6 +117,7 @@ PARAMETER_KEYS: tuple[str, ...] = (
     "max_time",
     "fugitive_emerges",
     "fugitive_moves",
+    "search_while_mapping",
     "nav",
     "fugitive",
 )
@@ -305,7 +308,7 @@ def _check_value(r: Reader, key: str, value: Any, where: str) -> None:
 
         if not isinstance(value, str) or value not in FUGITIVE_EMERGES:
             r.expect(where, f"one of {', '.join(map(repr, FUGITIVE_EMERGES))}", value)
-    elif key == "fugitive_moves":
+    elif key in ("fugitive_moves", "search_while_mapping"):
         if not isinstance(value, bool):
             r.expect(where, "true or false", value)
     elif key == "fugitive":

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from swarmsearch.agent import Agent, AgentConfig, Mode
+from swarmsearch.agent.search import EarlySearchParams
 from swarmsearch.comms.signing import LinkSigning, SigningKey
 from swarmsearch.paper import MAPPING_ALTITUDE_M
 from swarmsearch.planning.aimpoint import AimpointParams
@@ -199,6 +200,7 @@ def make_team(
     frame_period_s: float,
     signing_key: SigningKey | None = None,
     search_rule: str = "greedy",
+    search_while_mapping: bool = False,
 ) -> list[Aircraft]:
     """Every aircraft of ``world.scenario``, wired.
 
@@ -230,6 +232,8 @@ def make_team(
         unsigned.
     search_rule : str
         How every aircraft picks its next hiding place (``AgentConfig.search_rule``).
+    search_while_mapping : bool
+        Whether every aircraft may search while mapping (``AgentConfig.early_search``).
     """
     scenario = world.scenario
     n = len(scenario.aircraft)
@@ -249,6 +253,7 @@ def make_team(
             aimpoint=AimpointParams(view_range_m=primary.view_range_m(MAPPING_ALTITUDE_M)),
             strategy=strategy,
             search_rule=search_rule,
+            early_search=EarlySearchParams(enabled=search_while_mapping),
             team_size=n,
             swath_m=primary.swath_m(MAPPING_ALTITUDE_M),
             nav_accuracy=navigators[i].accuracy,

@@ -263,6 +263,7 @@ def build_simulation(spec: RunSpec, *, world: World | None = None) -> Simulation
         frame_period_s=camera_params.frame_period_s,
         signing_key=key,
         search_rule=spec.search,
+        search_while_mapping=spec.search_while_mapping,
     ))  # fmt: skip
     setup = RunSetup(
         spec=spec,

@@ -78,6 +78,9 @@ class RunResult:
     """A flight of separate processes: its clock, faults and failsafes (else None)."""
     fugitive_motion: dict[str, Any] | None = None
     """With ``--fugitive-moves``: how he ran and was found (``fugitive.moving``; else None)."""
+    early_searches: list[list[dict[str, Any]]] | None = None
+    """With ``--search-while-mapping``: each aircraft's early searches (start and end
+    time s, centre m, early id, the listed building matched); else None (no key)."""
 
     def to_dict(self) -> dict[str, Any]:
         """The ``result.json`` document (keys are a contract; see the README)."""
@@ -162,6 +165,8 @@ class RunResult:
             doc["fugitive"]["moving"] = self.fugitive_motion
         if self.flight is not None:
             doc["flight"] = self.flight
+        if self.early_searches is not None:
+            doc["early_searches"] = self.early_searches
         return doc
 
     def mapping_dict(self) -> dict[str, Any]:

@@ -99,6 +99,10 @@ class RunSpec:
         greedy-with-exceptions, the default) or ``allocated`` (an OR-Tools allocation
         of the open places to the team, :mod:`swarmsearch.planning.allocation`; needs
         the ``alloc`` extra).
+    search_while_mapping : bool
+        An aircraft still mapping may search a building it has already mapped
+        completely (:mod:`swarmsearch.agent.early_search`); off by default (the
+        paper's strict phase order).
     fugitive : int, str or None
         Where he hides: a building index, ``"seed"`` (drawn from the seed) or
         ``"none"``; None: the scenario's ``[fugitive]`` table.
@@ -135,6 +139,7 @@ class RunSpec:
     nav: str = "truth"
     strategy: str = "voronoi"
     search: str = "greedy"
+    search_while_mapping: bool = False
     fugitive: int | str | None = None
     fugitive_emerges: str = "search"
     fugitive_moves: bool = False
@@ -185,6 +190,8 @@ class RunSpec:
             raise _bad("search", "one of " + ", ".join(SEARCH_RULES), self.search)
         if self.search == "allocated":
             ensure_solver("search")
+        if not isinstance(self.search_while_mapping, bool):
+            raise _bad("search_while_mapping", "true or false", self.search_while_mapping)
         if self.fugitive is not None and not (
             (isinstance(self.fugitive, int) and not isinstance(self.fugitive, bool))
             or isinstance(self.fugitive, str)
@@ -233,7 +240,7 @@ class RunSpec:
         Keys: ``scenario``, ``seed``, ``speed_mps`` or ``speed_fts``, ``aircraft``,
         ``sensors`` (``"laser,camera"``), ``fugitive``, ``network``, ``loss``,
         ``latency``, ``bandwidth``, ``nav``, ``strategy``, ``search``, ``fugitive_emerges``,
-        ``fugitive_moves``, ``max_time``, and dotted parameter names.
+        ``fugitive_moves``, ``search_while_mapping``, ``max_time``, and dotted parameter names.
 
         >>> RunSpec.from_point({"scenario": "tiny", "seed": 1, "speed_fts": 10,
         ...                     "search.standoff_m": 7.0}).overrides
@@ -255,6 +262,7 @@ class RunSpec:
             "fugitive": p.get("fugitive"),
             "fugitive_emerges": p.get("fugitive_emerges", "search"),
             "fugitive_moves": p.get("fugitive_moves", False),
+            "search_while_mapping": p.get("search_while_mapping", False),
             "overrides": tuple((k, v) for k, v in p.items() if "." in k),
         }
         if "sensors" in p:
@@ -297,7 +305,8 @@ class RunSpec:
     def to_dict(self) -> dict[str, Any]:
         """Plain values, as a JSON document or a log would hold them.
 
-        ``fugitive_moves`` appears only when on (a paper run's document is unchanged).
+        ``fugitive_moves`` and ``search_while_mapping`` appear only when on (a paper
+        run's document is unchanged).
         """
         doc = {
             "scenario": self.scenario,
@@ -321,4 +330,6 @@ class RunSpec:
         }
         if self.fugitive_moves:
             doc["fugitive_moves"] = True
+        if self.search_while_mapping:
+            doc["search_while_mapping"] = True
         return doc

@@ -380,9 +380,17 @@ class Simulation:
                 else ["fugitive moves: he runs between buildings unseen (docs/fugitive.md)"]
             ),
             fugitive_motion=self._motion_dict(),
+            early_searches=self._early_list(),
             navigation=self.navigation_dict(),
             spec=self.setup.spec,
         )
+
+    def _early_list(self) -> list[list[dict[str, Any]]] | None:
+        """Each agent's early searches (``--search-while-mapping``; None when off)."""
+        early = [getattr(a, "early", None) for a in self.agents]
+        if all(e is None for e in early):
+            return None
+        return [[] if e is None else [dict(x) for x in e.log] for e in early]
 
     def _motion_dict(self) -> dict[str, Any] | None:
         """The ``fugitive.moving`` block (None: he stays put): his running, and how many

@@ -86,7 +86,9 @@ def parse_config(name: str) -> tuple[str, str, bool]:
 
 def label(r: dict) -> str:
     """A row's configuration name (rows of older files have no ``early``)."""
-    return f"{r['strategy']}/{r['search']}" + ("+early" if r.get("early") else "")
+    name = f"{r['strategy']}/{r['search']}" + ("+early" if r.get("early") else "")
+    sets = r.get("overrides") or {}
+    return name + "".join(f" {k}={v}" for k, v in sorted(sets.items()))
 
 
 def one(
@@ -96,9 +98,12 @@ def one(
     seed: int,
     strategy: str = "voronoi",
     early: bool = False,
+    overrides: dict | None = None,
 ) -> dict:
     spec = RunSpec(scenario=scenario, aircraft=aircraft, seed=seed, search=rule,
                    strategy=strategy, search_while_mapping=early)  # fmt: skip
+    if overrides:
+        spec = spec.with_overrides(overrides)
     spots, radius = spots_for(spec)
     sim = build_simulation(replace(spec, fugitive="none"))
     obs = FindTimes(spots, radius)
@@ -110,6 +115,7 @@ def one(
         "search": rule,
         "strategy": strategy,
         "early": early,
+        "overrides": dict(overrides or {}),
         "seed": seed,
         "outcome": d["outcome"],
         "mapping_time_s": d["mapping_time_s"],
@@ -129,6 +135,7 @@ def check(scenario: str, rows: list[dict], n: int) -> None:
         spec = RunSpec(scenario=scenario, aircraft=r["aircraft"], seed=r["seed"],
                        search=r["search"], strategy=r["strategy"],
                        search_while_mapping=bool(r.get("early")), fugitive=b)  # fmt: skip
+        spec = spec.with_overrides(r.get("overrides") or {})
         d = build_simulation(spec).run().to_dict()
         print(f"check: {r['aircraft']} aircraft, {label(r)}, seed {r['seed']}, building {b}: "
               f"observer {r['found'][str(b)][0]:.2f} s, run found {d['fugitive']['found_time_s']} s"
@@ -218,6 +225,13 @@ def main() -> None:
         default=None,
         help="configurations STRATEGY/RULE[+early] (in place of --strategy and --rules)",
     )
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a dotted parameter of every run, e.g. early_search.max_share=1 (a number)",
+    )
     ap.add_argument("--out", default=None, help="write every find time here (JSON)")
     ap.add_argument("--check", type=int, default=0, help="fly this many placed runs to compare")
     ap.add_argument("--table", default=None, help="only print the table of this JSON file")
@@ -231,11 +245,15 @@ def main() -> None:
         if args.configs
         else [(args.strategy, rule, False) for rule in args.rules]
     )
+    sets = {}
+    for item in args.set:
+        key, _, value = item.partition("=")
+        sets[key] = float(value) if any(c in value for c in ".e") else int(value)
     rows: list[dict] = []
     for seed in args.seeds:
         for n in args.aircraft:
             for strategy, rule, early in configs:
-                rows.append(one(args.scenario, n, rule, seed, strategy, early))
+                rows.append(one(args.scenario, n, rule, seed, strategy, early, sets))
                 r = rows[-1]
                 print(f"seed {seed}, {n} aircraft, {label(r)}: {r['outcome']} at "
                       f"{r['loiter_time_s']:.1f} s, mapping {r['mapping_time_s']:.1f} s, "

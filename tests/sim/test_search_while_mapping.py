@@ -26,6 +26,9 @@ def test_the_spec_key_and_its_document():
 def test_early_searches_are_not_repeated_and_count_once_the_list_is_known():
     sim, d = fly(fugitive="none")
     assert d["outcome"] == "LOITER"
+    # The mapping ends when MAP is left for FIND_BLDGS, not for an early search.
+    ends = [next(tr["t"] for tr in per if tr["to"] == "FIND_BLDGS") for per in d["transitions"]]
+    assert d["mapping_time_s"] == max(ends)
     early = [e for per in d["early_searches"] for e in per]
     assert len(early) >= 2 and all(len(per) >= 1 for per in d["early_searches"])
     # No building was searched early by both (the messages got through).

@@ -18,6 +18,11 @@ Modes follow the paper's Fig. 1::
                                  +--none found--> LOITER <--+--all searched
     any mode --fugitive sighted--> CORRAL
 
+With searching while mapping (``config.early_search.enabled``, off by default;
+:mod:`~swarmsearch.agent.early_search`) MAP may also go to SEARCH for a building
+already mapped completely and come back ("searching early at ...", "early search at
+... done"); FIND_BLDGS then counts the early searches against the list.
+
 A sighting can only come while searching by default (the simulator's fugitive stays
 hidden while aircraft map overhead; see ``SimConfig.fugitive_emerges``); the agent
 goes to CORRAL from whatever mode it is in when one arrives.

@@ -21,17 +21,24 @@ A blob of the own map's threshold image is searched early when
 4. **short against the mapping left**: the trip, ``T = d / v + L`` (``d`` to the
    loop at the mapping speed ``v``, ``L`` the loop's length at the loop speed),
    is at most ``max_share`` times the remaining mapping time the aircraft expects,
-   ``R = t_mapped * (1 - c) / c`` (``c`` the observed share of the area in its
-   merged map, at least ``min_coverage``).
+   ``R = (1 - c) / (dc/dt)``: ``c`` the observed share of the area in its merged
+   map (at least ``min_coverage``), ``dc/dt`` its growth over the last
+   ``rate_window_s`` of the own mapping clock (the time in early searches left out).
 
 Among the blobs that pass, the shortest trip goes first. Why this lowers the
-expected find time: every place is equally likely (the paper's prior), so a place
-searched now is found ``R - T`` s or more sooner with probability ``1 / N``; the
-loop is flown once either way (and maps as it goes), so the other places lose only
-the detour and the mapping the loop does not do, about ``T``, spread over the team.
-Scheduling by probability over time (Smith's rule) puts a job with a positive
-chance of finding him per second, a searchable place, before one with none, more
-mapping; rules 3 and 4 keep the detour and the delay to the list small.
+expected find time: every one of the ``N`` places is equally likely (the paper's
+prior). Searched now, place ``b`` is found at ``T`` instead of ``R + W_b`` (``W_b``
+its wait in the search phase, about ``k_b`` loops of mean ``T_avg`` for the ``k_b``
+places this aircraft would search before it); the loop is flown once either way, so
+only the ``k_b`` places before it are delayed, by at most ``T`` (the end of mapping
+moves by at most the trip). The expected find time changes by at most
+``(T - R - k_b * (T_avg - T)) / N``: it falls when ``T < R`` for a loop no longer
+than the mean, which is rule 4 with ``max_share = 1``; the default 2 allows for the
+estimate's optimism at the mapping's slow end and for teammates that keep mapping
+(the end moves by less than ``T``). Smith's rule says the same: a job with a
+positive chance of finding him per second (a searchable place) goes before one with
+none (more mapping) unless it delays the jobs that need the mapping by more than it
+gains; rule 3 keeps the detour small.
 
 Identity across aircraft
 ------------------------

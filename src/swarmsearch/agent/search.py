@@ -124,9 +124,12 @@ class EarlySearchParams:
     max_share : float
         The trip's time (to the loop at the mapping speed, round it at the loop speed)
         must be at most this share of the remaining mapping time the aircraft expects
-        (the time mapped so far times the unobserved over the observed share of the
-        area): near the end of mapping the list, and the team's own ordered search,
-        are close; a long loop then only delays them.
+        (:meth:`~swarmsearch.agent.early_search.EarlySearch.consider`): near the end
+        of mapping the list, and the team's own ordered search, are close; a long
+        loop then only delays them. 1 is the break-even when the loop delays the end
+        of mapping by all of its time; 2 (default) because the estimate promises the
+        end too soon (its tail is slower: measured on mckenna, 15 s predicted at 93 %
+        where 27 s were left) and a teammate keeps mapping meanwhile.
     match_m : float
         An early search and a building of the final list are the same building when
         the early centre lies in the listed rectangle (grown by half a cell) and the
@@ -146,7 +149,7 @@ class EarlySearchParams:
     enabled: bool = False
     margin_cells: int = 1
     max_detour_m: float = 40.0
-    max_share: float = 1.0
+    max_share: float = 2.0
     match_m: float = 6.096
     check_period_s: float = 2.0
     rate_window_s: float = 20.0

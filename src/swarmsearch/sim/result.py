@@ -88,7 +88,11 @@ class RunResult:
         scenario = self.world.scenario
         per_aircraft = []
         for a in self.agents:
-            map_end = next((tr.t for tr in a.transitions if tr.source is Mode.MAP), None)
+            map_end = next(
+                (tr.t for tr in a.transitions
+                 if tr.source is Mode.MAP and tr.target is not Mode.SEARCH),  # (early search)
+                None,
+            )  # fmt: skip
             per_aircraft.append(
                 {
                     "id": a.id,

@@ -329,9 +329,16 @@ class Simulation:
         # A brain lost in flight (its process killed, never restarted) has no say in
         # the team's times: the team's mapping ended when the others' did.
         kept = [a for a in agents if not getattr(a, "lost", False)] or agents
+        # (an early search, ``--search-while-mapping``, leaves MAP for SEARCH and comes
+        # back: mapping ends when MAP is left for anything else)
         map_ends = [
-            next((tr.t for tr in a.transitions if tr.source is Mode.MAP), None) for a in kept
-        ]
+            next(
+                (tr.t for tr in a.transitions
+                 if tr.source is Mode.MAP and tr.target is not Mode.SEARCH),
+                None,
+            )
+            for a in kept
+        ]  # fmt: skip
         mapping_time = None if any(m is None for m in map_ends) else max(map_ends)
         observed_fraction = None
         if mapping_time is not None:

@@ -16,6 +16,16 @@ def fly(**kw) -> tuple[object, dict]:
     return sim, sim.run().to_dict()
 
 
+def test_the_command_line_flag():
+    from swarmsearch.cli.main import build_parser
+    from swarmsearch.cli.mission import run_spec_from_args
+
+    parser = build_parser()
+    on = run_spec_from_args(parser.parse_args(["run", "--search-while-mapping"]))
+    off = run_spec_from_args(parser.parse_args(["run"]))
+    assert on.search_while_mapping and not off.search_while_mapping
+
+
 def test_the_spec_key_and_its_document():
     assert "search_while_mapping" not in RunSpec().to_dict()  # the paper's run: unchanged
     spec = RunSpec.from_point({"search_while_mapping": True})

@@ -47,6 +47,8 @@ value); a key may be in one of the two tables, not both:
                         ``[fugitive] speed``; only with ``fugitive_moves = true``
 ``fugitive_rate``       how often he decides to run, per s (>= 0), replacing
                         ``[fugitive] move_rate``; only with ``fugitive_moves = true``
+``search_while_mapping`` ``true``: search completely mapped buildings while mapping
+                        (:mod:`swarmsearch.agent.early_search`)
 ``fugitive``            where he hides: a building index of the scenario, ``"seed"``
                         (drawn from the run's seed, the default) or ``"none"`` (nobody)
 ``nav``                 navigation error preset: ``"truth"`` (default), ``"dgps"``, ``"gps"``

@@ -46,6 +46,7 @@ PARAMETER_KEYS: tuple[str, ...] = (
     "fugitive_moves",
     "fugitive_speed",
     "fugitive_rate",
+    "search_while_mapping",
     "nav",
     "fugitive",
 )
@@ -93,7 +94,7 @@ def check_value(r: Reader, key: str, value: Any, where: str) -> None:
 
         if not isinstance(value, str) or value not in FUGITIVE_EMERGES:
             r.expect(where, f"one of {', '.join(map(repr, FUGITIVE_EMERGES))}", value)
-    elif key == "fugitive_moves":
+    elif key in ("fugitive_moves", "search_while_mapping"):
         if not isinstance(value, bool):
             r.expect(where, "true or false", value)
     elif key == "fugitive_speed":

@@ -329,9 +329,16 @@ class Simulation:
         # A brain lost in flight (its process killed, never restarted) has no say in
         # the team's times: the team's mapping ended when the others' did.
         kept = [a for a in agents if not getattr(a, "lost", False)] or agents
+        # (an early search, ``--search-while-mapping``, leaves MAP for SEARCH and comes
+        # back: mapping ends when MAP is left for anything else)
         map_ends = [
-            next((tr.t for tr in a.transitions if tr.source is Mode.MAP), None) for a in kept
-        ]
+            next(
+                (tr.t for tr in a.transitions
+                 if tr.source is Mode.MAP and tr.target is not Mode.SEARCH),
+                None,
+            )
+            for a in kept
+        ]  # fmt: skip
         mapping_time = None if any(m is None for m in map_ends) else max(map_ends)
         observed_fraction = None
         if mapping_time is not None:
@@ -380,9 +387,17 @@ class Simulation:
                 else ["fugitive moves: he runs between buildings unseen (docs/fugitive.md)"]
             ),
             fugitive_motion=self._motion_dict(),
+            early_searches=self._early_list(),
             navigation=self.navigation_dict(),
             spec=self.setup.spec,
         )
+
+    def _early_list(self) -> list[list[dict[str, Any]]] | None:
+        """Each agent's early searches (``--search-while-mapping``; None when off)."""
+        early = [getattr(a, "early", None) for a in self.agents]
+        if all(e is None for e in early):
+            return None
+        return [[] if e is None else [dict(x) for x in e.log] for e in early]
 
     def _motion_dict(self) -> dict[str, Any] | None:
         """The ``fugitive.moving`` block (None: he stays put): his running, and how many

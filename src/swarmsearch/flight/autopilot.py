@@ -31,7 +31,7 @@ import select
 import socket
 import time
 from dataclasses import asdict, dataclass
-from typing import NamedTuple
+from typing import NamedTuple, Self
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -47,6 +47,7 @@ __all__ = [
     "AutopilotEndpoint",
     "DatagramParser",
     "LinkCounters",
+    "MavlinkUdpPort",
     "Peer",
     "Setpoint",
     "heartbeat_fields",
@@ -196,7 +197,89 @@ def heartbeat_fields(phase: FailsafePhase, armed: bool | None = None) -> tuple[i
     return flags, phase.code, status
 
 
-class AutopilotEndpoint:
+class MavlinkUdpPort:
+    """What both ends of the vehicle link share: one UDP socket, MAVLink 2 in and out.
+
+    A subclass opens ``self._sock`` (non-blocking) and sets ``aircraft_id``,
+    ``system_id``, ``component_id`` and ``mav_type``; :meth:`_open` sets up the
+    counters, the packer, the datagram parser and the history bound. :meth:`poll`
+    reads every waiting datagram through the subclass's ``_recv`` (the datagram and
+    its sender), ``_heard`` (who sent it) and ``_handle`` (one decoded message).
+    """
+
+    component_id: int
+    mav_type: int
+
+    def _open(self, aircraft_id: int, history: int) -> None:
+        self.aircraft_id = aircraft_id
+        self.system_id = system_id_of(aircraft_id)
+        self.counters = LinkCounters()
+        self._mav = mavlink.MAVLink(None, srcSystem=self.system_id, srcComponent=self.component_id)
+        self._parser = DatagramParser()
+        self._history = max(1, int(history))
+
+    # -- lifetime -----------------------------------------------------------------------
+    def close(self) -> None:
+        """Close the socket (idempotent)."""
+        self._sock.close()
+
+    @property
+    def closed(self) -> bool:
+        """True once :meth:`close` ran."""
+        return self._sock.fileno() < 0
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def fileno(self) -> int:
+        """The socket's file descriptor (for a caller's own ``select``)."""
+        return self._sock.fileno()
+
+    # -- in -----------------------------------------------------------------------------
+    def poll(self) -> int:
+        """Read every datagram waiting (never blocks); the number of messages decoded."""
+        n = 0
+        while True:
+            try:
+                data, addr = self._recv()
+            except (BlockingIOError, InterruptedError):
+                return n
+            except OSError:
+                # An ICMP error reported on the socket (ECONNREFUSED from an earlier
+                # send to a port nobody had bound yet): not a datagram, go on.
+                self.counters.send_errors += 1
+                continue
+            self.counters.datagrams_in += 1
+            msgs = self._parser.parse(data)
+            if msgs is None:
+                self.counters.bad_datagrams += 1
+                continue
+            self._heard(addr, msgs)
+            for m in msgs:
+                self._handle(m)
+            n += len(msgs)
+
+    def _recv(self) -> tuple[bytes, tuple[str, int]]:
+        raise NotImplementedError
+
+    def _heard(self, addr: tuple[str, int], msgs: list[mavlink.MAVLink_message]) -> None:
+        raise NotImplementedError
+
+    def _handle(self, m: mavlink.MAVLink_message) -> None:
+        raise NotImplementedError
+
+    def _keep(self, store: collections.OrderedDict, ms: int, value: object) -> None:
+        """Keep ``value`` under ``ms`` in ``store``, the oldest dropped past the history."""
+        store[ms] = value
+        store.move_to_end(ms)
+        while len(store) > self._history:
+            store.popitem(last=False)
+
+
+class AutopilotEndpoint(MavlinkUdpPort):
     """One aircraft's autopilot port: MAVLink common over UDP (the world's side).
 
     Parameters
@@ -235,15 +318,10 @@ class AutopilotEndpoint:
         peer_timeout_s: float | None = 5.0,
         history: int = 64,
     ) -> None:
-        self.aircraft_id = aircraft_id
-        self.system_id = system_id_of(aircraft_id)
+        self._open(aircraft_id, history)
         self.peer_timeout_s = peer_timeout_s
-        self.counters = LinkCounters()
-        self._mav = mavlink.MAVLink(None, srcSystem=self.system_id, srcComponent=self.component_id)
-        self._parser = DatagramParser()
         self._peers: dict[tuple[str, int], Peer] = {}
         self._setpoints: collections.OrderedDict[int, Command] = collections.OrderedDict()
-        self._history = max(1, int(history))
         self._latest: Setpoint | None = None
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
@@ -253,26 +331,6 @@ class AutopilotEndpoint:
             self._sock.close()
             raise
         self.host, self.port = self._sock.getsockname()[:2]
-
-    # -- lifetime -----------------------------------------------------------------------
-    def close(self) -> None:
-        """Close the socket (idempotent)."""
-        self._sock.close()
-
-    @property
-    def closed(self) -> bool:
-        """True once :meth:`close` ran."""
-        return self._sock.fileno() < 0
-
-    def __enter__(self) -> AutopilotEndpoint:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    def fileno(self) -> int:
-        """The socket's file descriptor (for a caller's own ``select``)."""
-        return self._sock.fileno()
 
     @property
     def address(self) -> str:
@@ -356,27 +414,9 @@ class AutopilotEndpoint:
         return self._send(self._pack(hb, st))
 
     # -- commands in --------------------------------------------------------------------
-    def poll(self) -> int:
-        """Read every datagram waiting (never blocks); the number of messages decoded."""
-        n = 0
-        while True:
-            try:
-                data, addr = self._sock.recvfrom(_MAX_DATAGRAM)
-            except (BlockingIOError, InterruptedError):
-                return n
-            except OSError:
-                # e.g. an ICMP error reported on the socket: not a datagram, go on.
-                self.counters.send_errors += 1
-                continue
-            self.counters.datagrams_in += 1
-            msgs = self._parser.parse(data)
-            if msgs is None:
-                self.counters.bad_datagrams += 1
-                continue
-            self._heard(addr[:2], msgs)
-            for m in msgs:
-                self._handle(m)
-            n += len(msgs)
+    def _recv(self) -> tuple[bytes, tuple[str, int]]:
+        data, addr = self._sock.recvfrom(_MAX_DATAGRAM)
+        return data, addr[:2]
 
     def _heard(self, addr: tuple[str, int], msgs: list[mavlink.MAVLink_message]) -> None:
         old = self._peers.get(addr)
@@ -412,10 +452,7 @@ class AutopilotEndpoint:
             self.counters.rejected += 1
             return
         ms = int(m.time_boot_ms)
-        self._setpoints[ms] = command
-        self._setpoints.move_to_end(ms)
-        while len(self._setpoints) > self._history:
-            self._setpoints.popitem(last=False)
+        self._keep(self._setpoints, ms, command)
         self._latest = Setpoint(ms, command)
 
     @property

@@ -31,7 +31,7 @@ from typing import NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from swarmsearch.flight.autopilot import DatagramParser, LinkCounters, system_id_of
+from swarmsearch.flight.autopilot import MavlinkUdpPort
 from swarmsearch.vehicles.autopilot_link import setpoint_message, state_from_messages
 from swarmsearch.vehicles.state import Command, State
 
@@ -73,7 +73,7 @@ class VehicleStatus(NamedTuple):
         return bool(self.base_mode & _F.MAV_MODE_FLAG_GUIDED_ENABLED)
 
 
-class VehicleLink:
+class VehicleLink(MavlinkUdpPort):
     """The onboard computer's MAVLink link to one aircraft's autopilot over UDP.
 
     Parameters
@@ -101,15 +101,10 @@ class VehicleLink:
         keepalive_s: float = 1.0,
         history: int = 64,
     ) -> None:
-        self.aircraft_id = aircraft_id
-        self.system_id = system_id_of(aircraft_id)
+        self._open(aircraft_id, history)
         self.target_system = self.system_id
         self.target_component = _F.MAV_COMP_ID_AUTOPILOT1
         self.keepalive_s = float(keepalive_s)
-        self.counters = LinkCounters()
-        self._mav = mavlink.MAVLink(None, srcSystem=self.system_id, srcComponent=self.component_id)
-        self._parser = DatagramParser()
-        self._history = max(1, int(history))
         # Halves of an estimate waiting for the other half, and whole estimates, by ms.
         self._lpn: collections.OrderedDict[int, object] = collections.OrderedDict()
         self._att: collections.OrderedDict[int, object] = collections.OrderedDict()
@@ -127,26 +122,6 @@ class VehicleLink:
             raise
         self.host, self.port = host, int(port)
         self.send_heartbeat()
-
-    # -- lifetime -----------------------------------------------------------------------
-    def close(self) -> None:
-        """Close the socket (idempotent)."""
-        self._sock.close()
-
-    @property
-    def closed(self) -> bool:
-        """True once :meth:`close` ran."""
-        return self._sock.fileno() < 0
-
-    def __enter__(self) -> VehicleLink:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    def fileno(self) -> int:
-        """The socket's file descriptor (for a caller's own ``select``)."""
-        return self._sock.fileno()
 
     @property
     def local_address(self) -> tuple[str, int]:
@@ -196,34 +171,20 @@ class VehicleLink:
 
     # -- in -----------------------------------------------------------------------------
     def poll(self) -> int:
-        """Read every datagram waiting (never blocks); the number of messages decoded."""
-        self._keepalive()
-        n = 0
-        while True:
-            try:
-                data = self._sock.recv(_MAX_DATAGRAM)
-            except (BlockingIOError, InterruptedError):
-                return n
-            except OSError:
-                # ECONNREFUSED from an earlier send to a port nobody had bound yet.
-                self.counters.send_errors += 1
-                continue
-            self.counters.datagrams_in += 1
-            msgs = self._parser.parse(data)
-            if msgs is None:
-                self.counters.bad_datagrams += 1
-                continue
-            self.counters.peers = 1
-            self.counters.peers_seen = 1
-            for m in msgs:
-                self._handle(m)
-            n += len(msgs)
+        """Read every datagram waiting (never blocks); the number of messages decoded.
 
-    def _keep(self, store: collections.OrderedDict, ms: int, value: object) -> None:
-        store[ms] = value
-        store.move_to_end(ms)
-        while len(store) > self._history:
-            store.popitem(last=False)
+        Sends the HEARTBEAT first when it is due.
+        """
+        self._keepalive()
+        return super().poll()
+
+    def _recv(self) -> tuple[bytes, tuple[str, int]]:
+        # The socket is connected: every datagram is the autopilot's.
+        return self._sock.recv(_MAX_DATAGRAM), (self.host, self.port)
+
+    def _heard(self, addr: tuple[str, int], msgs: list[mavlink.MAVLink_message]) -> None:
+        self.counters.peers = 1
+        self.counters.peers_seen = 1
 
     def _handle(self, m: mavlink.MAVLink_message) -> None:
         self.counters.messages_in += 1

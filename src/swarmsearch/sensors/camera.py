@@ -229,48 +229,72 @@ def camera_pose(
     return Rwc, r
 
 
+@njit(cache=True, inline="always")
+def _pose_scalars(R_cw, r):
+    # The pose read into scalars once, so that the per-point test stays cheap.
+    return (
+        r[0], r[1], r[2],
+        R_cw[0, 0], R_cw[0, 1], R_cw[0, 2],
+        R_cw[1, 0], R_cw[1, 1], R_cw[1, 2],
+        R_cw[2, 0], R_cw[2, 1], R_cw[2, 2],
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _image_point(
+    px, py, pz, pose, fx, fy, cx, cy, width, height, min_depth, r2max
+):  # pragma: no cover
+    # Whether world point (px, py, pz) projects into the image from in front of the
+    # camera within sqrt(r2max), and then its pixel (u, v) and distance. The frame test
+    # is made before dividing by the depth (-cx Z <= fx X < (W - cx) Z): it keeps the
+    # rejection of the many points outside the view cheap. Scalars only (pose is the
+    # tuple of _pose_scalars), inlined: no array is passed per point.
+    r0, r1, r2, a0, a1, a2, b0, b1, b2, c0, c1, c2 = pose
+    dx = px - r0
+    dy = py - r1
+    dz = pz - r2
+    d2 = dx * dx + dy * dy + dz * dz
+    Z = c0 * dx + c1 * dy + c2 * dz
+    fX = fx * (a0 * dx + a1 * dy + a2 * dz)
+    fY = fy * (b0 * dx + b1 * dy + b2 * dz)
+    ok = (
+        (d2 <= r2max)
+        & (Z > min_depth)  # in front of the camera (False for nan)
+        & (fX >= -cx * Z)
+        & (fX < (width - cx) * Z)
+        & (fY >= -cy * Z)
+        & (fY < (height - cy) * Z)
+    )
+    if ok:
+        u = cx + fX / Z
+        v = cy + fY / Z
+        if 0.0 <= u < width and 0.0 <= v < height:  # rounding at the frame's edge
+            return True, u, v, math.sqrt(d2)
+    return False, 0.0, 0.0, 0.0
+
+
 @njit(cache=True)
 def _project_kernel(points, R_cw, r, fx, fy, cx, cy, width, height, min_depth, max_range):
     # Indices of the points that project into the image from in front of the camera
-    # within max_range (Euclidean distance), their pixels and distances. The frame
-    # test is made before dividing by the depth (-cx Z <= fx X < (W - cx) Z), and the
-    # pose is read into scalars once: both keep the rejection of the many points
-    # outside the view cheap.
+    # within max_range (Euclidean distance), their pixels and distances.
     n = points.shape[0]
     idx = np.empty(n, np.int64)
     uv = np.empty((n, 2))
     dist = np.empty(n)
     k = 0
     r2max = max_range * max_range
-    r0, r1, r2 = r[0], r[1], r[2]
-    a0, a1, a2 = R_cw[0, 0], R_cw[0, 1], R_cw[0, 2]
-    b0, b1, b2 = R_cw[1, 0], R_cw[1, 1], R_cw[1, 2]
-    c0, c1, c2 = R_cw[2, 0], R_cw[2, 1], R_cw[2, 2]
+    pose = _pose_scalars(R_cw, r)
     for i in range(n):
-        dx = points[i, 0] - r0
-        dy = points[i, 1] - r1
-        dz = points[i, 2] - r2
-        d2 = dx * dx + dy * dy + dz * dz
-        Z = c0 * dx + c1 * dy + c2 * dz
-        fX = fx * (a0 * dx + a1 * dy + a2 * dz)
-        fY = fy * (b0 * dx + b1 * dy + b2 * dz)
-        ok = (
-            (d2 <= r2max)
-            & (Z > min_depth)  # in front of the camera (False for nan)
-            & (fX >= -cx * Z)
-            & (fX < (width - cx) * Z)
-            & (fY >= -cy * Z)
-            & (fY < (height - cy) * Z)
-        )
-        if ok:
-            u = cx + fX / Z
-            v = cy + fY / Z
-            if 0.0 <= u < width and 0.0 <= v < height:  # rounding at the frame's edge
-                idx[k] = i
-                uv[k, 0] = u
-                uv[k, 1] = v
-                dist[k] = math.sqrt(d2)
-                k += 1
+        hit, u, v, d = _image_point(
+            points[i, 0], points[i, 1], points[i, 2],
+            pose, fx, fy, cx, cy, width, height, min_depth, r2max,
+        )  # fmt: skip
+        if hit:
+            idx[k] = i
+            uv[k, 0] = u
+            uv[k, 1] = v
+            dist[k] = d
+            k += 1
     return idx[:k], uv[:k], dist[:k]
 
 

@@ -12,12 +12,11 @@ bucketing, pixel noise, descriptors) are in :mod:`swarmsearch.sensors.detection_
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
 from swarmsearch.geometry.grid import cell_index
+from swarmsearch.sensors.camera import _image_point, _pose_scalars
 
 # Side of the square tiles the landmarks are sorted into, metres: a frame projects only
 # the tiles its view can reach. Measured on McKenna (31 k landmarks, 150 m range):
@@ -96,10 +95,8 @@ def _project_tiles(
     dist = np.empty(cap)
     k = 0
     r2max = max_range * max_range
-    r0, r1, r2 = r[0], r[1], r[2]
-    a0, a1, a2 = R_cw[0, 0], R_cw[0, 1], R_cw[0, 2]
-    b0, b1, b2 = R_cw[1, 0], R_cw[1, 1], R_cw[1, 2]
-    c0, c1, c2 = R_cw[2, 0], R_cw[2, 1], R_cw[2, 2]
+    pose = _pose_scalars(R_cw, r)
+    r0, r1 = pose[0], pose[1]
     for ty in range(ty0, ty1 + 1):
         gy = max(y0 + ty * side - r1, 0.0, r1 - (y0 + (ty + 1) * side))
         for tx in range(tx0, tx1 + 1):
@@ -108,28 +105,14 @@ def _project_tiles(
                 continue
             t = ty * n_tx + tx
             for i in range(tile_start[t], tile_start[t + 1]):
-                dx = pts[i, 0] - r0
-                dy = pts[i, 1] - r1
-                dz = pts[i, 2] - r2
-                d2 = dx * dx + dy * dy + dz * dz
-                Z = c0 * dx + c1 * dy + c2 * dz
-                fX = fx * (a0 * dx + a1 * dy + a2 * dz)
-                fY = fy * (b0 * dx + b1 * dy + b2 * dz)
-                ok = (
-                    (d2 <= r2max)
-                    & (Z > min_depth)
-                    & (fX >= -cx * Z)
-                    & (fX < (width - cx) * Z)
-                    & (fY >= -cy * Z)
-                    & (fY < (height - cy) * Z)
-                )
-                if ok:
-                    u = cx + fX / Z
-                    v = cy + fY / Z
-                    if 0.0 <= u < width and 0.0 <= v < height:
-                        idx[k] = i
-                        uv[k, 0] = u
-                        uv[k, 1] = v
-                        dist[k] = math.sqrt(d2)
-                        k += 1
+                hit, u, v, d = _image_point(
+                    pts[i, 0], pts[i, 1], pts[i, 2],
+                    pose, fx, fy, cx, cy, width, height, min_depth, r2max,
+                )  # fmt: skip
+                if hit:
+                    idx[k] = i
+                    uv[k, 0] = u
+                    uv[k, 1] = v
+                    dist[k] = d
+                    k += 1
     return idx[:k], uv[:k], dist[:k]

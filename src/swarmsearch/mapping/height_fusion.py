@@ -349,9 +349,7 @@ def fuse_points(
         zz,
         vv,
         tt,
-        float(p.mahalanobis_threshold),
-        float(p.lower_outlier_inflation_m2),
-        float(p.min_variance_m2),
+        *p.rule(),
     )
     return h, s2, tm, changed
 
@@ -431,8 +429,6 @@ def fuse_cells(
         zz,
         vv,
         tt,
-        float(p.mahalanobis_threshold),
-        float(p.lower_outlier_inflation_m2),
-        float(p.min_variance_m2),
+        *p.rule(),
     )
     return h, s2, tm, changed

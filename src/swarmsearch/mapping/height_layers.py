@@ -75,6 +75,19 @@ class HeightMapParams:
         nonnegative(self, "lower_outlier_inflation_m2")
         fraction(self, "observed_confidence")
 
+    def rule(self) -> tuple[float, float, float]:
+        """``(gate, inflation, floor)`` the fusion kernels take, as floats.
+
+        The Mahalanobis threshold, the lower-outlier inflation (m^2) and the variance
+        floor (m^2): the last three arguments of every kernel of
+        :mod:`swarmsearch.mapping.height_fusion`.
+        """
+        return (
+            float(self.mahalanobis_threshold),
+            float(self.lower_outlier_inflation_m2),
+            float(self.min_variance_m2),
+        )
+
 
 # ---------------------------------------------------------------------------------------
 # Pure functions on the layers

@@ -180,9 +180,7 @@ class HeightMap:
             self.grid.origin[0],
             self.grid.origin[1],
             self.grid.resolution,
-            float(p.mahalanobis_threshold),
-            float(p.lower_outlier_inflation_m2),
-            float(p.min_variance_m2),
+            *p.rule(),
         )
         if changed.size and changed[0] < 0:
             # The kernel checks before it changes anything.

@@ -44,24 +44,26 @@ _LOG_DEPTH = 4  # updates whose changed cells are kept
 def _diff(prev, mask, prev_w, mask_w, added):  # pragma: no cover
     # Newly observed cells (flat indices) into ``added``; -1 if any cell was lost.
     # Compares eight cells at a time through uint64 views: the mask changes little.
+    # Segment w < nw is word w's eight cells, skipped when the words are equal;
+    # segment nw is the cells past the last whole word.
     n_add = 0
     nw = prev_w.shape[0]
-    for w in range(nw):
-        if prev_w[w] != mask_w[w]:
-            for i in range(w * 8, w * 8 + 8):
-                if prev[i] != mask[i]:
-                    if prev[i]:
-                        return -1
-                    prev[i] = True
-                    added[n_add] = i
-                    n_add += 1
-    for i in range(nw * 8, prev.shape[0]):
-        if prev[i] != mask[i]:
-            if prev[i]:
-                return -1
-            prev[i] = True
-            added[n_add] = i
-            n_add += 1
+    for w in range(nw + 1):
+        if w < nw:
+            if prev_w[w] == mask_w[w]:
+                continue
+            lo = w * 8
+            hi = lo + 8
+        else:
+            lo = nw * 8
+            hi = prev.shape[0]
+        for i in range(lo, hi):
+            if prev[i] != mask[i]:
+                if prev[i]:
+                    return -1
+                prev[i] = True
+                added[n_add] = i
+                n_add += 1
     return n_add
 
 
@@ -100,20 +102,28 @@ def _lower(d, cols, queue, n_src):  # pragma: no cover
     return tail
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _neighbour(pr, pc, k, rows, cols):  # pragma: no cover
+    # Flat index of the k-th cell (k in 0..8, row-major over the 3 x 3 block, k = 4
+    # the cell itself) of the 8-neighbourhood of cell (pr, pc), or -1 outside the
+    # grid. Scalars only and inlined: the kernels' 9-step loops unroll as before.
+    rr = pr + k // 3 - 1
+    cc = pc + k % 3 - 1
+    if rr < 0 or rr >= rows or cc < 0 or cc >= cols:
+        return -1
+    return rr * cols + cc
+
+
 @numba.njit(cache=True, nogil=True)
 def _is_cand(d, rows, cols, r, c, min_value):  # pragma: no cover
     # As voronoi_nodes: value >= min_value and >= all 8 neighbours (outside = 0).
     v = d[r * cols + c]
     if v < min_value:
         return False
-    for dr in range(-1, 2):
-        rr = r + dr
-        if rr < 0 or rr >= rows:
-            continue
-        for dc in range(-1, 2):
-            cc = c + dc
-            if 0 <= cc < cols and d[rr * cols + cc] > v:
-                return False
+    for k in range(9):
+        j = _neighbour(r, c, k, rows, cols)
+        if j >= 0 and d[j] > v:
+            return False
     return True
 
 
@@ -147,22 +157,15 @@ def _flood(d, cand, lab, cols, rows, seed, label, alive, stack, cells):  # pragm
         pc = i - pr * cols
         sr += pr
         sc += pc
-        for dr in range(-1, 2):
-            rr = pr + dr
-            if rr < 0 or rr >= rows:
-                continue
-            for dc in range(-1, 2):
-                cc = pc + dc
-                if cc < 0 or cc >= cols:
-                    continue
-                j = rr * cols + cc
-                if cand[j] and lab[j] != label:
-                    old = lab[j]
-                    if old > 0:
-                        alive[old] = False
-                    lab[j] = label
-                    top += 1
-                    stack[top] = j
+        for n in range(9):
+            j = _neighbour(pr, pc, n, rows, cols)
+            if j >= 0 and cand[j] and lab[j] != label:
+                old = lab[j]
+                if old > 0:
+                    alive[old] = False
+                lab[j] = label
+                top += 1
+                stack[top] = j
     mr = sr / k
     mc = sc / k
     best = np.inf
@@ -260,18 +263,12 @@ def _relabel(
         i = changed[k]
         pr = i // cols
         pc = i - pr * cols
-        for dr in range(-1, 2):
-            rr = pr + dr
-            if rr < 0 or rr >= rows:
-                continue
-            for dc in range(-1, 2):
-                cc = pc + dc
-                if 0 <= cc < cols:
-                    j = rr * cols + cc
-                    if not mark[j]:
-                        mark[j] = True
-                        near[n_near] = j
-                        n_near += 1
+        for n in range(9):
+            j = _neighbour(pr, pc, n, rows, cols)
+            if j >= 0 and not mark[j]:
+                mark[j] = True
+                near[n_near] = j
+                n_near += 1
     n_seed = 0
     # Old plateaus touching the neighbourhood die; their cells are re-examined.
     for k in range(n_near):
@@ -287,22 +284,16 @@ def _relabel(
                 top -= 1
                 pr = i // cols
                 pc = i - pr * cols
-                for dr in range(-1, 2):
-                    rr = pr + dr
-                    if rr < 0 or rr >= rows:
-                        continue
-                    for dc in range(-1, 2):
-                        cc = pc + dc
-                        if 0 <= cc < cols:
-                            q = rr * cols + cc
-                            if lab[q] == old:
-                                lab[q] = 0
-                                # Cells near a change are re-examined below.
-                                if not mark[q]:
-                                    seeds[n_seed] = q
-                                    n_seed += 1
-                                top += 1
-                                stack[top] = q
+                for n in range(9):
+                    q = _neighbour(pr, pc, n, rows, cols)
+                    if q >= 0 and lab[q] == old:
+                        lab[q] = 0
+                        # Cells near a change are re-examined below.
+                        if not mark[q]:
+                            seeds[n_seed] = q
+                            n_seed += 1
+                        top += 1
+                        stack[top] = q
     for k in range(n_near):
         j = near[k]
         mark[j] = False

@@ -78,6 +78,25 @@ def cell_of(x: float, y: float, x0: float, y0: float, resolution: float) -> tupl
     return cell_index(y, y0, resolution), cell_index(x, x0, resolution)
 
 
+@njit(cache=True, inline="always")
+def dda_axis(o: float, d: float, lo: float, index: int, res: float) -> tuple[int, float, float]:
+    """One axis of a cell walk (Amanatides and Woo) for numba kernels.
+
+    For a ray from ``o`` with direction (or displacement) ``d`` along the axis, now in
+    cell ``index`` of cells of side ``res`` starting at ``lo`` (metres): the step
+    (+1, -1 or 0), the ray parameter of the next cell boundary and the parameter
+    spacing of the boundaries (``inf`` for both when ``d`` is 0).
+
+    >>> dda_axis(0.5, 2.0, 0.0, 0, 1.0), dda_axis(0.5, -1.0, 0.0, 0, 1.0)
+    ((1, 0.25, 0.5), (-1, 0.5, 1.0))
+    """
+    if d > 0.0:
+        return 1, (lo + (index + 1) * res - o) / d, res / d
+    if d < 0.0:
+        return -1, (lo + index * res - o) / d, -res / d
+    return 0, np.inf, np.inf
+
+
 @njit(cache=True)
 def _cell_indices(x: NDArray[np.float64], origin: float, resolution: float) -> NDArray[np.int64]:
     """:func:`cell_index` of every element of a 1-D array (nan, inf, huge: :data:`_FAR`)."""

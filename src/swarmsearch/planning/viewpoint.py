@@ -31,7 +31,7 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
-from swarmsearch.geometry.grid import GridSpec, cell_of
+from swarmsearch.geometry.grid import GridSpec, cell_of, dda_axis
 
 
 @dataclass(frozen=True)
@@ -79,23 +79,10 @@ def _line_blocked(
     s_end = 1.0 - skip_end_m / length  # walk parameter s in [0, s_end]
     rows, cols = surface.shape
     r, c = cell_of(x0, y0, ox, oy, res)
-    step_c = 1 if dx > 0 else -1
-    step_r = 1 if dy > 0 else -1
-    inf = 1e300
-    if dx != 0.0:
-        next_x = ox + (c + (1 if dx > 0 else 0)) * res
-        t_max_x = (next_x - x0) / dx
-        t_delta_x = res / abs(dx)
-    else:
-        t_max_x = inf
-        t_delta_x = inf
-    if dy != 0.0:
-        next_y = oy + (r + (1 if dy > 0 else 0)) * res
-        t_max_y = (next_y - y0) / dy
-        t_delta_y = res / abs(dy)
-    else:
-        t_max_y = inf
-        t_delta_y = inf
+    # The walk parameter s is the fraction of the segment (dx, dy): an axis it does not
+    # move along never ends a cell (its boundary at s = inf).
+    step_c, t_max_x, t_delta_x = dda_axis(x0, dx, ox, c, res)
+    step_r, t_max_y, t_delta_y = dda_axis(y0, dy, oy, r, res)
     s_in = 0.0
     while s_in < s_end:
         s_out = min(t_max_x, t_max_y, s_end)

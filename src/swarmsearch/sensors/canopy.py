@@ -32,7 +32,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from swarmsearch.geometry.grid import GridSpec, clamped_cell_index
+from swarmsearch.geometry.grid import GridSpec, clamped_cell_index, dda_axis
 
 __all__ = ["CanopyBounds", "canopy_bounds", "cast_canopy"]
 
@@ -92,15 +92,14 @@ def canopy_bounds(
 
 
 @njit(cache=True, inline="always")
-def _dda_axis(o, d, lo, index, res):  # pragma: no cover - jitted
-    # One axis of the cell walk (Amanatides and Woo): the step (+1, -1 or 0), the ray
-    # parameter of the next cell boundary from cell ``index`` and the parameter
-    # spacing of the boundaries, for a ray from ``o`` with direction ``d``.
-    if d > 0.0:
-        return 1, (lo + (index + 1) * res - o) / d, res / d
-    if d < 0.0:
-        return -1, (lo + index * res - o) / d, -res / d
-    return 0, np.inf, np.inf
+def _slab(o, d, lo, hi, ta, tb):  # pragma: no cover - jitted
+    # One axis of the slab clip of the ray's interval [ta, tb] to lo <= x < hi: the
+    # clipped interval and False when the ray runs parallel to the slab outside it.
+    if d != 0.0:
+        p = (lo - o) / d
+        q = (hi - o) / d
+        return max(ta, min(p, q)), min(tb, max(p, q)), True
+    return ta, tb, lo <= o < hi
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
@@ -140,27 +139,19 @@ def _canopy_kernel(
             tb = np.inf
         tb = min(tb, t_end)
         # ... and over their rectangle (slab clip).
-        if dx != 0.0:
-            p = (bx0 - ox) / dx
-            q = (bx1 - ox) / dx
-            ta = max(ta, min(p, q))
-            tb = min(tb, max(p, q))
-        elif not (bx0 <= ox < bx1):
+        ta, tb, inside_x = _slab(ox, dx, bx0, bx1, ta, tb)
+        if not inside_x:
             continue
-        if dy != 0.0:
-            p = (by0 - oy) / dy
-            q = (by1 - oy) / dy
-            ta = max(ta, min(p, q))
-            tb = min(tb, max(p, q))
-        elif not (by0 <= oy < by1):
+        ta, tb, inside_y = _slab(oy, dy, by0, by1, ta, tb)
+        if not inside_y:
             continue
         if not ta < tb:
             continue
         free_path = -math.log1p(-u[i])  # optical depth at which this beam is stopped
         c = clamped_cell_index(ox + ta * dx, x0, res, c_lo, c_hi)
         r = clamped_cell_index(oy + ta * dy, y0, res, r_lo, r_hi)
-        sx, tmx, tdx = _dda_axis(ox, dx, x0, c, res)
-        sy, tmy, tdy = _dda_axis(oy, dy, y0, r, res)
+        sx, tmx, tdx = dda_axis(ox, dx, x0, c, res)
+        sy, tmy, tdy = dda_axis(oy, dy, y0, r, res)
         tau = 0.0
         t_in = ta
         while True:

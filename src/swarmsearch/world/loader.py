@@ -504,32 +504,29 @@ def _read_vegetation(
 def _read_fugitive(r: Reader, raw: Any, n_buildings: int) -> FugitiveSpec:
     raw = r.table(raw, "fugitive")
     r.check_keys(raw, "fugitive.", _FUGITIVE_KEYS)
-    radius = (
-        r.length(raw["radius"], "fugitive.radius", sign="positive")
-        if "radius" in raw
-        else model.DEFAULT_SURRENDER_RADIUS_M
-    )
+
+    def optional(key: str, read: Any, default: float, **how: str) -> float:
+        # raw[key] read as fugitive.<key>, or the model's default where it is absent.
+        return read(raw[key], f"fugitive.{key}", **how) if key in raw else default
+
+    radius = optional("radius", r.length, model.DEFAULT_SURRENDER_RADIUS_M, sign="positive")
     # How a moving fugitive moves (read only with --fugitive-moves): speed in the
     # file's length unit per s, the Poisson rate per s, the range a length, hold in s.
     motion = {
-        "speed_mps": r.length(raw["speed"], "fugitive.speed", sign="positive")
-        if "speed" in raw
-        else model.DEFAULT_FUGITIVE_SPEED_MPS,
-        "move_rate_per_s": r.number(
-            raw["move_rate"], "fugitive.move_rate", sign="nonnegative",
-            expected="a rate >= 0 per second",
-        )
-        if "move_rate" in raw
-        else model.DEFAULT_FUGITIVE_MOVE_RATE_PER_S,
-        "move_range_m": r.length(raw["move_range"], "fugitive.move_range", sign="positive")
-        if "move_range" in raw
-        else model.DEFAULT_FUGITIVE_MOVE_RANGE_M,
-        "hold_s": r.number(
-            raw["hold"], "fugitive.hold", sign="nonnegative",
-            expected="a number of seconds >= 0",
-        )
-        if "hold" in raw
-        else model.DEFAULT_FUGITIVE_HOLD_S,
+        "speed_mps": optional(
+            "speed", r.length, model.DEFAULT_FUGITIVE_SPEED_MPS, sign="positive"
+        ),
+        "move_rate_per_s": optional(
+            "move_rate", r.number, model.DEFAULT_FUGITIVE_MOVE_RATE_PER_S,
+            sign="nonnegative", expected="a rate >= 0 per second",
+        ),
+        "move_range_m": optional(
+            "move_range", r.length, model.DEFAULT_FUGITIVE_MOVE_RANGE_M, sign="positive"
+        ),
+        "hold_s": optional(
+            "hold", r.number, model.DEFAULT_FUGITIVE_HOLD_S,
+            sign="nonnegative", expected="a number of seconds >= 0",
+        ),
     }  # fmt: skip
     b = raw.get("building")
     if b is None or b == "none":

@@ -273,18 +273,13 @@ def _image_point(
     return False, 0.0, 0.0, 0.0
 
 
-@njit(cache=True)
-def _project_kernel(points, R_cw, r, fx, fy, cx, cy, width, height, min_depth, max_range):
-    # Indices of the points that project into the image from in front of the camera
-    # within max_range (Euclidean distance), their pixels and distances.
-    n = points.shape[0]
-    idx = np.empty(n, np.int64)
-    uv = np.empty((n, 2))
-    dist = np.empty(n)
-    k = 0
-    r2max = max_range * max_range
-    pose = _pose_scalars(R_cw, r)
-    for i in range(n):
+@njit(cache=True, inline="always")
+def _project_range(
+    points, lo, hi, pose, fx, fy, cx, cy, width, height, min_depth, r2max, idx, uv, dist, k
+):  # pragma: no cover
+    # _image_point over points[lo:hi], the hits appended to idx, uv, dist from row k;
+    # returns the new k. Inlined into both projection kernels (no call per range).
+    for i in range(lo, hi):
         hit, u, v, d = _image_point(
             points[i, 0], points[i, 1], points[i, 2],
             pose, fx, fy, cx, cy, width, height, min_depth, r2max,
@@ -295,6 +290,22 @@ def _project_kernel(points, R_cw, r, fx, fy, cx, cy, width, height, min_depth, m
             uv[k, 1] = v
             dist[k] = d
             k += 1
+    return k
+
+
+@njit(cache=True)
+def _project_kernel(points, R_cw, r, fx, fy, cx, cy, width, height, min_depth, max_range):
+    # Indices of the points that project into the image from in front of the camera
+    # within max_range (Euclidean distance), their pixels and distances.
+    n = points.shape[0]
+    idx = np.empty(n, np.int64)
+    uv = np.empty((n, 2))
+    dist = np.empty(n)
+    r2max = max_range * max_range
+    pose = _pose_scalars(R_cw, r)
+    k = _project_range(
+        points, 0, n, pose, fx, fy, cx, cy, width, height, min_depth, r2max, idx, uv, dist, 0
+    )
     return idx[:k], uv[:k], dist[:k]
 
 

@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit
 
 from swarmsearch.geometry.grid import cell_index
-from swarmsearch.sensors.camera import _image_point, _pose_scalars
+from swarmsearch.sensors.camera import _pose_scalars, _project_range
 
 # Side of the square tiles the landmarks are sorted into, metres: a frame projects only
 # the tiles its view can reach. Measured on McKenna (31 k landmarks, 150 m range):
@@ -104,15 +104,8 @@ def _project_tiles(
             if gx * gx + gy * gy > r2max:  # the whole tile is out of range
                 continue
             t = ty * n_tx + tx
-            for i in range(tile_start[t], tile_start[t + 1]):
-                hit, u, v, d = _image_point(
-                    pts[i, 0], pts[i, 1], pts[i, 2],
-                    pose, fx, fy, cx, cy, width, height, min_depth, r2max,
-                )  # fmt: skip
-                if hit:
-                    idx[k] = i
-                    uv[k, 0] = u
-                    uv[k, 1] = v
-                    dist[k] = d
-                    k += 1
+            k = _project_range(
+                pts, tile_start[t], tile_start[t + 1],
+                pose, fx, fy, cx, cy, width, height, min_depth, r2max, idx, uv, dist, k,
+            )  # fmt: skip
     return idx[:k], uv[:k], dist[:k]

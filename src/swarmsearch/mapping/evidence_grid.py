@@ -41,7 +41,13 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from swarmsearch.geometry.grid import GridSpec, cell_index, cell_indices, clamped_cell_index
+from swarmsearch.geometry.grid import (
+    GridSpec,
+    cell_index,
+    cell_indices,
+    clamped_cell_index,
+    dda_axis,
+)
 from swarmsearch.paper import MAP_RESOLUTION_M
 from swarmsearch.validate import fail, finite, positive, refuse
 
@@ -149,12 +155,10 @@ class EvidenceGridParams:
 @njit(cache=True, inline="always")
 def _axis_setup(d, o, lo, res, i, last):
     # Per axis: (voxel index step, parameter of the first plane crossing, parameter
-    # between crossings, plane crossings left until the last voxel).
-    if d > 0.0:
-        return 1, (lo + (i + 1) * res - o) / d, res / d, max(last - i, 0)
-    if d < 0.0:
-        return -1, (lo + i * res - o) / d, -res / d, max(i - last, 0)
-    return 0, np.inf, np.inf, 0
+    # between crossings, plane crossings left until the last voxel): the grid's cell
+    # walk axis and the count the walk stops after.
+    step, t_next, t_delta = dda_axis(o, d, lo, i, res)
+    return step, t_next, t_delta, max((last - i) * step, 0)
 
 
 @njit(cache=True)

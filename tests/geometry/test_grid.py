@@ -14,6 +14,7 @@ from swarmsearch.geometry.grid import (
     cell_of,
     cell_to_world,
     clamped_cell_index,
+    dda_axis,
     world_to_cell,
 )
 
@@ -135,3 +136,22 @@ def test_cell_indices_keeps_shapes_and_marks_unusable_coordinates():
     np.testing.assert_array_equal(got, [far, far, far, far, -3])
     g = GridSpec((0.0, 0.0), 1.0, (4, 4))
     assert not g.contains_point([np.nan, 1.0])
+
+
+@settings(deadline=None)  # the first call compiles the kernel
+@given(
+    o=finite,
+    d=st.floats(-10.0, 10.0).filter(lambda d: d == 0.0 or abs(d) > 1e-6),
+    res=st.floats(0.05, 50.0),
+    i=st.integers(-50, 50),
+)
+def test_dda_axis_steps_to_the_next_cell_boundary(o, d, res, i):
+    step, t_next, t_delta = dda_axis(o, d, 0.0, i, res)
+    if d == 0.0:
+        assert (step, t_next, t_delta) == (0, math.inf, math.inf)
+        return
+    assert step == (1 if d > 0 else -1)
+    assert t_delta == res / abs(d)
+    # The boundary reached at t_next is the cell's far side along the direction.
+    boundary = (i + 1) * res if d > 0 else i * res
+    assert math.isclose(o + t_next * d, boundary, rel_tol=1e-9, abs_tol=1e-6 * res)

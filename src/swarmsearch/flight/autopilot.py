@@ -31,7 +31,7 @@ import select
 import socket
 import time
 from dataclasses import asdict, dataclass
-from typing import NamedTuple, Self
+from typing import Any, NamedTuple, Self
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -278,6 +278,33 @@ class MavlinkUdpPort:
         while len(store) > self._history:
             store.popitem(last=False)
 
+    def _wait_stamped(
+        self, store: collections.OrderedDict, time_boot_ms: int, timeout_s: float
+    ) -> Any:
+        """Poll until ``store`` holds ``time_boot_ms``; its value, or ``None`` after
+        ``timeout_s`` wall seconds. Values of other stamps are kept but do not end it."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            self.poll()
+            value = store.get(int(time_boot_ms))
+            if value is not None:
+                return value
+            if not self._wait_readable(deadline):
+                return None
+
+    def _wait_readable(self, deadline: float) -> bool:
+        """Wait for a datagram until ``deadline`` (or :meth:`_wake_s`); False when the
+        time is up."""
+        now = time.monotonic()
+        if now >= deadline:
+            return False
+        select.select([self._sock], [], [], max(0.0, self._wake_s(deadline) - now))
+        return True
+
+    def _wake_s(self, deadline: float) -> float:
+        """When a wait for a datagram wakes at the latest (``time.monotonic()``)."""
+        return deadline
+
 
 class AutopilotEndpoint(MavlinkUdpPort):
     """One aircraft's autopilot port: MAVLink common over UDP (the world's side).
@@ -471,19 +498,4 @@ class AutopilotEndpoint(MavlinkUdpPort):
         (an older tick's late answer) are kept but do not end the wait. ``None``
         after ``timeout_s`` wall seconds.
         """
-        deadline = time.monotonic() + timeout_s
-        while True:
-            self.poll()
-            command = self._setpoints.get(int(time_boot_ms))
-            if command is not None:
-                return command
-            if not self._wait_readable(deadline):
-                return None
-
-    def _wait_readable(self, deadline: float) -> bool:
-        """Wait for a datagram until ``deadline``; False when the time is up."""
-        remaining = deadline - time.monotonic()
-        if remaining <= 0:
-            return False
-        select.select([self._sock], [], [], remaining)
-        return True
+        return self._wait_stamped(self._setpoints, time_boot_ms, timeout_s)

@@ -24,7 +24,6 @@ Messages from any other system id are ignored. Used from one thread.
 from __future__ import annotations
 
 import collections
-import select
 import socket
 import time
 from typing import NamedTuple
@@ -237,15 +236,8 @@ class VehicleLink(MavlinkUdpPort):
         other ticks are kept but do not end the wait. Heartbeats go on while it
         waits. ``None`` after ``timeout_s`` wall seconds.
         """
-        deadline = time.monotonic() + timeout_s
-        while True:
-            self.poll()
-            state = self._estimates.get(int(time_boot_ms))
-            if state is not None:
-                return state
-            now = time.monotonic()
-            if now >= deadline:
-                return None
-            # Wake for the next heartbeat too.
-            wake = min(deadline, self._last_heartbeat_s + self.keepalive_s)
-            select.select([self._sock], [], [], max(0.0, wake - now))
+        return self._wait_stamped(self._estimates, time_boot_ms, timeout_s)
+
+    def _wake_s(self, deadline: float) -> float:
+        # Wake for the next heartbeat too.
+        return min(deadline, self._last_heartbeat_s + self.keepalive_s)

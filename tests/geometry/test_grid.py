@@ -30,6 +30,9 @@ finite = st.floats(-1e4, 1e4, allow_nan=False)
     r=st.integers(0, 499),
     c=st.integers(0, 499),
 )
+# No deadline: the first example pays the jitted helpers' load from numba's cache,
+# which on a loaded machine takes longer than Hypothesis' default 200 ms.
+@settings(deadline=None)
 def test_cell_to_world_to_cell_round_trips(ox, oy, res, rows, cols, r, c):
     g = GridSpec((ox, oy), res, (rows, cols))
     r, c = min(r, rows - 1), min(c, cols - 1)

@@ -11,15 +11,23 @@ parameters to default records. Every mistake is a one-line
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import TYPE_CHECKING, Any
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any, Protocol
 
 from swarmsearch.errors import InputError, ParameterError
 from swarmsearch.experiments.spec_keys import canonical_json
 from swarmsearch.inputs import Reader, is_number
 
-if TYPE_CHECKING:
-    from swarmsearch.experiments.spec import Spec
+
+class _SpecPoints(Protocol):
+    """What :func:`check_points` reads of a :class:`~swarmsearch.experiments.spec.Spec`
+    (a protocol, so this module need not import the one that imports it)."""
+
+    @property
+    def scenarios(self) -> Sequence[str]: ...
+
+    def points(self) -> Iterable[dict[str, Any]]: ...
+
 
 __all__ = [
     "MOTION_KEYS",
@@ -133,7 +141,7 @@ def _plain(value: Any) -> bool:
     return isinstance(value, str | bool) or is_number(value)
 
 
-def check_points(r: Reader, spec: Spec, origin: dict[str, str]) -> None:
+def check_points(r: Reader, spec: _SpecPoints, origin: dict[str, str]) -> None:
     """Build each point's network and dotted parameters once, as the run will."""
     from swarmsearch.comms.presets import network_params
     from swarmsearch.world import load_scenario, with_fugitive

@@ -154,6 +154,7 @@ def main() -> None:
     ap.add_argument("--scenario", default="mckenna")
     ap.add_argument("--aircraft", type=int, nargs="+", default=[1, 2, 4, 8])
     ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--first-seed", type=int, default=0, help="seeds FIRST .. FIRST + SEEDS - 1")
     ap.add_argument("--strategies", nargs="+", default=[*EXISTING, "partition"])
     ap.add_argument("--speed-fts", type=float, default=20.0)
     ap.add_argument("--loss", type=float, default=None, help="frame loss (default: the preset's)")
@@ -180,7 +181,7 @@ def main() -> None:
     jobs = [
         (args.scenario, s, n, seed, args.speed_fts, args.loss, args.max_time, g, extra)
         for n in args.aircraft
-        for seed in range(args.seeds)
+        for seed in range(args.first_seed, args.first_seed + args.seeds)
         for s in args.strategies
         for g in args.guidance
     ]
@@ -189,7 +190,7 @@ def main() -> None:
     table = summarise(rows, args.scenario, args.speed_fts)
     print(
         f"{args.scenario}, {args.speed_fts:g} ft/s, loss {args.loss}, "
-        f"seeds 0-{args.seeds - 1}:\n{table}"
+        f"seeds {args.first_seed}-{args.first_seed + args.seeds - 1}:\n{table}"
     )
     if args.out:
         with open(args.out, "w") as f:

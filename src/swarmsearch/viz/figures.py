@@ -7,7 +7,9 @@ Only the command line imports this module (``swarmsearch run``).
 from __future__ import annotations
 
 import io
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -40,6 +42,29 @@ def save_figure(fig: Figure, path: str | Path, *, dpi: int = 120) -> Path:
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
     plt.close(fig)
     return atomic_write_bytes(path, buf.getvalue())
+
+
+def save_figures(
+    result: object, out_dir: str | Path, figures: dict[str, Callable[[Any], Figure]]
+) -> dict[str, Path]:
+    """Draw each of ``figures`` from ``result`` and save it as ``out_dir/<name>.png``.
+
+    Parameters
+    ----------
+    result : object
+        What the figure functions draw from.
+    out_dir : str or Path
+        The folder written to.
+    figures : dict of str to callable
+        Name to figure function, in the order they are drawn.
+
+    Returns
+    -------
+    dict of str to Path
+        Name to the PNG written.
+    """
+    out = Path(out_dir)
+    return {name: save_figure(draw(result), out / f"{name}.png") for name, draw in figures.items()}
 
 
 def _two_decimals(x: float | None) -> str:
@@ -307,12 +332,15 @@ def comms_figure(result: RunResult) -> Figure:
 
 def write_figures(result: RunResult, out_dir: str | Path) -> dict[str, Path]:
     """Write path, voronoi, coverage, buildings, separation and comms PNGs; returns paths."""
-    out = Path(out_dir)
-    return {
-        "path": save_figure(path_figure(result), out / "path.png"),
-        "voronoi": save_figure(voronoi_figure(result), out / "voronoi.png"),
-        "coverage": save_figure(coverage_figure(result), out / "coverage.png"),
-        "buildings": save_figure(buildings_figure(result), out / "buildings.png"),
-        "separation": save_figure(separation_figure(result), out / "separation.png"),
-        "comms": save_figure(comms_figure(result), out / "comms.png"),
-    }
+    return save_figures(
+        result,
+        out_dir,
+        {
+            "path": path_figure,
+            "voronoi": voronoi_figure,
+            "coverage": coverage_figure,
+            "buildings": buildings_figure,
+            "separation": separation_figure,
+            "comms": comms_figure,
+        },
+    )

@@ -24,7 +24,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
 from swarmsearch.experiments.vision_demo import VisionDemoResult
-from swarmsearch.viz.figures import save_figure
+from swarmsearch.viz.figures import save_figures
 
 __all__ = ["depth_figure", "map_figure", "path_figure", "write_vision_figures"]
 
@@ -165,9 +165,8 @@ def depth_figure(result: VisionDemoResult) -> Figure:
 
 def write_vision_figures(result: VisionDemoResult, out_dir: str | Path) -> dict[str, Path]:
     """Write ``vision_path.png``, ``vision_map.png`` and ``vision_depth.png``; their paths."""
-    out = Path(out_dir)
-    return {
-        "vision_path": save_figure(path_figure(result), out / "vision_path.png"),
-        "vision_map": save_figure(map_figure(result), out / "vision_map.png"),
-        "vision_depth": save_figure(depth_figure(result), out / "vision_depth.png"),
-    }
+    return save_figures(
+        result,
+        out_dir,
+        {"vision_path": path_figure, "vision_map": map_figure, "vision_depth": depth_figure},
+    )

@@ -160,7 +160,7 @@ def _agent(args: argparse.Namespace) -> int:
 
 
 def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
-    from swarmsearch.cli.mission import _as_option, _notice, _summary, run_spec_from_args
+    from swarmsearch.cli.mission import _as_option, _notice, finish_run, run_spec_from_args
     from swarmsearch.cli.watch import Watch
     from swarmsearch.fileio import write_json
     from swarmsearch.flight.session import SessionOptions
@@ -170,7 +170,6 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
         terminate_as_interrupt,
     )
     from swarmsearch.flight.world_process import FlightSetup, fly_world
-    from swarmsearch.sim.outputs import write_data
     from swarmsearch.sim.progress import RunProgress
     from swarmsearch.sim.warmup import warm_up
 
@@ -259,17 +258,14 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
     processes[0]["exit"] = 0
     processes += children.history
     watch.merge_agent_parts(len(result.agents))
-    paths = write_data(result, out)
-    paths |= watch.paths
-    _add_processes(paths["result"], processes)
-    if not args.no_figures:
-        from swarmsearch.viz.figures import write_figures
-
-        paths |= write_figures(result, out)
-    if not args.quiet:
-        print(_summary(result, paths, compile_s=compile_s))
-    watch.hold()
-    return 0
+    return finish_run(
+        result,
+        out,
+        watch,
+        args,
+        compile_s=compile_s,
+        then=lambda paths: _add_processes(paths["result"], processes),
+    )
 
 
 def _add_processes(result_path: Path, processes: list[dict]) -> None:

@@ -37,8 +37,8 @@ from swarmsearch.cli import vision
 from swarmsearch.cli.mission import (
     _as_option,
     _notice,
-    _summary,
     add_mission_options,
+    finish_run,
     run_spec_from_args,
 )
 from swarmsearch.cli.watch import Watch
@@ -97,7 +97,6 @@ def _cmd_strategies() -> int:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from swarmsearch.sim.build import build_simulation
-    from swarmsearch.sim.outputs import write_data
     from swarmsearch.sim.progress import RunProgress
     from swarmsearch.sim.warmup import warm_up
 
@@ -123,18 +122,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         finally:
             if progress is not None:
                 progress.close()
-        paths = write_data(result, out)
-        paths |= watch.paths
-        if key_path is not None:
-            paths["key"] = key_path
-        if not args.no_figures:
-            from swarmsearch.viz.figures import write_figures
-
-            paths |= write_figures(result, out)
-        if not args.quiet:
-            print(_summary(result, paths, compile_s=compile_s))
-        watch.hold()
-    return 0
+        extra = {} if key_path is None else {"key": key_path}
+        return finish_run(result, out, watch, args, compile_s=compile_s, extra=extra)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -5,15 +5,16 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from swarmsearch.cli.argtypes import positive_float, positive_int, seed
+from swarmsearch.cli.argtypes import add_out_option, positive_float, positive_int, seed
 from swarmsearch.cli.watch import add_watch_options
 from swarmsearch.errors import InputError
 
 if TYPE_CHECKING:  # the simulation is imported when a run starts: `--help` stays quick
+    from swarmsearch.cli.watch import Watch
     from swarmsearch.sim.runspec import RunSpec
 
 
@@ -55,13 +56,7 @@ def add_mission_options(run: argparse.ArgumentParser) -> None:
         metavar="S",
         help="simulated time limit in seconds (default: 1800)",
     )
-    run.add_argument(
-        "--out",
-        type=Path,
-        default=None,
-        metavar="DIR",
-        help="output folder (default: out/<scenario>-<n>ac-<speed>fts-seed<S>)",
-    )
+    add_out_option(run, "output folder (default: out/<scenario>-<n>ac-<speed>fts-seed<S>)")
     net = run.add_argument_group(
         "network (default: the scenario's [network] table, else ethernet-11mbps)"
     )
@@ -266,6 +261,57 @@ def _summary(result, paths: dict[str, Path], *, compile_s: float = 0.0) -> str:
     out_dir = next(iter(paths.values())).parent
     lines.append(f"wrote {', '.join(p.name for p in paths.values())} to {out_dir}/")
     return "\n".join(lines)
+
+
+def finish_run(
+    result,
+    out: Path,
+    watch: Watch,
+    args: argparse.Namespace,
+    *,
+    compile_s: float,
+    extra: dict[str, Path] | None = None,
+    then: Callable[[dict[str, Path]], None] | None = None,
+) -> int:
+    """Write a finished mission's data and figures, print its summary, hold the live view.
+
+    Parameters
+    ----------
+    result : RunResult
+        The finished mission.
+    out : Path
+        Its output folder.
+    watch : Watch
+        The live views; their files join the list.
+    args : argparse.Namespace
+        Parsed ``run``/``fly`` options (``no_figures``, ``quiet``).
+    compile_s : float
+        Wall time the kernels took to compile first, s (named in the summary).
+    extra : dict of str to Path, optional
+        More files written beside the data (listed before the figures).
+    then : callable, optional
+        Called with the paths once the data is written, before the figures.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
+    from swarmsearch.sim.outputs import write_data
+
+    paths = write_data(result, out)
+    paths |= watch.paths
+    if then is not None:
+        then(paths)
+    paths |= extra or {}
+    if not args.no_figures:
+        from swarmsearch.viz.figures import write_figures
+
+        paths |= write_figures(result, out)
+    if not args.quiet:
+        print(_summary(result, paths, compile_s=compile_s))
+    watch.hold()
+    return 0
 
 
 _FLAGS = {

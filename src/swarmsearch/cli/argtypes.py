@@ -1,5 +1,7 @@
 """Argument types shared by the subcommands: each checks one kind of value.
 
+And the options several subcommands declare alike (``--out``).
+
 argparse turns their ``ArgumentTypeError`` into a one-line usage error (exit status 2).
 """
 
@@ -7,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from pathlib import Path
 
 
 def _number(text: str) -> float:
@@ -53,3 +56,16 @@ def seed(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"expected a non-negative seed, got {text!r}")
     return value
+
+
+def add_out_option(p: argparse.ArgumentParser | argparse._ArgumentGroup, default: str) -> None:
+    """Declare ``--out DIR``, the output folder (None when not given).
+
+    Parameters
+    ----------
+    p : ArgumentParser or argument group
+        Where the option goes.
+    default : str
+        The help text: what the folder is and where it goes when not given.
+    """
+    p.add_argument("--out", type=Path, default=None, metavar="DIR", help=default)

@@ -23,7 +23,7 @@ import json
 import sys
 from pathlib import Path
 
-from swarmsearch.cli.argtypes import positive_int
+from swarmsearch.cli.argtypes import add_out_option, positive_int
 
 __all__ = ["COMMAND", "add_parser", "run"]
 
@@ -42,10 +42,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "side, and whether this reproduction shows each of the paper's claims.",
     )
     p.add_argument("sweep_dir", type=Path, metavar="DIR", help="the sweep's output folder")
-    p.add_argument(
-        "--out", type=Path, default=None, metavar="DIR",
-        help="where to write the report (default: DIR/report)",
-    )  # fmt: skip
+    add_out_option(p, "where to write the report (default: DIR/report)")
     p.add_argument(
         "--bootstrap", type=positive_int, default=None, metavar="N",
         help="bootstrap resamples for the intervals (default: 2000)",

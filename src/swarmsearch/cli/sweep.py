@@ -30,7 +30,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from swarmsearch.cli.argtypes import positive_int
+from swarmsearch.cli.argtypes import add_out_option, positive_int
 
 __all__ = ["add_parser", "run"]
 
@@ -54,10 +54,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         help="built-in spec name (paper-table1, baselines, scales, camera-vs-laser, "
         "hiding-places, tiny) or path to a spec .toml file",
     )  # fmt: skip
-    p.add_argument(
-        "--out", type=Path, default=None, metavar="DIR",
-        help="output folder (default: out/sweep-<spec name>)",
-    )  # fmt: skip
+    add_out_option(p, "output folder (default: out/sweep-<spec name>)")
     where = p.add_mutually_exclusive_group()
     where.add_argument(
         "--workers", type=positive_int, default=None, metavar="N",

@@ -20,7 +20,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from swarmsearch.cli.argtypes import positive_float, seed, share
+from swarmsearch.cli.argtypes import add_out_option, positive_float, seed, share
 
 __all__ = ["add_parser", "run"]
 
@@ -35,10 +35,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         description="A camera-only aircraft flies an oval with a tall obstacle mid-way along "
         "one leg, maps it with inverse-depth EKF feature points and climbs over it.",
     )
-    p.add_argument(
-        "--out", type=Path, default=None, metavar="DIR",
-        help="output folder (default: out/vision-demo-seed<S>)",
-    )  # fmt: skip
+    add_out_option(p, "output folder (default: out/vision-demo-seed<S>)")
     p.add_argument("--seed", type=seed, default=0, help="run seed (default: 0)")
     p.add_argument(
         "--small", action="store_true",

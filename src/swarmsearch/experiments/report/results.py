@@ -18,6 +18,7 @@ from pathlib import Path
 
 from swarmsearch import paper
 from swarmsearch.errors import InputError
+from swarmsearch.experiments.sweep_point import MOTION_METRICS
 
 __all__ = [
     "METRIC_COLUMNS",
@@ -80,17 +81,8 @@ METRIC_COLUMNS = (
     "comms_dropped",
     "decode_errors",
     "distance_flown_m_total",
-    # a fugitive who moves (swarmsearch.experiments.sweep_point.MOTION_METRICS)
-    "fugitive_speed_mps",
-    "fugitive_move_rate_per_s",
-    "fugitive_move_count",
-    "fugitive_refused_seen",
-    "fugitive_time_in_open_s",
-    "fugitive_sightings",
-    "fugitive_found",
-    "fugitive_running_at_end",
-    "fugitive_in_sight_fraction",
-    "fugitive_reopened_places",
+    # a fugitive who moves: the sweep's own list, but for how he was found (a word)
+    *(c for c in MOTION_METRICS if c != "fugitive_found_how"),
 )
 """The numeric metric columns the report knows by name (empty string = missing)."""
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 import math
 from collections import defaultdict
-from collections.abc import Collection, Iterable, Mapping, Sequence
+from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from swarmsearch.experiments.report.analysis import Analysis, sensor_overrides
+from swarmsearch.experiments.report.analysis import Analysis, Point, sensor_overrides
 from swarmsearch.experiments.report.claims import NOT_MEASURED, Claim
 from swarmsearch.experiments.report.stats import CONFIDENCE, t_interval
 
@@ -251,22 +251,29 @@ def _moving_fugitive_section(table: list[dict[str, Any]] | None, figures: Figure
     ]
 
 
+def _point_rows(an: Analysis, cells: Callable[[Point], list[Any]]) -> list[list[Any]]:
+    """A table's rows, one a point in :meth:`Analysis.ordered_series` order: condition,
+    aircraft and speed (ft/s), then ``cells(point)``."""
+    return [
+        [an.label(s.condition), s.aircraft, f"{v:g}", *cells(s.points[v])]
+        for s in an.ordered_series()
+        for v in s.speeds
+    ]
+
+
 def _mapping_time_section(an: Analysis, figures: Figures) -> list[str]:
     """Mapping time per point: runs, unfinished, mean and interval, bound, efficiency."""
-    rows = []
-    for s in an.ordered_series():
-        for v in s.speeds:
-            p = s.points[v]
-            t = p.values("mapping_time_s")
-            b = an.bound(p.runs[0])
-            effs = [e for r in p.runs if (e := an.efficiency(r)) is not None]
-            rows.append(
-                [
-                    an.label(s.condition), s.aircraft, f"{v:g}", len(p.runs),
-                    len(p.runs) - len(t), _mean_ci(t), _fmt(b and b.bound_s),
-                    _fmt(float(np.mean(effs)) if effs else None, ".2f"),
-                ]
-            )  # fmt: skip
+
+    def cells(p: Point) -> list[Any]:
+        t = p.values("mapping_time_s")
+        b = an.bound(p.runs[0])
+        effs = [e for r in p.runs if (e := an.efficiency(r)) is not None]
+        return [
+            len(p.runs), len(p.runs) - len(t), _mean_ci(t), _fmt(b and b.bound_s),
+            _fmt(float(np.mean(effs)) if effs else None, ".2f"),
+        ]  # fmt: skip
+
+    rows = _point_rows(an, cells)
     header = [
         "condition", "aircraft", "speed ft/s", "runs", "unfinished",
         "mapping time s (mean ± 95% CI)", "lower bound s", "efficiency",
@@ -331,22 +338,18 @@ def _gain_section(gains: list[dict[str, Any]]) -> list[str]:
 
 def _mission_section(an: Analysis, figures: Figures) -> list[str]:
     """Mission time, time to find the fugitive, and the outcomes, per point."""
-    rows = []
-    for s in an.ordered_series():
-        for v in s.speeds:
-            p = s.points[v]
-            found = p.values("found_time_s")
-            outcomes: dict[str, int] = defaultdict(int)
-            for r in p.runs:
-                outcomes[r.outcome or "?"] += 1
-            rows.append(
-                [
-                    an.label(s.condition), s.aircraft, f"{v:g}",
-                    _mean_ci(p.values("mission_time_s")), _mean_ci(found),
-                    f"{len(found)}/{len(p.runs)}",
-                    ", ".join(f"{k} {n}" for k, n in sorted(outcomes.items())),
-                ]
-            )  # fmt: skip
+
+    def cells(p: Point) -> list[Any]:
+        found = p.values("found_time_s")
+        outcomes: dict[str, int] = defaultdict(int)
+        for r in p.runs:
+            outcomes[r.outcome or "?"] += 1
+        return [
+            _mean_ci(p.values("mission_time_s")), _mean_ci(found), f"{len(found)}/{len(p.runs)}",
+            ", ".join(f"{k} {n}" for k, n in sorted(outcomes.items())),
+        ]  # fmt: skip
+
+    rows = _point_rows(an, cells)
     header = [
         "condition", "aircraft", "speed ft/s", "mission time s", "found time s", "found",
         "outcomes",

@@ -411,12 +411,20 @@ class EarlySearch:
                         entry["matched"] = b
 
 
-class EarlyMap:
-    """MAP with searching while mapping: the mapping planner first (its end wins),
-    then the early-search rule."""
+class _EarlyWrapper:
+    """A mode's behaviour with the early-search rule beside it: the subclass's
+    :meth:`plan` weaves the two; the commands are the inner behaviour's."""
 
     def __init__(self, inner, early: EarlySearch) -> None:
         self.inner, self.early = inner, early
+
+    def command(self, t: float, est: State, altitude_z: float) -> Command:
+        return self.inner.command(t, est, altitude_z)
+
+
+class EarlyMap(_EarlyWrapper):
+    """MAP with searching while mapping: the mapping planner first (its end wins),
+    then the early-search rule."""
 
     def plan(self, t: float, est: State) -> Change | None:
         change = self.inner.plan(t, est)
@@ -424,35 +432,20 @@ class EarlyMap:
             return change
         return self.early.consider(t, est)
 
-    def command(self, t: float, est: State, altitude_z: float) -> Command:
-        return self.inner.command(t, est, altitude_z)
 
-
-class EarlySearchMode:
+class EarlySearchMode(_EarlyWrapper):
     """SEARCH that flies an early loop when one is active, else the paper's SEARCH."""
-
-    def __init__(self, inner, early: EarlySearch) -> None:
-        self.inner, self.early = inner, early
 
     def plan(self, t: float, est: State) -> Change | None:
         if self.early.active is not None:
             return self.early.plan_search(t, est)
         return self.inner.plan(t, est)
 
-    def command(self, t: float, est: State, altitude_z: float) -> Command:
-        return self.inner.command(t, est, altitude_z)
 
-
-class EarlyFind:
+class EarlyFind(_EarlyWrapper):
     """FIND_BLDGS that matches the early searches to the list once it is known."""
-
-    def __init__(self, inner, early: EarlySearch) -> None:
-        self.inner, self.early = inner, early
 
     def plan(self, t: float, est: State) -> Change | None:
         change = self.inner.plan(t, est)
         self.early.match(t)
         return change
-
-    def command(self, t: float, est: State, altitude_z: float) -> Command:
-        return self.inner.command(t, est, altitude_z)

@@ -18,12 +18,20 @@ from typing import Any
 import numpy as np
 
 
-def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically; returns the path."""
+def atomic_write_bytes(path: str | Path, data: bytes, *, mode: int | None = None) -> Path:
+    """Write ``data`` to ``path`` atomically; returns the path.
+
+    The data goes to a temporary file beside ``path`` (created 0600 by
+    :func:`tempfile.mkstemp`) that is renamed over it: a reader never sees half a file.
+    ``mode``, when given, is set on the temporary file before anything is written
+    (whatever the umask), so the file never has other permissions, not even briefly.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        if mode is not None:
+            os.fchmod(fd, mode)
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()

@@ -40,10 +40,8 @@ from __future__ import annotations
 
 import hashlib
 import hmac
-import os
 import secrets
 import struct
-import tempfile
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -53,6 +51,7 @@ from pathlib import Path
 from swarmsearch.comms.dialect import mavlink
 from swarmsearch.comms.wire import MSG_ID
 from swarmsearch.errors import InputError
+from swarmsearch.fileio import atomic_write_bytes
 
 __all__ = [
     "EPOCH_2015",
@@ -196,20 +195,8 @@ class SigningKey:
         ``path``, so the key is never readable by others, not even briefly, and a
         reader never sees half a key. Returns the path.
         """
-        p = Path(path)
-        p.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
-        try:
-            os.fchmod(fd, 0o600)  # mkstemp's mode already; said again, whatever the umask
-            with os.fdopen(fd, "wb") as f:
-                f.write(self._secret.hex().encode("ascii") + b"\n")
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, p)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return p
+        # mkstemp's mode is 0600 already; said again, whatever the umask
+        return atomic_write_bytes(path, self._secret.hex().encode("ascii") + b"\n", mode=0o600)
 
     @property
     def secret(self) -> bytes:

@@ -16,8 +16,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
+from numpy.typing import ArrayLike
 
 from swarmsearch.fileio import atomic_write_bytes
 from swarmsearch.planning.buildings import threshold_mask
@@ -65,6 +67,25 @@ def save_figures(
     """
     out = Path(out_dir)
     return {name: save_figure(draw(result), out / f"{name}.png") for name, draw in figures.items()}
+
+
+def map_axes(ax: Axes, lo: ArrayLike, hi: ArrayLike, *, margin_m: float = 0.0) -> None:
+    """Frame ``ax`` as a map in world ENU metres, one metre the same length both ways.
+
+    Parameters
+    ----------
+    ax : Axes
+        The panel.
+    lo, hi : array_like of shape (2,)
+        The south-west and north-east corners shown, m.
+    margin_m : float
+        Widens the frame on every side, m.
+    """
+    ax.set_xlim(lo[0] - margin_m, hi[0] + margin_m)
+    ax.set_ylim(lo[1] - margin_m, hi[1] + margin_m)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x east (m)")
+    ax.set_ylabel("y north (m)")
 
 
 def _two_decimals(x: float | None) -> str:
@@ -173,11 +194,7 @@ def voronoi_figure(result: RunResult) -> Figure:
         if plan.aimpoint_xy is not None:
             ax.plot(*plan.aimpoint_xy, "*", color="yellow", mec="k", ms=16, label="chosen")
         ax.plot(*snap.position_xy, "^", color="white", mec="k", ms=10, label="aircraft")
-        ax.set_xlim(ext[0] - 60, ext[1] + 60)
-        ax.set_ylim(ext[2] - 60, ext[3] + 60)
-        ax.set_aspect("equal")
-        ax.set_xlabel("x east (m)")
-        ax.set_ylabel("y north (m)")
+        map_axes(ax, (ext[0], ext[2]), (ext[1], ext[3]), margin_m=60)
     axes[0].legend(loc="upper right", fontsize=8)
     return fig
 
@@ -260,11 +277,7 @@ def buildings_figure(result: RunResult) -> Figure:
         f"mean IoU {_two_decimals(d.get('mean_iou'))} (threshold image in black)"
     )
     lo, hi = np.asarray(scenario.area_min), np.asarray(scenario.area_max)
-    ax.set_xlim(lo[0] - 15, hi[0] + 15)
-    ax.set_ylim(lo[1] - 15, hi[1] + 15)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x east (m)")
-    ax.set_ylabel("y north (m)")
+    map_axes(ax, lo, hi, margin_m=15)
     ax.legend(loc="upper right", fontsize=8)
     return fig
 

@@ -24,7 +24,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
 from swarmsearch.experiments.vision_demo import VisionDemoResult
-from swarmsearch.viz.figures import save_figures
+from swarmsearch.viz.figures import map_axes, save_figures
 
 __all__ = ["depth_figure", "map_figure", "path_figure", "write_vision_figures"]
 
@@ -61,11 +61,7 @@ def path_figure(result: VisionDemoResult) -> Figure:
     ax.plot(*pts[0], "s", color="limegreen", mec="k", ms=8, label="start")
     ax.plot(*pts[-1], "^", color="red", mec="k", ms=9, label="end")
     lo, hi = world.scenario.area_min, world.scenario.area_max
-    ax.set_xlim(lo[0] - 10, hi[0] + 10)
-    ax.set_ylim(lo[1] - 10, hi[1] + 10)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x east (m)")
-    ax.set_ylabel("y north (m)")
+    map_axes(ax, lo, hi, margin_m=10)
     s = result.stats
     ax.set_title(
         f"vision demo: camera-only aircraft at {result.config.speed_mps:.2f} m/s, "
@@ -117,11 +113,7 @@ def map_figure(result: VisionDemoResult) -> Figure:
     for a in (ax, bx):
         oval = np.vstack([result.oval, result.oval[:1]])
         a.plot(oval[:, 0], oval[:, 1], "--", color="k", lw=0.6)
-        a.set_xlim(lo[0], hi[0])
-        a.set_ylim(lo[1], hi[1])
-        a.set_aspect("equal")
-        a.set_xlabel("x east (m)")
-        a.set_ylabel("y north (m)")
+        map_axes(a, lo, hi)
     ax.legend(loc="upper right", fontsize=8)
     return fig
 

@@ -8,6 +8,7 @@ import stat
 import numpy as np
 import pytest
 
+from swarmsearch import fileio
 from swarmsearch.comms import signing as sg
 from swarmsearch.comms.decoder import Decoder
 from swarmsearch.comms.dialect import mavlink
@@ -100,7 +101,7 @@ def test_written_key_is_never_world_readable_even_while_written(tmp_path, monkey
         modes.append(stat.S_IMODE(os.fstat(fd).st_mode))
         return real_fdopen(fd, *args, **kwargs)
 
-    monkeypatch.setattr(sg.os, "fdopen", spy)
+    monkeypatch.setattr(fileio.os, "fdopen", spy)  # the key is written by fileio
     old = os.umask(0)
     try:
         KEY.write(tmp_path / "team.key")

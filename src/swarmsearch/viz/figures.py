@@ -7,15 +7,19 @@ Only the command line imports this module (``swarmsearch run``).
 from __future__ import annotations
 
 import io
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
+from numpy.typing import ArrayLike
 
 from swarmsearch.fileio import atomic_write_bytes
 from swarmsearch.planning.buildings import threshold_mask
@@ -40,6 +44,48 @@ def save_figure(fig: Figure, path: str | Path, *, dpi: int = 120) -> Path:
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
     plt.close(fig)
     return atomic_write_bytes(path, buf.getvalue())
+
+
+def save_figures(
+    result: object, out_dir: str | Path, figures: dict[str, Callable[[Any], Figure]]
+) -> dict[str, Path]:
+    """Draw each of ``figures`` from ``result`` and save it as ``out_dir/<name>.png``.
+
+    Parameters
+    ----------
+    result : object
+        What the figure functions draw from.
+    out_dir : str or Path
+        The folder written to.
+    figures : dict of str to callable
+        Name to figure function, in the order they are drawn.
+
+    Returns
+    -------
+    dict of str to Path
+        Name to the PNG written.
+    """
+    out = Path(out_dir)
+    return {name: save_figure(draw(result), out / f"{name}.png") for name, draw in figures.items()}
+
+
+def map_axes(ax: Axes, lo: ArrayLike, hi: ArrayLike, *, margin_m: float = 0.0) -> None:
+    """Frame ``ax`` as a map in world ENU metres, one metre the same length both ways.
+
+    Parameters
+    ----------
+    ax : Axes
+        The panel.
+    lo, hi : array_like of shape (2,)
+        The south-west and north-east corners shown, m.
+    margin_m : float
+        Widens the frame on every side, m.
+    """
+    ax.set_xlim(lo[0] - margin_m, hi[0] + margin_m)
+    ax.set_ylim(lo[1] - margin_m, hi[1] + margin_m)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x east (m)")
+    ax.set_ylabel("y north (m)")
 
 
 def _two_decimals(x: float | None) -> str:
@@ -148,11 +194,7 @@ def voronoi_figure(result: RunResult) -> Figure:
         if plan.aimpoint_xy is not None:
             ax.plot(*plan.aimpoint_xy, "*", color="yellow", mec="k", ms=16, label="chosen")
         ax.plot(*snap.position_xy, "^", color="white", mec="k", ms=10, label="aircraft")
-        ax.set_xlim(ext[0] - 60, ext[1] + 60)
-        ax.set_ylim(ext[2] - 60, ext[3] + 60)
-        ax.set_aspect("equal")
-        ax.set_xlabel("x east (m)")
-        ax.set_ylabel("y north (m)")
+        map_axes(ax, (ext[0], ext[2]), (ext[1], ext[3]), margin_m=60)
     axes[0].legend(loc="upper right", fontsize=8)
     return fig
 
@@ -235,11 +277,7 @@ def buildings_figure(result: RunResult) -> Figure:
         f"mean IoU {_two_decimals(d.get('mean_iou'))} (threshold image in black)"
     )
     lo, hi = np.asarray(scenario.area_min), np.asarray(scenario.area_max)
-    ax.set_xlim(lo[0] - 15, hi[0] + 15)
-    ax.set_ylim(lo[1] - 15, hi[1] + 15)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x east (m)")
-    ax.set_ylabel("y north (m)")
+    map_axes(ax, lo, hi, margin_m=15)
     ax.legend(loc="upper right", fontsize=8)
     return fig
 
@@ -307,12 +345,15 @@ def comms_figure(result: RunResult) -> Figure:
 
 def write_figures(result: RunResult, out_dir: str | Path) -> dict[str, Path]:
     """Write path, voronoi, coverage, buildings, separation and comms PNGs; returns paths."""
-    out = Path(out_dir)
-    return {
-        "path": save_figure(path_figure(result), out / "path.png"),
-        "voronoi": save_figure(voronoi_figure(result), out / "voronoi.png"),
-        "coverage": save_figure(coverage_figure(result), out / "coverage.png"),
-        "buildings": save_figure(buildings_figure(result), out / "buildings.png"),
-        "separation": save_figure(separation_figure(result), out / "separation.png"),
-        "comms": save_figure(comms_figure(result), out / "comms.png"),
-    }
+    return save_figures(
+        result,
+        out_dir,
+        {
+            "path": path_figure,
+            "voronoi": voronoi_figure,
+            "coverage": coverage_figure,
+            "buildings": buildings_figure,
+            "separation": separation_figure,
+            "comms": comms_figure,
+        },
+    )

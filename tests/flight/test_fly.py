@@ -48,8 +48,12 @@ def _agents_of(pid: int) -> list[int]:
         ["--aircraft", "2", "--seed", "1", "--max-time", "40"],
         ["--aircraft", "2", "--seed", "4", "--network", "serial-900mhz", "--loss", "0.1",
          "--max-time", "30"],
+        # A moving fugitive: the agents' belief travels in the mission, and the flight
+        # holds him in sight before it ends, as the in-process run does.
+        ["--scenario", "tiny", "--aircraft", "2", "--seed", "3", "--fugitive-moves",
+         "--max-time", "60"],
     ],
-    ids=["one", "pair", "pair-serial-lossy"],
+    ids=["one", "pair", "pair-serial-lossy", "pair-moving-fugitive"],
 )  # fmt: skip
 def test_lockstep_flight_equals_the_in_process_run(tmp_path, argv):
     assert main(["run", *argv, "--no-figures", "--quiet", "--out", str(tmp_path / "run")]) == 0

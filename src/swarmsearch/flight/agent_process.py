@@ -142,6 +142,8 @@ class AgentProcess:
                     f"aircraft {aircraft_id}: the mission signs its radio: give --key FILE"
                 )
             self.agent = Agent(m.config, signing=signing if m.sign else None)
+            if m.belief is not None:
+                self.agent.expect_moving_fugitive(m.belief)
             rng = np.random.default_rng()
             rng.bit_generator.state = m.rng_state
             self.radio = RadioBus(

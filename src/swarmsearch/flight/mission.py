@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from swarmsearch.agent.belief import BeliefParams
 from swarmsearch.agent.config import AgentConfig
 from swarmsearch.comms.network import LinkParams
 
@@ -60,6 +61,10 @@ class Mission:
         Lockstep clock (True) or paced to the wall clock.
     sign : bool
         Whether radio frames are signed (the key comes from the agent's own key file).
+    belief : BeliefParams or None
+        With a moving fugitive (``--fugitive-moves``): the team's assumptions about
+        him (:meth:`~swarmsearch.agent.Agent.expect_moving_fugitive`), which are not
+        part of the agent's config; None: the paper's fugitive.
     """
 
     config: AgentConfig
@@ -72,6 +77,7 @@ class Mission:
     lockstep: bool = True
     sign: bool = False
     extra: dict[str, Any] = field(default_factory=dict)
+    belief: BeliefParams | None = None
 
     def cut(self, t: float, a: int, b: int) -> bool:
         """Whether any partition cuts ``a`` from ``b`` at ``t``."""

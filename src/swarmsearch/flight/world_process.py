@@ -138,6 +138,7 @@ class World:
                     sign=spec.sign,
                     lockstep=setup.realtime is None,
                     extra=_record_extra(setup.record, sim.world.ground_m),
+                    belief=a.agent.mission.belief,
                 )
                 for a, ep in zip(sim.team, self.endpoints, strict=True)
             ]
@@ -161,8 +162,13 @@ class World:
             for b in self.brains:
                 b.on_turn = self._on_turn
             sim.airborne = [True] * n
-            # The flight ends when every aircraft still flying and thinking is done.
-            sim.done = lambda: all(b.finished() for b in self.brains)
+            # The flight ends when every aircraft still flying and thinking is done (and,
+            # with a moving fugitive, CORRAL has held him in sight: Simulation.done).
+            motion = sim.fugitive.motion
+            sim.done = lambda: (
+                all(b.finished() for b in self.brains)
+                and (motion is None or motion.hold_over(sim.t))
+            )
             for aircraft, brain in zip(sim.team, self.brains, strict=True):
                 aircraft.agent = brain
             sim.agents = list(self.brains)

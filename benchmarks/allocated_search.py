@@ -37,6 +37,7 @@ import time
 from dataclasses import replace
 
 from swarmsearch.agent.modes import Mode
+from swarmsearch.cli.mission import parse_settings
 from swarmsearch.sim.build import build_simulation
 from swarmsearch.sim.runspec import RunSpec
 
@@ -230,7 +231,7 @@ def main() -> None:
         action="append",
         default=[],
         metavar="NAME=VALUE",
-        help="a dotted parameter of every run, e.g. early_search.max_share=1 (a number)",
+        help="a dotted parameter of every run, e.g. early_search.max_share=1 (read as run --set)",
     )
     ap.add_argument("--out", default=None, help="write every find time here (JSON)")
     ap.add_argument("--check", type=int, default=0, help="fly this many placed runs to compare")
@@ -245,10 +246,7 @@ def main() -> None:
         if args.configs
         else [(args.strategy, rule, False) for rule in args.rules]
     )
-    sets = {}
-    for item in args.set:
-        key, _, value = item.partition("=")
-        sets[key] = float(value) if any(c in value for c in ".e") else int(value)
+    sets = parse_settings(args.set)
     rows: list[dict] = []
     for seed in args.seeds:
         for n in args.aircraft:

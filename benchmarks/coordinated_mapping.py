@@ -31,6 +31,7 @@ import numpy as np
 from scipy import stats
 
 from swarmsearch.agent.modes import Mode
+from swarmsearch.cli.mission import parse_settings
 from swarmsearch.experiments.bounds import efficiency, lower_bound
 from swarmsearch.paper import FT_M
 from swarmsearch.sim.build import build_simulation, load_world
@@ -78,14 +79,6 @@ def one_run(job: tuple) -> dict:
         "closest_m": None if not math.isfinite(closest) else closest,
         "wall_s": time.perf_counter() - wall,
     }
-
-
-def _value(text: str) -> object:
-    """A ``--set`` value: a number when it reads as one, else the word."""
-    try:
-        return float(text)
-    except ValueError:
-        return text
 
 
 def interval(diffs: list[float]) -> tuple[float, float, float]:
@@ -173,11 +166,11 @@ def main() -> None:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="a dotted parameter override for every run (a number or a word), repeatable",
+        help="a dotted parameter override for every run, read as run --set reads it; repeatable",
     )
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
-    extra = tuple((k, _value(v)) for k, v in (a.split("=", 1) for a in args.set))
+    extra = tuple(parse_settings(args.set).items())
     jobs = [
         (args.scenario, s, n, seed, args.speed_fts, args.loss, args.max_time, g, extra)
         for n in args.aircraft

@@ -338,7 +338,7 @@ def _as_option(exc: InputError) -> InputError:
     return InputError("", _FLAGS.get(exc.field, "--" + exc.field.replace("_", "-")), exc.detail)
 
 
-def _settings(items: Sequence[str]) -> dict[str, object]:
+def parse_settings(items: Sequence[str]) -> dict[str, object]:
     """``--set NAME=VALUE`` pairs as overrides; VALUE is read as TOML, else a string."""
     import tomllib
 
@@ -378,7 +378,7 @@ def run_spec_from_args(args: argparse.Namespace) -> RunSpec:
         fugitive_rate_per_s=getattr(args, "fugitive_rate", None),
         search_while_mapping=bool(getattr(args, "search_while_mapping", False)),
         max_time_s=args.max_time,
-        overrides=tuple(_settings(args.set).items()),
+        overrides=tuple(parse_settings(args.set).items()),
         sign=bool(args.sign),
         key_file=args.key,
     )

@@ -191,7 +191,8 @@ def _corridor():
 def _view(surface, unobserved, **kw):
     return choose_viewpoint(
         [60.0, 55.0], [60.0, 119.0], 0.0, grid=GRID, surface=surface, sensor_z_m=22.86,
-        ground_m=0.0, view_range_m=40.0, unobserved=unobserved, **kw,
+        ground_m=0.0, view_range_m=40.0,
+        observed=None if unobserved is None else ~unobserved, **kw,
     )  # fmt: skip
 
 

@@ -145,7 +145,7 @@ class MapArea:
             ground_m=cfg.ground_reference_m + self.ctx.mission.map_frame_z,
             view_range_m=cfg.aimpoint.view_range_m,
             target_z_m=target_z,
-            unobserved=~self.ctx.height_map.observed if pocket else None,
+            observed=self.ctx.height_map.observed if pocket else None,
             pocket_radius_m=cfg.guidance.pocket_radius_m,
         )
 

@@ -163,9 +163,10 @@ class PassThrough:
     Three phases per goal:
 
     1. *approach*: full speed toward the stand-off, no braking;
-    2. *through*: once it is crossed (within ``arrive_radius_m``, or the stand-off
-       falls behind the aircraft's velocity), the crossing's velocity is held for
-       ``pass_s``;
+    2. *through*: once it is crossed (within ``arrive_radius_m``; or, within
+       :attr:`CATCH_M`, the stand-off falls behind the aircraft's velocity or the
+       aircraft is inside the aimpoint's view range), the crossing's velocity is held
+       for ``pass_s``;
     3. *back*: the paper's approach (:func:`approach_velocity`) to the stand-off,
        braking and holding there, for an aimpoint the pass did not see (a pocket the
        band crossed too fast, or saw only from the stand-off itself).

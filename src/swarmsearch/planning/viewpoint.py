@@ -33,6 +33,10 @@ from scipy import ndimage
 
 from swarmsearch.geometry.grid import GridSpec, cell_of, dda_axis
 
+SKIP_END_CELLS = 1.5
+"""Cells before a line of sight's target that are not checked: the target's own cell
+and its neighbour may be the obstacle edge it is meant to see past."""
+
 
 @dataclass(frozen=True)
 class Viewpoint:
@@ -125,7 +129,7 @@ def line_of_sight_clear(
     ground_m : float
         Ground reference, metres (unknown cells are bare ground and never block).
     skip_end_m : float, optional
-        Length before the target not checked; default 1.5 cells.
+        Length before the target not checked; default :data:`SKIP_END_CELLS` cells.
 
     >>> g = GridSpec((0.0, 0.0), 1.0, (1, 20))
     >>> wall = np.zeros((1, 20)); wall[0, 10] = 10.0
@@ -136,7 +140,7 @@ def line_of_sight_clear(
     """
     s = np.asarray(source_xyz, dtype=float)
     t = np.asarray(target_xyz, dtype=float)
-    skip = 1.5 * grid.resolution if skip_end_m is None else float(skip_end_m)
+    skip = SKIP_END_CELLS * grid.resolution if skip_end_m is None else float(skip_end_m)
     return not _line_blocked(
         np.ascontiguousarray(surface, dtype=np.float64),
         grid.origin[0],
@@ -262,7 +266,7 @@ def choose_viewpoint(
     view_range_m: float,
     n_bearings: int = 24,
     target_z_m: float | None = None,
-    unobserved: NDArray[np.bool_] | None = None,
+    observed: NDArray[np.bool_] | None = None,
     pocket_radius_m: float = 0.0,
     near_best: float = 0.8,
 ) -> Viewpoint:
@@ -293,8 +297,8 @@ def choose_viewpoint(
     target_z_m : float, optional
         The height to aim at, metres; default :func:`target_height` (e.g. ``ground_m``
         to view a hole in a roof as a courtyard).
-    unobserved : ndarray of shape (R, C), bool, optional
-        The own map's unobserved cells. Given (with ``pocket_radius_m`` > 0), the
+    observed : ndarray of shape (R, C), bool, optional
+        The own map's observed cells. Given (with ``pocket_radius_m`` > 0), the
         stand-offs are scored by how many unobserved cells within
         ``pocket_radius_m`` of the aimpoint each one sees over the map (at the
         target's height), and the nearest of those that see at least ``near_best``
@@ -333,10 +337,10 @@ def choose_viewpoint(
     standoff = standoff_distance(view_range_m, sensor_z_m, target_z, ground_m)
     best: tuple[float, NDArray[np.float64]] | None = None
     fallback = aim + standoff * np.array([math.cos(direct), math.sin(direct)])
-    if unobserved is not None and pocket_radius_m > 0.0:
+    if observed is not None and pocket_radius_m > 0.0:
         seen = _best_coverage(
             aim, p, bearings, standoff, grid, surface, sensor_z_m, target_z,
-            unobserved, pocket_radius_m, near_best,
+            observed, pocket_radius_m, near_best,
         )  # fmt: skip
         if seen is not None:
             return seen
@@ -367,7 +371,7 @@ def _best_coverage(
     surface: NDArray[np.float64],
     sensor_z_m: float,
     target_z: float,
-    unobserved: NDArray[np.bool_],
+    observed: NDArray[np.bool_],
     radius_m: float,
     near_best: float,
 ) -> Viewpoint | None:
@@ -377,7 +381,9 @@ def _best_coverage(
     k = int(math.ceil(radius_m / grid.resolution))
     r0, r1 = max(r - k, 0), min(r + k + 1, grid.rows)
     c0, c1 = max(c - k, 0), min(c + k + 1, grid.cols)
-    rows, cols = np.nonzero(unobserved[r0:r1, c0:c1])
+    # Only the pocket's window is read (the whole map's complement would be a map-sized
+    # array per plan).
+    rows, cols = np.nonzero(~observed[r0:r1, c0:c1])
     cells = grid.cell_to_world(rows + r0, cols + c0)
     cells = cells[np.hypot(cells[:, 0] - aim[0], cells[:, 1] - aim[1]) <= radius_m]
     if cells.shape[0] == 0:
@@ -392,7 +398,7 @@ def _best_coverage(
         sensor_z_m,
         np.ascontiguousarray(cells, dtype=np.float64),
         target_z,
-        1.5 * grid.resolution,
+        SKIP_END_CELLS * grid.resolution,
     )
     top = int(counts.max())
     if top == 0:

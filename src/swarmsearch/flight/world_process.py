@@ -162,13 +162,9 @@ class World:
             for b in self.brains:
                 b.on_turn = self._on_turn
             sim.airborne = [True] * n
-            # The flight ends when every aircraft still flying and thinking is done (and,
-            # with a moving fugitive, CORRAL has held him in sight: Simulation.done).
-            motion = sim.fugitive.motion
-            sim.done = lambda: (
-                all(b.finished() for b in self.brains)
-                and (motion is None or motion.hold_over(sim.t))
-            )
+            # The flight ends when every aircraft still flying and thinking is done, and
+            # the fugitive lets it (Simulation.hold_over, as in-process).
+            sim.done = lambda: all(b.finished() for b in self.brains) and sim.hold_over()
             for aircraft, brain in zip(sim.team, self.brains, strict=True):
                 aircraft.agent = brain
             sim.agents = list(self.brains)

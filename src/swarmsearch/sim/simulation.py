@@ -283,9 +283,12 @@ class Simulation:
 
     def done(self) -> bool:
         """Whether every aircraft has reached a terminal mode (and, with a moving
-        fugitive, the hold after his find is over: CORRAL must keep him in sight)."""
-        if not all(a.mode.terminal for a in self.agents):
-            return False
+        fugitive, the hold after his find is over: :meth:`hold_over`)."""
+        return all(a.mode.terminal for a in self.agents) and self.hold_over()
+
+    def hold_over(self) -> bool:
+        """Whether the fugitive lets the run end now: always for the paper's; a moving
+        one only once CORRAL has kept him in sight for his hold after the find."""
         motion = self.fugitive.motion
         return motion is None or motion.hold_over(self.t)
 

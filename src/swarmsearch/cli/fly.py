@@ -177,6 +177,8 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
         spec = run_spec_from_args(args)
     except InputError as exc:
         raise _as_option(exc) from None
+    if spec.until != "mission":  # the world process ends on the brains' reports alone
+        raise InputError("", "--until", f"fly flies whole missions, got {spec.until!r}")
     partitions = _partitions(args.partition)
     faults = _faults(args.kill, args.restart)
     team = args.team or f"fly{os.getpid()}"

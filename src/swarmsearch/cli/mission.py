@@ -56,6 +56,13 @@ def add_mission_options(run: argparse.ArgumentParser) -> None:
         metavar="S",
         help="simulated time limit in seconds (default: 1800)",
     )
+    run.add_argument(
+        "--until",
+        default="mission",
+        metavar="WHEN",
+        help="mission (default: to CORRAL, LOITER or the time limit) or mapped: stop once "
+        "every aircraft has mapped and made its building list (a mapping study)",
+    )
     add_out_option(run, "output folder (default: out/<scenario>-<n>ac-<speed>fts-seed<S>)")
     net = run.add_argument_group(
         "network (default: the scenario's [network] table, else ethernet-11mbps)"
@@ -378,6 +385,7 @@ def run_spec_from_args(args: argparse.Namespace) -> RunSpec:
         fugitive_rate_per_s=getattr(args, "fugitive_rate", None),
         search_while_mapping=bool(getattr(args, "search_while_mapping", False)),
         max_time_s=args.max_time,
+        until=getattr(args, "until", "mission"),
         overrides=tuple(parse_settings(args.set).items()),
         sign=bool(args.sign),
         key_file=args.key,

@@ -41,6 +41,8 @@ value); a key may be in one of the two tables, not both:
 ``latency``             link latency, s (>= 0)
 ``bandwidth``           channel rate, bit/s (> 0)
 ``max_time``            simulated time limit, s (> 0; default 1800)
+``until``               ``"mission"`` (default) or ``"mapped"``: stop each run once
+                        every aircraft has mapped and made its building list
 ``fugitive_emerges``    ``"search"`` or ``"any"`` (:class:`~swarmsearch.sim.simulation.SimConfig`)
 ``fugitive_moves``      ``true``: he runs between buildings unseen (docs/fugitive.md)
 ``fugitive_speed``      his running speed, m/s (> 0), replacing the scenario's

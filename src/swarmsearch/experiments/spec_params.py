@@ -50,6 +50,7 @@ PARAMETER_KEYS: tuple[str, ...] = (
     "latency",
     "bandwidth",
     "max_time",
+    "until",
     "fugitive_emerges",
     "fugitive_moves",
     "fugitive_speed",
@@ -97,6 +98,11 @@ def check_value(r: Reader, key: str, value: Any, where: str) -> None:
 
         if not isinstance(value, str) or value not in PRESETS:
             r.expect(where, f"a network preset, one of {', '.join(PRESETS)}", value)
+    elif key == "until":
+        from swarmsearch.sim.runspec import UNTIL
+
+        if not isinstance(value, str) or value not in UNTIL:
+            r.expect(where, f"one of {', '.join(map(repr, UNTIL))}", value)
     elif key == "fugitive_emerges":
         from swarmsearch.sim.runspec import FUGITIVE_EMERGES
 

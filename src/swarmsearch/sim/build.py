@@ -198,7 +198,10 @@ def build_simulation(spec: RunSpec, *, world: World | None = None) -> Simulation
                                                              where=where))  # fmt: skip
 
     config = record(
-        SimConfig(max_time_s=spec.max_time_s, fugitive_emerges=spec.fugitive_emerges), "sim"
+        SimConfig(
+            max_time_s=spec.max_time_s, fugitive_emerges=spec.fugitive_emerges, until=spec.until
+        ),
+        "sim",
     )
     # The spec's speed first, then the dotted overrides (a "vehicle.max_speed_mps"
     # override wins over the speed, as a later key wins everywhere).

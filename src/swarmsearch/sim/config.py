@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from swarmsearch.errors import ParameterError
-from swarmsearch.sim.runspec import FUGITIVE_EMERGES
+from swarmsearch.sim.runspec import FUGITIVE_EMERGES, UNTIL
 from swarmsearch.validate import one_of, positive
 
 __all__ = ["SimConfig", "steps_per"]
@@ -30,16 +30,22 @@ class SimConfig:
         stays hidden while aircraft map overhead, so every run maps and detects first,
         as the paper's runs did. ``"any"``: to any aircraft within the radius, whatever
         it is doing (a mapping pass can flush him out and end the mission early).
+    until : {"mission", "mapped"}
+        ``"mission"`` (default): run to CORRAL, LOITER or the time limit.
+        ``"mapped"``: stop once every aircraft has left FIND_BLDGS (mapped and made its
+        building list), for a study of mapping that needs no search.
     """
 
     dt_s: float = 0.04
     max_time_s: float = 1800.0
     record_rate_hz: float = 5.0
     fugitive_emerges: str = "search"
+    until: str = "mission"
 
     def __post_init__(self) -> None:
         positive(self, "dt_s", "max_time_s", "record_rate_hz")
         one_of(self, "fugitive_emerges", FUGITIVE_EMERGES)
+        one_of(self, "until", UNTIL)
 
 
 def steps_per(period_s: float, dt_s: float, what: str) -> int:

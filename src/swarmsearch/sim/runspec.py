@@ -34,9 +34,13 @@ from swarmsearch.planning.strategies import STRATEGIES, describe_choices, strate
 from swarmsearch.sim.navigation import NAVIGATION_PRESETS
 from swarmsearch.world.scenario import SENSOR_KINDS
 
-__all__ = ["FUGITIVE_EMERGES", "RunSpec", "speed_mps"]
+__all__ = ["FUGITIVE_EMERGES", "UNTIL", "RunSpec", "speed_mps"]
 
 FUGITIVE_EMERGES = ("search", "any")
+
+UNTIL = ("mission", "mapped")
+"""How far a run goes: the whole mission, or until every aircraft has mapped and made
+its building list (a mapping study's runs need no search)."""
 """When the fugitive gives himself up (:class:`~swarmsearch.sim.simulation.SimConfig`)."""
 
 
@@ -119,6 +123,11 @@ class RunSpec:
         ``move_rate`` (the team's belief takes the rate too); None: the scenario's.
     max_time_s : float
         Simulated time limit, s.
+    until : str
+        ``"mission"`` (the default: to CORRAL, LOITER or the time limit) or
+        ``"mapped"``: stop once every aircraft has mapped and made its building list
+        (outcome ``MAPPED``); the mapping, the detections and the separation up to
+        then are those of the whole mission, bit for bit.
     overrides : tuple of (str, value) pairs
         Any parameter by dotted name (``("search.standoff_m", 7.0)``), sorted by name
         (:mod:`swarmsearch.sim.overrides`); build with :meth:`with_overrides`.
@@ -150,6 +159,7 @@ class RunSpec:
     fugitive_speed_mps: float | None = None
     fugitive_rate_per_s: float | None = None
     max_time_s: float = 1800.0
+    until: str = "mission"
     overrides: tuple[tuple[str, Any], ...] = field(default=())
     sign: bool = False
     key_file: str | None = None
@@ -211,6 +221,8 @@ class RunSpec:
         self._check_motion()
         if not (is_number(self.max_time_s) and self.max_time_s > 0):
             raise _bad("max_time", "a positive number of seconds", self.max_time_s)
+        if self.until not in UNTIL:
+            raise _bad("until", "one of " + ", ".join(UNTIL), self.until)
         pairs = tuple(sorted((str(k), v) for k, v in dict(self.overrides).items()))
         for key, _ in pairs:
             head, dot, tail = key.partition(".")
@@ -261,7 +273,7 @@ class RunSpec:
         ``sensors`` (``"laser,camera"``), ``fugitive``, ``network``, ``loss``,
         ``latency``, ``bandwidth``, ``nav``, ``strategy``, ``search``, ``fugitive_emerges``,
         ``fugitive_moves``, ``fugitive_speed`` (m/s), ``fugitive_rate`` (per s),
-        ``search_while_mapping``, ``max_time``, and dotted parameter names.
+        ``search_while_mapping``, ``max_time``, ``until``, and dotted parameter names.
 
         >>> RunSpec.from_point({"scenario": "tiny", "seed": 1, "speed_fts": 10,
         ...                     "search.standoff_m": 7.0}).overrides
@@ -286,6 +298,7 @@ class RunSpec:
             "fugitive_speed_mps": p.get("fugitive_speed"),
             "fugitive_rate_per_s": p.get("fugitive_rate"),
             "search_while_mapping": p.get("search_while_mapping", False),
+            "until": p.get("until", "mission"),
             "overrides": tuple((k, v) for k, v in p.items() if "." in k),
         }
         if "sensors" in p:
@@ -329,7 +342,8 @@ class RunSpec:
         """Plain values, as a JSON document or a log would hold them.
 
         ``fugitive_moves`` and ``search_while_mapping`` appear only when on, his speed
-        and rate only when given (a paper run's document is unchanged).
+        and rate only when given, ``until`` only when not ``"mission"`` (a paper run's
+        document is unchanged).
         """
         doc = {
             "scenario": self.scenario,
@@ -359,4 +373,6 @@ class RunSpec:
             doc["fugitive_rate_per_s"] = self.fugitive_rate_per_s
         if self.search_while_mapping:
             doc["search_while_mapping"] = True
+        if self.until != "mission":
+            doc["until"] = self.until
         return doc

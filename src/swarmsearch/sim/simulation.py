@@ -283,8 +283,18 @@ class Simulation:
 
     def done(self) -> bool:
         """Whether every aircraft has reached a terminal mode (and, with a moving
-        fugitive, the hold after his find is over: :meth:`hold_over`)."""
-        return all(a.mode.terminal for a in self.agents) and self.hold_over()
+        fugitive, the hold after his find is over: :meth:`hold_over`), or, with
+        ``until = "mapped"``, whether the team has mapped (:meth:`mapped`)."""
+        finished = all(a.mode.terminal for a in self.agents) and self.hold_over()
+        return finished or (self.config.until == "mapped" and self.mapped())
+
+    def mapped(self) -> bool:
+        """Whether every aircraft has made its building list (left FIND_BLDGS) or
+        reached a terminal mode: where a run with ``until = "mapped"`` stops."""
+        return all(
+            a.mode.terminal or any(tr.source is Mode.FIND_BLDGS for tr in a.transitions)
+            for a in self.agents
+        )
 
     def hold_over(self) -> bool:
         """Whether the fugitive lets the run end now: always for the paper's; a moving
@@ -321,7 +331,8 @@ class Simulation:
             if progress is not None and self.step_index % per_second == 0:
                 progress(self.t)
             if self.done():
-                stop = StopReason.MISSION_COMPLETE
+                complete = all(a.mode.terminal for a in self.agents) and self.hold_over()
+                stop = StopReason.MISSION_COMPLETE if complete else StopReason.MAPPED
                 break
         self.recorder.record_states(self.t, self.states, self.agents)
         return stop, time.perf_counter() - wall0
@@ -356,7 +367,7 @@ class Simulation:
             ends = [next((tr.t for tr in a.transitions if tr.target.terminal), None) for a in kept]
             mission_time = max((e for e in ends if e is not None), default=self.t)
         else:
-            outcome = Outcome.TIMEOUT
+            outcome = Outcome.MAPPED if stop is StopReason.MAPPED else Outcome.TIMEOUT
             mission_time = self.t
         return RunResult(
             world=self.world,

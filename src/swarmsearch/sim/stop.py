@@ -12,6 +12,9 @@ class StopReason(StrEnum):
     """Every aircraft reached a terminal mode (CORRAL or LOITER)."""
     TIME_LIMIT = "time_limit"
     """The simulated time reached ``max_time_s`` first."""
+    MAPPED = "mapped"
+    """Run with ``until = "mapped"``: every aircraft had mapped and made its building
+    list (left FIND_BLDGS), and the run stopped there."""
 
 
 class Outcome(StrEnum):
@@ -20,3 +23,5 @@ class Outcome(StrEnum):
     CORRAL = "CORRAL"
     LOITER = "LOITER"
     TIMEOUT = "TIMEOUT"
+    MAPPED = "MAPPED"
+    """Stopped once mapped (``until = "mapped"``): no search was flown."""

@@ -55,3 +55,16 @@ def test_a_figure_is_embedded_not_drawn_or_not_measured():
         "*Baselines: not measured in this sweep.*",
         "",
     ]
+
+
+def test_a_sweep_stopped_once_mapped_says_so_instead_of_mission_times(tmp_path):
+    rows = [
+        dict(r, outcome="MAPPED", stop_reason="mapped", mission_time_s=r["mapping_time_s"])
+        for r in make_rows(strategies=("voronoi",), seeds=2)
+    ]
+    path = write_report(write_csv(tmp_path, rows), n_boot=100)
+    md = path.read_text()
+    section = md.split("## Mission time and time to find the fugitive")[1].split("## ")[0]
+    assert 'stopped once mapped (`until = "mapped"`)' in section
+    assert "mission_time.png" not in md and not (path.parent / "mission_time.png").exists()
+    assert "(a) mapping time roughly quadratic" in md.split("## Claims")[1]

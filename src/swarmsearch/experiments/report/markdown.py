@@ -349,6 +349,13 @@ def _mission_section(an: Analysis, figures: Figures) -> list[str]:
             ", ".join(f"{k} {n}" for k, n in sorted(outcomes.items())),
         ]  # fmt: skip
 
+    title = "## Mission time and time to find the fugitive"
+    if an.runs and all(r.outcome == "MAPPED" for r in an.runs):
+        return [
+            title, "",
+            'Every run stopped once mapped (`until = "mapped"`): no search was flown, so '
+            "there are no mission or find times here.", "",
+        ]  # fmt: skip
     rows = _point_rows(an, cells)
     header = [
         "condition", "aircraft", "speed ft/s", "mission time s", "found time s", "found",
@@ -356,7 +363,7 @@ def _mission_section(an: Analysis, figures: Figures) -> list[str]:
     ]  # fmt: skip
     caption = "Mission time and time to find the fugitive against speed"
     return [
-        "## Mission time and time to find the fugitive",
+        title,
         "",
         *figures.embed("mission_time", caption),
         *_table(header, rows),

@@ -124,7 +124,7 @@ def drawable_figures(an: Analysis) -> list[str]:
         "mapping_time": bool(runs),
         "fit": any("quadratic" in f for f in an.fits.values()),
         "optimum": any("v_min" in f for f in an.fits.values()),
-        "mission_time": bool(runs),
+        "mission_time": any(r.outcome != "MAPPED" for r in runs),
         "separation": any(r.aircraft >= 2 and r.get("separation_min_m") is not None for r in runs),
         "comms": any(r.get("comms_bytes_per_s") is not None for r in runs),
         "bounds": any(an.efficiency(r) is not None for r in runs),

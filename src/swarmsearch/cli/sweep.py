@@ -26,6 +26,7 @@ import argparse
 import signal
 import sys
 import threading
+from importlib import resources
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -43,6 +44,12 @@ _SHOW_FAILURES = 5
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Register ``sweep`` on the main parser's subparsers; returns its parser."""
+    # The built-in specs' names without importing the experiments package (numpy and
+    # the rest would cost every command half a second at start-up).
+    folder = resources.files("swarmsearch").joinpath("experiments", "builtin")
+    names = sorted(
+        p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml")
+    )
     p = subparsers.add_parser(
         COMMAND,
         help="run every point of an experiment spec on Dask (resumable)",
@@ -51,8 +58,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     )
     p.add_argument(
         "spec", metavar="SPEC",
-        help="built-in spec name (paper-table1, baselines, scales, camera-vs-laser, "
-        "hiding-places, tiny) or path to a spec .toml file",
+        help=f"built-in spec name ({', '.join(names)}) or path to a spec .toml file",
     )  # fmt: skip
     add_out_option(p, "output folder (default: out/sweep-<spec name>)")
     where = p.add_mutually_exclusive_group()

@@ -1,4 +1,4 @@
-"""The strategy study's claims (s1)-(s7), judged on small purpose-made result tables."""
+"""The strategy study's claims (s1)-(s8), judged on small purpose-made result tables."""
 
 import json
 
@@ -111,7 +111,7 @@ def test_a_big_but_noisy_win_is_only_suggested(tmp_path):
 def test_missing_data_is_not_measured(tmp_path):
     # the paper's rule alone, one aircraft, 10 ft/s: nothing to judge
     by, tables = claims_of(tmp_path, mapping_rows({"voronoi": 80.0}, n=1, v=10))
-    assert set(by) == {"(s1)", "(s2)", "(s3)", "(s4)", "(s5)", "(s6)", "(s7)"}
+    assert set(by) == {"(s1)", "(s2)", "(s3)", "(s4)", "(s5)", "(s6)", "(s7)", "(s8)"}
     for name, claim in by.items():
         assert claim.verdict == NOT_MEASURED, (name, claim.evidence)
         assert claim.rule

@@ -7,7 +7,7 @@ and writes into the output folder (default ``<sweep>/report``), every file atomi
 =======================  ==============================================================
 ``report.md``            the report, with a "Claims" section stating for each of the
                          paper's claims whether this sweep shows it, and by which rule,
-                         and a "Strategy claims" table of issue 15's (s1)-(s7)
+                         and a "Strategy claims" table of issue 15's (s1)-(s8)
 ``summary.json``         the same numbers, machine-readable (fits, optima, claims)
 ``bounds.csv``           every run's lower bound, efficiency and scale-free time
 ``mapping_time.png``     mapping time against speed, 95% bands, a line per aircraft
@@ -40,7 +40,7 @@ The package, in the order the report is made:
 :mod:`~swarmsearch.experiments.report.claims`
     the paper's five claims, each judged by a stated rule
 :mod:`~swarmsearch.experiments.report.strategy_claims`
-    the strategy study's claims (s1)-(s7) (issue 15), each judged by a stated rule
+    the strategy study's claims (s1)-(s8) (issue 15), each judged by a stated rule
 :mod:`~swarmsearch.experiments.report.fugitive_claims`
     (s7) and the found fraction of a fugitive who moves against his speed
 :mod:`~swarmsearch.experiments.report.markdown`

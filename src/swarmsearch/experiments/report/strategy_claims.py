@@ -13,11 +13,14 @@ sweep of the mapping strategies (the ``baselines`` and ``strategies`` studies, t
       uncoordinated rule
 (s6)  every strategy keeps the separation in every run
 (s7)  a fugitive who moves is found in >= 90 % of runs at the default speeds
+(s8)  the whole mission, the fugitive in each building in turn, is >= 30 % shorter
+      with the best combination of options than with the paper's rules
 ====  =========================================================================
 
 and :func:`~swarmsearch.experiments.report.fugitive_claims.found_against_speed` tables
 the found fraction against his speed (the report's table and figure; (s7) and that
-table live in :mod:`~swarmsearch.experiments.report.fugitive_claims`). The verdicts
+table live in :mod:`~swarmsearch.experiments.report.fugitive_claims`; (s8) in
+:mod:`~swarmsearch.experiments.report.mission_claims`). The verdicts
 are the paper claims' words; a claim whose runs the sweep does not hold is
 :data:`~swarmsearch.experiments.report.claims.NOT_MEASURED`.
 
@@ -52,6 +55,7 @@ from swarmsearch.experiments.report.fugitive_claims import (
     found_against_speed,
     moves,
 )
+from swarmsearch.experiments.report.mission_claims import claim_whole_mission
 from swarmsearch.experiments.report.results import PAPER_STRATEGY, Run
 from swarmsearch.experiments.report.stats import CONFIDENCE, t_interval, welch_interval
 
@@ -487,7 +491,7 @@ def claim_separation_by_strategy(an: Analysis) -> Claim:
 
 
 def evaluate_strategy_claims(an: Analysis) -> tuple[list[Claim], dict[str, Any]]:
-    """Claims (s1)-(s7) in order, and their tables: ``gain_by_team`` (s4) and
+    """Claims (s1)-(s8) in order, and their tables: ``gain_by_team`` (s4) and
     ``found_against_speed`` (:func:`found_against_speed`)."""
     co = _coordination(an)
     grows, gain_table = claim_gain_grows(an, co)
@@ -500,5 +504,6 @@ def evaluate_strategy_claims(an: Analysis) -> tuple[list[Claim], dict[str, Any]]
         claim_message_loss(an),
         claim_separation_by_strategy(an),
         claim_moving_fugitive(found),
+        claim_whole_mission(an),
     ]
     return claims, {"gain_by_team": gain_table, "found_against_speed": found}

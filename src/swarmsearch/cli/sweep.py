@@ -26,9 +26,9 @@ import argparse
 import signal
 import sys
 import threading
-from importlib import resources
 from collections.abc import Iterator
 from contextlib import contextmanager
+from importlib import resources
 from pathlib import Path
 
 from swarmsearch.cli.argtypes import add_out_option, positive_int

@@ -42,9 +42,7 @@ def judge(tmp_path, table):
 PAPER = ("voronoi", "greedy", False)
 
 
-@pytest.mark.parametrize(
-    "scale, verdict", [(0.6, "shown"), (0.8, "not shown"), (0.69, "shown")]
-)
+@pytest.mark.parametrize("scale, verdict", [(0.6, "shown"), (0.8, "not shown"), (0.69, "shown")])
 def test_the_best_combination_is_judged_against_the_target(tmp_path, scale, verdict):
     c = judge(tmp_path, rows({PAPER: 1.0, ("partition", "allocated", True): scale,
                               ("voronoi", "greedy", True): 0.9}))  # fmt: skip

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
+
 import numpy as np
 
 from swarmsearch.experiments.report.analysis import Analysis
@@ -153,8 +154,5 @@ def claim_whole_mission(an: Analysis) -> Claim:
         )
         verdicts.append(v)
     measured = [v for v in verdicts if v != NOT_MEASURED]
-    verdict = (
-        NOT_MEASURED if not measured else measured[0] if len(set(measured)) == 1 else "mixed"
-    )
+    verdict = NOT_MEASURED if not measured else measured[0] if len(set(measured)) == 1 else "mixed"
     return Claim(name, quote, rule, verdict, "; ".join(lines))
-

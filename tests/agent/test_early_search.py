@@ -173,3 +173,29 @@ def test_the_lowest_id_ends_its_early_loop_when_a_teammate_waits_for_the_list():
     a.plan(11.0)
     assert a.mode is Mode.MAP
     assert a.transitions[-1].reason.endswith("aircraft 1 waits for the building list")
+
+
+def test_a_building_searched_early_by_another_is_left_to_it_once_the_list_is_known():
+    a = make_agent(1)
+    eid = early_id(a.area_grid, np.array(CENTRE))
+    hear_claim(a, 0, eid, 30.0)  # aircraft 0 flies building 0's loop early
+    listed = BuildingList(0, 6, 31.0, (record(0), BuildingRecord(1, (45.0, 45.0), 9, 9, 0, 5)))
+    a._find.offer(listed)
+    a.handlers[Mode.FIND_BLDGS].plan(31.0, a.estimate)
+    view = a.handlers[Mode.SELECT_NEXT].claims_as_listed(a.team.sequencing_view())
+    assert view[0].claim == 0  # the early claim, by the list's id
+    assert a.team.sequencing_view()[0].claim == eid  # (the team's own record unchanged)
+    # Own-ship stands at building 0 (nearer than aircraft 0), yet leaves it to the
+    # aircraft searching it early and takes building 1.
+    change = a.handlers[Mode.SELECT_NEXT].plan(31.5, est(*CENTRE))
+    assert change is not None and change.target is Mode.SEARCH
+    assert a.mission.claim == 1
+
+
+def test_an_early_claim_matching_no_listed_building_is_no_claim():
+    a = make_agent(1)
+    hear_claim(a, 0, early_id(a.area_grid, np.array([40.0, 10.0])), 30.0)
+    a._find.offer(BuildingList(0, 6, 31.0, (record(0),)))
+    a.handlers[Mode.FIND_BLDGS].plan(31.0, a.estimate)
+    view = a.handlers[Mode.SELECT_NEXT].claims_as_listed(a.team.sequencing_view())
+    assert view[0].claim is None

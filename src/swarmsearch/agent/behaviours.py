@@ -295,10 +295,15 @@ class SelectNext:
         With ``config.search_rule == "allocated"``: the team's allocation of the open
         places computed at the last plan (the own choice is the first of its own
         route); None with the greedy rule.
+    claims_as_listed : callable or None
+        Renames the team view's claims into list ids before the choice (searching
+        while mapping: :meth:`~swarmsearch.agent.early_search.EarlySearch.listed_claims`
+        names an early claim by the listed building it is of); None: as heard.
     """
 
     def __init__(self, ctx: Context) -> None:
         self.ctx = ctx
+        self.claims_as_listed: Callable[[dict], dict] | None = None
         self.chooser: SearchChooser | None = None
         self.allocation: Allocation | None = None
         self._loops: tuple[object, dict[int, float]] | None = None  # (buildings, loop s)
@@ -320,6 +325,8 @@ class SelectNext:
                 Mode.LOITER, f"all {len(places)} hiding places searched, fugitive not found"
             )
         view = ctx.team.sequencing_view()
+        if self.claims_as_listed is not None:
+            view = self.claims_as_listed(view)
         choice = None
         if self.chooser is not None:
             wanted = self.chooser(t, list(mission.buildings), set(mission.searched))

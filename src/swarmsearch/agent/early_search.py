@@ -58,7 +58,7 @@ early one). A result heard after the list is matched at once.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -72,6 +72,7 @@ from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.planning.buildings import DetectedBuilding, detect_buildings, threshold_mask
 from swarmsearch.planning.ground import estimate_ground
 from swarmsearch.planning.search_path import loop_waypoints
+from swarmsearch.planning.sequencing import OtherAircraft
 from swarmsearch.vehicles.state import Command, State
 
 __all__ = [
@@ -384,6 +385,26 @@ class EarlySearch:
             self.records[m.building_id] = EarlyRecord(m.building_id, centre, m.t, m.sender)
             self.match(t)
         return True
+
+    def listed_claims(self, view: dict[int, OtherAircraft]) -> dict[int, OtherAircraft]:
+        """The team ``view`` with each early claim named by the list: the listed building
+        its centre matches (as :meth:`match` matches results), or no claim when none
+        does. So an aircraft choosing from the list leaves a building another is
+        searching early to it, as it does a building claimed under its list id."""
+        buildings = self.ctx.mission.buildings
+        if buildings is None:
+            return view
+        out = {}
+        for i, o in view.items():
+            centre = None if o.claim is None else early_centre(self.area, o.claim)
+            if centre is not None:
+                listed = matches(
+                    buildings, centre, match_m=self.params.match_m,
+                    cell_m=self.ctx.map_grid.resolution,
+                )  # fmt: skip
+                o = replace(o, claim=listed)
+            out[i] = o
+        return out
 
     def match(self, t: float) -> None:
         """Mark the listed buildings searched early as searched (once the list is known)."""

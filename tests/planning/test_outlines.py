@@ -248,3 +248,76 @@ def test_a_band_of_wall_returns_on_the_rim_is_no_roof_but_a_narrow_terrace_house
     terrace[:, 4] = 6.0  # a lower house one column wide between two higher ones
     terrace[:, 5:] = 8.5
     assert split_blobs(lab, terrace)[1] == 3
+
+
+# -- regular outlines (orientation fit) ------------------------------------------------
+
+
+def _outline_ious(poly, **kw):
+    h = top_surface([(poly, 7.0)])
+    [b] = detect_buildings(h, GRID, ground=0.0, wall_offset_cells=0.5, **kw)
+    return b, iou(b.outline, b.holes, poly)
+
+
+@pytest.mark.parametrize("angle", [12.0, 20.0, 33.0])
+def test_a_rotated_house_gets_a_regular_outline_closer_than_the_cells_one(angle):
+    house = affinity.rotate(shapely.box(22.3, 28.6, 44.3, 39.6), angle, origin="centroid")
+    cells, old = _outline_ious(house, outline="cells")
+    reg, new = _outline_ious(house)  # the default
+    assert new > old + 0.02 and new > 0.83
+    assert len(reg.outline) <= 6 < len(cells.outline)
+    # Its long walls are straight lines at the house's angle, within a few degrees.
+    d = np.diff(np.vstack([reg.outline, reg.outline[:1]]), axis=0)
+    longest = d[np.argmax(np.hypot(d[:, 0], d[:, 1]))]
+    off = (np.degrees(np.arctan2(longest[1], longest[0])) - angle) % 90.0
+    assert min(off, 90.0 - off) < 6.0
+
+
+def test_a_rotated_l_stays_an_l_and_a_courtyard_keeps_its_hole():
+    ell = shapely.Polygon([(20, 20), (46, 20), (46, 29), (29, 29), (29, 46), (20, 46)])
+    ell = affinity.rotate(ell, 18.0, origin="centroid")
+    b, new = _outline_ious(ell)
+    _, old = _outline_ious(ell, outline="cells")
+    assert new > old and new > 0.8
+    reflex = shapely.Polygon(b.outline)
+    assert 6 <= len(b.outline) <= 8 and reflex.convex_hull.area > 1.15 * reflex.area
+    court = shapely.Polygon(
+        [(15, 15), (51, 15), (51, 51), (15, 51)], [[(25, 25), (25, 41), (41, 41), (41, 25)]]
+    )
+    court = affinity.rotate(court, 15.0, origin="centroid")
+    c, new = _outline_ious(court)
+    _, old = _outline_ious(court, outline="cells")
+    assert len(c.holes) == 1 and new >= old - 0.01 and new > 0.75
+    assert shapely.Polygon(c.outline).exterior.is_ccw and not shapely.LinearRing(c.holes[0]).is_ccw
+
+
+def test_regular_outlines_of_degenerate_blobs():
+    g = GridSpec((0.0, 0.0), 3.0, (5, 5))
+    for cells in ([(2, 2)], [(2, 2), (2, 3)], [(1, 1), (2, 2), (3, 3)], [(1, 1), (1, 2), (2, 1)]):
+        m = np.zeros(g.shape, bool)
+        m[tuple(np.array(cells).T)] = True
+        for method in ("regular", "cells"):
+            outer, holes = blob_outline(m, g, wall_offset_cells=0.5, method=method)
+            p = shapely.Polygon(outer, holes)
+            assert p.is_valid and p.area > 0 and p.exterior.is_ccw
+    # An axis-aligned rectangle is the same either way.
+    m = np.zeros(g.shape, bool)
+    m[1:3, 1:4] = True
+    a = blob_outline(m, g, wall_offset_cells=0.5)
+    b = blob_outline(m, g, wall_offset_cells=0.5, method="cells")
+    assert shapely.Polygon(a[0]).symmetric_difference(shapely.Polygon(b[0])).area < 1e-9
+    with pytest.raises(ValueError, match="method"):
+        blob_outline(m, g, method="smooth")
+    with pytest.raises(ValueError, match="snap_deg"):
+        blob_outline(m, g, snap_deg=45.0)
+
+
+def test_the_outline_option_changes_only_the_outline():
+    house = affinity.rotate(shapely.box(22.3, 28.6, 44.3, 39.6), 20.0, origin="centroid")
+    h = top_surface([(house, 7.0)])
+    [a] = detect_buildings(h, GRID, ground=0.0, wall_offset_cells=0.5, method="split")
+    [b] = detect_buildings(h, GRID, ground=0.0, wall_offset_cells=0.5, method="split",
+                           outline="cells")  # fmt: skip
+    da, db = a.to_dict(), b.to_dict()
+    assert da.pop("outline") != db.pop("outline")
+    assert da == db

@@ -82,6 +82,7 @@ from swarmsearch.planning.ground import (
 from swarmsearch.planning.outlines import (
     DEFAULT_MIN_PART_CELLS,
     DEFAULT_NECK_CELLS,
+    DEFAULT_OUTLINE,
     DEFAULT_SIMPLIFY_CELLS,
     DEFAULT_STEP_M,
     blob_outline,
@@ -253,6 +254,7 @@ def detect_buildings(
     neck_cells: int = DEFAULT_NECK_CELLS,
     min_part_cells: int = DEFAULT_MIN_PART_CELLS,
     simplify_cells: float = DEFAULT_SIMPLIFY_CELLS,
+    outline: str = DEFAULT_OUTLINE,
     echoes: tuple[ArrayLike, ArrayLike] | None = None,
     max_echo_fraction: float = FOLIAGE_ECHO_FRACTION,
 ) -> list[DetectedBuilding]:
@@ -313,6 +315,11 @@ def detect_buildings(
     simplify_cells : float
         The outlines' simplification tolerance, cells (``wall_offset_cells`` moves
         their walls in too; :func:`~swarmsearch.planning.outlines.blob_outline`).
+    outline : {"regular", "cells"}
+        How the outlines are drawn (``method`` of
+        :func:`~swarmsearch.planning.outlines.blob_outline`): ``"regular"`` (default)
+        fits their edges to each blob's wall orientation, ``"cells"`` is the simplified
+        cells' polygon (the first version). Only the outline fields change.
     echoes : (first, multi) of array_like of shape (R, C), int, optional
         For the ``-foliage`` methods: per cell, the first echoes placed in it and those
         with a second echo behind (:class:`~swarmsearch.mapping.echo_counts.EchoCounts`).
@@ -433,6 +440,7 @@ def detect_buildings(
             _sub_grid(grid, sl),
             wall_offset_cells=wall_offset_cells,
             simplify_cells=simplify_cells,
+            method=outline,
         )
         for i, sl in enumerate(ndimage.find_objects(labels, max_label=m))
     ]

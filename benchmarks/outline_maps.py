@@ -116,6 +116,56 @@ def rescore(path: Path, outline: str, methods=("rectangle", "split")) -> dict:
     return res
 
 
+def score_table(out: Path, outlines: list[str]) -> str:
+    """Per (scenario, team size, method): the recorded run's recall, precision,
+    rectangle IoU and errors (the flown code's), and the outline IoU of each outline in
+    ``outlines`` re-scored on the saved maps. Whether the re-scored keys other than the
+    outline IoU equal the recorded ones is checked (they must: only outlines change)."""
+    log = out / "runs.jsonl"
+    rows = [json.loads(x) for x in log.read_text().splitlines()]
+    groups: dict[tuple[str, int], list[tuple[dict, dict]]] = {}
+    for r in rows:
+        name = Path(r["scenario"]).stem
+        path = out / "maps" / f"{name}-{r['aircraft']}-{r['seed']}.pkl"
+        if not path.exists() or not r["methods"]:
+            continue
+        new = {o: rescore(path, o) for o in outlines}
+        groups.setdefault((name, r["aircraft"]), []).append((r["methods"], new))
+    head = ["recall", "precision", "rectangle IoU", "recorded outline IoU"]
+    head += [f"{o} outline IoU" for o in outlines] + ["split errors", "merge errors", "same"]
+    lines = ["| scenario | aircraft | method | runs | " + " | ".join(head) + " |",
+             "|" + "---|" * (4 + len(head))]  # fmt: skip
+    for (name, n), runs in sorted(groups.items()):
+        for m in ("rectangle", "split"):
+
+            def mean(ds, k):
+                v = [d[k] for d in ds if d[k] is not None]
+                return float(np.mean(v)) if v else float("nan")
+
+            old = [o[m] for o, _ in runs]
+            cells = [f"{mean(old, k):.2f}" for k in ("recall", "precision", "mean_iou")]
+            cells.append(f"{mean(old, 'outline_mean_iou'):.3f}")
+            cells += [f"{mean([x[o][m] for _, x in runs], 'outline_mean_iou'):.3f}"
+                      for o in outlines]  # fmt: skip
+            cells += [f"{mean(old, k):.1f}" for k in ("split_errors", "merge_errors")]
+            same = all(
+                o[m][k] == x[o2][m][k]
+                for o, x in runs
+                for o2 in outlines
+                for k in (
+                    "recall",
+                    "precision",
+                    "mean_iou",
+                    "n_detected",
+                    "split_errors",
+                    "merge_errors",
+                )
+            )
+            cells.append("yes" if same else "NO")
+            lines.append(f"| {name} | {n} | {m} | {len(runs)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     import multiprocessing as mp
 
@@ -129,21 +179,7 @@ def main() -> None:
     a = p.parse_args()
     a.out.mkdir(parents=True, exist_ok=True)
     if a.score:
-        maps = sorted((a.out / "maps").glob("*.pkl"))
-        groups: dict[tuple[str, int], list[Path]] = {}
-        for m in maps:
-            town, n, _ = m.stem.rsplit("-", 2)
-            groups.setdefault((town, int(n)), []).append(m)
-        print("| scenario | aircraft | method | outline | runs | " + " | ".join(KEYS) + " |")
-        for (town, n), paths in sorted(groups.items()):
-            for outline in a.outlines:
-                per = [rescore(q, outline) for q in paths]
-                for m in ("rectangle", "split"):
-                    cells = []
-                    for k in KEYS:
-                        v = [r[m][k] for r in per if r[m][k] is not None]
-                        cells.append(f"{np.mean(v):.3f}" if v else "-")
-                    print(f"| {town} | {n} | {m} | {outline} | {len(per)} | " + " | ".join(cells))
+        print(score_table(a.out, a.outlines))
         return
     log = a.out / "runs.jsonl"
     rows = [json.loads(x) for x in log.read_text().splitlines()] if log.exists() else []

@@ -24,7 +24,10 @@ module adds the ``"split"`` method and the outline of every blob:
 * :func:`blob_outline`: the union of a blob's cells as a polygon (holes kept), moved
   in by the wall offset (the top-surface map widens a blob by half a cell beyond each
   wall on average; a mitred negative buffer) and simplified (Douglas-Peucker, holes and
-  topology kept) so a staircase of cells along a slanted wall becomes a straight edge.
+  topology kept); by default (``"regular"``, :func:`regularize`) its edges are then
+  fitted to the blob's wall direction and its perpendicular, each placed by least
+  squares on the staircase of cells it stands for, so a slanted wall becomes one
+  straight edge at the wall's angle.
 
 What it cannot do: two buildings of the same height whose gap is narrower than a map
 cell are one wall-to-wall blob on a top-surface map (the cell holding the gap holds
@@ -396,12 +399,12 @@ OUTLINE_METHODS = ("cells", "regular")
 
 DEFAULT_OUTLINE = "regular"
 """The outline of every detection (docs/buildings.md, "Outlines": the better on every
-town measured)."""
+live-mapped town measured, by 0.00-0.05 of outline IoU)."""
 
 DEFAULT_SNAP_DEG = 20.0
 """An outline edge within this of the blob's wall orientation (or its perpendicular)
-is fitted to it, degrees; a staircase of 3 m cells simplified at half a cell leaves
-edges up to about 15 degrees off a slanted wall."""
+is fitted to it, degrees: a staircase of 3 m cells simplified at a cell leaves edges
+some 10-15 degrees off a slanted wall; a 45 degree corner cut stays as it is."""
 
 
 REGULAR_SIMPLIFY_CELLS = 1.0
@@ -425,6 +428,16 @@ def wall_orientation(ring: NDArray[np.float64]) -> float:
     right angles vote for one angle, and a square has one as well as a long rectangle
     (the moment angle of a square is undefined).
 
+    Parameters
+    ----------
+    ring : ndarray of shape (K, 2)
+        A closed ring's vertices, each once, metres.
+
+    Returns
+    -------
+    float
+        Radians in [0, pi / 2); 0 when the edges cancel (nothing to prefer).
+
     >>> wall_orientation(np.array([[0, 0], [4, 0], [4, 1], [0, 1]], float))
     0.0
     """
@@ -446,7 +459,20 @@ def chord_orientation(ring: NDArray[np.float64], half_m: float) -> float:
     degrees), so a staircase of cells along a slanted wall votes for the wall, not for
     the grid's axes. The answer is the mode of the votes (a histogram of 1 degree bins
     smoothed over 3 degrees), refined by the circular mean of the votes within 10
-    degrees of it.
+    degrees of it. Chords lock onto the lattice's own directions (atan(1/2), atan(1/3),
+    45 degrees) on short walls: one of several candidates (:func:`regularize`).
+
+    Parameters
+    ----------
+    ring : ndarray of shape (K, 2)
+        A closed ring's vertices, each once, metres.
+    half_m : float
+        Half a chord, metres (> 0).
+
+    Returns
+    -------
+    float
+        Radians in [0, pi / 2).
     """
     closed = np.vstack([ring, ring[:1]])
     seg = np.hypot(*np.diff(closed, axis=0).T)
@@ -624,18 +650,32 @@ def regularize(
 ) -> Polygon | None:
     """A blob's polygon (moved in) simplified, its edges fitted to its wall direction.
 
-    ``fine`` is simplified (Douglas-Peucker at ``simplify_cells * cell_m``, at most a
-    half its mean width, topology kept: a subset of its vertices); for each candidate wall direction
-    (:func:`_orientations`) every ring, holes too, is fitted (:func:`_regular_ring`:
-    edges within ``tol_deg`` of the direction or its perpendicular take it, placed by
-    least squares on the part of ``fine`` they stand for), and the fit closest to
-    ``fine`` (the least area of their symmetric difference) wins.
+    ``fine`` is simplified (Douglas-Peucker at ``simplify_cells * cell_m``, at most half
+    its mean width ``2 area / perimeter``, topology kept: a subset of its vertices);
+    for each candidate wall direction (:func:`_orientations`) every ring, holes too, is
+    fitted (:func:`_regular_ring`: edges within ``tol_deg`` of the direction or its
+    perpendicular take it, placed by least squares on the part of ``fine`` they stand
+    for), and the fit closest to ``fine`` (the least area of their symmetric
+    difference) wins.
+
+    Parameters
+    ----------
+    fine : Polygon
+        The blob's cells as a polygon, moved in by the wall offset, metres.
+    cell_m : float
+        The map's cell side, metres.
+    simplify_cells : float
+        Douglas-Peucker tolerance before the fit, cells.
+    tol_deg : float
+        Edges within this of the wall direction or its perpendicular are fitted,
+        degrees.
 
     Returns
     -------
     Polygon or None
-        Counterclockwise. None when no fit is a valid polygon within 20 % of ``fine``'s
-        area (nothing rectilinear to fit to): the caller keeps its own outline.
+        Counterclockwise. None when no fit is a valid polygon with an area within
+        0.8-1.25 times ``fine``'s (nothing rectilinear to fit to): the caller keeps its
+        own outline.
     """
     fine = orient(fine, 1.0)
     # Never more than half the mean width (2 area / perimeter): a blob two cells

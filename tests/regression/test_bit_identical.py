@@ -70,6 +70,7 @@ ADDED_KEYS: tuple[tuple[str, ...], ...] = (
     ("parameters", "agent", "search", "split_step_m"),
     ("parameters", "agent", "search", "split_neck_cells"),
     ("parameters", "agent", "search", "split_min_part_cells"),
+    ("parameters", "agent", "search", "outline"),
     # Issue 14, navigation-aware mapping (docs/navigation.md): the own map's error
     # against the truth, the option's block (off by default) and the accuracy the
     # navigation system reports (an echo; zeros for the truth preset).

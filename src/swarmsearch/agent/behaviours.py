@@ -259,6 +259,7 @@ class FindBuildings:
                 neck_cells=s.split_neck_cells,
                 min_part_cells=s.split_min_part_cells,
                 echoes=echoes,
+                outline=s.outline,
             )
             # Only blobs whose centre lies in the search area are hiding places of this
             # mission; the map reaches beyond the area.

@@ -290,6 +290,9 @@ class EarlySearch:
             step_m=s.split_step_m,
             neck_cells=s.split_neck_cells,
             min_part_cells=s.split_min_part_cells,
+            # (only a loop that follows the outline needs the fitted one: a few ms a
+            # building, at every check)
+            outline=s.outline if s.loop == "outline" else "cells",
         )
         taken = [r.center_xy for r in self.records.values()] + self._claimed(t)
         v = ctx.config.speed_mps

@@ -7,7 +7,13 @@ from dataclasses import dataclass
 
 from swarmsearch.paper import THRESHOLD_HEIGHT_M
 from swarmsearch.planning.buildings import DETECTION_METHODS
-from swarmsearch.planning.outlines import DEFAULT_MIN_PART_CELLS, DEFAULT_NECK_CELLS, DEFAULT_STEP_M
+from swarmsearch.planning.outlines import (
+    DEFAULT_MIN_PART_CELLS,
+    DEFAULT_NECK_CELLS,
+    DEFAULT_OUTLINE,
+    DEFAULT_STEP_M,
+    OUTLINE_METHODS,
+)
 from swarmsearch.planning.search_path import LOOP_SHAPES
 from swarmsearch.validate import fail, nonnegative, one_of, positive, share, whole
 
@@ -61,6 +67,10 @@ class SearchParams:
         round the fitted rectangle; ``"outline"``, the building's outline grown by the
         stand-off, with inner passes where it is wide (a building received over the
         radio carries no outline: its rectangle is flown).
+    outline : {"regular", "cells"}
+        How each detection's outline is drawn (:func:`~swarmsearch.planning.outlines.
+        blob_outline`): ``"regular"`` (default), fitted to the blob's wall direction;
+        ``"cells"``, the moved-in cells' polygon simplified at half a cell.
     split_step_m : float
         The split method's roof step: neighbouring cells further apart in height are
         on different roofs, metres.
@@ -83,6 +93,7 @@ class SearchParams:
     claim_timeout_s: float = 30.0
     detection: str = "rectangle"
     loop: str = "rectangle"
+    outline: str = DEFAULT_OUTLINE
     split_step_m: float = DEFAULT_STEP_M
     split_neck_cells: int = DEFAULT_NECK_CELLS
     split_min_part_cells: int = DEFAULT_MIN_PART_CELLS
@@ -97,6 +108,7 @@ class SearchParams:
         whole(self, "min_cells", minimum=1)
         one_of(self, "detection", DETECTION_METHODS)
         one_of(self, "loop", LOOP_SHAPES)
+        one_of(self, "outline", OUTLINE_METHODS)
         positive(self, "split_step_m")
         whole(self, "split_neck_cells")
         whole(self, "split_min_part_cells", minimum=1)

@@ -220,6 +220,9 @@ class Agent(ScanInsertion):
         # estimate's position when placing scans, world ENU m, and its bookkeeping.
         self.map_correction = np.zeros(3)
         self._last_registered_t = math.nan
+        # With mapping.terrain_relative: the ground round the aircraft as its own map
+        # shows it, in the estimate's frame, m (nan until the map has some).
+        self._ground_z = math.nan
         self._kf_t = math.nan
         self._kf_p = np.zeros(3)  # the correction's variance per axis, m^2
         self._reference = (
@@ -284,6 +287,15 @@ class Agent(ScanInsertion):
         """Waypoints (K, 2) of the loop being flown in SEARCH, metres, or None."""
         loop = self.mission.loop
         return None if loop is None else loop.path
+
+    @property
+    def base_altitude_z(self) -> float:
+        """The altitude the aircraft flies at when nothing climbs it, estimate frame, m:
+        the mission's mapping altitude, or, with ``mapping.terrain_relative``, the
+        mapping height above the ground its own map shows round it."""
+        if math.isnan(self._ground_z):
+            return self.config.mapping_altitude_z
+        return self._ground_z + self.config.mapping_altitude_m
 
     def in_contact(self, t: float) -> list[int]:
         """Ids of the other aircraft heard from within ``contact_timeout_s``."""
@@ -388,7 +400,8 @@ class Agent(ScanInsertion):
             raise RuntimeError("Agent.command called before the first sense()")
         if self._start_t is None:
             self._start_t = t
-        altitude = max(self.config.mapping_altitude_z, self._clearance_z)
+        base_z = self.base_altitude_z
+        altitude = max(base_z, self._clearance_z)
         c = self.handlers[self.mode].command(t, est, altitude)
         ids = [i for i in range(self.config.team_size) if i != self.id]
         if not ids and not self.team.located:
@@ -398,7 +411,6 @@ class Agent(ScanInsertion):
             zip(ids, self.team.report_ages(t, ids, since=self._start_t).tolist(), strict=True)
         )
         silent = self._update_silent(ages)
-        base_z = self.config.mapping_altitude_z
         z = float(est.position[2])
         layer = layer_index(self.id, self.config.team_size, {i: ages[i] for i in silent}, params=sp)
         own_layer = layer_altitude(layer, base_z=base_z, spacing_m=sp.layer_spacing_m)

@@ -131,7 +131,27 @@ class ScanInsertion:
         self.counters.scans_inserted += 1
         self._map_changed(changed, scan.t, estimate)
 
+    def _local_ground(self, estimate: State) -> None:
+        """``mapping.terrain_relative``: the ground round the aircraft from the own map
+        (the low tenth of the observed heights within the window, so roofs do not
+        count), in the estimate's frame, bounded like the mapping correction."""
+        p, acc = self.config.mapping, self.config.nav_accuracy
+        grid, hm = self.map_grid, self.height_map
+        r, c = grid.world_to_cell(np.asarray(estimate.position[:2], dtype=float))
+        w = max(1, int(p.terrain_window_m / grid.resolution))
+        win = (slice(max(int(r) - w, 0), int(r) + w + 1), slice(max(int(c) - w, 0), int(c) + w + 1))
+        seen = hm.observed[win]
+        if np.count_nonzero(seen) < p.min_points:
+            return
+        ground = float(np.percentile(hm.height[win][seen], 10.0)) - self.mission.map_frame_z
+        lim = p.max_correction_sigmas * acc.offset_sigma()[1]
+        ref = self.config.ground_reference_m
+        self._ground_z = float(np.clip(ground, ref - lim, ref + lim))
+
     def _map_changed(self, changed: NDArray[np.int64], t: float, estimate: State) -> None:
+        p = self.config.mapping
+        if p.nav_aware and p.terrain_relative and not self.config.nav_accuracy.exact:
+            self._local_ground(estimate)
         if changed.size:
             self.own_time.ravel()[changed] = t
             if self.config.team_size > 1:  # alone, nothing is ever sent

@@ -199,7 +199,15 @@ class NavMappingParams:
         unregistered scan only into cells seen fewer than ``min_cell_count`` times
         (new ground), so that it cannot drag the reference into its drifted frame;
         measured worse on ``mckenna`` (docs/navigation.md).
-
+    terrain_relative : bool
+        Hold the mapping height above the ground the own map shows round the aircraft
+        (the low tenth of the observed heights within ``terrain_window_m``), as a laser
+        altimeter would, instead of above the mission's ground reference in the
+        estimate's frame: a vertical navigation error then shifts the map, not the
+        height the aircraft flies at (with ``nav_aware``; measured in
+        docs/navigation.md).
+    terrain_window_m : float
+        Half-width of that window, m (> 0).
     """
 
     nav_aware: bool = False
@@ -219,9 +227,12 @@ class NavMappingParams:
     min_step_m: float = 0.05
     received_min_cells: int = 20
     all_into_reference: bool = True
+    terrain_relative: bool = True
+    terrain_window_m: float = 30.0
 
     def __post_init__(self) -> None:
-        for name in ("nav_aware", "register", "horizontal", "align_received", "all_into_reference"):
+        for name in ("nav_aware", "register", "horizontal", "align_received",
+                     "all_into_reference", "terrain_relative"):  # fmt: skip
             if not isinstance(getattr(self, name), bool):
                 refuse(self, name, f"expected true or false, got {getattr(self, name)!r}")
         positive(
@@ -236,7 +247,7 @@ class NavMappingParams:
         )
         whole(self, "min_points", minimum=1)
         whole(self, "min_cell_count", minimum=1)
-        positive(self, "horizontal_measurement_sigma_m")
+        positive(self, "horizontal_measurement_sigma_m", "terrain_window_m")
         whole(self, "search_steps", minimum=0)
         whole(self, "received_min_cells", minimum=1)
 

@@ -58,6 +58,8 @@ def test_run_writes_every_output(tmp_path, capsys):
         (["run", "--speed-fts", "1e9"], "above the airframe's limit"),
         (["run", "--strategy", "spiral"], "--strategy: expected one of voronoi"),
         (["run", "--set", "search.standof_m=7"], "standof_m"),
+        (["run", "--until", "soon"], "--until: expected one of mission, mapped, got 'soon'"),
+        (["fly", "--until", "mapped"], "--until: fly flies whole missions"),
     ],
 )
 def test_user_mistakes_get_one_line_and_no_traceback(argv, fragment, tmp_path):

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import pytest
 
 from swarmsearch.errors import InputError
@@ -66,23 +63,3 @@ def test_the_command_line_option():
     parser = build_parser()
     assert run_spec_from_args(parser.parse_args(["run", "--until", "mapped"])).until == "mapped"
     assert run_spec_from_args(parser.parse_args(["run"])).until == "mission"
-
-
-@pytest.mark.parametrize(
-    "argv, fragment",
-    [
-        (["run", "--until", "soon"], "--until: expected one of mission, mapped, got 'soon'"),
-        (["fly", "--until", "mapped"], "--until: fly flies whole missions"),
-    ],
-)
-def test_a_bad_until_is_one_line(argv, fragment, tmp_path):
-    proc = subprocess.run(
-        [sys.executable, "-m", "swarmsearch", *argv, "--out", str(tmp_path / "o"), "--quiet"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert proc.returncode == 2
-    assert "Traceback" not in proc.stderr
-    assert fragment in proc.stderr.strip().splitlines()[-1]
-    assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())

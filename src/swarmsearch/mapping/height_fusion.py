@@ -112,17 +112,19 @@ def _note_change(seen, changed, k, f):
 
 @njit(cache=True, inline="always")
 def _changed_cells(seen, changed, k):
-    # The sorted flat indices noted by _note_change; leaves seen all False again.
+    # The flat indices noted by _note_change, unique, in the order noted; leaves seen
+    # all False again. The callers sort them with numpy (np.sort in a kernel compiles
+    # numba's quicksort, about 2 s on a first run; the sorted values are the same).
     for j in range(k):
         seen[changed[j]] = False
-    return np.sort(changed[:k])
+    return changed[:k]
 
 
 @njit(cache=True)
 def _fuse_points_kernel(
     height, variance, time, seen, rows, cols, z, var, t, gate, inflation, floor
 ):
-    # In place; returns the sorted unique flat indices of the changed cells. seen is a
+    # In place; returns the unique flat indices of the changed cells (unsorted). seen is a
     # flat (R*C,) scratch, all False on entry and on exit, so that the cost of a call
     # does not grow with the map.
     n_rows, n_cols = height.shape
@@ -339,17 +341,19 @@ def fuse_points(
         raise ValueError("var: expected finite variances >= 0")
     if not np.all(np.isfinite(tt)):
         raise ValueError("t: expected finite times")
-    changed = _fuse_points_kernel(
-        h,
-        s2,
-        tm,
-        np.zeros(h.size, np.bool_),  # per-call scratch (the class keeps one)
-        np.ascontiguousarray(r, dtype=np.int64),
-        np.ascontiguousarray(c, dtype=np.int64),
-        zz,
-        vv,
-        tt,
-        *p.rule(),
+    changed = np.sort(
+        _fuse_points_kernel(
+            h,
+            s2,
+            tm,
+            np.zeros(h.size, np.bool_),  # per-call scratch (the class keeps one)
+            np.ascontiguousarray(r, dtype=np.int64),
+            np.ascontiguousarray(c, dtype=np.int64),
+            zz,
+            vv,
+            tt,
+            *p.rule(),
+        )
     )
     return h, s2, tm, changed
 
@@ -420,15 +424,17 @@ def fuse_cells(
     known = np.isfinite(zz) & np.isfinite(vv)
     if not np.all(np.isfinite(tt[known])):
         raise ValueError("cell_time: expected finite times for known cells")
-    changed = _fuse_cells_kernel(
-        h,
-        s2,
-        tm,
-        np.zeros(h.size, np.bool_),  # per-call scratch (the class keeps one)
-        np.ascontiguousarray(f, dtype=np.int64),
-        zz,
-        vv,
-        tt,
-        *p.rule(),
+    changed = np.sort(
+        _fuse_cells_kernel(
+            h,
+            s2,
+            tm,
+            np.zeros(h.size, np.bool_),  # per-call scratch (the class keeps one)
+            np.ascontiguousarray(f, dtype=np.int64),
+            zz,
+            vv,
+            tt,
+            *p.rule(),
+        )
     )
     return h, s2, tm, changed

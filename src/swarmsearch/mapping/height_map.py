@@ -169,18 +169,20 @@ class HeightMap:
         if not math.isfinite(t):
             raise ValueError(f"t: expected a finite time, got {t}")
         p = self.params
-        changed = _insert_points_kernel(
-            self._h,
-            self._s2,
-            self._t,
-            self._seen,
-            pts,
-            var,
-            float(t),
-            self.grid.origin[0],
-            self.grid.origin[1],
-            self.grid.resolution,
-            *p.rule(),
+        changed = np.sort(  # the kernel's cells unsorted (see height_fusion._changed_cells)
+            _insert_points_kernel(
+                self._h,
+                self._s2,
+                self._t,
+                self._seen,
+                pts,
+                var,
+                float(t),
+                self.grid.origin[0],
+                self.grid.origin[1],
+                self.grid.resolution,
+                *p.rule(),
+            )
         )
         if changed.size and changed[0] < 0:
             # The kernel checks before it changes anything.

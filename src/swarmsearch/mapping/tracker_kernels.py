@@ -143,8 +143,21 @@ def _start_kernel(
         n1 = pix[i, 1] - uv[i, 1]
         d2 = (s11 * n0 * n0 - 2.0 * s01 * n0 * n1 + s00 * n1 * n1) / det
         ok[i] = depth[i] > 0.0 and d2 <= gate
-    rows = np.flatnonzero(ok)
-    _update_kernel(x, P, euclid, rows, pix[rows], R_cw, r, fx, fy, cx, cy, s2)
+    # The kept rows and their pixels by plain loops (as np.flatnonzero(ok) and
+    # pix[rows]): numba's library versions cost a first run about a second to compile.
+    m = 0
+    for i in range(n):
+        m += ok[i]
+    rows = np.empty(m, np.int64)
+    z = np.empty((m, 2))
+    m = 0
+    for i in range(n):
+        if ok[i]:
+            rows[m] = i
+            z[m, 0] = pix[i, 0]
+            z[m, 1] = pix[i, 1]
+            m += 1
+    _update_kernel(x, P, euclid, rows, z, R_cw, r, fx, fy, cx, cy, s2)
     return ok, x, P
 
 
@@ -200,8 +213,12 @@ def _post_update(
         if _xyz_cov_row(x[i], P[i], euclid[i], J, JP, p, C):
             if C[0, 0] + C[1, 1] + C[2, 2] <= bound2:
                 conv[n_conv] = i
-                pts[n_conv] = p
-                cov[n_conv] = C
+                # Element loops, not ``pts[n_conv] = p``: numba's assignment from an
+                # array brings its shape-mismatch message, seconds of compile.
+                for a in range(3):
+                    pts[n_conv, a] = p[a]
+                    for b in range(3):
+                        cov[n_conv, a, b] = C[a, b]
                 n_conv += 1
                 alive[i] = False
     return n_del, n_sw, conv[:n_conv], pts[:n_conv], cov[:n_conv]

@@ -132,7 +132,10 @@ def _grow(a, need):  # pragma: no cover
     if need <= a.shape[0]:
         return a
     b = np.empty(max(need, 2 * a.shape[0]), dtype=a.dtype)
-    b[: a.shape[0]] = a
+    # An element loop, not ``b[: a.shape[0]] = a``: numba's slice assignment from an
+    # array brings its shape-mismatch message (string formatting), seconds of compile.
+    for i in range(a.shape[0]):
+        b[i] = a[i]
     return b
 
 

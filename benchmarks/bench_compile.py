@@ -7,7 +7,8 @@ aircraft with a laser and a camera, through every mode), listening to numba's ow
 ``numba:compile`` events. It prints
 
 - the total compile time (s), the outermost compilations only (a kernel compiled
-  because another one calls it is inside its caller's time), as ``warm_up`` reports it;
+  because another one calls it is inside its caller's time), as ``warm_up`` reports it,
+  and the process's CPU seconds in them (steadier on a shared machine);
 - the kernels by *self* time (s): the time of each compilation less the compilations
   nested in it, summed over the kernel's specializations, with the count of
   specializations (each is a compile of its own);
@@ -51,11 +52,13 @@ def measure(mission: bool, sensors: list[str] | None = None, mission_s: float = 
 
     class _Listener(event.Listener):
         def on_start(self, ev):
-            stack.append([time.perf_counter(), 0.0, _kernel_name(ev.data["dispatcher"])])
+            name = _kernel_name(ev.data["dispatcher"])
+            stack.append([time.perf_counter(), 0.0, name, time.process_time()])
 
         def on_end(self, ev):
-            start, nested, name = stack.pop()
+            start, nested, name, cpu0 = stack.pop()
             took = time.perf_counter() - start
+            cpu = time.process_time() - cpu0
             if stack:
                 stack[-1][1] += took
             records.append(
@@ -63,6 +66,7 @@ def measure(mission: bool, sensors: list[str] | None = None, mission_s: float = 
                     "kernel": name,
                     "sig": str(ev.data["args"]),
                     "total_s": took,
+                    "cpu_s": cpu,
                     "self_s": took - nested,
                     "outer": not stack,
                     "parent": stack[-1][2] if stack else None,
@@ -75,7 +79,7 @@ def measure(mission: bool, sensors: list[str] | None = None, mission_s: float = 
     with event.install_listener("numba:compile", _Listener()):
         from swarmsearch.sim.warmup import warm_up
 
-        warm_up(force=True, sensors=sensors)
+        warm_up(force=True, **({} if sensors is None else {"sensors": sensors}))
         warm_wall = time.perf_counter() - wall0
         if mission:
             from swarmsearch.sim.build import build_simulation
@@ -98,7 +102,8 @@ def report(result: dict, top: int) -> None:
         if not rs:
             continue
         total = sum(r["total_s"] for r in rs if r["outer"])
-        print(f"{phase}: {total:.1f} s compiling, {len(rs)} compilations")
+        cpu = sum(r["cpu_s"] for r in rs if r["outer"])
+        print(f"{phase}: {total:.1f} s compiling ({cpu:.1f} CPU s), {len(rs)} compilations")
     print(f"warm-up wall time: {result['warm_wall_s']:.1f} s")
     lib = sum(r["self_s"] for r in recs if r["kernel"].startswith("numba."))
     own = sum(r["self_s"] for r in recs if not r["kernel"].startswith("numba."))
@@ -149,6 +154,7 @@ def main(argv: list[str] | None = None) -> None:
         _child(args)
         return
     totals = []
+    cpus = []
     last = None
     for i in range(args.repeat):
         with tempfile.TemporaryDirectory(prefix="numba-cache-") as cache:
@@ -161,10 +167,18 @@ def main(argv: list[str] | None = None) -> None:
             out = subprocess.run(cmd, env=env, check=True, capture_output=True, text=True)
         last = json.loads(out.stdout)
         total = sum(r["total_s"] for r in last["records"] if r["outer"])
+        cpu = sum(r["cpu_s"] for r in last["records"] if r["outer"])
         totals.append(total)
-        print(f"run {i + 1}: {total:.1f} s compiling (warm-up wall {last['warm_wall_s']:.1f} s)")
+        cpus.append(cpu)
+        print(
+            f"run {i + 1}: {total:.1f} s compiling, {cpu:.1f} CPU s "
+            f"(warm-up wall {last['warm_wall_s']:.1f} s)"
+        )
     med = statistics.median(totals)
-    print(f"median compile time over {len(totals)} fresh-cache runs: {med:.1f} s\n")
+    print(
+        f"median compile time over {len(totals)} fresh-cache runs: {med:.1f} s "
+        f"({statistics.median(cpus):.1f} CPU s)\n"
+    )
     report(last, args.top)
 
 

@@ -44,3 +44,31 @@ def test_a_matching_stamp_skips_the_mission(tmp_path, monkeypatch):
     assert len(flown) == 2
     # the warm-up mission carries both sensors, so every kernel family is compiled
     assert flown[0].sensors == ("laser+camera",) and flown[0].scenario == "tiny"
+
+
+def test_a_run_that_names_its_sensors_warms_up_their_family_only(tmp_path, monkeypatch):
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(warmup, "_warm_in_this_process", False)
+    flown = []
+    monkeypatch.setattr(
+        "swarmsearch.sim.build.build_simulation",
+        lambda spec: flown.append(spec) or type("S", (), {"run": lambda self: None})(),
+    )
+    warmup.warm_up(sensors=["laser", "laser"])
+    assert [s.sensors for s in flown] == [("laser",)]
+    assert warmup.warm_up(sensors=["laser"]) == 0.0 and len(flown) == 1  # this process
+    monkeypatch.setattr(warmup, "_warm_in_this_process", False)
+    warmup.warm_up(sensors=["laser"])
+    assert len(flown) == 1  # the laser family's stamp matched
+    assert not (tmp_path / warmup._STAMP_NAME).exists()  # not every family is warm
+    warmup.warm_up(sensors=["camera"])
+    assert flown[-1].sensors == ("camera",)
+    monkeypatch.setattr(warmup, "_warm_in_this_process", False)
+    warmup.warm_up()  # every family: both families' stamps match
+    warmup.warm_up(sensors=["laser+camera"])
+    assert len(flown) == 2
+    (tmp_path / "swarmsearch-warm-up-camera.stamp").write_text("stale\n")
+    monkeypatch.setattr(warmup, "_warm_in_this_process", False)
+    warmup.warm_up(sensors=["camera", "laser"])
+    assert len(flown) == 3 and flown[-1].sensors == ("laser+camera",)
+    assert (tmp_path / warmup._STAMP_NAME).read_text().strip() == warmup._package_key()

@@ -119,7 +119,12 @@ def cell_indices(x: ArrayLike, origin: float, resolution: float) -> NDArray[np.i
     array([[ 2, -1]])
     """
     a = np.asarray(x, dtype=np.float64)
-    flat = _cell_indices(np.ascontiguousarray(a).reshape(-1), origin, resolution)
+    flat = np.ascontiguousarray(a).reshape(-1)
+    if not flat.flags.writeable:
+        # A read-only array is another type to numba, one more compilation of the
+        # kernel on a first run: a copy is cheaper.
+        flat = flat.copy()
+    flat = _cell_indices(flat, float(origin), float(resolution))
     return flat.reshape(a.shape)[()]  # [()]: a 0-d input gives a numpy scalar, as numpy does
 
 

@@ -7,12 +7,19 @@ load it in milliseconds. Left alone, that compilation lands inside the first mis
 wall time and its real-time factor reports the compiler, not the simulator.
 
 :func:`warm_up` flies the built-in ``tiny`` mission once with a laser and a camera on
-one aircraft, through every mode (MAP, FIND_BLDGS, SELECT_NEXT, SEARCH, CORRAL), so
-every kernel a mission uses is compiled and cached, and returns the seconds numba spent
-compiling, measured by numba's own ``numba:compile`` events. A stamp file keyed on the
+one aircraft, through every mode (MAP, FIND_BLDGS, SELECT_NEXT, SEARCH, CORRAL), and
+merges a cell as a teammate's terrain would be, so every kernel a mission uses is
+compiled and cached, and returns the seconds numba spent compiling, measured by
+numba's own ``numba:compile`` events. A stamp file keyed on the
 package's sources, numba's and Python's versions records that the cache is warm, so
 later processes skip the warm-up mission altogether; it is written only after a
 successful warm-up, and a stale or unwritable stamp only costs one more warm-up.
+
+A run that knows its sensors (``warm_up(sensors=...)``) compiles only their family: a
+laser-only mission does not need the camera tracker's kernels (about half of the
+compile time), a camera-only one not the laser's. The warm-up mission then carries
+those sensors only, and a stamp per family records it; a later run with the other
+family warms that one up (what they share is loaded from the cache).
 """
 
 from __future__ import annotations
@@ -21,14 +28,16 @@ import hashlib
 import os
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from contextlib import contextmanager
 from pathlib import Path
 
 __all__ = ["compile_seconds", "warm_up"]
 
-_STAMP_NAME = "swarmsearch-warm-up.stamp"
-_warm_in_this_process = False
+_STAMP_NAME = "swarmsearch-warm-up.stamp"  # every family
+_FAMILIES = frozenset({"laser", "camera"})
+# The sensor families warmed up in this process (False: none yet).
+_warm_in_this_process: frozenset[str] | bool = False
 
 
 def _package_key() -> str:
@@ -44,22 +53,33 @@ def _package_key() -> str:
     return h.hexdigest()
 
 
-def _stamp_path() -> Path:
+def _stamp_path(family: str | None = None) -> Path:
+    # family None: the stamp of a warm-up of every family; else that family's alone.
+    name = _STAMP_NAME if family is None else _STAMP_NAME.replace(".stamp", f"-{family}.stamp")
     cache_dir = os.environ.get("NUMBA_CACHE_DIR")
     if cache_dir:
-        return Path(cache_dir) / _STAMP_NAME
-    return Path(__file__).resolve().parents[1] / "__pycache__" / _STAMP_NAME
+        return Path(cache_dir) / name
+    return Path(__file__).resolve().parents[1] / "__pycache__" / name
 
 
-def _stamp_matches(key: str) -> bool:
+def _stamp_matches(key: str, family: str | None = None) -> bool:
     try:
-        return _stamp_path().read_text().strip() == key
+        return _stamp_path(family).read_text().strip() == key
     except OSError:
         return False
 
 
-def _write_stamp(key: str) -> None:
-    path = _stamp_path()
+def _families(sensors: Iterable[str] | None) -> frozenset[str]:
+    """The sensor families (``laser``, ``camera``) of sensor kinds such as
+    ``"laser+camera"``; every family for None."""
+    if sensors is None:
+        return _FAMILIES
+    found = frozenset(part for kind in sensors for part in kind.split("+"))
+    return (found & _FAMILIES) or _FAMILIES
+
+
+def _write_stamp(key: str, family: str | None = None) -> None:
+    path = _stamp_path(family)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
@@ -98,7 +118,30 @@ def compile_seconds():
         yield total
 
 
-def warm_up(*, force: bool = False, notice: Callable[[str], None] | None = None) -> float:
+def _warm_team_kernels() -> None:
+    """Compile what a team adds to a one-aircraft mission: merging a teammate's terrain
+    (:meth:`~swarmsearch.mapping.height_map.HeightMap.merge_cells`), on a 2 x 2 map.
+    Its wrapper hands the kernel float64 / int64 C-contiguous arrays whatever it is
+    given, so this is the mission's specialization."""
+    import numpy as np
+
+    from swarmsearch.geometry.grid import GridSpec
+    from swarmsearch.mapping.height_layers import HeightMapParams
+    from swarmsearch.mapping.height_map import HeightMap
+
+    params = HeightMapParams()
+    grid = GridSpec((0.0, 0.0), params.resolution_m, (2, 2))
+    HeightMap(grid, params).merge_cells(
+        np.array([0]), np.array([1.0]), np.array([0.04]), np.array([0.0])
+    )
+
+
+def warm_up(
+    *,
+    force: bool = False,
+    notice: Callable[[str], None] | None = None,
+    sensors: Iterable[str] | None = None,
+) -> float:
     """Make sure every kernel is compiled before a timed run; the compile time (s).
 
     Parameters
@@ -108,6 +151,10 @@ def warm_up(*, force: bool = False, notice: Callable[[str], None] | None = None)
     notice
         Told a line before the warm-up mission flies, and its cost after (the first run
         on a machine would otherwise sit silent while numba compiles).
+    sensors
+        The sensor kinds the run's aircraft carry (:data:`~swarmsearch.world.scenario.
+        SENSOR_KINDS`, e.g. ``["laser", "laser"]``): only their families' kernels are
+        compiled. None (default): every family (laser and camera).
 
     Returns
     -------
@@ -116,23 +163,31 @@ def warm_up(*, force: bool = False, notice: Callable[[str], None] | None = None)
         already ran in this process).
     """
     global _warm_in_this_process
-    if _warm_in_this_process and not force:
+    need = _families(sensors)
+    warm = _warm_in_this_process or frozenset()
+    if need <= warm and not force:
         return 0.0
     key = _package_key()
-    if not force and _stamp_matches(key):
-        _warm_in_this_process = True
+    if not force and (_stamp_matches(key) or all(_stamp_matches(key, family) for family in need)):
+        _warm_in_this_process = warm | need
         return 0.0
     from swarmsearch.sim.build import build_simulation
     from swarmsearch.sim.runspec import RunSpec
 
-    spec = RunSpec(scenario="tiny", aircraft=1, sensors=("laser+camera",), seed=0)
+    kind = "laser+camera" if need == _FAMILIES else next(iter(need))
+    spec = RunSpec(scenario="tiny", aircraft=1, sensors=(kind,), seed=0)
     if notice is not None:
         notice("warming up: compiling the numba kernels, or loading them from their cache")
     wall0 = time.perf_counter()
     with compile_seconds() as compiled:
         build_simulation(spec).run()
-    _warm_in_this_process = True
-    _write_stamp(key)
+        _warm_team_kernels()
+    _warm_in_this_process = warm | need
+    if need == _FAMILIES:
+        _write_stamp(key)
+    else:
+        for family in need:
+            _write_stamp(key, family)
     if notice is not None:
         notice(
             f"warmed up in {time.perf_counter() - wall0:.1f} s "

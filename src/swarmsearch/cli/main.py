@@ -110,7 +110,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = args.out or Path("out") / f"{name}-{n}ac-{spec.speed_fts:.0f}fts-seed{spec.seed}"
     # Compile (or load from the cache) the numba kernels before the timed run, so the
     # real-time factor measures the mission, not the compiler.
-    compile_s = warm_up(notice=None if args.quiet else _notice)
+    # Only the kernels of the sensors this team carries (a laser team skips the camera's).
+    kinds = ["+".join(k) for k in sim.sensors]
+    compile_s = warm_up(notice=None if args.quiet else _notice, sensors=kinds)
     key_path = None
     if spec.sign and spec.key_file is None:  # a fresh key: kept beside the results (0600)
         key_path = sim.setup.signing_key.write(Path(out) / "team.key")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+import pytest
 
 from swarmsearch.sim import warmup
 
@@ -26,14 +27,21 @@ def test_compile_seconds_counts_a_fresh_compilation_once():
     assert again[0] == 0.0
 
 
-def test_a_matching_stamp_skips_the_mission(tmp_path, monkeypatch):
+@pytest.fixture
+def flown(tmp_path, monkeypatch):
+    """The warm-up missions flown (their specs), none really: a fresh cache folder and
+    a stand-in for the builder."""
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(warmup, "_warm_in_this_process", False)
-    flown = []
+    specs = []
     monkeypatch.setattr(
         "swarmsearch.sim.build.build_simulation",
-        lambda spec: flown.append(spec) or type("S", (), {"run": lambda self: None})(),
+        lambda spec: specs.append(spec) or type("S", (), {"run": lambda self: None})(),
     )
+    return specs
+
+
+def test_a_matching_stamp_skips_the_mission(tmp_path, monkeypatch, flown):
     assert warmup.warm_up() >= 0.0 and len(flown) == 1
     assert (tmp_path / warmup._STAMP_NAME).read_text().strip() == warmup._package_key()
     monkeypatch.setattr(warmup, "_warm_in_this_process", False)
@@ -46,14 +54,7 @@ def test_a_matching_stamp_skips_the_mission(tmp_path, monkeypatch):
     assert flown[0].sensors == ("laser+camera",) and flown[0].scenario == "tiny"
 
 
-def test_a_run_that_names_its_sensors_warms_up_their_family_only(tmp_path, monkeypatch):
-    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
-    monkeypatch.setattr(warmup, "_warm_in_this_process", False)
-    flown = []
-    monkeypatch.setattr(
-        "swarmsearch.sim.build.build_simulation",
-        lambda spec: flown.append(spec) or type("S", (), {"run": lambda self: None})(),
-    )
+def test_a_run_that_names_its_sensors_warms_up_their_family_only(tmp_path, monkeypatch, flown):
     warmup.warm_up(sensors=["laser", "laser"])
     assert [s.sensors for s in flown] == [("laser",)]
     assert warmup.warm_up(sensors=["laser"]) == 0.0 and len(flown) == 1  # this process

@@ -331,8 +331,12 @@ class Simulation:
             if progress is not None and self.step_index % per_second == 0:
                 progress(self.t)
             if self.done():
-                complete = all(a.mode.terminal for a in self.agents) and self.hold_over()
-                stop = StopReason.MISSION_COMPLETE if complete else StopReason.MAPPED
+                # (``done`` may be the flight world's, which counts a lost brain as
+                # finished: only a run told to stop once mapped stops MAPPED)
+                mapped_only = self.config.until == "mapped" and not (
+                    all(a.mode.terminal for a in self.agents) and self.hold_over()
+                )
+                stop = StopReason.MAPPED if mapped_only else StopReason.MISSION_COMPLETE
                 break
         self.recorder.record_states(self.t, self.states, self.agents)
         return stop, time.perf_counter() - wall0

@@ -73,6 +73,14 @@ def strategy_names() -> tuple[str, ...]:
     return names()
 
 
+def _one_of(
+    r: Reader, value: Any, where: str, choices: Sequence[str], expected: str | None = None
+) -> None:
+    """A string among ``choices``, else the line ``expected`` (default: the choices)."""
+    if not isinstance(value, str) or value not in choices:
+        r.expect(where, expected or f"one of {', '.join(map(repr, choices))}", value)
+
+
 def check_value(r: Reader, key: str, value: Any, where: str) -> None:
     """Check one plain parameter's value (dotted ones are checked per point)."""
     if key in ("speed_fts", "speed_mps", "max_time", "bandwidth"):
@@ -85,29 +93,23 @@ def check_value(r: Reader, key: str, value: Any, where: str) -> None:
     elif key == "latency":
         r.number(value, where, sign="nonnegative", expected="a number of seconds >= 0")
     elif key == "strategy":
-        names = strategy_names()
-        if not isinstance(value, str) or value not in names:
-            r.expect(where, f"one of {', '.join(map(repr, names))}", value)
+        _one_of(r, value, where, strategy_names())
     elif key == "search":
         from swarmsearch.planning.allocation import SEARCH_RULES
 
-        if not isinstance(value, str) or value not in SEARCH_RULES:
-            r.expect(where, f"one of {', '.join(map(repr, SEARCH_RULES))}", value)
+        _one_of(r, value, where, SEARCH_RULES)
     elif key == "network":
         from swarmsearch.comms.presets import PRESETS
 
-        if not isinstance(value, str) or value not in PRESETS:
-            r.expect(where, f"a network preset, one of {', '.join(PRESETS)}", value)
+        _one_of(r, value, where, PRESETS, f"a network preset, one of {', '.join(PRESETS)}")
     elif key == "until":
         from swarmsearch.sim.runspec import UNTIL
 
-        if not isinstance(value, str) or value not in UNTIL:
-            r.expect(where, f"one of {', '.join(map(repr, UNTIL))}", value)
+        _one_of(r, value, where, UNTIL)
     elif key == "fugitive_emerges":
         from swarmsearch.sim.runspec import FUGITIVE_EMERGES
 
-        if not isinstance(value, str) or value not in FUGITIVE_EMERGES:
-            r.expect(where, f"one of {', '.join(map(repr, FUGITIVE_EMERGES))}", value)
+        _one_of(r, value, where, FUGITIVE_EMERGES)
     elif key in ("fugitive_moves", "search_while_mapping"):
         if not isinstance(value, bool):
             r.expect(where, "true or false", value)
@@ -124,8 +126,8 @@ def check_value(r: Reader, key: str, value: Any, where: str) -> None:
     elif key == "nav":
         from swarmsearch.sim.navigation import NAVIGATION_PRESETS
 
-        if not isinstance(value, str) or value not in NAVIGATION_PRESETS:
-            r.expect(where, f"a navigation preset, one of {', '.join(NAVIGATION_PRESETS)}", value)
+        presets = ", ".join(NAVIGATION_PRESETS)
+        _one_of(r, value, where, NAVIGATION_PRESETS, f"a navigation preset, one of {presets}")
     elif key == "sensors":
         from swarmsearch.world import SENSOR_KINDS
 

@@ -285,8 +285,12 @@ class Simulation:
         """Whether every aircraft has reached a terminal mode (and, with a moving
         fugitive, the hold after his find is over: :meth:`hold_over`), or, with
         ``until = "mapped"``, whether the team has mapped (:meth:`mapped`)."""
-        finished = all(a.mode.terminal for a in self.agents) and self.hold_over()
-        return finished or (self.config.until == "mapped" and self.mapped())
+        return self.finished() or (self.config.until == "mapped" and self.mapped())
+
+    def finished(self) -> bool:
+        """Whether the mission itself is over: every aircraft in a terminal mode and the
+        fugitive's hold over (:meth:`hold_over`)."""
+        return all(a.mode.terminal for a in self.agents) and self.hold_over()
 
     def mapped(self) -> bool:
         """Whether every aircraft has made its building list (left FIND_BLDGS) or
@@ -333,9 +337,7 @@ class Simulation:
             if self.done():
                 # (``done`` may be the flight world's, which counts a lost brain as
                 # finished: only a run told to stop once mapped stops MAPPED)
-                mapped_only = self.config.until == "mapped" and not (
-                    all(a.mode.terminal for a in self.agents) and self.hold_over()
-                )
+                mapped_only = self.config.until == "mapped" and not self.finished()
                 stop = StopReason.MAPPED if mapped_only else StopReason.MISSION_COMPLETE
                 break
         self.recorder.record_states(self.t, self.states, self.agents)

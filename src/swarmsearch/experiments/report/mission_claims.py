@@ -26,10 +26,15 @@ from collections import defaultdict
 import numpy as np
 
 from swarmsearch.experiments.report.analysis import Analysis
+from swarmsearch.experiments.report.claim_rules import (
+    at_least,
+    combine_verdicts,
+    interval,
+    nominal,
+)
 from swarmsearch.experiments.report.claims import NOT_MEASURED, Claim
-from swarmsearch.experiments.report.fugitive_claims import float_param, moves
 from swarmsearch.experiments.report.results import PAPER_STRATEGY, Run
-from swarmsearch.experiments.report.stats import CONFIDENCE, t_interval
+from swarmsearch.experiments.report.stats import CONFIDENCE
 
 __all__ = ["MISSION_GAIN", "PAPER_COMBINATION", "claim_whole_mission", "combination"]
 
@@ -39,8 +44,6 @@ PAPER_COMBINATION = (PAPER_STRATEGY, "greedy", False)
 """The paper's rules: Voronoi mapping, greedy-with-exceptions search, strict phases."""
 OPTION_PARAMS = ("search", "search_while_mapping", "fugitive")
 """Parameters that make the combination or the case, not the context."""
-NOMINAL_LOSS_MAX = 0.05
-"""Runs with no ``loss`` parameter or one at most this count (as for (s1)-(s4))."""
 
 
 def combination(r: Run) -> tuple[str, str, bool]:
@@ -59,13 +62,7 @@ def _building(r: Run) -> int | None:
 
 
 def _counts(r: Run) -> bool:
-    loss = float_param(r, "loss")
-    return (
-        not r.failed
-        and not moves(r)
-        and _building(r) is not None
-        and (loss is None or loss <= NOMINAL_LOSS_MAX + 1e-9)
-    )
+    return not r.failed and nominal(r) and _building(r) is not None
 
 
 def _context(r: Run) -> tuple:
@@ -141,18 +138,12 @@ def claim_whole_mission(an: Analysis) -> Claim:
             verdicts.append(NOT_MEASURED)
             continue
         c, g, unfound = best
-        m, h = t_interval(g)
-        lo = m - h
-        if m >= MISSION_GAIN - 1e-9:
-            v = "shown" if math.isfinite(lo) and lo > 0 else "suggested (not significant)"
-        else:
-            v = "not shown"
-        ci = f" [{lo:+.1%}, {m + h:+.1%}]" if math.isfinite(h) else ""
+        m, lo, hi = interval(g)
+        v = at_least(g, MISSION_GAIN)
+        ci = f" [{lo:+.1%}, {hi:+.1%}]" if math.isfinite(lo) else ""
         note = f" ({unfound} runs did not find him: their stop time counted)" if unfound else ""
         lines.append(
             f"{where}: best {_label(c)}: saving {m:+.1%}{ci} over {len(g)} seeds{note}: {v}"
         )
         verdicts.append(v)
-    measured = [v for v in verdicts if v != NOT_MEASURED]
-    verdict = NOT_MEASURED if not measured else measured[0] if len(set(measured)) == 1 else "mixed"
-    return Claim(name, quote, rule, verdict, "; ".join(lines))
+    return Claim(name, quote, rule, combine_verdicts(verdicts), "; ".join(lines))

@@ -48,6 +48,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 from swarmsearch.experiments.report.analysis import Analysis
+from swarmsearch.experiments.report.claim_rules import (
+    NOMINAL_LOSS_MAX,
+    TOL,
+    at_least,
+    combine_verdicts,
+    interval,
+    nominal,
+    pct,
+    significant,
+)
 from swarmsearch.experiments.report.claims import NOT_MEASURED, SEPARATION_TOLERANCE_M, Claim
 from swarmsearch.experiments.report.fugitive_claims import (
     claim_moving_fugitive,
@@ -57,7 +67,7 @@ from swarmsearch.experiments.report.fugitive_claims import (
 )
 from swarmsearch.experiments.report.mission_claims import claim_whole_mission
 from swarmsearch.experiments.report.results import PAPER_STRATEGY, Run
-from swarmsearch.experiments.report.stats import CONFIDENCE, t_interval, welch_interval
+from swarmsearch.experiments.report.stats import CONFIDENCE, welch_interval
 
 __all__ = [
     "EFFICIENCY_MIN",
@@ -87,12 +97,6 @@ LARGEST_TEAM = 8
 """(s4): the gain is compared between 2 aircraft and the largest team up to this."""
 LOSS_STUDIED = 0.5
 """(s5): the frame loss probability of the lossy runs."""
-NOMINAL_LOSS_MAX = 0.05
-"""Mapping claims use runs with no ``loss`` parameter (the preset's, at most 2 %) or one
-at most this."""
-
-_TOL = 1e-9
-
 
 # -- which strategy is which, which runs count -------------------------------------------
 
@@ -122,17 +126,10 @@ def strategy_role(name: str) -> str:
     return "coordinated" if isinstance(planner, TeamAwareStrategy) else "baseline"
 
 
-def nominal(r: Run) -> bool:
-    """A run for the mapping claims: his fugitive stays put, the loss is the preset's or
-    at most :data:`NOMINAL_LOSS_MAX`."""
-    loss = float_param(r, "loss")
-    return not moves(r) and (loss is None or loss <= NOMINAL_LOSS_MAX + _TOL)
-
-
 def lossy(r: Run) -> bool:
     """A run of claim (s5): loss :data:`LOSS_STUDIED`, a fugitive who stays put."""
     loss = float_param(r, "loss")
-    return not moves(r) and loss is not None and abs(loss - LOSS_STUDIED) < _TOL
+    return not moves(r) and loss is not None and abs(loss - LOSS_STUDIED) < TOL
 
 
 def _context(r: Run) -> tuple:
@@ -170,40 +167,9 @@ def _paired_gain(a: dict[int, float], b: dict[int, float]) -> NDArray[np.float64
     return np.array([1.0 - a[s] / b[s] for s in seeds], dtype=float)
 
 
-def _interval(x: NDArray[np.float64]) -> tuple[float, float, float]:
-    """Mean and the 95 % Student-t interval (nan ends for fewer than two values)."""
-    m, h = t_interval(x)
-    return m, m - h, m + h
-
-
-def _pct(x: float) -> str:
-    return "-" if not math.isfinite(x) else f"{x:+.1%}"
-
-
 def _gain_text(g: NDArray[np.float64]) -> str:
-    m, lo, hi = _interval(g)
-    return f"{_pct(m)} [{_pct(lo)}, {_pct(hi)}] over {len(g)} seeds"
-
-
-def _significant(lo: float) -> bool:
-    return math.isfinite(lo) and lo > 0
-
-
-def _at_least(g: NDArray[np.float64], target: float) -> str:
-    """shown: mean >= target and the interval above 0; suggested: mean >= target only."""
-    m, lo, _ = _interval(g)
-    if m >= target - _TOL:
-        return "shown" if _significant(lo) else "suggested (not significant)"
-    return "not shown"
-
-
-def _combine(verdicts: list[str]) -> str:
-    if not verdicts:
-        return NOT_MEASURED
-    measured = [v for v in verdicts if v != NOT_MEASURED]
-    if not measured:
-        return NOT_MEASURED
-    return measured[0] if len(set(measured)) == 1 else "mixed"
+    m, lo, hi = interval(g)
+    return f"{pct(m)} [{pct(lo)}, {pct(hi)}] over {len(g)} seeds"
 
 
 # -- (s1)-(s4): coordinated mapping ------------------------------------------------------
@@ -292,12 +258,12 @@ def claim_faster_than_paper(co: dict[str, Any], *, against: str) -> Claim:
             verdicts.append(NOT_MEASURED)
             lines.append(f"{_where(e)}{e['best']} and {ref} share no seed")
             continue
-        v = _at_least(g, target)
+        v = at_least(g, target)
         verdicts.append(v)
         lines.append(f"{_where(e)}{e['best']} against {ref}: {_gain_text(g)}: {v}")
     evidence = "; ".join(lines) or f"no nominal run with {_study_where()}"
     quote = "issue 15: done when, coordinated mapping"
-    return Claim(name, quote, rule, _combine(verdicts), evidence)
+    return Claim(name, quote, rule, combine_verdicts(verdicts), evidence)
 
 
 def claim_efficiency(an: Analysis, co: dict[str, Any]) -> Claim:
@@ -321,13 +287,13 @@ def claim_efficiency(an: Analysis, co: dict[str, Any]) -> Claim:
             verdicts.append(NOT_MEASURED)
             lines.append(f"{_where(e)}{e['best']}: no lower bound or no finished mapping")
             continue
-        m, lo, hi = _interval(effs)
-        v = "shown" if m >= EFFICIENCY_MIN - _TOL else "not shown"
+        m, lo, hi = interval(effs)
+        v = "shown" if m >= EFFICIENCY_MIN - TOL else "not shown"
         verdicts.append(v)
         ci = "" if not math.isfinite(lo) else f" [{lo:.2f}, {hi:.2f}]"
         lines.append(f"{_where(e)}{e['best']}: {m:.2f}{ci} over {len(effs)} runs: {v}")
     evidence = "; ".join(lines) or f"no nominal run with {_study_where()}"
-    return Claim(name, "issue 15: done when", rule, _combine(verdicts), evidence)
+    return Claim(name, "issue 15: done when", rule, combine_verdicts(verdicts), evidence)
 
 
 def claim_gain_grows(an: Analysis, co: dict[str, Any]) -> tuple[Claim, list[dict[str, Any]]]:
@@ -370,7 +336,7 @@ def claim_gain_grows(an: Analysis, co: dict[str, Any]) -> tuple[Claim, list[dict
             continue
         big = sizes[-1]
         d, lo, hi = welch_interval(gains[big], gains[STUDY_AIRCRAFT])
-        if d > 0 and _significant(lo):
+        if d > 0 and significant(lo):
             v = "shown"
         elif d >= 0:
             v = "suggested (not significant)"
@@ -381,7 +347,7 @@ def claim_gain_grows(an: Analysis, co: dict[str, Any]) -> tuple[Claim, list[dict
         ci = "" if not math.isfinite(lo) else f" [{lo:+.1%}, {hi:+.1%}]"
         lines.append(f"{_where(e)}{best} against voronoi by aircraft {each}; d = {d:+.1%}{ci}: {v}")
     evidence = "; ".join(lines) or f"no nominal run with {_study_where()}"
-    return Claim(name, "issue 15: done when", rule, _combine(verdicts), evidence), tables
+    return Claim(name, "issue 15: done when", rule, combine_verdicts(verdicts), evidence), tables
 
 
 # -- (s5) message loss, (s6) separation ---------------------------------------------------
@@ -436,11 +402,11 @@ def claim_message_loss(an: Analysis) -> Claim:
             if s == PAPER_STRATEGY or not seeds:
                 continue
             d = np.array([times[s][k] - ref[k] for k in seeds])
-            m, lo, hi = _interval(d)
+            m, lo, hi = interval(d)
             base = float(np.mean([ref[k] for k in seeds]))
-            ci = f" [{_pct(lo / base)}, {_pct(hi / base)}]" if math.isfinite(lo) else ""
+            ci = f" [{pct(lo / base)}, {pct(hi / base)}]" if math.isfinite(lo) else ""
             compared.append(f"{s} ({key[1]} aircraft, {key[2]:g} ft/s) {m / base:+.1%}{ci}")
-            if _significant(lo):
+            if significant(lo):
                 worse.append(s)
     if compared:
         parts.append(

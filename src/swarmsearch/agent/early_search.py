@@ -389,6 +389,14 @@ class EarlySearch:
             self.match(t)
         return True
 
+    def _listed(self, xy: NDArray[np.float64]) -> int | None:
+        """The id of the listed building an early search centred at ``xy`` was of
+        (:func:`matches`); the list must be known."""
+        return matches(
+            self.ctx.mission.buildings, xy, match_m=self.params.match_m,
+            cell_m=self.ctx.map_grid.resolution,
+        )  # fmt: skip
+
     def listed_claims(self, view: dict[int, OtherAircraft]) -> dict[int, OtherAircraft]:
         """The team ``view`` with each early claim named by the list: the listed building
         its centre matches (as :meth:`match` matches results), or no claim when none
@@ -401,11 +409,7 @@ class EarlySearch:
         for i, o in view.items():
             centre = None if o.claim is None else early_centre(self.area, o.claim)
             if centre is not None:
-                listed = matches(
-                    buildings, centre, match_m=self.params.match_m,
-                    cell_m=self.ctx.map_grid.resolution,
-                )  # fmt: skip
-                o = replace(o, claim=listed)
+                o = replace(o, claim=self._listed(centre))
             out[i] = o
         return out
 
@@ -417,12 +421,7 @@ class EarlySearch:
         for rec in self.records.values():
             if rec.matched is not None:
                 continue
-            b = matches(
-                mission.buildings,
-                rec.center_xy,
-                match_m=self.params.match_m,
-                cell_m=ctx.map_grid.resolution,
-            )
+            b = self._listed(rec.center_xy)
             if b is None:
                 rec.matched = -1  # no listed building: nothing to mark
                 continue

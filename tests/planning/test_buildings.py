@@ -201,6 +201,30 @@ def test_same_map_same_result_and_ids_in_label_order():
         np.testing.assert_allclose(d.center_xy, g.cell_to_world(rows, cols).mean(axis=0))
 
 
+def test_an_outline_memo_changes_nothing_and_draws_each_blob_once():
+    rng = np.random.default_rng(7)
+    g = GridSpec((0.0, 0.0), A, (40, 40))
+    h = _village(rng, 6, g)
+    plain = {
+        m: detect_buildings(h, g, method=m, wall_offset_cells=0.5) for m in ("rectangle", "split")
+    }
+    memo: dict = {}
+    shared = {
+        m: detect_buildings(h, g, method=m, wall_offset_cells=0.5, outline_memo=memo)
+        for m in ("rectangle", "split")
+    }
+    for m in plain:
+        assert len(plain[m]) == len(shared[m]) >= 2
+        for a, b in zip(plain[m], shared[m], strict=True):
+            np.testing.assert_array_equal(a.outline, b.outline)
+            assert len(a.holes) == len(b.holes)
+    # Blobs the two methods share were drawn once; another wall offset is another outline.
+    assert len(plain["rectangle"]) <= len(memo) < len(plain["rectangle"]) + len(plain["split"])
+    n = len(memo)
+    detect_buildings(h, g, method="rectangle", wall_offset_cells=0.0, outline_memo=memo)
+    assert len(memo) == n + len(plain["rectangle"])
+
+
 # -- blobs, thresholds, unknown cells ----------------------------------------------
 
 

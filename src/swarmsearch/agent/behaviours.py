@@ -245,6 +245,7 @@ class FindBuildings:
         # places, the others are kept for the result's comparison.
         e = ctx.echoes
         echoes = None if e is None or not e.any else (e.first, e.multi)
+        outlines: dict = {}  # the methods mostly find the same blobs: draw each once
         for method in DETECTION_METHODS:
             found = detect_buildings(
                 hm.height,
@@ -260,6 +261,7 @@ class FindBuildings:
                 min_part_cells=s.split_min_part_cells,
                 echoes=echoes,
                 outline=s.outline,
+                outline_memo=outlines,
             )
             # Only blobs whose centre lies in the search area are hiding places of this
             # mission; the map reaches beyond the area.

@@ -257,6 +257,7 @@ def detect_buildings(
     outline: str = DEFAULT_OUTLINE,
     echoes: tuple[ArrayLike, ArrayLike] | None = None,
     max_echo_fraction: float = FOLIAGE_ECHO_FRACTION,
+    outline_memo: dict | None = None,
 ) -> list[DetectedBuilding]:
     """Find the buildings in a 2.5D height map (the paper's hide-location detection).
 
@@ -331,6 +332,12 @@ def detect_buildings(
     max_echo_fraction : float
         The share above which a blob is vegetation, in [0, 1]
         (:data:`FOLIAGE_ECHO_FRACTION`).
+    outline_memo : dict, optional
+        Outlines already drawn, by blob (its cells and where they lie) and outline
+        settings; filled as outlines are drawn. Several methods run on one map (the
+        agent's comparison) mostly find the same blobs, and an outline costs some
+        milliseconds (:func:`~swarmsearch.planning.outlines.regularize`), so they share
+        one. None: every outline is drawn.
 
     Returns
     -------
@@ -435,12 +442,13 @@ def detect_buildings(
         width = np.maximum(width - shrink, 0.5 * a)
     top = np.atleast_1d(ndimage.maximum(above, labels, np.arange(1, m + 1)))
     outlines = [
-        blob_outline(
+        _outline(
             labels[sl] == i + 1,
             _sub_grid(grid, sl),
             wall_offset_cells=wall_offset_cells,
             simplify_cells=simplify_cells,
             method=outline,
+            memo=outline_memo,
         )
         for i, sl in enumerate(ndimage.find_objects(labels, max_label=m))
     ]
@@ -463,6 +471,37 @@ def detect_buildings(
         )
         for i in range(m)
     ]
+
+
+def _outline(
+    blob: NDArray[np.bool_],
+    grid: GridSpec,
+    *,
+    wall_offset_cells: float,
+    simplify_cells: float,
+    method: str,
+    memo: dict | None,
+) -> tuple[NDArray[np.float64], tuple[NDArray[np.float64], ...]]:
+    """:func:`~swarmsearch.planning.outlines.blob_outline` of one blob (its cells in its
+    bounding block ``grid``), looked up in ``memo`` first (a :class:`DetectedBuilding`
+    keeps a read-only copy, so the memo's arrays are never changed)."""
+    settings = dict(
+        wall_offset_cells=wall_offset_cells, simplify_cells=simplify_cells, method=method
+    )
+    if memo is None:
+        return blob_outline(blob, grid, **settings)
+    key = (
+        blob.shape,
+        np.packbits(blob).tobytes(),
+        tuple(grid.origin),
+        grid.resolution,
+        wall_offset_cells,
+        simplify_cells,
+        method,
+    )
+    if key not in memo:
+        memo[key] = blob_outline(blob, grid, **settings)
+    return memo[key]
 
 
 def _sub_grid(grid: GridSpec, sl: tuple[slice, slice]) -> GridSpec:

@@ -55,6 +55,9 @@ class Recorder:
     separation_rows: list[tuple] = field(default_factory=list)
     _last_xyz: list[NDArray[np.float64] | None] = field(init=False)
     _sep_step: int = 0
+    _pairs: dict[int, tuple[NDArray[np.int64], NDArray[np.int64]]] = field(
+        init=False, default_factory=dict
+    )
 
     def __post_init__(self) -> None:
         self.distance_flown_m = np.zeros(self.n_aircraft)
@@ -86,7 +89,10 @@ class Recorder:
         if n < 2:
             return
         xyz = np.array([s.position for s in states])
-        i, j = np.triu_indices(n, 1)
+        pairs = self._pairs.get(n)
+        if pairs is None:  # the same pairs every step: numpy builds them in 0.1 ms
+            pairs = self._pairs[n] = np.triu_indices(n, 1)
+        i, j = pairs
         diff = xyz[i] - xyz[j]
         d = np.hypot(diff[:, 0], diff[:, 1])
         d3s = np.sqrt((diff * diff).sum(axis=1))

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swarmsearch.errors import ParameterError
@@ -65,6 +65,7 @@ def test_required_altitude_off_the_map():
     )
 
 
+@settings(deadline=None)  # the first call compiles (or loads) the rule's numba kernel
 @given(
     vx=st.floats(-10, 10),
     vy=st.floats(-10, 10),

@@ -331,7 +331,21 @@ def surface_points(sp: ScanPoints, range_sigma_m: float) -> NDArray[np.float64]:
     """
     points = np.array(sp.points, dtype=np.float64)
     if len(points):
-        u = points[:, :2] - sp.origin[:2]
-        n = np.hypot(u[:, 0], u[:, 1])[:, None]
-        points[:, :2] += np.where(n > 1e-9, u / np.maximum(n, 1e-9), 0.0) * (2.0 * range_sigma_m)
+        origin = np.ascontiguousarray(sp.origin, dtype=np.float64)
+        _push_along_ground_track(points, origin, 2.0 * float(range_sigma_m))
     return points
+
+
+@njit(cache=True)
+def _push_along_ground_track(points, origin, shift):
+    # points (K, 3) in place: each moved ``shift`` metres horizontally away from
+    # ``origin`` (3,), the same operations in the same order as the numpy expression
+    # it replaced (``u / max(n, 1e-9) * shift`` where n > 1e-9), so the sums are
+    # bit for bit; one pass instead of nine temporaries a scan.
+    for i in range(points.shape[0]):
+        ux = points[i, 0] - origin[0]
+        uy = points[i, 1] - origin[1]
+        n = math.hypot(ux, uy)
+        if n > 1e-9:
+            points[i, 0] += (ux / n) * shift
+            points[i, 1] += (uy / n) * shift

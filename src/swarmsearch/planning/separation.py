@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
@@ -139,28 +140,96 @@ BRAKE_CLOSING_MPS = 0.2
 brakes before anything else, m/s."""
 
 
-def _cancel_toward(units: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
+@njit(cache=True)
+def _dot2(e: NDArray[np.float64], k: int, x: float, y: float) -> float:
+    return e[k, 0] * x + e[k, 1] * y
+
+
+@njit(cache=True)
+def _cancel_toward(edges: NDArray[np.float64], vx: float, vy: float) -> tuple[float, float]:
     # Remove v's components along the unit vectors (K, 2) that point toward close
     # aircraft; each projection can reintroduce another, so a few passes, then zero.
+    n = edges.shape[0]
     for _ in range(4):
-        toward = units @ v
-        if np.all(toward <= 1e-12):
-            return v
-        k = int(np.argmax(toward))
-        v = v - toward[k] * units[k]
-    return v if np.all(units @ v <= 1e-12) else np.zeros(2)
+        k, best = -1, 1e-12
+        for j in range(n):  # the first largest component above the tolerance
+            toward = _dot2(edges, j, vx, vy)
+            if toward > best or (k == -1 and toward > 1e-12):
+                k, best = j, toward
+        if k == -1:
+            return vx, vy
+        vx, vy = vx - best * edges[k, 0], vy - best * edges[k, 1]
+    for j in range(n):
+        if _dot2(edges, j, vx, vy) > 1e-12:
+            return 0.0, 0.0
+    return vx, vy
 
 
-def _tangent_units(units: NDArray[np.float64], alpha: NDArray[np.float64]) -> NDArray[np.float64]:
-    # The unit vectors (K, 2) and the same turned by +-alpha (K,): the centre and edges
-    # of each disc as seen from the own position (the centre is implied by the edges
-    # below 90 deg; at 90 deg, inside the disc, it is what leaves only "straight away").
-    # With alpha = 0 the plain directions (the paper's rule, unchanged).
-    if not np.any(alpha > 0.0):
-        return units
-    c, s = np.cos(alpha)[:, None], np.sin(alpha)[:, None]
-    perp = np.stack([-units[:, 1], units[:, 0]], axis=1)
-    return np.concatenate([units, units * c + perp * s, units * c - perp * s])
+@njit(cache=True)
+def _separation_kernel(px, py, vx, vy, others, clearance, radius, use_radius, wx, wy, use_w,
+                       sidestep):  # fmt: skip
+    # :func:`separation_velocity` on arrays: others (M, 2), clearance (M,), radius (M,).
+    m = others.shape[0]
+    dx, dy, dist = np.empty(m), np.empty(m), np.empty(m)
+    k = 0
+    for i in range(m):
+        dx[i], dy[i] = others[i, 0] - px, others[i, 1] - py
+        dist[i] = math.hypot(dx[i], dy[i])
+        if dist[i] < clearance[i] and dist[i] > 1e-9:
+            k += 1
+    if k == 0:
+        return vx, vy
+    # The close aircraft: their unit vectors and each disc's half-angle; the edges are
+    # the units, then (with any half-angle > 0) the units turned by +alpha and by -alpha
+    # (the centre and both tangents of each disc as seen from the own position; with
+    # alpha = 0 the plain directions, the paper's rule).
+    units, alpha, near = np.empty((k, 2)), np.zeros(k), np.empty(k)
+    j, turned = 0, False
+    for i in range(m):
+        if dist[i] < clearance[i] and dist[i] > 1e-9:
+            units[j, 0], units[j, 1] = dx[i] / dist[i], dy[i] / dist[i]
+            near[j] = dist[i]
+            if use_radius:
+                alpha[j] = math.asin(min(radius[i] / dist[i], 1.0))
+                turned |= alpha[j] > 0.0
+            j += 1
+    edges = units
+    if turned:
+        edges = np.empty((3 * k, 2))
+        for j in range(k):
+            c, s = math.cos(alpha[j]), math.sin(alpha[j])
+            ux, uy = units[j, 0], units[j, 1]
+            edges[j, 0], edges[j, 1] = ux, uy
+            edges[k + j, 0], edges[k + j, 1] = ux * c + -uy * s, uy * c + ux * s
+            edges[2 * k + j, 0], edges[2 * k + j, 1] = ux * c - -uy * s, uy * c - ux * s
+    if use_w:
+        for j in range(edges.shape[0]):
+            if _dot2(edges, j, wx, wy) > BRAKE_CLOSING_MPS:
+                # Still flying toward a close aircraft: command the present velocity
+                # less its components toward the close ones. The velocity error then
+                # lies along the lines between them, so all of the acceleration brakes
+                # the approach; the cancelled command alone (a new goal's sideways
+                # velocity, say) would spend most of it sideways while the pair kept
+                # closing.
+                return _cancel_toward(edges, wx, wy)
+    rx, ry = _cancel_toward(edges, vx, vy)
+    # Deadlock breaker: two aircraft whose goals lie through each other would both stop
+    # for good (the livelock RACER's users report). When the rule has taken nearly all
+    # of the command, slide to the right of the nearest aircraft, perpendicular to the
+    # line between them, at half the commanded speed: both apply the same rule, so they
+    # pass each other on the right. The slide has no component toward any close aircraft.
+    speed = math.hypot(vx, vy)
+    if sidestep and speed > 1e-9 and math.hypot(rx, ry) < 0.25 * speed:
+        j = int(np.argmin(near))
+        ux, uy, a = units[j, 0], units[j, 1], alpha[j]
+        # Right of the line, turned away from the disc by its half-angle.
+        h, c, s = 0.5 * speed, math.cos(a), math.sin(a)
+        sx, sy = h * (uy * c - ux * s), h * (-ux * c - uy * s)
+        for i in range(edges.shape[0]):
+            if _dot2(edges, i, sx, sy) > 1e-9:
+                return rx, ry
+        return sx, sy
+    return rx, ry
 
 
 def separation_velocity(
@@ -232,45 +301,23 @@ def separation_velocity(
     ...                     own_velocity_xy=[2.0, 1.0]).tolist()
     [0.0, 1.0]
     """
-    p = np.asarray(own_xy, dtype=float)
-    v = np.array(velocity_xy, dtype=float)
-    others = np.asarray(others_xy, dtype=float).reshape(-1, 2)
-    if len(others) == 0:
-        return v
-    d = others - p
-    dist = np.hypot(d[:, 0], d[:, 1])
-    clearance = np.broadcast_to(np.asarray(separation_m, dtype=float), dist.shape)
-    close = (dist < clearance) & (dist > 1e-9)
-    if not close.any():
-        return v
-    units = d[close] / dist[close, None]
-    alpha = np.zeros(len(units))
-    if region_radius_m is not None:
-        radius = np.broadcast_to(np.asarray(region_radius_m, dtype=float), dist.shape)[close]
-        alpha = np.arcsin(np.minimum(radius / dist[close], 1.0))
-    edges = _tangent_units(units, alpha)
-    v_cmd = v.copy()
-    if own_velocity_xy is not None:
-        w = np.asarray(own_velocity_xy, dtype=float)
-        if np.any(edges @ w > BRAKE_CLOSING_MPS):
-            # Still flying toward a close aircraft: command the present velocity less
-            # its components toward the close ones. The velocity error then lies along
-            # the lines between them, so all of the acceleration brakes the approach;
-            # the cancelled command alone (a new goal's sideways velocity, say) would
-            # spend most of it sideways while the pair kept closing.
-            return _cancel_toward(edges, w)
-    v = _cancel_toward(edges, v)
-    # Deadlock breaker: two aircraft whose goals lie through each other would both stop
-    # for good (the livelock RACER's users report). When the rule has taken nearly all
-    # of the command, slide to the right of the nearest aircraft, perpendicular to the
-    # line between them, at half the commanded speed: both apply the same rule, so they pass
-    # each other on the right. The slide has no component toward any close aircraft.
-    speed = float(np.hypot(*v_cmd))
-    if sidestep and speed > 1e-9 and float(np.hypot(*v)) < 0.25 * speed:
-        k = int(np.argmin(dist[close]))
-        u, a = units[k], alpha[k]
-        # Right of the line, turned away from the disc by its half-angle.
-        slide = 0.5 * speed * (np.array([u[1], -u[0]]) * math.cos(a) - u * math.sin(a))
-        if np.all(edges @ slide <= 1e-9):
-            v = slide
-    return v
+    p = np.asarray(own_xy, dtype=float).reshape(2)
+    v = np.asarray(velocity_xy, dtype=float).reshape(2)
+    others = np.ascontiguousarray(others_xy, dtype=float).reshape(-1, 2)
+    m = len(others)
+    if m == 0:
+        return v.copy()
+    clearance = np.ascontiguousarray(np.broadcast_to(np.asarray(separation_m, dtype=float), (m,)))
+    use_radius = region_radius_m is not None
+    radius = (
+        np.ascontiguousarray(np.broadcast_to(np.asarray(region_radius_m, dtype=float), (m,)))
+        if use_radius
+        else clearance
+    )
+    use_w = own_velocity_xy is not None
+    w = np.asarray(own_velocity_xy, dtype=float).reshape(2) if use_w else v
+    out = _separation_kernel(
+        float(p[0]), float(p[1]), float(v[0]), float(v[1]), others, clearance, radius,
+        use_radius, float(w[0]), float(w[1]), use_w, bool(sidestep),
+    )  # fmt: skip
+    return np.array(out, dtype=float)

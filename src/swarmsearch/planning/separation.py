@@ -125,14 +125,41 @@ def stopping_clearance(
     ...                    separation_m=20.0, response_time_s=1.0, braking_accel_mps2=1.0)
     array([32., 24.])
     """
-    p = np.asarray(own_xy, dtype=float)
-    w = np.asarray(own_velocity_xy, dtype=float)
-    d = np.asarray(others_xy, dtype=float).reshape(-1, 2) - p
-    u = d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)[:, None]
-    w_others = np.asarray(others_velocity_xy, dtype=float).reshape(-1, 2)
-    closing = np.maximum(((w - w_others) * u).sum(axis=1), 0.0)
-    v_stop = np.maximum(closing, float(np.hypot(w[0], w[1])))
-    return separation_m + v_stop * response_time_s + v_stop * v_stop / (2.0 * braking_accel_mps2)
+    p = np.asarray(own_xy, dtype=float).reshape(2)
+    w = np.asarray(own_velocity_xy, dtype=float).reshape(2)
+    others = np.ascontiguousarray(others_xy, dtype=float).reshape(-1, 2)
+    w_others = np.ascontiguousarray(others_velocity_xy, dtype=float).reshape(-1, 2)
+    if len(w_others) != len(others):
+        raise ValueError(
+            f"stopping_clearance: expected as many velocities as positions, got "
+            f"{len(w_others)} and {len(others)}"
+        )
+    return _clearance_kernel(
+        float(p[0]), float(p[1]), float(w[0]), float(w[1]), others, w_others,
+        float(separation_m), float(response_time_s), float(braking_accel_mps2),
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def _clearance_kernel(px, py, wx, wy, others, w_others, separation_m, response_s, braking):
+    # :func:`stopping_clearance` per other aircraft, in numpy's order of operations.
+    out = np.empty(others.shape[0])
+    own_speed = math.hypot(wx, wy)
+    for i in range(others.shape[0]):
+        dx, dy = others[i, 0] - px, others[i, 1] - py
+        n = max(math.hypot(dx, dy), 1e-9)
+        closing = max((wx - w_others[i, 0]) * (dx / n) + (wy - w_others[i, 1]) * (dy / n), 0.0)
+        v = max(closing, own_speed)
+        out[i] = separation_m + v * response_s + v * v / (2.0 * braking)
+    return out
+
+
+def _per_other(x: float | ArrayLike, m: int) -> NDArray[np.float64]:
+    """A number or one per other aircraft as a C-contiguous float64 array of shape (m,)."""
+    a = np.asarray(x, dtype=float)
+    if a.ndim == 0:
+        return np.full(m, float(a))
+    return np.ascontiguousarray(a).reshape(m)
 
 
 BRAKE_CLOSING_MPS = 0.2
@@ -307,13 +334,9 @@ def separation_velocity(
     m = len(others)
     if m == 0:
         return v.copy()
-    clearance = np.ascontiguousarray(np.broadcast_to(np.asarray(separation_m, dtype=float), (m,)))
+    clearance = _per_other(separation_m, m)
     use_radius = region_radius_m is not None
-    radius = (
-        np.ascontiguousarray(np.broadcast_to(np.asarray(region_radius_m, dtype=float), (m,)))
-        if use_radius
-        else clearance
-    )
+    radius = _per_other(region_radius_m, m) if use_radius else clearance
     use_w = own_velocity_xy is not None
     w = np.asarray(own_velocity_xy, dtype=float).reshape(2) if use_w else v
     out = _separation_kernel(

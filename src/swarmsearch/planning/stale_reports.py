@@ -32,6 +32,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.paper import MAX_ACCEL_MPS2, SEPARATION_M
@@ -164,10 +165,25 @@ def report_region(
         raise ValueError(
             f"report_region: expected positive limits, got {max_speed_mps}, {max_accel_mps2}"
         )
-    age = np.maximum(t - rt, 0.0)
-    tau = np.minimum(age, max_speed_mps / max_accel_mps2)
-    radii = 0.5 * max_accel_mps2 * tau * tau + max_speed_mps * (age - tau)
-    return p + w * tau[:, None], radii
+    return _region_kernel(
+        np.ascontiguousarray(p), np.ascontiguousarray(w), np.ascontiguousarray(rt), float(t),
+        float(max_speed_mps), float(max_accel_mps2),
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def _region_kernel(p, w, rt, t, v, a):
+    # :func:`report_region` per report, in numpy's order of operations.
+    m = p.shape[0]
+    centres, radii = np.empty((m, 2)), np.empty(m)
+    horizon = v / a
+    for i in range(m):
+        age = max(t - rt[i], 0.0)
+        tau = min(age, horizon)
+        radii[i] = 0.5 * a * tau * tau + v * (age - tau)
+        centres[i, 0] = p[i, 0] + w[i, 0] * tau
+        centres[i, 1] = p[i, 1] + w[i, 1] * tau
+    return centres, radii
 
 
 def may_be_close(

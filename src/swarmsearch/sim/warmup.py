@@ -121,8 +121,9 @@ def compile_seconds():
 def _warm_team_kernels() -> None:
     """Compile what a team adds to a one-aircraft mission: merging a teammate's terrain
     (:meth:`~swarmsearch.mapping.height_map.HeightMap.merge_cells`), on a 2 x 2 map,
-    and the separation rule (:func:`~swarmsearch.planning.separation.
-    separation_velocity`) with a close teammate. Their wrappers hand the kernels float64
+    and the separation rule with a close teammate (:func:`~swarmsearch.planning.
+    stale_reports.report_region`, :func:`~swarmsearch.planning.separation.
+    stopping_clearance`, :func:`~swarmsearch.planning.separation.separation_velocity`). Their wrappers hand the kernels float64
     / int64 C-contiguous arrays whatever they are given, so these are the mission's
     specializations."""
     import numpy as np
@@ -130,16 +131,24 @@ def _warm_team_kernels() -> None:
     from swarmsearch.geometry.grid import GridSpec
     from swarmsearch.mapping.height_layers import HeightMapParams
     from swarmsearch.mapping.height_map import HeightMap
-    from swarmsearch.planning.separation import separation_velocity
+    from swarmsearch.planning.separation import separation_velocity, stopping_clearance
+    from swarmsearch.planning.stale_reports import report_region
 
     params = HeightMapParams()
     grid = GridSpec((0.0, 0.0), params.resolution_m, (2, 2))
     HeightMap(grid, params).merge_cells(
         np.array([0]), np.array([1.0]), np.array([0.04]), np.array([0.0])
     )
+    centres, radii = report_region(
+        [[10.0, 0.0]], [[0.0, 0.0]], [0.0], 1.0, max_speed_mps=6.0, max_accel_mps2=1.5
+    )
+    clearance = radii + stopping_clearance(
+        [0.0, 0.0], [1.0, 0.0], centres, [[0.0, 0.0]],
+        separation_m=20.0, response_time_s=1.0, braking_accel_mps2=1.0,
+    )  # fmt: skip
     separation_velocity(
-        [0.0, 0.0], [1.0, 0.0], [[10.0, 0.0]], separation_m=[20.0],
-        own_velocity_xy=[1.0, 0.0], region_radius_m=[1.0],
+        [0.0, 0.0], [1.0, 0.0], centres, separation_m=clearance,
+        own_velocity_xy=[1.0, 0.0], region_radius_m=radii,
     )  # fmt: skip
 
 

@@ -123,9 +123,9 @@ def _warm_team_kernels() -> None:
     (:meth:`~swarmsearch.mapping.height_map.HeightMap.merge_cells`), on a 2 x 2 map,
     and the separation rule with a close teammate (:func:`~swarmsearch.planning.
     stale_reports.report_region`, :func:`~swarmsearch.planning.separation.
-    stopping_clearance`, :func:`~swarmsearch.planning.separation.separation_velocity`). Their wrappers hand the kernels float64
-    / int64 C-contiguous arrays whatever they are given, so these are the mission's
-    specializations."""
+    stopping_clearance`, :func:`~swarmsearch.planning.separation.separation_velocity`).
+    Their wrappers hand the kernels float64 / int64 C-contiguous arrays whatever they
+    are given, so these are the mission's specializations."""
     import numpy as np
 
     from swarmsearch.geometry.grid import GridSpec

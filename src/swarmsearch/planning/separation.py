@@ -247,7 +247,10 @@ def _separation_kernel(px, py, vx, vy, others, clearance, radius, use_radius, wx
     # pass each other on the right. The slide has no component toward any close aircraft.
     speed = math.hypot(vx, vy)
     if sidestep and speed > 1e-9 and math.hypot(rx, ry) < 0.25 * speed:
-        j = int(np.argmin(near))
+        j = 0  # the nearest close aircraft (the first of equals, as np.argmin)
+        for i in range(1, k):
+            if near[i] < near[j]:
+                j = i
         ux, uy, a = units[j, 0], units[j, 1], alpha[j]
         # Right of the line, turned away from the disc by its half-angle.
         h, c, s = 0.5 * speed, math.cos(a), math.sin(a)

@@ -207,3 +207,22 @@ def test_agents_die_with_a_fly_killed_outright(tmp_path):
     finally:
         for pid in _agents_of(fly.pid):
             os.kill(pid, signal.SIGKILL)
+
+
+def test_fly_warms_up_only_the_kernels_of_the_sensors_its_team_carries(tmp_path, monkeypatch):
+    from swarmsearch.sim import warmup
+
+    asked: list = []
+
+    class Stop(Exception):
+        pass
+
+    def fake_warm_up(*, notice=None, sensors=None, force=False):
+        asked.append(sensors)
+        raise Stop  # before any process starts: only the warm-up's arguments matter
+
+    monkeypatch.setattr(warmup, "warm_up", fake_warm_up)
+    argv = ["fly", "--scenario", "tiny", "--aircraft", "2", "--sensors", "laser,camera"]
+    with pytest.raises(Stop):
+        main([*argv, "--quiet", "--no-figures", "--out", str(tmp_path)])
+    assert asked == [["laser", "camera"]]

@@ -12,7 +12,7 @@ from swarmsearch.experiments.sweep import run_point
 from swarmsearch.sensors.camera import Camera
 from swarmsearch.sensors.laser import LaserScanner
 from swarmsearch.sim.aircraft import CameraSlot, LaserSlot
-from swarmsearch.sim.build import Streams, build_simulation, load_world
+from swarmsearch.sim.build import Streams, build_simulation, load_world, team_sensors
 from swarmsearch.sim.runspec import RunSpec
 
 
@@ -32,6 +32,18 @@ def test_each_aircraft_gets_the_slots_of_what_it_carries():
     swaths = [a.agent.config.swath_m for a in sim.team]
     assert swaths == [laser_swath, camera_swath, laser_swath]
     assert laser_swath != camera_swath
+
+
+def test_the_team_sensors_are_known_before_the_run_is_built():
+    mixed = RunSpec(scenario="tiny", aircraft=3, sensors=("laser", "camera", "laser+camera"))
+    for spec in (mixed, RunSpec(scenario="tiny", aircraft=2), RunSpec(scenario="mckenna")):
+        assert team_sensors(spec) == ["+".join(k) for k in build_simulation(spec).sensors]
+    assert team_sensors(RunSpec(scenario="tiny", aircraft=2, sensors=("camera",))) == [
+        "camera",
+        "camera",
+    ]
+    with pytest.raises(InputError, match="sensors"):
+        team_sensors(RunSpec(scenario="tiny", sensors=("sonar",)))
 
 
 def test_streams_keep_their_order_when_cameras_are_added():

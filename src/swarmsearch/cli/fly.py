@@ -170,11 +170,13 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
         terminate_as_interrupt,
     )
     from swarmsearch.flight.world_process import FlightSetup, fly_world
+    from swarmsearch.sim.build import team_sensors
     from swarmsearch.sim.progress import RunProgress
     from swarmsearch.sim.warmup import warm_up
 
     try:
         spec = run_spec_from_args(args)
+        kinds = team_sensors(spec)
     except InputError as exc:
         raise _as_option(exc) from None
     if spec.until != "mission":  # the world process ends on the brains' reports alone
@@ -201,7 +203,9 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
         record=watch.agent_record(),
     )
     out.mkdir(parents=True, exist_ok=True)
-    compile_s = warm_up(notice=None if args.quiet else _notice)
+    # Only the kernels of the sensors this team carries; the brains load them from the
+    # cache the warm-up fills (they carry the same sensors).
+    compile_s = warm_up(notice=None if args.quiet else _notice, sensors=kinds)
     terminate_as_interrupt()
     children = AgentProcesses(connect=listen, team=team, log_dir=str(out))
     processes = [{"role": "world", "pid": os.getpid(), "exit": None}]

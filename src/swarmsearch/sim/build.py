@@ -57,7 +57,7 @@ from swarmsearch.world import (
 )
 from swarmsearch.world.landmarks import generate_landmarks
 
-__all__ = ["Streams", "build_simulation", "load_world"]
+__all__ = ["Streams", "build_simulation", "load_world", "team_sensors"]
 
 T = TypeVar("T")
 
@@ -170,6 +170,20 @@ def _scenario_for(spec: RunSpec, world: World) -> World:
         fugitive = _as_input_error("fugitive", lambda: replace(s2.fugitive, **motion))
         scenario = replace(scenario, fugitive=fugitive)
     return replace(world, scenario=scenario)
+
+
+def team_sensors(spec: RunSpec) -> list[str]:
+    """The sensor kind each aircraft of ``spec``'s team carries (``"laser"``,
+    ``"camera"`` or ``"laser+camera"``), as :func:`build_simulation` will fit them,
+    without building the run (for a warm-up that compiles only their kernels).
+
+    Raises
+    ------
+    InputError
+        The spec's team size or sensors do not fit its scenario, one line.
+    """
+    world = _scenario_for(spec, load_world(spec.scenario))
+    return [a.sensor for a in world.scenario.aircraft]
 
 
 def build_simulation(spec: RunSpec, *, world: World | None = None) -> Simulation:

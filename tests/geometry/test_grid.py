@@ -158,3 +158,16 @@ def test_dda_axis_steps_to_the_next_cell_boundary(o, d, res, i):
     # The boundary reached at t_next is the cell's far side along the direction.
     boundary = (i + 1) * res if d > 0 else i * res
     assert math.isclose(o + t_next * d, boundary, rel_tol=1e-9, abs_tol=1e-6 * res)
+
+
+@settings(deadline=None)  # the first call compiles (or loads) the array kernel
+@given(
+    x=st.one_of(st.floats(-1e6, 1e6), st.sampled_from([math.nan, math.inf, -math.inf, 1e300])),
+    y=st.floats(-1e6, 1e6),
+    res=st.floats(0.1, 10.0),
+)
+def test_the_scalar_cell_lookup_is_the_array_one(x, y, res):
+    g = GridSpec((-3.7, 12.25), res, (5, 7))
+    rows, cols = g.world_to_cell(np.array([[x, y]]))
+    assert g.cell_at(x, y) == (int(rows[0]), int(cols[0]))
+    assert all(type(i) is int for i in g.cell_at(x, y))

@@ -109,6 +109,12 @@ def _cell_indices(x: NDArray[np.float64], origin: float, resolution: float) -> N
     return out
 
 
+def _scalar_index(x: float, origin: float, resolution: float) -> int:
+    """:func:`cell_index` of one coordinate in Python, with :func:`cell_indices`'s guard."""
+    q = (x - origin) / resolution
+    return math.floor(q) if -_INT_RANGE < q < _INT_RANGE else int(_FAR)
+
+
 def cell_indices(x: ArrayLike, origin: float, resolution: float) -> NDArray[np.int64]:
     """:func:`cell_index` over an array of coordinates, any shape, metres -> int64.
 
@@ -220,6 +226,18 @@ class GridSpec:
         cols = cell_indices(p[..., 0], self.origin[0], self.resolution)
         rows = cell_indices(p[..., 1], self.origin[1], self.resolution)
         return rows, cols
+
+    def cell_at(self, x: float, y: float) -> tuple[int, int]:
+        """(row, col) of the cell holding one world point (x, y), metres: the scalar twin
+        of :meth:`world_to_cell` (the same formula and guard, as Python ints), for
+        callers that look up one point at a time.
+
+        >>> GridSpec((0.0, 0.0), 2.0, (3, 3)).cell_at(1.0, 5.9)
+        (2, 0)
+        """
+        return _scalar_index(y, self.origin[1], self.resolution), _scalar_index(
+            x, self.origin[0], self.resolution
+        )
 
     def cell_to_world(self, rows: ArrayLike, cols: ArrayLike) -> NDArray[np.float64]:
         """World (x, y) of the centres of cells, metres, shape (..., 2).

@@ -74,6 +74,11 @@ class LaserHeightModel:
         nonnegative(self, "angular_sigma_rad", "surface_sigma_m")
 
 
+_DEFAULT_MODEL = LaserHeightModel()
+"""The model a scan is placed with when none is given (built once: it is immutable, and
+a validated dataclass per scan cost a tenth of :func:`scan_to_world`)."""
+
+
 @dataclass(frozen=True)
 class ScanPoints:
     """A laser scan placed in the world with the navigation estimate.
@@ -188,7 +193,7 @@ def scan_to_world(
     >>> sp.hit, np.round(sp.variance, 4)
     (array([ True, False]), array([0.02,  inf]))
     """
-    m = LaserHeightModel() if model is None else model
+    m = _DEFAULT_MODEL if model is None else model
     ranges = np.asarray(scan.ranges, dtype=np.float64)
     d_body = np.asarray(scan.directions_body, dtype=np.float64)
     if ranges.ndim != 1 or d_body.shape != (ranges.size, 3):

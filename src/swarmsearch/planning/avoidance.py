@@ -113,26 +113,29 @@ def required_altitude(
     >>> required_altitude(g, s, [1.5, 5.5], [0.0, 2.0], params=p)
     -inf
     """
-    p0 = np.asarray(position_xy, dtype=float)
-    p1 = p0 + np.asarray(velocity_xy, dtype=float) * params.lookahead_s
+    # Scalars, not 2-vectors: called at the sensor rate, where numpy's per-call cost
+    # was most of it (the same operations on the same floats).
+    x0, y0 = (float(a) for a in np.asarray(position_xy, dtype=float).reshape(2))
+    vx, vy = (float(a) for a in np.asarray(velocity_xy, dtype=float).reshape(2))
+    x1, y1 = x0 + vx * params.lookahead_s, y0 + vy * params.lookahead_s
     # A cell counts when any part of it may lie within the lateral clearance of the
     # segment p0-p1 (hence the half-diagonal added to the clearance).
     reach = params.lateral_clearance_m + 0.5 * grid.resolution * math.sqrt(2.0)
-    r0, c0 = grid.world_to_cell(np.minimum(p0, p1) - reach)
-    r1, c1 = grid.world_to_cell(np.maximum(p0, p1) + reach)
+    r0, c0 = grid.cell_at(min(x0, x1) - reach, min(y0, y1) - reach)
+    r1, c1 = grid.cell_at(max(x0, x1) + reach, max(y0, y1) + reach)
     top = _max_near_segment(
         surface,
-        max(int(r0), 0),
-        min(int(r1), grid.rows - 1),
-        max(int(c0), 0),
-        min(int(c1), grid.cols - 1),
+        max(r0, 0),
+        min(r1, grid.rows - 1),
+        max(c0, 0),
+        min(c1, grid.cols - 1),
         grid.origin[0],
         grid.origin[1],
         grid.resolution,
-        p0[0],
-        p0[1],
-        p1[0],
-        p1[1],
+        x0,
+        y0,
+        x1,
+        y1,
         reach,
     )
     return top + params.vertical_clearance_m if math.isfinite(top) else -math.inf

@@ -380,12 +380,16 @@ class LaserScanner:
     def _noisy(self, true_ranges: NDArray[np.float64], noise: NDArray[np.float64]) -> NDArray:
         """Ranges as the device reports them: noise, quantisation, its span."""
         p = self.params
-        ranges = true_ranges + p.range_sigma_m * noise  # nan stays nan
+        ranges = p.range_sigma_m * noise
+        ranges += true_ranges  # nan stays nan
+        # In place (one array a scan instead of five; the same operations).
         if p.range_resolution_m > 0:
-            ranges = np.round(ranges / p.range_resolution_m) * p.range_resolution_m
+            ranges /= p.range_resolution_m
+            np.round(ranges, out=ranges)
+            ranges *= p.range_resolution_m
         # Detection is decided by the true range; the reported value stays in the
         # device's span so a "return" never claims more than max_range.
-        return np.clip(ranges, 0.0, p.max_range_m)
+        return np.clip(ranges, 0.0, p.max_range_m, out=ranges)
 
     def _cached_canopy_bounds(self, canopy: Any) -> CanopyBounds | None:
         top = canopy.crown_top

@@ -261,8 +261,11 @@ class Simulation:
             planned |= agent.plan(t)
             self.commands[i] = nav.command_for_vehicle(self.command_link(agent.command(t)))
             # Positions matter to the channel only with a range limit (an array of all
-            # of them per sender and tick otherwise costs N^2 for nothing).
-            where = self._positions() if self._ranged else None
+            # of them per sender and tick otherwise costs N^2 for nothing), and only
+            # with someone to hear: alone, the channel needs them once, as a start.
+            where = None
+            if self._ranged and (len(self.team) > 1 or self.step_index == 1):
+                where = self._positions()
             agent.refused(self.network.send(t, i, agent.outbox(t), where))
         self.t = t
         found = self.fugitive.surrender_check(t, self.states, self.agents, self.navigators)

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from swarmsearch.comms.dialect import mavlink
+from swarmsearch.comms.framing import PlainFields, plain_fields
 from swarmsearch.comms.messages import (
     MODES,
     BuildingList,
@@ -105,10 +106,14 @@ def _parse(frame: bytes) -> Message | _Fragment:
     hit = _PARSED.get(frame)
     if hit is not None:
         return hit
-    try:
-        m = _checked(bytearray(frame))  # pymavlink pads a truncated payload in place
-    except DecodeError as err:
-        raise _Unchecked(err) from None
+    # A plain frame (a good CRC, flags and length; nearly every frame of a mission)
+    # is read directly; anything else goes through pymavlink, which says why not.
+    m = plain_fields(frame)
+    if m is None:
+        try:
+            m = _checked(bytearray(frame))  # pymavlink pads a truncated payload in place
+        except DecodeError as err:
+            raise _Unchecked(err) from None
     item = _convert(m)
     if len(_PARSED) >= _PARSED_MAX:
         del _PARSED[next(iter(_PARSED))]
@@ -144,8 +149,8 @@ def _checked(frame: bytearray) -> mavlink.MAVLink_message:
         raise DecodeError("malformed", f"{type(e).__name__}: {e}") from None
 
 
-def _convert(m: mavlink.MAVLink_message) -> Message | _Fragment:
-    """A checked MAVLink message to a swarmsearch message or fragment."""
+def _convert(m: mavlink.MAVLink_message | PlainFields) -> Message | _Fragment:
+    """A checked MAVLink message (or a plain frame's fields) to a message or fragment."""
     if m.get_srcComponent() != COMPONENT_ID:
         raise DecodeError("foreign_component", f"component {m.get_srcComponent()}")
     if m.get_srcSystem() == 0:
@@ -194,7 +199,7 @@ def _parse_terrain(m, sender: int, seq: int, time_ms: int) -> _Fragment:
     _check_parts(m, TERRAIN_CELLS_PER_FRAME)
     rec = np.frombuffer(bytes(m.cells), dtype=_CELL, count=m.count)
     height = m.height_ref + HEIGHT_STEP_M * rec["h"].astype(np.float64)
-    if np.any(np.abs(height) >= 32000.0):
+    if height.size and np.abs(height).max() >= 32000.0:  # (finite: codes and ref)
         raise DecodeError("malformed", "height beyond 32000 m")
     cells = (
         rec["idx"].astype(np.int64),
@@ -332,8 +337,10 @@ class Decoder:
                 self.skipped_bytes += len(self._buf)
                 self._buf = bytearray()
                 self._reject(DecodeError("truncated", "stream bytes left before a datagram"))
-            self._buf += frame
             self._after_reject = False
+            if type(frame) is bytes and self._whole_frame(frame, out):
+                continue
+            self._buf += frame
             self._scan(final=True, out=out)
         return out
 
@@ -359,6 +366,36 @@ class Decoder:
         self.skipped_bytes += n
         if not self._after_reject:
             self._reject(DecodeError("garbage", f"{n} bytes outside any frame"))
+
+    def _whole_frame(self, frame: bytes, out: list[Message]) -> bool:
+        """A datagram that is exactly one checked frame, handled as :meth:`_scan` would.
+
+        The datagram network delivers nothing else, so this skips the copies into and
+        out of the stream buffer. Returns False, having changed nothing, for any other
+        datagram (short, several frames, refused by the checks): :meth:`_scan` then
+        takes it, resynchronising byte by byte.
+        """
+        n = len(frame)
+        if n < 3 or frame[0] != _STX:
+            return False
+        if n != FRAME_OVERHEAD_BYTES + frame[1] + (13 if frame[2] & 1 else 0):
+            return False
+        try:
+            item = _parse(frame)
+        except _Unchecked:
+            return False
+        except DecodeError as err:  # the checksum held but the contents did not
+            self.skipped_bytes += n
+            self._reject(err)
+            return True
+        try:
+            self._accept(item, out)
+        except DecodeError as err:
+            self.skipped_bytes += n
+            self._reject(err)
+            return True
+        self.frames += 1
+        return True
 
     def _scan(self, *, final: bool, out: list[Message]) -> None:
         buf = self._buf
@@ -461,7 +498,12 @@ class Decoder:
         if f.msg_id == _TERRAIN_ID:
             if not complete:
                 self.partial_updates += 1
-            cols = [np.concatenate([p[c] for p in parts]) for c in range(4)]
+            # The update copies its arrays, so a lone fragment's are passed as they are
+            # (they stay unwritten in the parse cache).
+            if len(parts) == 1:
+                cols = list(parts[0])
+            else:
+                cols = [np.concatenate([p[c] for p in parts]) for c in range(4)]
             msg = TerrainUpdate(f.sender, f.seq, f.t, *cols, grid_id=f.key_extra)
         else:
             if not complete:

@@ -13,11 +13,14 @@ The wire format is :mod:`swarmsearch.comms.wire` (header, ids, sizes) and
 from __future__ import annotations
 
 import math
+import struct
+from operator import itemgetter
 
 import numpy as np
 from numpy.typing import NDArray
 
 from swarmsearch.comms.dialect import mavlink
+from swarmsearch.comms.framing import pack_frame
 from swarmsearch.comms.messages import (
     MODES,
     BuildingList,
@@ -35,7 +38,7 @@ from swarmsearch.comms.terrain_cells import (
     HEIGHT_STEP_M,
     TERRAIN_CELLS_PER_FRAME,
     _ages,
-    _terrain_groups,
+    _fragments,
     sigma_codes,
 )
 from swarmsearch.comms.wire import (
@@ -78,7 +81,37 @@ def _mav(sender: int, packet_seq: int) -> mavlink.MAVLink:
 
 
 def _pack(msg: Message, part: int, mav_msg: mavlink.MAVLink_message) -> bytes:
+    """pymavlink's framing (the building list; the rest goes through :func:`_frame`)."""
     return mav_msg.pack(_mav(msg.sender, msg.seq + part))
+
+
+class _Wire:
+    """One message type's payload format: fields in pymavlink's argument order in,
+    packed in wire order (the generated ``pack`` without its message object)."""
+
+    __slots__ = ("crc_extra", "msg_id", "order", "struct")
+
+    def __init__(self, cls: type[mavlink.MAVLink_message]) -> None:
+        self.msg_id = cls.id
+        self.crc_extra = cls.crc_extra
+        self.struct = cls.unpacker
+        self.order = itemgetter(*(cls.fieldnames.index(n) for n in cls.ordered_fieldnames))
+
+
+_STATE = _Wire(mavlink.MAVLink_swarmsearch_state_message)
+_MODE = _Wire(mavlink.MAVLink_swarmsearch_mode_message)
+_CLAIM = _Wire(mavlink.MAVLink_swarmsearch_claim_message)
+_RESULT = _Wire(mavlink.MAVLink_swarmsearch_result_message)
+_AIMPOINT = _Wire(mavlink.MAVLink_swarmsearch_aimpoint_message)
+_TERRAIN = mavlink.MAVLink_swarmsearch_terrain_message
+# The terrain payload: its preamble fields (wire order), then the 234 cell bytes.
+_TERRAIN_PREAMBLE = struct.Struct("<" + _TERRAIN.native_format[1:-1].decode())
+
+
+def _frame(wire: _Wire, msg: Message, *fields) -> bytes:
+    """The single frame of a fixed-size message, ``fields`` in pymavlink's order."""
+    payload = wire.struct.pack(*wire.order(fields))
+    return pack_frame(wire.msg_id, wire.crc_extra, payload, msg.seq, msg.sender + 1)
 
 
 def encode_terrain(msg: TerrainUpdate) -> list[tuple[bytes, NDArray[np.int64]]]:
@@ -93,40 +126,39 @@ def encode_terrain(msg: TerrainUpdate) -> list[tuple[bytes, NDArray[np.int64]]]:
     [(260, 26), (62, 4)]
     """
     n = msg.n_cells
-    groups = _terrain_groups(msg.height) if n else [np.arange(0)]
-    if len(groups) > _MAX_PARTS:
+    order, bounds, refs = _fragments(msg.height)
+    parts = len(bounds)
+    if parts > _MAX_PARTS:
         raise ValueError(
-            f"TerrainUpdate: {n} cells need {len(groups)} frames, more than {_MAX_PARTS}; "
+            f"TerrainUpdate: {n} cells need {parts} frames, more than {_MAX_PARTS}; "
             f"send at most {_MAX_PARTS * TERRAIN_CELLS_PER_FRAME} cells per update"
         )
     time_ms = _time_ms(msg.t)
-    ages = _ages(time_ms, msg.time)
-    sig = sigma_codes(msg.variance)
+    idx, h, var, tm = msg.flat_idx, msg.height, msg.variance, msg.time
+    if order is not None:
+        idx, h, var, tm = idx[order], h[order], var[order], tm[order]
+    # Every record at once (each is a function of its own cell and its fragment's
+    # reference height), then the fragments as slices of the packed bytes.
+    rec = np.empty(n, _CELL)
+    if n:
+        sizes = [e - s for s, e in bounds]
+        rec["h"] = np.rint((h - np.repeat(np.array(refs, dtype=np.float64), sizes)) / HEIGHT_STEP_M)
+    rec["idx"] = idx
+    rec["age"] = _ages(time_ms, tm)
+    rec["sigma"] = sigma_codes(var)
+    raw = rec.tobytes()
+    size = _CELL.itemsize
     frames = []
-    for part, g in enumerate(groups):
-        rec = np.empty(g.size, _CELL)
-        if g.size:
-            h = msg.height[g]
-            ref = math.floor(float(h.min()))
-            rec["h"] = np.rint((h - ref) / HEIGHT_STEP_M)
-        else:
-            ref = 0
-        rec["idx"] = msg.flat_idx[g]
-        rec["age"] = ages[g]
-        rec["sigma"] = sig[g]
-        cells = rec.tobytes().ljust(_CELLS_FIELD_BYTES, b"\0")
-        m = mavlink.MAVLink_swarmsearch_terrain_message(
-            PROTOCOL_VERSION,
-            msg.seq,
-            time_ms,
-            part,
-            len(groups),
-            g.size,
-            msg.grid_id,
-            ref,
-            cells,
+    for part, ((s, e), ref) in enumerate(zip(bounds, refs, strict=True)):
+        cells = raw[s * size : e * size].ljust(_CELLS_FIELD_BYTES, b"\0")
+        # time_ms, msg_seq, grid_id, height_ref, protocol_version, part, parts, count
+        payload = _TERRAIN_PREAMBLE.pack(
+            time_ms, msg.seq, msg.grid_id, ref, PROTOCOL_VERSION, part, parts, e - s
         )
-        frames.append((_pack(msg, part, m), msg.flat_idx[g]))
+        frame = pack_frame(
+            _TERRAIN.id, _TERRAIN.crc_extra, payload + cells, msg.seq + part, msg.sender + 1
+        )
+        frames.append((frame, idx[s:e]))
     return frames
 
 
@@ -203,25 +235,21 @@ def encode(message: Message) -> list[bytes]:
         vals = [*message.position, *message.velocity, message.heading]
         for x in vals:
             _f32(x, "StateReport")
-        m = mavlink.MAVLink_swarmsearch_state_message(v, message.seq, time_ms, *vals)
-    elif isinstance(message, ModeReport):
-        m = mavlink.MAVLink_swarmsearch_mode_message(
-            v, message.seq, time_ms, MODES.index(message.mode)
-        )
-    elif isinstance(message, SearchClaim):
+        return [_frame(_STATE, message, v, message.seq, time_ms, *vals)]
+    if isinstance(message, ModeReport):
+        mode = MODES.index(message.mode)
+        return [_frame(_MODE, message, v, message.seq, time_ms, mode)]
+    if isinstance(message, SearchClaim):
         bid = _NO_BUILDING if message.building_id is None else message.building_id
-        m = mavlink.MAVLink_swarmsearch_claim_message(v, message.seq, time_ms, bid)
-    elif isinstance(message, SearchResult):
+        return [_frame(_CLAIM, message, v, message.seq, time_ms, bid)]
+    if isinstance(message, SearchResult):
         xyz = message.fugitive_xyz if message.found else (math.nan,) * 3
         for x in xyz:
             _f32(x, "SearchResult.fugitive_xyz")
-        m = mavlink.MAVLink_swarmsearch_result_message(
-            v, message.seq, time_ms, message.building_id, int(message.found), *xyz
-        )
-    elif isinstance(message, MappingAimpoint):
+        found = int(message.found)
+        return [_frame(_RESULT, message, v, message.seq, time_ms, message.building_id, found, *xyz)]
+    if isinstance(message, MappingAimpoint):
         for x in message.xy:
             _f32(x, "MappingAimpoint.xy")
-        m = mavlink.MAVLink_swarmsearch_aimpoint_message(v, message.seq, time_ms, *message.xy)
-    else:
-        raise ValueError(f"encode: expected a swarmsearch message, got {type(message).__name__}")
-    return [_pack(message, 0, m)]
+        return [_frame(_AIMPOINT, message, v, message.seq, time_ms, *message.xy)]
+    raise ValueError(f"encode: expected a swarmsearch message, got {type(message).__name__}")

@@ -141,6 +141,42 @@ def _terrain_groups(height: NDArray[np.float64]) -> list[NDArray[np.int64]]:
     return groups
 
 
+def _fragments(
+    height: NDArray[np.float64],
+) -> tuple[NDArray[np.int64] | None, list[tuple[int, int]], list[int]]:
+    """The fragments of a terrain update: cell order, bounds and reference heights.
+
+    The groups of :func:`_terrain_groups` as slices of one order of the cells, so that
+    the encoder packs every record at once.
+
+    Returns
+    -------
+    order : ndarray of int64, shape (K,), or None
+        The cells in fragment order; ``None``: the message's own order (the common
+        case, consecutive runs of 26).
+    bounds : list of (int, int)
+        ``[start, end)`` of each fragment in that order; one empty fragment for K = 0.
+    refs : list of int
+        Each fragment's reference height, metres: the floor of its lowest height.
+    """
+    n = height.size
+    k = TERRAIN_CELLS_PER_FRAME
+    if n == 0:
+        return None, [(0, 0)], [0]
+    starts = np.arange(0, n, k)
+    low = np.floor(np.minimum.reduceat(height, starts))
+    high = np.maximum.reduceat(height, starts)
+    # _fits_span of every run of 26 at once (the same floor and half-even rounding)
+    if np.all(np.round((high - low) / HEIGHT_STEP_M) <= _HEIGHT_SPAN_CODES):
+        bounds = [(s, min(s + k, n)) for s in range(0, n, k)]
+        return None, bounds, low.astype(np.int64).tolist()
+    groups = _terrain_groups(height)
+    ends = np.cumsum([g.size for g in groups]).tolist()
+    bounds = list(zip([0, *ends[:-1]], ends, strict=True))
+    refs = [math.floor(float(height[g].min())) for g in groups]
+    return np.concatenate(groups), bounds, refs
+
+
 def _fits_span(h: NDArray[np.float64]) -> bool:
     ref = math.floor(float(h.min()))
     return round((float(h.max()) - ref) / HEIGHT_STEP_M) <= _HEIGHT_SPAN_CODES

@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from swarmsearch.agent.modes import Mode
 from swarmsearch.comms.messages import (
@@ -83,3 +85,36 @@ def test_records_hold_plain_values():
 def test_invalid_messages_are_refused(build, match):
     with pytest.raises(ValueError, match=match):
         build()
+
+
+_SPECIAL = st.sampled_from([0.0, -0.0, 1.0, -1.0, 31999.0, 32000.0, -32000.0, 5.0, 6.0])
+_VALUES = st.one_of(_SPECIAL, st.just(math.nan), st.just(math.inf), st.just(-math.inf))
+
+
+def _elementwise_refusal(t, h, v, tm):
+    """Which check refuses, by the elementwise tests the reductions stand for."""
+    h, v, tm = (np.array(a, dtype=np.float64) for a in (h, v, tm))
+    if not np.all(np.isfinite(h) & (np.abs(h) < 32000.0)):
+        return "expected finite heights"
+    if np.any(np.isnan(v) | (v < 0)):
+        return "expected variances >= 0"
+    if not np.all(np.isfinite(tm)):
+        return "expected finite observation times"
+    if np.any(tm > t):
+        return f"got up to {tm.max()}"
+    return None
+
+
+@given(
+    st.integers(0, 6).flatmap(lambda n: st.tuples(*[st.lists(_VALUES, min_size=n, max_size=n)] * 3))
+)
+@settings(max_examples=400, deadline=None, derandomize=True)
+def test_terrain_checks_refuse_exactly_what_the_elementwise_tests_refuse(arrays):
+    h, v, tm = arrays
+    want = _elementwise_refusal(5.5, h, v, tm)
+    try:
+        TerrainUpdate(0, 0, 5.5, list(range(len(h))), h, v, tm)
+    except ValueError as e:
+        assert want is not None and want in str(e), (str(e), want)
+    else:
+        assert want is None

@@ -104,10 +104,10 @@ def _vector(obj: object, attr: str, n: int) -> None:
     name = type(obj).__name__
     value = getattr(obj, attr)
     try:
-        v = tuple(float(x) for x in value)
+        v = tuple(map(float, value))
     except (TypeError, ValueError):
         raise ValueError(f"{name}.{attr}: expected {n} finite numbers, got {value!r}") from None
-    if len(v) != n or not all(math.isfinite(x) for x in v):
+    if len(v) != n or not all(map(math.isfinite, v)):
         raise ValueError(f"{name}.{attr}: expected {n} finite numbers, got {value!r}")
     object.__setattr__(obj, attr, v)
 
@@ -181,7 +181,7 @@ class TerrainUpdate:
         idx = np.asarray(self.flat_idx)
         if idx.ndim != 1:
             raise ValueError(f"TerrainUpdate.flat_idx: expected shape (K,), got {idx.shape}")
-        if idx.size and not np.issubdtype(idx.dtype, np.integer):
+        if idx.size and idx.dtype.kind not in "iu" and not np.issubdtype(idx.dtype, np.integer):
             raise ValueError("TerrainUpdate.flat_idx: expected integer cell indices")
         idx = idx.astype(np.int64)
         if idx.size and (idx.min() < 0 or idx.max() > 2**32 - 1):
@@ -195,17 +195,22 @@ class TerrainUpdate:
                 )
             arrays[name] = a
         h, v, tm = arrays["height"], arrays["variance"], arrays["time"]
-        if not np.all(np.isfinite(h) & (np.abs(h) < 32000.0)):
-            raise ValueError("TerrainUpdate.height: expected finite heights, |h| < 32000 m")
-        if np.any(np.isnan(v) | (v < 0)):
-            raise ValueError("TerrainUpdate.variance: expected variances >= 0 (inf: unknown)")
-        if not np.all(np.isfinite(tm)):
-            raise ValueError("TerrainUpdate.time: expected finite observation times")
-        if np.any(tm > self.t):
-            raise ValueError(
-                f"TerrainUpdate.time: observation times must not be after the message "
-                f"time t = {self.t}, got up to {tm.max()}"
-            )
+        # Each check by a reduction or two: NaN propagates through min and max and
+        # fails every comparison, so these refuse exactly what the elementwise tests
+        # would (an update is built for every send and every receipt).
+        if idx.size:
+            if not np.abs(h).max() < 32000.0:
+                raise ValueError("TerrainUpdate.height: expected finite heights, |h| < 32000 m")
+            if not v.min() >= 0:
+                raise ValueError("TerrainUpdate.variance: expected variances >= 0 (inf: unknown)")
+            first, last = tm.min(), tm.max()
+            if not (math.isfinite(first) and math.isfinite(last)):
+                raise ValueError("TerrainUpdate.time: expected finite observation times")
+            if last > self.t:
+                raise ValueError(
+                    f"TerrainUpdate.time: observation times must not be after the message "
+                    f"time t = {self.t}, got up to {last}"
+                )
         if not (_is_int(self.grid_id) and 0 <= self.grid_id <= 0xFFFF):
             raise ValueError(
                 f"TerrainUpdate.grid_id: expected an int in [0, 65535], got {self.grid_id!r}"

@@ -16,7 +16,7 @@ from swarmsearch.comms.messages import (
     StateReport,
     TerrainUpdate,
 )
-from swarmsearch.comms.network import LinkParams, SimulatedNetwork
+from swarmsearch.comms.network import LinkParams, SimulatedNetwork, _beyond, _queue_kind
 from swarmsearch.comms.presets import DEFAULT_PRESET, PRESETS, network_params
 from swarmsearch.errors import InputError, ParameterError
 from swarmsearch.mapping.height_map import HeightMap
@@ -80,6 +80,39 @@ def test_range_limit_uses_the_given_positions():
     assert nw.deliver(1.0, 2) == [b"g"]
     with pytest.raises(ValueError, match="positions: required"):
         net(2, range_m=10.0).send(0.0, 0, [b"x"])
+
+
+@pytest.mark.parametrize("dims", [2, 3])
+def test_range_test_is_numpys_norm_bit_for_bit(dims):
+    # The channel computes distances in Python floats; they must be numpy's norm.
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        n = int(rng.integers(2, 9))
+        p = rng.standard_normal((n, dims)) * 10.0 ** rng.uniform(-2, 4, (n, dims))
+        sender = int(rng.integers(n))
+        d = np.linalg.norm(p - p[sender], axis=1)
+        for r in (d[(sender + 1) % n], float(np.median(d)), *rng.uniform(0, d.max(), 3)):
+            want = (d > r).tolist()
+            assert _beyond(p.tolist(), sender, float(r)) == want
+            # the distance itself, not only the verdict at one range
+            assert (
+                _beyond(p.tolist(), sender, float(np.nextafter(r, -np.inf)))
+                == (d > np.nextafter(r, -np.inf)).tolist()
+            )
+
+
+def test_queue_kind_is_what_frame_info_says():
+    frames = [
+        *encode(TerrainUpdate(1, 3, 2.0, np.arange(60), np.zeros(60), np.ones(60), np.ones(60))),
+        *encode(StateReport(0, 1, 1.0, (1, 2, 3), (0, 0, 0), 0.0)),
+        b"\xfd" + bytes(11),
+        b"short",
+    ]
+    frames += [f[:k] for f in frames[:3] for k in (12, 15, 18, 23)]
+    for f in frames:
+        info = frame_info(f)
+        want = (None, True) if info is None else (info.msg_id, info.part == info.parts - 1)
+        assert _queue_kind(f) == want, f
 
 
 def test_burst_drains_at_the_bandwidth():

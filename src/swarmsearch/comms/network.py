@@ -59,10 +59,10 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from swarmsearch.comms.messages import StateReport, TerrainUpdate
-from swarmsearch.comms.wire import MAX_FRAME_BYTES, MSG_ID, frame_info
+from swarmsearch.comms.wire import _OFFSETS, _STX, FRAME_OVERHEAD_BYTES, MAX_FRAME_BYTES, MSG_ID
 from swarmsearch.validate import fail, nonnegative
 
 __all__ = ["LinkParams", "NodeCounters", "SimulatedNetwork"]
@@ -178,6 +178,47 @@ class NodeCounters:
         return self
 
 
+def _queue_kind(frame: bytes) -> tuple[int | None, bool]:
+    """``(msg_id, last)`` of a frame as :func:`~swarmsearch.comms.wire.frame_info` reads
+    them (``None`` and True for a frame it does not know), without building its record."""
+    if len(frame) < FRAME_OVERHEAD_BYTES or frame[0] != _STX:
+        return None, True
+    msg_id = frame[7] | (frame[8] << 8) | (frame[9] << 16)
+    offs = _OFFSETS.get(msg_id)
+    if offs is None or frame[5] == 0:
+        return None, True
+    if "parts" not in offs:
+        return msg_id, True
+    # frame_info zero-pads the payload the header announces (and the frame holds)
+    end = min(len(frame), 10 + frame[1])
+    k, m = 10 + offs["part"], 10 + offs["parts"]
+    part = frame[k] if k < end else 0
+    parts = frame[m] if m < end else 0
+    return msg_id, part == parts - 1
+
+
+def _beyond(positions: list[list[float]], sender: int, range_m: float) -> list[bool]:
+    """Whether each node is further than ``range_m`` from ``sender`` (3D or 2D).
+
+    The same floating-point operations as ``np.linalg.norm(p - p[sender], axis=1)``:
+    the differences, their squares summed left to right, the (correctly rounded)
+    square root; ``tests/comms/test_network.py`` checks the two agree bit for bit.
+    """
+    me = positions[sender]
+    out = []
+    if len(me) == 3:
+        x0, y0, z0 = me
+        for x, y, z in positions:
+            dx, dy, dz = x - x0, y - y0, z - z0
+            out.append(math.sqrt(dx * dx + dy * dy + dz * dz) > range_m)
+    else:
+        x0, y0 = me
+        for x, y in positions:
+            dx, dy = x - x0, y - y0
+            out.append(math.sqrt(dx * dx + dy * dy) > range_m)
+    return out
+
+
 class _Queued:
     __slots__ = ("frame", "last", "ready")
 
@@ -241,7 +282,8 @@ class SimulatedNetwork:
         self._rng = rng
         self._senders = [_Sender() for _ in range(n_nodes)]
         self._inbox: list[deque[tuple[float, bytes, bool]]] = [deque() for _ in range(n_nodes)]
-        self._positions: NDArray[np.float64] | None = None
+        # The latest positions, one list of 2 or 3 floats per node (checked on entry).
+        self._positions: list[list[float]] | None = None
         self._free_t = -math.inf  # when the channel is next free
         self._rr = 0  # round-robin pointer
         # The earliest head-of-queue ready time over all senders, or None when a queue
@@ -298,9 +340,7 @@ class SimulatedNetwork:
                 raise ValueError("frames: expected a sequence of non-empty bytes")
             frame = bytes(raw)
             size = len(frame)
-            info = frame_info(frame)
-            msg_id = info.msg_id if info is not None else None
-            last = info is None or info.part == info.parts - 1
+            msg_id, last = _queue_kind(frame)
             c.offered_frames += 1
             c.offered_bytes += size
             c.offered_messages += int(last)
@@ -370,6 +410,9 @@ class SimulatedNetwork:
 
     # -- internals -------------------------------------------------------------------
     def _check_time(self, t: float) -> None:
+        if type(t) is float and t >= self._t and t - t == 0.0:  # the common case: finite
+            self._t = t
+            return
         if isinstance(t, bool) or not isinstance(t, int | float) or not math.isfinite(t):
             raise ValueError(f"t: expected a finite time, got {t!r}")
         if t < self._t:
@@ -377,6 +420,8 @@ class SimulatedNetwork:
         self._t = float(t)
 
     def _check_node(self, i: int, what: str) -> None:
+        if type(i) is int and 0 <= i < self.n_nodes:
+            return
         if isinstance(i, bool) or not isinstance(i, int | np.integer) or not 0 <= i < self.n_nodes:
             raise ValueError(f"{what}: expected a node id in [0, {self.n_nodes}), got {i!r}")
 
@@ -387,9 +432,11 @@ class SimulatedNetwork:
                 f"positions: expected shape ({self.n_nodes}, 2) or ({self.n_nodes}, 3), "
                 f"got {p.shape}"
             )
-        if not np.all(np.isfinite(p)):
+        rows = p.tolist()
+        # Python floats from here on: a few nodes cost less than numpy's per-call setup.
+        if not all(math.isfinite(x) for row in rows for x in row):
             raise ValueError("positions: expected finite coordinates")
-        self._positions = p
+        self._positions = rows
 
     def _slot(self, s: _Sender, t: float) -> float:
         """Time from which this call's frames may go (the send rate limit)."""
@@ -469,10 +516,10 @@ class SimulatedNetwork:
         else:
             lost = np.full(n, p.loss_rate >= 1.0)
         if p.range_m is not None:
-            d = np.linalg.norm(self._positions - self._positions[sender], axis=1)
-            far = d > p.range_m
+            far = _beyond(self._positions, sender, p.range_m)
         else:
-            far = np.zeros(n, dtype=bool)
+            far = [False] * n
+        lost = lost.tolist()
         arrive = end + p.latency_s
         for r in range(n):
             if r == sender:

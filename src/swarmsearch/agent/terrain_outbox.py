@@ -109,7 +109,9 @@ class TerrainOutbox:
         idx = np.asarray(flat_idx)
         if idx.size == 0:
             return
-        if idx.ndim != 1 or not np.issubdtype(idx.dtype, np.integer):
+        if idx.ndim != 1 or (
+            idx.dtype.kind not in "iu" and not np.issubdtype(idx.dtype, np.integer)
+        ):
             raise ValueError(f"flat_idx: expected integer indices of shape (K,), got {idx.shape}")
         if idx.min() < 0 or idx.max() >= self._n_cells:
             raise ValueError(f"flat_idx: expected indices in [0, {self._n_cells})")
@@ -143,11 +145,24 @@ class TerrainOutbox:
         idx = np.fromiter(itertools.islice(self._pending, n), dtype=np.int64, count=n)
         h, var, tm = self._map.cells(idx)
         known = np.isfinite(h)  # always, for cells the map changed; a guard all the same
-        update = TerrainUpdate(
-            self.sender, seq, t, idx[known], h[known], var[known], tm[known], grid_id=self.grid_id
-        )
-        for i in idx.tolist():
-            del self._pending[i]
+        if known.all():  # the update copies its arrays: no need to index them first
+            update = TerrainUpdate(self.sender, seq, t, idx, h, var, tm, grid_id=self.grid_id)
+        else:
+            update = TerrainUpdate(
+                self.sender,
+                seq,
+                t,
+                idx[known],
+                h[known],
+                var[known],
+                tm[known],
+                grid_id=self.grid_id,
+            )
+        if n == len(self._pending):  # all of them (the budget mostly holds everything)
+            self._pending.clear()
+        else:
+            for i in idx.tolist():
+                del self._pending[i]
         self.updates_built += 1
         self.cells_built += update.n_cells
         return update

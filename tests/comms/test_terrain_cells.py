@@ -75,3 +75,27 @@ def test_grid_id_tells_grids_apart():
     }
     assert len(ids) == 4 and 0 not in ids
     assert grid_id(g) == grid_id(GridSpec((0.0, 0.0), 3.048, (50, 60)))
+
+
+def _ages_with_np_clip(time_ms, t_obs):
+    """The age codes as first written (np.clip), for the faster form to match."""
+    from swarmsearch.comms.terrain_cells import _decoded_times
+
+    code = np.clip(np.ceil((time_ms / 1000.0 - t_obs) / 0.1), 0, 2**16 - 1)
+    late = (_decoded_times(time_ms, code) > t_obs) & (code < 2**16 - 1)
+    code[late] += 1
+    return code.astype(np.uint16)
+
+
+@given(
+    st.integers(0, 2**32 - 1),
+    st.lists(st.floats(-1e4, 1e4) | st.sampled_from([0.0, -0.0, 0.05, 0.1]), max_size=40),
+)
+@settings(max_examples=300, deadline=None, derandomize=True)
+def test_age_codes_are_the_np_clip_ones(time_ms, offsets):
+    from swarmsearch.comms.terrain_cells import _ages
+
+    t_obs = time_ms / 1000.0 - np.asarray(offsets, dtype=np.float64)
+    got = _ages(time_ms, t_obs)
+    assert got.dtype == np.uint16
+    np.testing.assert_array_equal(got, _ages_with_np_clip(time_ms, t_obs))

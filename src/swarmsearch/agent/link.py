@@ -216,11 +216,12 @@ class AgentLink:
             if self.signing is not None:
                 f = self.signing.signer.sign_frames(f, t)
             frames.extend(f)
+            nbytes = sum(map(len, f))
             if terrain:
-                c.terrain_log.append((t, len(m.flat_idx), sum(len(x) for x in f)))
+                c.terrain_log.append((t, len(m.flat_idx), nbytes))
             c.messages_sent += 1
             c.frames_sent += len(f)
-            c.bytes_offered += sum(len(x) for x in f)
+            c.bytes_offered += nbytes
         return frames
 
 

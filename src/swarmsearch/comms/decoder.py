@@ -312,6 +312,8 @@ class Decoder:
     @property
     def error_count(self) -> int:
         """Total refused candidates, all reasons but ``"own"``."""
+        if not self.errors:  # asked after every delivery; mostly nothing was refused
+            return 0
         return sum(n for r, n in self.errors.items() if r != "own")
 
     # -- input -----------------------------------------------------------------------

@@ -104,7 +104,9 @@ def sigma_codes(variance: NDArray[np.float64]) -> NDArray[np.uint8]:
 def _ages(time_ms: int, t_obs: NDArray[np.float64]) -> NDArray[np.uint16]:
     t_msg = time_ms / 1000.0
     code = np.ceil((t_msg - t_obs) / AGE_STEP_S)
-    code = np.clip(code, 0, _MAX_AGE_CODE)
+    # np.clip's bounds by two ufuncs (np.clip's wrapper costs more than the work);
+    # the codes are finite, and a zero's sign does not survive the cast below
+    code = np.minimum(np.maximum(code, 0.0), float(_MAX_AGE_CODE))
     # Floating point may leave the decoded time a hair after the true one; one more
     # step restores "never later".
     late = (_decoded_times(time_ms, code) > t_obs) & (code < _MAX_AGE_CODE)

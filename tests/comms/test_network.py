@@ -238,6 +238,23 @@ def test_send_rate_limit_groups_sends_into_slots():
     }
 
 
+def test_loss_draws_are_random_n_per_frame():
+    # n draws per transmitted frame, node by node: the stream of rng.random(n).
+    n, frames = 4, 60
+    nw = net(n, seed=9, loss_rate=0.5)
+    for k in range(frames):
+        nw.send(k * 0.1, k % n, [b"f%d" % k])
+    nw.deliver(frames * 0.1, 0)
+    ref = np.random.default_rng(9)
+    lost = np.zeros(n, dtype=int)
+    for k in range(frames):
+        draws = ref.random(n) < 0.5
+        draws[k % n] = False  # the sender's own draw is taken and ignored
+        lost += draws
+    assert [c.lost_frames for c in nw.counters] == lost.tolist()
+    assert nw.generator_state() == ref.bit_generator.state
+
+
 def test_none_preset_delivers_nothing():
     nw = SimulatedNetwork(network_params("none"), 3, np.random.default_rng(0))
     for k in range(50):

@@ -83,16 +83,24 @@ def _check_header(obj: object) -> None:
         raise ValueError(f"{name}.seq: expected an int in [0, {_MAX_SEQ}], got {seq!r}")
     if not (_is_real(t) and 0.0 <= t <= MAX_TIME_S):
         raise ValueError(f"{name}.t: expected a time in [0, {MAX_TIME_S}] s, got {t!r}")
-    object.__setattr__(obj, "sender", int(sender))
-    object.__setattr__(obj, "seq", int(seq))
-    object.__setattr__(obj, "t", float(t))
+    # Normalised to plain int and float (already so for nearly every message)
+    if type(sender) is not int:
+        object.__setattr__(obj, "sender", int(sender))
+    if type(seq) is not int:
+        object.__setattr__(obj, "seq", int(seq))
+    if type(t) is not float:
+        object.__setattr__(obj, "t", float(t))
 
 
 def _is_int(x: object) -> bool:
+    if type(x) is int:  # the common case first: isinstance of a union costs more
+        return True
     return isinstance(x, int | np.integer) and not isinstance(x, bool)
 
 
 def _is_real(x: object) -> bool:
+    if type(x) is float:
+        return math.isfinite(x)
     return (
         isinstance(x, int | float | np.integer | np.floating)
         and not isinstance(x, bool)
@@ -118,7 +126,8 @@ def _scalar(obj: object, attr: str, *, low: float | None = None) -> None:
     if not _is_real(value) or (low is not None and value < low):
         bound = "" if low is None else f" >= {low}"
         raise ValueError(f"{name}.{attr}: expected a finite number{bound}, got {value!r}")
-    object.__setattr__(obj, attr, float(value))
+    if type(value) is not float:
+        object.__setattr__(obj, attr, float(value))
 
 
 def _building_id(obj: object, attr: str, *, optional: bool = False) -> None:

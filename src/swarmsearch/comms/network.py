@@ -512,14 +512,16 @@ class SimulatedNetwork:
         p = self.params
         n = self.n_nodes
         if 0.0 < p.loss_rate < 1.0:
-            lost = self._rng.random(n) < p.loss_rate
+            # One draw per node, as random(n) would make them (the same stream, value
+            # for value), as Python floats: cheaper for a team of a few.
+            draw, rate = self._rng.random, p.loss_rate
+            lost = [draw() < rate for _ in range(n)]
         else:
-            lost = np.full(n, p.loss_rate >= 1.0)
+            lost = [p.loss_rate >= 1.0] * n
         if p.range_m is not None:
             far = _beyond(self._positions, sender, p.range_m)
         else:
             far = [False] * n
-        lost = lost.tolist()
         arrive = end + p.latency_s
         for r in range(n):
             if r == sender:

@@ -21,7 +21,7 @@ from swarmsearch.comms.messages import (
     StateReport,
     TerrainUpdate,
 )
-from swarmsearch.comms.terrain_cells import TERRAIN_CELLS_PER_FRAME, grid_id
+from swarmsearch.comms.terrain_cells import _CELL, TERRAIN_CELLS_PER_FRAME, grid_id
 from swarmsearch.comms.wire import COMPONENT_ID, DecodeError
 from swarmsearch.geometry.grid import GridSpec
 
@@ -200,6 +200,36 @@ def test_a_valid_frame_with_impossible_contents_is_malformed():
     got = d.feed(bad_mode + nan_state + bad_parts + too_many + follow)
     assert d.errors == {"malformed": 4}
     assert [type(m) for m in got] == [SearchClaim]  # scanning went on after them
+
+
+@pytest.mark.parametrize(
+    "ref, code, ok",
+    [
+        (30688, 65535, True),  # 31998.7 m: the highest reference never looked at
+        (30689, 65535, True),  # 31999.7 m
+        (30690, 65535, False),  # 32000.7 m
+        (30690, 0, True),
+        (32767, 0, False),
+        (-31999, 0, True),
+        (-32000, 0, False),  # |h| = 32000 m
+        (-32000, 1, True),
+        (-32768, 65535, True),  # -31457.3 m
+    ],
+)
+def test_terrain_heights_at_the_ends_of_the_reference_range(ref, code, ok):
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=COMPONENT_ID)
+    cell = np.zeros(1, dtype=_CELL)
+    cell["idx"], cell["h"], cell["age"], cell["sigma"] = 7, code, 0, 10
+    cells = cell.tobytes().ljust(234, b"\0")
+    frame = mavlink.MAVLink_swarmsearch_terrain_message(1, 0, 1000, 0, 1, 1, 0, ref, cells).pack(
+        mav
+    )
+    d = Decoder()
+    got = d.feed_frames([frame])
+    if ok:
+        assert d.errors == {} and got[0].height[0] == ref + 0.02 * code
+    else:
+        assert d.errors == {"malformed": 1} and got == []
 
 
 def test_own_foreign_sender_and_grid_filters():

@@ -195,12 +195,21 @@ def _check_parts(m: mavlink.MAVLink_message, capacity: int) -> None:
         )
 
 
+# Reference heights (int16, m) whose fragment cannot hold a height of 32000 m or more
+# in magnitude: the lowest is ref itself, the highest ref + 0.02 m * 65535 < 32000.
+_SAFE_REF = (-31999, 30688)
+
+
 def _parse_terrain(m, sender: int, seq: int, time_ms: int) -> _Fragment:
     _check_parts(m, TERRAIN_CELLS_PER_FRAME)
     rec = np.frombuffer(bytes(m.cells), dtype=_CELL, count=m.count)
-    height = m.height_ref + HEIGHT_STEP_M * rec["h"].astype(np.float64)
-    if height.size and np.abs(height).max() >= 32000.0:  # (finite: codes and ref)
-        raise DecodeError("malformed", "height beyond 32000 m")
+    ref = m.height_ref
+    height = ref + HEIGHT_STEP_M * rec["h"]  # float64 (the codes convert exactly)
+    # A fragment spans ref .. ref + 1310.7 m: only a reference near the int16 ends
+    # can reach 32000 m, and only then are the heights looked at.
+    if not _SAFE_REF[0] <= ref <= _SAFE_REF[1]:
+        if height.size and np.abs(height).max() >= 32000.0:  # (finite: codes and ref)
+            raise DecodeError("malformed", "height beyond 32000 m")
     cells = (
         rec["idx"].astype(np.int64),
         height,

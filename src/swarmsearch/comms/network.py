@@ -426,7 +426,12 @@ class SimulatedNetwork:
             raise ValueError(f"{what}: expected a node id in [0, {self.n_nodes}), got {i!r}")
 
     def _set_positions(self, positions: ArrayLike) -> None:
-        p = np.array(positions, dtype=np.float64)
+        # Only the values are kept (as Python floats, below), so an array of floats
+        # is read as it is; anything else is converted, as before.
+        if type(positions) is np.ndarray and positions.dtype == np.float64:
+            p = positions
+        else:
+            p = np.array(positions, dtype=np.float64)
         if p.ndim != 2 or p.shape[0] != self.n_nodes or p.shape[1] not in (2, 3):
             raise ValueError(
                 f"positions: expected shape ({self.n_nodes}, 2) or ({self.n_nodes}, 3), "
@@ -434,7 +439,11 @@ class SimulatedNetwork:
             )
         rows = p.tolist()
         # Python floats from here on: a few nodes cost less than numpy's per-call setup.
-        if not all(math.isfinite(x) for row in rows for x in row):
+        # A finite sum means every coordinate is finite (inf and NaN carry through a
+        # sum); only a sum that is not (or overflowed) needs the values one by one.
+        if not math.isfinite(sum(map(sum, rows))) and not all(
+            math.isfinite(x) for row in rows for x in row
+        ):
             raise ValueError("positions: expected finite coordinates")
         self._positions = rows
 

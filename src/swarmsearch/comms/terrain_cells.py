@@ -115,7 +115,8 @@ def _ages(time_ms: int, t_obs: NDArray[np.float64]) -> NDArray[np.uint16]:
 
 
 def _decoded_times(time_ms: int, code: NDArray) -> NDArray[np.float64]:
-    return time_ms / 1000.0 - AGE_STEP_S * code.astype(np.float64)
+    # (integer codes convert to float64 exactly inside the product)
+    return time_ms / 1000.0 - AGE_STEP_S * np.asarray(code)
 
 
 # ---------------------------------------------------------------------------------------

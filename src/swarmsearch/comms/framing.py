@@ -20,6 +20,7 @@ pymavlink. ``tests/comms/test_framing.py`` checks both against pymavlink.
 from __future__ import annotations
 
 import struct
+from collections import namedtuple
 from operator import itemgetter
 
 from swarmsearch.comms.dialect import mavlink
@@ -89,44 +90,52 @@ class PlainFields:
     It answers what :func:`swarmsearch.comms.decoder._convert` asks of a message: the
     fields by name (``time_ms``, ``x``, ``cells``...; the terrain ``cells`` as bytes
     rather than a list of ints) and ``get_msgId``, ``get_srcSystem``,
-    ``get_srcComponent``.
+    ``get_srcComponent``. Each message type has its own subclass, a named tuple of
+    its fields and the header's ``mav_system`` and ``mav_component``.
     """
 
-    def __init__(self, msg_id: int, system: int, component: int, names, values) -> None:
-        self._msg_id = msg_id
-        self._system = system
-        self._component = component
-        self.__dict__.update(zip(names, values, strict=True))
+    __slots__ = ()
+    msg_id = 0
+    mav_system: int
+    mav_component: int
 
     def get_msgId(self) -> int:
-        return self._msg_id
+        return self.msg_id
 
     def get_srcSystem(self) -> int:
-        return self._system
+        return self.mav_system
 
     def get_srcComponent(self) -> int:
-        return self._component
+        return self.mav_component
+
+
+def _fields_type(cls: type[mavlink.MAVLink_message]) -> type[PlainFields]:
+    fields = namedtuple(cls.msgname, (*cls.fieldnames, "mav_system", "mav_component"))
+    return type(
+        f"{cls.__name__}_fields", (PlainFields, fields), {"__slots__": (), "msg_id": cls.id}
+    )
 
 
 class _Layout:
     """How to read one message type's payload (its fields in pymavlink's order)."""
 
-    __slots__ = ("crc_extra", "get", "names", "size", "unpack")
+    __slots__ = ("crc_extra", "fields", "get", "size", "unpack")
 
     def __init__(self, cls: type[mavlink.MAVLink_message]) -> None:
         self.crc_extra = bytes((cls.crc_extra,))
-        self.names = tuple(cls.fieldnames)
+        names = cls.fieldnames
+        self.fields = _fields_type(cls)
         if cls.id == _TERRAIN_ID:
             # The preamble fields, then the cell records as one bytes object.
             fixed = struct.Struct("<" + cls.native_format[1:-1].decode())
             wire = cls.ordered_fieldnames[:-1]
             self.unpack = fixed.unpack_from
             self.size = cls.unpacker.size
-            self.get = itemgetter(*(wire.index(n) for n in self.names[:-1]))
+            self.get = itemgetter(*(wire.index(n) for n in names[:-1]))
         else:
             self.unpack = cls.unpacker.unpack_from
             self.size = cls.unpacker.size
-            self.get = itemgetter(*(cls.ordered_fieldnames.index(n) for n in self.names))
+            self.get = itemgetter(*(cls.ordered_fieldnames.index(n) for n in names))
 
 
 # Fixed-size messages (no arrays) and the terrain fragment; not the building list.
@@ -176,5 +185,5 @@ def plain_fields(frame: bytes) -> PlainFields | None:
         payload = payload.ljust(lay.size, b"\0")
     values = lay.get(lay.unpack(payload))
     if msg_id == _TERRAIN_ID:
-        values = (*values, payload[_TERRAIN_PREAMBLE : lay.size])
-    return PlainFields(msg_id, frame[5], frame[6], lay.names, values)
+        return lay.fields(*values, payload[_TERRAIN_PREAMBLE : lay.size], frame[5], frame[6])
+    return lay.fields(*values, frame[5], frame[6])

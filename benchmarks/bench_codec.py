@@ -9,8 +9,13 @@ scans batched. Each update is encoded to MAVLink 2 frames and decoded back with 
 fresh :class:`~swarmsearch.comms.codec.Decoder` (datagram mode, as from the network).
 A state report (the other frequent message) is timed the same way.
 
-Reported: messages/s and wire MB/s for encode, decode and both; bytes on the wire per
-cell; and how many changed cells per second fit the two link presets.
+Decoding is memoised by the frames' bytes across decoders (every receiver of a
+broadcast gets the same frame), so ``dec msg/s`` times a receiver after the first;
+``cold msg/s`` empties the memo first: the first receiver, and all a two-aircraft team
+ever does.
+
+Reported: messages/s and wire MB/s for encode, decode (memoised and cold) and both;
+bytes on the wire per cell; and how many changed cells per second fit the two link presets.
 
 Run: ``.venv/bin/python benchmarks/bench_codec.py [--repeat N]``
 """
@@ -29,6 +34,7 @@ from swarmsearch.comms import (
     TerrainUpdate,
     encode,
 )
+from swarmsearch.comms import decoder as _decoder
 
 GRID_CELLS = 100 * 100
 SIZES = (50, 200, 500, 1500)
@@ -59,6 +65,12 @@ def timed(fn, repeat: int) -> float:
     return best
 
 
+def cold_decode(frames: list[bytes]) -> list:
+    """Decode with the parse memo emptied first (what the first receiver pays)."""
+    _decoder._PARSED.clear()
+    return Decoder().feed_frames(frames)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=50, help="calls per timing run")
@@ -67,7 +79,8 @@ def main() -> None:
 
     print(
         f"{'message':>22} {'frames':>6} {'bytes':>6} {'B/cell':>6} "
-        f"{'enc msg/s':>10} {'dec msg/s':>10} {'both msg/s':>10} {'both MB/s':>9}"
+        f"{'enc msg/s':>10} {'dec msg/s':>10} {'cold msg/s':>10} {'both msg/s':>10} "
+        f"{'both MB/s':>9}"
     )
     for n in SIZES:
         msg = terrain_update(n, rng, seq=n)
@@ -77,10 +90,11 @@ def main() -> None:
         assert back.n_cells == n
         t_enc = timed(lambda msg=msg: encode(msg), args.repeat)
         t_dec = timed(lambda frames=frames: Decoder().feed_frames(frames), args.repeat)
+        t_cold = timed(lambda frames=frames: cold_decode(frames), args.repeat)
         both = t_enc + t_dec
         print(
             f"{f'terrain, {n} cells':>22} {len(frames):>6} {nbytes:>6} {nbytes / n:>6.2f} "
-            f"{1 / t_enc:>10.0f} {1 / t_dec:>10.0f} {1 / both:>10.0f} "
+            f"{1 / t_enc:>10.0f} {1 / t_dec:>10.0f} {1 / t_cold:>10.0f} {1 / both:>10.0f} "
             f"{nbytes / both / 1e6:>9.2f}"
         )
 
@@ -88,10 +102,12 @@ def main() -> None:
     sf = encode(state)
     t_enc = timed(lambda: encode(state), args.repeat * 20)
     t_dec = timed(lambda: Decoder().feed_frames(sf), args.repeat * 20)
+    t_cold = timed(lambda: cold_decode(sf), args.repeat * 20)
     both = t_enc + t_dec
     print(
         f"{'state report':>22} {1:>6} {len(sf[0]):>6} {'':>6} {1 / t_enc:>10.0f} "
-        f"{1 / t_dec:>10.0f} {1 / both:>10.0f} {len(sf[0]) / both / 1e6:>9.2f}"
+        f"{1 / t_dec:>10.0f} {1 / t_cold:>10.0f} {1 / both:>10.0f} "
+        f"{len(sf[0]) / both / 1e6:>9.2f}"
     )
 
     full = encode(terrain_update(26 * 50, rng, seq=1))

@@ -489,8 +489,14 @@ class SimulatedNetwork:
         bw = self.params.bandwidth_bps
         while True:
             first = self._first_ready
-            if first is None:
-                first = self._first_ready = min(sd.head_ready() for sd in senders)
+            if first is None:  # the earliest head of any queue (head_ready, inlined)
+                first = math.inf
+                for sd in senders:
+                    if sd.control and sd.control[0].ready < first:
+                        first = sd.control[0].ready
+                    if sd.bulk and sd.bulk[0].ready < first:
+                        first = sd.bulk[0].ready
+                self._first_ready = first
             if first == math.inf:
                 return
             start = max(self._free_t, first)

@@ -166,6 +166,10 @@ def _fragments(
     k = TERRAIN_CELLS_PER_FRAME
     if n == 0:
         return None, [(0, 0)], [0]
+    if n <= k:  # one fragment (most updates): _fits_span itself, no per-run arrays
+        if _fits_span(height):
+            return None, [(0, n)], [math.floor(float(height.min()))]
+        return _regrouped(height)
     starts = np.arange(0, n, k)
     low = np.floor(np.minimum.reduceat(height, starts))
     high = np.maximum.reduceat(height, starts)
@@ -173,6 +177,13 @@ def _fragments(
     if np.all(np.round((high - low) / HEIGHT_STEP_M) <= _HEIGHT_SPAN_CODES):
         bounds = [(s, min(s + k, n)) for s in range(0, n, k)]
         return None, bounds, low.astype(np.int64).tolist()
+    return _regrouped(height)
+
+
+def _regrouped(
+    height: NDArray[np.float64],
+) -> tuple[NDArray[np.int64], list[tuple[int, int]], list[int]]:
+    """:func:`_fragments` of cells regrouped by height (over 1.3 km of relief)."""
     groups = _terrain_groups(height)
     ends = np.cumsum([g.size for g in groups]).tolist()
     bounds = list(zip([0, *ends[:-1]], ends, strict=True))

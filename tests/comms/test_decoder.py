@@ -326,6 +326,45 @@ def test_a_frame_parsed_once_is_judged_by_each_receiver_on_its_own():
     assert bytes(bad) not in dec._PARSED
 
 
+def _columns(u: TerrainUpdate) -> list:
+    return [u.flat_idx, u.height, u.variance, u.time]
+
+
+def test_every_receiver_of_cached_fragments_gets_the_same_cells():
+    # The first receiver to reassemble makes the fragments' arrays; the others (a
+    # partial update among them) reassemble from those: the same cells, bit for bit.
+    from swarmsearch.comms import decoder as dec
+
+    u = TerrainUpdate(
+        2,
+        9,
+        30.0,
+        np.arange(70) * 5,
+        np.r_[np.linspace(-31000.0, 31000.0, 35), np.linspace(3.0, 9.0, 35)],
+        np.geomspace(1e-4, 5.0, 70),
+        np.linspace(20.0, 30.0, 70),
+    )
+    frames = encode(u)
+    assert len(frames) > 3  # regrouped by height: the fragments' references differ
+    dec._PARSED.clear()
+    fresh = Decoder().feed_frames(frames)[0]
+    gap = frames[:1] + frames[2:]  # one fragment lost: a partial update at flush
+    dec._PARSED.clear()
+    d = Decoder()
+    d.feed_frames(gap)
+    fresh_gap = d.flush()[0]
+    dec._PARSED.clear()
+    first = Decoder().feed_frames(frames)[0]  # makes every fragment's arrays
+    again = Decoder().feed_frames(frames)[0]
+    d = Decoder()
+    d.feed_frames(gap)
+    partial = d.flush()[0]
+    for got, want in [(first, fresh), (again, fresh), (partial, fresh_gap)]:
+        for a, b in zip(_columns(got), _columns(want), strict=True):
+            assert a.dtype == b.dtype and a.tobytes() == b.tobytes()
+    assert partial.n_cells < u.n_cells
+
+
 def test_the_parse_cache_stays_bounded():
     from swarmsearch.comms import decoder as dec
 

@@ -26,6 +26,7 @@ from collections.abc import Collection, Iterable
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from swarmsearch.comms.dialect import mavlink
 from swarmsearch.comms.framing import PlainFields, plain_fields
@@ -76,6 +77,25 @@ class _Fragment:
     data: object
 
 
+class _Cells:
+    """A terrain fragment's cells: its packed records, and their arrays once made.
+
+    Shared through the parse cache by every receiver of the frame: the first one to
+    reassemble an update makes the arrays (:func:`_terrain_cells`, all fragments at
+    once) and leaves each fragment its share, so the next reassembles by
+    concatenation. The arrays are never written (an update copies them).
+    """
+
+    __slots__ = ("arrays", "count", "records", "ref", "time_ms")
+
+    def __init__(self, records: bytes, ref: int, count: int, time_ms: int) -> None:
+        self.records = records
+        self.ref = ref
+        self.count = count
+        self.time_ms = time_ms
+        self.arrays: tuple[NDArray, ...] | None = None
+
+
 @dataclass
 class _Pending:
     first: _Fragment
@@ -89,9 +109,9 @@ _PARSER = mavlink.MAVLink(None)
 # simulator's single process held 32 aircraft to a third of real time on this alone).
 # So the parse (pymavlink's checks, then the conversion to our message) is memoised by
 # the bytes, across decoders. Only what is shared is cached: the messages are frozen
-# and a fragment's arrays are never written (reassembly concatenates them into new
-# ones); everything a receiver decides (own frames, senders, grid, duplicates,
-# reassembly, the counters) stays per decoder. Refused frames are not cached. Bounded
+# and a fragment holds bytes and numbers (reassembly makes new arrays); everything a
+# receiver decides (own frames, senders, grid, duplicates, reassembly, the counters)
+# stays per decoder. Refused frames are not cached. Bounded
 # and first-in-first-out, so memory stays flat and the order of eviction is fixed.
 _PARSED: dict[bytes, Message | _Fragment] = {}
 _PARSED_MAX = 4096
@@ -201,22 +221,53 @@ _SAFE_REF = (-31999, 30688)
 
 
 def _parse_terrain(m, sender: int, seq: int, time_ms: int) -> _Fragment:
+    """A terrain fragment, checked; its cells stay packed records until reassembly
+    (:func:`_terrain_cells` converts all fragments of an update at once)."""
     _check_parts(m, TERRAIN_CELLS_PER_FRAME)
-    rec = np.frombuffer(bytes(m.cells), dtype=_CELL, count=m.count)
+    count = m.count
+    records = bytes(m.cells)[: count * _CELL.itemsize]
     ref = m.height_ref
-    height = ref + HEIGHT_STEP_M * rec["h"]  # float64 (the codes convert exactly)
     # A fragment spans ref .. ref + 1310.7 m: only a reference near the int16 ends
     # can reach 32000 m, and only then are the heights looked at.
     if not _SAFE_REF[0] <= ref <= _SAFE_REF[1]:
+        height = ref + HEIGHT_STEP_M * np.frombuffer(records, dtype=_CELL)["h"]
         if height.size and np.abs(height).max() >= 32000.0:  # (finite: codes and ref)
             raise DecodeError("malformed", "height beyond 32000 m")
-    cells = (
+    cells = _Cells(records, ref, count, time_ms)
+    return _Fragment(_TERRAIN_ID, sender, seq, time_ms / 1000.0, m.part, m.parts, m.grid_id, cells)
+
+
+def _terrain_cells(parts: list[_Cells]) -> tuple[NDArray, ...]:
+    """``(flat_idx, height, variance, time)`` of terrain fragments, in their order.
+
+    Each value as the fragment's own: ``height = ref + 0.02 m * code`` with the
+    fragment's reference, ``time = time_ms / 1000 - 0.1 s * code``. Made once per
+    fragment (see :class:`_Cells`).
+    """
+    if all(p.arrays is not None for p in parts):
+        if len(parts) == 1:
+            return parts[0].arrays
+        return tuple(np.concatenate([p.arrays[c] for p in parts]) for c in range(4))
+    rec = np.frombuffer(b"".join(p.records for p in parts), dtype=_CELL)
+    if len(parts) == 1:
+        ref = parts[0].ref
+    else:  # each cell its fragment's reference (exact in float64, as the int is)
+        refs = np.array([p.ref for p in parts], dtype=np.float64)
+        ref = np.repeat(refs, [p.count for p in parts])
+    height = ref + HEIGHT_STEP_M * rec["h"]  # float64 (the codes convert exactly)
+    time_ms = parts[0].time_ms  # the same in every fragment of a message (its t)
+    cols = (
         rec["idx"].astype(np.int64),
         height,
         _VAR_OF_CODE[rec["sigma"]],
         _decoded_times(time_ms, rec["age"]),
     )
-    return _Fragment(_TERRAIN_ID, sender, seq, time_ms / 1000.0, m.part, m.parts, m.grid_id, cells)
+    start = 0
+    for p in parts:
+        end = start + p.count
+        p.arrays = tuple(a[start:end] for a in cols)
+        start = end
+    return cols
 
 
 def _parse_buildings(m, sender: int, seq: int, t: float) -> _Fragment:
@@ -509,12 +560,7 @@ class Decoder:
         if f.msg_id == _TERRAIN_ID:
             if not complete:
                 self.partial_updates += 1
-            # The update copies its arrays, so a lone fragment's are passed as they are
-            # (they stay unwritten in the parse cache).
-            if len(parts) == 1:
-                cols = list(parts[0])
-            else:
-                cols = [np.concatenate([p[c] for p in parts]) for c in range(4)]
+            cols = _terrain_cells(parts)
             msg = TerrainUpdate(f.sender, f.seq, f.t, *cols, grid_id=f.key_extra)
         else:
             if not complete:

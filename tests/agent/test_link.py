@@ -134,3 +134,18 @@ def test_forged_frames_change_nothing_the_agent_does():
     fooled = _agent()
     assert _fly(fooled, lambda t: _lies(genuine, t)) != clean
     assert fooled.mission.sighting is not None
+
+
+def test_arrays_for_position_and_velocity_give_the_same_frames():
+    # The agent may hand its estimate's arrays as they are: they are read only when a
+    # state report is due, into the same floats as a tuple of them.
+    pos, vel = np.array([1.0, 2.0, 22.9]) / 3.0, np.array([0.1, -0.2, 0.3]) * 7.0
+    a, b = _link(0, None), _link(0, None)
+    for k in range(12):
+        t = 0.1 * k
+        kw = dict(heading=0.3, mode="MAP", aimpoint=(5.0, 5.0), claim=None)
+        got = a.frames(t, position=pos * k, velocity=vel, **kw)
+        want = b.frames(
+            t, position=tuple(float(x) for x in pos * k), velocity=tuple(map(float, vel)), **kw
+        )
+        assert got == want

@@ -32,6 +32,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from numpy.typing import ArrayLike
+
 from swarmsearch.agent.counters import AgentCounters
 from swarmsearch.agent.terrain_outbox import TerrainOutbox
 from swarmsearch.comms import messages as msg
@@ -168,14 +170,32 @@ class AgentLink:
         self,
         t: float,
         *,
-        position: tuple[float, float, float],
-        velocity: tuple[float, float, float],
+        position: ArrayLike,
+        velocity: ArrayLike,
         heading: float,
         mode: str,
         aimpoint: tuple[float, float] | None,
         claim: int | None,
     ) -> list[bytes]:
-        """The frames due at time ``t``, highest priority first."""
+        """The frames due at time ``t``, highest priority first.
+
+        Parameters
+        ----------
+        t : float
+            Now, s.
+        position, velocity : array_like of 3 float
+            Own-ship ENU position (m) and velocity (m/s); a tuple or the estimate's
+            arrays as they are: they are read (into floats) only when a state report
+            is due, at ``state_rate_hz``, not every call.
+        heading : float
+            Yaw, rad.
+        mode : str
+            The current mode's name.
+        aimpoint : (float, float) or None
+            The mapping aimpoint, m, if any.
+        claim : int or None
+            The claimed building id, if any.
+        """
         s = self.schedule
         out: list[msg.Message] = []
         if t >= self._next_state:

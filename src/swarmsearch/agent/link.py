@@ -221,7 +221,8 @@ class AgentLink:
                 else:
                     out.append(_with_seq(message, self.seq(), t))
                 entry[1], entry[2] = left - 1, t + (s.repeat_s if period is None else period)
-        self._repeats = [e for e in self._repeats if e[1] > 0]
+        if self._repeats:
+            self._repeats = [e for e in self._repeats if e[1] > 0]
         if t >= self._next_terrain:
             self._next_terrain = t + s.terrain_period_s
             update = self.terrain.build(t, self.seq(), max_bytes=s.terrain_budget_bytes)

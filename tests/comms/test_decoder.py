@@ -21,7 +21,7 @@ from swarmsearch.comms.messages import (
     StateReport,
     TerrainUpdate,
 )
-from swarmsearch.comms.terrain_cells import TERRAIN_CELLS_PER_FRAME, grid_id
+from swarmsearch.comms.terrain_cells import _CELL, TERRAIN_CELLS_PER_FRAME, grid_id
 from swarmsearch.comms.wire import COMPONENT_ID, DecodeError
 from swarmsearch.geometry.grid import GridSpec
 
@@ -202,6 +202,36 @@ def test_a_valid_frame_with_impossible_contents_is_malformed():
     assert [type(m) for m in got] == [SearchClaim]  # scanning went on after them
 
 
+@pytest.mark.parametrize(
+    "ref, code, ok",
+    [
+        (30688, 65535, True),  # 31998.7 m: the highest reference never looked at
+        (30689, 65535, True),  # 31999.7 m
+        (30690, 65535, False),  # 32000.7 m
+        (30690, 0, True),
+        (32767, 0, False),
+        (-31999, 0, True),
+        (-32000, 0, False),  # |h| = 32000 m
+        (-32000, 1, True),
+        (-32768, 65535, True),  # -31457.3 m
+    ],
+)
+def test_terrain_heights_at_the_ends_of_the_reference_range(ref, code, ok):
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=COMPONENT_ID)
+    cell = np.zeros(1, dtype=_CELL)
+    cell["idx"], cell["h"], cell["age"], cell["sigma"] = 7, code, 0, 10
+    cells = cell.tobytes().ljust(234, b"\0")
+    frame = mavlink.MAVLink_swarmsearch_terrain_message(1, 0, 1000, 0, 1, 1, 0, ref, cells).pack(
+        mav
+    )
+    d = Decoder()
+    got = d.feed_frames([frame])
+    if ok:
+        assert d.errors == {} and got[0].height[0] == ref + 0.02 * code
+    else:
+        assert d.errors == {"malformed": 1} and got == []
+
+
 def test_own_foreign_sender_and_grid_filters():
     own = encode(ModeReport(3, 0, 1.0, "MAP"))
     other = encode(ModeReport(4, 0, 1.0, "MAP"))
@@ -294,6 +324,45 @@ def test_a_frame_parsed_once_is_judged_by_each_receiver_on_its_own():
     bad[-1] ^= 0xFF
     assert first.feed_frames([bytes(bad)]) == [] and first.errors == {"crc": 1}
     assert bytes(bad) not in dec._PARSED
+
+
+def _columns(u: TerrainUpdate) -> list:
+    return [u.flat_idx, u.height, u.variance, u.time]
+
+
+def test_every_receiver_of_cached_fragments_gets_the_same_cells():
+    # The first receiver to reassemble makes the fragments' arrays; the others (a
+    # partial update among them) reassemble from those: the same cells, bit for bit.
+    from swarmsearch.comms import decoder as dec
+
+    u = TerrainUpdate(
+        2,
+        9,
+        30.0,
+        np.arange(70) * 5,
+        np.r_[np.linspace(-31000.0, 31000.0, 35), np.linspace(3.0, 9.0, 35)],
+        np.geomspace(1e-4, 5.0, 70),
+        np.linspace(20.0, 30.0, 70),
+    )
+    frames = encode(u)
+    assert len(frames) > 3  # regrouped by height: the fragments' references differ
+    dec._PARSED.clear()
+    fresh = Decoder().feed_frames(frames)[0]
+    gap = frames[:1] + frames[2:]  # one fragment lost: a partial update at flush
+    dec._PARSED.clear()
+    d = Decoder()
+    d.feed_frames(gap)
+    fresh_gap = d.flush()[0]
+    dec._PARSED.clear()
+    first = Decoder().feed_frames(frames)[0]  # makes every fragment's arrays
+    again = Decoder().feed_frames(frames)[0]
+    d = Decoder()
+    d.feed_frames(gap)
+    partial = d.flush()[0]
+    for got, want in [(first, fresh), (again, fresh), (partial, fresh_gap)]:
+        for a, b in zip(_columns(got), _columns(want), strict=True):
+            assert a.dtype == b.dtype and a.tobytes() == b.tobytes()
+    assert partial.n_cells < u.n_cells
 
 
 def test_the_parse_cache_stays_bounded():

@@ -32,6 +32,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from numpy.typing import ArrayLike
+
 from swarmsearch.agent.counters import AgentCounters
 from swarmsearch.agent.terrain_outbox import TerrainOutbox
 from swarmsearch.comms import messages as msg
@@ -168,14 +170,32 @@ class AgentLink:
         self,
         t: float,
         *,
-        position: tuple[float, float, float],
-        velocity: tuple[float, float, float],
+        position: ArrayLike,
+        velocity: ArrayLike,
         heading: float,
         mode: str,
         aimpoint: tuple[float, float] | None,
         claim: int | None,
     ) -> list[bytes]:
-        """The frames due at time ``t``, highest priority first."""
+        """The frames due at time ``t``, highest priority first.
+
+        Parameters
+        ----------
+        t : float
+            Now, s.
+        position, velocity : array_like of 3 float
+            Own-ship ENU position (m) and velocity (m/s); a tuple or the estimate's
+            arrays as they are: they are read (into floats) only when a state report
+            is due, at ``state_rate_hz``, not every call.
+        heading : float
+            Yaw, rad.
+        mode : str
+            The current mode's name.
+        aimpoint : (float, float) or None
+            The mapping aimpoint, m, if any.
+        claim : int or None
+            The claimed building id, if any.
+        """
         s = self.schedule
         out: list[msg.Message] = []
         if t >= self._next_state:
@@ -201,7 +221,8 @@ class AgentLink:
                 else:
                     out.append(_with_seq(message, self.seq(), t))
                 entry[1], entry[2] = left - 1, t + (s.repeat_s if period is None else period)
-        self._repeats = [e for e in self._repeats if e[1] > 0]
+        if self._repeats:
+            self._repeats = [e for e in self._repeats if e[1] > 0]
         if t >= self._next_terrain:
             self._next_terrain = t + s.terrain_period_s
             update = self.terrain.build(t, self.seq(), max_bytes=s.terrain_budget_bytes)
@@ -216,11 +237,12 @@ class AgentLink:
             if self.signing is not None:
                 f = self.signing.signer.sign_frames(f, t)
             frames.extend(f)
+            nbytes = sum(map(len, f))
             if terrain:
-                c.terrain_log.append((t, len(m.flat_idx), sum(len(x) for x in f)))
+                c.terrain_log.append((t, len(m.flat_idx), nbytes))
             c.messages_sent += 1
             c.frames_sent += len(f)
-            c.bytes_offered += sum(len(x) for x in f)
+            c.bytes_offered += nbytes
         return frames
 
 

@@ -26,8 +26,10 @@ from collections.abc import Collection, Iterable
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from swarmsearch.comms.dialect import mavlink
+from swarmsearch.comms.framing import PlainFields, plain_fields
 from swarmsearch.comms.messages import (
     MODES,
     BuildingList,
@@ -75,6 +77,25 @@ class _Fragment:
     data: object
 
 
+class _Cells:
+    """A terrain fragment's cells: its packed records, and their arrays once made.
+
+    Shared through the parse cache by every receiver of the frame: the first one to
+    reassemble an update makes the arrays (:func:`_terrain_cells`, all fragments at
+    once) and leaves each fragment its share, so the next reassembles by
+    concatenation. The arrays are never written (an update copies them).
+    """
+
+    __slots__ = ("arrays", "count", "records", "ref", "time_ms")
+
+    def __init__(self, records: bytes, ref: int, count: int, time_ms: int) -> None:
+        self.records = records
+        self.ref = ref
+        self.count = count
+        self.time_ms = time_ms
+        self.arrays: tuple[NDArray, ...] | None = None
+
+
 @dataclass
 class _Pending:
     first: _Fragment
@@ -88,9 +109,9 @@ _PARSER = mavlink.MAVLink(None)
 # simulator's single process held 32 aircraft to a third of real time on this alone).
 # So the parse (pymavlink's checks, then the conversion to our message) is memoised by
 # the bytes, across decoders. Only what is shared is cached: the messages are frozen
-# and a fragment's arrays are never written (reassembly concatenates them into new
-# ones); everything a receiver decides (own frames, senders, grid, duplicates,
-# reassembly, the counters) stays per decoder. Refused frames are not cached. Bounded
+# and a fragment holds bytes and numbers (reassembly makes new arrays); everything a
+# receiver decides (own frames, senders, grid, duplicates, reassembly, the counters)
+# stays per decoder. Refused frames are not cached. Bounded
 # and first-in-first-out, so memory stays flat and the order of eviction is fixed.
 _PARSED: dict[bytes, Message | _Fragment] = {}
 _PARSED_MAX = 4096
@@ -105,10 +126,14 @@ def _parse(frame: bytes) -> Message | _Fragment:
     hit = _PARSED.get(frame)
     if hit is not None:
         return hit
-    try:
-        m = _checked(bytearray(frame))  # pymavlink pads a truncated payload in place
-    except DecodeError as err:
-        raise _Unchecked(err) from None
+    # A plain frame (a good CRC, flags and length; nearly every frame of a mission)
+    # is read directly; anything else goes through pymavlink, which says why not.
+    m = plain_fields(frame)
+    if m is None:
+        try:
+            m = _checked(bytearray(frame))  # pymavlink pads a truncated payload in place
+        except DecodeError as err:
+            raise _Unchecked(err) from None
     item = _convert(m)
     if len(_PARSED) >= _PARSED_MAX:
         del _PARSED[next(iter(_PARSED))]
@@ -144,8 +169,8 @@ def _checked(frame: bytearray) -> mavlink.MAVLink_message:
         raise DecodeError("malformed", f"{type(e).__name__}: {e}") from None
 
 
-def _convert(m: mavlink.MAVLink_message) -> Message | _Fragment:
-    """A checked MAVLink message to a swarmsearch message or fragment."""
+def _convert(m: mavlink.MAVLink_message | PlainFields) -> Message | _Fragment:
+    """A checked MAVLink message (or a plain frame's fields) to a message or fragment."""
     if m.get_srcComponent() != COMPONENT_ID:
         raise DecodeError("foreign_component", f"component {m.get_srcComponent()}")
     if m.get_srcSystem() == 0:
@@ -190,19 +215,59 @@ def _check_parts(m: mavlink.MAVLink_message, capacity: int) -> None:
         )
 
 
+# Reference heights (int16, m) whose fragment cannot hold a height of 32000 m or more
+# in magnitude: the lowest is ref itself, the highest ref + 0.02 m * 65535 < 32000.
+_SAFE_REF = (-31999, 30688)
+
+
 def _parse_terrain(m, sender: int, seq: int, time_ms: int) -> _Fragment:
+    """A terrain fragment, checked; its cells stay packed records until reassembly
+    (:func:`_terrain_cells` converts all fragments of an update at once)."""
     _check_parts(m, TERRAIN_CELLS_PER_FRAME)
-    rec = np.frombuffer(bytes(m.cells), dtype=_CELL, count=m.count)
-    height = m.height_ref + HEIGHT_STEP_M * rec["h"].astype(np.float64)
-    if np.any(np.abs(height) >= 32000.0):
-        raise DecodeError("malformed", "height beyond 32000 m")
-    cells = (
+    count = m.count
+    records = bytes(m.cells)[: count * _CELL.itemsize]
+    ref = m.height_ref
+    # A fragment spans ref .. ref + 1310.7 m: only a reference near the int16 ends
+    # can reach 32000 m, and only then are the heights looked at.
+    if not _SAFE_REF[0] <= ref <= _SAFE_REF[1]:
+        height = ref + HEIGHT_STEP_M * np.frombuffer(records, dtype=_CELL)["h"]
+        if height.size and np.abs(height).max() >= 32000.0:  # (finite: codes and ref)
+            raise DecodeError("malformed", "height beyond 32000 m")
+    cells = _Cells(records, ref, count, time_ms)
+    return _Fragment(_TERRAIN_ID, sender, seq, time_ms / 1000.0, m.part, m.parts, m.grid_id, cells)
+
+
+def _terrain_cells(parts: list[_Cells]) -> tuple[NDArray, ...]:
+    """``(flat_idx, height, variance, time)`` of terrain fragments, in their order.
+
+    Each value as the fragment's own: ``height = ref + 0.02 m * code`` with the
+    fragment's reference, ``time = time_ms / 1000 - 0.1 s * code``. Made once per
+    fragment (see :class:`_Cells`).
+    """
+    if all(p.arrays is not None for p in parts):
+        if len(parts) == 1:
+            return parts[0].arrays
+        return tuple(np.concatenate([p.arrays[c] for p in parts]) for c in range(4))
+    rec = np.frombuffer(b"".join(p.records for p in parts), dtype=_CELL)
+    if len(parts) == 1:
+        ref = parts[0].ref
+    else:  # each cell its fragment's reference (exact in float64, as the int is)
+        refs = np.array([p.ref for p in parts], dtype=np.float64)
+        ref = np.repeat(refs, [p.count for p in parts])
+    height = ref + HEIGHT_STEP_M * rec["h"]  # float64 (the codes convert exactly)
+    time_ms = parts[0].time_ms  # the same in every fragment of a message (its t)
+    cols = (
         rec["idx"].astype(np.int64),
         height,
         _VAR_OF_CODE[rec["sigma"]],
         _decoded_times(time_ms, rec["age"]),
     )
-    return _Fragment(_TERRAIN_ID, sender, seq, time_ms / 1000.0, m.part, m.parts, m.grid_id, cells)
+    start = 0
+    for p in parts:
+        end = start + p.count
+        p.arrays = tuple(a[start:end] for a in cols)
+        start = end
+    return cols
 
 
 def _parse_buildings(m, sender: int, seq: int, t: float) -> _Fragment:
@@ -307,6 +372,8 @@ class Decoder:
     @property
     def error_count(self) -> int:
         """Total refused candidates, all reasons but ``"own"``."""
+        if not self.errors:  # asked after every delivery; mostly nothing was refused
+            return 0
         return sum(n for r, n in self.errors.items() if r != "own")
 
     # -- input -----------------------------------------------------------------------
@@ -332,8 +399,10 @@ class Decoder:
                 self.skipped_bytes += len(self._buf)
                 self._buf = bytearray()
                 self._reject(DecodeError("truncated", "stream bytes left before a datagram"))
-            self._buf += frame
             self._after_reject = False
+            if type(frame) is bytes and self._whole_frame(frame, out):
+                continue
+            self._buf += frame
             self._scan(final=True, out=out)
         return out
 
@@ -359,6 +428,36 @@ class Decoder:
         self.skipped_bytes += n
         if not self._after_reject:
             self._reject(DecodeError("garbage", f"{n} bytes outside any frame"))
+
+    def _whole_frame(self, frame: bytes, out: list[Message]) -> bool:
+        """A datagram that is exactly one checked frame, handled as :meth:`_scan` would.
+
+        The datagram network delivers nothing else, so this skips the copies into and
+        out of the stream buffer. Returns False, having changed nothing, for any other
+        datagram (short, several frames, refused by the checks): :meth:`_scan` then
+        takes it, resynchronising byte by byte.
+        """
+        n = len(frame)
+        if n < 3 or frame[0] != _STX:
+            return False
+        if n != FRAME_OVERHEAD_BYTES + frame[1] + (13 if frame[2] & 1 else 0):
+            return False
+        try:
+            item = _parse(frame)
+        except _Unchecked:
+            return False
+        except DecodeError as err:  # the checksum held but the contents did not
+            self.skipped_bytes += n
+            self._reject(err)
+            return True
+        try:
+            self._accept(item, out)
+        except DecodeError as err:
+            self.skipped_bytes += n
+            self._reject(err)
+            return True
+        self.frames += 1
+        return True
 
     def _scan(self, *, final: bool, out: list[Message]) -> None:
         buf = self._buf
@@ -461,7 +560,7 @@ class Decoder:
         if f.msg_id == _TERRAIN_ID:
             if not complete:
                 self.partial_updates += 1
-            cols = [np.concatenate([p[c] for p in parts]) for c in range(4)]
+            cols = _terrain_cells(parts)
             msg = TerrainUpdate(f.sender, f.seq, f.t, *cols, grid_id=f.key_extra)
         else:
             if not complete:

@@ -104,7 +104,9 @@ def sigma_codes(variance: NDArray[np.float64]) -> NDArray[np.uint8]:
 def _ages(time_ms: int, t_obs: NDArray[np.float64]) -> NDArray[np.uint16]:
     t_msg = time_ms / 1000.0
     code = np.ceil((t_msg - t_obs) / AGE_STEP_S)
-    code = np.clip(code, 0, _MAX_AGE_CODE)
+    # np.clip's bounds by two ufuncs (np.clip's wrapper costs more than the work);
+    # the codes are finite, and a zero's sign does not survive the cast below
+    code = np.minimum(np.maximum(code, 0.0), float(_MAX_AGE_CODE))
     # Floating point may leave the decoded time a hair after the true one; one more
     # step restores "never later".
     late = (_decoded_times(time_ms, code) > t_obs) & (code < _MAX_AGE_CODE)
@@ -113,7 +115,8 @@ def _ages(time_ms: int, t_obs: NDArray[np.float64]) -> NDArray[np.uint16]:
 
 
 def _decoded_times(time_ms: int, code: NDArray) -> NDArray[np.float64]:
-    return time_ms / 1000.0 - AGE_STEP_S * code.astype(np.float64)
+    # (integer codes convert to float64 exactly inside the product)
+    return time_ms / 1000.0 - AGE_STEP_S * np.asarray(code)
 
 
 # ---------------------------------------------------------------------------------------
@@ -139,6 +142,53 @@ def _terrain_groups(height: NDArray[np.float64]) -> list[NDArray[np.int64]]:
             groups.append(order[start:i])
             start = i
     return groups
+
+
+def _fragments(
+    height: NDArray[np.float64],
+) -> tuple[NDArray[np.int64] | None, list[tuple[int, int]], list[int]]:
+    """The fragments of a terrain update: cell order, bounds and reference heights.
+
+    The groups of :func:`_terrain_groups` as slices of one order of the cells, so that
+    the encoder packs every record at once.
+
+    Returns
+    -------
+    order : ndarray of int64, shape (K,), or None
+        The cells in fragment order; ``None``: the message's own order (the common
+        case, consecutive runs of 26).
+    bounds : list of (int, int)
+        ``[start, end)`` of each fragment in that order; one empty fragment for K = 0.
+    refs : list of int
+        Each fragment's reference height, metres: the floor of its lowest height.
+    """
+    n = height.size
+    k = TERRAIN_CELLS_PER_FRAME
+    if n == 0:
+        return None, [(0, 0)], [0]
+    if n <= k:  # one fragment (most updates): _fits_span itself, no per-run arrays
+        if _fits_span(height):
+            return None, [(0, n)], [math.floor(float(height.min()))]
+        return _regrouped(height)
+    starts = np.arange(0, n, k)
+    low = np.floor(np.minimum.reduceat(height, starts))
+    high = np.maximum.reduceat(height, starts)
+    # _fits_span of every run of 26 at once (the same floor and half-even rounding)
+    if np.all(np.round((high - low) / HEIGHT_STEP_M) <= _HEIGHT_SPAN_CODES):
+        bounds = [(s, min(s + k, n)) for s in range(0, n, k)]
+        return None, bounds, low.astype(np.int64).tolist()
+    return _regrouped(height)
+
+
+def _regrouped(
+    height: NDArray[np.float64],
+) -> tuple[NDArray[np.int64], list[tuple[int, int]], list[int]]:
+    """:func:`_fragments` of cells regrouped by height (over 1.3 km of relief)."""
+    groups = _terrain_groups(height)
+    ends = np.cumsum([g.size for g in groups]).tolist()
+    bounds = list(zip([0, *ends[:-1]], ends, strict=True))
+    refs = [math.floor(float(height[g].min())) for g in groups]
+    return np.concatenate(groups), bounds, refs
 
 
 def _fits_span(h: NDArray[np.float64]) -> bool:

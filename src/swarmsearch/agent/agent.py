@@ -490,8 +490,9 @@ class Agent(ScanInsertion):
         aim = None if aimpoint is None else (float(aimpoint[0]), float(aimpoint[1]))
         return self.link.frames(
             t,
-            position=tuple(float(x) for x in est.position),
-            velocity=tuple(float(x) for x in est.velocity),
+            # The arrays: the link reads them only when a state report is due (5 Hz).
+            position=est.position,
+            velocity=est.velocity,
             heading=float(est.yaw),
             mode=self.mode.value,
             aimpoint=aim,

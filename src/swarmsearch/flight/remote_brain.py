@@ -119,6 +119,15 @@ class Coordinator:
             ok = getattr(r, "ok", None)
             if ok is not None:
                 return bytes(ok.payload.to_bytes())
+        if self.check_alive is not None:
+            # A killed agent answers no query, at once: say that it died (check_alive
+            # raises), not that it kept quiet; its exit may take a moment to show.
+            end = time.monotonic() + 1.0
+            while True:
+                self.check_alive(i)
+                if time.monotonic() > end:
+                    break
+                time.sleep(0.05)
         raise FlightError(f"aircraft {i} did not answer the query {what!r}")
 
     def stop(self) -> None:

@@ -75,3 +75,20 @@ def test_drawing_the_figures_leaves_the_backend_alone(tmp_path):
     )
     assert out.stdout.strip() == "pdf"
     assert (folder / "report" / "separation.png").read_bytes()[:8] == PNG
+
+
+def test_a_legend_of_too_many_series_becomes_a_note():
+    from swarmsearch.viz.study_figures import MAX_LEGEND, _legend
+
+    fig = Figure()
+    few, many = fig.subplots(1, 2)
+    for ax, n in ((few, MAX_LEGEND), (many, MAX_LEGEND + 1)):
+        for i in range(n):  # a band and its points per series: one name each
+            ax.plot([0, 1], [i, i], label=f"series {i}")
+            ax.plot([0.5], [i], "o", label=f"series {i}")
+        _legend(ax, fontsize=7)
+    assert few.get_legend() is not None and len(few.get_legend().get_texts()) == 2 * MAX_LEGEND
+    assert many.get_legend() is None
+    assert [t.get_text() for t in many.texts] == [
+        f"{MAX_LEGEND + 1} series: named in the report's tables"
+    ]

@@ -87,6 +87,25 @@ def _line_style(an: Analysis, s: Series) -> str:
     return LINE_STYLES[an.conditions.index(s.condition) % len(LINE_STYLES)]
 
 
+MAX_LEGEND = 12
+"""Most entries a figure's legend names; a sweep with more series (a study whose grid
+places the fugitive in each of 15 buildings has 60) gets a note instead, since the
+legend would squeeze the axes to nothing; the report's tables name every series."""
+
+
+def _legend(ax: Any, **kwargs: Any) -> None:
+    """``ax.legend(**kwargs)``, or a note when it would name over :data:`MAX_LEGEND`."""
+    _, labels = ax.get_legend_handles_labels()
+    n = len(dict.fromkeys(labels))  # a series may draw a band and its points
+    if n <= MAX_LEGEND:
+        ax.legend(**kwargs)
+        return
+    ax.text(
+        0.01, 0.99, f"{n} series: named in the report's tables",
+        transform=ax.transAxes, ha="left", va="top", fontsize=7,
+    )  # fmt: skip
+
+
 def _figure(width: float, height: float) -> Figure:
     return Figure(figsize=(width, height), layout="constrained")
 
@@ -157,7 +176,7 @@ def mapping_time_figure(an: Analysis) -> Figure:
                 )
         ax.set_title(an.label(cond))
         _speed_axes(ax, "time to complete mapping, s")
-        ax.legend(fontsize=7)
+        _legend(ax, fontsize=7)
     fig.suptitle("Mapping time against speed (the paper's Figs. 11 and 13)")
     return fig
 
@@ -190,7 +209,7 @@ def fit_figure(an: Analysis) -> Figure:
         ax.set_xlabel("commanded speed v, ft/s")
         ax.set_ylabel("time to complete mapping, s")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        _legend(ax, fontsize=7)
     fig.suptitle("Quadratic fits of mapping time against speed")
     return fig
 
@@ -218,7 +237,7 @@ def optimum_figure(an: Analysis) -> Figure:
     ax.set_xlabel("speed minimising mapping time, ft/s (bootstrap; bar: 95% interval)")
     if an.speeds:
         ax.set_xlim(min(an.speeds[0], lo_p) - 1, max(an.speeds[-1], hi_p) + 1)
-    ax.legend(fontsize=7, loc="upper right")
+    _legend(ax, fontsize=7, loc="upper right")
     ax.grid(alpha=0.3, axis="x")
     return fig
 
@@ -240,7 +259,7 @@ def mission_time_figure(an: Analysis) -> Figure:
         ax.set_title(title)
         _speed_axes(ax, "s")
         if drew:
-            ax.legend(fontsize=7)
+            _legend(ax, fontsize=7)
     return fig
 
 
@@ -286,7 +305,7 @@ def separation_figure(an: Analysis) -> Figure:
     ax.set_title("Aircraft separation (the paper's Fig. 14, one value per run)")
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    _legend(ax, fontsize=7)
     return fig
 
 
@@ -298,7 +317,7 @@ def comms_figure(an: Analysis) -> Figure:
         ls = _line_style(an, s)
         _band(axes[0], an, s, "comms_bytes_per_s", label=an.series_label(s), linestyle=ls)
     _speed_axes(axes[0], "bytes sent per second (team)")
-    axes[0].legend(fontsize=7)
+    _legend(axes[0], fontsize=7)
     data = []
     for n in an.aircraft_counts:
         vals = [r.get("comms_bytes_per_s") for r in an.runs if r.aircraft == n]
@@ -333,7 +352,7 @@ def bounds_figure(an: Analysis) -> Figure:
     axes[0].set_ylabel("lower bound, s")
     axes[0].set_title("Lower bound against the actual time")
     axes[0].grid(alpha=0.3)
-    axes[0].legend(fontsize=7)
+    _legend(axes[0], fontsize=7)
     for n in an.aircraft_counts:
         by_v: dict[float, list[float]] = defaultdict(list)
         for r in an.runs:
@@ -348,7 +367,7 @@ def bounds_figure(an: Analysis) -> Figure:
     axes[1].set_ylim(0, 1.05)
     axes[1].set_title("Efficiency (1 = no strategy could be faster)")
     axes[1].grid(alpha=0.3)
-    axes[1].legend(fontsize=7)
+    _legend(axes[1], fontsize=7)
     return fig
 
 
@@ -378,7 +397,7 @@ def scale_free_figure(an: Analysis) -> Figure:
         ax.set_xlabel("commanded speed, ft/s")
         ax.set_ylim(bottom=0)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        _legend(ax, fontsize=7)
     one = len({s.condition[0] for s in curves}) == 1
     fig.suptitle(
         "Does the scale-free time collapse the curves?"
@@ -406,7 +425,7 @@ def baselines_figure(an: Analysis) -> Figure:
                         drew_bound = True
         ax.set_title(f"{n} aircraft")
         _speed_axes(ax, "time to complete mapping, s")
-        ax.legend(fontsize=7)
+        _legend(ax, fontsize=7)
     fig.suptitle("Strategies side by side, with the lower bound")
     return fig
 
@@ -448,7 +467,7 @@ def fugitive_speed_figure(an: Analysis) -> Figure:
     ax.set_ylabel("fraction of runs he was found")
     ax.set_ylim(-0.02, 1.05)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    _legend(ax, fontsize=7)
     ax.set_title("A fugitive who moves: found against his speed")
     return fig
 

@@ -321,3 +321,47 @@ def test_the_outline_option_changes_only_the_outline():
     da, db = a.to_dict(), b.to_dict()
     assert da.pop("outline") != db.pop("outline")
     assert da == db
+
+
+def _chord_orientation_by_loop(ring, half_m):
+    """chord_orientation as first written: the smoothing one bin at a time."""
+    import math
+
+    closed = np.vstack([ring, ring[:1]])
+    seg = np.hypot(*np.diff(closed, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    total = float(s[-1])
+    t = np.arange(0.0, total, half_m / 8.0)
+
+    def at(u):
+        u = np.mod(u, total)
+        return np.column_stack([np.interp(u, s, closed[:, 0]), np.interp(u, s, closed[:, 1])])
+
+    d = at(t + half_m) - at(t - half_m)
+    phi4 = 4.0 * np.arctan2(d[:, 1], d[:, 0])
+    deg = np.degrees(np.mod(phi4, 2 * math.pi)) / 4.0
+    hist = np.bincount(np.floor(deg).astype(int) % 90, minlength=90).astype(float)
+    k = np.arange(-9, 10)
+    kern = np.exp(-0.5 * (k / 3.0) ** 2)
+    smooth = np.array([np.sum(kern * hist[(i + k) % 90]) for i in range(90)])
+    mode = (int(np.argmax(smooth)) + 0.5) * 4.0 * math.pi / 180.0
+    near = np.abs(np.angle(np.exp(1j * (phi4 - mode)))) <= math.radians(40.0)
+    out = float(np.angle(np.exp(1j * phi4[near]).sum()) / 4.0) % (math.pi / 2)
+    return 0.0 if out >= math.pi / 2 - 1e-12 else out
+
+
+def test_the_chord_vote_smoothing_all_at_once_is_the_loop_bit_for_bit():
+    from swarmsearch.planning.outlines import chord_orientation
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        n = int(rng.integers(4, 40))
+        angles = np.sort(rng.uniform(0, 2 * np.pi, n))
+        radii = rng.uniform(5, 30, n)
+        ring = np.column_stack([radii * np.cos(angles), radii * np.sin(angles)])
+        ring = np.round(ring / 3.048) * 3.048  # on a map's lattice, as blobs are
+        ring = ring[np.any(np.diff(np.vstack([ring, ring[:1]]), axis=0) != 0, axis=1)]
+        if len(ring) < 3:
+            continue
+        for half in (3.0, 6.0, 9.0):
+            assert chord_orientation(ring, half) == _chord_orientation_by_loop(ring, half)

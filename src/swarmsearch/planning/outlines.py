@@ -451,6 +451,13 @@ def wall_orientation(ring: NDArray[np.float64]) -> float:
     return 0.0 if t >= math.pi / 2 - 1e-12 else t
 
 
+_SMOOTH_OFFSETS = np.arange(-9, 10)
+_SMOOTH_KERNEL = np.exp(-0.5 * (_SMOOTH_OFFSETS / 3.0) ** 2)
+"""The 3-degree Gaussian over +-9 one-degree bins of :func:`chord_orientation`'s votes."""
+_SMOOTH_INDEX = (np.arange(90)[:, None] + _SMOOTH_OFFSETS[None, :]) % 90
+"""Per bin (90 rows), the 19 bins its smoothing reads, wrapped round the 90 degrees."""
+
+
 def chord_orientation(ring: NDArray[np.float64], half_m: float) -> float:
     """The dominant wall direction of a staircase ring modulo 90 degrees, radians.
 
@@ -491,9 +498,9 @@ def chord_orientation(ring: NDArray[np.float64], half_m: float) -> float:
     phi4 = 4.0 * np.arctan2(d[:, 1], d[:, 0])
     deg = np.degrees(np.mod(phi4, 2 * math.pi)) / 4.0  # [0, 90)
     hist = np.bincount(np.floor(deg).astype(int) % 90, minlength=90).astype(float)
-    k = np.arange(-9, 10)
-    kern = np.exp(-0.5 * (k / 3.0) ** 2)
-    smooth = np.array([np.sum(kern * hist[(i + k) % 90]) for i in range(90)])
+    # The circular smoothing of every bin at once: each row's 19 products are summed
+    # as np.sum sums one bin's (the same pairwise order), so the mode is the same.
+    smooth = (_SMOOTH_KERNEL[None, :] * hist[_SMOOTH_INDEX]).sum(axis=1)
     mode = (int(np.argmax(smooth)) + 0.5) * 4.0 * math.pi / 180.0  # as 4 * phi
     near = np.abs(np.angle(np.exp(1j * (phi4 - mode)))) <= math.radians(40.0)
     t = float(np.angle(np.exp(1j * phi4[near]).sum()) / 4.0) % (math.pi / 2)

@@ -695,7 +695,9 @@ def regularize(
     outer = np.asarray(simple.exterior.coords, dtype=float)[:-1]
     tol, far_m = math.radians(tol_deg), FAR_CELLS * cell_m
     best, best_cost = None, math.inf
-    for theta in _orientations(fine, outer, cell_m):
+    # Equal candidates fit equal polygons, and only a strictly better cost replaces the
+    # best: each direction is tried once (axis-aligned blobs give 0.0 several times).
+    for theta in dict.fromkeys(_orientations(fine, outer, cell_m)):
         poly = _fit_all(simple, fine, theta, tol, far_m)
         if poly is None or not poly.is_valid or not 0.8 <= poly.area / fine.area <= 1.25:
             continue

@@ -80,6 +80,8 @@ def test_range_limit_uses_the_given_positions():
     assert nw.deliver(1.0, 2) == [b"g"]
     with pytest.raises(ValueError, match="positions: required"):
         net(2, range_m=10.0).send(0.0, 0, [b"x"])
+    alone = net(1, range_m=10.0)  # nobody to be in range of: no positions needed
+    assert alone.send(0.0, 0, [b"x"]) == [] and alone.deliver(0.0, 0) == []
 
 
 @pytest.mark.parametrize("dims", [2, 3])

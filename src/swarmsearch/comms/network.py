@@ -313,7 +313,8 @@ class SimulatedNetwork:
             Encoded frames in order (:func:`swarmsearch.comms.encoding.encode`).
         positions : array_like of shape (n_nodes, 2) or (n_nodes, 3), optional
             Every node's position now, metres (the simulator's truth); needed when
-            ``range_m`` is set, kept until the next call that gives them.
+            ``range_m`` is set and there are two nodes or more, kept until the next
+            call that gives them.
 
         Returns
         -------
@@ -325,7 +326,8 @@ class SimulatedNetwork:
         self._check_node(sender, "sender")
         if positions is not None:
             self._set_positions(positions)
-        elif self.params.range_m is not None and self._positions is None:
+        elif self.params.range_m is not None and self.n_nodes > 1 and self._positions is None:
+            # (one node has nobody to be in range of: its frames reach no one anyway)
             raise ValueError("positions: required when LinkParams.range_m is set")
         self._advance(t)
         s = self._senders[sender]
@@ -533,7 +535,7 @@ class SimulatedNetwork:
             lost = [draw() < rate for _ in range(n)]
         else:
             lost = [p.loss_rate >= 1.0] * n
-        if p.range_m is not None:
+        if p.range_m is not None and n > 1:  # (alone: no receiver to be far from)
             far = _beyond(self._positions, sender, p.range_m)
         else:
             far = [False] * n

@@ -138,9 +138,12 @@ class Simulation:
         self.world = world
         self.team = team
         self.network = network
-        # Whether the network reads positions (a range limit); unknown kinds get them.
+        # Whether the network reads positions: a range limit, and someone to hear (a
+        # lone aircraft's frames reach nobody); unknown kinds get them.
         params = getattr(network, "params", None)
-        self._ranged = params is None or getattr(params, "range_m", 0.0) is not None
+        self._ranged = params is None or (
+            getattr(params, "range_m", 0.0) is not None and len(team) > 1
+        )
         self.fugitive = fugitive
         self.setup = setup
         self.config = setup.config
@@ -261,11 +264,8 @@ class Simulation:
             planned |= agent.plan(t)
             self.commands[i] = nav.command_for_vehicle(self.command_link(agent.command(t)))
             # Positions matter to the channel only with a range limit (an array of all
-            # of them per sender and tick otherwise costs N^2 for nothing), and only
-            # with someone to hear: alone, the channel needs them once, as a start.
-            where = None
-            if self._ranged and (len(self.team) > 1 or self.step_index == 1):
-                where = self._positions()
+            # of them per sender and tick otherwise costs N^2 for nothing).
+            where = self._positions() if self._ranged else None
             agent.refused(self.network.send(t, i, agent.outbox(t), where))
         self.t = t
         found = self.fugitive.surrender_check(t, self.states, self.agents, self.navigators)

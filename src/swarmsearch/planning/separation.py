@@ -181,7 +181,7 @@ def _cancel_toward(edges: NDArray[np.float64], vx: float, vy: float) -> tuple[fl
         k, best = -1, 1e-12
         for j in range(n):  # the first largest component above the tolerance
             toward = _dot2(edges, j, vx, vy)
-            if toward > best or (k == -1 and toward > 1e-12):
+            if toward > best:
                 k, best = j, toward
         if k == -1:
             return vx, vy
@@ -198,12 +198,13 @@ def _separation_kernel(px, py, vx, vy, others, clearance, radius, use_radius, wx
     # :func:`separation_velocity` on arrays: others (M, 2), clearance (M,), radius (M,).
     m = others.shape[0]
     dx, dy, dist = np.empty(m), np.empty(m), np.empty(m)
+    close = np.empty(m, np.bool_)
     k = 0
     for i in range(m):
         dx[i], dy[i] = others[i, 0] - px, others[i, 1] - py
         dist[i] = math.hypot(dx[i], dy[i])
-        if dist[i] < clearance[i] and dist[i] > 1e-9:
-            k += 1
+        close[i] = dist[i] < clearance[i] and dist[i] > 1e-9
+        k += close[i]
     if k == 0:
         return vx, vy
     # The close aircraft: their unit vectors and each disc's half-angle; the edges are
@@ -213,7 +214,7 @@ def _separation_kernel(px, py, vx, vy, others, clearance, radius, use_radius, wx
     units, alpha, near = np.empty((k, 2)), np.zeros(k), np.empty(k)
     j, turned = 0, False
     for i in range(m):
-        if dist[i] < clearance[i] and dist[i] > 1e-9:
+        if close[i]:
             units[j, 0], units[j, 1] = dx[i] / dist[i], dy[i] / dist[i]
             near[j] = dist[i]
             if use_radius:

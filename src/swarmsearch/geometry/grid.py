@@ -32,8 +32,9 @@ def cell_index(x: float, origin: float, resolution: float) -> int:
     """Index of the cell holding coordinate ``x`` along one axis: ``floor((x - origin) / res)``.
 
     The one formula for metres -> cell in the package, for use inside numba kernels
-    (and, through :meth:`GridSpec.world_to_cell`, on arrays). The result may lie
-    outside the grid.
+    (and, guarded against coordinates no int64 index holds, by :func:`_guarded_index`:
+    :meth:`GridSpec.world_to_cell` on arrays, :meth:`GridSpec.cell_at` on one point).
+    The result may lie outside the grid.
 
     Parameters
     ----------
@@ -97,22 +98,26 @@ def dda_axis(o: float, d: float, lo: float, index: int, res: float) -> tuple[int
     return 0, np.inf, np.inf
 
 
+def _guarded_index(x: float, origin: float, resolution: float) -> int:
+    """:func:`cell_index` of one coordinate, :data:`_FAR` for nan, inf or one so far
+    that no int64 holds it. Plain Python, so numba compiles it into its callers and
+    :meth:`GridSpec.cell_at` calls it without a dispatch."""
+    # The guard keeps a float that no int64 holds away from the cast (undefined in
+    # LLVM); nan fails both comparisons.
+    q = (x - origin) / resolution
+    return math.floor(q) if -_INT_RANGE < q < _INT_RANGE else _FAR
+
+
+_guarded_index_jit = njit(cache=True, inline="always")(_guarded_index)
+
+
 @njit(cache=True)
 def _cell_indices(x: NDArray[np.float64], origin: float, resolution: float) -> NDArray[np.int64]:
     """:func:`cell_index` of every element of a 1-D array (nan, inf, huge: :data:`_FAR`)."""
     out = np.empty(x.shape[0], np.int64)
     for i in range(x.shape[0]):
-        # The guard keeps a float that no int64 holds away from the cast (undefined in
-        # LLVM); nan fails both comparisons.
-        q = (x[i] - origin) / resolution
-        out[i] = cell_index(x[i], origin, resolution) if -_INT_RANGE < q < _INT_RANGE else _FAR
+        out[i] = _guarded_index_jit(x[i], origin, resolution)
     return out
-
-
-def _scalar_index(x: float, origin: float, resolution: float) -> int:
-    """:func:`cell_index` of one coordinate in Python, with :func:`cell_indices`'s guard."""
-    q = (x - origin) / resolution
-    return math.floor(q) if -_INT_RANGE < q < _INT_RANGE else int(_FAR)
 
 
 def cell_indices(x: ArrayLike, origin: float, resolution: float) -> NDArray[np.int64]:
@@ -235,7 +240,7 @@ class GridSpec:
         >>> GridSpec((0.0, 0.0), 2.0, (3, 3)).cell_at(1.0, 5.9)
         (2, 0)
         """
-        return _scalar_index(y, self.origin[1], self.resolution), _scalar_index(
+        return _guarded_index(y, self.origin[1], self.resolution), _guarded_index(
             x, self.origin[0], self.resolution
         )
 

@@ -109,9 +109,7 @@ class TerrainOutbox:
         idx = np.asarray(flat_idx)
         if idx.size == 0:
             return
-        if idx.ndim != 1 or (
-            idx.dtype.kind not in "iu" and not np.issubdtype(idx.dtype, np.integer)
-        ):
+        if idx.ndim != 1 or idx.dtype.kind not in "iu":  # signed or unsigned integers
             raise ValueError(f"flat_idx: expected integer indices of shape (K,), got {idx.shape}")
         if idx.min() < 0 or idx.max() >= self._n_cells:
             raise ValueError(f"flat_idx: expected indices in [0, {self._n_cells})")
@@ -145,19 +143,10 @@ class TerrainOutbox:
         idx = np.fromiter(itertools.islice(self._pending, n), dtype=np.int64, count=n)
         h, var, tm = self._map.cells(idx)
         known = np.isfinite(h)  # always, for cells the map changed; a guard all the same
-        if known.all():  # the update copies its arrays: no need to index them first
-            update = TerrainUpdate(self.sender, seq, t, idx, h, var, tm, grid_id=self.grid_id)
-        else:
-            update = TerrainUpdate(
-                self.sender,
-                seq,
-                t,
-                idx[known],
-                h[known],
-                var[known],
-                tm[known],
-                grid_id=self.grid_id,
-            )
+        cells = (idx, h, var, tm)
+        if not known.all():  # (the update copies its arrays: no indexing when all known)
+            cells = tuple(a[known] for a in cells)
+        update = TerrainUpdate(self.sender, seq, t, *cells, grid_id=self.grid_id)
         if n == len(self._pending):  # all of them (the budget mostly holds everything)
             self._pending.clear()
         else:

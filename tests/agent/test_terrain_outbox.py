@@ -68,6 +68,8 @@ def test_validation():
         out.mark([hm.grid.rows * hm.grid.cols])
     with pytest.raises(ValueError, match="flat_idx"):
         out.mark([1.5])
+    with pytest.raises(ValueError, match="flat_idx"):
+        out.mark(np.array([True, False]))  # flags are not indices
     with pytest.raises(ValueError, match="height_map"):
         TerrainOutbox("map", sender=0)
     out.mark([])

@@ -16,8 +16,9 @@ from swarmsearch.comms.messages import (
     StateReport,
     TerrainUpdate,
 )
-from swarmsearch.comms.network import LinkParams, SimulatedNetwork, _beyond, _queue_kind
+from swarmsearch.comms.network import LinkParams, SimulatedNetwork, _beyond
 from swarmsearch.comms.presets import DEFAULT_PRESET, PRESETS, network_params
+from swarmsearch.comms.wire import frame_queue_kind
 from swarmsearch.errors import InputError, ParameterError
 from swarmsearch.mapping.height_map import HeightMap
 
@@ -103,7 +104,7 @@ def test_range_test_is_numpys_norm_bit_for_bit(dims):
             )
 
 
-def test_queue_kind_is_what_frame_info_says():
+def test_the_queue_kind_is_what_frame_info_says():
     frames = [
         *encode(TerrainUpdate(1, 3, 2.0, np.arange(60), np.zeros(60), np.ones(60), np.ones(60))),
         *encode(StateReport(0, 1, 1.0, (1, 2, 3), (0, 0, 0), 0.0)),
@@ -114,7 +115,7 @@ def test_queue_kind_is_what_frame_info_says():
     for f in frames:
         info = frame_info(f)
         want = (None, True) if info is None else (info.msg_id, info.part == info.parts - 1)
-        assert _queue_kind(f) == want, f
+        assert frame_queue_kind(f) == want, f
 
 
 def test_burst_drains_at_the_bandwidth():

@@ -190,7 +190,7 @@ class TerrainUpdate:
         idx = np.asarray(self.flat_idx)
         if idx.ndim != 1:
             raise ValueError(f"TerrainUpdate.flat_idx: expected shape (K,), got {idx.shape}")
-        if idx.size and idx.dtype.kind not in "iu" and not np.issubdtype(idx.dtype, np.integer):
+        if idx.size and idx.dtype.kind not in "iu":  # signed or unsigned integers
             raise ValueError("TerrainUpdate.flat_idx: expected integer cell indices")
         idx = idx.astype(np.int64)
         if idx.size and (idx.min() < 0 or idx.max() > 2**32 - 1):

@@ -62,7 +62,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from swarmsearch.comms.messages import StateReport, TerrainUpdate
-from swarmsearch.comms.wire import _OFFSETS, _STX, FRAME_OVERHEAD_BYTES, MAX_FRAME_BYTES, MSG_ID
+from swarmsearch.comms.wire import MAX_FRAME_BYTES, MSG_ID, frame_queue_kind
 from swarmsearch.validate import fail, nonnegative
 
 __all__ = ["LinkParams", "NodeCounters", "SimulatedNetwork"]
@@ -176,25 +176,6 @@ class NodeCounters:
         for f in fields(self):
             setattr(self, f.name, getattr(self, f.name) + getattr(other, f.name))
         return self
-
-
-def _queue_kind(frame: bytes) -> tuple[int | None, bool]:
-    """``(msg_id, last)`` of a frame as :func:`~swarmsearch.comms.wire.frame_info` reads
-    them (``None`` and True for a frame it does not know), without building its record."""
-    if len(frame) < FRAME_OVERHEAD_BYTES or frame[0] != _STX:
-        return None, True
-    msg_id = frame[7] | (frame[8] << 8) | (frame[9] << 16)
-    offs = _OFFSETS.get(msg_id)
-    if offs is None or frame[5] == 0:
-        return None, True
-    if "parts" not in offs:
-        return msg_id, True
-    # frame_info zero-pads the payload the header announces (and the frame holds)
-    end = min(len(frame), 10 + frame[1])
-    k, m = 10 + offs["part"], 10 + offs["parts"]
-    part = frame[k] if k < end else 0
-    parts = frame[m] if m < end else 0
-    return msg_id, part == parts - 1
 
 
 def _beyond(positions: list[list[float]], sender: int, range_m: float) -> list[bool]:
@@ -342,7 +323,7 @@ class SimulatedNetwork:
                 raise ValueError("frames: expected a sequence of non-empty bytes")
             frame = bytes(raw)
             size = len(frame)
-            msg_id, last = _queue_kind(frame)
+            msg_id, last = frame_queue_kind(frame)
             c.offered_frames += 1
             c.offered_bytes += size
             c.offered_messages += int(last)

@@ -56,6 +56,7 @@ __all__ = [
     "DecodeError",
     "FrameInfo",
     "frame_info",
+    "frame_queue_kind",
 ]
 
 PROTOCOL_VERSION = 1
@@ -145,6 +146,42 @@ class FrameInfo:
     size: int
 
 
+def _peek(frame: bytes) -> tuple[int, dict[str, int]] | None:
+    """The message id and payload field offsets of a swarmsearch frame, or None for a
+    frame that does not look like one (too short, not MAVLink 2, not our dialect, or
+    from system 0)."""
+    if len(frame) < FRAME_OVERHEAD_BYTES or frame[0] != _STX:
+        return None
+    msg_id = frame[7] | (frame[8] << 8) | (frame[9] << 16)
+    offs = _OFFSETS.get(msg_id)
+    if offs is None or frame[5] == 0:
+        return None
+    return msg_id, offs
+
+
+def frame_queue_kind(frame: bytes) -> tuple[int | None, bool]:
+    """``(msg_id, last)`` of a frame as :func:`frame_info` reads them (``None`` and True
+    for a frame it does not know; ``last``: the message's last part), without building
+    its record: the simulated channel asks it of every frame it queues.
+
+    >>> from swarmsearch.comms.encoding import encode
+    >>> frame_queue_kind(encode(SearchClaim(2, 300, 1.0, 5))[0])
+    (43004, True)
+    """
+    peek = _peek(frame)
+    if peek is None:
+        return None, True
+    msg_id, offs = peek
+    if "parts" not in offs:
+        return msg_id, True
+    # frame_info zero-pads the payload the header announces (and the frame holds)
+    end = min(len(frame), 10 + frame[1])
+    k, m = 10 + offs["part"], 10 + offs["parts"]
+    part = frame[k] if k < end else 0
+    parts = frame[m] if m < end else 0
+    return msg_id, part == parts - 1
+
+
 def frame_info(frame: bytes) -> FrameInfo | None:
     """Peek at one swarmsearch frame (``None`` if it does not look like one).
 
@@ -156,12 +193,10 @@ def frame_info(frame: bytes) -> FrameInfo | None:
     >>> frame_info(f)
     FrameInfo(msg_id=43004, sender=2, seq=300, part=0, parts=1, size=21)
     """
-    if len(frame) < FRAME_OVERHEAD_BYTES or frame[0] != _STX:
+    peek = _peek(frame)
+    if peek is None:
         return None
-    msg_id = frame[7] | (frame[8] << 8) | (frame[9] << 16)
-    offs = _OFFSETS.get(msg_id)
-    if offs is None or frame[5] == 0:
-        return None
+    msg_id, offs = peek
     payload = bytes(frame[10 : 10 + frame[1]]).ljust(255, b"\0")
     seq = payload[offs["msg_seq"]] | (payload[offs["msg_seq"] + 1] << 8)
     if "parts" in offs:

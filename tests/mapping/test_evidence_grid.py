@@ -201,6 +201,95 @@ def test_insert_rejects_bad_input(origins, endpoints, hit, match: str) -> None:
         new_grid().insert_rays(origins, endpoints, hit)
 
 
+@pytest.mark.parametrize(
+    "origins, endpoints, hit, match",
+    [
+        (np.zeros(3), np.zeros((2, 2)), np.array([True, True]), "endpoints"),
+        (np.zeros((3, 3)), np.zeros((2, 3)), np.array([True, True]), "origins"),
+        (np.zeros(3), np.zeros((2, 3)), np.array([1, 1]), "hit"),
+        (np.array([0.0, 0.0, np.nan]), np.zeros((1, 3)), np.array([True]), "finite"),
+        (np.zeros(3), np.array([[1.0, np.inf, 0.0]]), np.array([True]), "finite"),
+        # finite, but |endpoint - origin| overflows: refused by the kernel's own rule
+        (np.array([-1e308, 0, 0]), np.array([[1e308, 0, 0]]), np.array([True]), "finite"),
+    ],
+)
+def test_queue_refuses_bad_input_at_once_and_keeps_what_was_queued(
+    origins, endpoints, hit, match: str
+) -> None:
+    eg, ref = new_grid(), new_grid()
+    good = ([[1.0, 1.0, 5.0]], [[20.0, 1.0, 5.0]], np.array([True]))
+    eg.queue_rays(*good)
+    ref.insert_rays(*good)
+    with pytest.raises(ValueError, match=match):
+        eg.queue_rays(origins, endpoints, hit)
+    assert eg.pending_beams == 1
+    assert np.array_equal(eg.logodds, ref.logodds) and eg.pending_beams == 0
+
+
+def _random_scans(seed: int, n_scans: int) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    rng = np.random.default_rng(seed)
+    lo, hi = np.array([-5.0, -5.0, -4.0]), np.array([30.0, 24.0, 48.0])
+    scans = []
+    for _ in range(n_scans):
+        n = int(rng.integers(1, 30))
+        o = rng.uniform(lo, hi)
+        e = rng.uniform(lo, hi, size=(n, 3))
+        scans.append((o, e, rng.random(n) < 0.6))
+    return scans
+
+
+def test_queued_scans_read_bit_for_bit_as_scans_inserted_at_once() -> None:
+    # Thirty scans reach the clamps, so the order of the scans matters: the queue must
+    # fold them in one by one in the order they came, interleaved with eager inserts.
+    scans = _random_scans(0, 30)
+    eager, lazy = new_grid(), new_grid()
+    for i, (o, e, h) in enumerate(scans):
+        eager.insert_rays(o, e, h)
+        if i % 7 == 6:
+            lazy.insert_rays(o, e, h)  # folds the queue in first
+            assert lazy.pending_beams == 0
+        else:
+            lazy.queue_rays(o, e, h)
+            o[:] = np.nan  # the queue holds its own copy
+            e[:] = np.nan
+    assert lazy.pending_beams > 0
+    assert np.array_equal(lazy.logodds, eager.logodds)
+    assert lazy.pending_beams == 0
+    assert np.count_nonzero(eager.logodds) > 50
+
+
+def test_every_query_sees_the_queued_scans() -> None:
+    ref = box_scene()
+    reads = {
+        "occupied_top": lambda g: g.occupied_top(),
+        "probability": lambda g: g.probability(),
+        "known": lambda g: g.known(),
+        "is_occupied": lambda g: g.is_occupied(np.array([[9.0, 5.0, 9.0]])),
+        "near": lambda g: g.max_occupied_height_near([9.0, 5.0], 3.0),
+        "copy": lambda g: g.copy().logodds,
+    }
+    for name, read in reads.items():
+        eg = box_scene(queued=True)
+        assert eg.pending_beams > 0, name
+        np.testing.assert_array_equal(read(eg), read(ref), err_msg=name)
+
+
+def test_a_full_queue_folds_itself_in() -> None:
+    scans = _random_scans(1, 12)
+    eg = EvidenceGrid(GRID, P, z_min=0.0, max_pending_beams=40)
+    ref = new_grid()
+    for o, e, h in scans:
+        eg.queue_rays(o, e, h)
+        ref.insert_rays(o, e, h)
+        assert eg.pending_beams <= 40
+    assert np.array_equal(eg.logodds, ref.logodds)
+    assert EvidenceGrid(GRID, P, max_pending_beams=0).max_pending_beams == 0
+    with pytest.raises(ValueError, match="max_pending_beams"):
+        EvidenceGrid(GRID, P, max_pending_beams=-1)
+    with pytest.raises(ValueError, match="max_pending_beams"):
+        EvidenceGrid(GRID, P, max_pending_beams=True)
+
+
 # -- properties ------------------------------------------------------------------------------
 # Subnormal coordinates are left out: a ray 5e-324 m off a voxel face is "on" the face
 # for every practical purpose, and which side the kernel and the reference pick differs.
@@ -268,8 +357,11 @@ def test_traversal_updates_exactly_the_voxels_the_segment_meets(o, e, hit) -> No
 
 
 # -- queries ---------------------------------------------------------------------------------
-def box_scene() -> EvidenceGrid:
-    """Vertical beams over the grid: a 2 x 3-cell box 9 m tall, ground at z = 0.2 elsewhere."""
+def box_scene(queued: bool = False) -> EvidenceGrid:
+    """Vertical beams over the grid: a 2 x 3-cell box 9 m tall, ground at z = 0.2 elsewhere.
+
+    ``queued``: the two scans queued (:meth:`EvidenceGrid.queue_rays`), not inserted.
+    """
     eg = new_grid()
     x, y = GRID.cell_centers()
     box = (x > 6.0) & (x < 12.5) & (y > 3.0) & (y < 11.0)
@@ -277,7 +369,7 @@ def box_scene() -> EvidenceGrid:
     o = np.column_stack([x.ravel(), y.ravel(), np.full(x.size, 40.0)])
     e = np.column_stack([x.ravel(), y.ravel(), top.ravel()])
     for _ in range(2):
-        eg.insert_rays(o, e, np.ones(x.size, bool))
+        (eg.queue_rays if queued else eg.insert_rays)(o, e, np.ones(x.size, bool))
     return eg
 
 

@@ -18,6 +18,14 @@ OccupancyOcTreeBase.hxx):
   that another beam of the same scan hit. This makes the update depend on the scan's
   set of rays, not their order.
 
+Scans may also be queued (:meth:`EvidenceGrid.queue_rays`, what the agent's laser
+insertion uses) and are then folded in, one scan at a time in the order they came, the
+first time anything reads the grid (or when the queue holds ``max_pending_beams``):
+the grid read is the same, bit for bit, as if each had been inserted at once. No rule
+of a mission reads the evidence grid (detection reads the height map, the foliage rule
+the echo counts), so a mission that nobody inspects does not pay the voxel walk per
+scan, about a tenth of a one-aircraft tick (issue 13, docs/scaling.md).
+
 The voxel traversal is Amanatides and Woo's (1987) 3D DDA, in numba. Rays are clipped
 to the grid volume: a beam from outside enters it, a beam leaving it stops updating.
 
@@ -51,7 +59,19 @@ from swarmsearch.geometry.grid import (
 from swarmsearch.paper import MAP_RESOLUTION_M
 from swarmsearch.validate import fail, finite, positive, refuse
 
-__all__ = ["EvidenceGrid", "EvidenceGridParams", "logit"]
+__all__ = ["MAX_PENDING_BEAMS", "EvidenceGrid", "EvidenceGridParams", "logit"]
+
+MAX_PENDING_BEAMS = 1 << 20
+"""Beams :meth:`EvidenceGrid.queue_rays` holds before it folds them in: about 25 MiB
+of copies (an endpoint and a flag a beam), some 500 simulated s of one LD-MRS at the
+agent's evidence stride of 4."""
+
+_NOT_FINITE = "origins, endpoints: expected finite coordinates"
+
+
+def _c_copy(a: ArrayLike, dtype: type | None = None) -> NDArray:
+    """A C-contiguous copy of ``a`` (np.ascontiguousarray that always copies)."""
+    return np.array(a, dtype=dtype, order="C", copy=True)
 
 
 def logit(p: float) -> float:
@@ -309,8 +329,10 @@ class EvidenceGrid:
     Attributes
     ----------
     logodds : ndarray of float32, shape (nz, R, C)
-        Log-odds of occupancy of each voxel; 0 where unknown. Change it only through
-        :meth:`insert_rays`.
+        Log-odds of occupancy of each voxel; 0 where unknown, with every queued scan
+        folded in. Change it only through :meth:`insert_rays` and :meth:`queue_rays`.
+    pending_beams : int
+        Beams queued by :meth:`queue_rays` and not yet folded in.
 
     Examples
     --------
@@ -322,7 +344,12 @@ class EvidenceGrid:
     """
 
     def __init__(
-        self, grid: GridSpec, params: EvidenceGridParams | None = None, z_min: float = 0.0
+        self,
+        grid: GridSpec,
+        params: EvidenceGridParams | None = None,
+        z_min: float = 0.0,
+        *,
+        max_pending_beams: int = MAX_PENDING_BEAMS,
     ) -> None:
         self.params = EvidenceGridParams() if params is None else params
         if not math.isclose(grid.resolution, self.params.xy_resolution_m, rel_tol=1e-9):
@@ -332,6 +359,13 @@ class EvidenceGrid:
             )
         if not math.isfinite(z_min):
             raise ValueError(f"EvidenceGrid z_min: expected a finite height, got {z_min}")
+        if isinstance(max_pending_beams, bool) or not (
+            isinstance(max_pending_beams, numbers.Integral) and max_pending_beams >= 0
+        ):
+            raise ValueError(
+                f"EvidenceGrid max_pending_beams: expected a whole number >= 0, got "
+                f"{max_pending_beams!r}"
+            )
         self.grid = grid
         self.z_ref = float(z_min)
         self.nz = self.params.nz
@@ -339,10 +373,22 @@ class EvidenceGrid:
         self.z_bottom = self.z_ref + self.params.z_range_m[0]
         self.z_top = self.z_bottom + self.nz * self.z_resolution
         shape = (self.nz, *grid.shape)
-        self.logodds = np.zeros(shape, dtype=np.float32)
+        self._logodds = np.zeros(shape, dtype=np.float32)
         self._mark = np.zeros(shape, dtype=np.uint8)  # per-scan scratch, zero between calls
         p = self.params
         self._l_hit, self._l_miss, self._l_min, self._l_max = p.l_hit, p.l_miss, p.l_min, p.l_max
+        self.max_pending_beams = int(max_pending_beams)
+        # Queued scans, oldest first: (origins (1, 3) or (N, 3), endpoints (N, 3), hit
+        # (N,)), private copies already checked as insert_rays checks them.
+        self._pending: list[tuple[NDArray, NDArray, NDArray]] = []
+        self.pending_beams = 0
+
+    @property
+    def logodds(self) -> NDArray[np.float32]:
+        """Log-odds of every voxel, shape (nz, R, C), every queued scan folded in."""
+        if self._pending:
+            self.flush()
+        return self._logodds
 
     @classmethod
     def covering(
@@ -359,7 +405,7 @@ class EvidenceGrid:
     @property
     def shape(self) -> tuple[int, int, int]:
         """(nz, R, C)."""
-        return self.logodds.shape
+        return self._logodds.shape
 
     def layer_bottoms(self) -> NDArray[np.float64]:
         """World z of the bottom of each layer, m, shape (nz,)."""
@@ -384,24 +430,66 @@ class EvidenceGrid:
         int
             Number of voxels updated.
         """
-        e = np.ascontiguousarray(endpoints, dtype=np.float64)
+        if self._pending:
+            self.flush()  # the scans queued before this one go first
+        o, e, h = self._checked(origins, endpoints, hit, copy=False)
+        if e.shape[0] == 0:
+            return 0
+        return self._insert(o, e, h)
+
+    def queue_rays(self, origins: ArrayLike, endpoints: ArrayLike, hit: ArrayLike) -> None:
+        """Queue one scan of beams, checked now and folded in when the grid is next read.
+
+        Takes what :meth:`insert_rays` takes and refuses the same input with the same
+        error, at once; the scan is copied. Queued scans are inserted one by one, in
+        order, the first time :attr:`logodds` (or anything reading it) is used, by
+        :meth:`insert_rays` or :meth:`flush`, or as soon as more than
+        ``max_pending_beams`` beams wait.
+        """
+        o, e, h = self._checked(origins, endpoints, hit, copy=True)
+        if e.shape[0] == 0:
+            return
+        self._pending.append((o, e, h))
+        self.pending_beams += e.shape[0]
+        if self.pending_beams > self.max_pending_beams:
+            self.flush()
+
+    def flush(self) -> int:
+        """Fold every queued scan in, oldest first; returns the voxels updated in all."""
+        pending, self._pending, self.pending_beams = self._pending, [], 0
+        return sum(self._insert(o, e, h) for o, e, h in pending)
+
+    def _checked(
+        self, origins: ArrayLike, endpoints: ArrayLike, hit: ArrayLike, *, copy: bool
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+        """The beams as the kernel takes them; ValueError naming what is wrong."""
+        as_array = _c_copy if copy else np.ascontiguousarray
+        e = as_array(endpoints, dtype=np.float64)
         if e.ndim != 2 or e.shape[1] != 3:
             raise ValueError(f"endpoints: expected shape (N, 3), got {e.shape}")
         n = e.shape[0]
-        o = np.ascontiguousarray(origins, dtype=np.float64)
+        o = as_array(origins, dtype=np.float64)
         if o.shape == (3,):
             o = o.reshape(1, 3)  # the kernel reads row 0 for every beam
         elif o.shape != (n, 3):
             raise ValueError(f"origins: expected shape ({n}, 3) or (3,), got {o.shape}")
-        h = np.ascontiguousarray(hit)
+        h = as_array(hit)
         if h.shape != (n,) or h.dtype != np.bool_:
             raise ValueError(f"hit: expected a bool array of shape ({n},), got {h.dtype} {h.shape}")
-        if n == 0:
-            return 0
+        if copy and n:
+            # The kernel's own test (every |endpoint - origin| finite, so also one that
+            # overflows), made at once for a queued scan so the caller hears of it now.
+            with np.errstate(over="ignore", invalid="ignore"):
+                finite = np.isfinite(e - o).all()
+            if not finite:
+                raise ValueError(_NOT_FINITE)
+        return o, e, h
+
+    def _insert(self, o: NDArray[np.float64], e: NDArray[np.float64], h: NDArray[np.bool_]) -> int:
         updated = _insert_rays_kernel(
-            self.logodds.reshape(-1),  # views: the arrays are C-contiguous
+            self._logodds.reshape(-1),  # views: the arrays are C-contiguous
             self._mark.reshape(-1),
-            self.logodds.shape,
+            self._logodds.shape,
             o,
             e,
             h,
@@ -416,7 +504,7 @@ class EvidenceGrid:
             self._l_max,
         )
         if updated < 0:
-            raise ValueError("origins, endpoints: expected finite coordinates")
+            raise ValueError(_NOT_FINITE)
         return int(updated)
 
     # -- queries --------------------------------------------------------------------
@@ -507,6 +595,8 @@ class EvidenceGrid:
 
     def copy(self) -> EvidenceGrid:
         """An independent copy."""
-        other = EvidenceGrid(self.grid, self.params, self.z_ref)
-        other.logodds[...] = self.logodds
+        other = EvidenceGrid(
+            self.grid, self.params, self.z_ref, max_pending_beams=self.max_pending_beams
+        )
+        other._logodds[...] = self.logodds
         return other

@@ -236,10 +236,11 @@ def insert_scan(
 
     The returns go to ``height_map.insert_points`` at the scan time; every
     ``evidence_stride``-th beam in scan order (returns as hits, no-returns as misses up
-    to the maximum range) to ``evidence_grid.insert_rays`` as one scan. A stride above 1
-    thins beams that are far closer together than a voxel: the LD-MRS model orders its
-    beams by layer, then azimuth, so a stride dividing the azimuth count thins every
-    layer evenly (0.25 deg steps are 0.27 m apart at 61 m; a 3 m voxel holds ~11).
+    to the maximum range) to ``evidence_grid.queue_rays`` as one scan (folded in when
+    the grid is read). A stride above 1 thins beams that are far closer together than a
+    voxel: the LD-MRS model orders its beams by layer, then azimuth, so a stride
+    dividing the azimuth count thins every layer evenly (0.25 deg steps are 0.27 m
+    apart at 61 m; a 3 m voxel holds ~11).
 
     Returns
     -------
@@ -252,7 +253,7 @@ def insert_scan(
     sp = scan_to_world(scan, estimate, model=model)
     if evidence_grid is not None:
         k = evidence_stride
-        evidence_grid.insert_rays(sp.origin, sp.endpoints[::k], sp.hit[::k])
+        evidence_grid.queue_rays(sp.origin, sp.endpoints[::k], sp.hit[::k])
     if height_map is None:
         return np.empty(0, dtype=np.int64)
     return height_map.insert_points(surface_points(sp, scan.range_sigma), sp.point_variance, sp.t)
@@ -298,7 +299,7 @@ def insert_scan_points(
         sp = shift_scan(sp, offset)
     if evidence_grid is not None:
         k = evidence_stride
-        evidence_grid.insert_rays(sp.origin, sp.endpoints[::k], sp.hit[::k])
+        evidence_grid.queue_rays(sp.origin, sp.endpoints[::k], sp.hit[::k])
     if height_map is None:
         return np.empty(0, dtype=np.int64)
     var = sp.point_variance + extra_variance if extra_variance else sp.point_variance

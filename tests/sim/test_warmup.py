@@ -33,11 +33,26 @@ def flown(tmp_path, monkeypatch):
     a stand-in for the builder."""
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(warmup, "_warm_in_this_process", False)
-    specs = []
-    monkeypatch.setattr(
-        "swarmsearch.sim.build.build_simulation",
-        lambda spec: specs.append(spec) or type("S", (), {"run": lambda self: None})(),
-    )
+
+    class Flown(list):  # the specs built, and how many were built at each grid flush
+        flushed: list[int]
+
+    specs = Flown()
+    specs.flushed = []
+
+    class Grid:  # the evidence grid: the warm-up folds its queued scans in
+        def flush(self):
+            specs.flushed.append(len(specs))
+
+    class Sim:
+        def __init__(self, spec):
+            specs.append(spec)
+            self.agents = [type("A", (), {"evidence_grid": Grid()})()]
+
+        def run(self):
+            pass
+
+    monkeypatch.setattr("swarmsearch.sim.build.build_simulation", Sim)
     return specs
 
 
@@ -52,6 +67,8 @@ def test_a_matching_stamp_skips_the_mission(tmp_path, monkeypatch, flown):
     assert len(flown) == 2
     # the warm-up mission carries both sensors, so every kernel family is compiled
     assert flown[0].sensors == ("laser+camera",) and flown[0].scenario == "tiny"
+    # and the scans each mission only queued are inserted, so that kernel is compiled too
+    assert flown.flushed == [1, 2]
 
 
 def test_a_run_that_names_its_sensors_warms_up_their_family_only(tmp_path, monkeypatch, flown):

@@ -69,11 +69,6 @@ agent's evidence stride of 4."""
 _NOT_FINITE = "origins, endpoints: expected finite coordinates"
 
 
-def _c_copy(a: ArrayLike, dtype: type | None = None) -> NDArray:
-    """A C-contiguous copy of ``a`` (np.ascontiguousarray that always copies)."""
-    return np.array(a, dtype=dtype, order="C", copy=True)
-
-
 def logit(p: float) -> float:
     """Log-odds ``log(p / (1 - p))`` of a probability in (0, 1).
 
@@ -179,6 +174,26 @@ def _axis_setup(d, o, lo, res, i, last):
     # walk axis and the count the walk stops after.
     step, t_next, t_delta = dda_axis(o, d, lo, i, res)
     return step, t_next, t_delta, max((last - i) * step, 0)
+
+
+@njit(cache=True)
+def _copy_checked(origins, endpoints, hit):
+    # C-contiguous copies of a scan's beams (views of any layout), and the first pass of
+    # _insert_rays_kernel: whether every |endpoint - origin| is finite (so a finite pair
+    # whose difference overflows is refused too).
+    o = origins.copy()
+    e = np.empty(endpoints.shape, np.float64)
+    h = np.empty(hit.shape, np.bool_)
+    one_origin = origins.shape[0] == 1
+    finite = True
+    for i in range(endpoints.shape[0]):
+        j = 0 if one_origin else i
+        h[i] = hit[i]
+        for a in range(3):
+            e[i, a] = endpoints[i, a]
+            if not math.isfinite(abs(endpoints[i, a] - origins[j, a])):
+                finite = False
+    return o, e, h, finite
 
 
 @njit(cache=True)
@@ -462,8 +477,9 @@ class EvidenceGrid:
     def _checked(
         self, origins: ArrayLike, endpoints: ArrayLike, hit: ArrayLike, *, copy: bool
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
-        """The beams as the kernel takes them; ValueError naming what is wrong."""
-        as_array = _c_copy if copy else np.ascontiguousarray
+        """The beams as the kernel takes them (C-contiguous, copies if ``copy``);
+        ValueError naming what is wrong."""
+        as_array = np.asarray if copy else np.ascontiguousarray  # copy: the kernel copies
         e = as_array(endpoints, dtype=np.float64)
         if e.ndim != 2 or e.shape[1] != 3:
             raise ValueError(f"endpoints: expected shape (N, 3), got {e.shape}")
@@ -477,10 +493,10 @@ class EvidenceGrid:
         if h.shape != (n,) or h.dtype != np.bool_:
             raise ValueError(f"hit: expected a bool array of shape ({n},), got {h.dtype} {h.shape}")
         if copy and n:
-            # The kernel's own test (every |endpoint - origin| finite, so also one that
-            # overflows), made at once for a queued scan so the caller hears of it now.
-            with np.errstate(over="ignore", invalid="ignore"):
-                finite = np.isfinite(e - o).all()
+            # One kernel for the copies (a strided view, as insert_scan hands every k-th
+            # beam, costs numpy more to copy than the rest of the queueing) and the
+            # insertion kernel's own finiteness test, made now so the caller hears of it.
+            o, e, h, finite = _copy_checked(o, e, h)
             if not finite:
                 raise ValueError(_NOT_FINITE)
         return o, e, h

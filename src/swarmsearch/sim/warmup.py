@@ -196,7 +196,13 @@ def warm_up(
         notice("warming up: compiling the numba kernels, or loading them from their cache")
     wall0 = time.perf_counter()
     with compile_seconds() as compiled:
-        build_simulation(spec).run()
+        sim = build_simulation(spec)
+        sim.run()
+        for agent in sim.agents:
+            # The mission only queues its laser scans in the evidence grid (they are
+            # folded in when something reads it, or when the queue is full): fold them
+            # in, so the insertion kernel is compiled too.
+            agent.evidence_grid.flush()
         _warm_team_kernels()
     _warm_in_this_process = warm | need
     if need == _FAMILIES:

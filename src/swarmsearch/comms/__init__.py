@@ -16,43 +16,24 @@ is the agent's (:class:`swarmsearch.agent.terrain_outbox.TerrainOutbox`).
 See ``docs/comms.md`` for the wire format, byte sizes and the network model.
 """
 
+from swarmsearch.comms import messages as _messages
 from swarmsearch.comms.decoder import Decoder, decode
 from swarmsearch.comms.encoding import encode
-from swarmsearch.comms.messages import (
-    MODES,
-    BuildingList,
-    BuildingRecord,
-    MappingAimpoint,
-    Message,
-    ModeReport,
-    SearchClaim,
-    SearchResult,
-    StateReport,
-    TerrainUpdate,
-)
+from swarmsearch.comms.messages import *  # noqa: F403  (the records, as messages.__all__ lists them)
 from swarmsearch.comms.network import LinkParams, NodeCounters, SimulatedNetwork
 from swarmsearch.comms.presets import DEFAULT_PRESET, PRESETS, network_params
 from swarmsearch.comms.terrain_cells import grid_id, max_terrain_cells, terrain_update_bytes
 from swarmsearch.comms.wire import DecodeError
 
 __all__ = [
+    *_messages.__all__,
     "DEFAULT_PRESET",
-    "MODES",
     "PRESETS",
-    "BuildingList",
-    "BuildingRecord",
     "DecodeError",
     "Decoder",
     "LinkParams",
-    "MappingAimpoint",
-    "Message",
-    "ModeReport",
     "NodeCounters",
-    "SearchClaim",
-    "SearchResult",
     "SimulatedNetwork",
-    "StateReport",
-    "TerrainUpdate",
     "decode",
     "encode",
     "grid_id",

@@ -19,19 +19,9 @@ from operator import itemgetter
 import numpy as np
 from numpy.typing import NDArray
 
+from swarmsearch.comms import messages
 from swarmsearch.comms.dialect import mavlink
 from swarmsearch.comms.framing import pack_frame
-from swarmsearch.comms.messages import (
-    MODES,
-    BuildingList,
-    MappingAimpoint,
-    Message,
-    ModeReport,
-    SearchClaim,
-    SearchResult,
-    StateReport,
-    TerrainUpdate,
-)
 from swarmsearch.comms.terrain_cells import (
     _CELL,
     _CELLS_FIELD_BYTES,
@@ -80,7 +70,7 @@ def _mav(sender: int, packet_seq: int) -> mavlink.MAVLink:
     return mav
 
 
-def _pack(msg: Message, part: int, mav_msg: mavlink.MAVLink_message) -> bytes:
+def _pack(msg: messages.Message, part: int, mav_msg: mavlink.MAVLink_message) -> bytes:
     """pymavlink's framing (the building list; the rest goes through :func:`_frame`)."""
     return mav_msg.pack(_mav(msg.sender, msg.seq + part))
 
@@ -108,18 +98,19 @@ _TERRAIN = mavlink.MAVLink_swarmsearch_terrain_message
 _TERRAIN_PREAMBLE = struct.Struct("<" + _TERRAIN.native_format[1:-1].decode())
 
 
-def _frame(wire: _Wire, msg: Message, *fields) -> bytes:
+def _frame(wire: _Wire, msg: messages.Message, *fields) -> bytes:
     """The single frame of a fixed-size message, ``fields`` in pymavlink's order."""
     payload = wire.struct.pack(*wire.order(fields))
     return pack_frame(wire.msg_id, wire.crc_extra, payload, msg.seq, msg.sender + 1)
 
 
-def encode_terrain(msg: TerrainUpdate) -> list[tuple[bytes, NDArray[np.int64]]]:
+def encode_terrain(msg: messages.TerrainUpdate) -> list[tuple[bytes, NDArray[np.int64]]]:
     """The frames of a terrain update, each with the flat cell indices it carries.
 
     The same frames as :func:`encode`; a sender keeps the indices so that it can mark a
     refused frame's cells changed again without reading its own bytes back.
 
+    >>> from swarmsearch.comms.messages import TerrainUpdate
     >>> u = TerrainUpdate(0, 1, 2.0, np.arange(30), np.zeros(30), np.full(30, 0.01),
     ...                   np.full(30, 2.0))
     >>> [(len(f), idx.size) for f, idx in encode_terrain(u)]
@@ -162,7 +153,7 @@ def encode_terrain(msg: TerrainUpdate) -> list[tuple[bytes, NDArray[np.int64]]]:
     return frames
 
 
-def _encode_buildings(msg: BuildingList) -> list[bytes]:
+def _encode_buildings(msg: messages.BuildingList) -> list[bytes]:
     b = msg.buildings
     k = BUILDINGS_PER_FRAME
     parts = max(1, math.ceil(len(b) / k))
@@ -197,7 +188,7 @@ def _encode_buildings(msg: BuildingList) -> list[bytes]:
     return frames
 
 
-def encode(message: Message) -> list[bytes]:
+def encode(message: messages.Message) -> list[bytes]:
     """The MAVLink 2 frames of one message, in order (several for long ones).
 
     Parameters
@@ -218,6 +209,7 @@ def encode(message: Message) -> list[bytes]:
 
     Examples
     --------
+    >>> from swarmsearch.comms.messages import StateReport
     >>> frames = encode(StateReport(0, 1, 2.5, (1.0, 2.0, 22.9), (3.0, 0.0, 0.0), 0.5))
     >>> len(frames), len(frames[0]), frames[0][0] == 0xFD
     (1, 47, True)
@@ -227,28 +219,28 @@ def encode(message: Message) -> list[bytes]:
     """
     time_ms = _time_ms(getattr(message, "t", 0.0))
     v = PROTOCOL_VERSION
-    if isinstance(message, TerrainUpdate):
+    if isinstance(message, messages.TerrainUpdate):
         return [frame for frame, _ in encode_terrain(message)]
-    if isinstance(message, BuildingList):
+    if isinstance(message, messages.BuildingList):
         return _encode_buildings(message)
-    if isinstance(message, StateReport):
+    if isinstance(message, messages.StateReport):
         vals = [*message.position, *message.velocity, message.heading]
         for x in vals:
             _f32(x, "StateReport")
         return [_frame(_STATE, message, v, message.seq, time_ms, *vals)]
-    if isinstance(message, ModeReport):
-        mode = MODES.index(message.mode)
+    if isinstance(message, messages.ModeReport):
+        mode = messages.MODES.index(message.mode)
         return [_frame(_MODE, message, v, message.seq, time_ms, mode)]
-    if isinstance(message, SearchClaim):
+    if isinstance(message, messages.SearchClaim):
         bid = _NO_BUILDING if message.building_id is None else message.building_id
         return [_frame(_CLAIM, message, v, message.seq, time_ms, bid)]
-    if isinstance(message, SearchResult):
+    if isinstance(message, messages.SearchResult):
         xyz = message.fugitive_xyz if message.found else (math.nan,) * 3
         for x in xyz:
             _f32(x, "SearchResult.fugitive_xyz")
         found = int(message.found)
         return [_frame(_RESULT, message, v, message.seq, time_ms, message.building_id, found, *xyz)]
-    if isinstance(message, MappingAimpoint):
+    if isinstance(message, messages.MappingAimpoint):
         for x in message.xy:
             _f32(x, "MappingAimpoint.xy")
         return [_frame(_AIMPOINT, message, v, message.seq, time_ms, *message.xy)]

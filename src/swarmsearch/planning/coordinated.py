@@ -157,18 +157,9 @@ class SweepPartitionPlanner(LawnmowerPlanner):
         As for :class:`~swarmsearch.planning.lawnmower.LawnmowerPlanner`.
     """
 
-    def __init__(
-        self,
-        area_grid: GridSpec,
-        params: LawnmowerParams,
-        *,
-        aircraft_index: int,
-        n_aircraft: int,
-    ) -> None:
-        super().__init__(area_grid, params, aircraft_index=aircraft_index, n_aircraft=n_aircraft)
-        self._helper = PartitionPlanner(
-            area_grid, params.help_params(), aircraft_index=self.aircraft_index
-        )
+    def _help_planner(self, area_grid: GridSpec, params: LawnmowerParams) -> PartitionPlanner:
+        """The help phase: a :class:`PartitionPlanner` with the lawnmower's tuning."""
+        return PartitionPlanner(area_grid, params.help_params(), aircraft_index=self.aircraft_index)
 
     @property
     def territory(self) -> NDArray[np.int64] | None:

@@ -238,8 +238,15 @@ class LawnmowerPlanner(Planner):
         self._order: list[int] | None = None
         self._active: int | None = None
         self._state: dict[int, _LaneState] = {}
-        self._helper = MappingPlanner(area_grid, params.help_params())
+        self._helper = self._help_planner(area_grid, params)
         self._helping = False
+
+    def _help_planner(self, area_grid: GridSpec, params: LawnmowerParams) -> MappingPlanner:
+        """The planner of the help phase, built once at construction (after the strip).
+
+        The lawnmower's is the aimpoint planner with :meth:`LawnmowerParams.help_params`;
+        a subclass returns another (the sweep's partition planner)."""
+        return MappingPlanner(area_grid, params.help_params())
 
     # -- read-only views -------------------------------------------------------
     @property

@@ -131,17 +131,8 @@ class LawnmowerParams:
     def help_params(self) -> AimpointParams:
         """The help phase's :class:`AimpointParams`."""
         return AimpointParams(
-            view_range_m=self.view_range_m,
+            **shared_fields(self, "heading_weight_m_per_rad"),
             distance_weight=self.help_distance_weight,
-            heading_weight_m_per_rad=self.heading_weight_m_per_rad,
-            min_node_value_cells=self.min_node_value_cells,
-            give_up_s=self.give_up_s,
-            set_aside_s=self.set_aside_s,
-            set_aside_radius_m=self.set_aside_radius_m,
-            max_attempts=self.max_attempts,
-            avoid_radius_m=self.avoid_radius_m,
-            coverage_goal=self.coverage_goal,
-            replan_interval_s=self.replan_interval_s,
         )
 
 

@@ -111,9 +111,10 @@ class TerrainOutbox:
             return
         if idx.ndim != 1 or idx.dtype.kind not in "iu":  # signed or unsigned integers
             raise ValueError(f"flat_idx: expected integer indices of shape (K,), got {idx.shape}")
-        if idx.min() < 0 or idx.max() >= self._n_cells:
+        cells = idx.tolist()  # the bounds on the list: numpy's min and max cost more
+        if min(cells) < 0 or max(cells) >= self._n_cells:
             raise ValueError(f"flat_idx: expected indices in [0, {self._n_cells})")
-        self._pending.update(dict.fromkeys(idx.tolist()))
+        self._pending.update(dict.fromkeys(cells))
 
     def build(self, t: float, seq: int, *, max_bytes: int | None = None) -> TerrainUpdate | None:
         """A terrain update of the oldest-marked cells, within ``max_bytes`` on the wire.

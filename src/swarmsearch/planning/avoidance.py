@@ -115,8 +115,8 @@ def required_altitude(
     """
     # Scalars, not 2-vectors: called at the sensor rate, where numpy's per-call cost
     # was most of it (the same operations on the same floats).
-    x0, y0 = (float(a) for a in np.asarray(position_xy, dtype=float).reshape(2))
-    vx, vy = (float(a) for a in np.asarray(velocity_xy, dtype=float).reshape(2))
+    x0, y0 = np.asarray(position_xy, dtype=float).reshape(2).tolist()
+    vx, vy = np.asarray(velocity_xy, dtype=float).reshape(2).tolist()
     x1, y1 = x0 + vx * params.lookahead_s, y0 + vy * params.lookahead_s
     # A cell counts when any part of it may lie within the lateral clearance of the
     # segment p0-p1 (hence the half-diagonal added to the clearance).

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from swarmsearch.agent import Agent, Mode
@@ -28,6 +29,24 @@ class VoronoiSnapshot:
     plan: MappingPlan
     observed: NDArray[np.bool_]
     position_xy: NDArray[np.float64]
+
+
+@njit(cache=True)
+def _pair_distances(xyz, i, j):
+    # Horizontal and 3D distance of each pair (i[k], j[k]) of rows of xyz (N, 3), m:
+    # numpy's np.hypot(dx, dy) and np.sqrt((d * d).sum(axis=1)) (a left-to-right sum of
+    # three), as one loop; the per-step numpy calls on a handful of pairs cost more
+    # than the arithmetic.
+    n = i.shape[0]
+    d = np.empty(n)
+    d3 = np.empty(n)
+    for k in range(n):
+        dx = xyz[i[k], 0] - xyz[j[k], 0]
+        dy = xyz[i[k], 1] - xyz[j[k], 1]
+        dz = xyz[i[k], 2] - xyz[j[k], 2]
+        d[k] = np.hypot(dx, dy)
+        d3[k] = np.sqrt(dx * dx + dy * dy + dz * dz)
+    return d, d3
 
 
 @dataclass
@@ -93,9 +112,7 @@ class Recorder:
         if pairs is None:  # the same pairs every step: numpy builds them in 0.1 ms
             pairs = self._pairs[n] = np.triu_indices(n, 1)
         i, j = pairs
-        diff = xyz[i] - xyz[j]
-        d = np.hypot(diff[:, 0], diff[:, 1])
-        d3s = np.sqrt((diff * diff).sum(axis=1))
+        d, d3s = _pair_distances(xyz, i, j)
         if airborne is not None and not all(airborne):
             up = np.asarray(airborne, dtype=bool)
             both = up[i] & up[j]

@@ -119,7 +119,8 @@ def compile_seconds():
 
 
 def _warm_team_kernels() -> None:
-    """Compile what a team adds to a one-aircraft mission: merging a teammate's terrain
+    """Compile what a team adds to a one-aircraft mission: the recorder's pair distances,
+    merging a teammate's terrain
     (:meth:`~swarmsearch.mapping.height_map.HeightMap.merge_cells`), on a 2 x 2 map,
     and the separation rule with a close teammate (:func:`~swarmsearch.planning.
     stale_reports.report_region`, :func:`~swarmsearch.planning.separation.
@@ -133,7 +134,9 @@ def _warm_team_kernels() -> None:
     from swarmsearch.mapping.height_map import HeightMap
     from swarmsearch.planning.separation import separation_velocity, stopping_clearance
     from swarmsearch.planning.stale_reports import report_region
+    from swarmsearch.sim.recorder import _pair_distances
 
+    _pair_distances(np.zeros((2, 3)), *np.triu_indices(2, 1))  # the recorder's pairs
     params = HeightMapParams()
     grid = GridSpec((0.0, 0.0), params.resolution_m, (2, 2))
     HeightMap(grid, params).merge_cells(

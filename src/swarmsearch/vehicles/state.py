@@ -10,9 +10,22 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.geometry.frames import rotation_world_body
+
+
+def _frozen_vector(values: ArrayLike, n: int) -> NDArray[np.float64]:
+    """A read-only float64 copy of ``values`` as shape (n,) (ValueError if not n values).
+
+    Every State and Command makes two or three of these, several times an aircraft and
+    tick: the reshape is skipped when the copy already has the shape.
+    """
+    a = np.array(values, dtype=np.float64)
+    if a.shape != (n,):
+        a = a.reshape(n)
+    a.setflags(write=False)
+    return a
 
 
 @dataclass(frozen=True)
@@ -40,12 +53,8 @@ class State:
     yaw_rate: float = 0.0
 
     def __post_init__(self) -> None:
-        p = np.array(self.position, dtype=float).reshape(3)
-        v = np.array(self.velocity, dtype=float).reshape(3)
-        p.setflags(write=False)
-        v.setflags(write=False)
-        object.__setattr__(self, "position", p)
-        object.__setattr__(self, "velocity", v)
+        object.__setattr__(self, "position", _frozen_vector(self.position, 3))
+        object.__setattr__(self, "velocity", _frozen_vector(self.velocity, 3))
 
     @property
     def R_world_body(self) -> NDArray[np.float64]:
@@ -79,6 +88,4 @@ class Command:
     yaw: float | None = None
 
     def __post_init__(self) -> None:
-        v = np.array(self.velocity_xy, dtype=float).reshape(2)
-        v.setflags(write=False)
-        object.__setattr__(self, "velocity_xy", v)
+        object.__setattr__(self, "velocity_xy", _frozen_vector(self.velocity_xy, 2))

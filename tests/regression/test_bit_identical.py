@@ -13,7 +13,12 @@ altitude layer per id for a silent one; the result gained ``separation.min_3d_m`
 the one-aircraft missions keep every number and their trajectories, the pairs fly
 differently, all keep their outcomes; docs/separation.md), and once more when they
 were merged onto the MAVLink vehicle link together with the fugitive-found beacon
-(``link.found_period_s``: no trajectory moved; the echo gained the signing fields). A refactor must
+(``link.found_period_s``: no trajectory moved; the echo gained the signing fields).
+``one-gps`` alone was regenerated on 2026-12-24, when the default detection became the
+split method with the foliage rule (``search.detection = "split-foliage"``, issue 14,
+docs/buildings.md): the other eight missions find the same buildings either way, while
+on ``one-gps``'s drifted map the paper's method makes one 1,115 m^2 blob of several
+buildings that the split method parts (recall 0.27 -> 0.53, mission 354 -> 314 s). A refactor must
 leave every one of them unchanged: ``result.json`` whole but for ``wall_time_s`` (and
 the keys listed in :data:`ADDED_KEYS`, which a later release added to the parameter
 echo), and the SHA-256 of ``trajectory.csv``. A change that alters results on purpose
@@ -162,8 +167,9 @@ def test_mission_is_bit_identical_to_its_golden(case, tmp_path):
     assert main(["run", *golden["argv"], "--no-figures", "--quiet", "--out", str(out)]) == 0
     doc = json.loads((out / "result.json").read_text())
     doc.pop("wall_time_s")
-    for path in ADDED_KEYS:
+    for path in ADDED_KEYS:  # also from a golden regenerated since they were added
         _drop(doc, path)
+        _drop(golden["result"], path)
     for path, value in CHANGED_ON_PURPOSE.get(case, {}).items():
         assert _get(doc, path) == value, path
         _drop(doc, path)

@@ -202,16 +202,24 @@ def test_the_geotiff_town_flies_and_scores_like_its_toml_twin(town, twin, ground
     assert r.outcome is twin.outcome is Outcome.CORRAL
     d, dt = r.buildings_dict(), twin.buildings_dict()
     assert d["recall"] == dt["recall"] == 1.0
-    assert d["precision"] == dt["precision"] == 1.0
+    assert dt["precision"] == 1.0
     assert r.observed_fraction > 0.8
     if ground == "step":  # measured: IoU 0.76 against the flat twin's 0.74
+        assert d["precision"] == 1.0
         assert d["mean_iou"] > dt["mean_iou"] - 0.05
     else:
         # The detector's own ground (a 45 m grey opening) shaves the hill's top, so
-        # the shed 14 m from it grows toward it (measured: its IoU 0.16, the others
-        # 0.77 and 0.81; mean 0.58 against the twin's 0.74). A finding, kept visible.
-        ious = sorted(m["iou"] for m in d["matches"])
-        assert ious[0] < 0.5 and ious[1] > 0.7
+        # 3-4 m of hilltop stand above the threshold beside the shed 14 m from it. The
+        # paper's method makes one blob of both (the shed's IoU 0.16, the others 0.77
+        # and 0.81); the default split method parts them at the roof step: the shed
+        # is found on its own (IoU 0.76) and the hilltop is a false hiding place
+        # (precision 0.75). A finding of the ground estimate, kept visible.
+        assert d["method"] == "split-foliage"
+        assert d["precision"] == 0.75 and len(d["detected"]) == 4
+        assert min(m["iou"] for m in d["matches"]) > 0.7
+        paper = d["methods"]["rectangle"]  # scored on the same map
+        assert paper["recall"] == paper["precision"] == 1.0 and paper["n_detected"] == 3
+        assert paper["mean_iou"] < 0.65 < 0.75 < d["mean_iou"]
 
 
 def test_without_footprints_it_maps_and_searches_but_scores_nothing(town):
@@ -219,7 +227,8 @@ def test_without_footprints_it_maps_and_searches_but_scores_nothing(town):
     r = build_simulation(RunSpec(scenario=str(path), seed=0, max_time_s=600)).run()
     d = r.buildings_dict()
     assert d["recall"] is None and d["precision"] is None
-    assert d["n_truth"] == 0 and d["n_detected"] == 3  # the three roofs, unscored
+    # the three roofs and the shaved hilltop (above), unscored
+    assert d["n_truth"] == 0 and d["n_detected"] == 4
     assert r.observed_fraction > 0.8
     assert r.outcome is Outcome.LOITER and r.fugitive_building is None
 

@@ -16,7 +16,7 @@ from swarmsearch.world import build_world, load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 BUILTIN = ROOT / "src" / "swarmsearch" / "world" / "builtin"
-TOWNS = ("osm-marttila", "osm-ristinkallio", "osm-helsinki")
+TOWNS = ("osm-marttila", "osm-ristinkallio", "osm-helsinki", "osm-suurniitty")
 FIXTURE = ROOT / "tests" / "data" / "osm" / "tiny.osm"
 FIXTURE_BBOX = (24.8999, 60.0999, 24.9020, 60.1008)
 

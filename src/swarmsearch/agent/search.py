@@ -56,12 +56,16 @@ class SearchParams:
         number the simulator's fugitive uses by default (15 m).
     claim_timeout_s : float
         Another aircraft's claim lapses when its report is older than this, seconds.
-    detection : {"rectangle", "split", "rectangle-foliage", "split-foliage"}
-        How blobs become buildings: ``"rectangle"`` (default), the paper's, every blob
-        one building; ``"split"``, blobs split between roofs of different heights and at
-        narrow necks first (:mod:`swarmsearch.planning.outlines`, docs/buildings.md);
-        ``"rectangle-foliage"``, ``"split-foliage"``: the same, with the blobs the laser
-        saw through (several echoes a beam: tree crowns) dropped (docs/vegetation.md).
+    detection : {"split-foliage", "split", "rectangle", "rectangle-foliage"}
+        How blobs become buildings: ``"rectangle"``, the paper's, every blob one
+        building (the baseline of every table); ``"split"``, blobs split between roofs
+        of different heights and at narrow necks first (:mod:`swarmsearch.planning.
+        outlines`, docs/buildings.md); ``"rectangle-foliage"``, ``"split-foliage"``
+        (default): the same, with the blobs the laser saw through (several echoes a
+        beam: tree crowns) dropped (docs/vegetation.md). The default since issue 14:
+        never worse than the paper's on recall, far better where buildings stand close
+        (docs/real-towns.md); on McKenna with exact navigation both give the same
+        buildings in every measured run.
     loop : {"rectangle", "outline"}
         What the perimeter loop follows: ``"rectangle"`` (default), the paper's loop
         round the fitted rectangle; ``"outline"``, the building's outline grown by the
@@ -91,7 +95,7 @@ class SearchParams:
     waypoint_timeout_s: float = 30.0
     surrender_radius_m: float = 15.0
     claim_timeout_s: float = 30.0
-    detection: str = "rectangle"
+    detection: str = "split-foliage"
     loop: str = "rectangle"
     outline: str = DEFAULT_OUTLINE
     split_step_m: float = DEFAULT_STEP_M

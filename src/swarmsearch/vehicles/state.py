@@ -15,19 +15,6 @@ from numpy.typing import ArrayLike, NDArray
 from swarmsearch.geometry.frames import rotation_world_body
 
 
-def _frozen_vector(values: ArrayLike, n: int) -> NDArray[np.float64]:
-    """A read-only float64 copy of ``values`` as shape (n,) (ValueError if not n values).
-
-    Every State and Command makes two or three of these, several times an aircraft and
-    tick: the reshape is skipped when the copy already has the shape.
-    """
-    a = np.array(values, dtype=np.float64)
-    if a.shape != (n,):
-        a = a.reshape(n)
-    a.setflags(write=False)
-    return a
-
-
 @dataclass(frozen=True)
 class State:
     """Rigid-body state of one aircraft.
@@ -89,3 +76,16 @@ class Command:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "velocity_xy", _frozen_vector(self.velocity_xy, 2))
+
+
+def _frozen_vector(values: ArrayLike, n: int) -> NDArray[np.float64]:
+    """A read-only float64 copy of ``values`` as shape (n,) (ValueError if not n values).
+
+    Every State and Command makes two or three of these, several times an aircraft and
+    tick: the reshape is skipped when the copy already has the shape.
+    """
+    a = np.array(values, dtype=np.float64)
+    if a.shape != (n,):
+        a = a.reshape(n)
+    a.setflags(write=False)
+    return a

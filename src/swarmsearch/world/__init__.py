@@ -14,8 +14,9 @@ Built-ins (``builtin_scenarios()``): ``mckenna`` (the paper's 480 ft x 530 ft ar
 an ASSUMED 15-building village after McKenna MOUT), ``tiny`` (60 m x 60 m, for tests),
 ``geojson-demo`` (buildings from a GeoJSON file), ``city`` (a GENERATED 1 km x 1 km
 town of about 700 buildings, :mod:`swarmsearch.world.city`, ``docs/city.md``), and
-``osm-marttila``, ``osm-ristinkallio``, ``osm-helsinki`` (real OpenStreetMap footprints,
-150 m x 160 m each, (c) OpenStreetMap contributors, ODbL; ``docs/real-towns.md``).
+``osm-marttila``, ``osm-ristinkallio``, ``osm-helsinki``, ``osm-suurniitty`` (real
+OpenStreetMap footprints, 150 m x 160 m each, (c) OpenStreetMap contributors, ODbL;
+``docs/real-towns.md``).
 
 Scenario file schema
 --------------------

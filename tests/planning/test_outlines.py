@@ -1,5 +1,7 @@
 """Buildings as they are (issue 14): the split method, outlines and outline loops.
 
+``split_blobs`` on its own: ``test_blob_split.py``.
+
 Synthetic top-surface maps: footprints rasterised at 0.25 m and each 10 ft map cell
 given the highest roof in it (the aircraft's height-map rule, no noise), so blobs
 widen and merge exactly as on a live map.
@@ -18,7 +20,7 @@ from swarmsearch.errors import ParameterError
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.paper import THRESHOLD_HEIGHT_M
 from swarmsearch.planning.buildings import detect_buildings, fit_rectangles
-from swarmsearch.planning.outlines import blob_outline, split_blobs
+from swarmsearch.planning.outlines import blob_outline
 from swarmsearch.planning.search_path import loop_waypoints, outline_waypoints
 
 A = 3.048
@@ -150,14 +152,8 @@ def test_the_rectangle_method_is_the_paper_fit_unchanged():
     assert d["holes"] == [] and len(d["outline"]) == 4
 
 
-def test_small_parts_rejoin_and_bad_parameters_are_refused():
-    lab = np.ones((5, 8), dtype=int)
+def test_bad_parameters_are_refused():
     above = np.full((5, 8), 6.0)
-    above[0, 0] = 9.0  # a chimney: one cell, rejoins the roof
-    new, m = split_blobs(lab, above)
-    assert m == 1 and (new == 1).all()
-    with pytest.raises(ValueError, match="step_m"):
-        split_blobs(lab, above, step_m=0.0)
     with pytest.raises(ValueError, match="method"):
         detect_buildings(above, GridSpec((0, 0), 1.0, (5, 8)), ground=0.0, method="watershed")
     with pytest.raises(ValueError, match="mask"):
@@ -219,35 +215,6 @@ def test_loop_waypoints_dispatch_and_fallback():
     assert np.array_equal(loop_waypoints(bare, shape="outline", start_xy=[0, 0]), rect)
     with pytest.raises(ValueError, match="shape"):
         loop_waypoints(b, shape="spiral", start_xy=[0, 0])
-
-
-def test_a_neck_of_unseen_cells_does_not_cut_a_building():
-    """Half an arm not yet observed: the seen blob narrows to one cell there, but the
-    unseen cells may be roof, so the L stays one; seen ground there would cut it."""
-    g = GridSpec((0.0, 0.0), A, (14, 14))
-    above = np.zeros(g.shape)
-    above[2:6, 2:12] = 7.0  # the L's foot, 4 cells deep
-    above[6:12, 2:6] = 7.0  # its arm, 4 cells wide
-    seen = np.ones(g.shape, bool)
-    seen[6:8, 2:5] = False  # three of the arm's cells in two rows unseen: a 1-cell neck
-    h = np.where(seen, above, np.nan)
-    lab = (np.nan_to_num(h) > 3).astype(int)
-    assert split_blobs(lab, np.nan_to_num(h), unknown=~seen)[1] == 1
-    # The same shape with the cells seen as ground is two buildings.
-    assert split_blobs(lab, np.nan_to_num(h))[1] == 2
-    found = detect_buildings(h, g, ground=0.0, observed=seen, method="split")
-    assert len(found) == 1
-
-
-def test_a_band_of_wall_returns_on_the_rim_is_no_roof_but_a_narrow_terrace_house_is():
-    lab = np.ones((6, 10), dtype=int)
-    above = np.full((6, 10), 9.0)
-    above[0, 2:8] = 7.8  # walls seen at mid-height along the south side, one cell deep
-    assert split_blobs(lab, above)[1] == 1
-    terrace = np.full((6, 10), 9.0)
-    terrace[:, 4] = 6.0  # a lower house one column wide between two higher ones
-    terrace[:, 5:] = 8.5
-    assert split_blobs(lab, terrace)[1] == 3
 
 
 # -- regular outlines (orientation fit) ------------------------------------------------

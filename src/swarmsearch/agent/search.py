@@ -6,14 +6,13 @@ import math
 from dataclasses import dataclass
 
 from swarmsearch.paper import THRESHOLD_HEIGHT_M
-from swarmsearch.planning.buildings import DETECTION_METHODS
-from swarmsearch.planning.outlines import (
+from swarmsearch.planning.blob_split import (
     DEFAULT_MIN_PART_CELLS,
     DEFAULT_NECK_CELLS,
-    DEFAULT_OUTLINE,
     DEFAULT_STEP_M,
-    OUTLINE_METHODS,
 )
+from swarmsearch.planning.buildings import DETECTION_METHODS
+from swarmsearch.planning.outlines import DEFAULT_OUTLINE, OUTLINE_METHODS
 from swarmsearch.planning.search_path import LOOP_SHAPES
 from swarmsearch.validate import fail, nonnegative, one_of, positive, share, whole
 

@@ -18,7 +18,7 @@ its flat test site:
   widening a blob by half a cell beyond each wall; off by default (the paper's fit);
 * two methods (``method``): ``"rectangle"``, the paper's (every blob is a building),
   the default, and ``"split"``, which first splits blobs between roofs of different
-  heights and at narrow necks (:func:`swarmsearch.planning.outlines.split_blobs`);
+  heights and at narrow necks (:func:`swarmsearch.planning.blob_split.split_blobs`);
 * an outline per building with either method: the blob's cells as a polygon, holes
   kept, moved in by the wall offset and simplified
   (:func:`swarmsearch.planning.outlines.blob_outline`);
@@ -59,6 +59,12 @@ from scipy import ndimage
 
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.paper import THRESHOLD_HEIGHT_M
+from swarmsearch.planning.blob_split import (
+    DEFAULT_MIN_PART_CELLS,
+    DEFAULT_NECK_CELLS,
+    DEFAULT_STEP_M,
+    split_blobs,
+)
 
 # DetectedBuilding is what detect_buildings returns: re-exported here, where the agent
 # imports it from.
@@ -80,13 +86,9 @@ from swarmsearch.planning.ground import (
     estimate_ground,
 )
 from swarmsearch.planning.outlines import (
-    DEFAULT_MIN_PART_CELLS,
-    DEFAULT_NECK_CELLS,
     DEFAULT_OUTLINE,
     DEFAULT_SIMPLIFY_CELLS,
-    DEFAULT_STEP_M,
     blob_outline,
-    split_blobs,
 )
 
 __all__ = [
@@ -308,7 +310,7 @@ def detect_buildings(
     method : {"rectangle", "split", "rectangle-foliage", "split-foliage"}
         ``"rectangle"`` (default): the paper's, every blob is one building.
         ``"split"``: blobs are first split between roofs more than ``step_m`` apart in
-        height and at necks (:func:`~swarmsearch.planning.outlines.split_blobs`).
+        height and at necks (:func:`~swarmsearch.planning.blob_split.split_blobs`).
         ``-foliage``: then blobs the laser saw through are dropped (``echoes``).
     step_m, neck_cells, min_part_cells : float, int, int
         The split method's roof step (metres), neck erosion depth (cells) and smallest

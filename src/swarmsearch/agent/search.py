@@ -64,7 +64,7 @@ class SearchParams:
         beam: tree crowns) dropped (docs/vegetation.md). The default since issue 14:
         never worse than the paper's on recall, far better where buildings stand close
         (docs/real-towns.md); on McKenna with exact navigation both give the same
-        buildings in every measured run.
+        buildings in 119 of the 120 paper-table1 runs (docs/buildings.md).
     loop : {"rectangle", "outline"}
         What the perimeter loop follows: ``"rectangle"`` (default), the paper's loop
         round the fitted rectangle; ``"outline"``, the building's outline grown by the

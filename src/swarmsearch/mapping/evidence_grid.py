@@ -20,7 +20,7 @@ OccupancyOcTreeBase.hxx):
 
 Scans may also be queued (:meth:`EvidenceGrid.queue_rays`, what the agent's laser
 insertion uses) and are then folded in, one scan at a time in the order they came, the
-first time anything reads the grid (or when the queue holds ``max_pending_beams``):
+first time anything reads the grid (or when more than ``max_pending_beams`` wait):
 the grid read is the same, bit for bit, as if each had been inserted at once. No rule
 of a mission reads the evidence grid (detection reads the height map, the foliage rule
 the echo counts), so a mission that nobody inspects does not pay the voxel walk per

@@ -32,6 +32,15 @@ from swarmsearch.experiments.report.stats import (
 __all__ = ["Analysis", "Point", "Series", "collapse", "sensor_overrides"]
 
 
+def _per_seed(pairs: list[tuple[int, float]]) -> NDArray[np.float64]:
+    """The mean per seed of ``(seed, value)`` pairs, seeds in first-seen order, (k,)."""
+    by_seed: dict[int, list[float]] = {}
+    for seed, v in pairs:
+        by_seed.setdefault(seed, []).append(v)
+    # One value stays itself bit for bit (a mean of one is the value).
+    return np.array([vs[0] if len(vs) == 1 else float(np.mean(vs)) for vs in by_seed.values()])
+
+
 @dataclass
 class Point:
     """Runs of one (condition, aircraft, speed)."""
@@ -39,8 +48,16 @@ class Point:
     runs: list[Run] = field(default_factory=list)
 
     def values(self, metric: str) -> NDArray[np.float64]:
-        """The metric over the point's runs that report it, shape (k,)."""
-        return np.array([v for r in self.runs if (v := r.get(metric)) is not None], dtype=float)
+        """The metric per seed, shape (k,): the seeds whose runs report it, in the order
+        they first appear, each the mean over its runs (one run a seed in most sweeps;
+        several when a case parameter is crossed with the seeds, :attr:`Run.case`,
+        whose runs share the seed's start and draws, so the seed stays the unit of
+        replication of every interval and bootstrap)."""
+        return _per_seed([(r.seed, v) for r in self.runs if (v := r.get(metric)) is not None])
+
+    def count(self, metric: str) -> int:
+        """How many of the point's runs report the metric."""
+        return sum(r.get(metric) is not None for r in self.runs)
 
 
 @dataclass
@@ -61,12 +78,13 @@ class Series:
         return [r for s in self.speeds for r in self.points[s].runs]
 
     def xy(self, metric: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """(speed ft/s, metric) of every run that reports the metric, two arrays (k,)."""
-        rs = [(r.speed_key, r.get(metric)) for r in self.runs() if r.get(metric) is not None]
-        if not rs:
+        """(speed ft/s, metric) per speed and seed with data (:meth:`Point.values`), two
+        arrays (k,)."""
+        v = [s for s in self.speeds for _ in range(len(self.points[s].values(metric)))]
+        if not v:
             return np.zeros(0), np.zeros(0)
-        v, t = zip(*rs, strict=True)
-        return np.array(v, dtype=float), np.array(t, dtype=float)
+        t = np.concatenate([self.points[s].values(metric) for s in self.speeds])
+        return np.array(v, dtype=float), t
 
     def curve(self, metric: str) -> list[tuple[float, int, float, float]]:
         """(speed ft/s, n, mean, half-width) at each speed with data."""

@@ -208,9 +208,13 @@ def claim_detection(an: Analysis) -> Claim:
     quote = '"accurately identified the set of buildings in every scenario"'
     rule = (
         "recall = precision = 1 in every completed run (a run that never ran detection "
-        "counts against)"
+        "counts against, unless it found the fugitive first: searching while mapping)"
     )
-    runs = an.runs
+    # A run that found him before mapping was over ended before any list was drawn:
+    # nothing to judge, not a failure of the detection.
+    early = [r for r in an.runs if r.found_while_mapping]
+    early_rows = {r.row for r in early}
+    runs = [r for r in an.runs if r.row not in early_rows]
     have = [r for r in runs if r.get("recall") is not None and r.get("precision") is not None]
     if not have:
         return Claim(name, quote, rule, NOT_MEASURED, "no run reports recall and precision")
@@ -228,6 +232,8 @@ def claim_detection(an: Analysis) -> Claim:
         parts.append(f"{bad} imperfect (lowest recall {worst_r:.2f}, precision {worst_p:.2f})")
     if never:
         parts.append(f"{never} never ran detection")
+    if early:
+        parts.append(f"{len(early)} found him while mapping, before any detection (not judged)")
     return Claim(name, quote, rule, "shown" if ok else "not shown", "; ".join(parts))
 
 

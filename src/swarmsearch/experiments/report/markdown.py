@@ -144,7 +144,28 @@ def _header(an: Analysis) -> list[str]:
         f"- seeds: {len(an.seeds)} ({seeds})",
         "",
     ]
-    unfinished = [r for r in an.runs if r.get("mapping_time_s") is None]
+    cases = sorted({r.case for r in an.runs if r.case}, key=repr)
+    if cases:
+        names = sorted({k for c in cases for k, _ in c})
+        lines += [
+            f"Cases crossed with the seeds: {', '.join(names)} ({len(cases)} values). A "
+            "table's mean and interval are over the seeds, each seed's value the mean over "
+            "its cases (for `fugitive`: him equally likely in each of the buildings flown).",
+            "",
+        ]
+    no_mapping = [r for r in an.runs if r.get("mapping_time_s") is None]
+    # A run that found him while still mapping (searching while mapping) ended in
+    # CORRAL with no mapping time: that is not a mapping that never finished.
+    early = [r for r in no_mapping if r.found_while_mapping]
+    unfinished = [r for r in no_mapping if not r.found_while_mapping]
+    if early:
+        lines += [
+            f"{len(early)} run(s) found the fugitive before mapping was over (searching "
+            "while mapping), so they have no mapping time: counted in the tables' "
+            "`unfinished` column and left out of the mapping means (which then describe the "
+            "runs that mapped to the end), kept in the find times.",
+            "",
+        ]
     if unfinished:
         lines += [
             f"{len(unfinished)} run(s) never finished mapping (no mapping time): they are "
@@ -269,7 +290,8 @@ def _mapping_time_section(an: Analysis, figures: Figures) -> list[str]:
         b = an.bound(p.runs[0])
         effs = [e for r in p.runs if (e := an.efficiency(r)) is not None]
         return [
-            len(p.runs), len(p.runs) - len(t), _mean_ci(t), _fmt(b and b.bound_s),
+            len(p.runs), len(p.runs) - p.count("mapping_time_s"), _mean_ci(t),
+            _fmt(b and b.bound_s),
             _fmt(float(np.mean(effs)) if effs else None, ".2f"),
         ]  # fmt: skip
 
@@ -345,7 +367,8 @@ def _mission_section(an: Analysis, figures: Figures) -> list[str]:
         for r in p.runs:
             outcomes[r.outcome or "?"] += 1
         return [
-            _mean_ci(p.values("mission_time_s")), _mean_ci(found), f"{len(found)}/{len(p.runs)}",
+            _mean_ci(p.values("mission_time_s")), _mean_ci(found),
+            f"{p.count('found_time_s')}/{len(p.runs)}",
             ", ".join(f"{k} {n}" for k, n in sorted(outcomes.items())),
         ]  # fmt: skip
 

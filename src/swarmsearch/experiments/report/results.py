@@ -24,6 +24,7 @@ __all__ = [
     "METRIC_COLUMNS",
     "PAPER_STRATEGY",
     "PARAMETER_COLUMNS",
+    "REPLICATE_PARAMS",
     "ReportError",
     "Run",
     "read_results",
@@ -53,6 +54,13 @@ PARAMETER_COLUMNS = (
 )
 """The parameter columns the report knows by name: the sweep's resolved parameters, and
 the spec keys the strategy claims read (message loss, a fugitive who moves)."""
+
+REPLICATE_PARAMS = ("fugitive",)
+"""Parameters whose whole-number values are *cases*, replicated like the seeds rather
+than conditions: ``fugitive = 3`` hides him in building 3, and a sweep that puts him in
+each building in turn (the ``whole-mission`` study) asks for the mean over the
+buildings (a fugitive equally likely in each), not one table row per building. Other
+values (``"none"``, ``"random"``) stay part of the condition."""
 
 METRIC_COLUMNS = (
     "mapping_time_s",
@@ -147,9 +155,31 @@ class Run:
         return round(self.speed_fts, 6)
 
     @property
+    def case(self) -> tuple[tuple[str, str], ...]:
+        """The replicated parameters of this run (:data:`REPLICATE_PARAMS` with a
+        whole-number value), as ``(column, value)`` pairs; empty for most sweeps."""
+        return tuple((k, v) for k, v in self.params if k in REPLICATE_PARAMS and v.isdigit())
+
+    @property
+    def setting(self) -> tuple[tuple[str, str], ...]:
+        """The condition's parameters: :attr:`params` without the :attr:`case`."""
+        case = self.case
+        return tuple(p for p in self.params if p not in case) if case else self.params
+
+    @property
     def condition(self) -> tuple:
-        """Everything but speed, team size and seed: one panel of the figures."""
-        return (self.scenario, self.strategy, self.sensor, self.network, self.params)
+        """Everything but speed, team size, seed and case: one panel of the figures."""
+        return (self.scenario, self.strategy, self.sensor, self.network, self.setting)
+
+    @property
+    def found_while_mapping(self) -> bool:
+        """Whether the run found the fugitive before mapping was over (searching while
+        mapping): no mapping time and no detection, but a find time."""
+        return (
+            self.get("mapping_time_s") is None
+            and self.get("recall") is None
+            and self.get("found_time_s") is not None
+        )
 
     @property
     def failed(self) -> bool:

@@ -134,7 +134,7 @@ def lossy(r: Run) -> bool:
 
 def _context(r: Run) -> tuple:
     """Everything of a run's condition but its strategy: the runs that pair by seed."""
-    return (r.scenario, r.sensor, r.network, r.params)
+    return (r.scenario, r.sensor, r.network, r.setting)
 
 
 def _context_label(an: Analysis, ctx: tuple, contexts: Sequence[tuple]) -> str:
@@ -152,13 +152,18 @@ def _context_label(an: Analysis, ctx: tuple, contexts: Sequence[tuple]) -> str:
 
 
 def _times(runs: Sequence[Run]) -> dict[str, dict[int, float]]:
-    """strategy -> seed -> mapping time, s (runs that finished mapping; first per seed)."""
-    out: dict[str, dict[int, float]] = defaultdict(dict)
+    """strategy -> seed -> mapping time, s: over the runs that finished mapping, the
+    seed's mean (its one run, unless a case parameter is crossed with the seeds,
+    :attr:`Run.case`)."""
+    acc: dict[str, dict[int, list[float]]] = defaultdict(lambda: defaultdict(list))
     for r in runs:
         t = r.get("mapping_time_s")
         if t is not None and t > 0:
-            out[r.strategy].setdefault(r.seed, t)
-    return out
+            acc[r.strategy][r.seed].append(t)
+    return {
+        s: {k: ts[0] if len(ts) == 1 else float(np.mean(ts)) for k, ts in by_seed.items()}
+        for s, by_seed in acc.items()
+    }
 
 
 def _paired_gain(a: dict[int, float], b: dict[int, float]) -> NDArray[np.float64]:

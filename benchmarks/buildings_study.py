@@ -19,6 +19,12 @@ The real-footprint towns (docs/real-towns.md)::
         --scenarios mckenna osm-marttila osm-ristinkallio osm-helsinki \
         --variants default --seeds 0 1 2 3 4 5 6 7 8 9
 
+On a map of 5 ft cells (``--variants map-5ft``, docs/real-towns.md)::
+
+    PYTHONPATH=src .venv/bin/python benchmarks/buildings_study.py --out out/real-towns-5ft \
+        --scenarios mckenna osm-marttila osm-ristinkallio osm-helsinki osm-suurniitty \
+        --variants map-5ft --seeds 0 1 2 3 4 5 6 7 8 9
+
 Results go to ``OUT/runs.jsonl`` (one line a run; a run already there is not flown
 again) and the markdown tables to stdout.
 """
@@ -36,7 +42,13 @@ SCENARIOS = ("mckenna", "geojson-demo", "tests/data/close-town.toml")
 VARIANTS = {
     "default": {},
     "split+outline": {"search.detection": "split", "search.loop": "outline"},
+    # The same missions on a map of 5 ft cells (half the paper's 10 ft): every
+    # parameter given in cells (the end rule's node value, the split's neck, the wall
+    # offset) halves in metres with it; the evidence grid follows the map.
+    "map-5ft": {"height_map.resolution_m": 1.524},
 }
+MAP_VARIANTS = ("default", "map-5ft")
+"""Variants that change the maps, so each has its own detection table."""
 KEYS = ("recall", "precision", "mean_iou", "outline_mean_iou", "split_errors", "merge_errors")
 
 
@@ -67,13 +79,15 @@ def _fmt(v: float | None, digits: int = 2) -> str:
     return "-" if v is None or not np.isfinite(v) else f"{v:.{digits}f}"
 
 
-def table(rows: list[dict], scenarios: tuple[str, ...] = SCENARIOS) -> str:
+def table(
+    rows: list[dict], scenarios: tuple[str, ...] = SCENARIOS, variant: str = "default"
+) -> str:
     out = [
         "| scenario | aircraft | method | runs | recall | precision | rectangle IoU | "
         "outline IoU | split errors | merge errors |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    base = [r for r in rows if r["variant"] == "default" and r["methods"]]
+    base = [r for r in rows if r["variant"] == variant and r["methods"]]
     for scenario in scenarios:
         for n in (1, 2):
             runs = [r for r in base if r["scenario"] == scenario and r["aircraft"] == n]
@@ -93,8 +107,9 @@ def table(rows: list[dict], scenarios: tuple[str, ...] = SCENARIOS) -> str:
 
 def mission_table(rows: list[dict], scenarios: tuple[str, ...] = SCENARIOS) -> str:
     out = [
-        "| scenario | aircraft | variant | runs | CORRAL | mission time (s) | same detections |",
-        "|---|---|---|---|---|---|---|",
+        "| scenario | aircraft | variant | runs | CORRAL | mapping time (s) | mission time (s) "
+        "| same detections |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for scenario in scenarios:
         for n in (1, 2):
@@ -105,15 +120,17 @@ def mission_table(rows: list[dict], scenarios: tuple[str, ...] = SCENARIOS) -> s
                     continue
                 corral = sum(r["outcome"] == "CORRAL" for r in runs)
                 t = np.mean([r["mission_time_s"] for r in runs])
+                tm = [x for r in runs if (x := r["mapping_time_s"]) is not None]
+                tm_text = _fmt(float(np.mean(tm)) if tm else None, 0)
                 same = "-"
-                if variant != "default":
+                if variant not in MAP_VARIANTS:
                     base = {(r["seed"]): r["methods"] for r in rows if (r["scenario"],
                             r["aircraft"], r["variant"]) == (scenario, n, "default")}  # fmt: skip
                     pairs = [(r["methods"], base.get(r["seed"])) for r in runs]
                     same = f"{sum(a == b for a, b in pairs if b is not None)}/{len(pairs)}"
                 name = Path(scenario).stem
                 out.append(f"| {name} | {n} | {variant} | {len(runs)} | {corral}/{len(runs)} | "
-                           f"{t:.0f} | {same} |")  # fmt: skip
+                           f"{tm_text} | {t:.0f} | {same} |")  # fmt: skip
     return "\n".join(out)
 
 
@@ -142,8 +159,11 @@ def main() -> None:
                     f.write(json.dumps(r) + "\n")
                 print(r["scenario"], r["aircraft"], r["seed"], r["variant"], r["outcome"],
                       f"{r['wall_time_s']:.0f} s", flush=True)  # fmt: skip
-    print(table(rows, scenarios))
-    print()
+    for variant in MAP_VARIANTS:
+        if any(r["variant"] == variant for r in rows):
+            print(f"Detection, {variant} maps:")
+            print(table(rows, scenarios, variant))
+            print()
     print(mission_table(rows, scenarios))
 
 

@@ -58,6 +58,7 @@ def test_run_writes_every_output(tmp_path, capsys):
         (["run", "--speed-fts", "1e9"], "above the airframe's limit"),
         (["run", "--strategy", "spiral"], "--strategy: expected one of voronoi"),
         (["run", "--set", "search.standof_m=7"], "standof_m"),
+        (["run", "--set", "evidence_grid.xy_resolution_m=2"], "the height map's resolution"),
         (["run", "--until", "soon"], "--until: expected one of mission, mapped, got 'soon'"),
         (["fly", "--until", "mapped"], "--until: fly flies whole missions"),
     ],

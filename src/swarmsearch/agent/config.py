@@ -6,7 +6,8 @@ mission inputs an operator would give a real aircraft.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -139,6 +140,23 @@ class AgentConfig:
         one_of(self, "search_rule", SEARCH_RULES)
         whole(self, "evidence_beam_stride", minimum=1)
         nonnegative(self, "map_margin_m")
+        # The evidence grid's columns are the height map's cells. A map resolution set
+        # alone (``--set height_map.resolution_m=1.524``) takes the grid with it, at
+        # the default's proportions (voxels half a cell tall); a grid set to another
+        # resolution than the map's is refused.
+        res = self.height_map.resolution_m
+        eg = self.evidence_grid
+        if not math.isclose(eg.xy_resolution_m, res, rel_tol=1e-9):
+            if eg == EvidenceGridParams():
+                object.__setattr__(
+                    self,
+                    "evidence_grid",
+                    replace(eg, xy_resolution_m=res, z_resolution_m=0.5 * res),
+                )
+            else:
+                refuse(self, "evidence_grid.xy_resolution_m", f"expected the height map's "
+                       f"resolution ({res} m, height_map.resolution_m), got "
+                       f"{eg.xy_resolution_m}")  # fmt: skip
 
     @property
     def mapping_altitude_z(self) -> float:

@@ -260,7 +260,16 @@ class RunResult:
         return {"network": plain_json(self.network.params), **total, "per_aircraft": per}
 
     def detecting_agent(self) -> Agent | None:
-        """The agent whose detection is reported (the first one that ran it), or None."""
+        """The agent whose detection is reported, or None: the first (in time, then id)
+        that ran it on its own map; when none did (a list from a process not in this
+        result), the first that holds a list.
+
+        Not merely the lowest id with a list: aircraft 0 may have received aircraft 1's
+        list (its own came too late), and then its map never went through detection
+        (``buildings.methods`` would be empty and ``detected_by`` wrong)."""
+        ran = [a for a in self.agents if a.buildings is not None and a.detected_self]
+        if ran:
+            return min(ran, key=lambda a: (a.detected_at, a.id))
         return next((a for a in self.agents if a.buildings is not None), None)
 
     def buildings_dict(self) -> dict[str, Any]:

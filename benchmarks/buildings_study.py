@@ -46,8 +46,11 @@ VARIANTS = {
     # parameter given in cells (the end rule's node value, the split's neck, the wall
     # offset) halves in metres with it; the evidence grid follows the map.
     "map-5ft": {"height_map.resolution_m": 1.524},
+    # The same, with the end rule's smallest region kept at the paper's 6.1 m (4 cells
+    # of 5 ft): what the finer map costs in mapping time by itself.
+    "map-5ft-end6m": {"height_map.resolution_m": 1.524, "aimpoint.min_node_value_cells": 4},
 }
-MAP_VARIANTS = ("default", "map-5ft")
+MAP_VARIANTS = ("default", "map-5ft", "map-5ft-end6m")
 """Variants that change the maps, so each has its own detection table."""
 KEYS = ("recall", "precision", "mean_iou", "outline_mean_iou", "split_errors", "merge_errors")
 

@@ -112,3 +112,19 @@ def test_lists_become_tuples_and_ints_stay_as_written():
     laser = replace_fields(LaserParams(), {"mount_offset_m": [1, 0, 0]}, where="laser")
     assert laser.mount_offset_m == (1, 0, 0) and isinstance(laser.mount_offset_m, tuple)
     assert replace_fields(SearchParams(), {}, where="search") == SearchParams()
+
+
+def test_a_finer_map_flies_a_whole_mission(world):
+    # 5 ft cells (half the paper's 10 ft): the evidence grid follows the map, the
+    # terrain crosses the radio at the new resolution, and the pair finds him.
+    spec = RunSpec(scenario="tiny", aircraft=2, seed=0, speed_mps=20 * 0.3048,
+                   overrides={"height_map.resolution_m": 1.524})  # fmt: skip
+    sim = build_simulation(spec, world=world)
+    assert all(a.evidence_grid.grid.resolution == 1.524 for a in sim.agents)
+    d = sim.run().to_dict()
+    assert d["outcome"] == "CORRAL"
+    assert d["comms"]["decode_errors"] == 0
+    b = d["buildings"]
+    assert b["recall"] == 1.0 and b["precision"] == 1.0
+    # A cell of 1.524 m, not 3.048 m: the detections' cells are a quarter the area.
+    assert {round(x["area_m2"] / x["cells"], 6) for x in b["detected"]} == {round(1.524**2, 6)}

@@ -426,7 +426,9 @@ def test_spec_is_frozen():
     assert isinstance(spec, Spec) and json.loads(canonical_json(spec.points()))
 
 
-@pytest.mark.parametrize("name", ["baselines", "scales", "camera-vs-laser", "hiding-places"])
+@pytest.mark.parametrize(
+    "name", ["baselines", "scales", "camera-vs-laser", "hiding-places", "real-towns"]
+)
 def test_every_builtin_study_loads_and_expands(name):
     spec = load_spec(name)
     points = spec.points()

@@ -6,13 +6,13 @@ from pathlib import Path
 from swarmsearch.experiments.report import write_report
 from swarmsearch.experiments.report.markdown import Figures
 
-from .sweeps import make_rows, write_csv
+from .sweeps import COLUMNS, make_rows, write_csv
 
 SECTIONS = (
     "## Claims", "## Strategy claims", "## A fugitive who moves: found against his speed",
     "## Mapping time against speed", "## Quadratic fit and the optimum speed",
     "## Two aircraft against one", "## Mission time and time to find the fugitive",
-    "## Separation", "## Communication", "## Lower bound and efficiency",
+    "## Building detection", "## Separation", "## Communication", "## Lower bound and efficiency",
     "## Scale-independent measure", "## Baselines", "## Failed runs",
 )  # fmt: skip
 
@@ -68,3 +68,25 @@ def test_a_sweep_stopped_once_mapped_says_so_instead_of_mission_times(tmp_path):
     assert 'stopped once mapped (`until = "mapped"`)' in section
     assert "mission_time.png" not in md and not (path.parent / "mission_time.png").exists()
     assert "(a) mapping time roughly quadratic" in md.split("## Claims")[1]
+
+
+def test_the_detection_table_gives_the_mean_and_the_worst_run(tmp_path):
+    rows = make_rows(strategies=("voronoi",), aircraft=(2,), speeds=(20,), seeds=3)
+    for r, (rec, oi, split, merge) in zip(
+        rows, [(1.0, 0.9, 0, 0), (0.8, 0.7, 1, 2), (0.9, 0.8, 0, 1)], strict=True
+    ):
+        r.update(recall=rec, outline_mean_iou=oi, split_errors=split, merge_errors=merge)
+    cols = [*COLUMNS, "outline_mean_iou", "split_errors", "merge_errors"]
+    md = write_report(write_csv(tmp_path, rows, cols), n_boot=50).read_text()
+    table = md.split("## Building detection")[1].split("## ")[0]
+    row = next(line for line in table.splitlines() if line.startswith("| voronoi"))
+    # recall mean 0.90, worst 0.80; outline IoU 0.80 (0.70); the most errors in a run.
+    assert "| 3/3 | 0.90 (0.80) | 1.00 (1.00) | 0.80 (0.80) | 0.80 (0.70) | 0.3 (1.0) |" in row
+    assert row.endswith("| 1.0 (2.0) |")
+
+
+def test_without_a_detection_the_table_says_not_measured(tmp_path):
+    rows = [dict(r, recall="", precision="", mean_iou="") for r in make_rows(seeds=2)]
+    md = write_report(write_csv(tmp_path, rows), n_boot=50).read_text()
+    section = md.split("## Building detection")[1].split("## ")[0]
+    assert "Not measured in this sweep: no run reports a detection." in section

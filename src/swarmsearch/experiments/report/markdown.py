@@ -82,6 +82,7 @@ def render_markdown(
         _fit_section(an, figures),
         _gain_section(gains),
         _mission_section(an, figures),
+        _detection_section(an),
         _separation_section(an, figures),
         _comms_section(an, figures),
         _bounds_section(an, figures),
@@ -390,6 +391,57 @@ def _mission_section(an: Analysis, figures: Figures) -> list[str]:
         "",
         *figures.embed("mission_time", caption),
         *_table(header, rows),
+    ]
+
+
+DETECTION_METRICS = (
+    ("recall", ".2f"),
+    ("precision", ".2f"),
+    ("mean_iou", ".2f"),
+    ("outline_mean_iou", ".2f"),
+    ("split_errors", ".1f"),
+    ("merge_errors", ".1f"),
+)
+"""The detection table's measures (``buildings`` of ``result.json``) and their format."""
+
+
+def _detection_section(an: Analysis) -> list[str]:
+    """Building detection per point: the detecting aircraft's list against the truth."""
+    title = "## Building detection"
+    if not any(r.get("recall") is not None for r in an.runs):
+        return [title, "", "Not measured in this sweep: no run reports a detection.", ""]
+
+    def cells(p: Point) -> list[Any]:
+        out: list[Any] = [f"{p.count('recall')}/{len(p.runs)}"]
+        for metric, spec in DETECTION_METRICS:
+            v = p.values(metric)
+            if not len(v):
+                out.append("-")
+                continue
+            low = min(x for r in p.runs if (x := r.get(metric)) is not None)
+            # The worst run beside the mean: the least recall, precision or IoU, the
+            # most split or merge errors.
+            worst = (
+                max(x for r in p.runs if (x := r.get(metric)) is not None)
+                if (metric.endswith("errors"))
+                else low
+            )
+            out.append(f"{float(np.mean(v)):{spec}} ({worst:{spec}})")
+        return out
+
+    header = [
+        "condition", "aircraft", "speed ft/s", "detected", "recall", "precision",
+        "rectangle IoU", "outline IoU", "split errors", "merge errors",
+    ]  # fmt: skip
+    return [
+        title,
+        "",
+        "The detecting aircraft's hiding places against the truth footprints (buildings "
+        "too small for the map left out), mean over the seeds with the worst run in "
+        "brackets; split errors: truth buildings sharing a detection; merge errors: "
+        'detections sharing a truth building (docs/buildings.md, "Scores").',
+        "",
+        *_table(header, _point_rows(an, cells)),
     ]
 
 

@@ -14,7 +14,14 @@ the frame the error's mean over the mapping flight (offset sd
 ``sigma sqrt(2 (x - 1 + e^-x)) / x``, ``x = T / tau``; the variance of a
 first-order Gauss-Markov process's time average).
 
+With ``--flown N`` it also flies N one-aircraft ``--nav gps`` missions with
+navigation-aware mapping (seeds 0..N-1, stopped once mapped) and scores each map's
+detections once as they are and once moved by their own mean centre offset from the
+matched truth (an oracle absolute reference that removes the frame's offset): what is
+left is the smear of a frame that moved while the map was made.
+
     PYTHONPATH=src python benchmarks/gps_iou_bound.py [--scenario mckenna] [--flight-s 165]
+        [--flown 3]
 """
 
 from __future__ import annotations
@@ -51,6 +58,39 @@ def shifted_iou(polys, sd: float, *, draws: int, rng: np.random.Generator) -> np
     return out
 
 
+def flown(scenario: str, seeds: range) -> None:
+    """Fly gps missions; score each map as it is and with its frame offset removed."""
+    import dataclasses
+
+    from swarmsearch.sim.build import build_simulation
+    from swarmsearch.sim.runspec import RunSpec
+    from swarmsearch.sim.scoring import score_detections
+
+    for seed in seeds:
+        spec = RunSpec(scenario=scenario, aircraft=1, seed=seed, nav="gps", until="mapped",
+                       overrides={"mapping.nav_aware": True})  # fmt: skip
+        sim = build_simulation(spec)
+        sim.run()
+        agent = next(a for a in sim.agents if a.buildings is not None)
+        truth = sim.world.scenario.buildings
+        res = agent.map_grid.resolution
+        raw = score_detections(agent.buildings, truth, map_resolution_m=res)
+        by_id = {b.id: b for b in agent.buildings}
+        offsets = [
+            np.asarray(by_id[m.detected].center_xy)
+            - np.mean(np.asarray(truth[m.truth].footprint, dtype=float), axis=0)
+            for m in raw.matches
+            if m.detected is not None
+        ]
+        off = np.mean(offsets, axis=0)
+        moved = [
+            dataclasses.replace(b, center_xy=np.asarray(b.center_xy) - off) for b in agent.buildings
+        ]
+        fixed = score_detections(moved, truth, map_resolution_m=res)
+        print(f"  seed {seed}: frame offset ({off[0]:+.2f}, {off[1]:+.2f}) m; rectangle IoU "
+              f"{raw.mean_iou:.3f}, with the offset removed {fixed.mean_iou:.3f}")  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="mckenna")
@@ -58,6 +98,7 @@ def main() -> None:
     ap.add_argument("--flight-s", type=float, default=165.0,
                     help="mapping flight, s (mckenna, one aircraft, gps: about 165 s)")  # fmt: skip
     ap.add_argument("--draws", type=int, default=400)
+    ap.add_argument("--flown", type=int, default=0, help="also fly this many gps missions")
     ap.add_argument("--seed", type=int, default=0)
     a = ap.parse_args()
     nav = NAVIGATION_PRESETS[a.preset]
@@ -79,6 +120,9 @@ def main() -> None:
         print(f"  frame {name}: offset sd {sd:.2f} m per axis; IoU of a perfect map: "
               f"mean {iou.mean():.3f}, median {np.median(iou):.3f}, "
               f"share of draws >= 0.7: {np.mean(iou >= 0.7):.2f}")  # fmt: skip
+    if a.flown:
+        print(f"flown ({a.preset} nav-aware mapping, one aircraft, stopped once mapped):")
+        flown(a.scenario, range(a.flown))
 
 
 if __name__ == "__main__":

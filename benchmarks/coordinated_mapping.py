@@ -4,6 +4,7 @@
         [--strategies voronoi lawnmower frontier partition] [--speed-fts 20]
         [--loss 0.0] [--scenario mckenna] [--guidance stop pass coverage] [--workers 2]
         [--out FILE.json]
+    python benchmarks/coordinated_mapping.py --matrix FILE.json [FILE.json ...]
 
 Each run flies the mission (nobody hiding) only until every aircraft has left MAP, so
 a study of many runs takes minutes, and reports the team's mapping time (the last
@@ -142,6 +143,62 @@ def summarise(rows: list[dict], scenario: str, speed_fts: float) -> str:
     return "\n".join(out)
 
 
+COORDINATED = ("partition", "sweep")
+"""The built-in strategies told the team's positions (TeamAwareStrategy)."""
+
+
+def matrix(files: list[str]) -> str:
+    """One line per (scenario, speed, team size) of the ``--out`` files given: each
+    strategy's mean mapping time, the best coordinated strategy against the paper's rule
+    and against the best existing strategy (voronoi, lawnmower, frontier), paired by
+    seed, and the efficiency of the fastest coordinated strategy (of the fastest
+    strategy with one aircraft, where coordination has nobody to divide with)."""
+    runs: dict[tuple, list[dict]] = {}
+    for f in files:
+        with open(f) as fh:
+            doc = json.load(fh)
+        scenario = doc["args"]["scenario"]
+        for r in doc["rows"]:
+            runs.setdefault((scenario, r["speed_fts"], r["aircraft"]), []).append(r)
+    names = [s for s in (*EXISTING, *COORDINATED) if any(
+        r["strategy"] == s for rs in runs.values() for r in rs)]  # fmt: skip
+    out = [
+        "| scenario | speed ft/s | aircraft | " + " | ".join(names) + " | best coordinated "
+        "vs voronoi, % [95 % CI] | vs the best existing, % [95 % CI] | efficiency |",
+        "|---|---|---|" + "---|" * len(names) + "---|---|---|",
+    ]
+    worlds: dict[str, object] = {}
+    for (scenario, v, n), rows in sorted(runs.items()):
+        by: dict[str, dict[int, float | None]] = {}
+        for r in rows:
+            by.setdefault(r["strategy"], {})[r["seed"]] = r["mapping_s"]
+        means = {
+            s: statistics.fmean(x for x in t.values() if x is not None)
+            for s, t in by.items()
+            if any(x is not None for x in t.values())
+        }
+        cells = [f"{means[s]:.1f}" if s in means else "-" for s in names]
+        coord = [s for s in COORDINATED if s in means]
+        existing = [s for s in EXISTING if s in means]
+        best_existing = min(existing, key=means.get) if existing else None
+        if n > 1 and coord:
+            best = min(coord, key=means.get)
+            vs_v = f"{best} " + paired(by[best], by, best, "voronoi").rsplit(" (", 1)[0]
+            vs_b = paired(by[best], by, best, best_existing)
+        else:
+            best = min(means, key=means.get)
+            vs_v = vs_b = "-"
+        world = worlds.setdefault(scenario, load_world(scenario))
+        bound = lower_bound(world, speed_mps=v * FT_M, n_aircraft=n, sensor="laser")
+        done = [x for x in by[best].values() if x is not None]
+        eff = statistics.fmean(efficiency(bound.bound_s, x) for x in done)
+        out.append(
+            f"| {scenario} | {v:g} | {n} | " + " | ".join(cells)
+            + f" | {vs_v} | {vs_b} | {eff:.2f} ({best}) |"
+        )  # fmt: skip
+    return "\n".join(out)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="mckenna")
@@ -169,7 +226,16 @@ def main() -> None:
         help="a dotted parameter override for every run, read as run --set reads it; repeatable",
     )
     ap.add_argument("--out", default=None)
+    ap.add_argument(
+        "--matrix",
+        nargs="+",
+        metavar="FILE",
+        help="fly nothing: one table of the --out files given (scenarios, speeds, teams)",
+    )
     args = ap.parse_args()
+    if args.matrix:
+        print(matrix(args.matrix))
+        return
     extra = tuple(parse_settings(args.set).items())
     jobs = [
         (args.scenario, s, n, seed, args.speed_fts, args.loss, args.max_time, g, extra)

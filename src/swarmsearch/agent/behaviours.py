@@ -578,7 +578,11 @@ class Loiter:
 
 
 def from_record(r: BuildingRecord, cell_area_m2: float) -> DetectedBuilding:
-    """A received building as the own detection would have described it."""
+    """A received building as a :class:`DetectedBuilding`.
+
+    The radio carries the rectangle, not the blob, so ``area_m2`` and ``cell_count``
+    are the rectangle's (moved in by the wall offset, hence smaller than the sender's
+    blob area); nothing decides by them, they are reported."""
     area = r.length_m * r.width_m
     return DetectedBuilding(
         id=r.building_id,

@@ -58,7 +58,7 @@ def shifted_iou(polys, sd: float, *, draws: int, rng: np.random.Generator) -> np
     return out
 
 
-def flown(scenario: str, seeds: range) -> None:
+def flown(scenario: str, seeds: range, overrides: dict | None = None) -> None:
     """Fly gps missions; score each map as it is and with its frame offset removed."""
     import dataclasses
 
@@ -68,7 +68,7 @@ def flown(scenario: str, seeds: range) -> None:
 
     for seed in seeds:
         spec = RunSpec(scenario=scenario, aircraft=1, seed=seed, nav="gps", until="mapped",
-                       overrides={"mapping.nav_aware": True})  # fmt: skip
+                       overrides={"mapping.nav_aware": True, **(overrides or {})})  # fmt: skip
         sim = build_simulation(spec)
         sim.run()
         agent = next(a for a in sim.agents if a.buildings is not None)
@@ -99,6 +99,8 @@ def main() -> None:
                     help="mapping flight, s (mckenna, one aircraft, gps: about 165 s)")  # fmt: skip
     ap.add_argument("--draws", type=int, default=400)
     ap.add_argument("--flown", type=int, default=0, help="also fly this many gps missions")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a dotted parameter of the flown missions")  # fmt: skip
     ap.add_argument("--seed", type=int, default=0)
     a = ap.parse_args()
     nav = NAVIGATION_PRESETS[a.preset]
@@ -122,7 +124,9 @@ def main() -> None:
               f"share of draws >= 0.7: {np.mean(iou >= 0.7):.2f}")  # fmt: skip
     if a.flown:
         print(f"flown ({a.preset} nav-aware mapping, one aircraft, stopped once mapped):")
-        flown(a.scenario, range(a.flown))
+        from swarmsearch.cli.mission import parse_settings
+
+        flown(a.scenario, range(a.flown), parse_settings(a.set))
 
 
 if __name__ == "__main__":

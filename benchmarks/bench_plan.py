@@ -41,7 +41,7 @@ from swarmsearch.planning import (
     unobserved_distance,
     voronoi_nodes,
 )
-from swarmsearch.planning.base import end_rule
+from swarmsearch.planning.base import depth_cells, end_rule
 from swarmsearch.planning.incremental import IncrementalEnd
 
 TARGET_MS = 50.0
@@ -70,7 +70,8 @@ def bench(name: str, grid: GridSpec, observed: np.ndarray, repeats: int) -> floa
     params = AimpointParams(give_up_s=1e9)  # steady state: never sets aside
     position = grid.xy_min - 20.0
     d = unobserved_distance(observed)
-    rows, cols, values = voronoi_nodes(d, min_value=params.min_node_value_cells)
+    depth = depth_cells(params.min_node_value_m, grid.resolution)
+    rows, cols, values = voronoi_nodes(d, min_value=depth)
     nodes_xy = grid.cell_to_world(rows, cols).reshape(-1, 2)
     values_m = values * grid.resolution
 
@@ -81,7 +82,7 @@ def bench(name: str, grid: GridSpec, observed: np.ndarray, repeats: int) -> floa
     for method in ("numba", "numpy", "scipy"):
         ms = median_ms(lambda m=method: unobserved_distance(observed, method=m), repeats)
         print(f"  unobserved_distance[{method:5s}] {ms:9.3f} ms")
-    ms = median_ms(lambda: voronoi_nodes(d, min_value=params.min_node_value_cells), repeats)
+    ms = median_ms(lambda: voronoi_nodes(d, min_value=depth), repeats)
     print(f"  voronoi_nodes               {ms:9.3f} ms")
     ms = median_ms(lambda: score_nodes(nodes_xy, values_m, position, 0.0, params=params), repeats)
     print(f"  score_nodes                 {ms:9.3f} ms")
@@ -124,7 +125,7 @@ def bench_steady(n: int, observed: np.ndarray, steps: int, *, target: bool = Tru
     params = AimpointParams(give_up_s=1e9)
     position = grid.xy_min - 20.0
     planner = MappingPlanner(grid, params)
-    state = IncrementalEnd(params.min_node_value_cells)
+    state = IncrementalEnd(planner.min_node_value_cells)
     warm = 5
     plan_ms, inc_ms, full_ms = [], [], []
     for k, mask in enumerate(swath_steps(grid, observed, warm + steps)):
@@ -134,7 +135,7 @@ def bench_steady(n: int, observed: np.ndarray, steps: int, *, target: bool = Tru
         state.update(mask)
         t2 = time.perf_counter()
         if k >= warm and k < warm + max(3, steps // 10):  # the slow path, a few times
-            end_rule(grid, mask, min_node_value_cells=params.min_node_value_cells,
+            end_rule(grid, mask, min_node_value_cells=planner.min_node_value_cells,
                      coverage_goal=params.coverage_goal)  # fmt: skip
             full_ms.append(time.perf_counter() - t2)
         if k >= warm:

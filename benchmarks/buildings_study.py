@@ -43,12 +43,15 @@ VARIANTS = {
     "default": {},
     "split+outline": {"search.detection": "split", "search.loop": "outline"},
     # The same missions on a map of 5 ft cells (half the paper's 10 ft): every
-    # parameter given in cells (the end rule's node value, the split's neck, the wall
-    # offset) halves in metres with it; the evidence grid follows the map.
-    "map-5ft": {"height_map.resolution_m": 1.524},
-    # The same, with the end rule's smallest region kept at the paper's 6.1 m (4 cells
-    # of 5 ft): what the finer map costs in mapping time by itself.
-    "map-5ft-end6m": {"height_map.resolution_m": 1.524, "aimpoint.min_node_value_cells": 4},
+    # parameter given in cells (the split's neck, the wall offset) halves in metres
+    # with it; the evidence grid follows the map.
+    # The end rule's depth is in metres (aimpoint.min_node_value_m, 6.096 m: two cells
+    # of 10 ft, four of 5 ft); "map-5ft" holds it at two cells of 5 ft (3.048 m), as
+    # first flown when it was given in cells.
+    "map-5ft": {"height_map.resolution_m": 1.524, "aimpoint.min_node_value_m": 3.048},
+    # The same with the default depth, the paper's 6.1 m: what the finer map costs in
+    # mapping time by itself.
+    "map-5ft-end6m": {"height_map.resolution_m": 1.524},
 }
 MAP_VARIANTS = ("default", "map-5ft", "map-5ft-end6m")
 """Variants that change the maps, so each has its own detection table."""

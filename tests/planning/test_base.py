@@ -141,7 +141,7 @@ def test_make_plan_freezes_every_array_and_copies_the_aimpoint():
 
 @dataclass(frozen=True)
 class _Params:
-    min_node_value_cells: int = 2
+    min_node_value_m: float = 6.0
     coverage_goal: float = 1.0
     replan_interval_s: float = 1.0
 
@@ -219,7 +219,7 @@ class _Shared:
     set_aside_radius_m: float = 12.0
     max_attempts: int = 3
     avoid_radius_m: float = 20.0
-    min_node_value_cells: int = 2
+    min_node_value_m: float = 6.0
     coverage_goal: float = 1
     replan_interval_s: float = 1.0
 
@@ -243,7 +243,7 @@ def test_check_shared_stores_lengths_as_floats_and_keeps_counts_whole():
         ("set_aside_radius_m", math.nan, "a positive number"),
         ("replan_interval_s", True, "a positive number"),
         ("max_attempts", 0, "a whole number >= 1"),
-        ("min_node_value_cells", 2.0, "a whole number >= 1"),
+        ("min_node_value_m", 0.0, "a positive number"),
         ("coverage_goal", 1.5, r"a share in \(0, 1\]"),
         ("coverage_goal", 0.0, "a positive number"),
     ],
@@ -251,3 +251,23 @@ def test_check_shared_stores_lengths_as_floats_and_keeps_counts_whole():
 def test_check_shared_rejects_impossible_values_in_one_line(field, value, expected):
     with pytest.raises(ParameterError, match=f"^_Shared.{field}: expected {expected}, got"):
         _Shared(**{field: value})
+
+
+def test_the_end_rules_depth_is_in_metres_whatever_the_cell():
+    # The default 6.096 m is two cells of the paper's 10 ft and four of 5 ft: a finer
+    # map ends mapping at regions of the same size, not at slivers half as wide.
+    from swarmsearch.planning import MappingPlanner
+    from swarmsearch.planning.aimpoint import AimpointParams
+    from swarmsearch.planning.base import depth_cells
+
+    for res, cells in ((3.048, 2), (1.524, 4), (6.096, 1), (2.0, 3)):
+        planner = MappingPlanner(GridSpec((0.0, 0.0), res, (8, 8)), AimpointParams())
+        assert planner.min_node_value_cells == cells == depth_cells(6.096, res)
+    # A region two 5 ft cells deep (3 m) is below the 6.1 m depth on a 5 ft map.
+    grid = GridSpec((0.0, 0.0), 1.524, (9, 9))
+    observed = np.ones(grid.shape, bool)
+    observed[2:7, 2:7] = False  # a 5 x 5 hole: its centre is 3 cells from the edge
+    plan = MappingPlanner(grid, AimpointParams()).plan(0.0, observed, (0.0, 0.0), 0.0)
+    assert plan.done and "value >= 4 cells" in plan.reason
+    shallow = MappingPlanner(grid, AimpointParams(min_node_value_m=3.048))
+    assert not shallow.plan(0.0, observed, (0.0, 0.0), 0.0).done

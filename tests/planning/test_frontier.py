@@ -183,7 +183,7 @@ def test_frontier_progress_restarts_the_clock():
         ("set_aside_radius_m", 0.0),
         ("max_attempts", 0),
         ("avoid_radius_m", -1.0),
-        ("min_node_value_cells", 1.5),
+        ("min_node_value_m", -1.5),
         ("coverage_goal", 1.5),
         ("replan_interval_s", 0.0),
         ("gain_scale", True),

@@ -126,7 +126,7 @@ def test_planner_plans_equal_the_stateless_end_rule() -> None:
         end = end_rule(
             grid,
             mask,
-            min_node_value_cells=params.min_node_value_cells,
+            min_node_value_cells=planner.min_node_value_cells,
             coverage_goal=params.coverage_goal,
         )
         np.testing.assert_array_equal(plan.distance, end.distance)

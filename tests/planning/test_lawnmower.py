@@ -139,7 +139,7 @@ def test_an_aircraft_without_a_strip_helps_from_the_start():
         ("help_distance_weight", -1.0),
         ("max_attempts", 0),
         ("coverage_goal", 0.0),
-        ("min_node_value_cells", 0),
+        ("min_node_value_m", 0),
     ],
 )
 def test_lawnmower_params_reject_impossible_values(field_, value):

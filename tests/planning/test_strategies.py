@@ -176,12 +176,12 @@ def test_factory_hands_the_shared_fields_to_every_strategy():
         set_aside_s=10.0,
         max_attempts=2,
         avoid_radius_m=30.0,
-        min_node_value_cells=3,
+        min_node_value_m=9.0,
         coverage_goal=0.9,
     )
     for strategy in STRATEGIES:
         planner = make_mapping_planner(strategy, AREA, aimpoint_params=shared, swath_m=50.0)
-        for name in ("view_range_m", "give_up_s", "set_aside_s", "min_node_value_cells"):
+        for name in ("view_range_m", "give_up_s", "set_aside_s", "min_node_value_m"):
             assert getattr(planner.params, name) == getattr(shared, name), (strategy, name)
     mower = make_mapping_planner(
         "lawnmower", AREA, aimpoint_params=shared, aircraft_index=1, n_aircraft=3, swath_m=50.0

@@ -70,10 +70,12 @@ def test_all_unobserved_aims_at_the_centre_with_coverage_zero():
     np.testing.assert_array_equal(plan.distance, unobserved_distance(np.zeros(GRID.shape, bool)))
 
 
-@pytest.mark.parametrize(("min_cells", "done"), [(1, False), (2, True)])
-def test_one_cell_grid(min_cells, done):
+@pytest.mark.parametrize(("depth_m", "done"), [(3.0, False), (6.0, True), (4.0, False)])
+def test_one_cell_grid(depth_m, done):
+    # One cell of 3 m: its region's depth is one cell; 4 m is the nearest whole cell
+    # count to one cell, 6 m to two, which the lone cell does not reach.
     grid = GridSpec((10.0, 20.0), 3.0, (1, 1))
-    planner = MappingPlanner(grid, AimpointParams(min_node_value_cells=min_cells))
+    planner = MappingPlanner(grid, AimpointParams(min_node_value_m=depth_m))
     plan = planner.plan(0.0, np.zeros((1, 1), bool), (0.0, 0.0), 0.0)
     assert plan.done is done
     if not done:
@@ -208,7 +210,7 @@ def test_any_static_map_ends_in_bounded_calls(seed, fraction, attempts, give_up,
     grid = GridSpec((0.0, 0.0), RES, (16, 18))
     observed = rng.random(grid.shape) < fraction
     params = AimpointParams(
-        give_up_s=give_up, set_aside_s=set_aside, max_attempts=attempts, min_node_value_cells=1
+        give_up_s=give_up, set_aside_s=set_aside, max_attempts=attempts, min_node_value_m=RES
     )
     planner = MappingPlanner(grid, params)
     position = rng.uniform(-20.0, 70.0, 2)
@@ -220,7 +222,7 @@ def test_any_static_map_ends_in_bounded_calls(seed, fraction, attempts, give_up,
 
 
 def test_progress_on_a_shrinking_blob_keeps_the_target_and_never_gives_up():
-    params = AimpointParams(give_up_s=3.0, min_node_value_cells=1)
+    params = AimpointParams(give_up_s=3.0, min_node_value_m=GRID.resolution)
     planner = MappingPlanner(GRID, params)
     observed = np.ones(GRID.shape, bool)
     observed[5:25, 4:36] = False

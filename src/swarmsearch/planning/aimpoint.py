@@ -73,10 +73,14 @@ class AimpointParams:
         Metres of node value that one radian of turn costs (>= 0): a nose-mounted
         sensor sees nothing new while the aircraft turns round. Default 2 m/rad
         (a half turn costs about 6 m, two map cells); it mostly breaks near-ties.
-    min_node_value_cells : int
-        Smallest node value worth a trip, cells (>= 1). Default 2: a region of
-        value 1 is a sliver one cell wide or a lone cell, every cell of it next to
-        an observed one, too small to hide a building at 3.048 m cells (Table 1).
+    min_node_value_m : float
+        Smallest node value worth a trip, m (> 0): the depth of an unobserved region
+        (its deepest cell's distance to the observed area), counted in whole cells of
+        the map (:func:`~swarmsearch.planning.base.depth_cells`). Default 6.096 m,
+        two of the paper's 10 ft cells: a region of value one cell is a sliver one
+        cell wide or a lone cell, every cell of it next to an observed one, too small
+        to hide a building (Table 1). In metres so that a finer map ends mapping at
+        the same regions: four cells of 5 ft, not two.
     give_up_s : float
         A target chased this long without progress is set aside, s (> 0).
         Progress is the unobserved region holding the target shrinking to a new
@@ -109,7 +113,7 @@ class AimpointParams:
     view_range_m: float = 45.0
     distance_weight: float = 0.5
     heading_weight_m_per_rad: float = 2.0
-    min_node_value_cells: int = 2
+    min_node_value_m: float = 2 * MAP_RESOLUTION_M
     give_up_s: float = 45.0
     set_aside_s: float = 120.0
     set_aside_radius_m: float = 4 * MAP_RESOLUTION_M

@@ -171,6 +171,21 @@ def check_plan_inputs(
 # -- the end rule ----------------------------------------------------------------------
 
 
+def depth_cells(depth_m: float, resolution_m: float) -> int:
+    """The end rule's node depth ``depth_m`` in whole cells of a map of ``resolution_m``.
+
+    The distance transform counts whole cells, so the depth is taken as the nearest
+    whole number of cells (halves up, at least one): the default 6.096 m is two cells
+    of the paper's 10 ft, four of 5 ft, and still two of a 3 m test grid.
+
+    >>> depth_cells(6.096, 3.048), depth_cells(6.096, 1.524), depth_cells(6.096, 3.0)
+    (2, 4, 2)
+    >>> depth_cells(6.096, 2.0), depth_cells(1.0, 3.048)
+    (3, 1)
+    """
+    return max(1, math.floor(depth_m / resolution_m + 0.5))
+
+
 @dataclass(frozen=True)
 class EndCheck:
     """The paper planner's end rule on one mask, with what it computed on the way.
@@ -339,8 +354,9 @@ class Planner:
     """The base of every mapping planner: one :meth:`plan` that reads check, end, choose.
 
     A subclass calls ``Planner.__init__`` and implements :meth:`_choose`; its
-    ``params`` has ``min_node_value_cells``, ``coverage_goal`` and
-    ``replan_interval_s`` (:data:`SHARED_FIELDS`).
+    ``params`` has ``min_node_value_m``, ``coverage_goal`` and
+    ``replan_interval_s`` (:data:`SHARED_FIELDS`). The end rule's depth in cells of
+    ``area_grid`` is :attr:`min_node_value_cells` (:func:`depth_cells`).
 
     Parameters
     ----------
@@ -365,6 +381,8 @@ class Planner:
             )
         self.grid = area_grid
         self.params = params
+        depth_m = params.min_node_value_m  # type: ignore[attr-defined]
+        self.min_node_value_cells = depth_cells(depth_m, area_grid.resolution)
         self._last_t = None
         # This planner's own incremental end rule state (its aircraft's map history).
         self._end_state: IncrementalEnd | None = None
@@ -412,11 +430,11 @@ class Planner:
         )
         prm = self.params
         if self._end_state is None:
-            self._end_state = IncrementalEnd(prm.min_node_value_cells)
+            self._end_state = IncrementalEnd(self.min_node_value_cells)
         end = end_rule(
             self.grid,
             query.mask,
-            min_node_value_cells=prm.min_node_value_cells,
+            min_node_value_cells=self.min_node_value_cells,
             coverage_goal=prm.coverage_goal,
             state=self._end_state,
         )
@@ -445,7 +463,7 @@ SHARED_FIELDS: tuple[str, ...] = (
     "set_aside_radius_m",
     "max_attempts",
     "avoid_radius_m",
-    "min_node_value_cells",
+    "min_node_value_m",
     "coverage_goal",
     "replan_interval_s",
 )
@@ -454,7 +472,7 @@ strategy's parameters have, with the same meaning and the same validation
 (:func:`check_shared`): one give-up and end rule for all, so that mapping times
 compare."""
 
-_INTEGERS = ("max_attempts", "min_node_value_cells")
+_INTEGERS = ("max_attempts",)
 
 
 def shared_fields(params: object, *extra: str) -> dict[str, Any]:
@@ -466,11 +484,11 @@ def check_shared(record: object) -> None:
     """Validate a record's :data:`SHARED_FIELDS`, or raise :class:`ParameterError`.
 
     ``view_range_m``, ``set_aside_s`` and ``avoid_radius_m`` >= 0; ``give_up_s``,
-    ``set_aside_radius_m`` and ``replan_interval_s`` > 0; ``max_attempts`` and
-    ``min_node_value_cells`` whole numbers >= 1; ``coverage_goal`` in (0, 1].
+    ``set_aside_radius_m``, ``min_node_value_m`` and ``replan_interval_s`` > 0;
+    ``max_attempts`` a whole number >= 1; ``coverage_goal`` in (0, 1].
     """
     nonnegative(record, "view_range_m", "set_aside_s", "avoid_radius_m")
-    positive(record, "give_up_s", "set_aside_radius_m", "replan_interval_s")
+    positive(record, "give_up_s", "set_aside_radius_m", "min_node_value_m", "replan_interval_s")
     for name in _INTEGERS:
         whole(record, name, minimum=1)
     positive(record, "coverage_goal")

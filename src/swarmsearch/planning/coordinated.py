@@ -124,11 +124,10 @@ class PartitionPlanner(MappingPlanner):
         # The own share's nodes: the paper's distance transform with every other
         # share counted as observed, so its nodes are the centres of what is left to
         # this aircraft (a share boundary is a front like any observed edge).
-        prm = self.params
         share = end_rule(
             self.grid,
             query.mask | (owner != self.aircraft_index),
-            min_node_value_cells=prm.min_node_value_cells,
+            min_node_value_cells=self.min_node_value_cells,
             coverage_goal=math.inf,
         )
         if share.rows.size == 0 or not np.any(self._blocked_by(share.nodes_xy) < 0):

@@ -39,7 +39,7 @@ Choices where an aircraft with a forward sensor differs from a ground robot:
   border). Clustering the border ring instead would send the aircraft to the
   middle of a long side, wherever it starts.
 - *Frontiers that cannot matter* are dropped: those of unobserved regions (4-
-  connected) whose deepest cell is shallower than ``min_node_value_cells``, the
+  connected) whose deepest cell is shallower than ``min_node_value_m``, the
   slivers the end rule ignores. explore_lite's ``min_frontier_size`` (0.5 m)
   is below one cell here, so no size filter is needed.
 - *Blacklisting is bounded both ways.* explore_lite blacklists for good, and users
@@ -121,9 +121,10 @@ class FrontierParams:
         Clusters whose goal lies within this distance of an aimpoint announced by
         another aircraft are skipped, m (>= 0). Default the commanded separation,
         22.86 m (Table 1).
-    min_node_value_cells : int
-        The end rule's depth, cells (>= 1), as :attr:`AimpointParams.min_node_value_cells`;
-        also the depth below which a region's frontiers are dropped. Default 2.
+    min_node_value_m : float
+        The end rule's depth, m (> 0), as :attr:`AimpointParams.min_node_value_m`;
+        also the depth below which a region's frontiers are dropped. Default 6.096 m
+        (two 10 ft cells).
     coverage_goal : float
         Mapping ends once this fraction of the area is observed, in (0, 1]. Default 1.0.
     replan_interval_s : float
@@ -138,7 +139,7 @@ class FrontierParams:
     set_aside_radius_m: float = 4 * MAP_RESOLUTION_M
     max_attempts: int = 3
     avoid_radius_m: float = SEPARATION_M
-    min_node_value_cells: int = 2
+    min_node_value_m: float = 2 * MAP_RESOLUTION_M
     coverage_goal: float = 1.0
     replan_interval_s: float = 1.0 / PLAN_RATE_HZ
 
@@ -299,10 +300,10 @@ class FrontierPlanner(PlaceBook):
     Each :meth:`plan`:
 
     1. *End.* Done when no unobserved region holds a Voronoi node of value >=
-       ``min_node_value_cells`` ("complete") or the observed fraction reaches
+       ``min_node_value_m`` ("complete") or the observed fraction reaches
        ``coverage_goal`` ("coverage"): the rule of
        :class:`~swarmsearch.planning.voronoi_planner.MappingPlanner`.
-    2. *Candidates.* The frontier cells of regions at least ``min_node_value_cells``
+    2. *Candidates.* The frontier cells of regions at least ``min_node_value_m``
        deep (with nothing observed, the area's border cells: module docstring),
        less those within a set-aside or abandoned place, clustered
        (:func:`frontier_clusters`); each cluster's goal is a candidate. Removing
@@ -367,7 +368,7 @@ class FrontierPlanner(PlaceBook):
         if not np.any(mask):
             return self._border, True, regions, region_cells
         deepest = ndimage.maximum(distance, regions, index=np.arange(1, n + 1))
-        keep = np.r_[False, np.asarray(deepest) >= self.params.min_node_value_cells]
+        keep = np.r_[False, np.asarray(deepest) >= self.min_node_value_cells]
         return frontier_cells(mask) & keep[regions], False, regions, region_cells
 
     def _blocked(self) -> NDArray[np.int64]:

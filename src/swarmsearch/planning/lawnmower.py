@@ -86,8 +86,8 @@ class LawnmowerParams:
         one metre of flight costs. Default 2.0, strongly "nearest region first".
     heading_weight_m_per_rad, set_aside_s, set_aside_radius_m, max_attempts, avoid_radius_m
         The help phase's planner's, as in :class:`AimpointParams` (defaults the same).
-    min_node_value_cells : int
-        The end rule's depth, cells (>= 1), as :attr:`AimpointParams.min_node_value_cells`.
+    min_node_value_m : float
+        The end rule's depth, m (> 0), as :attr:`AimpointParams.min_node_value_m`.
     coverage_goal : float
         Mapping ends once this fraction of the area is observed, in (0, 1].
     replan_interval_s : float
@@ -104,7 +104,7 @@ class LawnmowerParams:
     set_aside_radius_m: float = 4 * MAP_RESOLUTION_M
     max_attempts: int = 3
     avoid_radius_m: float = SEPARATION_M
-    min_node_value_cells: int = 2
+    min_node_value_m: float = 2 * MAP_RESOLUTION_M
     coverage_goal: float = 1.0
     replan_interval_s: float = 1.0 / PLAN_RATE_HZ
 
@@ -158,7 +158,7 @@ class LawnmowerPlanner(Planner):
     Rules, in the order :meth:`plan` applies them:
 
     1. *End.* Done when no unobserved region holds a Voronoi node of value >=
-       ``min_node_value_cells`` ("complete") or the observed fraction reaches
+       ``min_node_value_m`` ("complete") or the observed fraction reaches
        ``coverage_goal`` ("coverage"): the paper planner's rule.
     2. *Lane order.* At the first plan the aircraft starts at the corner of its
        strip nearest to it: the outer lane nearer to it first, then lane by lane

@@ -25,7 +25,7 @@ position_xy, heading_rad, *, avoid_xy=())`` returns a ``MappingPlan`` whose
 and whose arrays are read-only; ``t`` must not decrease; bad input raises
 ValueError naming the argument. Every strategy ends by the same rule, so that
 mapping times compare: done when no unobserved region holds a Voronoi node of
-value >= ``min_node_value_cells`` ("complete"), when the observed fraction reaches
+value >= ``min_node_value_m`` ("complete"), when the observed fraction reaches
 ``coverage_goal`` ("coverage"), or when what remains was given up after bounded
 retries ("abandoned"). No strategy can chase one goal forever: each bounds its
 retries (REFERENCE.md: explore_lite quitting or RACER livelocking are what to avoid).
@@ -158,7 +158,7 @@ def make_mapping_planner(
         baselines take from it the fields every strategy shares, so that a sweep
         changes them for all at once: ``view_range_m``, ``give_up_s``,
         ``set_aside_s``, ``set_aside_radius_m``, ``max_attempts``,
-        ``avoid_radius_m``, ``min_node_value_cells``, ``coverage_goal`` and
+        ``avoid_radius_m``, ``min_node_value_m``, ``coverage_goal`` and
         ``replan_interval_s`` (and the lawnmower's help phase its heading weight).
         One give-up rule for all keeps differences in mapping time down to the
         choice of goals; :class:`FrontierParams` alone would default to

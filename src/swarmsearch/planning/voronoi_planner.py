@@ -125,7 +125,7 @@ class MappingPlanner(PlaceBook):
        joins the nearest open place in range or founds a new one.
     4. *End.* Done, with the reason, when the observed fraction reaches
        ``coverage_goal`` ("coverage"), when no node of value >=
-       ``min_node_value_cells`` remains ("complete"), or when every remaining node
+       ``min_node_value_m`` remains ("complete"), or when every remaining node
        lies in an abandoned place ("abandoned"). When every remaining node lies in
        a place only *temporarily* set aside, mapping is not over: the plan says
        "waiting", ``done`` is False and the aimpoint is the best node of the place

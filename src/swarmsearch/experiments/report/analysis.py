@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 from collections import defaultdict
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,16 +30,17 @@ from swarmsearch.experiments.report.stats import (
     t_interval,
 )
 
-__all__ = ["Analysis", "Point", "Series", "collapse", "sensor_overrides"]
+__all__ = ["Analysis", "Point", "Series", "collapse", "seed_means", "sensor_overrides"]
 
 
-def _per_seed(pairs: list[tuple[int, float]]) -> NDArray[np.float64]:
-    """The mean per seed of ``(seed, value)`` pairs, seeds in first-seen order, (k,)."""
+def seed_means(pairs: Iterable[tuple[int, float]]) -> dict[int, float]:
+    """Seed -> the mean of its values, from ``(seed, value)`` pairs, seeds in first-seen
+    order: the unit of replication when a case parameter is crossed with the seeds
+    (:attr:`Run.case`). A seed's one value stays itself bit for bit."""
     by_seed: dict[int, list[float]] = {}
     for seed, v in pairs:
         by_seed.setdefault(seed, []).append(v)
-    # One value stays itself bit for bit (a mean of one is the value).
-    return np.array([vs[0] if len(vs) == 1 else float(np.mean(vs)) for vs in by_seed.values()])
+    return {s: vs[0] if len(vs) == 1 else float(np.mean(vs)) for s, vs in by_seed.items()}
 
 
 @dataclass
@@ -53,7 +55,8 @@ class Point:
         several when a case parameter is crossed with the seeds, :attr:`Run.case`,
         whose runs share the seed's start and draws, so the seed stays the unit of
         replication of every interval and bootstrap)."""
-        return _per_seed([(r.seed, v) for r in self.runs if (v := r.get(metric)) is not None])
+        pairs = [(r.seed, v) for r in self.runs if (v := r.get(metric)) is not None]
+        return np.array(list(seed_means(pairs).values()), dtype=float)
 
     def count(self, metric: str) -> int:
         """How many of the point's runs report the metric."""
@@ -80,11 +83,11 @@ class Series:
     def xy(self, metric: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(speed ft/s, metric) per speed and seed with data (:meth:`Point.values`), two
         arrays (k,)."""
-        v = [s for s in self.speeds for _ in range(len(self.points[s].values(metric)))]
+        per_speed = [(s, self.points[s].values(metric)) for s in self.speeds]
+        v = [s for s, t in per_speed for _ in range(len(t))]
         if not v:
             return np.zeros(0), np.zeros(0)
-        t = np.concatenate([self.points[s].values(metric) for s in self.speeds])
-        return np.array(v, dtype=float), t
+        return np.array(v, dtype=float), np.concatenate([t for _, t in per_speed])
 
     def curve(self, metric: str) -> list[tuple[float, int, float, float]]:
         """(speed ft/s, n, mean, half-width) at each speed with data."""

@@ -212,9 +212,8 @@ def claim_detection(an: Analysis) -> Claim:
     )
     # A run that found him before mapping was over ended before any list was drawn:
     # nothing to judge, not a failure of the detection.
-    early = [r for r in an.runs if r.found_while_mapping]
-    early_rows = {r.row for r in early}
-    runs = [r for r in an.runs if r.row not in early_rows]
+    runs = [r for r in an.runs if not r.found_while_mapping]
+    early = len(an.runs) - len(runs)
     have = [r for r in runs if r.get("recall") is not None and r.get("precision") is not None]
     if not have:
         return Claim(name, quote, rule, NOT_MEASURED, "no run reports recall and precision")
@@ -233,7 +232,7 @@ def claim_detection(an: Analysis) -> Claim:
     if never:
         parts.append(f"{never} never ran detection")
     if early:
-        parts.append(f"{len(early)} found him while mapping, before any detection (not judged)")
+        parts.append(f"{early} found him while mapping, before any detection (not judged)")
     return Claim(name, quote, rule, "shown" if ok else "not shown", "; ".join(parts))
 
 

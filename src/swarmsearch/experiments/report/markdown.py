@@ -414,19 +414,14 @@ def _detection_section(an: Analysis) -> list[str]:
     def cells(p: Point) -> list[Any]:
         out: list[Any] = [f"{p.count('recall')}/{len(p.runs)}"]
         for metric, spec in DETECTION_METRICS:
-            v = p.values(metric)
-            if not len(v):
+            per_run = [x for r in p.runs if (x := r.get(metric)) is not None]
+            if not per_run:
                 out.append("-")
                 continue
-            low = min(x for r in p.runs if (x := r.get(metric)) is not None)
             # The worst run beside the mean: the least recall, precision or IoU, the
             # most split or merge errors.
-            worst = (
-                max(x for r in p.runs if (x := r.get(metric)) is not None)
-                if (metric.endswith("errors"))
-                else low
-            )
-            out.append(f"{float(np.mean(v)):{spec}} ({worst:{spec}})")
+            worst = max(per_run) if metric.endswith("errors") else min(per_run)
+            out.append(f"{float(np.mean(p.values(metric))):{spec}} ({worst:{spec}})")
         return out
 
     header = [

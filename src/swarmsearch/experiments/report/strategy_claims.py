@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from swarmsearch.experiments.report.analysis import Analysis
+from swarmsearch.experiments.report.analysis import Analysis, seed_means
 from swarmsearch.experiments.report.claim_rules import (
     NOMINAL_LOSS_MAX,
     TOL,
@@ -155,15 +155,12 @@ def _times(runs: Sequence[Run]) -> dict[str, dict[int, float]]:
     """strategy -> seed -> mapping time, s: over the runs that finished mapping, the
     seed's mean (its one run, unless a case parameter is crossed with the seeds,
     :attr:`Run.case`)."""
-    acc: dict[str, dict[int, list[float]]] = defaultdict(lambda: defaultdict(list))
+    pairs: dict[str, list[tuple[int, float]]] = defaultdict(list)
     for r in runs:
         t = r.get("mapping_time_s")
         if t is not None and t > 0:
-            acc[r.strategy][r.seed].append(t)
-    return {
-        s: {k: ts[0] if len(ts) == 1 else float(np.mean(ts)) for k, ts in by_seed.items()}
-        for s, by_seed in acc.items()
-    }
+            pairs[r.strategy].append((r.seed, t))
+    return {s: seed_means(p) for s, p in pairs.items()}
 
 
 def _paired_gain(a: dict[int, float], b: dict[int, float]) -> NDArray[np.float64]:

@@ -91,8 +91,9 @@ def interval(diffs: list[float]) -> tuple[float, float, float]:
     return m, m - half, m + half
 
 
-def paired(times: dict, by: dict, strategy: str, other: str | None) -> str:
-    """Mean paired difference of ``strategy``'s mapping times from ``other``'s, % of it."""
+def paired(times: dict, by: dict, strategy: str, other: str | None, *, named: bool = True) -> str:
+    """Mean paired difference of ``strategy``'s mapping times from ``other``'s, % of it
+    (``named``: followed by the other's name)."""
     if other is None or other not in by or other == strategy:
         return "-"
     pairs = [
@@ -103,7 +104,8 @@ def paired(times: dict, by: dict, strategy: str, other: str | None) -> str:
     if not pairs:
         return "-"
     m, lo, hi = interval([100.0 * (a - b) / b for a, b in pairs])
-    return f"{m:+.1f} [{lo:+.1f}, {hi:+.1f}] ({other})"
+    text = f"{m:+.1f} [{lo:+.1f}, {hi:+.1f}]"
+    return f"{text} ({other})" if named else text
 
 
 def summarise(rows: list[dict], scenario: str, speed_fts: float) -> str:
@@ -183,7 +185,7 @@ def matrix(files: list[str]) -> str:
         best_existing = min(existing, key=means.get) if existing else None
         if n > 1 and coord:
             best = min(coord, key=means.get)
-            vs_v = f"{best} " + paired(by[best], by, best, "voronoi").rsplit(" (", 1)[0]
+            vs_v = f"{best} " + paired(by[best], by, best, "voronoi", named=False)
             vs_b = paired(by[best], by, best, best_existing)
         else:
             best = min(means, key=means.get)

@@ -19,7 +19,8 @@ team (0.04-0.1 s); ``--check N`` flies N such runs in full and compares.
 
 ``--configs`` names each configuration as ``STRATEGY/RULE`` with ``+early`` for
 searching while mapping (``--search-while-mapping``; an early search is flown in SEARCH,
-so the same surrender test applies); without it, ``--strategy`` with each of ``--rules``.
+so the same surrender test applies) and ``+cover`` for the cover search path
+(``search.loop = "cover"``); without it, ``--strategy`` with each of ``--rules``.
 
 Prints one table row per team size and configuration (mean, median and worst find time
 over the buildings and seeds) and the paired differences against the first
@@ -78,11 +79,21 @@ def spots_for(spec: RunSpec) -> tuple[dict[int, tuple[float, float]], float]:
     return spots, radius
 
 
-def parse_config(name: str) -> tuple[str, str, bool]:
-    """``"partition/allocated+early"`` -> ``("partition", "allocated", True)``."""
-    early = name.endswith("+early")
-    strategy, _, rule = name.removesuffix("+early").partition("/")
-    return strategy, rule or "greedy", early
+OPTIONS = {"cover": {"search.loop": "cover"}}
+"""Configuration suffixes beside ``+early`` and the parameters each sets."""
+
+
+def parse_config(name: str) -> tuple[str, str, bool, dict]:
+    """``"partition/allocated+early+cover"`` -> ``("partition", "allocated", True,
+    {"search.loop": "cover"})``: strategy, rule, searching while mapping, parameters."""
+    base, *suffixes = name.split("+")
+    strategy, _, rule = base.partition("/")
+    sets: dict = {}
+    for x in suffixes:
+        if x != "early" and x not in OPTIONS:
+            raise SystemExit(f"--configs: unknown option +{x} in {name!r}")
+        sets.update(OPTIONS.get(x, {}))
+    return strategy, rule or "greedy", "early" in suffixes, sets
 
 
 def label(r: dict) -> str:
@@ -224,7 +235,7 @@ def main() -> None:
         "--configs",
         nargs="+",
         default=None,
-        help="configurations STRATEGY/RULE[+early] (in place of --strategy and --rules)",
+        help="configurations STRATEGY/RULE[+early][+cover] (in place of --strategy and --rules)",
     )
     ap.add_argument(
         "--set",
@@ -244,14 +255,14 @@ def main() -> None:
     configs = (
         [parse_config(c) for c in args.configs]
         if args.configs
-        else [(args.strategy, rule, False) for rule in args.rules]
+        else [(args.strategy, rule, False, {}) for rule in args.rules]
     )
     sets = parse_settings(args.set)
     rows: list[dict] = []
     for seed in args.seeds:
         for n in args.aircraft:
-            for strategy, rule, early in configs:
-                rows.append(one(args.scenario, n, rule, seed, strategy, early, sets))
+            for strategy, rule, early, own in configs:
+                rows.append(one(args.scenario, n, rule, seed, strategy, early, {**sets, **own}))
                 r = rows[-1]
                 print(f"seed {seed}, {n} aircraft, {label(r)}: {r['outcome']} at "
                       f"{r['loiter_time_s']:.1f} s, mapping {r['mapping_time_s']:.1f} s, "

@@ -56,6 +56,44 @@ def test_a_waypoint_not_reached_in_time_is_skipped_and_counted():
     assert c.waypoints_skipped == 3
 
 
+def test_a_cover_waypoint_is_allowed_its_flight_before_it_is_skipped():
+    lp, c = loop(waypoint_timeout_s=10.0, loop="cover")
+    far = np.array([-100.0, 0.0])  # 100 m from waypoint 0: 33.3 s at 3 m/s, +10 s
+    lp.velocity(0.0, far, 3.0, braking_accel_mps2=1.2)
+    assert lp.allowed_s == pytest.approx(10.0 + 100.0 / 3.0)
+    lp.velocity(43.0, far, 3.0, braking_accel_mps2=1.2)
+    assert lp.waypoint == 0 and c.waypoints_skipped == 0  # not yet over its allowance
+    lp.velocity(43.5, far, 3.0, braking_accel_mps2=1.2)
+    assert lp.waypoint == 1 and lp.since == 43.5 and c.waypoints_skipped == 1
+    # The next one's allowance is measured from where the skip found the aircraft.
+    assert lp.allowed_s == pytest.approx(10.0 + 120.0 / 3.0)
+    lp.velocity(94.0, far, 3.0, braking_accel_mps2=1.2)
+    assert c.waypoints_skipped == 2 and lp.waypoint == 2
+    # Skipping the last one ends the loop: zero velocity, done from anywhere.
+    v = lp.velocity(94.0 + 10.0 + np.hypot(120.0, 20.0) / 3.0 + 0.1, far, 3.0,
+                    braking_accel_mps2=1.2)  # fmt: skip
+    assert c.waypoints_skipped == 3 and lp.waypoint == len(PATH)
+    np.testing.assert_array_equal(v, [0.0, 0.0])
+    assert lp.done(far)
+    np.testing.assert_array_equal(lp.velocity(400.0, far, 3.0, braking_accel_mps2=1.2), [0, 0])
+    assert c.waypoints_skipped == 3
+
+
+@pytest.mark.parametrize("shape", ["rectangle", "cover"])
+def test_a_far_first_cover_waypoint_is_not_skipped_on_the_way_to_it(shape):
+    # The loop's start 100 m off at 4 m/s takes 25 s: with the 30 s timeout alone, any
+    # detour of 5 s on the way (the separation rule) skips it before it is reached,
+    # which the paper's loop does (and its later corners make up for), a cover not.
+    lp, c = loop(loop=shape)
+    p = np.array([-100.0, 0.0])
+    t = 0.0
+    while not lp.done(p) and t < 60.0:
+        v = lp.velocity(t, p, 4.0, braking_accel_mps2=1.2)
+        p = p + 0.5 * v * (0.0 if 10.0 <= t < 20.0 else 1.0) * 2  # held 10 s on the way
+        t += 1.0
+    assert (c.waypoints_skipped == 0) == (shape == "cover") and lp.waypoint >= 1
+
+
 @pytest.mark.parametrize("speed", [1.0, 5.0])
 def test_speed_is_the_commanded_one_between_waypoints(speed):
     lp, _ = loop()

@@ -87,6 +87,8 @@ ADDED_KEYS: tuple[tuple[str, ...], ...] = (
     ("parameters", "agent", "guidance", "pass_s"),
     ("parameters", "agent", "guidance", "viewpoint"),
     ("parameters", "agent", "guidance", "pocket_radius_m"),
+    # Issue 15, the cover search path's margin (docs/strategies.md): the loop by default.
+    ("parameters", "agent", "search", "cover_margin_m"),
 )
 """Paths into ``result.json`` added after the golden files were written: documented
 additions to the parameter echo, not changes of any result (``*``: every list item)."""

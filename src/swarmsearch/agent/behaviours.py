@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 from swarmsearch.agent.belief import BeliefParams, places_to_reopen
 from swarmsearch.agent.mission import Change, Context, Mission
 from swarmsearch.agent.modes import Mode
+from swarmsearch.agent.search import search_path
 from swarmsearch.agent.search_loop import SearchLoop
 from swarmsearch.comms.messages import BuildingList, BuildingRecord, SearchResult
 from swarmsearch.planning.aimpoint import MappingPlan
@@ -48,7 +49,7 @@ from swarmsearch.planning.buildings import (
 )
 from swarmsearch.planning.ground import estimate_ground
 from swarmsearch.planning.guidance import PassThrough, approach_velocity, orbit_velocity
-from swarmsearch.planning.search_path import loop_waypoints
+from swarmsearch.planning.search_path import path_length_m
 from swarmsearch.planning.sequencing import legitimate_claims, select_next
 from swarmsearch.planning.strategies import MappingStrategy, TeamAwareStrategy
 from swarmsearch.planning.viewpoint import Viewpoint, choose_viewpoint
@@ -354,14 +355,7 @@ class SelectNext:
             return None  # every open place is someone else's for now: wait and re-check
         self._empty_since = None  # (a stall ends with a choice, whichever rule made it)
         b = next(b for b in mission.buildings if b.id == choice)
-        path = loop_waypoints(
-            b,
-            shape=s.loop,
-            start_xy=est.position[:2],
-            standoff_m=s.standoff_m,
-            spacing_m=s.waypoint_spacing_m,
-            coverage_radius_m=s.surrender_radius_m,
-        )
+        path = search_path(b, s, est.position[:2])
         mission.loop = SearchLoop(path, t, s, ctx.counters)
         mission.claim = choice
         mission.search_order.append(choice)
@@ -399,7 +393,8 @@ class SelectNext:
         return _WAIT
 
     def _loop_times(self, speed_mps: float) -> dict[int, float]:
-        """Each known place's perimeter loop time, s (computed once per building list)."""
+        """Each known place's search time (its loop or cover at ``speed_mps``), s
+        (computed once per building list)."""
         buildings = self.ctx.mission.buildings
         if (
             self._loops is None
@@ -407,19 +402,27 @@ class SelectNext:
             or len(self._loops[1]) != len(buildings or ())
         ):
             s = self.ctx.config.search
-            times = {
-                b.id: loop_time_s(
-                    b.center_xy,
-                    b.length_m,
-                    b.width_m,
-                    b.heading_rad,
-                    speed_mps=speed_mps,
-                    standoff_m=s.standoff_m,
-                    spacing_m=s.waypoint_spacing_m,
-                    coverage_radius_m=s.surrender_radius_m,
-                )
-                for b in buildings or ()
-            }
+            if s.loop == "rectangle":
+                times = {
+                    b.id: loop_time_s(
+                        b.center_xy,
+                        b.length_m,
+                        b.width_m,
+                        b.heading_rad,
+                        speed_mps=speed_mps,
+                        standoff_m=s.standoff_m,
+                        spacing_m=s.waypoint_spacing_m,
+                        coverage_radius_m=s.surrender_radius_m,
+                    )
+                    for b in buildings or ()
+                }
+            else:
+                # The path flown, from afar (the approach is the leg's distance; a
+                # cover's length depends on the side it starts from, a loop's not).
+                times = {
+                    b.id: path_length_m(search_path(b, s, b.center_xy + _AFAR)) / speed_mps
+                    for b in buildings or ()
+                }
             self._loops = (buildings, times)
         return self._loops[1]
 
@@ -428,6 +431,8 @@ class SelectNext:
 
 
 _WAIT = -1
+_AFAR = np.array([1e3, 0.0])
+"""Where a search path's length is measured from, relative to the building, m."""
 """The allocated rule's "the others take every open place sooner: wait" (not a place id)."""
 
 

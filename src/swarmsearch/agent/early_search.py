@@ -66,12 +66,13 @@ from scipy import ndimage
 
 from swarmsearch.agent.mission import Change, Context
 from swarmsearch.agent.modes import Mode
+from swarmsearch.agent.search import search_path
 from swarmsearch.agent.search_loop import SearchLoop
 from swarmsearch.comms.messages import SearchResult
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.planning.buildings import DetectedBuilding, detect_buildings, threshold_mask
 from swarmsearch.planning.ground import estimate_ground
-from swarmsearch.planning.search_path import loop_waypoints
+from swarmsearch.planning.search_path import path_length_m
 from swarmsearch.planning.sequencing import OtherAircraft
 from swarmsearch.vehicles.state import Command, State
 
@@ -303,18 +304,11 @@ class EarlySearch:
                 continue  # centre outside the search area: not a hiding place
             if any(math.dist(b.center_xy, o) <= p.match_m for o in taken):
                 continue
-            path = loop_waypoints(
-                b,
-                shape=s.loop,
-                start_xy=xy,
-                standoff_m=s.standoff_m,
-                spacing_m=s.waypoint_spacing_m,
-                coverage_radius_m=s.surrender_radius_m,
-            )
+            path = search_path(b, s, xy)
             d = math.dist(xy, path[0])
             if d > p.max_detour_m:
                 continue
-            loop_m = float(np.hypot(*np.diff(path, axis=0).T).sum())
+            loop_m = path_length_m(path)
             yield b, path, d / v + loop_m / loop_v
 
     def _claimed(self, t: float) -> list[NDArray[np.float64]]:

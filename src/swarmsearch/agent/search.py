@@ -5,7 +5,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from swarmsearch.paper import THRESHOLD_HEIGHT_M
+import numpy as np
+from numpy.typing import NDArray
+
+from swarmsearch.paper import MAP_RESOLUTION_M, THRESHOLD_HEIGHT_M
 from swarmsearch.planning.blob_split import (
     DEFAULT_MIN_PART_CELLS,
     DEFAULT_NECK_CELLS,
@@ -13,7 +16,7 @@ from swarmsearch.planning.blob_split import (
 )
 from swarmsearch.planning.buildings import DETECTION_METHODS
 from swarmsearch.planning.outlines import DEFAULT_OUTLINE, OUTLINE_METHODS
-from swarmsearch.planning.search_path import LOOP_SHAPES
+from swarmsearch.planning.search_path import LOOP_SHAPES, loop_waypoints
 from swarmsearch.validate import fail, nonnegative, one_of, positive, share, whole
 
 
@@ -42,7 +45,9 @@ class SearchParams:
         A waypoint counts as reached within this distance, metres.
     waypoint_timeout_s : float
         A waypoint not reached within this long is skipped (another aircraft may be
-        holding over it): every retry is bounded, so a loop always ends, seconds.
+        holding over it): every retry is bounded, so a loop always ends, seconds. On
+        a cover path the time runs beyond the straight flight to the waypoint (at the
+        loop speed, from where the aircraft was when it became the target).
     loop_speed_mps : float
         Speed cap on a perimeter loop, m/s (the mapping speed applies if lower). A
         loop round a house has 90-degree corners some 10 m apart; at the 5 ft/s^2
@@ -65,11 +70,18 @@ class SearchParams:
         never worse than the paper's on recall, far better where buildings stand close
         (docs/real-towns.md); on McKenna with exact navigation both give the same
         buildings in 119 of the 120 paper-table1 runs (docs/buildings.md).
-    loop : {"rectangle", "outline"}
-        What the perimeter loop follows: ``"rectangle"`` (default), the paper's loop
-        round the fitted rectangle; ``"outline"``, the building's outline grown by the
-        stand-off, with inner passes where it is wide (a building received over the
-        radio carries no outline: its rectangle is flown).
+    loop : {"rectangle", "outline", "cover"}
+        What a search flies: ``"rectangle"`` (default), the paper's loop round the
+        fitted rectangle; ``"outline"``, the building's outline grown by the stand-off,
+        with inner passes where it is wide (a building received over the radio carries
+        no outline: its rectangle is flown); ``"cover"``, the shortest path found that
+        comes within :attr:`cover_radius_m` of every point of the building (rectangle
+        and outline), often one point beside or over it
+        (:func:`~swarmsearch.planning.search_path.cover_waypoints`; docs/strategies.md
+        "A search that covers").
+    cover_margin_m : float
+        What a cover keeps in hand against the detection's error (a wall a cell out,
+        a navigation offset), metres: one of the paper's 10 ft cells by default.
     outline : {"regular", "cells"}
         How each detection's outline is drawn (:func:`~swarmsearch.planning.outlines.
         blob_outline`): ``"regular"`` (default), fitted to the blob's wall direction;
@@ -96,6 +108,7 @@ class SearchParams:
     claim_timeout_s: float = 30.0
     detection: str = "split-foliage"
     loop: str = "rectangle"
+    cover_margin_m: float = MAP_RESOLUTION_M
     outline: str = DEFAULT_OUTLINE
     split_step_m: float = DEFAULT_STEP_M
     split_neck_cells: int = DEFAULT_NECK_CELLS
@@ -104,7 +117,7 @@ class SearchParams:
     def __post_init__(self) -> None:
         positive(self, "threshold_m", "waypoint_spacing_m", "waypoint_radius_m",
                  "surrender_radius_m", "claim_timeout_s")  # fmt: skip
-        nonnegative(self, "standoff_m")
+        nonnegative(self, "standoff_m", "cover_margin_m")
         v = self.wall_offset_cells
         if not (isinstance(v, int | float) and math.isfinite(v) and 0 <= v < 2):
             fail(self, "wall_offset_cells", "a number in [0, 2)", v)
@@ -115,6 +128,21 @@ class SearchParams:
         positive(self, "split_step_m")
         whole(self, "split_neck_cells")
         whole(self, "split_min_part_cells", minimum=1)
+        if self.loop == "cover" and not self.cover_radius_m > 1.0:
+            fail(
+                self,
+                "cover_margin_m",
+                f"at most surrender_radius_m - waypoint_radius_m - 1 = "
+                f"{self.surrender_radius_m - self.waypoint_radius_m - 1.0:g} m for a cover",
+                self.cover_margin_m,
+            )
+
+    @property
+    def cover_radius_m(self) -> float:
+        """How close a cover path comes to every point of a building, m: the surrender
+        radius, less the waypoint radius (a waypoint counts as reached that far off)
+        and :attr:`cover_margin_m`."""
+        return self.surrender_radius_m - self.waypoint_radius_m - self.cover_margin_m
 
 
 @dataclass(frozen=True)
@@ -177,3 +205,18 @@ class EarlySearchParams:
         positive(self, "max_detour_m", "max_share", "match_m", "check_period_s",
                  "rate_window_s")  # fmt: skip
         share(self, "min_coverage")
+
+
+def search_path(building, params: SearchParams, start_xy) -> NDArray[np.float64]:
+    """The waypoints (K, 2), metres, that SEARCH flies for ``building`` (a
+    :class:`~swarmsearch.planning.buildings.DetectedBuilding`) from ``start_xy`` (2,),
+    by ``params.loop``: the perimeter loop, the outline's, or a cover."""
+    return loop_waypoints(
+        building,
+        shape=params.loop,
+        start_xy=start_xy,
+        standoff_m=params.standoff_m,
+        spacing_m=params.waypoint_spacing_m,
+        coverage_radius_m=params.surrender_radius_m,
+        cover_radius_m=params.cover_radius_m,
+    )

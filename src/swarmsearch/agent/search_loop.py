@@ -1,8 +1,9 @@
 """The perimeter loop an aircraft flies in SEARCH: which waypoint is next, and skips.
 
 A loop is flown at full speed between waypoints and braked into the last one. A
-waypoint not reached within ``SearchParams.waypoint_timeout_s`` (another aircraft
-holding over it, say) is skipped, so every loop ends in bounded time.
+waypoint not reached within ``SearchParams.waypoint_timeout_s`` (on a cover path:
+beyond the straight flight to it) is skipped (another aircraft holding over it, say),
+so every loop ends in bounded time.
 """
 
 from __future__ import annotations
@@ -38,6 +39,10 @@ class SearchLoop:
         Index of the waypoint being flown to; ``len(path)`` once the last was skipped.
     since : float
         When that waypoint became the target, s.
+    allowed_s : float or None
+        How long it may take before it is skipped, s: ``waypoint_timeout_s``, on a
+        cover path beyond the straight flight to it from where the aircraft was when
+        it became the target (None until the first command).
 
     >>> loop = SearchLoop(np.array([[0.0, 0.0], [10.0, 0.0]]), 0.0, SearchParams(), AgentCounters())
     >>> loop.velocity(1.0, np.array([0.0, 0.5]), 3.0, braking_accel_mps2=1.2).round(3).tolist()
@@ -54,6 +59,7 @@ class SearchLoop:
         self.counters = counters
         self.waypoint = 0
         self.since = t
+        self.allowed_s: float | None = None
 
     def velocity(
         self, t: float, p: NDArray[np.float64], speed: float, *, braking_accel_mps2: float
@@ -65,8 +71,10 @@ class SearchLoop:
             return np.zeros(2)
         while self.waypoint < len(path) - 1 and math.dist(p, path[self.waypoint]) <= radius:
             self.waypoint += 1
-            self.since = t
-        if t - self.since > self.params.waypoint_timeout_s:
+            self.since, self.allowed_s = t, None
+        if self.allowed_s is None:
+            self.allowed_s = self._allowance(p, speed)
+        if t - self.since > self.allowed_s:
             # Blocked (an aircraft holding over it, say): skip it. Skipping the last one
             # ends the loop, so every loop ends in bounded time.
             self.waypoint += 1
@@ -74,6 +82,7 @@ class SearchLoop:
             self.counters.waypoints_skipped += 1
             if self.waypoint >= len(path):
                 return np.zeros(2)
+            self.allowed_s = self._allowance(p, speed)
         target = path[self.waypoint]
         if self.waypoint < len(path) - 1:
             d = target - p
@@ -82,6 +91,19 @@ class SearchLoop:
         return approach_velocity(
             p, target, speed, braking_accel_mps2=braking_accel_mps2, arrive_radius_m=radius
         )
+
+    def _allowance(self, p: NDArray[np.float64], speed: float) -> float:
+        """How long the current waypoint may take from ``p``, s.
+
+        On a cover path (``loop = "cover"``) the timeout runs beyond the straight flight
+        to it at ``speed``: its few waypoints are each needed, and a first one 100 m
+        off takes 25 s at 4 m/s before it can be reached at all, so a detour round a
+        teammate would skip it unseen. A perimeter loop keeps the paper's plain
+        timeout (its corners overlap in what they reach; unchanged bit for bit)."""
+        if self.params.loop != "cover":
+            return self.params.waypoint_timeout_s
+        d = math.dist(p, self.path[self.waypoint])
+        return self.params.waypoint_timeout_s + (d / speed if speed > 0 else 0.0)
 
     def done(self, p: NDArray[np.float64]) -> bool:
         """Whether the loop is over: at the last waypoint from ``p`` (2,) m, or past it."""

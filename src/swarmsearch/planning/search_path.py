@@ -27,6 +27,7 @@ import math
 
 import numpy as np
 import shapely
+import shapely.ops
 from numpy.typing import ArrayLike, NDArray
 from shapely.geometry.polygon import orient
 
@@ -146,8 +147,9 @@ def _inner_passes(center_xy, length_m, width_m, heading_rad, from_xy, radius_m):
     return passes
 
 
-LOOP_SHAPES = ("rectangle", "outline")
-"""What a perimeter loop follows: the fitted rectangle (the paper's) or the outline."""
+LOOP_SHAPES = ("rectangle", "outline", "cover")
+"""What a search path follows: the fitted rectangle's perimeter (the paper's), the
+outline's, or the shortest cover of the building within the surrender radius."""
 
 
 def outline_waypoints(
@@ -254,6 +256,158 @@ def _outline_passes(poly, uncovered, heading_rad, radius_m):
     return np.array(out).reshape(-1, 2)
 
 
+COVER_SAMPLE_M = 0.5
+"""Spacing of the points a cover path is checked on, m (the shape's boundary, and a grid
+inside it). Every point of the shape lies within ``COVER_SAMPLE_M / sqrt(2)`` of a
+sample, so :func:`cover_waypoints` plans for the radius less that much and the cover
+holds for the whole shape, not only for the samples."""
+
+_COVER_BAND = 1.8
+"""A cover pass serves a band at most this many radii wide across it: a point at the
+band's edge is then 0.9 radius from the pass and still reached from a stretch of
+``2 sqrt(1 - 0.81) = 0.87`` radius along it, so passes stay short."""
+
+
+def building_shape(building) -> shapely.Polygon:
+    """The area a search must cover for ``building``: its rectangle, with its outline's
+    outer ring added where one is known (a moment rectangle need not hold all of an L),
+    as one shapely polygon, metres. ``building`` is a
+    :class:`~swarmsearch.planning.buildings.DetectedBuilding`."""
+    shape = shapely.Polygon(building.corners())
+    if building.outline is not None and len(building.outline) >= 3:
+        ring = shapely.Polygon(building.outline)
+        if not ring.is_valid:
+            ring = ring.buffer(0)
+        shape = shape.union(ring)
+    if shape.geom_type != "Polygon":  # pieces that do not touch: cover their hull
+        shape = shape.convex_hull
+    return shape
+
+
+def cover_waypoints(
+    shape: shapely.Polygon,
+    *,
+    start_xy: ArrayLike,
+    radius_m: float,
+    heading_rad: float = 0.0,
+) -> NDArray[np.float64]:
+    """The waypoints of a short path that comes within ``radius_m`` of every point of
+    ``shape`` (``SearchParams.loop = "cover"``), starting near ``start_xy``.
+
+    A search only has to bring an aircraft within the surrender radius of wherever he
+    may be (the paper's assumption; :mod:`swarmsearch.sim.fugitive`), so the perimeter
+    loop is more than a small building needs. Two cases:
+
+    1. **One point.** The farthest point of a polygon from any place is a vertex of its
+       convex hull, so the places within ``radius_m`` of all of the shape are the
+       intersection of the discs of that radius round the hull's vertices (each disc a
+       32-gon inside the circle: the test errs on the safe side). When it is not
+       empty, the path is its point nearest ``start_xy``: the aircraft flies no
+       further than it must.
+    2. **Passes.** Otherwise passes along ``heading_rad`` (the length axis): the
+       shape's extent across it is cut into the fewest equal bands at most
+       ``1.8 * radius_m`` wide, and each band's centre line carries the shortest
+       segment that reaches the band's samples. A sample at ``a`` along the line and
+       ``d`` across it is reached from the stretch ``[a - h, a + h]``,
+       ``h = sqrt(r^2 - d^2)``; a segment ``[s0, s1]`` meets every such stretch when
+       ``s0 <= min(a + h)`` and ``s1 >= max(a - h)``, so the shortest is
+       ``[min(a + h), max(a - h)]`` (one point when that is empty). The passes are
+       flown back and forth, from the band and the end nearest ``start_xy``.
+
+    The radius is reduced by the sampling's reach (:data:`COVER_SAMPLE_M`); the caller
+    takes off what flying the path may add (the waypoint radius, the map's error).
+
+    Parameters
+    ----------
+    shape : shapely.Polygon
+        The area to cover, metres (:func:`building_shape`).
+    start_xy : array_like of shape (2,)
+        Aircraft position, metres.
+    radius_m : float
+        Every point of ``shape`` must come within this of the path, metres (> 0.5).
+    heading_rad : float
+        Direction of the passes, radians CCW from east.
+
+    Returns
+    -------
+    ndarray of shape (K, 2)
+        Waypoints, metres, K >= 1 (no closing point: the path is open).
+
+    >>> sq = shapely.box(0, 0, 10, 10)
+    >>> cover_waypoints(sq, start_xy=[30, 5], radius_m=12).round(2).tolist()
+    [[10.86, 5.0]]
+    >>> cover_waypoints(shapely.box(0, 0, 40, 6), start_xy=[-20, 3], radius_m=10).round(1).tolist()
+    [[9.2, 3.0], [30.8, 3.0]]
+    """
+    r = float(radius_m) - COVER_SAMPLE_M / math.sqrt(2.0)
+    if not r > 0:
+        raise ValueError(
+            f"cover_waypoints: expected a radius over {COVER_SAMPLE_M}, got {radius_m}"
+        )
+    if shape.is_empty or shape.area <= 0:
+        raise ValueError("cover_waypoints: expected a shape of positive area")
+    start = np.asarray(start_xy, dtype=float)
+    hull = np.asarray(shape.convex_hull.exterior.coords, dtype=float)[:-1]
+    discs = [shapely.Point(v).buffer(float(radius_m) * 0.999, quad_segs=8) for v in hull]
+    spot = shapely.intersection_all(discs)
+    if not spot.is_empty and spot.area > 0:
+        near = shapely.ops.nearest_points(spot, shapely.Point(start))[0]
+        return np.array([[near.x, near.y]])
+    u = np.array([math.cos(heading_rad), math.sin(heading_rad)])
+    v = np.array([-u[1], u[0]])
+    pts = _shape_samples(shape)
+    a, d = pts @ u, pts @ v
+    lo, hi = float(d.min()), float(d.max())
+    n = max(1, math.ceil((hi - lo) / (_COVER_BAND * r)))
+    width = (hi - lo) / n
+    passes = []
+    for k in range(n):
+        off = lo + (k + 0.5) * width
+        band = np.abs(d - off) <= 0.5 * width + 1e-9
+        reach = np.sqrt(np.maximum(r * r - (d[band] - off) ** 2, 0.0))
+        s0, s1 = float((a[band] + reach).min()), float((a[band] - reach).max())
+        if s0 > s1:  # one point reaches the whole band: its middle
+            s0 = s1 = 0.5 * (s0 + s1)
+        passes.append((off, s0, s1))
+    # The band nearest the start first, then across; each pass from its nearer end.
+    if abs(start @ v - passes[-1][0]) < abs(start @ v - passes[0][0]):
+        passes.reverse()
+    out: list[NDArray[np.float64]] = []
+    here = start
+    for off, s0, s1 in passes:
+        p, q = off * v + s0 * u, off * v + s1 * u
+        if math.dist(here, q) < math.dist(here, p):
+            p, q = q, p
+        out.extend([p] if math.dist(p, q) < 1e-6 else [p, q])
+        here = out[-1]
+    return np.array(out)
+
+
+def _shape_samples(shape: shapely.Polygon) -> NDArray[np.float64]:
+    """Points of ``shape`` at most :data:`COVER_SAMPLE_M` apart: its rings' points and a
+    grid inside it, shape (M, 2), metres."""
+    rings = [shape.exterior, *shape.interiors]
+    edge = np.vstack([np.asarray(shapely.segmentize(g, COVER_SAMPLE_M).coords) for g in rings])
+    x0, y0, x1, y1 = shape.bounds
+    gx, gy = np.meshgrid(
+        np.arange(x0, x1 + COVER_SAMPLE_M, COVER_SAMPLE_M),
+        np.arange(y0, y1 + COVER_SAMPLE_M, COVER_SAMPLE_M),
+    )
+    gx, gy = gx.ravel(), gy.ravel()
+    inside = shapely.contains_xy(shape, gx, gy)
+    return np.vstack([edge, np.column_stack([gx[inside], gy[inside]])])
+
+
+def path_length_m(path: ArrayLike) -> float:
+    """Length of the polyline ``path`` (K, 2), metres (0 for one point).
+
+    >>> path_length_m([[0, 0], [3, 4], [3, 0]])
+    9.0
+    """
+    p = np.asarray(path, dtype=float)
+    return float(np.hypot(*np.diff(p, axis=0).T).sum()) if len(p) > 1 else 0.0
+
+
 def loop_waypoints(
     building,
     *,
@@ -262,16 +416,29 @@ def loop_waypoints(
     standoff_m: float = 5.0,
     spacing_m: float = 10.0,
     coverage_radius_m: float | None = None,
+    cover_radius_m: float | None = None,
 ) -> NDArray[np.float64]:
-    """The search loop round a detected building: its outline's or its rectangle's.
+    """The search path for a detected building: its outline's or its rectangle's loop,
+    or a cover.
 
-    ``shape`` is ``"rectangle"`` (:func:`perimeter_waypoints`, the paper's) or
+    ``shape`` is ``"rectangle"`` (:func:`perimeter_waypoints`, the paper's),
     ``"outline"`` (:func:`outline_waypoints`; a building without an outline, one
-    received over the radio, gets the rectangle's). ``building`` is a
+    received over the radio, gets the rectangle's) or ``"cover"``
+    (:func:`cover_waypoints` of :func:`building_shape`, within ``cover_radius_m``,
+    which it needs). ``building`` is a
     :class:`~swarmsearch.planning.buildings.DetectedBuilding`.
     """
     if shape not in LOOP_SHAPES:
         raise ValueError(f"shape: expected one of {', '.join(LOOP_SHAPES)}, got {shape!r}")
+    if shape == "cover":
+        if cover_radius_m is None:
+            raise ValueError("loop_waypoints: a cover needs cover_radius_m")
+        return cover_waypoints(
+            building_shape(building),
+            start_xy=start_xy,
+            radius_m=cover_radius_m,
+            heading_rad=building.heading_rad,
+        )
     if shape == "outline" and building.outline is not None:
         return outline_waypoints(
             building.outline,

@@ -39,7 +39,7 @@ def judge(tmp_path, table):
     return claim_whole_mission(analyse(write_csv(tmp_path, table, COLUMNS)))
 
 
-PAPER = ("voronoi", "greedy", False)
+PAPER = ("voronoi", "greedy", False)  # (the search path: the paper's loop, unnamed)
 
 
 @pytest.mark.parametrize("scale, verdict", [(0.6, "shown"), (0.8, "not shown"), (0.69, "shown")])
@@ -69,4 +69,17 @@ def test_runs_that_did_not_find_him_are_named(tmp_path):
 
 def test_the_combination_of_a_run_defaults_to_the_papers_search():
     an_row = type("R", (), {"strategy": "sweep", "param": lambda self, k: None})()
-    assert combination(an_row) == ("sweep", "greedy", False)
+    assert combination(an_row) == ("sweep", "greedy", False, "rectangle")
+
+
+def test_the_search_path_is_an_option_of_the_combination(tmp_path):
+    cols = [*COLUMNS, "search.loop"]
+    table = [dict(r, **{"search.loop": ""}) for r in rows({PAPER: 1.0})]
+    cover = rows({("voronoi", "greedy", True): 0.6})
+    table += [dict(r, key=r["key"] + "-c", **{"search.loop": "cover"}) for r in cover]
+    table += [
+        dict(r, **{"search.loop": "rectangle"}) for r in rows({("voronoi", "greedy", True): 0.9})
+    ]
+    c = claim_whole_mission(analyse(write_csv(tmp_path, table, cols)))
+    assert c.verdict == "shown"
+    assert "best voronoi/greedy+early+cover: saving +40.0%" in c.evidence

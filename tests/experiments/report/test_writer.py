@@ -49,9 +49,10 @@ def test_the_files_are_those_of_the_single_module_report(tmp_path):
     # data/golden holds a sweep with two strategies, a failed run, an unfinished run, an
     # imperfect detection, a close pass and a scenario that cannot be loaded, and the
     # report.md, summary.json and bounds.csv that report.py wrote for it before it became
-    # a package (main 034324b, n_boot=100), but for two additions of 2026-12-24: the
-    # rule of claim (d) leaves out runs that found him while mapping, and the "Building
-    # detection" table. The folder's name is in the title.
+    # a package (main 034324b, n_boot=100), but for three additions of 2026-12-24: the
+    # rule of claim (d) leaves out runs that found him while mapping, the "Building
+    # detection" table, and claim (s8)'s combination names the search path. The
+    # folder's name is in the title.
     folder = tmp_path / "golden"
     folder.mkdir()
     shutil.copy(GOLDEN / "results.csv", folder)

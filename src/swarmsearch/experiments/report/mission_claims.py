@@ -4,12 +4,14 @@ Issue 15's target for the whole mission: with the fugitive in each of the scenar
 buildings in turn, the time from the start to finding him (MAP to CORRAL) is at least
 :data:`MISSION_GAIN` shorter with the best combination of options than with the
 paper's rules. A *combination* is a run's mapping strategy, its search rule (the
-``search`` parameter, ``greedy`` when absent) and whether it searches while mapping
-(``search_while_mapping``, off when absent); the paper's is ``voronoi``, ``greedy``,
-off. A run counts when its ``fugitive`` parameter is a building index and he stays
-put, at the nominal loss; its time is ``found_time_s``. A run in which he was not found
-counts at the time it stopped (``mission_time_s``), which understates it; the evidence
-says how many of the best combination's runs that was.
+``search`` parameter, ``greedy`` when absent), whether it searches while mapping
+(``search_while_mapping``, off when absent) and what a search flies (the
+``search.loop`` parameter, ``rectangle`` when absent: the paper's perimeter loop, or
+``cover``); the paper's is ``voronoi``, ``greedy``, off, ``rectangle``. A run counts
+when its ``fugitive`` parameter is a building index and he stays put, at the nominal
+loss; its time is ``found_time_s``. A run in which he was not found counts at the time
+it stopped (``mission_time_s``), which understates it; the evidence says how many of
+the best combination's runs that was.
 
 The comparison is per *context* (scenario, sensors, network, team size, speed and the
 other parameters) and per seed: for each seed the mean time over the buildings both
@@ -40,20 +42,25 @@ __all__ = ["MISSION_GAIN", "PAPER_COMBINATION", "claim_whole_mission", "combinat
 
 MISSION_GAIN = 0.30
 """(s8): the least relative saving of the whole mission, ``1 - T/T_paper``."""
-PAPER_COMBINATION = (PAPER_STRATEGY, "greedy", False)
-"""The paper's rules: Voronoi mapping, greedy-with-exceptions search, strict phases."""
-OPTION_PARAMS = ("search", "search_while_mapping", "fugitive")
+PAPER_COMBINATION = (PAPER_STRATEGY, "greedy", False, "rectangle")
+"""The paper's rules: Voronoi mapping, greedy-with-exceptions search, strict phases, the
+perimeter loop round each building."""
+OPTION_PARAMS = ("search", "search_while_mapping", "search.loop", "fugitive")
 """Parameters that make the combination or the case, not the context."""
 
 
-def combination(r: Run) -> tuple[str, str, bool]:
-    """A run's (strategy, search rule, searches while mapping)."""
+def combination(r: Run) -> tuple[str, str, bool, str]:
+    """A run's (strategy, search rule, searches while mapping, search path)."""
     early = (r.param("search_while_mapping") or "false").strip().lower() == "true"
-    return (r.strategy, r.param("search") or "greedy", early)
+    loop = (r.param("search.loop") or "rectangle").strip()
+    return (r.strategy, r.param("search") or "greedy", early, loop)
 
 
-def _label(c: tuple[str, str, bool]) -> str:
-    return f"{c[0]}/{c[1]}" + ("+early" if c[2] else "")
+def _label(c: tuple[str, str, bool, str]) -> str:
+    """``voronoi/greedy+early+cover``: the options beyond the paper's, in order."""
+    return (
+        f"{c[0]}/{c[1]}" + ("+early" if c[2] else "") + ("" if c[3] == "rectangle" else f"+{c[3]}")
+    )
 
 
 def _building(r: Run) -> int | None:
@@ -87,11 +94,11 @@ def claim_whole_mission(an: Analysis) -> Claim:
     rule = (
         "runs with the fugitive in a given building (the fugitive parameter), who stays put, "
         "at the nominal loss; per context, seed and combination (strategy, search rule, "
-        "searching while mapping) the mean time to find him over the buildings flown with "
-        "both it and voronoi/greedy; saving g = 1 - T/T_paper paired by seed: shown if the "
-        f"best combination's mean g >= {MISSION_GAIN:.0%} and its {CONFIDENCE:.0%} t interval "
-        f"excludes 0; suggested (not significant) if mean g >= {MISSION_GAIN:.0%} only; not "
-        f"shown if mean g < {MISSION_GAIN:.0%}"
+        "searching while mapping, search path) the mean time to find him over the buildings "
+        "flown with both it and voronoi/greedy; saving g = 1 - T/T_paper paired by seed: "
+        f"shown if the best combination's mean g >= {MISSION_GAIN:.0%} and its "
+        f"{CONFIDENCE:.0%} t interval excludes 0; suggested (not significant) if mean "
+        f"g >= {MISSION_GAIN:.0%} only; not shown if mean g < {MISSION_GAIN:.0%}"
     )
     quote = "issue 15: done when, the whole mission"
     runs = [r for r in an.runs if _counts(r)]

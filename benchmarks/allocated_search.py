@@ -220,6 +220,17 @@ def paired(n: int, g_name: str, g: dict, a_name: str, a: dict) -> None:
         print(f"  the expected find time (mean over the buildings), per seed: "
               f"{', '.join(f'{d:+.1f}' for d in per_seed)} s; over the {len(per_seed)} "
               f"seeds {m:+.1f} s, 95 % t-interval [{m - h:+.1f}, {m + h:+.1f}]")  # fmt: skip
+        # The saving as claim (s8) of the report judges it: g = 1 - T / T_other per seed.
+        gains = [
+            1.0
+            - statistics.mean(a[k] for k in common if k[0] == s)
+            / statistics.mean(g[k] for k in common if k[0] == s)
+            for s in seeds
+        ]
+        m = statistics.mean(gains)
+        h = student.ppf(0.975, len(gains) - 1) * statistics.stdev(gains) / math.sqrt(len(gains))
+        print(f"  saving g = 1 - T/T_{g_name} per seed: mean {m:+.1%}, 95 % t-interval "
+              f"[{m - h:+.1%}, {m + h:+.1%}], least {min(gains):+.1%}")  # fmt: skip
 
 
 def main() -> None:

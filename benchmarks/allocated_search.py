@@ -19,8 +19,9 @@ team (0.04-0.1 s); ``--check N`` flies N such runs in full and compares.
 
 ``--configs`` names each configuration as ``STRATEGY/RULE`` with ``+early`` for
 searching while mapping (``--search-while-mapping``; an early search is flown in SEARCH,
-so the same surrender test applies) and ``+cover`` for the cover search path
-(``search.loop = "cover"``); without it, ``--strategy`` with each of ``--rules``.
+so the same surrender test applies), ``+cover`` for the cover search path
+(``search.loop = "cover"``) and ``+giveway`` for waiting aircraft that give way
+(``guidance.give_way_m = 45.72``); without it, ``--strategy`` with each of ``--rules``.
 
 Prints one table row per team size and configuration (mean, median and worst find time
 over the buildings and seeds) and the paired differences against the first
@@ -79,8 +80,12 @@ def spots_for(spec: RunSpec) -> tuple[dict[int, tuple[float, float]], float]:
     return spots, radius
 
 
-OPTIONS = {"cover": {"search.loop": "cover"}}
-"""Configuration suffixes beside ``+early`` and the parameters each sets."""
+OPTIONS = {
+    "cover": {"search.loop": "cover"},
+    "giveway": {"guidance.give_way_m": 45.72},
+}
+"""Configuration suffixes beside ``+early`` and the parameters each sets (``+giveway``:
+waiting aircraft give way within two separations)."""
 
 
 def parse_config(name: str) -> tuple[str, str, bool, dict]:
@@ -246,7 +251,7 @@ def main() -> None:
         "--configs",
         nargs="+",
         default=None,
-        help="configurations STRATEGY/RULE[+early][+cover] (in place of --strategy and --rules)",
+        help="configurations STRATEGY/RULE[+early][+cover][+giveway] (or --strategy, --rules)",
     )
     ap.add_argument(
         "--set",

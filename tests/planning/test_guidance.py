@@ -13,6 +13,7 @@ from swarmsearch.planning.avoidance import TerrainAvoidanceParams, required_alti
 from swarmsearch.planning.guidance import (
     GuidanceParams,
     approach_velocity,
+    give_way_velocity,
     orbit_velocity,
 )
 
@@ -151,3 +152,20 @@ def test_an_aircraft_still_closing_brakes_before_it_turns_away():
     stop = _closest_approach("stop")
     assert _closest_approach("brake") == pytest.approx(stop, abs=0.05)
     assert _closest_approach("paper") < stop - 1.0
+
+
+def test_give_way_pushes_away_from_busy_aircraft_within_the_radius():
+    # Two busy aircraft on either side cancel across and add along.
+    v = give_way_velocity([0.0, 0.0], [[-10.0, 5.0], [10.0, 5.0]], 40.0, 2.0)
+    assert abs(v[0]) < 1e-12 and v[1] < 0
+    # Right beside one: full speed; far: nothing; never faster than the speed.
+    assert np.hypot(*give_way_velocity([0, 0], [[0.1, 0]], 40.0, 2.0)) == pytest.approx(2.0, 1e-2)
+    assert not give_way_velocity([0, 0], [[0, 40.0]], 40.0, 2.0).any()
+    many = give_way_velocity([0, 0], [[1, 0], [1, 1], [0, 1]], 40.0, 2.0)
+    assert np.hypot(*many) == pytest.approx(2.0)
+
+
+def test_give_way_is_off_by_default_and_refuses_a_negative_radius():
+    assert GuidanceParams().give_way_m == 0.0
+    with pytest.raises(ParameterError, match="give_way_m"):
+        GuidanceParams(give_way_m=-1.0)

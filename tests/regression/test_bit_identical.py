@@ -87,8 +87,11 @@ ADDED_KEYS: tuple[tuple[str, ...], ...] = (
     ("parameters", "agent", "guidance", "pass_s"),
     ("parameters", "agent", "guidance", "viewpoint"),
     ("parameters", "agent", "guidance", "pocket_radius_m"),
-    # Issue 15, the cover search path's margin (docs/strategies.md): the loop by default.
+    # Issue 15, the cover search path's margin and the waiting aircraft's give-way
+    # (docs/strategies.md, "A search that covers"): the loop and the hold by default.
     ("parameters", "agent", "search", "cover_margin_m"),
+    ("parameters", "agent", "guidance", "give_way_m"),
+    ("parameters", "agent", "guidance", "give_way_speed_mps"),
 )
 """Paths into ``result.json`` added after the golden files were written: documented
 additions to the parameter echo, not changes of any result (``*``: every list item)."""

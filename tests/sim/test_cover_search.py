@@ -74,3 +74,24 @@ def test_a_cover_margin_that_leaves_no_radius_is_one_line():
                 {"search.loop": "cover", "search.cover_margin_m": 12.0}
             )
         )
+
+
+def test_waiting_aircraft_give_way_so_the_last_cover_is_flown():
+    # Four aircraft, mckenna, seed 1, the paper's greedy order: two aircraft waiting in
+    # SELECT_NEXT for the last building hold 45 m apart, less than two separations, and
+    # the third, on its way to that building's cover, cannot pass between them: its
+    # waypoints time out one by one (167 s) and the building counts as searched without
+    # anyone within 15 m of most of it. With guidance.give_way_m the waiting ones move
+    # out of its way and the cover is flown.
+    spec = RunSpec(scenario="mckenna", aircraft=4, seed=1, fugitive=12, max_time_s=600)
+    stuck = build_simulation(spec.with_overrides({"search.loop": "cover"})).run().to_dict()
+    assert stuck["outcome"] == "LOITER" and stuck["fugitive"]["found_time_s"] is None
+    freed = (
+        build_simulation(
+            spec.with_overrides({"search.loop": "cover", "guidance.give_way_m": 45.72})
+        )
+        .run()
+        .to_dict()
+    )
+    assert freed["outcome"] == "CORRAL" and freed["fugitive"]["found_time_s"] < 150.0
+    assert freed["separation"]["min_m"] > 22.0

@@ -278,7 +278,7 @@ class FindBuildings:
         return Change(Mode.SELECT_NEXT, f"{n} hiding places {how}{why}")
 
     def command(self, t: float, est: State, altitude_z: float) -> Command:
-        return self.ctx.hover(altitude_z)
+        return self.ctx.wait(t, est, altitude_z)
 
 
 SearchChooser = Callable[[float, list[DetectedBuilding], set[int]], int | None]
@@ -427,7 +427,7 @@ class SelectNext:
         return self._loops[1]
 
     def command(self, t: float, est: State, altitude_z: float) -> Command:
-        return self.ctx.hover(altitude_z)
+        return self.ctx.wait(t, est, altitude_z)
 
 
 _WAIT = -1

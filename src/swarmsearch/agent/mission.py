@@ -23,8 +23,9 @@ from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.mapping.echo_counts import EchoCounts
 from swarmsearch.mapping.height_map import HeightMap
 from swarmsearch.planning.buildings import DetectedBuilding
+from swarmsearch.planning.guidance import give_way_velocity
 from swarmsearch.sensors.readings import Sighting
-from swarmsearch.vehicles.state import Command
+from swarmsearch.vehicles.state import Command, State
 
 __all__ = ["Change", "Context", "Mission"]
 
@@ -137,3 +138,18 @@ class Context:
     def hover(self, altitude_z: float) -> Command:
         """Hold position at ``altitude_z`` (the modes that compute rather than fly)."""
         return Command(np.zeros(2), altitude_z, None)
+
+    def wait(self, t: float, est: State, altitude_z: float) -> Command:
+        """Wait at ``altitude_z`` with nothing to fly: hold position, or, with
+        ``guidance.give_way_m`` set, move out of the way of the teammates mapping or
+        searching within it (:func:`~swarmsearch.planning.guidance.give_way_velocity`)."""
+        cfg = self.config
+        g = cfg.guidance
+        if g.give_way_m <= 0:
+            return self.hover(altitude_z)
+        busy = self.team.busy_positions(t, timeout_s=cfg.contact_timeout_s)
+        if not busy:
+            return self.hover(altitude_z)
+        speed = min(cfg.speed_mps, g.give_way_speed_mps)
+        v = give_way_velocity(est.position[:2], busy, g.give_way_m, speed)
+        return Command(v, altitude_z, None)

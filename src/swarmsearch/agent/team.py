@@ -179,6 +179,17 @@ class Team:
             if s.kinematics is not None and s.mapping and t - s.heard_t <= timeout_s
         }
 
+    def busy_positions(self, t: float, *, timeout_s: float) -> list[tuple[float, float]]:
+        """Last reported (x, y), m, of the located aircraft heard within ``timeout_s``
+        before ``t`` that are mapping or searching (what a waiting one gives way to)."""
+        return [
+            s.kinematics[:2]
+            for s in self._located.values()
+            if s.kinematics is not None
+            and t - s.heard_t <= timeout_s
+            and (s.mapping or s.mode == "SEARCH")
+        ]
+
     def broadcast_states(
         self,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:

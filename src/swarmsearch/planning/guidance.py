@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.paper import MAP_RESOLUTION_M, MAX_ACCEL_MPS2
-from swarmsearch.validate import one_of, positive
+from swarmsearch.validate import nonnegative, one_of, positive
 
 VIEWPOINT_RULES = ("nearest", "coverage")
 """Where MAP stands to view an aimpoint: ``nearest`` (the nearest stand-off with a
@@ -67,6 +67,13 @@ class GuidanceParams:
         stand-off before it turns back to hold there, s. Default 1.5 s: a plan update
         (at most 1 Hz) falls in it, so an aimpoint the pass has seen is replaced
         before the aircraft slows.
+    give_way_m : float
+        An aircraft with nothing to fly (waiting in SELECT_NEXT or FIND_BLDGS) moves out
+        of the way of each teammate that is mapping or searching within this distance
+        of it, m (:func:`give_way_velocity`). 0 (default): it holds still, the paper's.
+        Two separations (45.72 m) let a busy aircraft pass between two that wait.
+    give_way_speed_mps : float
+        The speed it moves away at when a busy teammate is right beside it, m/s.
     """
 
     braking_accel_mps2: float = 0.8 * MAX_ACCEL_MPS2
@@ -78,6 +85,8 @@ class GuidanceParams:
     pass_s: float = 1.5
     viewpoint: str = "nearest"
     pocket_radius_m: float = 4 * MAP_RESOLUTION_M
+    give_way_m: float = 0.0
+    give_way_speed_mps: float = 2.0
 
     def __post_init__(self) -> None:
         positive(
@@ -89,7 +98,9 @@ class GuidanceParams:
             "loiter_speed_mps",
             "pass_s",
             "pocket_radius_m",
+            "give_way_speed_mps",
         )
+        nonnegative(self, "give_way_m")
         one_of(self, "mapping", MAPPING_GUIDANCE)
         one_of(self, "viewpoint", VIEWPOINT_RULES)
 
@@ -117,6 +128,35 @@ def approach_velocity(
         return np.zeros(2)
     v = min(speed_mps, math.sqrt(2.0 * braking_accel_mps2 * (dist - arrive_radius_m)))
     return d * (v / dist)
+
+
+def give_way_velocity(
+    position_xy: ArrayLike, busy_xy: ArrayLike, radius_m: float, speed_mps: float
+) -> NDArray[np.float64]:
+    """Velocity (2,) m/s of a waiting aircraft out of the way of busy ones.
+
+    Each busy aircraft at ``busy_xy`` (K, 2) m within ``radius_m`` pushes it straight
+    away, the more the closer (weight ``1 - d / radius_m``); the sum, capped at 1, is
+    scaled by ``speed_mps``. Zero with nobody within the radius (the paper's hold).
+    Why: the separation rule is symmetric, so two aircraft holding still less than two
+    separations apart close the gap between them to a third that has to pass (a
+    four-aircraft run on mckenna: one searching aircraft held 167 s between two that
+    waited for it to finish).
+
+    >>> give_way_velocity([0, 0], [[10, 0]], 40.0, 2.0).round(3).tolist()
+    [-1.5, 0.0]
+    >>> give_way_velocity([0, 0], [[50, 0]], 40.0, 2.0).tolist()
+    [0.0, 0.0]
+    """
+    p = np.asarray(position_xy, dtype=float)
+    q = np.asarray(busy_xy, dtype=float).reshape(-1, 2)
+    push = np.zeros(2)
+    for d in p - q:
+        n = math.hypot(d[0], d[1])
+        if 1e-9 < n < radius_m:
+            push += (d / n) * (1.0 - n / radius_m)
+    norm = math.hypot(push[0], push[1])
+    return push * (speed_mps * min(1.0, norm) / norm) if norm > 1e-12 else np.zeros(2)
 
 
 def orbit_velocity(

@@ -83,9 +83,11 @@ def spots_for(spec: RunSpec) -> tuple[dict[int, tuple[float, float]], float]:
 OPTIONS = {
     "cover": {"search.loop": "cover"},
     "giveway": {"guidance.give_way_m": 45.72},
+    "fast": {"search.approach": "mapping"},
 }
 """Configuration suffixes beside ``+early`` and the parameters each sets (``+giveway``:
-waiting aircraft give way within two separations)."""
+waiting aircraft give way within two separations; ``+fast``: the flight to each search
+path's start at the mapping speed)."""
 
 
 def parse_config(name: str) -> tuple[str, str, bool, dict]:

@@ -90,6 +90,7 @@ ADDED_KEYS: tuple[tuple[str, ...], ...] = (
     # Issue 15, the cover search path's margin and the waiting aircraft's give-way
     # (docs/strategies.md, "A search that covers"): the loop and the hold by default.
     ("parameters", "agent", "search", "cover_margin_m"),
+    ("parameters", "agent", "search", "approach"),
     ("parameters", "agent", "guidance", "give_way_m"),
     ("parameters", "agent", "guidance", "give_way_speed_mps"),
 )

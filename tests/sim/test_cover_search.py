@@ -95,3 +95,22 @@ def test_waiting_aircraft_give_way_so_the_last_cover_is_flown():
     )
     assert freed["outcome"] == "CORRAL" and freed["fugitive"]["found_time_s"] < 150.0
     assert freed["separation"]["min_m"] > 22.0
+
+
+def test_the_flight_to_the_path_at_the_mapping_speed_is_faster_than_at_the_loops():
+    # search.approach = "mapping": the leg to a search path's first waypoint is flown at
+    # the mapping speed (the default 20 ft/s, 6.1 m/s), not at the loop's 4 m/s cap.
+    spec = RunSpec(scenario="tiny", seed=3, aircraft=2, fugitive="none", max_time_s=900)
+    slow = build_simulation(spec.with_overrides({"search.loop": "cover"})).run().to_dict()
+    quick = (
+        build_simulation(
+            spec.with_overrides({"search.loop": "cover", "search.approach": "mapping"})
+        )
+        .run()
+        .to_dict()
+    )
+    assert slow["outcome"] == quick["outcome"] == "LOITER"
+    assert quick["mapping_time_s"] == slow["mapping_time_s"]
+    assert quick["mission_time_s"] < slow["mission_time_s"]
+    with pytest.raises(ParameterError, match=r"SearchParams\.approach: expected one of"):
+        build_simulation(spec.with_overrides({"search.approach": "warp"}))

@@ -459,6 +459,8 @@ class Search:
             return self.ctx.hover(altitude_z)
         cfg = self.ctx.config
         speed = min(cfg.speed_mps, cfg.search.loop_speed_mps)
+        if cfg.search.approach == "mapping" and loop.waypoint == 0:
+            speed = cfg.speed_mps  # the straight flight to the path: no corner to slow for
         v = loop.velocity(
             t, est.position[:2], speed, braking_accel_mps2=cfg.guidance.braking_accel_mps2
         )

@@ -19,6 +19,9 @@ from swarmsearch.planning.outlines import DEFAULT_OUTLINE, OUTLINE_METHODS
 from swarmsearch.planning.search_path import LOOP_SHAPES, loop_waypoints
 from swarmsearch.validate import fail, nonnegative, one_of, positive, share, whole
 
+APPROACH_SPEEDS = ("loop", "mapping")
+"""How fast SEARCH flies to its path's first waypoint (:attr:`SearchParams.approach`)."""
+
 
 @dataclass(frozen=True)
 class SearchParams:
@@ -82,6 +85,11 @@ class SearchParams:
     cover_margin_m : float
         What a cover keeps in hand against the detection's error (a wall a cell out,
         a navigation offset), metres: one of the paper's 10 ft cells by default.
+    approach : {"loop", "mapping"}
+        How fast SEARCH flies to the first waypoint of its path: ``"loop"`` (default,
+        the paper's), at the loop speed like the rest; ``"mapping"``, at the mapping
+        speed (the cap is for the loop's corners, and the flight to the path has none;
+        the last waypoint is braked into either way).
     outline : {"regular", "cells"}
         How each detection's outline is drawn (:func:`~swarmsearch.planning.outlines.
         blob_outline`): ``"regular"`` (default), fitted to the blob's wall direction;
@@ -109,6 +117,7 @@ class SearchParams:
     detection: str = "split-foliage"
     loop: str = "rectangle"
     cover_margin_m: float = MAP_RESOLUTION_M
+    approach: str = "loop"
     outline: str = DEFAULT_OUTLINE
     split_step_m: float = DEFAULT_STEP_M
     split_neck_cells: int = DEFAULT_NECK_CELLS
@@ -124,6 +133,7 @@ class SearchParams:
         whole(self, "min_cells", minimum=1)
         one_of(self, "detection", DETECTION_METHODS)
         one_of(self, "loop", LOOP_SHAPES)
+        one_of(self, "approach", APPROACH_SPEEDS)
         one_of(self, "outline", OUTLINE_METHODS)
         positive(self, "split_step_m")
         whole(self, "split_neck_cells")

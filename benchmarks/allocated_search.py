@@ -209,11 +209,10 @@ def paired(n: int, g_name: str, g: dict, a_name: str, a: dict) -> None:
     half = 1.96 * statistics.stdev(diff) / math.sqrt(len(diff)) if len(diff) > 1 else math.nan
     worst = max(a[k] for k in common) - max(g[k] for k in common)
     seeds = sorted({k[0] for k in common})
-    per_seed = [
-        statistics.mean(a[k] for k in common if k[0] == s)
-        - statistics.mean(g[k] for k in common if k[0] == s)
-        for s in seeds
-    ]
+    # The expected find time (the mean over the buildings) of each seed, both ways.
+    t_a = [statistics.mean(a[k] for k in common if k[0] == s) for s in seeds]
+    t_g = [statistics.mean(g[k] for k in common if k[0] == s) for s in seeds]
+    per_seed = [x - y for x, y in zip(t_a, t_g, strict=True)]
     print(f"{n} aircraft: {a_name} - {g_name}, paired over {len(common)} (seed, building): "
           f"mean {statistics.mean(diff):+.1f} s [{statistics.mean(diff) - half:+.1f}, "
           f"{statistics.mean(diff) + half:+.1f}] ({100 * (ma - mg) / mg:+.1f} %), "
@@ -221,21 +220,16 @@ def paired(n: int, g_name: str, g: dict, a_name: str, a: dict) -> None:
     if len(per_seed) > 1:
         from scipy.stats import t as student
 
-        m = statistics.mean(per_seed)
-        h = student.ppf(0.975, len(per_seed) - 1) * statistics.stdev(per_seed)
-        h /= math.sqrt(len(per_seed))
+        def t_half(xs: list[float]) -> float:
+            return student.ppf(0.975, len(xs) - 1) * statistics.stdev(xs) / math.sqrt(len(xs))
+
+        m, h = statistics.mean(per_seed), t_half(per_seed)
         print(f"  the expected find time (mean over the buildings), per seed: "
               f"{', '.join(f'{d:+.1f}' for d in per_seed)} s; over the {len(per_seed)} "
               f"seeds {m:+.1f} s, 95 % t-interval [{m - h:+.1f}, {m + h:+.1f}]")  # fmt: skip
         # The saving as claim (s8) of the report judges it: g = 1 - T / T_other per seed.
-        gains = [
-            1.0
-            - statistics.mean(a[k] for k in common if k[0] == s)
-            / statistics.mean(g[k] for k in common if k[0] == s)
-            for s in seeds
-        ]
-        m = statistics.mean(gains)
-        h = student.ppf(0.975, len(gains) - 1) * statistics.stdev(gains) / math.sqrt(len(gains))
+        gains = [1.0 - x / y for x, y in zip(t_a, t_g, strict=True)]
+        m, h = statistics.mean(gains), t_half(gains)
         print(f"  saving g = 1 - T/T_{g_name} per seed: mean {m:+.1%}, 95 % t-interval "
               f"[{m - h:+.1%}, {m + h:+.1%}], least {min(gains):+.1%}")  # fmt: skip
 

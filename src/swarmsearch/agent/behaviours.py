@@ -431,9 +431,9 @@ class SelectNext:
 
 
 _WAIT = -1
+"""The allocated rule's "the others take every open place sooner: wait" (not a place id)."""
 _AFAR = np.array([1e3, 0.0])
 """Where a search path's length is measured from, relative to the building, m."""
-"""The allocated rule's "the others take every open place sooner: wait" (not a place id)."""
 
 
 class Search:

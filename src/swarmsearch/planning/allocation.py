@@ -55,7 +55,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from swarmsearch.errors import InputError
-from swarmsearch.planning.search_path import perimeter_waypoints
+from swarmsearch.planning.search_path import path_length_m, perimeter_waypoints
 from swarmsearch.planning.sequencing import OtherAircraft, legitimate_claims
 from swarmsearch.validate import positive
 
@@ -399,7 +399,7 @@ def loop_time_s(
         spacing_m=spacing_m,
         coverage_radius_m=coverage_radius_m,
     )
-    return float(np.hypot(*np.diff(path, axis=0).T).sum()) / speed_mps
+    return path_length_m(path) / speed_mps
 
 
 def select_allocated(

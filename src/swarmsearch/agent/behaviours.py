@@ -96,6 +96,11 @@ class MapArea:
         )
 
     def plan(self, t: float, est: State) -> Change | None:
+        # The strategy's own rate limit (its ``due``: ``aimpoint.replan_interval_s`` for
+        # the built-ins, 1 s by default, the same as the FSM's period): not due, the
+        # aircraft keeps flying to the aimpoint it has.
+        if not self.planner.due(t):
+            return None
         ctx, cfg = self.ctx, self.ctx.config
         # Aimpoints announced by aircraft still mapping are avoided (see MappingPlanner).
         avoid = ctx.team.mapping_aimpoints(t, timeout_s=cfg.contact_timeout_s)

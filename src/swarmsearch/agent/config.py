@@ -139,6 +139,13 @@ class AgentConfig:
             refuse(self, "sensors", f"expected 'laser' and/or 'camera', got {self.sensors}")
         one_of(self, "search_rule", SEARCH_RULES)
         whole(self, "evidence_beam_stride", minimum=1)
+        # The MAP behaviour asks the strategy (its ``due``) only when the FSM plans, once
+        # per 1 / plan_rate_hz: a shorter planner interval would be silently the FSM's.
+        period = 1.0 / self.plan_rate_hz
+        if self.aimpoint.replan_interval_s < period - 1e-9:
+            refuse(self, "aimpoint.replan_interval_s", f"expected at least the agent's plan "
+                   f"period 1 / agent.plan_rate_hz = {period:g} s (raise agent.plan_rate_hz "
+                   f"to plan more often), got {self.aimpoint.replan_interval_s:g}")  # fmt: skip
         nonnegative(self, "map_margin_m")
         # The evidence grid's columns are the height map's cells. A map resolution set
         # alone (``--set height_map.resolution_m=1.524``) takes the grid with it, at

@@ -106,8 +106,11 @@ class AimpointParams:
         Mapping ends once this fraction of the area is observed, in (0, 1].
         Default 1.0: this clause never fires before the node rule does.
     replan_interval_s : float
-        Shortest interval between plans, s (> 0), read by the planner's ``due``.
-        Default 1 / PLAN_RATE_HZ = 1 s (Table 1: plan update rate at most 1 Hz).
+        Shortest interval between plans, s (> 0), read by the planner's ``due``,
+        which MAP asks before each plan. Default 1 / PLAN_RATE_HZ = 1 s (Table 1:
+        plan update rate at most 1 Hz). The agent's FSM plans once per
+        ``1 / AgentConfig.plan_rate_hz`` (also 1 s), so an interval shorter than that
+        is refused (``AgentConfig``); a longer one spaces MAP's plans out.
     """
 
     view_range_m: float = 45.0

@@ -2,6 +2,7 @@
 
     python benchmarks/bench_city.py [--aircraft 16] [--speed-fts 20] [--seed 0]
                                     [--max-time 3600] [--mapping-only] [--every 60]
+                                    [--scenario city] [--set KEY=VALUE ...]
 
 Flies ``build_simulation(RunSpec(scenario="city", ...))`` (the laser, the scenario's
 line abreast along the south edge) one step at a time, as ``Simulation.fly`` does,
@@ -31,6 +32,7 @@ from collections import Counter
 import numpy as np
 
 from swarmsearch.agent import Mode
+from swarmsearch.cli.mission import parse_settings
 from swarmsearch.paper import FT_M
 from swarmsearch.sim.build import build_simulation
 from swarmsearch.sim.runspec import RunSpec
@@ -123,6 +125,13 @@ def main() -> None:
     ap.add_argument("--max-time", type=float, default=3600.0, help="simulated s")
     ap.add_argument("--mapping-only", action="store_true", help="stop when MAP ends")
     ap.add_argument("--every", type=float, default=60.0, help="progress every S simulated s")
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a dotted parameter override, as run --set reads it; repeatable",
+    )
     args = ap.parse_args()
 
     print(f"start peak {peak_mib():.0f} MiB", flush=True)
@@ -136,6 +145,7 @@ def main() -> None:
             speed_mps=args.speed_fts * FT_M,
             seed=args.seed,
             max_time_s=args.max_time,
+            overrides=parse_settings(args.set),
         )
     )
     build_s = time.perf_counter() - t0

@@ -173,10 +173,21 @@ def _signed_area(ring: list) -> float:
 
 
 def size_m(bbox: tuple[float, float, float, float]) -> tuple[float, float]:
-    """The box's east and north extent in metres (local equirectangular, as the loader)."""
+    """The box's east and north extent in metres, in the loader's own frame.
+
+    The loader puts a footprint in the local east-north plane at the box's south-west
+    corner on the WGS84 ellipsoid (``swarmsearch.world.geojson.lonlat_to_enu``), so the
+    area is the largest east and north coordinate of the box's corners there, rounded
+    up to 0.1 m: every building wholly inside the box is then inside the area. (A flat
+    111,320 / 110,540 m a degree, as this once used, is the equator's figure for the
+    latitude: at 60 N a kilometre's box came out 8 m short in the north.)
+    """
+    from swarmsearch.world.geojson import lonlat_to_enu  # the loader's projection
+
     w, s, e, n = bbox
-    lat = math.radians(0.5 * (s + n))
-    return (e - w) * 111_320.0 * math.cos(lat), (n - s) * 110_540.0
+    corners = lonlat_to_enu([[e, s], [w, n], [e, n]], [w, s])
+    east, north = corners.max(axis=0)
+    return math.ceil(float(east) * 10.0) / 10.0, math.ceil(float(north) * 10.0) / 10.0
 
 
 def scenario_toml(name: str, geojson_name: str, bbox, n_buildings: int, source: str,

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from shapely.geometry import Polygon
 
 from swarmsearch import paper
 from swarmsearch.errors import ParameterError
@@ -246,7 +247,16 @@ def test_each_builtin_loads_and_builds(name):
     assert s.buildings and s.aircraft
     w = build_world(s)
     assert w.dsm.shape == w.grid.shape == w.building_id.shape
-    assert set(np.unique(w.building_id)) == {-1, *range(len(s.buildings))}
+    owners = set(np.unique(w.building_id).tolist())
+    assert -1 in owners
+    # Every building owns truth cells, unless it lies under a taller footprint (where
+    # overlapping footprints meet the taller one wins: osm-helsinki-city's cathedral
+    # covers five small ones that OpenStreetMap maps on its platform).
+    for i, b in enumerate(s.buildings):
+        if i not in owners:
+            mine = Polygon(b.footprint)
+            assert any(o.height_m > b.height_m and Polygon(o.footprint).intersection(mine).area
+                       > 0.9 * mine.area for o in s.buildings), (name, i)  # fmt: skip
     # Aircraft start outside the area, above the surface.
     for a in s.aircraft:
         assert np.any(a.position[:2] < s.area_min) or np.any(a.position[:2] > s.area_max)

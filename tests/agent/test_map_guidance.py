@@ -81,5 +81,5 @@ def test_map_asks_a_strategy_only_when_its_due_says_so():
     _fly_map(sim, 15.0)
     assert spy.times, "never planned"
     assert min(spy.times) >= 10.0
-    # Before its first plan the aircraft had no aimpoint and held where it was.
+    # Once due, MAP planned and flies to the strategy's aimpoint.
     assert agent.handlers[Mode.MAP].aimpoint is not None

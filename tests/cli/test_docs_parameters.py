@@ -25,6 +25,7 @@ from swarmsearch.sensors.laser import LaserParams
 from swarmsearch.sim.build import build_simulation
 from swarmsearch.sim.config import SimConfig
 from swarmsearch.sim.navigation import NavigationParams
+from swarmsearch.sim.overrides import PLAIN_TARGETS
 from swarmsearch.sim.runspec import RunSpec
 from swarmsearch.vehicles.rotorcraft import RotorcraftParams
 
@@ -35,7 +36,6 @@ PACKAGE = ROOT / "src" / "swarmsearch"
 HISTORICAL = {
     # docs/real-towns.md tells how the end rule's depth was given before it was renamed.
     "aimpoint.min_node_value_cells",
-    # docs/navigation.md names the result's parameter echo (agent.mapping, ...): blocks.
 }
 
 
@@ -51,6 +51,9 @@ def known_parameters() -> tuple[frozenset[str], frozenset[str]]:
         "camera": CameraParams,
         "navigation": NavigationParams,
     }
+    # The resolver's own list of targets: a new one must be added here too, or its
+    # names in the docs would go unchecked.
+    assert set(plain) | {"agent"} == set(PLAIN_TARGETS)
     for head, cls in plain.items():
         blocks.add(head)
         names.update(f"{head}.{f.name}" for f in dataclasses.fields(cls))
@@ -60,7 +63,7 @@ def known_parameters() -> tuple[frozenset[str], frozenset[str]]:
         cls = hints[f.name]
         if dataclasses.is_dataclass(cls):
             blocks.add(f.name)
-            names.add(f"agent.{f.name}")  # the parameter echo's name for the block
+            names.add(f"agent.{f.name}")  # the parameter echo's name (docs/navigation.md)
             names.update(f"{f.name}.{g.name}" for g in dataclasses.fields(cls))
         else:
             names.add(f"agent.{f.name}")

@@ -248,7 +248,7 @@ def test_each_builtin_loads_and_builds(name):
     w = build_world(s)
     assert w.dsm.shape == w.grid.shape == w.building_id.shape
     owners = set(np.unique(w.building_id).tolist())
-    assert -1 in owners
+    assert -1 in owners and owners <= {-1, *range(len(s.buildings))}
     # Every building owns truth cells, unless it lies under a taller footprint (where
     # overlapping footprints meet the taller one wins: osm-helsinki-city's cathedral
     # covers five small ones that OpenStreetMap maps on its platform).

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -99,3 +101,36 @@ def test_speed_is_the_commanded_one_between_waypoints(speed):
     lp, _ = loop()
     v = lp.velocity(0.0, np.array([5.0, -5.0]), speed, braking_accel_mps2=1.2)
     assert np.hypot(*v) == pytest.approx(speed)
+
+
+LONG = np.array([[0.0, 0.0], [50.0, 0.0], [100.0, 0.0], [100.0, 50.0], [100.0, 100.0]])
+
+
+def test_straights_are_flown_up_to_the_straight_speed_and_braked_for_the_corner():
+    lp = SearchLoop(LONG, 0.0, SearchParams(straights="mapping"), AgentCounters())
+    kw = dict(braking_accel_mps2=1.2, straight_mps=6.0, response_time_s=1.0)
+    # The approach to the first waypoint keeps the loop speed (no profile).
+    np.testing.assert_allclose(lp.velocity(0.0, np.array([-20.0, 0.0]), 4.0, **kw), [4, 0])
+    lp.velocity(1.0, np.array([-1.0, 0.0]), 4.0, **kw)  # reached: now to (50, 0)
+    assert lp.waypoint == 1
+    # Out of the first waypoint it speeds up from that waypoint's speed at the
+    # braking rate, not at once (the turn onto the path).
+    start = np.linalg.norm(lp.velocity(1.0, np.array([1.0, 0.0]), 4.0, **kw))
+    later = np.linalg.norm(lp.velocity(30.0, np.array([20.0, 0.0]), 4.0, **kw))
+    assert start == pytest.approx(4.0) and later == pytest.approx(6.0)
+    lp.velocity(31.0, np.array([47.0, 0.0]), 4.0, **kw)  # through the straight point
+    assert lp.waypoint == 2
+    # Near the corner: braked (6 m of lead, 4 m of radius) to the loop speed.
+    near = np.linalg.norm(lp.velocity(60.0, np.array([90.0, 0.0]), 4.0, **kw))
+    mid = np.linalg.norm(lp.velocity(60.0, np.array([85.0, 0.0]), 4.0, **kw))
+    assert near == pytest.approx(4.0)
+    assert mid == pytest.approx(math.sqrt(16.0 + 2 * 1.2 * 5.0))  # 15 m off, less 10 m
+
+
+def test_without_straights_the_loop_speed_all_round():
+    lp = SearchLoop(LONG, 0.0, SearchParams(), AgentCounters())
+    lp.velocity(1.0, np.array([-1.0, 0.0]), 4.0, braking_accel_mps2=1.2)
+    v = lp.velocity(30.0, np.array([20.0, 0.0]), 4.0, braking_accel_mps2=1.2)
+    np.testing.assert_allclose(v, [4.0, 0.0])  # the default: the paper's one speed
+    with pytest.raises(ValueError, match="straights"):
+        SearchParams(straights="fast")

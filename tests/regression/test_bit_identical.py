@@ -93,6 +93,9 @@ ADDED_KEYS: tuple[tuple[str, ...], ...] = (
     ("parameters", "agent", "search", "approach"),
     ("parameters", "agent", "guidance", "give_way_m"),
     ("parameters", "agent", "guidance", "give_way_speed_mps"),
+    # The search path flown fast between its corners (docs/strategies.md, "Fast
+    # straights"): the paper's one loop speed by default.
+    ("parameters", "agent", "search", "straights"),
 )
 """Paths into ``result.json`` added after the golden files were written: documented
 additions to the parameter echo, not changes of any result (``*``: every list item)."""

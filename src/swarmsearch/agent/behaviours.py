@@ -467,7 +467,12 @@ class Search:
         if cfg.search.approach == "mapping" and loop.waypoint == 0:
             speed = cfg.speed_mps  # the straight flight to the path: no corner to slow for
         v = loop.velocity(
-            t, est.position[:2], speed, braking_accel_mps2=cfg.guidance.braking_accel_mps2
+            t,
+            est.position[:2],
+            speed,
+            braking_accel_mps2=cfg.guidance.braking_accel_mps2,
+            straight_mps=cfg.speed_mps if cfg.search.straights == "mapping" else None,
+            response_time_s=cfg.guidance.response_time_s,
         )
         return Command(v, altitude_z, None)
 

@@ -21,6 +21,8 @@ from swarmsearch.validate import fail, nonnegative, one_of, positive, share, who
 
 APPROACH_SPEEDS = ("loop", "mapping")
 """How fast SEARCH flies to its path's first waypoint (:attr:`SearchParams.approach`)."""
+STRAIGHT_SPEEDS = ("loop", "mapping")
+"""How fast SEARCH flies between its path's corners (:attr:`SearchParams.straights`)."""
 
 
 @dataclass(frozen=True)
@@ -90,6 +92,13 @@ class SearchParams:
         the paper's), at the loop speed like the rest; ``"mapping"``, at the mapping
         speed (the cap is for the loop's corners, and the flight to the path has none;
         the last waypoint is braked into either way).
+    straights : {"loop", "mapping"}
+        How fast the path is flown between its corners: ``"loop"`` (default, the
+        paper's), at the loop speed all round; ``"mapping"``, up to the mapping speed
+        on the straights, braked to the loop speed before each right-angle corner (a
+        gentler turn allows more, a reversal the loop speed) at the guidance's braking
+        deceleration (:mod:`swarmsearch.planning.loop_speed`). A city block's 100 m
+        sides are then flown at the mapping speed; a house's 20 m sides barely gain.
     outline : {"regular", "cells"}
         How each detection's outline is drawn (:func:`~swarmsearch.planning.outlines.
         blob_outline`): ``"regular"`` (default), fitted to the blob's wall direction;
@@ -118,6 +127,7 @@ class SearchParams:
     loop: str = "rectangle"
     cover_margin_m: float = MAP_RESOLUTION_M
     approach: str = "loop"
+    straights: str = "loop"
     outline: str = DEFAULT_OUTLINE
     split_step_m: float = DEFAULT_STEP_M
     split_neck_cells: int = DEFAULT_NECK_CELLS
@@ -134,6 +144,7 @@ class SearchParams:
         one_of(self, "detection", DETECTION_METHODS)
         one_of(self, "loop", LOOP_SHAPES)
         one_of(self, "approach", APPROACH_SPEEDS)
+        one_of(self, "straights", STRAIGHT_SPEEDS)
         one_of(self, "outline", OUTLINE_METHODS)
         positive(self, "split_step_m")
         whole(self, "split_neck_cells")

@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from swarmsearch.agent.counters import AgentCounters
 from swarmsearch.agent.search import SearchParams
 from swarmsearch.planning.guidance import approach_velocity
+from swarmsearch.planning.loop_speed import speed_toward, waypoint_speeds
 
 __all__ = ["SearchLoop"]
 
@@ -60,11 +61,27 @@ class SearchLoop:
         self.waypoint = 0
         self.since = t
         self.allowed_s: float | None = None
+        self._profile: tuple[tuple[float, float, float], NDArray[np.float64]] | None = None
 
     def velocity(
-        self, t: float, p: NDArray[np.float64], speed: float, *, braking_accel_mps2: float
+        self,
+        t: float,
+        p: NDArray[np.float64],
+        speed: float,
+        *,
+        braking_accel_mps2: float,
+        straight_mps: float | None = None,
+        response_time_s: float = 0.0,
     ) -> NDArray[np.float64]:
-        """Velocity command (2,) m/s along the loop from position ``p`` (2,) m at ``t``."""
+        """Velocity command (2,) m/s along the loop from position ``p`` (2,) m at ``t``.
+
+        ``speed`` is the loop speed, m/s. With ``straight_mps`` above it
+        (``SearchParams.straights = "mapping"``), the legs between corners are flown
+        up to ``straight_mps`` and braked to each corner's speed
+        (:mod:`swarmsearch.planning.loop_speed`); the path's first waypoint is not
+        part of it (the approach keeps its own speed). ``response_time_s``: the
+        vehicle's velocity response time, s; the braking for a corner starts that much
+        sooner."""
         path = self.path
         radius = self.params.waypoint_radius_m
         if self.waypoint >= len(path):  # the last waypoint was skipped: the loop is over
@@ -84,6 +101,21 @@ class SearchLoop:
                 return np.zeros(2)
             self.allowed_s = self._allowance(p, speed)
         target = path[self.waypoint]
+        if straight_mps is not None and straight_mps > speed and self.waypoint > 0:
+            speeds = self._speeds(speed, straight_mps, braking_accel_mps2)
+            braked = speed_toward(
+                float(speeds[self.waypoint]),
+                math.dist(p, target),
+                radius_m=radius,
+                straight_mps=straight_mps,
+                braking_accel_mps2=braking_accel_mps2,
+                lead_m=response_time_s * straight_mps,
+            )
+            # Out of a corner, speed up at the same rate from the speed it was turned
+            # at: a turn asks the full straight speed in the new direction only once
+            # the old one's velocity has been turned.
+            ramped = float(speeds[self.waypoint - 1]) + braking_accel_mps2 * (t - self.since)
+            speed = max(speed, min(braked, ramped))
         if self.waypoint < len(path) - 1:
             d = target - p
             n = math.hypot(d[0], d[1])
@@ -91,6 +123,16 @@ class SearchLoop:
         return approach_velocity(
             p, target, speed, braking_accel_mps2=braking_accel_mps2, arrive_radius_m=radius
         )
+
+    def _speeds(self, loop_mps: float, straight_mps: float, accel: float) -> NDArray[np.float64]:
+        """Each waypoint's speed (K,) m/s (computed once for the loop's speeds)."""
+        key = (loop_mps, straight_mps, accel)
+        if self._profile is None or self._profile[0] != key:
+            speeds = waypoint_speeds(
+                self.path, loop_mps=loop_mps, straight_mps=straight_mps, braking_accel_mps2=accel
+            )
+            self._profile = (key, speeds)
+        return self._profile[1]
 
     def _allowance(self, p: NDArray[np.float64], speed: float) -> float:
         """How long the current waypoint may take from ``p``, s.

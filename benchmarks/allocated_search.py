@@ -21,7 +21,9 @@ team (0.04-0.1 s); ``--check N`` flies N such runs in full and compares.
 searching while mapping (``--search-while-mapping``; an early search is flown in SEARCH,
 so the same surrender test applies), ``+cover`` for the cover search path
 (``search.loop = "cover"``) and ``+giveway`` for waiting aircraft that give way
-(``guidance.give_way_m = 45.72``); without it, ``--strategy`` with each of ``--rules``.
+(``guidance.give_way_m = 45.72``), ``+fast`` and ``+straights`` for the flight to
+the path and along it at up to the mapping speed; without it, ``--strategy`` with
+each of ``--rules``.
 
 Prints one table row per team size and configuration (mean, median and worst find time
 over the buildings and seeds) and the paired differences against the first
@@ -84,10 +86,12 @@ OPTIONS = {
     "cover": {"search.loop": "cover"},
     "giveway": {"guidance.give_way_m": 45.72},
     "fast": {"search.approach": "mapping"},
+    "straights": {"search.straights": "mapping"},
 }
 """Configuration suffixes beside ``+early`` and the parameters each sets (``+giveway``:
 waiting aircraft give way within two separations; ``+fast``: the flight to each search
-path's start at the mapping speed)."""
+path's start at the mapping speed; ``+straights``: the path itself at up to the mapping
+speed between its corners)."""
 
 
 def parse_config(name: str) -> tuple[str, str, bool, dict]:
@@ -247,7 +251,8 @@ def main() -> None:
         "--configs",
         nargs="+",
         default=None,
-        help="configurations STRATEGY/RULE[+early][+cover][+giveway] (or --strategy, --rules)",
+        help="configurations STRATEGY/RULE[+early][+cover][+giveway][+fast][+straights] "
+        "(or --strategy, --rules)",
     )
     ap.add_argument(
         "--set",

@@ -35,6 +35,7 @@ from swarmsearch.agent.modes import Mode
 from swarmsearch.cli.mission import parse_settings
 from swarmsearch.experiments.bounds import efficiency, lower_bound
 from swarmsearch.paper import FT_M
+from swarmsearch.sensors.laser import LaserParams
 from swarmsearch.sim.build import build_simulation, load_world
 from swarmsearch.sim.runspec import RunSpec
 
@@ -108,15 +109,33 @@ def paired(times: dict, by: dict, strategy: str, other: str | None, *, named: bo
     return f"{text} ({other})" if named else text
 
 
-def summarise(rows: list[dict], scenario: str, speed_fts: float) -> str:
+def bound_settings(extra: dict) -> dict:
+    """The lower bound's sensor and altitude from the runs' ``--set`` overrides, so a
+    study of another viewing geometry (``laser.*``, ``agent.mapping_altitude_m``,
+    ``height_map.resolution_m``) is scored against that geometry's own bound."""
+    out: dict = {}
+    laser = {k.split(".", 1)[1]: v for k, v in extra.items() if k.startswith("laser.")}
+    if laser:
+        out["laser_params"] = LaserParams(**laser)
+    if "agent.mapping_altitude_m" in extra:
+        out["altitude_m"] = float(extra["agent.mapping_altitude_m"])
+    if "height_map.resolution_m" in extra:
+        out["resolution_m"] = float(extra["height_map.resolution_m"])
+    return out
+
+
+def summarise(rows: list[dict], scenario: str, speed_fts: float, extra: dict | None = None) -> str:
     world = load_world(scenario)
+    geometry = bound_settings(extra or {})
     out = [
         "| aircraft | strategy | mean mapping (s) | finished | efficiency | closest (m) "
         "| vs voronoi, % [95 % CI] | vs best other existing, % [95 % CI] |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for n in sorted({r["aircraft"] for r in rows}):
-        bound = lower_bound(world, speed_mps=speed_fts * FT_M, n_aircraft=n, sensor="laser")
+        bound = lower_bound(
+            world, speed_mps=speed_fts * FT_M, n_aircraft=n, sensor="laser", **geometry
+        )
         by = {}
         for r in rows:
             if r["aircraft"] == n:
@@ -248,7 +267,7 @@ def main() -> None:
     ]
     with ProcessPoolExecutor(args.workers) as pool:
         rows = list(pool.map(one_run, jobs))
-    table = summarise(rows, args.scenario, args.speed_fts)
+    table = summarise(rows, args.scenario, args.speed_fts, dict(extra))
     print(
         f"{args.scenario}, {args.speed_fts:g} ft/s, loss {args.loss}, "
         f"seeds {args.first_seed}-{args.first_seed + args.seeds - 1}:\n{table}"

@@ -11,6 +11,8 @@ from swarmsearch.errors import ParameterError
 from swarmsearch.sim.build import build_simulation
 from swarmsearch.sim.runspec import RunSpec
 
+from .search_track import SearchTrack
+
 
 def fly(loop: str, fugitive, **kw) -> dict:
     spec = RunSpec(scenario="tiny", seed=3, aircraft=2, fugitive=fugitive, max_time_s=900, **kw)
@@ -40,23 +42,10 @@ def test_every_point_of_each_true_footprint_came_within_the_surrender_radius(tmp
     # cell of each truth building (the margin's purpose), read off the trajectory.
     spec = RunSpec(scenario="tiny", seed=3, aircraft=2, fugitive="none", max_time_s=900)
     sim = build_simulation(spec.with_overrides({"search.loop": "cover"}))
-    tracks: list[np.ndarray] = []
-
-    class Track:
-        def start(self, sim):
-            pass
-
-        def finish(self, sim, result):
-            pass
-
-        def step(self, sim, planned):
-            for s, a in zip(sim.states, sim.agents, strict=True):
-                if a.mode.name == "SEARCH":
-                    tracks.append(np.array(s.position[:2]))
-
-    sim.observers.append(Track())
+    track = SearchTrack()
+    sim.observers.append(track)
     sim.run()
-    path = np.array(tracks)
+    path = track.path()
     for b in sim.world.scenario.buildings:
         fp = np.asarray(b.footprint, float)
         lo, hi = fp.min(axis=0), fp.max(axis=0)

@@ -8,6 +8,8 @@ import pytest
 from swarmsearch.sim.build import build_simulation
 from swarmsearch.sim.runspec import RunSpec
 
+from .search_track import SearchTrack
+
 # One long hall, as a city block is: 90 m of wall between corners.
 HALL = """
 name = "hall"
@@ -34,24 +36,6 @@ sensor = "laser"
 """
 
 
-class Track:
-    """The SEARCH positions (x, y) of every aircraft, one a step."""
-
-    def __init__(self) -> None:
-        self.points: list[np.ndarray] = []
-
-    def start(self, sim):
-        pass
-
-    def finish(self, sim, result):
-        pass
-
-    def step(self, sim, planned):
-        for s, a in zip(sim.states, sim.agents, strict=True):
-            if a.mode.name == "SEARCH":
-                self.points.append(np.array(s.position[:2]))
-
-
 @pytest.fixture(scope="module")
 def flights(tmp_path_factory) -> dict:
     path = tmp_path_factory.mktemp("hall") / "hall.toml"
@@ -60,9 +44,9 @@ def flights(tmp_path_factory) -> dict:
     for straights in ("loop", "mapping"):
         spec = RunSpec(scenario=str(path), seed=0, fugitive="none", max_time_s=600)
         sim = build_simulation(spec.with_overrides({"search.straights": straights}))
-        track = Track()
+        track = SearchTrack()
         sim.observers.append(track)
-        out[straights] = (sim.run().to_dict(), np.array(track.points), sim)
+        out[straights] = (sim.run().to_dict(), track.path(), sim)
     return out
 
 

@@ -96,6 +96,9 @@ ADDED_KEYS: tuple[tuple[str, ...], ...] = (
     # The search path flown fast between its corners (docs/strategies.md, "Fast
     # straights"): the paper's one loop speed by default.
     ("parameters", "agent", "search", "straights"),
+    # Relaying search results beyond the radio's range (docs/comms.md, "Relayed
+    # results"): the paper's one hop by default.
+    ("parameters", "agent", "link", "relay_results"),
 )
 """Paths into ``result.json`` added after the golden files were written: documented
 additions to the parameter echo, not changes of any result (``*``: every list item)."""

@@ -513,6 +513,7 @@ class Agent(ScanInsertion):
             self._merge_terrain(t, m)
         elif isinstance(m, SearchResult):
             mission = self.mission
+            self.link.relay(t, m)  # (with LinkSchedule.relay_results; once a result)
             if self.early is None or not self.early.heard(t, m):
                 mission.note_searched(m.building_id, m.t)
             if m.found and mission.sighting is None and m.fugitive_xyz is not None:

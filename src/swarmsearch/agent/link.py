@@ -18,7 +18,16 @@ decisions. The schedule (all :class:`LinkSchedule` fields):
   is terminal): it is the one message that ends everyone's search, and on a link
   that loses 90 % of frames three sends all fail one time in four;
 - ``BuildingList`` (by the aircraft that ran detection), ``result_repeats`` times with
-  the same sequence number, so a receiver fills the frames it missed.
+  the same sequence number, so a receiver fills the frames it missed;
+- with ``relay_results`` (off by default: the paper's one hop), each ``SearchResult``
+  heard from another aircraft that is new to this one, once, ``result_repeats`` times:
+  the result as it was made (building, found, position, its time ``t``) under the own
+  id. Beyond the radio's range (1000 m for the presets) a result otherwise never
+  reaches an aircraft that was far away when it was sent, and that aircraft searches
+  the building again when the searcher's claim lapses (16 aircraft over a square
+  kilometre: 27 of 243 searches were such repeats). Each aircraft relays each result
+  once (its repeats, each with its own send time, count as one), so a result crosses
+  the team in at most N - 1 hops.
 
 Signing (optional, :class:`~swarmsearch.comms.signing.LinkSigning`): every outgoing
 frame is signed after encoding, and every incoming frame goes through the
@@ -42,7 +51,7 @@ from swarmsearch.comms.encoding import encode
 from swarmsearch.comms.signing import LinkSigning, strip_signature
 from swarmsearch.comms.terrain_cells import grid_id
 from swarmsearch.mapping.height_map import HeightMap
-from swarmsearch.validate import positive, whole
+from swarmsearch.validate import fail, positive, whole
 
 
 @dataclass(frozen=True)
@@ -55,11 +64,14 @@ class LinkSchedule:
     repeat_s: float = 1.0
     result_repeats: int = 3
     found_period_s: float = 5.0
+    relay_results: bool = False
 
     def __post_init__(self) -> None:
         positive(self, "state_rate_hz", "terrain_period_s", "repeat_s", "found_period_s")
         whole(self, "terrain_budget_bytes", minimum=64)
         whole(self, "result_repeats", minimum=1)
+        if not isinstance(self.relay_results, bool):
+            fail(self, "relay_results", "true or false", self.relay_results)
 
 
 class AgentLink:
@@ -104,9 +116,12 @@ class AgentLink:
         self._last_aim: tuple[float, float] | None = None
         self._last_claim: int | None = None
         self._claim_announced = False
-        # [message, sends left, next time, then every s]; results and building lists
-        # are repeated, the own sighting for ever (sends left = inf)
+        # [message, sends left, next time, then every s, keep the message's t]; results
+        # and building lists are repeated, the own sighting for ever (sends left = inf)
         self._repeats: list[list] = []
+        # (building, found) -> time of the last result relayed or made here
+        # (relay_results): the repeats of one result fall within `_same_result_s`.
+        self._relayed: dict[tuple[int, bool], float] = {}
 
     def seq(self) -> int:
         s = self._seq
@@ -157,14 +172,45 @@ class AgentLink:
     # -- sending -----------------------------------------------------------------------
     def queue_result(self, t: float, message: msg.Message) -> None:
         """Send ``message`` now and repeat it ``result_repeats - 1`` more times."""
-        self._repeats.append([message, self.schedule.result_repeats, t, None])
+        self._own_result(t, message)
+        self._repeats.append([message, self.schedule.result_repeats, t, None, False])
 
     def announce_found(self, t: float, message: msg.SearchResult) -> None:
         """The own sighting: ``result_repeats`` sends, then one every ``found_period_s``."""
         s = self.schedule
-        self._repeats.append([message, s.result_repeats, t, None])
+        self._own_result(t, message)
+        self._repeats.append([message, s.result_repeats, t, None, False])
         after = t + (s.result_repeats - 1) * s.repeat_s + s.found_period_s
-        self._repeats.append([message, math.inf, after, s.found_period_s])
+        self._repeats.append([message, math.inf, after, s.found_period_s, False])
+
+    def relay(self, t: float, message: msg.SearchResult) -> bool:
+        """Pass on a result heard from another aircraft (``relay_results``), once.
+
+        Sent ``result_repeats`` times from ``t`` under the own id, with the result's
+        own time; a result already relayed (or heard again, relayed by another) is
+        not. Returns whether it was queued.
+        """
+        if not self.schedule.relay_results:
+            return False
+        key = (message.building_id, message.found)
+        last = self._relayed.get(key)
+        if last is not None and message.t <= last + self._same_result_s:
+            return False  # that result (one of its repeats, or its relay) went on already
+        self._relayed[key] = message.t
+        self._repeats.append([message, self.schedule.result_repeats, t, None, True])
+        return True
+
+    @property
+    def _same_result_s(self) -> float:
+        """Results of one building this close in time are the repeats of one, s: the
+        repeats' span (each carries its own send time) and a second for latency."""
+        s = self.schedule
+        return (s.result_repeats - 1) * s.repeat_s + 1.0
+
+    def _own_result(self, t: float, message: msg.Message) -> None:
+        # Its echo, relayed back by a teammate, is not passed on again.
+        if self.schedule.relay_results and isinstance(message, msg.SearchResult):
+            self._relayed[(message.building_id, message.found)] = t
 
     def frames(
         self,
@@ -214,10 +260,12 @@ class AgentLink:
                 self._claim_announced = claim is not None
             self._last_claim, self._next_claim = claim, t + s.repeat_s
         for entry in self._repeats:
-            message, left, when, period = entry
+            message, left, when, period, relayed = entry
             if t >= when and left > 0:
                 if isinstance(message, msg.BuildingList):
                     out.append(message)  # same seq on every repeat: fills gaps
+                elif relayed:  # under the own id and sequence, at the result's time
+                    out.append(_with_seq(message, self.seq(), message.t, sender=self.id))
                 else:
                     out.append(_with_seq(message, self.seq(), t))
                 entry[1], entry[2] = left - 1, t + (s.repeat_s if period is None else period)
@@ -246,9 +294,16 @@ class AgentLink:
         return frames
 
 
-def _with_seq(message: msg.Message, seq: int, t: float) -> msg.Message:
+def _with_seq(
+    message: msg.Message, seq: int, t: float, *, sender: int | None = None
+) -> msg.Message:
     if isinstance(message, msg.SearchResult):
         return msg.SearchResult(
-            message.sender, seq, t, message.building_id, message.found, message.fugitive_xyz
+            message.sender if sender is None else sender,
+            seq,
+            t,
+            message.building_id,
+            message.found,
+            message.fugitive_xyz,
         )
     return message

@@ -57,9 +57,7 @@ def footprint(alt: float, pitch: float) -> dict:
     """The fan's flat-ground footprint in level flight at ``alt`` m, pitched ``pitch``."""
     scanner = LaserScanner(LaserParams(mount_pitch_deg=pitch))
     near, far, width = scanner.ground_footprint(alt)
-    height = alt + scanner.origin_body[2]
-    dz = scanner.directions_body[:, 2]
-    reach = (dz < 0) & (height / -dz.clip(max=-1e-12) <= scanner.params.max_range_m)
+    reach = scanner.ground_ranges(alt) <= scanner.params.max_range_m
     return {
         "swath_m": round(width, 1),
         "ahead_m": [round(near, 1), round(far, 1)] if math.isfinite(near) else None,

@@ -20,14 +20,9 @@ import pytest
 
 from swarmsearch.agent.config import AgentConfig
 from swarmsearch.cli.mission import parse_settings
-from swarmsearch.sensors.camera import CameraParams
-from swarmsearch.sensors.laser import LaserParams
 from swarmsearch.sim.build import build_simulation
-from swarmsearch.sim.config import SimConfig
-from swarmsearch.sim.navigation import NavigationParams
-from swarmsearch.sim.overrides import PLAIN_TARGETS
+from swarmsearch.sim.overrides import PLAIN_TARGETS, plain_target_classes
 from swarmsearch.sim.runspec import RunSpec
-from swarmsearch.vehicles.rotorcraft import RotorcraftParams
 
 ROOT = Path(__file__).resolve().parents[2]
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
@@ -44,15 +39,8 @@ def known_parameters() -> tuple[frozenset[str], frozenset[str]]:
     """(every settable dotted name, every block name), as the --set resolver sees them."""
     names: set[str] = set()
     blocks: set[str] = set()
-    plain = {
-        "sim": SimConfig,
-        "vehicle": RotorcraftParams,
-        "laser": LaserParams,
-        "camera": CameraParams,
-        "navigation": NavigationParams,
-    }
-    # The resolver's own list of targets: a new one must be added here too, or its
-    # names in the docs would go unchecked.
+    plain = plain_target_classes()
+    # Every target of the resolver has its class (else its names would go unchecked).
     assert set(plain) | {"agent"} == set(PLAIN_TARGETS)
     for head, cls in plain.items():
         blocks.add(head)

@@ -224,22 +224,15 @@ def check_overrides(overrides: Mapping[str, Any]) -> None:
     if not overrides:
         return
     from swarmsearch.agent import AgentConfig
-    from swarmsearch.sensors.camera import CameraParams
-    from swarmsearch.sensors.laser import LaserParams
-    from swarmsearch.sim.navigation import NavigationParams
-    from swarmsearch.sim.overrides import apply_agent_overrides, group_overrides, replace_fields
-    from swarmsearch.sim.simulation import SimConfig
-    from swarmsearch.vehicles.rotorcraft import RotorcraftParams
+    from swarmsearch.sim.overrides import (
+        apply_agent_overrides,
+        group_overrides,
+        plain_target_classes,
+        replace_fields,
+    )
 
     groups = group_overrides(overrides)
-    plain = {
-        "sim": SimConfig,
-        "vehicle": RotorcraftParams,
-        "laser": LaserParams,
-        "camera": CameraParams,
-        "navigation": NavigationParams,
-    }
-    for head, cls in plain.items():
+    for head, cls in plain_target_classes().items():
         if head in groups:
             replace_fields(cls(), groups[head], where=head)
     agent = AgentConfig(aircraft_id=0, area_min=(0.0, 0.0), area_max=(1.0, 1.0), speed_mps=1.0)

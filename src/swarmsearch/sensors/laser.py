@@ -434,6 +434,31 @@ class LaserScanner:
         """
         return float(self.ground_footprint(altitude_m)[2])
 
+    def ground_ranges(self, altitude_m: float) -> NDArray[np.float64]:
+        """Each beam's range to flat ground in level flight, m, shape (n_rays,).
+
+        The aircraft as in :meth:`ground_footprint`; ``inf`` for a beam that does not
+        point down. A beam returns from the ground where its range is at most
+        ``max_range_m``.
+
+        >>> r = LaserScanner().ground_ranges(paper.MAPPING_ALTITUDE_M)
+        >>> round(float((r <= LaserScanner().params.max_range_m).mean()), 2)
+        0.97
+        """
+        if not math.isfinite(altitude_m):
+            raise ValueError(f"altitude_m must be finite, got {altitude_m}")
+        height = altitude_m + self.origin_body[2]
+        if height <= 0:
+            raise ValueError(
+                f"altitude_m {altitude_m} puts the scanner at or below the ground "
+                f"(mount z offset {self.origin_body[2]} m)"
+            )
+        dz = self.directions_body[:, 2]
+        down = dz < 0
+        ranges = np.full(self.n_rays, np.inf)
+        ranges[down] = height / -dz[down]
+        return ranges
+
     def ground_footprint(self, altitude_m: float) -> tuple[float, float, float]:
         """Where the beams meet flat ground in level flight: the effective swath.
 
@@ -456,18 +481,7 @@ class LaserScanner:
             Across-track extent of the ground hits, metres (0 when none): the swath
             ``w`` of the sweep bound ``T >= A / (N w v)``.
         """
-        if not math.isfinite(altitude_m):
-            raise ValueError(f"altitude_m must be finite, got {altitude_m}")
-        height = altitude_m + self.origin_body[2]
-        if height <= 0:
-            raise ValueError(
-                f"altitude_m {altitude_m} puts the scanner at or below the ground "
-                f"(mount z offset {self.origin_body[2]} m)"
-            )
-        dz = self.directions_body[:, 2]
-        down = dz < 0
-        ranges = np.full(self.n_rays, np.inf)
-        ranges[down] = height / -dz[down]
+        ranges = self.ground_ranges(altitude_m)
         hit = ranges <= self.params.max_range_m
         if not hit.any():
             return math.nan, math.nan, 0.0

@@ -42,6 +42,25 @@ T = TypeVar("T")
 PLAIN_TARGETS = ("sim", "vehicle", "laser", "camera", "navigation", "agent")
 
 
+def plain_target_classes() -> dict[str, type]:
+    """The dataclass behind each of :data:`PLAIN_TARGETS` but ``agent`` (whose fields
+    and blocks are :class:`~swarmsearch.agent.config.AgentConfig`'s), as the table
+    above lists them; imported on call, so this module stays light to import."""
+    from swarmsearch.sensors.camera import CameraParams
+    from swarmsearch.sensors.laser import LaserParams
+    from swarmsearch.sim.config import SimConfig
+    from swarmsearch.sim.navigation import NavigationParams
+    from swarmsearch.vehicles.rotorcraft import RotorcraftParams
+
+    return {
+        "sim": SimConfig,
+        "vehicle": RotorcraftParams,
+        "laser": LaserParams,
+        "camera": CameraParams,
+        "navigation": NavigationParams,
+    }
+
+
 def group_overrides(overrides: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     """Split ``{"a.b": v}`` into ``{"a": {"b": v}}``; a key without one dot is an error.
 

@@ -99,6 +99,9 @@ ADDED_KEYS: tuple[tuple[str, ...], ...] = (
     # Relaying search results beyond the radio's range (docs/comms.md, "Relayed
     # results"): the paper's one hop by default.
     ("parameters", "agent", "link", "relay_results"),
+    # Large hiding places searched in strips (docs/city.md, "Large places in strips"):
+    # one place a building by default.
+    ("parameters", "agent", "search", "max_place_m2"),
 )
 """Paths into ``result.json`` added after the golden files were written: documented
 additions to the parameter echo, not changes of any result (``*``: every list item)."""

@@ -311,6 +311,7 @@ class Agent(ScanInsertion):
     viewpoint = _reads("_map_area", "viewpoint")
     last_plan = _reads("_map_area", "last_plan")
     buildings = _reads("mission", "buildings")
+    detections = _reads("mission", "detections")
     detected_at = _reads("mission", "detected_at")
     detected_self = _reads("mission", "detected_self")
     searched = _reads("mission", "searched")

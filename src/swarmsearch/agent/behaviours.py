@@ -49,6 +49,7 @@ from swarmsearch.planning.buildings import (
 )
 from swarmsearch.planning.ground import estimate_ground
 from swarmsearch.planning.guidance import PassThrough, approach_velocity, orbit_velocity
+from swarmsearch.planning.place_pieces import split_places
 from swarmsearch.planning.search_path import path_length_m
 from swarmsearch.planning.sequencing import legitimate_claims, select_next
 from swarmsearch.planning.strategies import MappingStrategy, TeamAwareStrategy
@@ -205,8 +206,9 @@ class FindBuildings:
             m = self.received
             mission.buildings = [from_record(r, ctx.map_grid.cell_area) for r in m.buildings]
             if cfg.search.loop == "outline":
-                # The radio carries rectangles: the outlines come from the own map.
-                own = self.detect()
+                # The radio carries rectangles: the outlines come from the own map (cut
+                # into the same places, so a piece takes its own piece's outline).
+                own = self.places(self.detect())
                 mission.by_method = {}
                 mission.buildings = adopt_outlines(mission.buildings, own)
             mission.detected_at = t
@@ -216,7 +218,8 @@ class FindBuildings:
         waited = t - self.since
         if leader != ctx.own_id and waited < cfg.building_list_timeout_s:
             return None  # the detecting aircraft's list is on its way
-        mission.buildings = self.detect()
+        mission.detections = self.detect()
+        mission.buildings = self.places(mission.detections)
         mission.detected_at = t
         mission.detected_self = True
         records = tuple(
@@ -275,6 +278,13 @@ class FindBuildings:
                 b for b in found if np.all(b.center_xy >= lo) and np.all(b.center_xy <= hi)
             ]
         return ctx.mission.by_method[s.detection]
+
+    def places(self, detected: list[DetectedBuilding]) -> list[DetectedBuilding]:
+        """The hiding places of a detection: large ones cut into pieces when
+        ``search.max_place_m2`` is set (:func:`~swarmsearch.planning.place_pieces.
+        split_places`), else the detection itself."""
+        largest = self.ctx.config.search.max_place_m2
+        return split_places(detected, max_area_m2=largest) if largest > 0 else detected
 
     def _after(self, how: str, why: str = "") -> Change:
         n = len(self.ctx.mission.buildings or ())

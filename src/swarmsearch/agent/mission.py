@@ -45,7 +45,11 @@ class Mission:
     Attributes
     ----------
     buildings : list of DetectedBuilding or None
-        The hiding places (own detection or a received list); None before FIND_BLDGS ends.
+        The hiding places (own detection or a received list, large ones in pieces with
+        ``search.max_place_m2``); None before FIND_BLDGS ends.
+    detections : list of DetectedBuilding or None
+        The own detection's buildings as detected, before any were cut into places
+        (what the result scores against the truth); None when the list was received.
     detected_at : float or None
         When they became known, s.
     detected_self : bool
@@ -88,6 +92,7 @@ class Mission:
     """
 
     buildings: list[DetectedBuilding] | None = None
+    detections: list[DetectedBuilding] | None = None
     detected_at: float | None = None
     detected_self: bool = False
     searched: set[int] = field(default_factory=set)

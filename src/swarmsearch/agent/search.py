@@ -111,6 +111,13 @@ class SearchParams:
         are cut (0: no neck test).
     split_min_part_cells : int
         The split method's smallest part, cells; smaller parts rejoin a neighbour.
+    max_place_m2 : float
+        Largest hiding place, m^2: a detection whose search area is larger is searched
+        as strips along its length of about this area, each a place of its own that
+        another aircraft may claim (:func:`~swarmsearch.planning.place_pieces.
+        split_places`; a city block of touching buildings is otherwise one aircraft's
+        search while the team waits). 0 (default): off, the paper's one place a
+        building. Else at least the square of :attr:`surrender_radius_m`.
     """
 
     threshold_m: float = THRESHOLD_HEIGHT_M
@@ -132,6 +139,7 @@ class SearchParams:
     split_step_m: float = DEFAULT_STEP_M
     split_neck_cells: int = DEFAULT_NECK_CELLS
     split_min_part_cells: int = DEFAULT_MIN_PART_CELLS
+    max_place_m2: float = 0.0
 
     def __post_init__(self) -> None:
         positive(self, "threshold_m", "waypoint_spacing_m", "waypoint_radius_m",
@@ -149,6 +157,14 @@ class SearchParams:
         positive(self, "split_step_m")
         whole(self, "split_neck_cells")
         whole(self, "split_min_part_cells", minimum=1)
+        nonnegative(self, "max_place_m2")
+        if 0 < self.max_place_m2 < self.surrender_radius_m**2:
+            fail(
+                self,
+                "max_place_m2",
+                f"0 (off) or at least surrender_radius_m^2 = {self.surrender_radius_m**2:g} m^2",
+                self.max_place_m2,
+            )
         if self.loop == "cover" and not self.cover_radius_m > 1.0:
             fail(
                 self,

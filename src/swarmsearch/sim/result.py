@@ -279,8 +279,10 @@ class RunResult:
         if agent is None:
             return {"detected": None, "truth": truth, "detected_by": None}
         assert agent.buildings is not None
+        # The detection as detected (large places cut into pieces are scored whole).
+        detected = agent.detections if agent.detections is not None else agent.buildings
         score = score_detections(
-            agent.buildings,
+            detected,
             self.world.scenario.buildings,
             map_resolution_m=agent.map_grid.resolution,
         )
@@ -299,12 +301,16 @@ class RunResult:
             }
             for m, found in agent.mission.by_method.items()
         }
-        return {
+        block = {
             "detected_by": agent.id,
             "detected_time_s": agent.detected_at,
-            "detected": [b.to_dict() for b in agent.buildings],
+            "detected": [b.to_dict() for b in detected],
             "truth": truth,
             **score.to_dict(),
             "method": agent.config.search.detection,
             "methods": methods,
         }
+        if agent.config.search.max_place_m2 > 0:
+            # The hiding places searched, as cut (their ids are the searched lists').
+            block["places"] = [b.to_dict() for b in agent.buildings]
+        return block

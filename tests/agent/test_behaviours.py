@@ -8,8 +8,15 @@ import numpy as np
 
 from swarmsearch.agent import Agent, AgentConfig, Mode
 from swarmsearch.agent import behaviours as bh
+from swarmsearch.agent.search import SearchParams
 from swarmsearch.comms.codec import Decoder, encode
-from swarmsearch.comms.messages import BuildingList, BuildingRecord, SearchResult, StateReport
+from swarmsearch.comms.messages import (
+    BuildingList,
+    BuildingRecord,
+    SearchClaim,
+    SearchResult,
+    StateReport,
+)
 from swarmsearch.sensors.readings import Sighting
 from swarmsearch.vehicles.state import State
 
@@ -119,3 +126,44 @@ def test_modes_that_compute_hover_at_the_commanded_altitude():
         c = a.handlers[mode].command(0.0, a.estimate, 30.0)
         np.testing.assert_array_equal(c.velocity_xy, [0.0, 0.0])
         assert (c.altitude, c.yaw) == (30.0, None)
+
+
+def _searching_with_a_rival(rival_xy, *, yield_claims: bool, own_id: int = 1) -> Agent:
+    """Aircraft ``own_id`` at (5, 5) searching building 0 (centre (15, 30)) when the
+    other aircraft's report arrives: it claims building 0 too, from ``rival_xy``."""
+    cfg = AgentConfig(
+        aircraft_id=own_id, team_size=2, area_min=(0.0, 0.0), area_max=(60.0, 60.0),
+        speed_mps=5.0, search=SearchParams(yield_claims=yield_claims),
+    )  # fmt: skip
+    a = Agent(cfg)
+    a.sense(0.0, State(position=[5.0, 5.0, 22.86]))
+    a.mode = Mode.FIND_BLDGS
+    leader = 1 - own_id
+    a.receive(1.0, encode(BuildingList(leader, 5, 1.0, records(2))))
+    assert a.plan(1.5) and a.mode is Mode.SEARCH and a.claim == 0
+    x, y = rival_xy
+    a.receive(2.0, encode(StateReport(leader, 6, 2.0, (x, y, 22.86), (0.0, 0.0, 0.0), 0.0)))
+    a.receive(2.0, encode(SearchClaim(leader, 7, 2.0, 0)))
+    a.sense(2.5, State(position=[5.0, 5.0, 22.86]))
+    a.plan(2.5)
+    return a
+
+
+def test_a_search_claimed_by_a_nearer_teammate_is_left_to_it():
+    a = _searching_with_a_rival((15.0, 40.0), yield_claims=True)  # 10 m from the centre
+    assert a.mode is Mode.SELECT_NEXT or a.claim == 1  # gave 0 up (and may take 1)
+    assert "building 0 left to aircraft 0" in [tr.reason for tr in a.transitions]
+    assert a.claim != 0 and 0 not in a.searched
+    # The paper's rule keeps searching what it claimed.
+    b = _searching_with_a_rival((15.0, 40.0), yield_claims=False)
+    assert b.mode is Mode.SEARCH and b.claim == 0
+
+
+def test_a_search_is_kept_against_a_farther_claimant_and_within_the_margin_by_id():
+    far = _searching_with_a_rival((60.0, 60.0), yield_claims=True)  # 52 m off, own 27 m
+    assert far.mode is Mode.SEARCH and far.claim == 0
+    # Within 10 m of each other's distance: the lower id keeps it, whoever is nearer.
+    level = _searching_with_a_rival((15.0, 3.0), yield_claims=True)  # 27 m, own 26.9 m
+    assert level.claim != 0
+    low = _searching_with_a_rival((15.0, 3.0), yield_claims=True, own_id=0)
+    assert low.mode is Mode.SEARCH and low.claim == 0

@@ -11,7 +11,7 @@ import shapely
 from swarmsearch.agent.search import SearchParams
 from swarmsearch.planning.detected_building import DetectedBuilding
 from swarmsearch.planning.place_pieces import MIN_PIECE_SHARE, split_places
-from swarmsearch.planning.search_path import building_shape, cover_waypoints
+from swarmsearch.planning.search_path import building_shape, cover_band_m, cover_waypoints
 
 
 def _hall(id_=0, centre=(50.0, 30.0), length=100.0, width=60.0, heading=0.0, outline=None):
@@ -126,3 +126,26 @@ def test_a_sliver_joins_its_neighbour(monkeypatch):
     assert max(p.width_m for p in pieces) == pytest.approx(80.0 - 80.0 / 3)
     monkeypatch.setattr("swarmsearch.planning.place_pieces.MIN_PIECE_SHARE", 0.0)
     assert len(split_places([b], max_area_m2=1500)) == 3
+
+
+def _passes(b, radius):
+    """How many passes a cover of ``b`` flies (distinct offsets across its heading)."""
+    w = cover_waypoints(building_shape(b), start_xy=[-50, -50], radius_m=radius)
+    return len({round(float(y), 3) for y in w[:, 1]})
+
+
+def test_strips_of_whole_bands_fly_no_more_passes_than_the_whole():
+    # 60 m across is 5 bands of a 7.95 m cover; two equal 30 m strips would fly 3 + 3.
+    b = _hall(length=100.0, width=60.0)
+    radius = SearchParams(loop="cover").cover_radius_m
+    band = cover_band_m(radius)
+    assert math.ceil(60.0 / band) == 5 == _passes(b, radius)
+    equal = split_places([b], max_area_m2=3500)
+    assert [_passes(p, radius) for p in equal] == [3, 3]
+    banded = split_places([b], max_area_m2=3500, band_m=band)
+    assert [_passes(p, radius) for p in banded] == [3, 2]
+    assert _union(banded).symmetric_difference(building_shape(b)).area < 1e-6
+    # Never more strips than bands: a strip of less than one pass is no use.
+    assert len(split_places([b], max_area_m2=300, band_m=band)) == 5
+    with pytest.raises(ValueError, match="band_m"):
+        split_places([b], max_area_m2=3500, band_m=0.0)

@@ -99,9 +99,10 @@ ADDED_KEYS: tuple[tuple[str, ...], ...] = (
     # Relaying search results beyond the radio's range (docs/comms.md, "Relayed
     # results"): the paper's one hop by default.
     ("parameters", "agent", "link", "relay_results"),
-    # Large hiding places searched in strips (docs/city.md, "Large places in strips"):
-    # one place a building by default.
+    # Large hiding places searched in strips, and claims given up in SEARCH (docs/city.md,
+    # "Claims given up, and large places in strips"): the paper's by default.
     ("parameters", "agent", "search", "max_place_m2"),
+    ("parameters", "agent", "search", "yield_claims"),
 )
 """Paths into ``result.json`` added after the golden files were written: documented
 additions to the parameter echo, not changes of any result (``*``: every list item)."""

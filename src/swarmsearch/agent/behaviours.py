@@ -50,8 +50,8 @@ from swarmsearch.planning.buildings import (
 from swarmsearch.planning.ground import estimate_ground
 from swarmsearch.planning.guidance import PassThrough, approach_velocity, orbit_velocity
 from swarmsearch.planning.place_pieces import split_places
-from swarmsearch.planning.search_path import path_length_m
-from swarmsearch.planning.sequencing import legitimate_claims, select_next
+from swarmsearch.planning.search_path import cover_band_m, path_length_m
+from swarmsearch.planning.sequencing import claim_lost, legitimate_claims, select_next
 from swarmsearch.planning.strategies import MappingStrategy, TeamAwareStrategy
 from swarmsearch.planning.viewpoint import Viewpoint, choose_viewpoint
 from swarmsearch.vehicles.state import Command, State
@@ -283,8 +283,12 @@ class FindBuildings:
         """The hiding places of a detection: large ones cut into pieces when
         ``search.max_place_m2`` is set (:func:`~swarmsearch.planning.place_pieces.
         split_places`), else the detection itself."""
-        largest = self.ctx.config.search.max_place_m2
-        return split_places(detected, max_area_m2=largest) if largest > 0 else detected
+        s = self.ctx.config.search
+        if s.max_place_m2 <= 0:
+            return detected
+        # A cover's strips are whole numbers of its passes, so cutting adds none.
+        band = cover_band_m(s.cover_radius_m) if s.loop == "cover" else None
+        return split_places(detected, max_area_m2=s.max_place_m2, band_m=band)
 
     def _after(self, how: str, why: str = "") -> Change:
         n = len(self.ctx.mission.buildings or ())
@@ -459,6 +463,10 @@ class Search:
 
     def plan(self, t: float, est: State) -> Change | None:
         ctx, mission = self.ctx, self.ctx.mission
+        if ctx.config.search.yield_claims and mission.claim is not None:
+            lost = self._lost(t, est)
+            if lost is not None:
+                return lost
         if mission.loop is None or not mission.loop.done(est.position[:2]):
             return None
         done = mission.claim
@@ -467,6 +475,25 @@ class Search:
         ctx.link.queue_result(t, SearchResult(ctx.own_id, 0, t, done, False, None))
         mission.claim, mission.loop = None, None
         return Change(Mode.SELECT_NEXT, f"building {done} searched")
+
+    def _lost(self, t: float, est: State) -> Change | None:
+        """Give the claimed place up to a teammate that wins it (``search.yield_claims``)."""
+        ctx, mission = self.ctx, self.ctx.mission
+        assert mission.buildings is not None and mission.claim is not None
+        winner = claim_lost(
+            ctx.own_id,
+            est.position[:2],
+            mission.claim,
+            {b.id: b.center_xy for b in mission.buildings},
+            ctx.team.sequencing_view(),
+            t=t,
+            claim_timeout_s=ctx.config.search.claim_timeout_s,
+        )
+        if winner is None:
+            return None
+        place = mission.claim
+        mission.claim, mission.loop = None, None
+        return Change(Mode.SELECT_NEXT, f"building {place} left to aircraft {winner}")
 
     def command(self, t: float, est: State, altitude_z: float) -> Command:
         loop = self.ctx.mission.loop

@@ -117,7 +117,22 @@ class SearchParams:
         another aircraft may claim (:func:`~swarmsearch.planning.place_pieces.
         split_places`; a city block of touching buildings is otherwise one aircraft's
         search while the team waits). 0 (default): off, the paper's one place a
-        building. Else at least the square of :attr:`surrender_radius_m`.
+        building. Else at least the square of :attr:`surrender_radius_m`. It pays with
+        the cover (``loop = "cover"``, whose strips are whole numbers of its passes);
+        round strips the paper's loop flies a perimeter each (a 110 m block searched
+        in three: 281 s against 255 s whole). A building searched early
+        (``--search-while-mapping``) is matched to the list by its centre, so its
+        strips are searched again. Measured: docs/city.md, "Claims given up, and large
+        places in strips".
+    yield_claims : bool
+        Whether an aircraft in SEARCH gives its place up to a teammate that claimed the
+        same place and wins it (:func:`~swarmsearch.planning.sequencing.claim_lost`:
+        nearer its centre by more than 10 m, else the lower id), and chooses again.
+        The paper's rule checks claims only when choosing, so two aircraft that chose
+        the same place in the same moment (the building list arriving at once) both
+        search all of it; on the real kilometre that was up to 1000 aircraft-s of a
+        mission's search (docs/city.md, the same section). False (default): the
+        paper's.
     """
 
     threshold_m: float = THRESHOLD_HEIGHT_M
@@ -140,6 +155,7 @@ class SearchParams:
     split_neck_cells: int = DEFAULT_NECK_CELLS
     split_min_part_cells: int = DEFAULT_MIN_PART_CELLS
     max_place_m2: float = 0.0
+    yield_claims: bool = False
 
     def __post_init__(self) -> None:
         positive(self, "threshold_m", "waypoint_spacing_m", "waypoint_radius_m",
@@ -158,6 +174,8 @@ class SearchParams:
         whole(self, "split_neck_cells")
         whole(self, "split_min_part_cells", minimum=1)
         nonnegative(self, "max_place_m2")
+        if not isinstance(self.yield_claims, bool):
+            fail(self, "yield_claims", "true or false", self.yield_claims)
         if 0 < self.max_place_m2 < self.surrender_radius_m**2:
             fail(
                 self,

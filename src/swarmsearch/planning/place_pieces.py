@@ -21,6 +21,7 @@ Nothing here reads the world or the simulator.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import replace
 
@@ -39,7 +40,9 @@ MIN_PIECE_SHARE = 0.25
 longest edge with: a sliver is a stop and a turn for a few square metres."""
 
 
-def split_places(places: list[DetectedBuilding], *, max_area_m2: float) -> list[DetectedBuilding]:
+def split_places(
+    places: list[DetectedBuilding], *, max_area_m2: float, band_m: float | None = None
+) -> list[DetectedBuilding]:
     """The hiding places with every one larger than ``max_area_m2`` cut into strips,
     renumbered ``0, 1, ...`` in order (a building's strips in place of it).
 
@@ -51,6 +54,13 @@ def split_places(places: list[DetectedBuilding], *, max_area_m2: float) -> list[
         Largest search area of a place, m^2 (> 0). A place whose search area ``A``
         (:func:`~swarmsearch.planning.search_path.building_shape`) is larger is cut
         into ``ceil(A / max_area_m2)`` strips of equal width along its length axis.
+    band_m : float, optional
+        The width one pass of the search serves across it, metres (for a cover,
+        :func:`~swarmsearch.planning.search_path.cover_band_m`). Given, the strips are
+        whole numbers of the place's own bands (``ceil(W / band_m)`` of them across its
+        width ``W``, as the cover of the whole would fly), as even as they can be and
+        never more strips than bands, so cutting adds no pass: equal strips could
+        (two strips of 1.5 bands fly four passes where the whole flies three).
 
     Returns
     -------
@@ -76,14 +86,19 @@ def split_places(places: list[DetectedBuilding], *, max_area_m2: float) -> list[
         raise ValueError(
             f"split_places: max_area_m2 must be a positive number, got {max_area_m2!r}"
         )
+    if band_m is not None and not (math.isfinite(band_m) and band_m > 0):
+        raise ValueError(f"split_places: band_m must be a positive number, got {band_m!r}")
     out: list[DetectedBuilding] = []
     for b in places:
         first = len(out)
-        out += [replace(p, id=first + k) for k, p in enumerate(_strips(b, float(max_area_m2)))]
+        strips = _strips(b, float(max_area_m2), band_m)
+        out += [replace(p, id=first + k) for k, p in enumerate(strips)]
     return out
 
 
-def _strips(b: DetectedBuilding, max_area_m2: float) -> list[DetectedBuilding]:
+def _strips(
+    b: DetectedBuilding, max_area_m2: float, band_m: float | None
+) -> list[DetectedBuilding]:
     """``b`` cut into strips of at most about ``max_area_m2`` along its length (ids
     unset); ``[b]`` when it is no larger."""
     shape = building_shape(b)
@@ -95,13 +110,16 @@ def _strips(b: DetectedBuilding, max_area_m2: float) -> list[DetectedBuilding]:
     deg = math.degrees(b.heading_rad)
     local = shapely.affinity.rotate(shape, -deg, origin=(cx, cy))
     x0, y0, x1, y1 = local.bounds
-    dy = (y1 - y0) / n
+    edges = _strip_edges(y0, y1, n, band_m)
+    if len(edges) <= 2:
+        return [b]  # one band across: nothing to share
     parts: list[shapely.Polygon] = []
-    for j in range(n):
-        cut = local.intersection(shapely.box(x0, y0 + j * dy, x1, y0 + (j + 1) * dy))
+    for lo, hi in itertools.pairwise(edges):
+        cut = local.intersection(shapely.box(x0, lo, x1, hi))
         # A cut of a concave shape may fall apart: each part is its own piece.
         parts.extend(g for g in getattr(cut, "geoms", [cut]) if g.geom_type == "Polygon")
-    parts = _merge_slivers([p for p in parts if p.area > 1e-6], MIN_PIECE_SHARE * shape.area / n)
+    strip = shape.area / (len(edges) - 1)
+    parts = _merge_slivers([p for p in parts if p.area > 1e-6], MIN_PIECE_SHARE * strip)
     total = sum(p.area for p in parts)
     pieces = []
     for p in parts:
@@ -129,6 +147,24 @@ def _strips(b: DetectedBuilding, max_area_m2: float) -> list[DetectedBuilding]:
             )
         )
     return pieces
+
+
+def _strip_edges(y0: float, y1: float, n: int, band_m: float | None) -> list[float]:
+    """Where ``n`` strips across ``[y0, y1]`` meet, ``[y0, ..., y1]``: equal strips, or
+    with ``band_m`` whole bands of the ``ceil((y1 - y0) / band_m)`` equal ones, the
+    first strips one band more where they do not divide evenly (at most as many strips
+    as bands)."""
+    if band_m is None:
+        return [y0 + (y1 - y0) * j / n for j in range(n)] + [y1]
+    bands = max(1, math.ceil((y1 - y0) / band_m - 1e-9))
+    n = min(n, bands)
+    width = (y1 - y0) / bands
+    counts = [bands // n + (1 if j < bands % n else 0) for j in range(n)]
+    edges, k = [y0], 0
+    for c in counts:
+        k += c
+        edges.append(y0 + k * width if k < bands else y1)
+    return edges
 
 
 def _merge_slivers(parts: list[shapely.Polygon], min_area: float) -> list[shapely.Polygon]:

@@ -99,6 +99,58 @@ def legitimate_claims(
     return held
 
 
+YIELD_MARGIN_M = 10.0
+"""How much nearer its place another claimant must be for :func:`claim_lost` to give it
+the place by distance, m; closer than that, the lower id keeps it. Each aircraft
+weighs its own present position against the other's last report (up to a second or
+two old, some metres flown), so a plain "nearer wins" could make both give up."""
+
+
+def claim_lost(
+    own_id: int,
+    own_xy: ArrayLike,
+    claim: int,
+    places: Mapping[int, ArrayLike],
+    others: Mapping[int, OtherAircraft],
+    *,
+    t: float,
+    claim_timeout_s: float,
+    margin_m: float = YIELD_MARGIN_M,
+) -> int | None:
+    """Which other aircraft wins own-ship's ``claim``, or None while own-ship keeps it.
+
+    Two aircraft that choose the same place in the same moment (the building list
+    arriving at once, say) each claim it before hearing the other; the selection
+    rule's exceptions only look ahead. The place goes to the claimant with a fresh
+    claim nearest its centre by more than ``margin_m``; among those within the
+    margin of the nearest, to the lowest id: both sides apply the same rule to the
+    same claims and come to the same answer unless their position estimates differ by
+    about the margin.
+
+    >>> places = {3: (0.0, 0.0)}
+    >>> near = OtherAircraft(1, (20.0, 0.0), report_t=9.0, claim=3)
+    >>> claim_lost(0, (60.0, 0.0), 3, places, {1: near}, t=10.0, claim_timeout_s=30.0)
+    1
+    >>> claim_lost(0, (25.0, 0.0), 3, places, {1: near}, t=10.0, claim_timeout_s=30.0)
+    >>> claim_lost(2, (25.0, 0.0), 3, places, {1: near}, t=10.0, claim_timeout_s=30.0)
+    1
+    """
+    if claim not in places:
+        return None
+    own = _dist(own_xy, places[claim])
+    rivals = [
+        (_dist(o.position_xy, places[claim]), o.aircraft_id)
+        for o in others.values()
+        if o.claim == claim and t - o.report_t <= claim_timeout_s and o.aircraft_id != own_id
+    ]
+    if not rivals:
+        return None
+    contenders = [*rivals, (own, own_id)]
+    nearest = min(d for d, _ in contenders)
+    winner = min(i for d, i in contenders if d <= nearest + margin_m)
+    return None if winner == own_id else winner
+
+
 def select_next(
     own_id: int,
     own_xy: ArrayLike,

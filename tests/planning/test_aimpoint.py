@@ -11,7 +11,6 @@ import pytest
 from swarmsearch import paper
 from swarmsearch.errors import ParameterError
 from swarmsearch.planning import AimpointParams, score_nodes, viewing_pose
-from swarmsearch.planning.aimpoint import aimpoints_to_avoid
 
 NO_TURN = AimpointParams(heading_weight_m_per_rad=0.0)
 
@@ -115,26 +114,3 @@ def test_viewing_pose_over_the_aimpoint_backs_off_along_the_heading():
     xy, yaw = viewing_pose([5.0, 5.0], [5.0, 5.0], math.pi / 2, view_range_m=45.0)
     np.testing.assert_allclose(xy, [5.0, -40.0])
     assert yaw == math.pi / 2
-
-
-def test_nearer_rule_both_sides_agree_who_has_a_contested_aimpoint():
-    # Two aircraft announcing the same pocket: with exact positions exactly one of them
-    # leaves it to the other, whatever the geometry (the paper's "all": both leave it,
-    # and swing to the next pocket together).
-    rng = np.random.default_rng(0)
-    for _ in range(500):
-        aim = rng.uniform(-50, 50, 2)
-        pa, pb = rng.uniform(-100, 100, 2), rng.uniform(-100, 100, 2)
-        a_avoids = aimpoints_to_avoid(0, pa, [(1, aim, tuple(pb))], rule="nearer")
-        b_avoids = aimpoints_to_avoid(1, pb, [(0, aim, tuple(pa))], rule="nearer")
-        assert len(a_avoids) + len(b_avoids) == 1
-        both = [aimpoints_to_avoid(i, p, [(1 - i, aim, tuple(q))], rule="all")
-                for i, p, q in ((0, pa, pb), (1, pb, pa))]  # fmt: skip
-        assert [len(x) for x in both] == [1, 1]
-
-
-def test_nearer_rule_avoids_an_announcer_it_cannot_place_and_refuses_an_unknown_rule():
-    aim = np.array([0.0, 0.0])
-    assert len(aimpoints_to_avoid(0, (1.0, 0.0), [(1, aim, None)], rule="nearer")) == 1
-    with pytest.raises(ValueError, match="rule"):
-        aimpoints_to_avoid(0, (1.0, 0.0), [(1, aim, None)], rule="some")

@@ -103,8 +103,6 @@ ADDED_KEYS: tuple[tuple[str, ...], ...] = (
     # "Claims given up, and large places in strips"): the paper's by default.
     ("parameters", "agent", "search", "max_place_m2"),
     ("parameters", "agent", "search", "yield_claims"),
-    # Which announced mapping aimpoints MAP avoids (docs/strategies.md): all by default.
-    ("parameters", "agent", "avoid_aimpoints"),
 )
 """Paths into ``result.json`` added after the golden files were written: documented
 additions to the parameter echo, not changes of any result (``*``: every list item)."""

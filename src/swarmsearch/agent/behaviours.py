@@ -39,7 +39,7 @@ from swarmsearch.agent.modes import Mode
 from swarmsearch.agent.search import search_path
 from swarmsearch.agent.search_loop import SearchLoop
 from swarmsearch.comms.messages import BuildingList, BuildingRecord, SearchResult
-from swarmsearch.planning.aimpoint import MappingPlan, aimpoints_to_avoid
+from swarmsearch.planning.aimpoint import MappingPlan
 from swarmsearch.planning.allocation import Allocation, loop_time_s, select_allocated
 from swarmsearch.planning.buildings import (
     DETECTION_METHODS,
@@ -103,17 +103,8 @@ class MapArea:
         if not self.planner.due(t):
             return None
         ctx, cfg = self.ctx, self.ctx.config
-        # Aimpoints announced by aircraft still mapping are avoided (see MappingPlanner);
-        # with ``avoid_aimpoints = "nearer"`` only those whose announcer has them.
-        if cfg.avoid_aimpoints == "all":
-            avoid = ctx.team.mapping_aimpoints(t, timeout_s=cfg.contact_timeout_s)
-        else:
-            avoid = aimpoints_to_avoid(
-                ctx.own_id,
-                est.position[:2],
-                ctx.team.mapping_announcements(t, timeout_s=cfg.contact_timeout_s),
-                rule=cfg.avoid_aimpoints,
-            )
+        # Aimpoints announced by aircraft still mapping are avoided (see MappingPlanner).
+        avoid = ctx.team.mapping_aimpoints(t, timeout_s=cfg.contact_timeout_s)
         # A place set aside whose aimpoint no stand-off can see, even taken as bare
         # ground, would only come back to fail again: it is given up at once (a
         # courtyard inside a block, a yard between tall walls), not after every attempt.

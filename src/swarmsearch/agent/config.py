@@ -18,7 +18,7 @@ from swarmsearch.mapping.height_layers import HeightMapParams
 from swarmsearch.mapping.registration import NavAccuracy, NavMappingParams
 from swarmsearch.mapping.sharing import SharingParams
 from swarmsearch.paper import MAPPING_ALTITUDE_M, PLAN_RATE_HZ, SENSOR_RANGE_M, SEPARATION_M
-from swarmsearch.planning.aimpoint import AVOID_RULES, AimpointParams
+from swarmsearch.planning.aimpoint import AimpointParams
 from swarmsearch.planning.allocation import SEARCH_RULES, AllocationParams
 from swarmsearch.planning.avoidance import SeparationParams, TerrainAvoidanceParams
 from swarmsearch.planning.guidance import GuidanceParams
@@ -75,11 +75,6 @@ class AgentConfig:
         region, the altitude layers; :mod:`swarmsearch.planning.avoidance`).
     contact_timeout_s : float
         Another aircraft is "in contact" while its last report is younger than this, s.
-    avoid_aimpoints : {"all", "nearer"}
-        Which mapping aimpoints announced by others MAP avoids: ``"all"`` (default,
-        the paper's), or ``"nearer"``, only those whose announcer is nearer them (by
-        10 m, else the lower id), so two aircraft do not both swing between the same
-        two pockets (:func:`~swarmsearch.planning.aimpoint.aimpoints_to_avoid`).
     building_list_timeout_s : float
         How long an aircraft that finished mapping waits for the detecting aircraft's
         building list before it runs detection itself, seconds.
@@ -125,7 +120,6 @@ class AgentConfig:
     separation_m: float = SEPARATION_M
     contact_timeout_s: float = 5.0
     building_list_timeout_s: float = 20.0
-    avoid_aimpoints: str = "all"
 
     def __post_init__(self) -> None:
         lo = np.asarray(self.area_min, dtype=float)
@@ -144,7 +138,6 @@ class AgentConfig:
         if not self.sensors or any(x not in ("laser", "camera") for x in self.sensors):
             refuse(self, "sensors", f"expected 'laser' and/or 'camera', got {self.sensors}")
         one_of(self, "search_rule", SEARCH_RULES)
-        one_of(self, "avoid_aimpoints", AVOID_RULES)
         whole(self, "evidence_beam_stride", minimum=1)
         # The MAP behaviour asks the strategy (its ``due``) only when the FSM plans, once
         # per 1 / plan_rate_hz: a shorter planner interval would be silently the FSM's.

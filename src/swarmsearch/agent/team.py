@@ -169,18 +169,6 @@ class Team:
             if s.aimpoint_xy is not None and t - s.aimpoint_t <= timeout_s and s.mapping
         ]
 
-    def mapping_announcements(
-        self, t: float, *, timeout_s: float
-    ) -> list[tuple[int, NDArray[np.float64], tuple[float, float] | None]]:
-        """``(id, aimpoint (2,), last reported (x, y) or None)`` of the aircraft still
-        mapping that announced an aimpoint within ``timeout_s``, m (the same aimpoints
-        as :meth:`mapping_aimpoints`, with who announced them and from where)."""
-        return [
-            (s.aircraft_id, s.aimpoint_xy, None if s.kinematics is None else s.kinematics[:2])
-            for s in self._ships.values()
-            if s.aimpoint_xy is not None and t - s.aimpoint_t <= timeout_s and s.mapping
-        ]
-
     def mapping_positions(self, t: float, *, timeout_s: float) -> dict[int, tuple[float, float]]:
         """Last reported (x, y), m, of the located aircraft still mapping and heard within
         ``timeout_s`` before ``t``, by id (what a coordinated mapping planner shares

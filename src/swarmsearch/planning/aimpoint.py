@@ -131,63 +131,6 @@ class AimpointParams:
         as_floats(self, "distance_weight", "heading_weight_m_per_rad")
 
 
-AVOID_RULES = ("all", "nearer")
-"""Which aimpoints announced by other aircraft MAP avoids (``AgentConfig.avoid_aimpoints``,
-:func:`aimpoints_to_avoid`)."""
-
-AVOID_MARGIN_M = 10.0
-"""How much nearer its aimpoint an announcer must be for ``"nearer"`` to leave the
-aimpoint to it by distance, m; closer than that, the lower id has it (each side weighs
-its own present position against the other's last report)."""
-
-
-def aimpoints_to_avoid(
-    own_id: int,
-    own_xy: ArrayLike,
-    announced: list[tuple[int, NDArray[np.float64], tuple[float, float] | None]],
-    *,
-    rule: str,
-    margin_m: float = AVOID_MARGIN_M,
-) -> list[NDArray[np.float64]]:
-    """The announced aimpoints (2,), m, that own-ship's MAP is to avoid.
-
-    ``announced`` holds ``(aircraft id, aimpoint, its reported position or None)`` of
-    the other aircraft still mapping. ``"all"`` (the paper's, default): every one.
-    ``"nearer"``: only those whose announcer is nearer its aimpoint than own-ship by
-    more than ``margin_m``, or within the margin and of a lower id (an announcer whose
-    position is not known is avoided). Why: when every aircraft avoids every other's
-    aimpoint, two aircraft that plan in the same second between the same two pockets
-    each leave the pocket the other announced last and take the other one, and do it
-    again at the next plan: both swing between the two for as long as the pockets
-    last (on the real kilometre, two aircraft held 14 s so, 22.6 m apart). With the
-    rule both sides agree which of them has a contested pocket.
-
-    >>> a = np.array([0.0, 0.0])
-    >>> far, near = (1, a, (60.0, 0.0)), (1, a, (5.0, 0.0))
-    >>> len(aimpoints_to_avoid(0, (20.0, 0.0), [far], rule="all"))
-    1
-    >>> len(aimpoints_to_avoid(0, (20.0, 0.0), [far], rule="nearer"))
-    0
-    >>> len(aimpoints_to_avoid(0, (20.0, 0.0), [near], rule="nearer"))
-    1
-    """
-    if rule not in AVOID_RULES:
-        raise ValueError(f"rule: expected one of {', '.join(AVOID_RULES)}, got {rule!r}")
-    if rule == "all":
-        return [aim for _, aim, _ in announced]
-    own = np.asarray(own_xy, dtype=float)[:2]
-    out = []
-    for other, aim, pos in announced:
-        if pos is None:
-            out.append(aim)
-            continue
-        mine = float(np.hypot(*(own - aim)))
-        theirs = float(np.hypot(*(np.asarray(pos, dtype=float) - aim)))
-        if theirs + margin_m < mine or (abs(theirs - mine) <= margin_m and other < own_id):
-            out.append(aim)
-    return out
-
-
 def score_nodes(
     nodes_xy: ArrayLike,
     values_m: ArrayLike,

@@ -7,35 +7,13 @@ import pytest
 from swarmsearch.sim.build import build_simulation
 from swarmsearch.sim.runspec import RunSpec
 
+from .flat_town import flat_town
+
 # One block 110 m x 36 m (narrower than the ground estimate's 45 m window), two
 # aircraft: the whole block is one aircraft's search while the other waits.
-BLOCK = """
-name = "block"
-units = "m"
-[area]
-min = [0.0, 0.0]
-max = [160.0, 100.0]
-[terrain]
-resolution = 0.5
-margin = 70.0
-ground = 0.0
-[[buildings]]
-name = "block"
-center = [80.0, 50.0]
-size = [110.0, 36.0]
-height = 8.0
-[fugitive]
-building = 0
-radius = 15.0
-[[aircraft]]
-start = [-20.0, -20.0, 22.86]
-heading_deg = 45.0
-sensor = "laser"
-[[aircraft]]
-start = [-20.0, 5.0, 22.86]
-heading_deg = 45.0
-sensor = "laser"
-"""
+BLOCK = flat_town(
+    "block", (160.0, 100.0), [((80.0, 50.0), (110.0, 36.0), 8.0)], [(-20.0, -20.0), (-20.0, 5.0)]
+)
 
 OPTIONS = {
     "search.loop": "cover",

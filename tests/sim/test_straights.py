@@ -8,32 +8,11 @@ import pytest
 from swarmsearch.sim.build import build_simulation
 from swarmsearch.sim.runspec import RunSpec
 
+from .flat_town import flat_town
 from .search_track import SearchTrack
 
 # One long hall, as a city block is: 90 m of wall between corners.
-HALL = """
-name = "hall"
-units = "m"
-[area]
-min = [0.0, 0.0]
-max = [120.0, 60.0]
-[terrain]
-resolution = 0.5
-margin = 70.0
-ground = 0.0
-[[buildings]]
-name = "hall"
-center = [60.0, 30.0]
-size = [90.0, 12.0]
-height = 8.0
-[fugitive]
-building = 0
-radius = 15.0
-[[aircraft]]
-start = [-20.0, -20.0, 22.86]
-heading_deg = 45.0
-sensor = "laser"
-"""
+HALL = flat_town("hall", (120.0, 60.0), [((60.0, 30.0), (90.0, 12.0), 8.0)])
 
 
 @pytest.fixture(scope="module")

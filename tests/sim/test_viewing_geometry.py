@@ -16,41 +16,19 @@ import pytest
 from swarmsearch.sim.build import build_simulation
 from swarmsearch.sim.runspec import RunSpec
 
+from .flat_town import flat_town
+
 # A 60 m x 60 m perimeter block 20 m tall round a 36 m x 36 m courtyard: four wings.
-BLOCK = """
-name = "courtyard"
-units = "m"
-[area]
-min = [0.0, 0.0]
-max = [100.0, 100.0]
-[terrain]
-resolution = 0.5
-margin = 70.0
-ground = 0.0
-[[buildings]]
-center = [50.0, 26.0]
-size = [60.0, 12.0]
-height = 20.0
-[[buildings]]
-center = [50.0, 74.0]
-size = [60.0, 12.0]
-height = 20.0
-[[buildings]]
-center = [26.0, 50.0]
-size = [12.0, 36.0]
-height = 20.0
-[[buildings]]
-center = [74.0, 50.0]
-size = [12.0, 36.0]
-height = 20.0
-[fugitive]
-building = 0
-radius = 15.0
-[[aircraft]]
-start = [-20.0, -20.0, 22.86]
-heading_deg = 45.0
-sensor = "laser"
-"""
+BLOCK = flat_town(
+    "courtyard",
+    (100.0, 100.0),
+    [
+        ((50.0, 26.0), (60.0, 12.0), 20.0),
+        ((50.0, 74.0), (60.0, 12.0), 20.0),
+        ((26.0, 50.0), (12.0, 36.0), 20.0),
+        ((74.0, 50.0), (12.0, 36.0), 20.0),
+    ],
+)
 
 COURTYARD = ((36.0, 64.0), (36.0, 64.0))  # x and y bounds of the open ground inside, m
 

@@ -120,10 +120,10 @@ class SearchParams:
         building. Else at least the square of :attr:`surrender_radius_m`. It pays with
         the cover (``loop = "cover"``, whose strips are whole numbers of its passes);
         round strips the paper's loop flies a perimeter each (two aircraft, a 110 m x
-        36 m block in three strips: the mission ends at 281 s against 255 s whole). A building searched early
-        (``--search-while-mapping``) is matched to the list by its centre, so its
-        strips are searched again. Measured: docs/city.md, "Claims given up, and large
-        places in strips".
+        36 m block in three strips: the mission ends at 281 s against 255 s whole). A
+        building searched early (``--search-while-mapping``) is matched to the list by
+        its centre, so its strips are searched again. Measured: docs/city.md, "Claims
+        given up, and large places in strips".
     yield_claims : bool
         Whether an aircraft in SEARCH gives its place up to a teammate that claimed the
         same place and wins it (:func:`~swarmsearch.planning.sequencing.claim_lost`:

@@ -111,6 +111,14 @@ def whole(record: object, name: str, *, minimum: int = 0) -> None:
         fail(record, name, f"a whole number >= {minimum}", v)
 
 
+def flag(record: object, *names: str) -> None:
+    """Each named field is True or False (not 1, 0 or "true")."""
+    for name in names:
+        v = getattr(record, name)
+        if not isinstance(v, bool):
+            fail(record, name, "true or false", v)
+
+
 def one_of(record: object, name: str, choices: Iterable[Any]) -> None:
     """The named field is one of ``choices``."""
     choices = tuple(choices)

@@ -51,7 +51,7 @@ from swarmsearch.comms.encoding import encode
 from swarmsearch.comms.signing import LinkSigning, strip_signature
 from swarmsearch.comms.terrain_cells import grid_id
 from swarmsearch.mapping.height_map import HeightMap
-from swarmsearch.validate import fail, positive, whole
+from swarmsearch.validate import flag, positive, whole
 
 
 @dataclass(frozen=True)
@@ -70,8 +70,7 @@ class LinkSchedule:
         positive(self, "state_rate_hz", "terrain_period_s", "repeat_s", "found_period_s")
         whole(self, "terrain_budget_bytes", minimum=64)
         whole(self, "result_repeats", minimum=1)
-        if not isinstance(self.relay_results, bool):
-            fail(self, "relay_results", "true or false", self.relay_results)
+        flag(self, "relay_results")
 
 
 class AgentLink:

@@ -17,7 +17,7 @@ from swarmsearch.planning.blob_split import (
 from swarmsearch.planning.buildings import DETECTION_METHODS
 from swarmsearch.planning.outlines import DEFAULT_OUTLINE, OUTLINE_METHODS
 from swarmsearch.planning.search_path import LOOP_SHAPES, loop_waypoints
-from swarmsearch.validate import fail, nonnegative, one_of, positive, share, whole
+from swarmsearch.validate import fail, flag, nonnegative, one_of, positive, share, whole
 
 APPROACH_SPEEDS = ("loop", "mapping")
 """How fast SEARCH flies to its path's first waypoint (:attr:`SearchParams.approach`)."""
@@ -174,8 +174,7 @@ class SearchParams:
         whole(self, "split_neck_cells")
         whole(self, "split_min_part_cells", minimum=1)
         nonnegative(self, "max_place_m2")
-        if not isinstance(self.yield_claims, bool):
-            fail(self, "yield_claims", "true or false", self.yield_claims)
+        flag(self, "yield_claims")
         if 0 < self.max_place_m2 < self.surrender_radius_m**2:
             fail(
                 self,
@@ -254,8 +253,7 @@ class EarlySearchParams:
     min_coverage: float = 0.05
 
     def __post_init__(self) -> None:
-        if not isinstance(self.enabled, bool):
-            fail(self, "enabled", "true or false", self.enabled)
+        flag(self, "enabled")
         whole(self, "margin_cells", minimum=1)
         positive(self, "max_detour_m", "max_share", "match_m", "check_period_s",
                  "rate_window_s")  # fmt: skip

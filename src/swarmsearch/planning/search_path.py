@@ -268,6 +268,12 @@ band's edge is then 0.9 radius from the pass and still reached from a stretch of
 ``2 sqrt(1 - 0.81) = 0.87`` radius along it, so passes stay short."""
 
 
+def _planned_radius(radius_m: float) -> float:
+    """The radius a cover plans for, m: ``radius_m`` less the samples' reach
+    (:data:`COVER_SAMPLE_M`)."""
+    return float(radius_m) - COVER_SAMPLE_M / math.sqrt(2.0)
+
+
 def cover_band_m(radius_m: float) -> float:
     """The widest band across its direction that one pass of :func:`cover_waypoints`
     serves, metres, for a cover within ``radius_m``: a shape ``W`` wide across the
@@ -276,7 +282,7 @@ def cover_band_m(radius_m: float) -> float:
     >>> round(cover_band_m(7.95), 3)
     13.674
     """
-    return _COVER_BAND * (float(radius_m) - COVER_SAMPLE_M / math.sqrt(2.0))
+    return _COVER_BAND * _planned_radius(radius_m)
 
 
 def building_shape(building) -> shapely.Polygon:
@@ -350,7 +356,7 @@ def cover_waypoints(
     >>> cover_waypoints(shapely.box(0, 0, 40, 6), start_xy=[-20, 3], radius_m=10).round(1).tolist()
     [[9.2, 3.0], [30.8, 3.0]]
     """
-    r = float(radius_m) - COVER_SAMPLE_M / math.sqrt(2.0)  # as in cover_band_m
+    r = _planned_radius(radius_m)
     if not r > 0:
         raise ValueError(
             f"cover_waypoints: expected a radius over {COVER_SAMPLE_M}, got {radius_m}"

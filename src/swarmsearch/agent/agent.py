@@ -306,12 +306,19 @@ class Agent(ScanInsertion):
         rule itself lets a stale report's claim lapse, so ``t`` filters nothing)."""
         return self.team.sequencing_view()
 
+    @property
+    def detected_buildings(self) -> list[bh.DetectedBuilding] | None:
+        """The buildings as detected (what the result scores and the figure draws): the
+        own detection before any large place was cut (``search.max_place_m2``), else
+        the hiding places themselves (a received list); None before FIND_BLDGS ends."""
+        m = self.mission
+        return m.detections if m.detections is not None else m.buildings
+
     # The MAP handler's plan, and the flat names of the mission and the counters.
     aimpoint = _reads("_map_area", "aimpoint")
     viewpoint = _reads("_map_area", "viewpoint")
     last_plan = _reads("_map_area", "last_plan")
     buildings = _reads("mission", "buildings")
-    detections = _reads("mission", "detections")
     detected_at = _reads("mission", "detected_at")
     detected_self = _reads("mission", "detected_self")
     searched = _reads("mission", "searched")

@@ -280,7 +280,7 @@ class RunResult:
             return {"detected": None, "truth": truth, "detected_by": None}
         assert agent.buildings is not None
         # The detection as detected (large places cut into pieces are scored whole).
-        detected = agent.detections if agent.detections is not None else agent.buildings
+        detected = agent.detected_buildings
         score = score_detections(
             detected,
             self.world.scenario.buildings,

@@ -257,7 +257,7 @@ def buildings_figure(result: RunResult) -> Figure:
             lw=1.5,
             label="truth footprint" if k == 0 else None,
         )
-    for k, b in enumerate(agent.buildings):
+    for k, b in enumerate(agent.detected_buildings):
         ring = np.vstack([b.corners(), b.corners()[:1]])
         ax.plot(
             ring[:, 0],
@@ -270,7 +270,7 @@ def buildings_figure(result: RunResult) -> Figure:
     ax.add_patch(_area_patch(result))
     d = result.buildings_dict()
     ax.set_title(
-        f"hiding places: {len(agent.buildings)} detected by aircraft {agent.id}, "
+        f"hiding places: {len(agent.detected_buildings)} detected by aircraft {agent.id}, "
         f"{len(scenario.buildings)} in the truth\n"
         f"recall {_two_decimals(d.get('recall'))}, "
         f"precision {_two_decimals(d.get('precision'))}, "

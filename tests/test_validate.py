@@ -12,6 +12,7 @@ from swarmsearch.errors import ParameterError
 from swarmsearch.validate import (
     fail,
     finite,
+    flag,
     fraction,
     nonnegative,
     one_of,
@@ -78,6 +79,14 @@ def test_whole_takes_integers_only():
     for bad in (0, 2.0, True, "3"):
         with pytest.raises(ParameterError, match=r"^Rec\.value: expected a whole number >= 1, "):
             whole(Rec(bad), "value", minimum=1)
+
+
+def test_flag_takes_true_and_false_only():
+    flag(Rec(True), "value")
+    flag(Rec(False), "value")
+    for bad in (1, 0, "true", None, np.bool_(True)):
+        with pytest.raises(ParameterError, match=r"^Rec\.value: expected true or false, got "):
+            flag(Rec(bad), "value")
 
 
 def test_one_of_lists_the_choices():

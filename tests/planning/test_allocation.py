@@ -52,6 +52,73 @@ def test_every_open_place_is_in_exactly_one_route():
             assert a.done_s[p] == pytest.approx(t_done + v.ready_s, abs=0.1 * (len(places) + 1))
 
 
+def test_the_makespan_objective_starts_a_long_far_loop_first():
+    # Two aircraft at the origin, four short loops round them and one long one 200 m
+    # off. The latency objective leaves the long loop for after two short ones (they
+    # are done sooner that way); the makespan objective starts it at once and has the
+    # other aircraft fly the four short loops: the last loop is done 10 s sooner.
+    fleet = [Vehicle(0, (0.0, 0.0)), Vehicle(1, (0.0, 0.0))]
+    places = {0: (0.0, 200.0), 1: (1.0, 0.0), 2: (-1.0, 0.0), 3: (0.0, 1.0), 4: (0.0, -1.0)}
+    service = {0: 200.0, 1: 10.0, 2: 10.0, 3: 10.0, 4: 10.0}
+    by = {
+        o: allocate(fleet, places, service, speed_mps=4.0, params=AllocationParams(objective=o))
+        for o in ("latency", "makespan")
+    }
+    assert by["makespan"].makespan_s == pytest.approx(250.0, abs=0.2)
+    assert by["latency"].makespan_s == pytest.approx(260.0, abs=0.5)
+    assert by["latency"].latency_s < by["makespan"].latency_s
+    long_route = next(r for r in by["makespan"].routes.values() if 0 in r)
+    assert long_route == (0,)
+
+
+def test_the_makespan_objective_is_no_worse_on_its_own_measure():
+    places, service = town(14, seed=7)
+    fleet = [Vehicle(0, (0.0, 0.0)), Vehicle(1, (150.0, 0.0)), Vehicle(2, (75.0, 150.0))]
+    spans = {
+        o: allocate(
+            fleet, places, service, speed_mps=4.0, params=AllocationParams(objective=o)
+        ).makespan_s
+        for o in ("latency", "makespan")
+    }
+    assert spans["makespan"] <= spans["latency"]
+    assert allocate(fleet, {}, {}, speed_mps=4.0).makespan_s == 0.0
+
+
+def test_the_greedy_start_is_the_greedy_rules_schedule():
+    # The aircraft free first (ties: the lower id) takes the nearest open place.
+    fleet = [Vehicle(0, (0.0, 0.0)), Vehicle(1, (100.0, 0.0))]
+    places = {5: (10.0, 0.0), 6: (90.0, 0.0), 7: (95.0, 10.0), 8: (20.0, 0.0)}
+    first = allocate(
+        fleet, places, {}, speed_mps=4.0,
+        params=AllocationParams(first_solution="greedy", max_solutions=1),
+    )  # fmt: skip
+    assert first.routes == {0: (5, 8), 1: (6, 7)}
+    assert first.status == "ROUTING_PARTIAL_SUCCESS_LOCAL_OPTIMUM_NOT_REACHED"
+
+
+def test_a_budget_of_solutions_stops_the_search_the_same_way_on_every_run():
+    places, service = town(60, seed=3)
+    fleet = [Vehicle(k, (37.5 * k, 0.0)) for k in range(5)]
+    for first in ("cheapest-arc", "greedy"):
+        params = AllocationParams(first_solution=first, max_solutions=8, time_limit_s=60.0)
+        a, b = (allocate(fleet, places, service, speed_mps=4.0, params=params) for _ in "ab")
+        assert a.status == "ROUTING_PARTIAL_SUCCESS_LOCAL_OPTIMUM_NOT_REACHED"
+        assert a.routes == b.routes and a.done_s == b.done_s
+        visited = sorted(p for r in a.routes.values() for p in r)
+        assert visited == sorted(places)
+    # On a town of the paper's size the default budget does not bind: the search
+    # reaches its local optimum.
+    small, small_service = town()
+    assert allocate(fleet[:3], small, small_service, speed_mps=4.0).status == "ROUTING_SUCCESS"
+
+
+def test_a_solve_stopped_by_its_clock_gives_no_allocation():
+    places, service = town(120, seed=5)
+    fleet = [Vehicle(k, (10.0 * k, 0.0)) for k in range(8)]
+    params = AllocationParams(time_limit_s=1e-4)
+    assert allocate(fleet, places, service, speed_mps=4.0, params=params) is None
+
+
 def test_searched_and_claimed_places_are_left_out():
     places, service = town(8)
     other = OtherAircraft(1, (140.0, 140.0), report_t=9.0, claim=3)
@@ -159,6 +226,12 @@ def test_bad_values_are_one_line_errors():
                     search_rule="auction")  # fmt: skip
     with pytest.raises(ParameterError, match="presume_lost_s"):
         AllocationParams(presume_lost_s=0.0)
+    with pytest.raises(ParameterError, match=r"objective: expected one of 'latency', 'make"):
+        AllocationParams(objective="worst")
+    with pytest.raises(ParameterError, match=r"first_solution: expected one of 'cheapest-arc'"):
+        AllocationParams(first_solution="savings")
+    with pytest.raises(ParameterError, match="max_solutions"):
+        AllocationParams(max_solutions=0)
     with pytest.raises(SpecError, match=r"grid\.search\[1\]"):
         parse_spec(
             'scenario = "tiny"\nseeds = 1\n[grid]\nsearch = ["greedy", "best"]\n'

@@ -19,26 +19,36 @@ problem solved with OR-Tools' routing solver:
   place's centre (or the start) to ``j``'s, plus ``j``'s perimeter loop, at the loop
   speed (every SEARCH leg is flown at ``min(speed, SearchParams.loop_speed_mps)``).
   Paths are open: an aircraft ends where its last loop ends.
-- **objective**: the sum over places of the time its loop is done (the *latency*:
-  the fugitive is equally likely in any place, and the mission ends when he is found,
-  so the mean of these times, less half a loop each, is the expected time to find
-  him), plus the total flight time of the routes (a small tie-breaker that prefers
-  the shorter of two equally early plans). The latency term is the time dimension's
-  soft upper bound 0 at each place, coefficient 1.
+- **objective** (:attr:`AllocationParams.objective`): ``"latency"`` (default), the sum
+  over places of the time its loop is done (the fugitive is equally likely in any
+  place, and the mission ends when he is found, so the mean of these times, less half
+  a loop each, is the expected time to find him), plus the total flight time of the
+  routes (a small tie-breaker that prefers the shorter of two equally early plans);
+  the latency term is the time dimension's soft upper bound 0 at each place,
+  coefficient 1. It puts long loops last (for one aircraft the best order of places
+  at one spot is shortest loop first, Smith's rule), which is right for the expected
+  find and wrong for the time the *last* place is done. ``"makespan"``: that last
+  time first (the time dimension's global span, weighted by the number of places, so
+  a tenth of a second off the makespan is worth a tenth off every place's done time),
+  then the latency as above: the team's worst case, every place searched, which a
+  city's large blocks set when they are started late (docs/city.md).
 
 **Deterministic.** Each aircraft computes the allocation alone from what it knows,
 and the team agrees because all run the same computation on (nearly) the same
-inputs: so the solve must not depend on the clock. The first solution is
-``PATH_CHEAPEST_ARC`` (a fixed construction), improved by ``GREEDY_DESCENT`` local
-search, which stops at the first local optimum however long that takes (no
+inputs: so the solve must not depend on the clock. The first solution is a fixed
+construction (:attr:`AllocationParams.first_solution`: OR-Tools' ``PATH_CHEAPEST_ARC``
+by default, or the greedy rule's own schedule), improved by ``GREEDY_DESCENT`` local
+search, which stops at the first local optimum or after
+:attr:`AllocationParams.max_solutions` solutions, whichever comes first (no
 metaheuristic runs on until a time limit); the large-neighbourhood operators, whose
 sub-searches are bounded by ``lns_time_limit``, are switched off; vehicles are
-ordered by aircraft id and places by id; costs are whole tenths of a second. The
-``time_limit_s`` is a safety bound only (15 places and 4 aircraft solve in a few
-milliseconds); a solve that hits it is reported (``Allocation.status``) and the
-caller falls back to the greedy rule. Where inputs differ between aircraft (a report
-a second old), two may choose the same place: the paper's claim messages resolve it
-as in the greedy rule (nearer wins).
+ordered by aircraft id and places by id; costs are whole tenths of a second, and the
+solver reads them from a matrix (no Python callback). The ``time_limit_s`` is a
+safety bound only (15 places and 4 aircraft solve in a few milliseconds); a solve
+that reaches it gives no allocation and the caller falls back to the greedy rule (a
+partial solution would depend on the machine's speed). Where inputs differ between
+aircraft (a report a second old), two may choose the same place: the paper's claim
+messages resolve it as in the greedy rule (nearer wins).
 
 OR-Tools is the optional ``alloc`` extra (``pip install 'swarmsearch[alloc]'``); it is
 imported only when an allocation is solved.
@@ -50,16 +60,19 @@ import importlib.util
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from time import perf_counter
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.errors import InputError
 from swarmsearch.planning.search_path import path_length_m, perimeter_waypoints
 from swarmsearch.planning.sequencing import OtherAircraft, legitimate_claims
-from swarmsearch.validate import positive
+from swarmsearch.validate import one_of, positive, whole
 
 __all__ = [
+    "FIRST_SOLUTIONS",
+    "OBJECTIVES",
     "SEARCH_RULES",
     "Allocation",
     "AllocationParams",
@@ -75,6 +88,12 @@ __all__ = [
 
 SEARCH_RULES = ("greedy", "allocated")
 """How an aircraft picks its next hiding place: the paper's rule or the allocation."""
+
+OBJECTIVES = ("latency", "makespan")
+"""What an allocation minimises (:attr:`AllocationParams.objective`)."""
+
+FIRST_SOLUTIONS = ("cheapest-arc", "greedy")
+"""Where its local search starts (:attr:`AllocationParams.first_solution`)."""
 
 _TICK_S = 0.1
 """Costs are whole multiples of this, s (the solver works in integers)."""
@@ -106,16 +125,41 @@ class AllocationParams:
         An aircraft whose own route stays empty this long while open places remain
         (the team's inputs disagree, say) takes the greedy rule's choice, s.
     time_limit_s : float
-        Safety bound on one solve's wall time, s; not reached in normal use (see the
-        module docstring).
+        Safety bound on one solve's wall time, s: a solve that reaches it gives no
+        allocation (the caller takes the greedy rule), since where a clock stopped
+        the search differs from run to run. Not reached on the paper's town.
+    objective : {"latency", "makespan"}
+        What the allocation minimises (module docstring): ``"latency"`` (default), the
+        sum of the places' done times, the expected time to find him; ``"makespan"``,
+        the last place's done time first, the time to have searched them all.
+    first_solution : {"cheapest-arc", "greedy"}
+        Where the local search starts: ``"cheapest-arc"`` (default), OR-Tools'
+        ``PATH_CHEAPEST_ARC``, which extends one route at a time and so hands nearly
+        every place to the first aircraft; the search repairs that within a few dozen
+        moves on the paper's town (15 places, up to 4 aircraft: at most 48 solutions
+        in 30 random cases of that size), not on a city (216 places and 16 aircraft:
+        a makespan of 10,000 s after 2 s of search, 3,200 s after 1,000 moves).
+        ``"greedy"``: the greedy rule's own schedule (:func:`_list_schedule`: the
+        aircraft free first takes the nearest open place), which the search can only
+        improve (on that city: 1,370 s before any move). Use it above a few dozen places.
+    max_solutions : int
+        The local search's budget: it stops after this many solutions (each one an
+        improvement on the last), a count no clock moves, so a solve cut short by it is
+        the same on every run and every aircraft. At least 1 (the first solution only).
     """
 
     presume_lost_s: float = 30.0
     stall_s: float = 20.0
     time_limit_s: float = 2.0
+    objective: str = "latency"
+    first_solution: str = "cheapest-arc"
+    max_solutions: int = 1000
 
     def __post_init__(self) -> None:
         positive(self, "presume_lost_s", "stall_s", "time_limit_s")
+        one_of(self, "objective", OBJECTIVES)
+        one_of(self, "first_solution", FIRST_SOLUTIONS)
+        whole(self, "max_solutions", minimum=1)
 
 
 @dataclass(frozen=True)
@@ -157,8 +201,13 @@ class Allocation:
 
     @property
     def latency_s(self) -> float:
-        """Sum of the places' done times, s (the objective's main term)."""
+        """Sum of the places' done times, s (the latency objective's main term)."""
         return float(sum(self.done_s.values()))
+
+    @property
+    def makespan_s(self) -> float:
+        """The last place's done time, s (0 with nothing allocated)."""
+        return max(self.done_s.values(), default=0.0)
 
     def first(self, aircraft_id: int) -> int | None:
         """The first place of ``aircraft_id``'s route, or None."""
@@ -328,10 +377,9 @@ def allocate(
     manager = pywrapcp.RoutingIndexManager(nv + 1 + n, nv, list(range(nv)), [end] * nv)
     routing = pywrapcp.RoutingModel(manager)
 
-    def transit(i: int, j: int) -> int:
-        return legs[manager.IndexToNode(i)][manager.IndexToNode(j)]
-
-    cb = routing.RegisterTransitCallback(transit)
+    # The matrix itself, not a Python callback: the solver then reads its arc costs
+    # without calling back into Python (the same costs, so the same search).
+    cb = routing.RegisterTransitMatrix(legs)
     routing.SetArcCostEvaluatorOfAllVehicles(cb)
     ready = [round(v.ready_s / _TICK_S) for v in fleet]
     horizon = int(max(ready) + leg.max() * (n + 1) + 1)
@@ -341,6 +389,10 @@ def allocate(
         time.CumulVar(routing.Start(k)).SetRange(r, r)
     for node in range(nv + 1, nv + 1 + n):
         time.SetCumulVarSoftUpperBound(manager.NodeToIndex(node), 0, 1)
+    if params.objective == "makespan":
+        # The span runs from the earliest start (fixed) to the latest end, whose cumul
+        # is its route's last done time (arriving at the shared end costs nothing).
+        time.SetGlobalSpanCostCoefficient(n)
 
     sp = pywrapcp.DefaultRoutingSearchParameters()
     sp.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
@@ -351,9 +403,21 @@ def allocate(
             setattr(ops, f.name, BOOL_FALSE)
     sp.use_cp_sat = BOOL_FALSE
     sp.time_limit.FromMilliseconds(max(1, round(params.time_limit_s * 1000)))
-    solution = routing.SolveWithParameters(sp)
+    sp.solution_limit = params.max_solutions  # the budget a clock does not move
+    wall0 = perf_counter()
+    if params.first_solution == "greedy":
+        routing.CloseModelWithParameters(sp)
+        start = _list_schedule(d, leg, ready, nv, n)
+        initial = routing.ReadAssignmentFromRoutes(
+            [[manager.NodeToIndex(j) for j in r] for r in start], True
+        )
+        solution = routing.SolveFromAssignmentWithParameters(initial, sp)
+    else:
+        solution = routing.SolveWithParameters(sp)
     status = routing_enums_pb2.RoutingSearchStatus.Value.Name(routing.status())
-    if solution is None:
+    if solution is None or perf_counter() - wall0 >= params.time_limit_s:
+        # No answer, or the safety bound's clock stopped the search where another run
+        # might not have: the caller takes the greedy rule instead.
         return None
     done: dict[int, float] = {}
     for k, v in enumerate(fleet):
@@ -366,6 +430,30 @@ def allocate(
             index = solution.Value(routing.NextVar(index))
         routes[v.aircraft_id] = tuple(route)
     return Allocation(routes, done, status)
+
+
+def _list_schedule(
+    dist: NDArray[np.float64], leg: NDArray[np.int64], ready: list[int], nv: int, n: int
+) -> list[list[int]]:
+    """The greedy rule's schedule as routes of nodes: the aircraft free first (ties to
+    the lower index) takes the nearest open place (ties to the lower node), until none
+    is left. ``dist`` (nodes x nodes, m) and ``leg`` (ticks, with the service) are the
+    model's matrices; vehicles are nodes ``0..nv-1``, places ``nv+1..nv+n``."""
+    free = list(ready)
+    here = list(range(nv))
+    routes: list[list[int]] = [[] for _ in range(nv)]
+    open_nodes = np.arange(nv + 1, nv + 1 + n)
+    taken = np.zeros(open_nodes.size, dtype=bool)
+    for _ in range(n):
+        k = min(range(nv), key=lambda v: (free[v], v))
+        row = np.where(taken, np.inf, dist[here[k], open_nodes])
+        j = int(np.argmin(row))  # the first of equal minima: the lower node
+        taken[j] = True
+        node = int(open_nodes[j])
+        free[k] += int(leg[here[k], node])
+        here[k] = node
+        routes[k].append(node)
+    return routes
 
 
 def loop_time_s(

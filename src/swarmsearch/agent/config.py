@@ -83,6 +83,12 @@ class AgentConfig:
         takes every return). Default 4: LD-MRS beams 0.25 deg apart are 0.27 m apart
         at 61 m, so every 4th beam still puts ~3 beams across each 3.05 m voxel, at a
         quarter of the cost (the evidence grid walk is the largest per-scan cost).
+        0: none (the grid keeps its prior, camera points aside). No rule of a mission
+        reads the grid (detection reads the height map, the foliage rule the echo
+        counts), so results are the same without it; what is lost is the 3D model a
+        caller may read from ``Agent.evidence_grid`` afterwards. Its walk is a third
+        of a 16-aircraft city run's search phase (docs/scaling.md, "The evidence grid
+        in a city").
     mapping : NavMappingParams
         Navigation-aware mapping (off by default; :mod:`swarmsearch.mapping.registration`).
     nav_accuracy : NavAccuracy
@@ -138,7 +144,7 @@ class AgentConfig:
         if not self.sensors or any(x not in ("laser", "camera") for x in self.sensors):
             refuse(self, "sensors", f"expected 'laser' and/or 'camera', got {self.sensors}")
         one_of(self, "search_rule", SEARCH_RULES)
-        whole(self, "evidence_beam_stride", minimum=1)
+        whole(self, "evidence_beam_stride", minimum=0)
         # The MAP behaviour asks the strategy (its ``due``) only when the FSM plans, once
         # per 1 / plan_rate_hz: a shorter planner interval would be silently the FSM's.
         period = 1.0 / self.plan_rate_hz

@@ -15,6 +15,7 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
+from swarmsearch.mapping.evidence_grid import EvidenceGrid
 from swarmsearch.mapping.registration import register_scan
 from swarmsearch.mapping.scan_points import (
     insert_scan,
@@ -42,16 +43,21 @@ class ScanInsertion:
         self.counters.frames_inserted += 1
         self._map_changed(changed, frame.t, estimate)
 
+    @property
+    def _laser_evidence_grid(self) -> EvidenceGrid | None:
+        """The evidence grid laser beams go into: None with ``evidence_beam_stride`` 0."""
+        return self.evidence_grid if self.config.evidence_beam_stride else None
+
     def _insert_scan(self, scan: LaserScan, estimate: State) -> None:
         if self.config.mapping.nav_aware:
             self._insert_scan_nav_aware(scan, estimate)
             return
         changed = insert_scan(
             self.height_map,
-            self.evidence_grid,
+            self._laser_evidence_grid,
             scan,
             estimate,
-            evidence_stride=self.config.evidence_beam_stride,
+            evidence_stride=max(1, self.config.evidence_beam_stride),
         )
         self.echo_counts.insert_scan(scan, estimate)  # nothing without last echoes
         self.counters.scans_inserted += 1
@@ -114,11 +120,11 @@ class ScanInsertion:
         sp = shift_scan(sp, applied)
         changed = insert_scan_points(
             self.height_map,
-            self.evidence_grid,
+            self._laser_evidence_grid,
             sp,
             scan.range_sigma,
             extra_variance=rel_v * rel_v,
-            evidence_stride=self.config.evidence_beam_stride,
+            evidence_stride=max(1, self.config.evidence_beam_stride),
         )
         # Without all_into_reference an unregistered scan only extends the reference
         # over new ground (it would drag the cells already there into its own,

@@ -96,3 +96,57 @@ def test_two_free_aircraft_never_pick_the_same_place(xs, a, b):
 def test_deterministic_tie_break():
     places = {5: (10.0, 0.0), 2: (-10.0, 0.0)}
     assert select_next(0, (0.0, 0.0), places, set()) == 2
+
+
+# --- the tail first (``service_s`` given: SearchParams.tail_first) ---------------------
+# Own-ship at the origin, a short loop next to it and a long one 100 m off; a teammate
+# searching a third place (its 20 s loop counted at half) makes a team of two.
+TAIL_PLACES = {0: (10.0, 0.0), 1: (100.0, 0.0), 2: (0.0, 200.0)}
+TAIL_SERVICE = {0: 10.0, 1: 100.0, 2: 20.0}
+BUSY = OtherAircraft(1, (0.0, 190.0), report_t=0.0, claim=2, choosing=False)
+
+
+def test_the_tail_first_takes_the_long_place_before_a_nearer_short_one():
+    kw = {"t": 1.0, "claim_timeout_s": 30.0}
+    # The paper's rule: the nearest.
+    assert select_next(0, (0.0, 0.0), TAIL_PLACES, set(), {1: BUSY}, **kw) == 0
+    # 110 s of open work and 10 s held, over two aircraft: 60 s each; the 100 s loop
+    # cannot end with the rest unless it starts now.
+    assert select_next(0, (0.0, 0.0), TAIL_PLACES, set(), {1: BUSY}, **kw,
+                       service_s=TAIL_SERVICE) == 1  # fmt: skip
+    # Alone, the long loop is no tail while the short one is left: the nearest.
+    assert select_next(0, (0.0, 0.0), TAIL_PLACES, {2}, {}, **kw, service_s=TAIL_SERVICE) == 0
+
+
+def test_the_tail_is_left_to_a_nearer_free_aircraft_and_the_rest_is_taken():
+    # A free teammate beside the long place takes it (exception 2, judged with the tail
+    # first), so own-ship takes the nearest of the rest, not nothing.
+    near = OtherAircraft(2, (95.0, 0.0), report_t=0.0)
+    others = {1: BUSY, 2: near}
+    kw = {"t": 1.0, "claim_timeout_s": 30.0, "service_s": TAIL_SERVICE}
+    # Three aircraft: 110 / 3 = 37 s each; only the 100 s loop is the tail.
+    assert select_next(0, (0.0, 0.0), TAIL_PLACES, set(), others, **kw) == 0
+    assert select_next(2, (95.0, 0.0), TAIL_PLACES, set(), {1: BUSY}, **kw) == 1
+    # A claim on the long place takes it out of the tail: the others choose as before.
+    claimed = OtherAircraft(2, (95.0, 0.0), report_t=0.0, claim=1, choosing=False)
+    assert select_next(0, (0.0, 0.0), TAIL_PLACES, set(), {1: BUSY, 2: claimed}, **kw) == 0
+
+
+@given(
+    xs=st.lists(
+        st.tuples(st.floats(-500, 500), st.floats(-500, 500), st.floats(1.0, 400.0)),
+        min_size=1,
+        max_size=8,
+    ),
+    a=st.tuples(st.floats(-500, 500), st.floats(-500, 500)),
+    b=st.tuples(st.floats(-500, 500), st.floats(-500, 500)),
+)
+def test_two_free_aircraft_never_pick_the_same_place_with_the_tail_first(xs, a, b):
+    places = {k: (x, y) for k, (x, y, _) in enumerate(xs)}
+    service = {k: s for k, (_, _, s) in enumerate(xs)}
+    pa = select_next(0, a, places, set(), {1: OtherAircraft(1, b, 0.0)}, service_s=service)
+    pb = select_next(1, b, places, set(), {0: OtherAircraft(0, a, 0.0)}, service_s=service)
+    if len(places) >= 2:
+        assert pa is not None or pb is not None
+    if pa is not None and pb is not None:
+        assert pa != pb

@@ -103,6 +103,8 @@ ADDED_KEYS: tuple[tuple[str, ...], ...] = (
     # "Claims given up, and large places in strips"): the paper's by default.
     ("parameters", "agent", "search", "max_place_m2"),
     ("parameters", "agent", "search", "yield_claims"),
+    # The tail first (docs/city.md, "The largest block first"): off by default.
+    ("parameters", "agent", "search", "tail_first"),
 )
 """Paths into ``result.json`` added after the golden files were written: documented
 additions to the parameter echo, not changes of any result (``*``: every list item)."""

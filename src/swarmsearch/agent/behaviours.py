@@ -361,6 +361,7 @@ class SelectNext:
         if choice is None and ctx.config.search_rule == "allocated":
             choice = self._allocated(t, est, places, view)
         if choice is None:
+            speed = min(ctx.config.speed_mps, s.loop_speed_mps)
             choice = select_next(
                 ctx.own_id,
                 est.position[:2],
@@ -369,6 +370,7 @@ class SelectNext:
                 view,
                 t=t,
                 claim_timeout_s=s.claim_timeout_s,
+                service_s=self._loop_times(speed) if s.tail_first else None,
             )
         if choice is None or choice == _WAIT:
             return None  # every open place is someone else's for now: wait and re-check

@@ -133,6 +133,15 @@ class SearchParams:
         search all of it; on the real kilometre that was up to 1000 aircraft-s of a
         mission's search (docs/city.md, the same section). False (default): the
         paper's.
+    tail_first : bool
+        Whether the greedy rule starts the team's tail first: while an open place's
+        search would take at least the team's share of the search time left, the
+        nearest such place is chosen before any nearer one
+        (:func:`~swarmsearch.planning.sequencing.tail_places`; longest processing
+        time first where it matters). The paper's nearest-first order starts a city's
+        largest block late, and one aircraft then searches it while the rest loiter
+        (docs/city.md, "The largest block first"). False (default): the paper's.
+        The allocated rule ignores it (its objective weighs loop times itself).
     """
 
     threshold_m: float = THRESHOLD_HEIGHT_M
@@ -156,6 +165,7 @@ class SearchParams:
     split_min_part_cells: int = DEFAULT_MIN_PART_CELLS
     max_place_m2: float = 0.0
     yield_claims: bool = False
+    tail_first: bool = False
 
     def __post_init__(self) -> None:
         positive(self, "threshold_m", "waypoint_spacing_m", "waypoint_radius_m",
@@ -174,7 +184,7 @@ class SearchParams:
         whole(self, "split_neck_cells")
         whole(self, "split_min_part_cells", minimum=1)
         nonnegative(self, "max_place_m2")
-        flag(self, "yield_claims")
+        flag(self, "yield_claims", "tail_first")
         if 0 < self.max_place_m2 < self.surrender_radius_m**2:
             fail(
                 self,

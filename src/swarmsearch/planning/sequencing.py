@@ -160,6 +160,7 @@ def select_next(
     *,
     t: float = 0.0,
     claim_timeout_s: float = 30.0,
+    service_s: Mapping[int, float] | None = None,
 ) -> int | None:
     """The next place to search, by the greedy-with-exceptions rule, or None.
 
@@ -179,6 +180,13 @@ def select_next(
         Now, seconds (for claim freshness).
     claim_timeout_s : float
         A claim whose report is older than this has lapsed, seconds.
+    service_s : mapping of int to float, optional
+        Each place's search time (its loop or cover), s. Given, the rule puts the
+        team's tail first (:func:`tail_places`): while an open place would outlast
+        the team's share of the work left, the nearest such place is the candidate
+        (with the same two exceptions; another aircraft's choice is judged the same
+        way), and only when every one of them is rejected the nearest of the rest.
+        None (default): the paper's rule.
 
     Returns
     -------
@@ -208,14 +216,63 @@ def select_next(
         for o in others.values()
         if o.choosing and o.claim is None and t - o.report_t <= claim_timeout_s
     ]
+    tail = (
+        set()
+        if service_s is None
+        else tail_places(open_places, held, service_s, others, t=t, claim_timeout_s=claim_timeout_s)
+    )
+    if tail:
+        # The tail first, in order of distance, then the rest (the order of each kept).
+        order = [p for p in order if p in tail] + [p for p in order if p not in tail]
     for place in order:
         if place in held:
             continue  # exception 1: legitimately claimed by another aircraft
         mine = _dist(own, open_places[place])
-        if any(_would_choose(o, place, open_places, held, mine, own_id) for o in free_others):
+        if any(_would_choose(o, place, open_places, held, mine, own_id, tail) for o in free_others):
             continue  # exception 2: another is closer and would choose it too
         return place
     return None
+
+
+def tail_places(
+    open_places: Mapping[int, ArrayLike],
+    held: Mapping[int, int],
+    service_s: Mapping[int, float],
+    others: Mapping[int, OtherAircraft],
+    *,
+    t: float,
+    claim_timeout_s: float,
+) -> set[int]:
+    """The open, unheld places that would outlast the team's share of the work left.
+
+    The work left is the search time of every open place, those held by another
+    aircraft at half theirs (being searched; how far round is not reported), s. The
+    team is own-ship and every aircraft heard within ``claim_timeout_s`` that is in
+    the search phase (free to choose, or holding a claim). A place whose own search
+    takes at least the work left over the team's size cannot end with the rest
+    unless it starts now: started later, it is the mission's tail (a city's largest
+    block, begun when the team is nearly done, is searched by one aircraft while the
+    others loiter). Longest processing time first, the scheduling rule for the
+    makespan, applied only where it matters; alone, a place is the tail only when it
+    is the last.
+
+    >>> places = {0: (0.0, 0.0), 1: (50.0, 0.0), 2: (90.0, 0.0)}
+    >>> mate = OtherAircraft(1, (10.0, 0.0), report_t=0.0)
+    >>> sorted(tail_places(places, {}, {0: 20.0, 1: 30.0, 2: 90.0}, {1: mate},
+    ...                    t=0.0, claim_timeout_s=30.0))     # 90 s >= 140 s / 2
+    [2]
+    >>> tail_places(places, {}, {0: 40.0, 1: 40.0, 2: 40.0}, {1: mate},
+    ...             t=0.0, claim_timeout_s=30.0)
+    set()
+    """
+    team = 1 + sum(
+        1
+        for o in others.values()
+        if t - o.report_t <= claim_timeout_s and (o.choosing or o.claim is not None)
+    )
+    work = sum(float(service_s.get(p, 0.0)) * (0.5 if p in held else 1.0) for p in open_places)
+    share = work / team
+    return {p for p in open_places if p not in held and float(service_s.get(p, 0.0)) >= share > 0.0}
 
 
 def _would_choose(
@@ -225,12 +282,15 @@ def _would_choose(
     held: Mapping[int, int],
     own_distance: float,
     own_id: int,
+    tail: set[int] | frozenset[int] = frozenset(),
 ) -> bool:
     d = _dist(other.position_xy, open_places[place])
     closer = d < own_distance or (d == own_distance and other.aircraft_id < own_id)
     if not closer:
         return False
-    # Its own greedy choice: the nearest open place not held by a third aircraft.
+    # Its own greedy choice: the nearest open place not held by a third aircraft (the
+    # nearest of the tail's, while there is a tail).
     candidates = [p for p in open_places if held.get(p, other.aircraft_id) == other.aircraft_id]
+    candidates = [p for p in candidates if p in tail] or candidates
     nearest = min(candidates, key=lambda p: (_dist(other.position_xy, open_places[p]), p))
     return nearest == place

@@ -22,8 +22,9 @@ searching while mapping (``--search-while-mapping``; an early search is flown in
 so the same surrender test applies), ``+cover`` for the cover search path
 (``search.loop = "cover"``) and ``+giveway`` for waiting aircraft that give way
 (``guidance.give_way_m = 45.72``), ``+fast`` and ``+straights`` for the flight to
-the path and along it at up to the mapping speed; without it, ``--strategy`` with
-each of ``--rules``.
+the path and along it at up to the mapping speed, ``+tail`` (``search.tail_first``)
+and ``+yield`` (``search.yield_claims``); without it, ``--strategy`` with each of
+``--rules``.
 
 Prints one table row per team size and configuration (mean, median and worst find time
 over the buildings and seeds) and the paired differences against the first
@@ -87,11 +88,14 @@ OPTIONS = {
     "giveway": {"guidance.give_way_m": 45.72},
     "fast": {"search.approach": "mapping"},
     "straights": {"search.straights": "mapping"},
+    "tail": {"search.tail_first": True},
+    "yield": {"search.yield_claims": True},
 }
 """Configuration suffixes beside ``+early`` and the parameters each sets (``+giveway``:
 waiting aircraft give way within two separations; ``+fast``: the flight to each search
 path's start at the mapping speed; ``+straights``: the path itself at up to the mapping
-speed between its corners)."""
+speed between its corners; ``+tail``: the team's tail first; ``+yield``: claims given up
+in SEARCH to a teammate that wins them)."""
 
 
 def parse_config(name: str) -> tuple[str, str, bool, dict]:
@@ -251,8 +255,8 @@ def main() -> None:
         "--configs",
         nargs="+",
         default=None,
-        help="configurations STRATEGY/RULE[+early][+cover][+giveway][+fast][+straights] "
-        "(or --strategy, --rules)",
+        help="configurations STRATEGY/RULE[+early][+cover][+giveway][+fast][+straights]"
+        "[+tail][+yield] (or --strategy, --rules)",
     )
     ap.add_argument(
         "--set",

@@ -18,6 +18,7 @@ from swarmsearch.comms.messages import BuildingRecord, ModeReport, StateReport
 from swarmsearch.errors import InputError, ParameterError
 from swarmsearch.experiments.spec import SpecError, load_spec, parse_spec
 from swarmsearch.planning.allocation import (
+    TIME_LIMIT,
     AllocationParams,
     Vehicle,
     allocate,
@@ -112,11 +113,18 @@ def test_a_budget_of_solutions_stops_the_search_the_same_way_on_every_run():
     assert allocate(fleet[:3], small, small_service, speed_mps=4.0).status == "ROUTING_SUCCESS"
 
 
-def test_a_solve_stopped_by_its_clock_gives_no_allocation():
+def test_a_solve_stopped_by_its_clock_gives_no_routes():
     places, service = town(120, seed=5)
     fleet = [Vehicle(k, (10.0 * k, 0.0)) for k in range(8)]
     params = AllocationParams(time_limit_s=1e-4)
-    assert allocate(fleet, places, service, speed_mps=4.0, params=params) is None
+    a = allocate(fleet, places, service, speed_mps=4.0, params=params)
+    assert a.status == TIME_LIMIT and a.done_s == {}
+    assert a.routes == {k: () for k in range(8)}
+    choice, b = select_allocated(
+        0, (0.0, 0.0), places, set(), {}, service, t=0.0, claim_timeout_s=30.0,
+        speed_mps=4.0, params=params,
+    )  # fmt: skip
+    assert choice is None and b.status == TIME_LIMIT
 
 
 def test_searched_and_claimed_places_are_left_out():
@@ -262,6 +270,31 @@ def test_a_tiny_mission_completes_with_the_allocated_rule(tmp_path):
     assert doc["parameters"]["agent"]["search_rule"] == "allocated"
     order = [p for per in doc["search_order"] for p in per]
     assert order and len(order) == len(set(order))
+    solves = doc["allocation"]["solves"]
+    assert len(solves) == 2 and sum(solves) >= len(order)  # a solve per choice at least
+    assert doc["allocation"]["time_limited"] == [0, 0]
+    assert not any("time_limit_s" in note for note in doc["notes"])
+
+
+def test_solves_stopped_by_the_clock_leave_the_choice_to_the_greedy_rule(tmp_path):
+    out = tmp_path / "run"
+    argv = ["run", "--scenario", "tiny", "--aircraft", "2", "--search", "allocated",
+            "--set", "allocation.time_limit_s=1e-6", "--fugitive", "none",
+            "--no-figures", "--quiet", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    doc = json.loads((out / "result.json").read_text())
+    assert doc["outcome"] == "LOITER"  # every building searched all the same
+    block = doc["allocation"]
+    assert block["time_limited"] == block["solves"] and sum(block["solves"]) > 0
+    assert any("allocation.time_limit_s" in note for note in doc["notes"])
+    # The greedy rule's choices: the same search as a greedy run's.
+    greedy = tmp_path / "greedy"
+    argv = ["run", "--scenario", "tiny", "--aircraft", "2", "--fugitive", "none",
+            "--no-figures", "--quiet", "--out", str(greedy)]  # fmt: skip
+    assert main(argv) == 0
+    other = json.loads((greedy / "result.json").read_text())
+    assert "allocation" not in other
+    assert doc["search_order"] == other["search_order"]
 
 
 def test_an_unquoted_search_block_in_a_spec_is_still_the_parameter_block():

@@ -40,7 +40,12 @@ from swarmsearch.agent.search import search_path
 from swarmsearch.agent.search_loop import SearchLoop
 from swarmsearch.comms.messages import BuildingList, BuildingRecord, SearchResult
 from swarmsearch.planning.aimpoint import MappingPlan
-from swarmsearch.planning.allocation import Allocation, loop_time_s, select_allocated
+from swarmsearch.planning.allocation import (
+    TIME_LIMIT,
+    Allocation,
+    loop_time_s,
+    select_allocated,
+)
 from swarmsearch.planning.buildings import (
     DETECTION_METHODS,
     DetectedBuilding,
@@ -404,6 +409,12 @@ class SelectNext:
             speed_mps=speed,
             params=cfg.allocation,
         )
+        if self.allocation is not None:
+            ctx.counters.allocation_solves += 1
+            if self.allocation.status == TIME_LIMIT:
+                ctx.counters.allocation_time_limited += 1
+                self.allocation = None
+                return None  # no routes: the greedy rule decides
         if choice is not None or self.allocation is None:
             self._empty_since = None
             return choice

@@ -43,6 +43,10 @@ class AgentCounters:
         timeout, and every cell of the own sensors was queued for sending again.
     waypoints_skipped : int
         Perimeter-loop waypoints skipped because they could not be reached in time.
+    allocation_solves, allocation_time_limited : int
+        With the allocated search rule: allocations solved, and those the solver's
+        time limit stopped (their choice was the greedy rule's;
+        :class:`~swarmsearch.planning.allocation.AllocationParams`).
     """
 
     scans_inserted: int = 0
@@ -61,6 +65,8 @@ class AgentCounters:
     terrain_log: list[tuple[float, int, int]] = field(default_factory=list)
     places_found_unviewable: int = 0
     waypoints_skipped: int = 0
+    allocation_solves: int = 0
+    allocation_time_limited: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """The totals as plain values (the terrain log as lists)."""

@@ -74,6 +74,7 @@ __all__ = [
     "FIRST_SOLUTIONS",
     "OBJECTIVES",
     "SEARCH_RULES",
+    "TIME_LIMIT",
     "Allocation",
     "AllocationParams",
     "Vehicle",
@@ -91,6 +92,9 @@ SEARCH_RULES = ("greedy", "allocated")
 
 OBJECTIVES = ("latency", "makespan")
 """What an allocation minimises (:attr:`AllocationParams.objective`)."""
+
+TIME_LIMIT = "TIME_LIMIT"
+""":attr:`Allocation.status` of a solve stopped by its time limit (no routes given)."""
 
 FIRST_SOLUTIONS = ("cheapest-arc", "greedy")
 """Where its local search starts (:attr:`AllocationParams.first_solution`)."""
@@ -192,7 +196,8 @@ class Allocation:
         When each place's loop is expected to be done, s from now.
     status : str
         The solver's status name (``ROUTING_SUCCESS`` when it reached its local
-        optimum), or ``"empty"`` when there was nothing to allocate.
+        optimum), ``"empty"`` when there was nothing to allocate, or
+        :data:`TIME_LIMIT` (every route empty) when the time limit stopped it.
     """
 
     routes: dict[int, tuple[int, ...]]
@@ -344,7 +349,9 @@ def allocate(
     Returns
     -------
     Allocation or None
-        None when the solver found no solution within its safety bound.
+        None when the solver found no solution; every route empty and the status
+        :data:`TIME_LIMIT` when ``params.time_limit_s`` stopped the search (what a clock
+        stopped is not the same from run to run: the caller takes the greedy rule).
 
     >>> a = allocate([Vehicle(0, (0.0, 0.0)), Vehicle(1, (100.0, 0.0))],
     ...              {5: (10.0, 0.0), 6: (90.0, 0.0), 7: (95.0, 10.0)}, {}, speed_mps=4.0)
@@ -415,9 +422,12 @@ def allocate(
     else:
         solution = routing.SolveWithParameters(sp)
     status = routing_enums_pb2.RoutingSearchStatus.Value.Name(routing.status())
-    if solution is None or perf_counter() - wall0 >= params.time_limit_s:
-        # No answer, or the safety bound's clock stopped the search where another run
-        # might not have: the caller takes the greedy rule instead.
+    if perf_counter() - wall0 >= params.time_limit_s:
+        # The safety bound's clock stopped the search (before or after a first
+        # solution) where another run might not have: no route, and the caller takes
+        # the greedy rule instead.
+        return Allocation(routes, {}, TIME_LIMIT)
+    if solution is None:
         return None
     done: dict[int, float] = {}
     for k, v in enumerate(fleet):
@@ -514,7 +524,8 @@ def select_allocated(
     choice : int or None
         None when nothing is open, when the own route is empty (the others are
         expected to search every open place sooner), or when the solver failed
-        (``allocation`` is then None too).
+        (``allocation`` is then None too) or reached its time limit (``allocation``'s
+        status is then :data:`TIME_LIMIT`).
     allocation : Allocation or None
 
     >>> places = {0: (0.0, 0.0), 1: (100.0, 0.0), 2: (110.0, 10.0)}

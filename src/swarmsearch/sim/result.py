@@ -173,6 +173,18 @@ class RunResult:
             doc["flight"] = self.flight
         if self.early_searches is not None:
             doc["early_searches"] = self.early_searches
+        allocation = self.allocation_dict()
+        if allocation is not None:
+            doc["allocation"] = allocation
+            if sum(n for n in allocation["time_limited"] if n):
+                doc["notes"] = [
+                    *doc["notes"],
+                    f"the allocated rule's solver reached allocation.time_limit_s "
+                    f"{sum(n for n in allocation['time_limited'] if n)} times (the greedy rule "
+                    "chose then); allocation.first_solution=greedy with a small "
+                    "allocation.max_solutions solves a large town in time "
+                    "(docs/strategies.md, 'At a city's size')",
+                ]
         return doc
 
     def mapping_dict(self) -> dict[str, Any]:
@@ -219,6 +231,25 @@ class RunResult:
                 None if not math.isfinite(rec.min_separation_3d_m) else rec.min_separation_3d_m
             ),
             "time_below_commanded_3d_s": rec.time_below_separation_3d_s,
+        }
+
+    def allocation_dict(self) -> dict[str, Any] | None:
+        """The ``allocation`` block, with the allocated search rule only (None else):
+        per aircraft, the allocations solved and those stopped by the solver's time
+        limit (None for an aircraft whose process was lost)."""
+        rules = {a.config.search_rule for a in self.agents if not getattr(a, "lost", False)}
+        if "allocated" not in rules:
+            return None
+        lost = [getattr(a, "lost", False) for a in self.agents]
+        return {
+            "solves": [
+                None if gone else a.counters.allocation_solves
+                for a, gone in zip(self.agents, lost, strict=True)
+            ],
+            "time_limited": [
+                None if gone else a.counters.allocation_time_limited
+                for a, gone in zip(self.agents, lost, strict=True)
+            ],
         }
 
     def comms_dict(self) -> dict[str, Any]:

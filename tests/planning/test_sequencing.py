@@ -150,3 +150,16 @@ def test_two_free_aircraft_never_pick_the_same_place_with_the_tail_first(xs, a, 
         assert pa is not None or pb is not None
     if pa is not None and pb is not None:
         assert pa != pb
+
+
+def test_the_tail_is_left_to_a_busy_aircraft_that_will_start_it_sooner():
+    # A teammate finishing a short loop beside the long place will be free and there in
+    # under 10 s (at 4 m/s); own-ship would need 25 s: it takes the nearest of the rest.
+    places = {**TAIL_PLACES, 3: (100.0, 20.0)}
+    service = {**TAIL_SERVICE, 3: 4.0}
+    beside = OtherAircraft(2, (100.0, 10.0), report_t=0.0, claim=3, choosing=False)
+    kw = {"t": 1.0, "claim_timeout_s": 30.0, "service_s": service, "speed_mps": 4.0}
+    others = {1: BUSY, 2: beside}
+    assert select_next(0, (0.0, 0.0), places, set(), others, **kw) == 0
+    # Once it is free there, the long place is its choice (still the tail).
+    assert select_next(2, (100.0, 20.0), places, {0, 3}, {1: BUSY}, **kw) == 1

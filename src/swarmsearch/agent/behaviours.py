@@ -376,6 +376,7 @@ class SelectNext:
                 t=t,
                 claim_timeout_s=s.claim_timeout_s,
                 service_s=self._loop_times(speed) if s.tail_first else None,
+                speed_mps=ctx.config.speed_mps if s.approach == "mapping" else speed,
             )
         if choice is None or choice == _WAIT:
             return None  # every open place is someone else's for now: wait and re-check

@@ -161,6 +161,7 @@ def select_next(
     t: float = 0.0,
     claim_timeout_s: float = 30.0,
     service_s: Mapping[int, float] | None = None,
+    speed_mps: float = 4.0,
 ) -> int | None:
     """The next place to search, by the greedy-with-exceptions rule, or None.
 
@@ -186,7 +187,12 @@ def select_next(
         the team's share of the work left, the nearest such place is the candidate
         (with the same two exceptions; another aircraft's choice is judged the same
         way), and only when every one of them is rejected the nearest of the rest.
-        None (default): the paper's rule.
+        A tail place is also left to a busy aircraft that would start it sooner: its
+        claimed place's distance and half that place's search, then the flight on,
+        against own-ship's flight to it, at ``speed_mps``. None (default): the
+        paper's rule.
+    speed_mps : float
+        The flight speed between places, m/s (with ``service_s`` only).
 
     Returns
     -------
@@ -224,14 +230,43 @@ def select_next(
     if tail:
         # The tail first, in order of distance, then the rest (the order of each kept).
         order = [p for p in order if p in tail] + [p for p in order if p not in tail]
+    busy = (
+        _busy_others(others, places, service_s or {}, t, claim_timeout_s, speed_mps) if tail else []
+    )
     for place in order:
         if place in held:
             continue  # exception 1: legitimately claimed by another aircraft
         mine = _dist(own, open_places[place])
         if any(_would_choose(o, place, open_places, held, mine, own_id, tail) for o in free_others):
             continue  # exception 2: another is closer and would choose it too
+        if place in tail and any(
+            ready + _dist(xy, open_places[place]) / speed_mps < mine / speed_mps
+            for xy, ready in busy
+        ):
+            continue  # a busy aircraft will start it sooner: leave it to that one
         return place
     return None
+
+
+def _busy_others(
+    others: Mapping[int, OtherAircraft],
+    places: Mapping[int, ArrayLike],
+    service_s: Mapping[int, float],
+    t: float,
+    claim_timeout_s: float,
+    speed_mps: float,
+) -> list[tuple[ArrayLike, float]]:
+    """Each busy aircraft as (where it will be free, in how many seconds): a fresh
+    claim's place, once the aircraft has flown to it and half its search (how far round
+    it is is not reported), the estimate the allocation makes (``team_vehicles``)."""
+    out = []
+    for o in others.values():
+        c = o.claim
+        if c is None or c not in places or t - o.report_t > claim_timeout_s:
+            continue
+        ready = _dist(o.position_xy, places[c]) / speed_mps + 0.5 * float(service_s.get(c, 0.0))
+        out.append((places[c], ready))
+    return out
 
 
 def tail_places(

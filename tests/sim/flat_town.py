@@ -7,6 +7,15 @@ from collections.abc import Sequence
 Box = tuple[tuple[float, float], tuple[float, float], float]
 """A building: centre (x, y), size (along x, along y) and height, m."""
 
+SEARCH_OPTIONS = {
+    "search.loop": "cover",
+    "search.straights": "mapping",
+    "search.approach": "mapping",
+    "guidance.give_way_m": 45.72,
+}
+"""The search options of the city runs (docs/city.md): a cover flown fast between its
+corners and to its start, waiting aircraft giving way."""
+
 
 def flat_town(
     name: str,

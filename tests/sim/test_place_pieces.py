@@ -7,7 +7,7 @@ import pytest
 from swarmsearch.sim.build import build_simulation
 from swarmsearch.sim.runspec import RunSpec
 
-from .flat_town import flat_town
+from .flat_town import SEARCH_OPTIONS, flat_town
 
 # One block 110 m x 36 m (narrower than the ground estimate's 45 m window), two
 # aircraft: the whole block is one aircraft's search while the other waits.
@@ -15,12 +15,7 @@ BLOCK = flat_town(
     "block", (160.0, 100.0), [((80.0, 50.0), (110.0, 36.0), 8.0)], [(-20.0, -20.0), (-20.0, 5.0)]
 )
 
-OPTIONS = {
-    "search.loop": "cover",
-    "search.straights": "mapping",
-    "search.approach": "mapping",
-    "guidance.give_way_m": 45.72,
-}
+OPTIONS = SEARCH_OPTIONS
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,7 @@ import pytest
 from swarmsearch.sim.build import build_simulation
 from swarmsearch.sim.runspec import RunSpec
 
-from .flat_town import flat_town
+from .flat_town import SEARCH_OPTIONS, flat_town
 
 # A 70 m x 36 m block in the east, six houses in the west, two aircraft: nearest first,
 # the block is left for last (seed 1) and searched by one aircraft while the other,
@@ -19,12 +19,7 @@ TOWN = flat_town(
     + [((x, y), (10.0, 10.0), 7.0) for x in (25.0, 65.0, 105.0) for y in (25.0, 75.0)],
     [(-20.0, -20.0), (-20.0, 5.0)],
 )
-OPTIONS = {
-    "search.loop": "cover",
-    "search.straights": "mapping",
-    "search.approach": "mapping",
-    "guidance.give_way_m": 45.72,
-}
+OPTIONS = SEARCH_OPTIONS
 
 
 @pytest.fixture(scope="module")

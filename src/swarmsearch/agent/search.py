@@ -136,8 +136,9 @@ class SearchParams:
     tail_first : bool
         Whether the greedy rule starts the team's tail first: while an open place's
         search would take at least the team's share of the search time left, the
-        nearest such place is chosen before any nearer one
-        (:func:`~swarmsearch.planning.sequencing.tail_places`; longest processing
+        nearest such place is chosen before any nearer one, unless a busy teammate
+        would start it sooner (:func:`~swarmsearch.planning.sequencing.tail_places`,
+        :func:`~swarmsearch.planning.sequencing.select_next`; longest processing
         time first where it matters). The paper's nearest-first order starts a city's
         largest block late, and one aircraft then searches it while the rest loiter
         (docs/city.md, "The largest block first"). False (default): the paper's.

@@ -163,3 +163,12 @@ def test_the_tail_is_left_to_a_busy_aircraft_that_will_start_it_sooner():
     assert select_next(0, (0.0, 0.0), places, set(), others, **kw) == 0
     # Once it is free there, the long place is its choice (still the tail).
     assert select_next(2, (100.0, 20.0), places, {0, 3}, {1: BUSY}, **kw) == 1
+
+
+def test_a_tail_place_left_to_a_busy_aircraft_is_taken_when_nothing_else_is_open():
+    places = {1: (100.0, 0.0), 3: (100.0, 20.0)}
+    service = {1: 100.0, 3: 4.0}
+    beside = OtherAircraft(2, (100.0, 10.0), report_t=0.0, claim=3, choosing=False)
+    kw = {"t": 1.0, "claim_timeout_s": 30.0, "service_s": service, "speed_mps": 4.0}
+    # Waiting for the busy one would leave own-ship idle: it takes the place itself.
+    assert select_next(0, (0.0, 0.0), places, set(), {2: beside}, **kw) == 1

@@ -187,10 +187,10 @@ def select_next(
         the team's share of the work left, the nearest such place is the candidate
         (with the same two exceptions; another aircraft's choice is judged the same
         way), and only when every one of them is rejected the nearest of the rest.
-        A tail place is also left to a busy aircraft that would start it sooner: its
+        A tail place is also left to a busy aircraft that would start it sooner (its
         claimed place's distance and half that place's search, then the flight on,
-        against own-ship's flight to it, at ``speed_mps``. None (default): the
-        paper's rule.
+        against own-ship's flight to it, at ``speed_mps``) while own-ship has another
+        place to take. None (default): the paper's rule.
     speed_mps : float
         The flight speed between places, m/s (with ``service_s`` only).
 
@@ -233,6 +233,7 @@ def select_next(
     busy = (
         _busy_others(others, places, service_s or {}, t, claim_timeout_s, speed_mps) if tail else []
     )
+    deferred = None  # the first tail place left to a busy aircraft
     for place in order:
         if place in held:
             continue  # exception 1: legitimately claimed by another aircraft
@@ -243,9 +244,12 @@ def select_next(
             ready + _dist(xy, open_places[place]) / speed_mps < mine / speed_mps
             for xy, ready in busy
         ):
-            continue  # a busy aircraft will start it sooner: leave it to that one
+            # A busy aircraft will start it sooner: leave it to that one, if there is
+            # anything else to do (else waiting for it gains nothing).
+            deferred = place if deferred is None else deferred
+            continue
         return place
-    return None
+    return deferred
 
 
 def _busy_others(

@@ -24,6 +24,12 @@ travel over the network. The rule's two exceptions:
 If every candidate is rejected the function returns ``None`` and the aircraft waits
 for the situation to change (an aircraft finishing its search, a claim lapsing).
 Distances are straight-line ground distances to the place's centre, metres.
+
+Beyond the paper, two options of the search (both off by default): :func:`claim_lost`,
+a claim given up in SEARCH to a teammate that wins it (``SearchParams.yield_claims``),
+and the tail first (``select_next(service_s=...)``, :func:`tail_places`,
+``SearchParams.tail_first``): a place that would outlast the team's share of the work
+left is chosen before nearer ones.
 """
 
 from __future__ import annotations

@@ -142,7 +142,9 @@ class SearchParams:
         time first where it matters). The paper's nearest-first order starts a city's
         largest block late, and one aircraft then searches it while the rest loiter
         (docs/city.md, "The largest block first"). False (default): the paper's.
-        The allocated rule ignores it (its objective weighs loop times itself).
+        The allocated rule ignores it (its objective weighs loop times itself). Use it
+        with ``guidance.give_way_m``: a changed order can leave an aircraft waiting in
+        the paper's hover in a searcher's path.
     """
 
     threshold_m: float = THRESHOLD_HEIGHT_M

@@ -45,10 +45,10 @@ sub-searches are bounded by ``lns_time_limit``, are switched off; vehicles are
 ordered by aircraft id and places by id; costs are whole tenths of a second, and the
 solver reads them from a matrix (no Python callback). The ``time_limit_s`` is a
 safety bound only (15 places and 4 aircraft solve in a few milliseconds); a solve
-that reaches it gives no allocation and the caller falls back to the greedy rule (a
-partial solution would depend on the machine's speed). Where inputs differ between
-aircraft (a report a second old), two may choose the same place: the paper's claim
-messages resolve it as in the greedy rule (nearer wins).
+that reaches it gives no routes (status :data:`TIME_LIMIT`) and the caller falls back
+to the greedy rule (a partial solution would depend on the machine's speed). Where
+inputs differ between aircraft (a report a second old), two may choose the same place:
+the paper's claim messages resolve it as in the greedy rule (nearer wins).
 
 OR-Tools is the optional ``alloc`` extra (``pip install 'swarmsearch[alloc]'``); it is
 imported only when an allocation is solved.
@@ -67,7 +67,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.errors import InputError
 from swarmsearch.planning.search_path import path_length_m, perimeter_waypoints
-from swarmsearch.planning.sequencing import OtherAircraft, legitimate_claims
+from swarmsearch.planning.sequencing import OtherAircraft, free_in_s, legitimate_claims
 from swarmsearch.validate import one_of, positive, whole
 
 __all__ = [
@@ -130,8 +130,9 @@ class AllocationParams:
         (the team's inputs disagree, say) takes the greedy rule's choice, s.
     time_limit_s : float
         Safety bound on one solve's wall time, s: a solve that reaches it gives no
-        allocation (the caller takes the greedy rule), since where a clock stopped
-        the search differs from run to run. Not reached on the paper's town.
+        routes (status :data:`TIME_LIMIT`; the caller takes the greedy rule), since
+        where a clock stopped the search differs from run to run. Not reached on the
+        paper's town.
     objective : {"latency", "makespan"}
         What the allocation minimises (module docstring): ``"latency"`` (default), the
         sum of the places' done times, the expected time to find him; ``"makespan"``,
@@ -141,11 +142,13 @@ class AllocationParams:
         ``PATH_CHEAPEST_ARC``, which extends one route at a time and so hands nearly
         every place to the first aircraft; the search repairs that within a few dozen
         moves on the paper's town (15 places, up to 4 aircraft: at most 48 solutions
-        in 30 random cases of that size), not on a city (216 places and 16 aircraft:
-        a makespan of 10,000 s after 2 s of search, 3,200 s after 1,000 moves).
-        ``"greedy"``: the greedy rule's own schedule (:func:`_list_schedule`: the
-        aircraft free first takes the nearest open place), which the search can only
-        improve (on that city: 1,370 s before any move). Use it above a few dozen places.
+        in 30 random cases of that size), not at a city's size (a random 1 km town
+        of 216 places and 16 aircraft, ``benchmarks/bench_allocation.py``: a makespan
+        of 20,800 s at the start, about 10,000 s after 2 s of search, 3,200-3,600 s
+        after 1,000 moves). ``"greedy"``: the greedy rule's own schedule
+        (:func:`_list_schedule`: the aircraft free first takes the nearest open
+        place), which the search can only improve (on that town: 1,450 s before any
+        move). Use it above a few dozen places.
     max_solutions : int
         The local search's budget: it stops after this many solutions (each one an
         improvement on the last), a count no clock moves, so a solve cut short by it is
@@ -296,7 +299,7 @@ def team_vehicles(
         c = claim_of.get(o.aircraft_id)
         if c is not None and c in places:
             xy = (float(places[c][0]), float(places[c][1]))
-            ready = _dist(o.position_xy, xy) / speed_mps + 0.5 * float(service_s.get(c, 0.0))
+            ready = free_in_s(o.position_xy, xy, service_s.get(c, 0.0), speed_mps)
             out.append(Vehicle(o.aircraft_id, xy, ready))
         else:
             out.append(Vehicle(o.aircraft_id, tuple(map(float, o.position_xy)), 0.0))

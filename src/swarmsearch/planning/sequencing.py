@@ -252,10 +252,24 @@ def select_next(
         ):
             # A busy aircraft will start it sooner: leave it to that one, if there is
             # anything else to do (else waiting for it gains nothing).
-            deferred = place if deferred is None else deferred
+            if deferred is None:
+                deferred = place
             continue
         return place
     return deferred
+
+
+def free_in_s(
+    position_xy: ArrayLike, claim_xy: ArrayLike, service_s: float, speed_mps: float
+) -> float:
+    """When an aircraft at ``position_xy`` searching the place at ``claim_xy`` will be
+    free, s from its report: its flight to the place at ``speed_mps`` and half the
+    place's ``service_s`` (how far round it is is not reported).
+
+    >>> free_in_s((0.0, 0.0), (8.0, 0.0), 10.0, 4.0)
+    7.0
+    """
+    return float(_dist(position_xy, claim_xy) / speed_mps + 0.5 * float(service_s))
 
 
 def _busy_others(
@@ -267,15 +281,15 @@ def _busy_others(
     speed_mps: float,
 ) -> list[tuple[ArrayLike, float]]:
     """Each busy aircraft as (where it will be free, in how many seconds): a fresh
-    claim's place, once the aircraft has flown to it and half its search (how far round
-    it is is not reported), the estimate the allocation makes (``team_vehicles``)."""
+    claim's place, at :func:`free_in_s`."""
     out = []
     for o in others.values():
         c = o.claim
         if c is None or c not in places or t - o.report_t > claim_timeout_s:
             continue
-        ready = _dist(o.position_xy, places[c]) / speed_mps + 0.5 * float(service_s.get(c, 0.0))
-        out.append((places[c], ready))
+        out.append(
+            (places[c], free_in_s(o.position_xy, places[c], service_s.get(c, 0.0), speed_mps))
+        )
     return out
 
 

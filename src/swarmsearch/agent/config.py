@@ -86,9 +86,9 @@ class AgentConfig:
         0: none (the grid keeps its prior, camera points aside). No rule of a mission
         reads the grid (detection reads the height map, the foliage rule the echo
         counts), so results are the same without it; what is lost is the 3D model a
-        caller may read from ``Agent.evidence_grid`` afterwards. Its walk is a third
-        of a 16-aircraft city run's search phase (docs/scaling.md, "The evidence grid
-        in a city").
+        caller may read from ``Agent.evidence_grid`` afterwards. In a 16-aircraft
+        city run it is a sixth of the CPU and half the peak memory (docs/scaling.md,
+        "The evidence grid in a city").
     mapping : NavMappingParams
         Navigation-aware mapping (off by default; :mod:`swarmsearch.mapping.registration`).
     nav_accuracy : NavAccuracy

@@ -176,12 +176,13 @@ class RunResult:
         allocation = self.allocation_dict()
         if allocation is not None:
             doc["allocation"] = allocation
-            if sum(n for n in allocation["time_limited"] if n):
+            stopped = sum(n for n in allocation["time_limited"] if n)
+            if stopped:
                 doc["notes"] = [
                     *doc["notes"],
                     f"the allocated rule's solver reached allocation.time_limit_s "
-                    f"{sum(n for n in allocation['time_limited'] if n)} times (the greedy rule "
-                    "chose then); allocation.first_solution=greedy with a small "
+                    f"{stopped} times (the greedy rule chose then); "
+                    "allocation.first_solution=greedy with a small "
                     "allocation.max_solutions solves a large town in time "
                     "(docs/strategies.md, 'At a city's size')",
                 ]
@@ -237,19 +238,12 @@ class RunResult:
         """The ``allocation`` block, with the allocated search rule only (None else):
         per aircraft, the allocations solved and those stopped by the solver's time
         limit (None for an aircraft whose process was lost)."""
-        rules = {a.config.search_rule for a in self.agents if not getattr(a, "lost", False)}
-        if "allocated" not in rules:
+        if all(a.config.search_rule != "allocated" for a in self.agents):
             return None
-        lost = [getattr(a, "lost", False) for a in self.agents]
+        counters = [None if getattr(a, "lost", False) else a.counters for a in self.agents]
         return {
-            "solves": [
-                None if gone else a.counters.allocation_solves
-                for a, gone in zip(self.agents, lost, strict=True)
-            ],
-            "time_limited": [
-                None if gone else a.counters.allocation_time_limited
-                for a, gone in zip(self.agents, lost, strict=True)
-            ],
+            "solves": [None if c is None else c.allocation_solves for c in counters],
+            "time_limited": [None if c is None else c.allocation_time_limited for c in counters],
         }
 
     def comms_dict(self) -> dict[str, Any]:

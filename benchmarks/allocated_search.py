@@ -2,6 +2,7 @@
 
     python benchmarks/allocated_search.py [--aircraft 1 2 4] [--seeds 0 1 2]
                                           [--scenario mckenna] [--out FILE.json]
+                                          [--speed-fts 20] [--max-time 1800] [--workers 1]
                                           [--strategy voronoi] [--rules greedy allocated]
                                           [--configs voronoi/greedy voronoi/greedy+early
                                                      partition/allocated+early ...]
@@ -39,10 +40,12 @@ import json
 import math
 import statistics
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 
 from swarmsearch.agent.modes import Mode
 from swarmsearch.cli.mission import parse_settings
+from swarmsearch.paper import FT_M
 from swarmsearch.sim.build import build_simulation
 from swarmsearch.sim.runspec import RunSpec
 
@@ -126,9 +129,12 @@ def one(
     strategy: str = "voronoi",
     early: bool = False,
     overrides: dict | None = None,
+    speed_fts: float = 20.0,
+    max_time_s: float = 1800.0,
 ) -> dict:
     spec = RunSpec(scenario=scenario, aircraft=aircraft, seed=seed, search=rule,
-                   strategy=strategy, search_while_mapping=early)  # fmt: skip
+                   strategy=strategy, search_while_mapping=early,
+                   speed_mps=speed_fts * FT_M, max_time_s=max_time_s)  # fmt: skip
     if overrides:
         spec = spec.with_overrides(overrides)
     spots, radius = spots_for(spec)
@@ -138,6 +144,8 @@ def one(
     wall = time.perf_counter()
     d = sim.run().to_dict()
     return {
+        "scenario": scenario,
+        "speed_fts": speed_fts,
         "aircraft": aircraft,
         "search": rule,
         "strategy": strategy,
@@ -153,6 +161,10 @@ def one(
         "separation_min_m": d["separation"]["min_m"],
         "early_searches": sum(len(x) for x in d.get("early_searches") or ()),
     }
+
+
+def _one_job(job: tuple) -> dict:
+    return one(*job)
 
 
 def check(scenario: str, rows: list[dict], n: int) -> None:
@@ -265,6 +277,9 @@ def main() -> None:
         metavar="NAME=VALUE",
         help="a dotted parameter of every run, e.g. early_search.max_share=1 (read as run --set)",
     )
+    ap.add_argument("--speed-fts", type=float, default=20.0, help="search and mapping speed")
+    ap.add_argument("--max-time", type=float, default=1800.0, help="simulated s a mission may fly")
+    ap.add_argument("--workers", type=int, default=1, help="missions flown at once (processes)")
     ap.add_argument("--out", default=None, help="write every find time here (JSON)")
     ap.add_argument("--check", type=int, default=0, help="fly this many placed runs to compare")
     ap.add_argument("--table", default=None, help="only print the table of this JSON file")
@@ -279,18 +294,33 @@ def main() -> None:
         else [(args.strategy, rule, False, {}) for rule in args.rules]
     )
     sets = parse_settings(args.set)
+    jobs = [
+        (
+            args.scenario,
+            n,
+            rule,
+            seed,
+            strategy,
+            early,
+            {**sets, **own},
+            args.speed_fts,
+            args.max_time,
+        )
+        for seed in args.seeds
+        for n in args.aircraft
+        for strategy, rule, early, own in configs
+    ]
     rows: list[dict] = []
-    for seed in args.seeds:
-        for n in args.aircraft:
-            for strategy, rule, early, own in configs:
-                rows.append(one(args.scenario, n, rule, seed, strategy, early, {**sets, **own}))
-                r = rows[-1]
-                print(f"seed {seed}, {n} aircraft, {label(r)}: {r['outcome']} at "
-                      f"{r['loiter_time_s']:.1f} s, mapping {r['mapping_time_s']:.1f} s, "
-                      f"{len(r['found'])} found, wall {r['wall_s']:.0f} s", flush=True)  # fmt: skip
-                if args.out:
-                    with open(args.out, "w") as fh:
-                        json.dump(rows, fh, indent=1)
+    with ProcessPoolExecutor(args.workers) as pool:
+        # In the jobs' order, so the file and the table do not depend on the workers.
+        for r in pool.map(_one_job, jobs):
+            rows.append(r)
+            print(f"seed {r['seed']}, {r['aircraft']} aircraft, {label(r)}: {r['outcome']} at "
+                  f"{r['loiter_time_s']:.1f} s, mapping {r['mapping_time_s']} s, "
+                  f"{len(r['found'])} found, wall {r['wall_s']:.0f} s", flush=True)  # fmt: skip
+            if args.out:
+                with open(args.out, "w") as fh:
+                    json.dump(rows, fh, indent=1)
     table(rows)
     if args.check:
         check(args.scenario, rows, args.check)

@@ -3,6 +3,7 @@
     python benchmarks/moving_fugitive.py [--speeds 0.5 1.5 3] [--seeds 0 1 2 3 4]
                                          [--rate 0.008333] [--aircraft 2]
                                          [--scenario mckenna] [--max-time 900]
+                                         [--speed-fts 20]
                                          [--jobs 2] [--static] [--out FILE.json]
 
 Each run flies ``--fugitive-moves`` (docs/fugitive.md) with the scenario's ``[fugitive]``
@@ -26,14 +27,15 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 
+from swarmsearch.paper import FT_M
 from swarmsearch.sim.build import build_simulation, load_world
 from swarmsearch.sim.runspec import RunSpec
 
 
-def one(job: tuple[str, int, float | None, float | None, int, float]) -> dict:
-    """One run: (scenario, seed, speed m/s or None for the paper's fugitive, rate,
-    aircraft, max time s) -> its row."""
-    scenario, seed, speed, rate, aircraft, max_time = job
+def one(job: tuple[str, int, float | None, float | None, int, float, float]) -> dict:
+    """One run: (scenario, seed, his speed m/s or None for the paper's fugitive, rate,
+    aircraft, max time s, the team's speed m/s) -> its row."""
+    scenario, seed, speed, rate, aircraft, max_time, team_mps = job
     world = load_world(scenario)
     moves = speed is not None
     if moves:
@@ -42,7 +44,12 @@ def one(job: tuple[str, int, float | None, float | None, int, float]) -> dict:
             f = replace(f, move_rate_per_s=rate)
         world = replace(world, scenario=replace(world.scenario, fugitive=f))
     spec = RunSpec(
-        scenario=scenario, aircraft=aircraft, seed=seed, fugitive_moves=moves, max_time_s=max_time
+        scenario=scenario,
+        aircraft=aircraft,
+        seed=seed,
+        fugitive_moves=moves,
+        max_time_s=max_time,
+        speed_mps=team_mps,
     )
     wall = time.perf_counter()
     d = build_simulation(spec, world=world).run().to_dict()
@@ -52,6 +59,8 @@ def one(job: tuple[str, int, float | None, float | None, int, float]) -> dict:
     return {
         "seed": seed,
         "speed_mps": speed,
+        "aircraft": aircraft,
+        "team_speed_mps": team_mps,
         "rate_per_s": m.get("move_rate_per_s"),
         "outcome": d["outcome"],
         "found": d["fugitive"]["found_time_s"] is not None,
@@ -94,13 +103,14 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     ap.add_argument("--rate", type=float, default=None, help="decisions per s (default: scenario)")
     ap.add_argument("--max-time", type=float, default=900.0)
+    ap.add_argument("--speed-fts", type=float, default=20.0, help="the team's speed, ft/s")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--static", action="store_true", help="add the paper's fugitive")
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
     speeds: list[float | None] = [*([None] if args.static else []), *args.speeds]
     jobs = [
-        (args.scenario, seed, v, args.rate, args.aircraft, args.max_time)
+        (args.scenario, seed, v, args.rate, args.aircraft, args.max_time, args.speed_fts * FT_M)
         for v in speeds
         for seed in args.seeds
     ]
@@ -111,8 +121,8 @@ def main() -> None:
     else:
         rows = [one(j) for j in jobs]
     print(
-        f"{args.scenario}, {args.aircraft} aircraft, seeds {args.seeds}, "
-        f"max time {args.max_time:g} s, rate {args.rate or 'scenario'}"
+        f"{args.scenario}, {args.aircraft} aircraft at {args.speed_fts:g} ft/s, "
+        f"seeds {args.seeds}, max time {args.max_time:g} s, rate {args.rate or 'scenario'}"
     )
     print(
         f"{'speed m/s':>10} {'runs':>5} {'found':>6} {'median s':>9} {'worst s':>8} "

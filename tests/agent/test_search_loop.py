@@ -27,7 +27,7 @@ def test_full_speed_toward_a_middle_waypoint_and_advance_within_the_radius():
     v = lp.velocity(2.0, np.array([1.0, -3.0]), 3.0, braking_accel_mps2=1.2)  # within 4 m
     assert lp.waypoint == 1 and lp.since == 2.0
     np.testing.assert_allclose(v, 3.0 * np.array([19.0, 3.0]) / np.hypot(19.0, 3.0))
-    assert not lp.done(np.array([20.0, 0.0]))  # a middle waypoint does not end the loop
+    assert not lp.done(np.array([20.0, 0.0]), 2.0)  # a middle waypoint does not end the loop
 
 
 def test_the_last_waypoint_is_braked_into_and_ends_the_loop():
@@ -38,7 +38,18 @@ def test_the_last_waypoint_is_braked_into_and_ends_the_loop():
     near = np.array([20.0, 19.0])
     slow = lp.velocity(3.0, near, 3.0, braking_accel_mps2=1.2)
     assert 0.0 <= slow[1] < 3.0 and abs(slow[0]) < 1e-12  # braking: slower than cruise
-    assert lp.done(near) and not lp.done(np.array([20.0, 10.0]))
+    assert lp.done(near, 3.0) and not lp.done(np.array([20.0, 10.0]), 3.0)
+
+
+def test_a_loop_is_not_over_at_the_instant_it_began():
+    # A cover path of one point the aircraft is already at: done only at a later
+    # plan update, so the aircraft is seen in SEARCH (the fugitive's surrender test).
+    c = AgentCounters()
+    here = np.array([5.0, 5.0])
+    lp = SearchLoop(here[None, :].copy(), 10.0, SearchParams(loop="cover"), c)
+    lp.velocity(10.0, here, 3.0, braking_accel_mps2=1.2)
+    assert not lp.done(here, 10.0)
+    assert lp.done(here, 11.0) and c.waypoints_skipped == 0
 
 
 def test_a_waypoint_not_reached_in_time_is_skipped_and_counted():
@@ -53,7 +64,7 @@ def test_a_waypoint_not_reached_in_time_is_skipped_and_counted():
     v = lp.velocity(32.0, far, 3.0, braking_accel_mps2=1.2)
     assert c.waypoints_skipped == 3 and lp.waypoint == len(PATH)
     np.testing.assert_array_equal(v, [0.0, 0.0])
-    assert lp.done(far)
+    assert lp.done(far, 32.0)
     np.testing.assert_array_equal(lp.velocity(40.0, far, 3.0, braking_accel_mps2=1.2), [0, 0])
     assert c.waypoints_skipped == 3
 
@@ -76,7 +87,7 @@ def test_a_cover_waypoint_is_allowed_its_flight_before_it_is_skipped():
                     braking_accel_mps2=1.2)  # fmt: skip
     assert c.waypoints_skipped == 3 and lp.waypoint == len(PATH)
     np.testing.assert_array_equal(v, [0.0, 0.0])
-    assert lp.done(far)
+    assert lp.done(far, 200.0)
     np.testing.assert_array_equal(lp.velocity(400.0, far, 3.0, braking_accel_mps2=1.2), [0, 0])
     assert c.waypoints_skipped == 3
 
@@ -89,7 +100,7 @@ def test_a_far_first_cover_waypoint_is_not_skipped_on_the_way_to_it(shape):
     lp, c = loop(loop=shape)
     p = np.array([-100.0, 0.0])
     t = 0.0
-    while not lp.done(p) and t < 60.0:
+    while not lp.done(p, t) and t < 60.0:
         v = lp.velocity(t, p, 4.0, braking_accel_mps2=1.2)
         p = p + 0.5 * v * (0.0 if 10.0 <= t < 20.0 else 1.0) * 2  # held 10 s on the way
         t += 1.0

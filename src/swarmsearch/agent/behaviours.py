@@ -481,7 +481,7 @@ class Search:
             lost = self._lost(t, est)
             if lost is not None:
                 return lost
-        if mission.loop is None or not mission.loop.done(est.position[:2]):
+        if mission.loop is None or not mission.loop.done(est.position[:2], t):
             return None
         done = mission.claim
         assert done is not None

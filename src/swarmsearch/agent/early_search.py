@@ -353,7 +353,7 @@ class EarlySearch:
                     Mode.MAP, f"early search at ({x:.1f}, {y:.1f}) m left to aircraft "
                     f"{o.aircraft_id}"
                 )  # fmt: skip
-        if mission.loop is None or not mission.loop.done(est.position[:2]):
+        if mission.loop is None or not mission.loop.done(est.position[:2], t):
             return None
         started = rec.t
         self._end(t)

@@ -3,7 +3,10 @@
 A loop is flown at full speed between waypoints and braked into the last one. A
 waypoint not reached within ``SearchParams.waypoint_timeout_s`` (on a cover path:
 beyond the straight flight to it) is skipped (another aircraft holding over it, say),
-so every loop ends in bounded time.
+so every loop ends in bounded time. A loop is never over at the instant it began: a
+cover path of one point that the aircraft is already at would otherwise be searched
+between two simulation steps, in SEARCH for no time, where no fugitive's surrender test
+(an aircraft in SEARCH within his radius) could see it.
 """
 
 from __future__ import annotations
@@ -29,7 +32,8 @@ class SearchLoop:
     path : ndarray of shape (K, 2)
         The loop's waypoints, metres (:func:`swarmsearch.planning.search_path.perimeter_waypoints`).
     t : float
-        When the loop starts, s (the first waypoint's clock starts then).
+        When the loop starts, s (the first waypoint's clock starts then; the loop is
+        not over before a later ``t``).
     params : SearchParams
     counters : AgentCounters
         Where skipped waypoints are counted.
@@ -48,7 +52,7 @@ class SearchLoop:
     >>> loop = SearchLoop(np.array([[0.0, 0.0], [10.0, 0.0]]), 0.0, SearchParams(), AgentCounters())
     >>> loop.velocity(1.0, np.array([0.0, 0.5]), 3.0, braking_accel_mps2=1.2).round(3).tolist()
     [2.996, -0.15]
-    >>> loop.done(np.array([9.0, 0.0]))
+    >>> loop.done(np.array([9.0, 0.0]), 1.0)
     True
     """
 
@@ -60,6 +64,7 @@ class SearchLoop:
         self.counters = counters
         self.waypoint = 0
         self.since = t
+        self.start_t = t
         self.allowed_s: float | None = None
         self._profile: tuple[tuple[float, float, float], NDArray[np.float64]] | None = None
 
@@ -147,8 +152,18 @@ class SearchLoop:
         d = math.dist(p, self.path[self.waypoint])
         return self.params.waypoint_timeout_s + (d / speed if speed > 0 else 0.0)
 
-    def done(self, p: NDArray[np.float64]) -> bool:
-        """Whether the loop is over: at the last waypoint from ``p`` (2,) m, or past it."""
+    def done(self, p: NDArray[np.float64], t: float) -> bool:
+        """Whether the loop is over at ``t`` s: at the last waypoint from ``p`` (2,) m, or
+        past it, and later than it began.
+
+        Not at the instant it began, even at its only waypoint: a mode's plan may enter
+        SEARCH and see the loop done in the same update, so the aircraft would have
+        been in SEARCH for no simulated time and the place reported searched unseen by
+        the fugitive (2026-12-25: eight aircraft at 30 ft/s, seed 3, a house
+        early-searched this way while he hid in it). So it is flown at least until the
+        next plan update (``plan_rate_hz``: 1 s)."""
+        if t <= self.start_t:
+            return False
         path = self.path
         if self.waypoint >= len(path):  # the last waypoint was skipped
             return True

@@ -4,6 +4,7 @@
                                           [--scenario mckenna] [--out FILE.json]
                                           [--speed-fts 20] [--max-time 1800] [--workers 1]
                                           [--strategy voronoi] [--rules greedy allocated]
+                                          [--loss P]
                                           [--configs voronoi/greedy voronoi/greedy+early
                                                      partition/allocated+early ...]
 
@@ -131,10 +132,11 @@ def one(
     overrides: dict | None = None,
     speed_fts: float = 20.0,
     max_time_s: float = 1800.0,
+    loss: float | None = None,
 ) -> dict:
     spec = RunSpec(scenario=scenario, aircraft=aircraft, seed=seed, search=rule,
                    strategy=strategy, search_while_mapping=early,
-                   speed_mps=speed_fts * FT_M, max_time_s=max_time_s)  # fmt: skip
+                   speed_mps=speed_fts * FT_M, max_time_s=max_time_s, loss=loss)  # fmt: skip
     if overrides:
         spec = spec.with_overrides(overrides)
     spots, radius = spots_for(spec)
@@ -146,6 +148,7 @@ def one(
     return {
         "scenario": scenario,
         "speed_fts": speed_fts,
+        "loss": loss,
         "aircraft": aircraft,
         "search": rule,
         "strategy": strategy,
@@ -173,7 +176,8 @@ def check(scenario: str, rows: list[dict], n: int) -> None:
         b = int(next(iter(r["found"])))
         spec = RunSpec(scenario=scenario, aircraft=r["aircraft"], seed=r["seed"],
                        search=r["search"], strategy=r["strategy"],
-                       search_while_mapping=bool(r.get("early")), fugitive=b)  # fmt: skip
+                       search_while_mapping=bool(r.get("early")), fugitive=b,
+                       speed_mps=r.get("speed_fts", 20.0) * FT_M, loss=r.get("loss"))  # fmt: skip
         spec = spec.with_overrides(r.get("overrides") or {})
         d = build_simulation(spec).run().to_dict()
         print(f"check: {r['aircraft']} aircraft, {label(r)}, seed {r['seed']}, building {b}: "
@@ -279,6 +283,7 @@ def main() -> None:
     )
     ap.add_argument("--speed-fts", type=float, default=20.0, help="search and mapping speed")
     ap.add_argument("--max-time", type=float, default=1800.0, help="simulated s a mission may fly")
+    ap.add_argument("--loss", type=float, default=None, help="frame loss (default: the preset's)")
     ap.add_argument("--workers", type=int, default=1, help="missions flown at once (processes)")
     ap.add_argument("--out", default=None, help="write every find time here (JSON)")
     ap.add_argument("--check", type=int, default=0, help="fly this many placed runs to compare")
@@ -305,6 +310,7 @@ def main() -> None:
             {**sets, **own},
             args.speed_fts,
             args.max_time,
+            args.loss,
         )
         for seed in args.seeds
         for n in args.aircraft

@@ -46,9 +46,8 @@ from dataclasses import replace
 
 from swarmsearch.agent.modes import Mode
 from swarmsearch.cli.mission import parse_settings
-from swarmsearch.paper import FT_M
 from swarmsearch.sim.build import build_simulation
-from swarmsearch.sim.runspec import RunSpec
+from swarmsearch.sim.runspec import RunSpec, speed_mps
 
 
 class FindTimes:
@@ -136,7 +135,8 @@ def one(
 ) -> dict:
     spec = RunSpec(scenario=scenario, aircraft=aircraft, seed=seed, search=rule,
                    strategy=strategy, search_while_mapping=early,
-                   speed_mps=speed_fts * FT_M, max_time_s=max_time_s, loss=loss)  # fmt: skip
+                   speed_mps=speed_mps(fts=speed_fts), max_time_s=max_time_s,
+                   loss=loss)  # fmt: skip
     if overrides:
         spec = spec.with_overrides(overrides)
     spots, radius = spots_for(spec)
@@ -148,6 +148,7 @@ def one(
     return {
         "scenario": scenario,
         "speed_fts": speed_fts,
+        "max_time_s": max_time_s,
         "loss": loss,
         "aircraft": aircraft,
         "search": rule,
@@ -177,7 +178,8 @@ def check(scenario: str, rows: list[dict], n: int) -> None:
         spec = RunSpec(scenario=scenario, aircraft=r["aircraft"], seed=r["seed"],
                        search=r["search"], strategy=r["strategy"],
                        search_while_mapping=bool(r.get("early")), fugitive=b,
-                       speed_mps=r.get("speed_fts", 20.0) * FT_M, loss=r.get("loss"))  # fmt: skip
+                       speed_mps=speed_mps(fts=r.get("speed_fts", 20.0)),
+                       max_time_s=r.get("max_time_s", 1800.0), loss=r.get("loss"))  # fmt: skip
         spec = spec.with_overrides(r.get("overrides") or {})
         d = build_simulation(spec).run().to_dict()
         print(f"check: {r['aircraft']} aircraft, {label(r)}, seed {r['seed']}, building {b}: "

@@ -27,9 +27,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 
-from swarmsearch.paper import FT_M
 from swarmsearch.sim.build import build_simulation, load_world
-from swarmsearch.sim.runspec import RunSpec
+from swarmsearch.sim.runspec import RunSpec, speed_mps
 
 
 def one(job: tuple[str, int, float | None, float | None, int, float, float]) -> dict:
@@ -109,8 +108,9 @@ def main() -> None:
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
     speeds: list[float | None] = [*([None] if args.static else []), *args.speeds]
+    team_mps = speed_mps(fts=args.speed_fts)
     jobs = [
-        (args.scenario, seed, v, args.rate, args.aircraft, args.max_time, args.speed_fts * FT_M)
+        (args.scenario, seed, v, args.rate, args.aircraft, args.max_time, team_mps)
         for v in speeds
         for seed in args.seeds
     ]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from swarmsearch.agent import Agent, AgentConfig, Mode
 from swarmsearch.agent import behaviours as bh
@@ -13,6 +14,7 @@ from swarmsearch.comms.codec import Decoder, encode
 from swarmsearch.comms.messages import (
     BuildingList,
     BuildingRecord,
+    ModeReport,
     SearchClaim,
     SearchResult,
     StateReport,
@@ -167,3 +169,43 @@ def test_a_search_is_kept_against_a_farther_claimant_and_within_the_margin_by_id
     assert level.claim != 0
     low = _searching_with_a_rival((15.0, 3.0), yield_claims=True, own_id=0)
     assert low.mode is Mode.SEARCH and low.claim == 0
+
+
+def _waiting_behind_a_free_teammate(claim: int | None) -> tuple[Agent, list[float]]:
+    """Aircraft 1 at (5, 5) in SELECT_NEXT with building 0 (centre (15, 30)) open; aircraft
+    0, nearer it at (15, 28), reports itself choosing every second (claiming ``claim``)
+    and never takes the place (its picture has it searched). Returns the agent and the
+    times it planned while still waiting."""
+    cfg = AgentConfig(
+        aircraft_id=1, team_size=2, area_min=(0.0, 0.0), area_max=(60.0, 60.0), speed_mps=5.0
+    )
+    a = Agent(cfg)
+    a.sense(0.0, State(position=[5.0, 5.0, 22.86]))
+    a.mode = Mode.SELECT_NEXT
+    a.mission.buildings = [bh.from_record(r, a.map_grid.cell_area) for r in records(1)]
+    waited = []
+    for k in range(1, 60):
+        t = float(k)
+        mode = "SELECT_NEXT" if claim is None else "SEARCH"
+        frames = encode(StateReport(0, 3 * k, t, (15.0, 28.0, 22.86), (0.0, 0.0, 0.0), 0.0))
+        frames += encode(ModeReport(0, 3 * k + 1, t, mode))
+        if claim is not None:
+            frames += encode(SearchClaim(0, 3 * k + 2, t, claim))
+        a.receive(t, frames)
+        a.sense(t + 0.5, State(position=[5.0, 5.0, 22.86]))
+        a.plan(t + 0.5)
+        if a.mode is not Mode.SELECT_NEXT:
+            break
+        waited.append(t + 0.5)
+    return a, waited
+
+
+def test_a_place_left_to_a_free_teammate_that_never_takes_it_is_taken_after_the_timeout():
+    a, waited = _waiting_behind_a_free_teammate(claim=None)
+    timeout = a.config.search.claim_timeout_s
+    # Exception 2 holds for the claim timeout from the first wait, then lapses.
+    assert waited[0] == 1.5 and waited[-1] == pytest.approx(1.5 + timeout - 1.0)
+    assert a.mode is Mode.SEARCH and a.claim == 0
+    # A place the teammate claims stays its own, however long the wait.
+    b, waited = _waiting_behind_a_free_teammate(claim=0)
+    assert b.mode is Mode.SELECT_NEXT and len(waited) == 59

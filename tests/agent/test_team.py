@@ -108,3 +108,20 @@ def test_other_ship_record():
     assert ship.heard_t == -np.inf and ship.mapping
     ship.mode = "SEARCH"
     assert not ship.mapping
+
+
+def test_a_claim_is_dropped_when_its_holder_reports_choosing_again():
+    # The release (a claim of no place) is sent once and may be lost; the holder's
+    # mode is repeated every second, and an aircraft choosing holds no claim.
+    team = Team()
+    team.hear(1.0, state(1, 1.0, (0.0, 0.0)))
+    team.hear(1.2, SearchClaim(1, 2, 1.2, 7))
+    team.hear(1.3, ModeReport(1, 1, 1.0, "SELECT_NEXT"))  # from before the claim, late
+    assert team[1].claim == 7 and team[1].claim_t == 1.2
+    team.hear(9.0, ModeReport(1, 3, 9.0, "SEARCH"))  # searching: it holds
+    assert team[1].claim == 7
+    team.hear(12.0, ModeReport(1, 4, 12.0, "SELECT_NEXT"))  # its release was lost
+    assert team[1].claim is None and team.sequencing_view()[1].claim is None
+    team.hear(13.0, SearchClaim(1, 5, 13.0, 8))
+    team.hear(13.0, ModeReport(1, 6, 13.0, "SEARCH"))
+    assert team[1].claim == 8

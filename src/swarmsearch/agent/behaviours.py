@@ -336,6 +336,7 @@ class SelectNext:
         self.allocation: Allocation | None = None
         self._loops: tuple[object, dict[int, float]] | None = None  # (buildings, loop s)
         self._empty_since: float | None = None  # own route empty while places are open
+        self._deferred_since: float | None = None  # waiting with an unclaimed place open
 
     def plan(self, t: float, est: State) -> Change | None:
         ctx, mission, s = self.ctx, self.ctx.mission, self.ctx.config.search
@@ -349,6 +350,7 @@ class SelectNext:
             mission.searched -= again
             mission.reopens += len(again)
         if mission.searched >= set(places):
+            self._deferred_since = None
             return Change(
                 Mode.LOITER, f"all {len(places)} hiding places searched, fugitive not found"
             )
@@ -366,27 +368,61 @@ class SelectNext:
         if choice is None and ctx.config.search_rule == "allocated":
             choice = self._allocated(t, est, places, view)
         if choice is None:
-            speed = min(ctx.config.speed_mps, s.loop_speed_mps)
-            choice = select_next(
-                ctx.own_id,
-                est.position[:2],
-                places,
-                mission.searched,
-                view,
-                t=t,
-                claim_timeout_s=s.claim_timeout_s,
-                service_s=self._loop_times(speed) if s.tail_first else None,
-                speed_mps=ctx.config.speed_mps if s.approach == "mapping" else speed,
-            )
+            choice = self._greedy(t, est, places, view)
+        if (choice is None or choice == _WAIT) and self._deferred_long(t, est, places, view):
+            choice = self._greedy(t, est, places, view, defer_to_free=False)
         if choice is None or choice == _WAIT:
             return None  # every open place is someone else's for now: wait and re-check
         self._empty_since = None  # (a stall ends with a choice, whichever rule made it)
+        self._deferred_since = None
         b = next(b for b in mission.buildings if b.id == choice)
         path = search_path(b, s, est.position[:2])
         mission.loop = SearchLoop(path, t, s, ctx.counters)
         mission.claim = choice
         mission.search_order.append(choice)
         return Change(Mode.SEARCH, f"searching building {choice}")
+
+    def _greedy(
+        self, t: float, est: State, places: dict, view: dict, *, defer_to_free: bool = True
+    ) -> int | None:
+        """The paper's greedy-with-exceptions choice (:func:`select_next`)."""
+        ctx, s = self.ctx, self.ctx.config.search
+        speed = min(ctx.config.speed_mps, s.loop_speed_mps)
+        return select_next(
+            ctx.own_id,
+            est.position[:2],
+            places,
+            ctx.mission.searched,
+            view,
+            t=t,
+            claim_timeout_s=s.claim_timeout_s,
+            service_s=self._loop_times(speed) if s.tail_first else None,
+            speed_mps=ctx.config.speed_mps if s.approach == "mapping" else speed,
+            defer_to_free=defer_to_free,
+        )
+
+    def _deferred_long(self, t: float, est: State, places: dict, view: dict) -> bool:
+        """Whether the own-ship has waited ``search.claim_timeout_s`` while an open place
+        no claim holds was left to a free teammate (exception 2): the deferral lapses.
+
+        Left to itself, the rule's exception 2 waits for a teammate it predicts will
+        take the place; when the two pictures differ (the place's result reached the
+        teammate but not the own-ship: at 50 % frame loss, one receiver in eight misses
+        all three sends) the teammate never does, and the team waits for ever. A
+        deferral is then treated as the claim it stands for, and lapses as a silent
+        claim does. With the pictures agreeing, the teammate claims within a plan
+        update or two, far inside the timeout: the paper's rule is unchanged there.
+        """
+        s, mission = self.ctx.config.search, self.ctx.mission
+        held = legitimate_claims(
+            self.ctx.own_id, est.position[:2], places, view, t=t, claim_timeout_s=s.claim_timeout_s
+        )
+        if not set(places) - mission.searched - set(held):
+            self._deferred_since = None  # every open place is claimed: a real wait
+            return False
+        if self._deferred_since is None:
+            self._deferred_since = t
+        return t - self._deferred_since >= s.claim_timeout_s
 
     def _allocated(self, t: float, est: State, places: dict, view: dict) -> int | None:
         """The allocated rule's choice; None to fall back to the greedy rule below.

@@ -41,7 +41,12 @@ class OtherShip:
     mode : str or None
         Its last reported mode (a :class:`~swarmsearch.agent.modes.Mode` value).
     claim : int or None
-        The hiding place it claims; dropped when it reports a mode outside the search.
+        The hiding place it claims; dropped when it reports a mode outside the search,
+        or SELECT_NEXT at or after the claim's time (an aircraft choosing holds no
+        claim: its one release, ``SearchClaim`` with no place, may have been lost,
+        while its mode is repeated every second).
+    claim_t : float or None
+        The time of the ``SearchClaim`` that set ``claim``, s (its sender's).
     aimpoint_xy : ndarray of shape (2,) or None
         The mapping aimpoint it announced last, m.
     aimpoint_t : float or None
@@ -60,6 +65,7 @@ class OtherShip:
     state_t: float | None = None
     mode: str | None = None
     claim: int | None = None
+    claim_t: float | None = None
     aimpoint_xy: NDArray[np.float64] | None = None
     aimpoint_t: float | None = None
     seq: int | None = None
@@ -132,12 +138,16 @@ class Team:
             self._located.setdefault(sender, ship)
         elif isinstance(m, msg.ModeReport):
             ship.mode = m.mode
-            if m.mode not in SEARCH_MODES:
+            if m.mode not in SEARCH_MODES or (
+                m.mode == "SELECT_NEXT" and (ship.claim_t is None or m.t >= ship.claim_t)
+            ):
+                # Choosing means holding nothing; a report from before the claim (late
+                # on the air) does not undo it.
                 ship.claim = None
         elif isinstance(m, msg.MappingAimpoint):
             ship.aimpoint_xy, ship.aimpoint_t = np.array(m.xy, dtype=float), m.t
         elif isinstance(m, msg.SearchClaim):
-            ship.claim = m.building_id
+            ship.claim, ship.claim_t = m.building_id, m.t
 
     def restarted(self, m: msg.Message) -> bool:
         """Whether ``m`` looks like the first words of a restarted sender (before hearing it).

@@ -168,6 +168,7 @@ def select_next(
     claim_timeout_s: float = 30.0,
     service_s: Mapping[int, float] | None = None,
     speed_mps: float = 4.0,
+    defer_to_free: bool = True,
 ) -> int | None:
     """The next place to search, by the greedy-with-exceptions rule, or None.
 
@@ -199,6 +200,14 @@ def select_next(
         place to take. None (default): the paper's rule.
     speed_mps : float
         The flight speed between places, m/s (with ``service_s`` only).
+    defer_to_free : bool
+        Whether exception 2 applies (default: the paper's rule). False: a place no
+        claim holds is taken even where a free aircraft is closer. For the caller
+        whose deferral has come to nothing: exception 2 is a prediction from the
+        own picture, and a teammate that believes the place searched (its result
+        lost on the way here) never takes it, so the own-ship would wait for ever
+        (:class:`~swarmsearch.agent.behaviours.SelectNext` lets it lapse as a
+        claim does).
 
     Returns
     -------
@@ -216,6 +225,8 @@ def select_next(
     >>> other = OtherAircraft(1, (95.0, 5.0), report_t=0.0, claim=None)
     >>> select_next(0, (90.0, 0.0), places, set(), {1: other})   # it is closer to 1
     2
+    >>> select_next(0, (90.0, 0.0), places, set(), {1: other}, defer_to_free=False)
+    1
     """
     others = dict(others or {})
     own = np.asarray(own_xy, dtype=float)
@@ -226,7 +237,7 @@ def select_next(
     free_others = [
         o
         for o in others.values()
-        if o.choosing and o.claim is None and t - o.report_t <= claim_timeout_s
+        if defer_to_free and o.choosing and o.claim is None and t - o.report_t <= claim_timeout_s
     ]
     tail = (
         set()

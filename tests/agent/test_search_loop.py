@@ -82,14 +82,43 @@ def test_a_cover_waypoint_is_allowed_its_flight_before_it_is_skipped():
     assert lp.allowed_s == pytest.approx(10.0 + 120.0 / 3.0)
     lp.velocity(94.0, far, 3.0, braking_accel_mps2=1.2)
     assert c.waypoints_skipped == 2 and lp.waypoint == 2
-    # Skipping the last one ends the loop: zero velocity, done from anywhere.
-    v = lp.velocity(94.0 + 10.0 + np.hypot(120.0, 20.0) / 3.0 + 0.1, far, 3.0,
-                    braking_accel_mps2=1.2)  # fmt: skip
-    assert c.waypoints_skipped == 3 and lp.waypoint == len(PATH)
+    t = 94.0 + 10.0 + np.hypot(120.0, 20.0) / 3.0 + 0.1
+    lp.velocity(t, far, 3.0, braking_accel_mps2=1.2)
+    # Each skipped cover waypoint is flown once more after the rest, in the same order.
+    assert c.waypoints_skipped == 3 and lp.waypoint == len(PATH) and not lp.done(far, t)
+    np.testing.assert_array_equal(lp.path, np.vstack([PATH, PATH]))
+    while lp.waypoint < len(lp.path):  # the second tries are skipped too: then it ends
+        t += 1.0
+        v = lp.velocity(t, far, 3.0, braking_accel_mps2=1.2)
+    assert c.waypoints_skipped == 6 and len(lp.path) == 2 * len(PATH)
     np.testing.assert_array_equal(v, [0.0, 0.0])
-    assert lp.done(far, 200.0)
-    np.testing.assert_array_equal(lp.velocity(400.0, far, 3.0, braking_accel_mps2=1.2), [0, 0])
-    assert c.waypoints_skipped == 3
+    assert lp.done(far, t)
+    np.testing.assert_array_equal(lp.velocity(t + 400.0, far, 3.0, braking_accel_mps2=1.2), [0, 0])
+    assert c.waypoints_skipped == 6
+
+
+def test_a_skipped_cover_waypoint_is_reached_on_its_second_try():
+    # A two-point cover whose first point is blocked (a teammate searching next door)
+    # until after the second is reached: it is flown to then, and only then is it over.
+    path = np.array([[0.0, 0.0], [-40.0, -40.0]])
+    c = AgentCounters()
+    lp = SearchLoop(path, 0.0, SearchParams(waypoint_timeout_s=10.0, loop="cover"), c)
+    p, t, visits = np.array([-40.0, -60.0]), 0.0, []
+    while not lp.done(p, t) and t < 300.0:
+        v = lp.velocity(t, p, 4.0, braking_accel_mps2=1.2)
+        # No nearer than 20 m to the first point until 50 s.
+        blocked = t < 50.0 and math.dist(p + v, path[0]) < 20.0
+        p = p + (0.0 if blocked else 1.0) * v
+        visits += [k for k, q in enumerate(path) if math.dist(p, q) <= 4.0]
+        t += 1.0
+    assert c.waypoints_skipped == 1 and len(lp.path) == 3
+    assert lp.done(p, t) and math.dist(p, path[0]) <= 4.0 and set(visits) == {0, 1}
+    assert visits.index(1) < visits.index(0)  # the second point first, then the retry
+    # The paper's loop skips it for good (its corners overlap in what they reach).
+    rect = SearchLoop(path, 0.0, SearchParams(waypoint_timeout_s=10.0), AgentCounters())
+    for k in range(12):
+        rect.velocity(float(k), np.array([0.0, -50.0]), 4.0, braking_accel_mps2=1.2)
+    assert rect.waypoint == 1 and len(rect.path) == 2
 
 
 @pytest.mark.parametrize("shape", ["rectangle", "cover"])

@@ -3,10 +3,14 @@
 A loop is flown at full speed between waypoints and braked into the last one. A
 waypoint not reached within ``SearchParams.waypoint_timeout_s`` (on a cover path:
 beyond the straight flight to it) is skipped (another aircraft holding over it, say),
-so every loop ends in bounded time. A loop is never over at the instant it began: a
-cover path of one point that the aircraft is already at would otherwise be searched
-between two simulation steps, in SEARCH for no time, where no fugitive's surrender test
-(an aircraft in SEARCH within his radius) could see it.
+so every loop ends in bounded time. On a cover path a skipped waypoint is flown again
+once, after the rest: its few waypoints are each needed (a house's cover may be one or
+two points), and the teammate in the way has usually moved on by then.
+
+A loop is never over at the instant it began: a cover path of one point that the
+aircraft is already at would otherwise be searched between two simulation steps, in
+SEARCH for no time, where no fugitive's surrender test (an aircraft in SEARCH within
+his radius) could see it.
 """
 
 from __future__ import annotations
@@ -40,6 +44,9 @@ class SearchLoop:
 
     Attributes
     ----------
+    path : ndarray of shape (K', 2)
+        The waypoints, metres: the given path, and on a cover path each waypoint
+        skipped once appended again (K <= K' <= 2 K).
     waypoint : int
         Index of the waypoint being flown to; ``len(path)`` once the last was skipped.
     since : float
@@ -67,6 +74,7 @@ class SearchLoop:
         self.start_t = t
         self.allowed_s: float | None = None
         self._profile: tuple[tuple[float, float, float], NDArray[np.float64]] | None = None
+        self._given = len(path)  # waypoints from here on are second tries (cover)
 
     def velocity(
         self,
@@ -99,6 +107,12 @@ class SearchLoop:
         if t - self.since > self.allowed_s:
             # Blocked (an aircraft holding over it, say): skip it. Skipping the last one
             # ends the loop, so every loop ends in bounded time.
+            if self.params.loop == "cover" and self.waypoint < self._given:
+                # Try it once more after the rest (2026-12-25: a house's two-point cover
+                # skipped whole behind a teammate searching next door, and reported
+                # searched 33 m from where he hid).
+                self.path = path = np.vstack([path, path[self.waypoint]])
+                self._profile = None
             self.waypoint += 1
             self.since = t
             self.counters.waypoints_skipped += 1

@@ -23,6 +23,10 @@ travel over the network. The rule's two exceptions:
 
 If every candidate is rejected the function returns ``None`` and the aircraft waits
 for the situation to change (an aircraft finishing its search, a claim lapsing).
+Exception 2 is a prediction from the own picture: a teammate whose picture has the
+place searched (the result reached it, not us) never takes it. The agent lets such a
+deferral lapse after ``claim_timeout_s`` (``defer_to_free=False``; see
+:class:`~swarmsearch.agent.behaviours.SelectNext`), as a claim not heard again does.
 Distances are straight-line ground distances to the place's centre, metres.
 
 Beyond the paper, two options of the search (both off by default): :func:`claim_lost`,

@@ -350,7 +350,6 @@ class SelectNext:
             mission.searched -= again
             mission.reopens += len(again)
         if mission.searched >= set(places):
-            self._deferred_since = None
             return Change(
                 Mode.LOITER, f"all {len(places)} hiding places searched, fugitive not found"
             )
@@ -403,7 +402,8 @@ class SelectNext:
 
     def _deferred_long(self, t: float, est: State, places: dict, view: dict) -> bool:
         """Whether the own-ship has waited ``search.claim_timeout_s`` while an open place
-        no claim holds was left to a free teammate (exception 2): the deferral lapses.
+        no claim holds was left to others (a free teammate by exception 2, or the
+        allocation's wait before its own stall): the deferral lapses.
 
         Left to itself, the rule's exception 2 waits for a teammate it predicts will
         take the place; when the two pictures differ (the place's result reached the

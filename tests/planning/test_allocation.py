@@ -14,7 +14,7 @@ from swarmsearch.agent import Agent, AgentConfig, Mode
 from swarmsearch.agent import behaviours as bh
 from swarmsearch.cli.main import main
 from swarmsearch.comms.codec import encode
-from swarmsearch.comms.messages import BuildingRecord, ModeReport, StateReport
+from swarmsearch.comms.messages import BuildingList, BuildingRecord, ModeReport, StateReport
 from swarmsearch.errors import InputError, ParameterError
 from swarmsearch.experiments.spec import SpecError, load_spec, parse_spec
 from swarmsearch.planning.allocation import (
@@ -311,3 +311,53 @@ def test_an_aircraft_with_an_empty_route_waits_for_the_one_that_is_nearer():
     select = a.handlers[Mode.SELECT_NEXT]
     assert select.allocation.routes == {0: (), 1: (4,)}
     assert a.mode is Mode.SELECT_NEXT and a.claim is None  # waiting, not doubling up
+
+
+def _leaving_find_buildings(own_id: int, *, count_detecting: bool) -> Agent:
+    """Aircraft ``own_id`` of two side by side at the west end of a row of five houses,
+    in FIND_BLDGS with the other heard in FIND_BLDGS too, and the list just arrived."""
+    cfg = AgentConfig(
+        aircraft_id=own_id, team_size=3, area_min=(0.0, 0.0), area_max=(200.0, 60.0),
+        speed_mps=5.0, search_rule="allocated",
+        allocation=AllocationParams(count_detecting=count_detecting),
+    )  # fmt: skip
+    xy = {0: (5.0, 30.0), 1: (5.0, 40.0)}
+    a = Agent(cfg)
+    a.sense(0.0, State(position=[*xy[own_id], 22.86]))
+    a.mode = Mode.FIND_BLDGS
+    other = 1 - own_id
+    a.receive(0.5, encode(StateReport(other, 0, 0.5, (*xy[other], 22.86), (0, 0, 0), 0.0)))
+    a.receive(0.5, encode(ModeReport(other, 1, 0.5, "FIND_BLDGS")))
+    recs = tuple(BuildingRecord(k, (20.0 + 40 * k, 30.0), 8.0, 6.0, 0.0, 5.0) for k in range(5))
+    a.receive(1.0, encode(BuildingList(2, 0, 1.0, recs)))  # (from a third aircraft)
+    return a
+
+
+def test_aircraft_leaving_find_buildings_together_take_different_places_when_counted():
+    # The list reaches both in the same update: each still hears the other in
+    # FIND_BLDGS. Left out of each other's allocation, both take the nearest house.
+    alone = [_leaving_find_buildings(i, count_detecting=False) for i in (0, 1)]
+    for a in alone:
+        a.plan(1.5)
+    assert [a.mode for a in alone] == [Mode.SEARCH, Mode.SEARCH]
+    assert alone[0].claim == alone[1].claim == 0
+    counted = [_leaving_find_buildings(i, count_detecting=True) for i in (0, 1)]
+    for a in counted:
+        a.plan(1.5)
+    routes = [a.handlers[Mode.SELECT_NEXT].allocation.routes for a in counted]
+    assert routes[0] == routes[1] and set(routes[0]) == {0, 1}  # one allocation, both in it
+    claims = [a.claim for a in counted if a.mode is Mode.SEARCH]
+    assert claims and len(set(claims)) == len(claims)  # no place taken twice
+    assert set(claims) == {r[0] for r in routes[0].values() if r}
+
+
+def test_a_teammate_in_find_buildings_is_a_vehicle_only_when_counted():
+    others = {1: OtherAircraft(1, (50.0, 0.0), report_t=0.0, choosing=False, detecting=True),
+              2: OtherAircraft(2, (0.0, 50.0), report_t=0.0, choosing=False)}  # fmt: skip
+
+    def ids(count: bool) -> list[int]:
+        fleet = team_vehicles(0, (0, 0), others, {}, {}, {}, t=0.0, speed_mps=4.0,
+                              presume_lost_s=30.0, count_detecting=count)  # fmt: skip
+        return [v.aircraft_id for v in fleet]
+
+    assert [ids(False), ids(True)] == [[0], [0, 1]]  # aircraft 2 (mapping) counts neither way

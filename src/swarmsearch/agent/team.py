@@ -238,6 +238,7 @@ class Team:
                 report_t=s.state_t,
                 claim=s.claim,
                 choosing=s.mode in SEARCH_MODES,
+                detecting=s.mode == "FIND_BLDGS",
             )
             for s in self.located
         }

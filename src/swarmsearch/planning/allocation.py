@@ -15,6 +15,8 @@ problem solved with OR-Tools' routing solver:
   reported). An aircraft silent for longer is presumed lost and left out, so the
   places it would have searched are shared among the rest (its claim lapses after
   ``SearchParams.claim_timeout_s``, the same 30 s by default).
+  With :attr:`AllocationParams.count_detecting`, an aircraft heard in FIND_BLDGS
+  (about to choose from the same building list) counts too, at its reported position.
 - **cost of a leg** to place ``j``: the straight-line distance from the previous
   place's centre (or the start) to ``j``'s, plus ``j``'s perimeter loop, at the loop
   speed (every SEARCH leg is flown at ``min(speed, SearchParams.loop_speed_mps)``).
@@ -153,6 +155,16 @@ class AllocationParams:
         The local search's budget: it stops after this many solutions (each one an
         improvement on the last), a count no clock moves, so a solve cut short by it is
         the same on every run and every aircraft. At least 1 (the first solution only).
+    count_detecting : bool
+        Whether a teammate heard in FIND_BLDGS counts as a vehicle (at its reported
+        position, free now) beside those of the search phase. A building list reaches
+        the team at once, so several aircraft leave FIND_BLDGS in the same plan
+        update; each still hears the others in FIND_BLDGS, so without this each
+        allocates the places among the aircraft it heard choosing, and two can take
+        the same place in the same second and hold each other off it (8 aircraft,
+        10 ft/s, seed 0: two on one house for 115 s). Counting them, every aircraft
+        of that update solves the same allocation and takes a different place.
+        Off by default (the allocation of every earlier result).
     """
 
     presume_lost_s: float = 30.0
@@ -161,6 +173,7 @@ class AllocationParams:
     objective: str = "latency"
     first_solution: str = "cheapest-arc"
     max_solutions: int = 1000
+    count_detecting: bool = False
 
     def __post_init__(self) -> None:
         positive(self, "presume_lost_s", "stall_s", "time_limit_s")
@@ -253,6 +266,7 @@ def team_vehicles(
     t: float,
     speed_mps: float,
     presume_lost_s: float,
+    count_detecting: bool = False,
 ) -> list[Vehicle]:
     """The aircraft that share the open places, ordered by id.
 
@@ -276,6 +290,8 @@ def team_vehicles(
         The search-leg speed, m/s.
     presume_lost_s : float
         An aircraft whose report is older than this is left out, s.
+    count_detecting : bool
+        Count the aircraft heard in FIND_BLDGS too (:attr:`AllocationParams.count_detecting`).
 
     Returns
     -------
@@ -294,7 +310,8 @@ def team_vehicles(
     out = [Vehicle(own_id, (float(own_xy[0]), float(own_xy[1])), 0.0)]
     claim_of = {a: p for p, a in held.items()}
     for o in sorted(others.values(), key=lambda o: o.aircraft_id):
-        if o.aircraft_id == own_id or not o.choosing or t - o.report_t > presume_lost_s:
+        counted = o.choosing or (count_detecting and o.detecting)
+        if o.aircraft_id == own_id or not counted or t - o.report_t > presume_lost_s:
             continue  # mapping, corralling, loitering, or silent: presumed lost
         c = claim_of.get(o.aircraft_id)
         if c is not None and c in places:
@@ -557,6 +574,7 @@ def select_allocated(
         t=t,
         speed_mps=speed_mps,
         presume_lost_s=params.presume_lost_s,
+        count_detecting=params.count_detecting,
     )
     allocation = allocate(fleet, todo, service_s, speed_mps=speed_mps, params=params)
     if allocation is None:

@@ -62,6 +62,9 @@ class OtherAircraft:
     choosing : bool
         Whether it is in the search phase and free to pick a place (True in
         SELECT_NEXT or SEARCH without a claim); a mapping or corralling aircraft is not.
+    detecting : bool
+        Whether it was last heard in FIND_BLDGS: done mapping, about to choose once
+        the building list is made or has reached it.
     """
 
     aircraft_id: int
@@ -69,6 +72,7 @@ class OtherAircraft:
     report_t: float
     claim: int | None = None
     choosing: bool = True
+    detecting: bool = False
 
 
 def _dist(a: ArrayLike, b: ArrayLike) -> float:

@@ -165,6 +165,22 @@ def test_give_way_pushes_away_from_busy_aircraft_within_the_radius():
     assert np.hypot(*many) == pytest.approx(2.0)
 
 
+def test_give_way_steps_off_the_track_of_a_busy_aircraft_it_is_ahead_of():
+    # Dead ahead of one flying east: to the right of its track, not further east
+    # (where it would herd it along at its own pace).
+    v = give_way_velocity([0.0, 0.0], [[-10.0, 0.0]], 40.0, 2.0, [[3.0, 0.0]])
+    assert v[0] == pytest.approx(0.0, abs=1e-12) and v[1] == pytest.approx(-1.5)
+    # Ahead and to its left: further left, across the track only.
+    v = give_way_velocity([0.0, 0.0], [[-10.0, -5.0]], 40.0, 2.0, [[3.0, 0.0]])
+    assert v[0] == pytest.approx(0.0, abs=1e-12) and v[1] > 0
+    # Behind it, or beside one that hovers: straight away, as without velocities.
+    for q, u in (([10.0, 0.0], [3.0, 0.0]), ([-10.0, 0.0], [0.05, 0.0])):
+        np.testing.assert_allclose(
+            give_way_velocity([0, 0], [q], 40.0, 2.0, [u]),
+            give_way_velocity([0, 0], [q], 40.0, 2.0),
+        )
+
+
 def test_give_way_is_off_by_default_and_refuses_a_negative_radius():
     assert GuidanceParams().give_way_m == 0.0
     with pytest.raises(ParameterError, match="give_way_m"):

@@ -147,14 +147,16 @@ class Context:
     def wait(self, t: float, est: State, altitude_z: float) -> Command:
         """Wait at ``altitude_z`` with nothing to fly: hold position, or, with
         ``guidance.give_way_m`` set, move out of the way of the teammates mapping or
-        searching within it (:func:`~swarmsearch.planning.guidance.give_way_velocity`)."""
+        searching within it, off the track of those it is ahead of
+        (:func:`~swarmsearch.planning.guidance.give_way_velocity`)."""
         cfg = self.config
         g = cfg.guidance
         if g.give_way_m <= 0:
             return self.hover(altitude_z)
-        busy = self.team.busy_positions(t, timeout_s=cfg.contact_timeout_s)
+        busy = self.team.busy_kinematics(t, timeout_s=cfg.contact_timeout_s)
         if not busy:
             return self.hover(altitude_z)
         speed = min(cfg.speed_mps, g.give_way_speed_mps)
-        v = give_way_velocity(est.position[:2], busy, g.give_way_m, speed)
+        k = np.array(busy)
+        v = give_way_velocity(est.position[:2], k[:, :2], g.give_way_m, speed, k[:, 2:])
         return Command(v, altitude_z, None)

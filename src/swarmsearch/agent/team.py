@@ -189,11 +189,12 @@ class Team:
             if s.kinematics is not None and s.mapping and t - s.heard_t <= timeout_s
         }
 
-    def busy_positions(self, t: float, *, timeout_s: float) -> list[tuple[float, float]]:
-        """Last reported (x, y), m, of the located aircraft heard within ``timeout_s``
-        before ``t`` that are mapping or searching (what a waiting one gives way to)."""
+    def busy_kinematics(self, t: float, *, timeout_s: float) -> list[tuple[float, ...]]:
+        """Last reported (x, y, vx, vy), m and m/s, of the located aircraft heard within
+        ``timeout_s`` before ``t`` that are mapping or searching (what a waiting one
+        gives way to)."""
         return [
-            s.kinematics[:2]
+            s.kinematics[:4]
             for s in self._located.values()
             if s.kinematics is not None
             and t - s.heard_t <= timeout_s

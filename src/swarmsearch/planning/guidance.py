@@ -70,7 +70,8 @@ class GuidanceParams:
     give_way_m : float
         An aircraft with nothing to fly (waiting in SELECT_NEXT or FIND_BLDGS) moves out
         of the way of each teammate that is mapping or searching within this distance
-        of it, m (:func:`give_way_velocity`). 0 (default): it holds still, the paper's.
+        of it, m (:func:`give_way_velocity`): straight away from it, or off its track when
+        ahead of it. 0 (default): it holds still, the paper's.
         Two separations (45.72 m) let a busy aircraft pass between two that wait.
     give_way_speed_mps : float
         The speed it moves away at when a busy teammate is right beside it, m/s.
@@ -131,32 +132,61 @@ def approach_velocity(
 
 
 def give_way_velocity(
-    position_xy: ArrayLike, busy_xy: ArrayLike, radius_m: float, speed_mps: float
+    position_xy: ArrayLike,
+    busy_xy: ArrayLike,
+    radius_m: float,
+    speed_mps: float,
+    busy_velocity: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
     """Velocity (2,) m/s of a waiting aircraft out of the way of busy ones.
 
-    Each busy aircraft at ``busy_xy`` (K, 2) m within ``radius_m`` pushes it straight
-    away, the more the closer (weight ``1 - d / radius_m``); the sum, capped at 1, is
-    scaled by ``speed_mps``. Zero with nobody within the radius (the paper's hold).
-    Why: the separation rule is symmetric, so two aircraft holding still less than two
+    Each busy aircraft at ``busy_xy`` (K, 2) m within ``radius_m`` pushes it, the more
+    the closer (weight ``1 - d / radius_m``); the sum, capped at 1, is scaled by
+    ``speed_mps``. Zero with nobody within the radius (the paper's hold). Why: the
+    separation rule is symmetric, so two aircraft holding still less than two
     separations apart close the gap between them to a third that has to pass (a
     four-aircraft run on mckenna: one searching aircraft held 167 s between two that
     waited for it to finish).
+
+    Without ``busy_velocity`` each push points straight away from the busy aircraft.
+    With it ((K, 2) m/s, their last reported velocities), a waiting aircraft *ahead* of
+    a moving one (in the half-plane its velocity points into) steps off its track
+    instead: the push is the part of the away direction across that velocity (to the
+    right of the track when dead ahead). Straight away, it moves along the very path the
+    busy one wants and, held a separation ahead of it, herds it at its own crawl (8
+    aircraft, 30 ft/s, seed 1: a searching aircraft followed a waiting one at 0.8 m/s
+    for 60 s, until both tries of its search waypoint timed out unreached).
 
     >>> give_way_velocity([0, 0], [[10, 0]], 40.0, 2.0).round(3).tolist()
     [-1.5, 0.0]
     >>> give_way_velocity([0, 0], [[50, 0]], 40.0, 2.0).tolist()
     [0.0, 0.0]
+    >>> give_way_velocity([0, 0], [[-10, 0]], 40.0, 2.0, [[1, 0]]).round(3).tolist()
+    [0.0, -1.5]
     """
     p = np.asarray(position_xy, dtype=float)
     q = np.asarray(busy_xy, dtype=float).reshape(-1, 2)
+    u = None if busy_velocity is None else np.asarray(busy_velocity, dtype=float).reshape(-1, 2)
     push = np.zeros(2)
-    for d in p - q:
+    for k, d in enumerate(p - q):
         n = math.hypot(d[0], d[1])
-        if 1e-9 < n < radius_m:
-            push += (d / n) * (1.0 - n / radius_m)
+        if not 1e-9 < n < radius_m:
+            continue
+        away = d / n
+        if u is not None:
+            un = math.hypot(u[k, 0], u[k, 1])
+            if un > _MOVING_MPS and away @ u[k] > 0.0:  # ahead of it: off its track
+                along = u[k] / un
+                across = away - (away @ along) * along
+                m = math.hypot(across[0], across[1])
+                away = across / m if m > 1e-6 else np.array([along[1], -along[0]])
+        push += away * (1.0 - n / radius_m)
     norm = math.hypot(push[0], push[1])
     return push * (speed_mps * min(1.0, norm) / norm) if norm > 1e-12 else np.zeros(2)
+
+
+_MOVING_MPS = 0.1
+"""A busy aircraft reported slower than this, m/s, has no track to step off."""
 
 
 def orbit_velocity(

@@ -93,14 +93,12 @@ OPTIONS = {
     "straights": {"search.straights": "mapping"},
     "tail": {"search.tail_first": True},
     "yield": {"search.yield_claims": True},
-    "detecting": {"allocation.count_detecting": True},
 }
 """Configuration suffixes beside ``+early`` and the parameters each sets (``+giveway``:
 waiting aircraft give way within two separations; ``+fast``: the flight to each search
 path's start at the mapping speed; ``+straights``: the path itself at up to the mapping
 speed between its corners; ``+tail``: the team's tail first; ``+yield``: claims given up
-in SEARCH to a teammate that wins them; ``+detecting``: teammates in FIND_BLDGS counted in
-the allocation)."""
+in SEARCH to a teammate that wins them)."""
 
 
 def parse_config(name: str) -> tuple[str, str, bool, dict]:

@@ -15,8 +15,8 @@ problem solved with OR-Tools' routing solver:
   reported). An aircraft silent for longer is presumed lost and left out, so the
   places it would have searched are shared among the rest (its claim lapses after
   ``SearchParams.claim_timeout_s``, the same 30 s by default).
-  With :attr:`AllocationParams.count_detecting`, an aircraft heard in FIND_BLDGS
-  (about to choose from the same building list) counts too, at its reported position.
+  An aircraft heard in FIND_BLDGS (about to choose from the same building list) counts
+  too, at its reported position (:attr:`AllocationParams.count_detecting`).
 - **cost of a leg** to place ``j``: the straight-line distance from the previous
   place's centre (or the start) to ``j``'s, plus ``j``'s perimeter loop, at the loop
   speed (every SEARCH leg is flown at ``min(speed, SearchParams.loop_speed_mps)``).
@@ -164,7 +164,8 @@ class AllocationParams:
         the same place in the same second and hold each other off it (8 aircraft,
         10 ft/s, seed 0: two on one house for 115 s). Counting them, every aircraft
         of that update solves the same allocation and takes a different place.
-        Off by default (the allocation of every earlier result).
+        On by default since 2026-12-25; ``False`` gives the allocation of the results
+        measured before (docs/strategies.md, "Allocated search").
     """
 
     presume_lost_s: float = 30.0
@@ -173,7 +174,7 @@ class AllocationParams:
     objective: str = "latency"
     first_solution: str = "cheapest-arc"
     max_solutions: int = 1000
-    count_detecting: bool = False
+    count_detecting: bool = True
 
     def __post_init__(self) -> None:
         positive(self, "presume_lost_s", "stall_s", "time_limit_s")
@@ -266,7 +267,7 @@ def team_vehicles(
     t: float,
     speed_mps: float,
     presume_lost_s: float,
-    count_detecting: bool = False,
+    count_detecting: bool = True,
 ) -> list[Vehicle]:
     """The aircraft that share the open places, ordered by id.
 

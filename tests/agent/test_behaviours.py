@@ -19,6 +19,7 @@ from swarmsearch.comms.messages import (
     SearchResult,
     StateReport,
 )
+from swarmsearch.planning.guidance import GuidanceParams
 from swarmsearch.sensors.readings import Sighting
 from swarmsearch.vehicles.state import State
 
@@ -120,6 +121,27 @@ def test_loiter_orbits_the_area_centre_counterclockwise():
     assert c.altitude == 25.0
     assert c.velocity_xy[1] > 0 and abs(c.velocity_xy[0]) < 0.1 * c.velocity_xy[1]
     assert math.hypot(*c.velocity_xy) <= min(a.config.speed_mps, g.loiter_speed_mps) + 1e-9
+
+
+def test_loiter_gives_way_to_a_teammate_still_searching_when_give_way_is_set():
+    # On the orbit, with a teammate searching 10 m west of it (heard to be hovering).
+    cfg = AgentConfig(
+        aircraft_id=0, team_size=2, area_min=(0.0, 0.0), area_max=(60.0, 60.0),
+        speed_mps=5.0, guidance=GuidanceParams(give_way_m=45.72),
+    )  # fmt: skip
+    a = Agent(cfg)
+    on = np.array([30.0 + cfg.guidance.loiter_radius_m, 30.0])
+    a.sense(0.0, State(position=[*on, 22.86]))
+    a.mode = Mode.LOITER
+    loiter = a.handlers[Mode.LOITER]
+    orbit = loiter.command(0.5, a.estimate, 25.0).velocity_xy
+    assert orbit[1] > 0  # nobody busy heard: the orbit
+    a.receive(0.5, encode(StateReport(1, 0, 0.5, (on[0] - 10.0, 30.0, 22.86), (0, 0, 0), 0.0)))
+    a.receive(0.5, encode(ModeReport(1, 1, 0.5, "SEARCH")))
+    v = loiter.command(1.0, a.estimate, 25.0).velocity_xy
+    assert v[0] > 0 and abs(v[1]) < 1e-9  # straight away from it, off the orbit
+    a.receive(1.5, encode(ModeReport(1, 2, 1.5, "LOITER")))
+    np.testing.assert_allclose(loiter.command(2.0, a.estimate, 25.0).velocity_xy, orbit)
 
 
 def test_modes_that_compute_hover_at_the_commanded_altitude():

@@ -662,7 +662,8 @@ AHEAD_MAX_M = 20.0
 
 
 class Loiter:
-    """LOITER: orbit the search area's centre counterclockwise (nothing left to do)."""
+    """LOITER: orbit the search area's centre counterclockwise (nothing left to do),
+    giving way first to a busy teammate nearby when ``guidance.give_way_m`` is set."""
 
     def __init__(self, ctx: Context) -> None:
         self.ctx = ctx
@@ -675,6 +676,12 @@ class Loiter:
     def command(self, t: float, est: State, altitude_z: float) -> Command:
         cfg = self.ctx.config
         g = cfg.guidance
+        # With give-way on, a teammate still searching nearby comes first: at heavy
+        # frame loss an aircraft can reach LOITER while another searches (8 aircraft,
+        # 50 % loss, seed 6: one held 280 s on one place by the orbiting team).
+        away = self.ctx.give_way(t, est)
+        if away is not None and away.any():
+            return Command(away, altitude_z, None)
         v = orbit_velocity(
             est.position[:2], self.center, g.loiter_radius_m, min(cfg.speed_mps, g.loiter_speed_mps)
         )

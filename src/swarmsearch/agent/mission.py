@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import NDArray
 
 from swarmsearch.agent.belief import BeliefParams
 from swarmsearch.agent.config import AgentConfig
@@ -147,16 +148,22 @@ class Context:
     def wait(self, t: float, est: State, altitude_z: float) -> Command:
         """Wait at ``altitude_z`` with nothing to fly: hold position, or, with
         ``guidance.give_way_m`` set, move out of the way of the teammates mapping or
-        searching within it, off the track of those it is ahead of
-        (:func:`~swarmsearch.planning.guidance.give_way_velocity`)."""
+        searching within it (:meth:`give_way`)."""
+        v = self.give_way(t, est)
+        return self.hover(altitude_z) if v is None else Command(v, altitude_z, None)
+
+    def give_way(self, t: float, est: State) -> NDArray[np.float64] | None:
+        """With ``guidance.give_way_m`` set, the velocity (2,) m/s out of the way of the
+        teammates mapping or searching within it, off the track of those it is ahead
+        of (:func:`~swarmsearch.planning.guidance.give_way_velocity`; zero when none
+        is that near); None when the option is off or no busy teammate is heard."""
         cfg = self.config
         g = cfg.guidance
         if g.give_way_m <= 0:
-            return self.hover(altitude_z)
+            return None
         busy = self.team.busy_kinematics(t, timeout_s=cfg.contact_timeout_s)
         if not busy:
-            return self.hover(altitude_z)
+            return None
         speed = min(cfg.speed_mps, g.give_way_speed_mps)
         k = np.array(busy)
-        v = give_way_velocity(est.position[:2], k[:, :2], g.give_way_m, speed, k[:, 2:])
-        return Command(v, altitude_z, None)
+        return give_way_velocity(est.position[:2], k[:, :2], g.give_way_m, speed, k[:, 2:])

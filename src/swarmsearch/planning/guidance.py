@@ -68,10 +68,11 @@ class GuidanceParams:
         (at most 1 Hz) falls in it, so an aimpoint the pass has seen is replaced
         before the aircraft slows.
     give_way_m : float
-        An aircraft with nothing to fly (waiting in SELECT_NEXT or FIND_BLDGS) moves out
-        of the way of each teammate that is mapping or searching within this distance
-        of it, m (:func:`give_way_velocity`): straight away from it, or off its track when
-        ahead of it. 0 (default): it holds still, the paper's.
+        An aircraft with nothing to fly (waiting in SELECT_NEXT or FIND_BLDGS, or in
+        LOITER) moves out of the way of each teammate that is mapping or searching
+        within this distance of it, m (:func:`give_way_velocity`): straight away from
+        it, or off its track when ahead of it. 0 (default): it holds still (orbits in
+        LOITER), the paper's.
         Two separations (45.72 m) let a busy aircraft pass between two that wait.
     give_way_speed_mps : float
         The speed it moves away at when a busy teammate is right beside it, m/s.

@@ -361,3 +361,43 @@ def test_a_teammate_in_find_buildings_is_a_vehicle_only_when_counted():
         return [v.aircraft_id for v in fleet]
 
     assert [ids(False), ids(True)] == [[0], [0, 1]]  # aircraft 2 (mapping) counts neither way
+
+
+def _choosing_as_heard(own_id: int, *, as_reported: bool) -> Agent:
+    """Aircraft ``own_id`` of two flying east side by side between two houses, 50 m
+    either way, the building list just in: each one's last state report (what the
+    other holds of it) is 1 m behind where it is now."""
+    cfg = AgentConfig(
+        aircraft_id=own_id, team_size=3, area_min=(0.0, 0.0), area_max=(200.0, 60.0),
+        speed_mps=5.0, search_rule="allocated",
+        allocation=AllocationParams(own_as_reported=as_reported),
+    )  # fmt: skip
+    reported = {0: (99.5, 30.0), 1: (99.0, 30.0)}
+    a = Agent(cfg)
+    a.sense(0.0, State(position=[*reported[own_id], 22.86], velocity=[5.0, 0.0, 0.0]))
+    a.outbox(0.0)  # its state report goes out from here
+    now = (reported[own_id][0] + 1.0, 30.0, 22.86)
+    a.sense(0.2, State(position=list(now), velocity=[5.0, 0.0, 0.0]))
+    other = 1 - own_id
+    a.receive(0.1, encode(StateReport(other, 0, 0.0, (*reported[other], 22.86), (5, 0, 0), 0.0)))
+    a.receive(0.1, encode(ModeReport(other, 1, 0.0, "FIND_BLDGS")))
+    a.mode = Mode.FIND_BLDGS
+    recs = tuple(BuildingRecord(k, (50.0 + 100 * k, 30.0), 8.0, 6.0, 0.0, 5.0) for k in range(2))
+    a.receive(0.1, encode(BuildingList(2, 0, 0.1, recs)))
+    return a
+
+
+def test_aircraft_that_allocate_from_their_reported_positions_agree_who_takes_what():
+    # Each from its own position now: each is the eastern one in its own picture, and
+    # both take the east house.
+    now = [_choosing_as_heard(i, as_reported=False) for i in (0, 1)]
+    for a in now:
+        a.plan(0.2)
+    assert [a.claim for a in now] == [1, 1]
+    # Each from the position the other heard: one picture, one house each.
+    heard = [_choosing_as_heard(i, as_reported=True) for i in (0, 1)]
+    for a in heard:
+        a.plan(0.2)
+    routes = [a.handlers[Mode.SELECT_NEXT].allocation.routes for a in heard]
+    assert routes[0] == routes[1] == {0: (1,), 1: (0,)}
+    assert [a.claim for a in heard] == [1, 0]

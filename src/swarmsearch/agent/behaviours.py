@@ -434,9 +434,13 @@ class SelectNext:
         """
         ctx, mission, cfg = self.ctx, self.ctx.mission, self.ctx.config
         speed = min(cfg.speed_mps, cfg.search.loop_speed_mps)
+        own_xy = est.position[:2]
+        last = ctx.link.last_state
+        if cfg.allocation.own_as_reported and last is not None:
+            own_xy = np.asarray(last.position[:2], dtype=float)
         choice, self.allocation = select_allocated(
             ctx.own_id,
-            est.position[:2],
+            own_xy,
             places,
             mission.searched,
             view,

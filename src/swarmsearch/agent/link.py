@@ -107,6 +107,8 @@ class AgentLink:
         self.terrain = TerrainOutbox(height_map, aircraft_id)
         self._seq = 0
         self._next_state = -math.inf
+        # The last state report queued: what the others hold of this aircraft.
+        self.last_state: msg.StateReport | None = None
         self._next_terrain = -math.inf
         self._next_mode = -math.inf
         self._next_aim = -math.inf
@@ -245,7 +247,8 @@ class AgentLink:
         out: list[msg.Message] = []
         if t >= self._next_state:
             self._next_state = t + 1.0 / s.state_rate_hz
-            out.append(msg.StateReport(self.id, self.seq(), t, position, velocity, heading))
+            self.last_state = msg.StateReport(self.id, self.seq(), t, position, velocity, heading)
+            out.append(self.last_state)
         if mode != self._last_mode or t >= self._next_mode:
             self._last_mode, self._next_mode = mode, t + s.repeat_s
             out.append(msg.ModeReport(self.id, self.seq(), t, mode))

@@ -166,6 +166,12 @@ class AllocationParams:
         of that update solves the same allocation and takes a different place.
         On by default since 2026-12-25; ``False`` gives the allocation of the results
         measured before (docs/strategies.md, "Allocated search").
+    own_as_reported : bool
+        Whether the own aircraft enters the allocation at the position of its last
+        state report (what its teammates hold of it) instead of its current estimate.
+        Teammates choosing in the same plan update then solve from the same positions,
+        so two near each other do not each put themselves first on the same place by
+        a fraction of a second's motion.
     """
 
     presume_lost_s: float = 30.0
@@ -175,6 +181,7 @@ class AllocationParams:
     first_solution: str = "cheapest-arc"
     max_solutions: int = 1000
     count_detecting: bool = True
+    own_as_reported: bool = False
 
     def __post_init__(self) -> None:
         positive(self, "presume_lost_s", "stall_s", "time_limit_s")

@@ -93,7 +93,6 @@ OPTIONS = {
     "straights": {"search.straights": "mapping"},
     "tail": {"search.tail_first": True},
     "yield": {"search.yield_claims": True},
-    "asreported": {"allocation.own_as_reported": True},
 }
 """Configuration suffixes beside ``+early`` and the parameters each sets (``+giveway``:
 waiting aircraft give way within two separations; ``+fast``: the flight to each search

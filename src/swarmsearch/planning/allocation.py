@@ -171,7 +171,8 @@ class AllocationParams:
         state report (what its teammates hold of it) instead of its current estimate.
         Teammates choosing in the same plan update then solve from the same positions,
         so two near each other do not each put themselves first on the same place by
-        a fraction of a second's motion.
+        a fraction of a second's motion (8 aircraft, 30 ft/s, seed 3: two on one house
+        from the list's arrival). On by default since 2026-12-25 (before: False).
     """
 
     presume_lost_s: float = 30.0
@@ -181,7 +182,7 @@ class AllocationParams:
     first_solution: str = "cheapest-arc"
     max_solutions: int = 1000
     count_detecting: bool = True
-    own_as_reported: bool = False
+    own_as_reported: bool = True
 
     def __post_init__(self) -> None:
         positive(self, "presume_lost_s", "stall_s", "time_limit_s")

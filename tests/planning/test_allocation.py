@@ -313,16 +313,21 @@ def test_an_aircraft_with_an_empty_route_waits_for_the_one_that_is_nearer():
     assert a.mode is Mode.SELECT_NEXT and a.claim is None  # waiting, not doubling up
 
 
+def _one_of_three(own_id: int, allocation: AllocationParams) -> Agent:
+    """Aircraft ``own_id`` of a team of three with the allocated rule, over a 200 x 60 m
+    area (the third aircraft only sends the building list)."""
+    cfg = AgentConfig(
+        aircraft_id=own_id, team_size=3, area_min=(0.0, 0.0), area_max=(200.0, 60.0),
+        speed_mps=5.0, search_rule="allocated", allocation=allocation,
+    )  # fmt: skip
+    return Agent(cfg)
+
+
 def _leaving_find_buildings(own_id: int, *, count_detecting: bool) -> Agent:
     """Aircraft ``own_id`` of two side by side at the west end of a row of five houses,
     in FIND_BLDGS with the other heard in FIND_BLDGS too, and the list just arrived."""
-    cfg = AgentConfig(
-        aircraft_id=own_id, team_size=3, area_min=(0.0, 0.0), area_max=(200.0, 60.0),
-        speed_mps=5.0, search_rule="allocated",
-        allocation=AllocationParams(count_detecting=count_detecting),
-    )  # fmt: skip
     xy = {0: (5.0, 30.0), 1: (5.0, 40.0)}
-    a = Agent(cfg)
+    a = _one_of_three(own_id, AllocationParams(count_detecting=count_detecting))
     a.sense(0.0, State(position=[*xy[own_id], 22.86]))
     a.mode = Mode.FIND_BLDGS
     other = 1 - own_id
@@ -367,13 +372,8 @@ def _choosing_as_heard(own_id: int, *, as_reported: bool) -> Agent:
     """Aircraft ``own_id`` of two flying east side by side between two houses, 50 m
     either way, the building list just in: each one's last state report (what the
     other holds of it) is 1 m behind where it is now."""
-    cfg = AgentConfig(
-        aircraft_id=own_id, team_size=3, area_min=(0.0, 0.0), area_max=(200.0, 60.0),
-        speed_mps=5.0, search_rule="allocated",
-        allocation=AllocationParams(own_as_reported=as_reported),
-    )  # fmt: skip
     reported = {0: (99.5, 30.0), 1: (99.0, 30.0)}
-    a = Agent(cfg)
+    a = _one_of_three(own_id, AllocationParams(own_as_reported=as_reported))
     a.sense(0.0, State(position=[*reported[own_id], 22.86], velocity=[5.0, 0.0, 0.0]))
     a.outbox(0.0)  # its state report goes out from here
     now = (reported[own_id][0] + 1.0, 30.0, 22.86)

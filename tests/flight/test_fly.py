@@ -97,7 +97,7 @@ def test_a_child_that_dies_stops_the_flight_with_one_line(tmp_path):
     assert fly.returncode != 0
     lines = [ln for ln in err.strip().splitlines() if ln]
     assert len(lines) == 1, err
-    assert "aircraft" in lines[0] and "exited" in lines[0], lines[0]
+    assert "aircraft" in lines[0] and "was killed by SIGKILL" in lines[0], lines[0]
     assert "Traceback" not in err
     time.sleep(0.5)
     assert not _agents_of(fly.pid)
@@ -117,6 +117,10 @@ def test_a_real_time_flight_is_paced_by_the_wall_clock(tmp_path):
     assert doc["coverage_curve"][-1][1] > 0.05
     assert all(d > 20 for d in doc["distance_flown_m"])
     assert all(p["exit"] == 0 for p in doc["processes"])
+    # Each process counts the turns it was too late for or lost; most were flown.
+    for a in doc["flight"]["aircraft"]:
+        assert a["turns_skipped"] >= 0 and a["turns_incomplete"] >= 0
+        assert a["turns_skipped"] + a["turns_incomplete"] < 250, a
 
 
 def test_world_and_agents_started_apart_fly_the_same_mission(tmp_path):

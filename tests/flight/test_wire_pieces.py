@@ -94,3 +94,75 @@ def test_a_malformed_fault_or_clock_is_one_line(option, bad, capsys):
     assert main(["fly", option, bad, "--out", "/nonexistent/never"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and option.strip("-") in err[0], err
+
+
+@pytest.mark.parametrize(
+    "script, words",
+    [
+        # The agent's own one-line error: said without its prefix.
+        ("import sys; print('swarmsearch: flight stopped: tick 7: no estimate', "
+         "file=sys.stderr); sys.exit(1)", ": tick 7: no estimate"),
+        # A bug: the traceback's last line, the exception.
+        ("raise KeyError(3)", ": KeyError: 3"),
+        # A log line that is not an error: nothing invented from it.
+        ("import sys; print('numba: cache loaded'); sys.exit(1)", ""),
+    ],
+)  # fmt: skip
+def test_a_dead_agent_is_named_with_its_last_words(tmp_path, script, words):
+    import subprocess
+    import sys
+
+    from swarmsearch.errors import FlightError
+    from swarmsearch.flight.supervisor import AgentProcesses
+
+    children = AgentProcesses(connect="tcp/127.0.0.1:1", team="t", log_dir=str(tmp_path))
+    with open(tmp_path / "agent0.log", "wb") as log:
+        p = subprocess.Popen([sys.executable, "-c", script], stdout=log, stderr=log)
+    try:
+        p.wait(timeout=30)
+        children.procs[0] = p
+        with pytest.raises(FlightError) as info:
+            children.check_alive(0)
+    finally:
+        children.reap()
+    assert str(info.value) == f"aircraft 0's agent process (pid {p.pid}) exited with 1{words}"
+
+
+def test_an_agent_killed_by_a_signal_is_named_so(tmp_path):
+    import subprocess
+    import sys
+
+    from swarmsearch.errors import FlightError
+    from swarmsearch.flight.supervisor import AgentProcesses
+
+    children = AgentProcesses(connect="tcp/127.0.0.1:1", team="t", log_dir=str(tmp_path))
+    p = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    children.procs[0] = p
+    try:
+        p.kill()
+        p.wait(timeout=30)
+        with pytest.raises(FlightError, match=r"\(pid \d+\) was killed by SIGKILL$"):
+            children.check_alive(0)
+    finally:
+        children.reap()
+
+
+def test_a_real_time_turn_gives_up_lost_readings_when_a_newer_turn_waits():
+    from swarmsearch.flight.agent_process import AgentProcessError, _Inbox
+
+    inbox = _Inbox()
+    inbox.put(5, 1, b"second")
+    inbox.put(5, 0, b"first")
+    inbox.put(6, 0, b"next turn's")
+    assert inbox.take(5, 2, timeout_s=1.0) == [b"first", b"second"]  # in the turn's order
+    inbox.put(7, 0, b"one of two")
+    # One of its two readings never comes: given up once a newer turn waits ...
+    waiting = iter([False, False, True])
+    assert inbox.take(7, 2, timeout_s=5.0, give_up=lambda: next(waiting)) is None
+    # ... and without a newer turn, after the timeout, one line naming what came.
+    inbox.put(8, 0, b"one of three")
+    with pytest.raises(AgentProcessError, match=r"^readings of tick 8: 1 of 3 arrived$"):
+        inbox.take(8, 3, timeout_s=0.05)
+    # The leftovers of the turns before the one taken are dropped with it.
+    inbox.put(9, 0, b"x")
+    assert inbox.take(9, 1, timeout_s=1.0) == [b"x"] and not inbox._items

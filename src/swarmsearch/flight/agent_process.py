@@ -25,6 +25,7 @@ import queue
 import struct
 import threading
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -35,7 +36,7 @@ from swarmsearch.flight import safe_pickle
 from swarmsearch.flight.mission import Mission
 from swarmsearch.flight.radio import RadioBus, TurnRecord
 from swarmsearch.flight.readings_wire import ReadingDecoder, ReadingError
-from swarmsearch.flight.session import SessionOptions, Topics, open_session
+from swarmsearch.flight.session import SessionOptions, Topics, declare_publisher, open_session
 from swarmsearch.flight.vehicle_link import VehicleLink
 from swarmsearch.vehicles.autopilot_link import time_boot_ms
 
@@ -94,17 +95,28 @@ class _Inbox:
             self._items.setdefault(tick, []).append((index, data))
             self._cond.notify_all()
 
-    def take(self, tick: int, count: int, timeout_s: float) -> list[bytes]:
+    def take(
+        self, tick: int, count: int, timeout_s: float, give_up: Callable[[], bool] | None = None
+    ) -> list[bytes] | None:
+        """The ``count`` readings of ``tick``, in their order in the turn.
+
+        Raises AgentProcessError after ``timeout_s`` wall seconds; returns ``None`` as
+        soon as ``give_up()`` is true while some are still missing (real time: a newer
+        turn is waiting, so these readings were lost on the way).
+        """
         deadline = time.monotonic() + timeout_s
         with self._cond:
             while len(self._items.get(tick, ())) < count:
+                if give_up is not None and give_up():
+                    self._items.pop(tick, None)
+                    return None
                 left = deadline - time.monotonic()
                 if left <= 0:
                     raise AgentProcessError(
                         f"readings of tick {tick}: {len(self._items.get(tick, ()))} of "
                         f"{count} arrived"
                     )
-                self._cond.wait(min(left, 0.5))
+                self._cond.wait(min(left, 0.5 if give_up is None else 0.02))
             items = sorted(self._items.pop(tick, []))
             for old in [k for k in self._items if k < tick]:  # a restarted turn's leftovers
                 del self._items[old]
@@ -134,6 +146,9 @@ class AgentProcess:
         self._decl: list[Any] = []
         self._told = 1  # transitions reported to the world (the first is the start)
         self.turns_skipped = 0  # real time: turns it was too late for
+        # Real time: turns given up with readings or the estimate still missing when a
+        # newer turn was waiting (late, or dropped by a congested link).
+        self.turns_incomplete = 0
         try:
             self.mission = fetch_mission(self.session, topics, aircraft_id, timeout_s)
             m = self.mission
@@ -154,6 +169,7 @@ class AgentProcess:
                 link=m.link,
                 rng=rng,
                 cut=m.cut,
+                lossless=m.lockstep,
             )
             host, port = m.autopilot
             self.vehicle = VehicleLink(host, port, aircraft_id=aircraft_id)
@@ -164,7 +180,7 @@ class AgentProcess:
                 s.declare_queryable(topics.agent(aircraft_id, "*"), self._on_query),
                 s.declare_subscriber(topics.control, self._on_control),
             ]
-            self._reply = s.declare_publisher(topics.reply(aircraft_id))
+            self._reply = declare_publisher(s, topics.reply(aircraft_id), lossless=True)
             self.map_log = _map_log(m, aircraft_id)
         except BaseException:
             self.close()
@@ -198,7 +214,10 @@ class AgentProcess:
                 payload = safe_pickle.dumps((a.mode, a.last_plan, est))
             elif what == "final":
                 node = self.radio.model.counters[self.id]
-                payload = safe_pickle.dumps({"agent": a, "counters": node, "pid": os.getpid()})
+                turns = {"skipped": self.turns_skipped, "incomplete": self.turns_incomplete}
+                payload = safe_pickle.dumps(
+                    {"agent": a, "counters": node, "pid": os.getpid(), "turns": turns}
+                )
             else:
                 return
         query.reply(query.key_expr, payload)
@@ -225,14 +244,22 @@ class AgentProcess:
                     break
                 msg, tick, t = newer, int(newer["tick"]), float(newer["t"])
                 self.turns_skipped += 1
-        raw = self._readings.take(tick, int(msg["readings"]), to)
+        # Real time: what was lost on the way (a sample dropped by a congested link, a
+        # datagram by a full socket) loses its turn, not the flight: once a newer turn
+        # is waiting, this one is given up. Lockstep loses nothing, so it waits.
+        give_up = None if lockstep else (lambda: not self._clock.empty())
+        raw = self._readings.take(tick, int(msg["readings"]), to, give_up)
+        if raw is None:
+            self.turns_incomplete += 1
+            return
         try:
             readings = [self._decoder.decode(r) for r in raw]
         except ReadingError as exc:
             raise AgentProcessError(f"aircraft {self.id}, tick {tick}: {exc}") from None
-        estimate = self.vehicle.wait_estimate(time_boot_ms(t), to)
+        estimate = self._estimate(tick, t, give_up)
         if estimate is None:
-            raise AgentProcessError(f"tick {tick}: no estimate from the autopilot within {to:g} s")
+            self.turns_incomplete += 1
+            return
         positions = msg.get("positions")
         pos = None if positions is None else np.array(positions, dtype=np.float64)
         with self._lock:
@@ -266,6 +293,23 @@ class AgentProcess:
             ],
         }
         self._reply.put(json.dumps(reply).encode())
+
+    def _estimate(self, tick: int, t: float, give_up: Callable[[], bool] | None) -> Any:
+        """The autopilot's estimate stamped with this turn's time, or ``None`` if it was
+        given up (see :meth:`turn`); AgentProcessError after the timeout."""
+        stamp, to = time_boot_ms(t), self.timeout_s
+        if give_up is None:
+            estimate = self.vehicle.wait_estimate(stamp, to)
+        else:
+            deadline = time.monotonic() + to
+            while (estimate := self.vehicle.wait_estimate(stamp, 0.02)) is None:
+                if give_up():
+                    return None
+                if time.monotonic() > deadline:
+                    break
+        if estimate is None:
+            raise AgentProcessError(f"tick {tick}: no estimate from the autopilot within {to:g} s")
+        return estimate
 
     def flush(self, msg: dict[str, Any]) -> None:
         """The flight is over: replay the others' last sends (the channel's counters

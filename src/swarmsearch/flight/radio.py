@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from swarmsearch.comms.network import LinkParams, SimulatedNetwork
+from swarmsearch.flight.session import declare_publisher
 
 __all__ = ["RadioBus", "TurnRecord", "frame_digest", "tag", "untag"]
 
@@ -126,6 +127,7 @@ class RadioBus:
         link: LinkParams,
         rng: np.random.Generator,
         cut: Callable[[float, int, int], bool] | None = None,
+        lossless: bool = True,
     ) -> None:
         self.own_id = own_id
         self.model = SimulatedNetwork(link, n_nodes, rng)
@@ -135,7 +137,8 @@ class RadioBus:
         self._foreign: list[bytes] = []
         self.samples_in = 0
         self.frames_published = 0
-        self._pub = session.declare_publisher(radio_key(own_id))
+        # Lockstep replays need every frame; real time may lose them (see session.py).
+        self._pub = declare_publisher(session, radio_key(own_id), lossless=lossless)
         self._sub = session.declare_subscriber(radio_key("*"), self._on_sample)
 
     def close(self) -> None:

@@ -36,7 +36,7 @@ from swarmsearch.flight import safe_pickle
 from swarmsearch.flight.autopilot import AutopilotEndpoint
 from swarmsearch.flight.radio import TurnRecord
 from swarmsearch.flight.readings_wire import ReadingEncoder, kind_of
-from swarmsearch.flight.session import Topics
+from swarmsearch.flight.session import Topics, declare_publisher
 from swarmsearch.vehicles.autopilot_link import time_boot_ms
 from swarmsearch.vehicles.failsafe import Failsafe, FailsafePhase
 from swarmsearch.vehicles.state import Command, State
@@ -60,9 +60,11 @@ class Coordinator:
     """The turn bookkeeping shared by the world's remote brains."""
 
     def __init__(
-        self, session, topics: Topics, n: int, *, timeout_s: float, check_alive=None
-    ) -> None:
+        self, session, topics: Topics, n: int, *, timeout_s: float, check_alive=None,
+        lockstep: bool = True,
+    ) -> None:  # fmt: skip
         self.check_alive = check_alive  # check_alive(i) raises FlightError if i has died
+        self.lockstep = lockstep  # then no sample may be lost (session.declare_publisher)
         self.session = session
         self.topics = topics
         self.n = n
@@ -73,7 +75,7 @@ class Coordinator:
         self._decl = [
             session.declare_subscriber(topics.reply(i), self._reply_cb(i)) for i in range(n)
         ]
-        self.clock = [session.declare_publisher(topics.clock(i)) for i in range(n)]
+        self.clock = [declare_publisher(session, topics.clock(i), lossless=True) for i in range(n)]
         self._sensor: dict[tuple[int, str], Any] = {}
 
     def _reply_cb(self, i: int):
@@ -85,7 +87,9 @@ class Coordinator:
     def sensor_publisher(self, i: int, kind: str):
         pub = self._sensor.get((i, kind))
         if pub is None:
-            pub = self.session.declare_publisher(self.topics.sensor(i, kind))
+            pub = declare_publisher(
+                self.session, self.topics.sensor(i, kind), lossless=self.lockstep
+            )
             self._sensor[(i, kind)] = pub
         return pub
 
@@ -132,7 +136,13 @@ class Coordinator:
 
     def stop(self) -> None:
         """Tell every agent the flight is over."""
-        self.session.put(self.topics.control, json.dumps({"stop": True}).encode())
+        import zenoh
+
+        self.session.put(
+            self.topics.control,
+            json.dumps({"stop": True}).encode(),
+            congestion_control=zenoh.CongestionControl.BLOCK,
+        )
 
     def close(self) -> None:
         for d in [*self._decl, *self.clock, *self._sensor.values()]:
@@ -191,6 +201,8 @@ class RemoteBrain:
         self.last_setpoint_t: float | None = None
         self._setpoint: Command | None = None
         self.restarted_at: float | None = None
+        # Its process's own count of turns skipped and lost (real time), from ``final``.
+        self.turn_counts: dict[str, int] | None = None
 
     @property
     def airborne(self) -> bool:

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 from swarmsearch.errors import FlightError
 
-__all__ = ["SessionOptions", "Topics", "open_session"]
+__all__ = ["SessionOptions", "Topics", "declare_publisher", "open_session"]
 
 
 @dataclass(frozen=True)
@@ -123,3 +123,19 @@ def open_session(options: SessionOptions, *, retry_s: float = 0.0):
                 detail = str(exc).split(" at ", 1)[0]
                 raise FlightError(f"zenoh ({options.mode}, {where}): {detail}") from None
             time.sleep(0.5)
+
+
+def declare_publisher(session, key: str, *, lossless: bool):
+    """A publisher on ``key`` that blocks (``lossless``) or drops when congested.
+
+    Zenoh's default drops a sample when its transmission queue stays full for a
+    moment (a busy or starved process), which a lockstep turn, waiting for every
+    sample, would only notice as a timeout. So the turn's own messages (clock,
+    replies, stop) and everything of a lockstep flight block the sender instead; a
+    real-time flight's sensor samples and radio frames may be dropped, as a
+    congested link drops them, and the agent gives up the turn they belonged to.
+    """
+    import zenoh
+
+    cc = zenoh.CongestionControl.BLOCK if lossless else zenoh.CongestionControl.DROP
+    return session.declare_publisher(key, congestion_control=cc)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -23,6 +24,10 @@ from dataclasses import dataclass, field
 from swarmsearch.errors import FlightError
 
 __all__ = ["AgentProcesses", "free_tcp_port"]
+
+_OWN_ERROR = "swarmsearch: flight stopped: "
+# A traceback's last line: ``zenoh.ZError: ...``, ``KeyError: 3``, ``SystemExit``.
+_EXCEPTION = re.compile(r"^[A-Za-z_][\w.]*(Error|Exception|Exit|Interrupt)\b")
 
 
 def free_tcp_port(host: str = "127.0.0.1") -> int:
@@ -109,7 +114,39 @@ class AgentProcesses:
         code = p.poll()
         if code is not None:
             self._record(p)
-            raise FlightError(f"aircraft {i}'s agent process (pid {p.pid}) exited with {code}")
+            if code < 0:
+                how = f"was killed by {signal.Signals(-code).name}"
+            else:
+                why = self.last_words(i)
+                how = f"exited with {code}" + (f": {why}" if why else "")
+            raise FlightError(f"aircraft {i}'s agent process (pid {p.pid}) {how}")
+
+    def last_words(self, i: int, limit: int = 300) -> str:
+        """Agent ``i``'s error as its log ends, or '' if the log does not end in one.
+
+        So a flight stopped by a dead agent says why it died, not only that it did:
+        the agent's own one-line error (``swarmsearch: ...``) or a traceback's last
+        line (its exception). At most ``limit`` characters.
+        """
+        if self.log_dir is None:
+            return ""
+        path = os.path.join(self.log_dir, f"agent{i}.log")
+        try:
+            with open(path, "rb") as f:
+                f.seek(0, os.SEEK_END)
+                f.seek(max(0, f.tell() - 4096))
+                tail = f.read().decode("utf-8", "replace")
+        except OSError:
+            return ""
+        lines = [ln.strip() for ln in tail.splitlines() if ln.strip()]
+        if not lines:
+            return ""
+        last = lines[-1]
+        if last.startswith(_OWN_ERROR):
+            last = last.removeprefix(_OWN_ERROR)
+        elif not _EXCEPTION.match(last):
+            return ""  # a warning or a log line: not why it ended
+        return last if len(last) <= limit else last[: limit - 3] + "..."
 
     def _record(self, p: subprocess.Popen) -> None:
         for h in self.history:

@@ -122,8 +122,9 @@ class World:
         try:
             self.endpoints = [AutopilotEndpoint(i, host=setup.autopilot_host) for i in range(n)]
             self.coord = Coordinator(
-                self.session, self.topics, n, timeout_s=setup.timeout_s, check_alive=check_alive
-            )
+                self.session, self.topics, n, timeout_s=setup.timeout_s,
+                check_alive=check_alive, lockstep=setup.realtime is None,
+            )  # fmt: skip
             network = sim.network
             self.network = network
             self.missions = [
@@ -240,6 +241,7 @@ class World:
                 counters.append(NodeCounters())
                 continue
             f = b.final()
+            b.turn_counts = f.get("turns")
             agent = f["agent"]
             if b.restarted_at is not None:
                 # Its history: what the world heard before the kill, the restart, then
@@ -304,6 +306,10 @@ class World:
                     "failsafe": b.failsafe.events_as_dicts(),
                     # its whole map sent again to someone who had missed it
                     "terrain_resyncs": None if not b.alive else a.counters.terrain_resyncs,
+                    # real time: turns its process was too late for (it flew the newest
+                    # waiting), and turns it gave up with readings or estimate missing
+                    "turns_skipped": _turns(b, "skipped", rt),
+                    "turns_incomplete": _turns(b, "incomplete", rt),
                 }
                 for b, a in zip(self.brains, agents, strict=True)
             ],
@@ -325,6 +331,15 @@ class World:
         for ep in self.endpoints:
             ep.close()
         self.session.close()
+
+
+def _turns(brain: RemoteBrain, what: str, realtime: float | None) -> int | None:
+    """A real-time flight's count of ``what`` turns of ``brain``'s process (None in
+    lockstep, where every turn is flown, or if its process was not there at the end)."""
+    counts = brain.turn_counts
+    if realtime is None or counts is None:
+        return None
+    return int(counts[what])
 
 
 def fly_world(

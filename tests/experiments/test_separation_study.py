@@ -10,6 +10,7 @@ from swarmsearch.experiments.separation_study import (
     LINKS,
     StudyRun,
     compare,
+    fly_one,
     load_runs,
     main,
     table,
@@ -44,3 +45,29 @@ def test_unknown_link_is_refused(capsys):
         main(["--links", "carrier-pigeon"])
     assert "links must be among" in capsys.readouterr().err
     assert set(LINKS) == {"loss50-lat2", "loss90-lat2", "cut"}
+
+
+@pytest.mark.parametrize(
+    ("item", "message"),
+    [
+        ("separation.clearance=fast", "SeparationParams.clearance: expected one of"),
+        ("nope.x=1", "unknown block 'nope'"),
+        ("clearance", "expected NAME=VALUE"),
+    ],
+)
+def test_a_bad_setting_is_refused_in_one_line_before_anything_flies(capsys, item, message):
+    with pytest.raises(SystemExit) as exc:
+        main(["--links", "cut", "--seeds", "1", "--set", item])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+
+
+def test_fly_one_takes_the_settings():
+    # The overrides reach the run: a bad value is refused there, a good one flies.
+    from swarmsearch.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="clearance"):
+        fly_one("cut", 0, 1.0, {"separation.clearance": "fast"})
+    r = fly_one("cut", 0, 2.0, {"separation.clearance": "closing"})
+    assert r.link == "cut" and r.min_h_m >= 21.86

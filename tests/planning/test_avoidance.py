@@ -46,6 +46,72 @@ def test_clearance_uses_the_closing_speed_or_the_own_speed_whichever_is_larger()
     np.testing.assert_allclose(got, [20.0, 20.0, 20.0])
 
 
+def test_a_closing_clearance_takes_the_closing_speed_plus_the_margin():
+    kw = {"separation_m": 20.0, "response_time_s": 1.0, "braking_accel_mps2": 1.0}
+    others = [[30.0, 0.0], [-30.0, 0.0], [0.0, 30.0]]
+    vel = [[-2, 0], [1, 0], [0, 0]]
+    # Head-on (closing 4), followed (receding: closing 0), abeam (closing 0): the own
+    # speed no longer counts, the margin does.
+    got = stopping_clearance([0, 0], [2.0, 0.0], others, vel, **kw, closing_margin_mps=1.0)
+    np.testing.assert_allclose(got, [20 + 5 + 12.5, 20 + 1 + 0.5, 20 + 1 + 0.5])
+    # A zero margin: the closing speed alone (hovering among still aircraft: the
+    # separation itself), never more than the own-speed clearance when closing.
+    got = stopping_clearance([0, 0], [2.0, 0.0], others, vel, **kw, closing_margin_mps=0.0)
+    np.testing.assert_allclose(got, [32.0, 20.0, 20.0])
+    with pytest.raises(ValueError, match="closing_margin_mps"):
+        stopping_clearance([0, 0], [0, 0], others, vel, **kw, closing_margin_mps=-1.0)
+    with pytest.raises(ValueError, match="closing_margin_mps"):
+        stopping_clearance([0, 0], [0, 0], others, vel, **kw, closing_margin_mps=float("nan"))
+
+
+@pytest.mark.parametrize("clearance", ["speed", "closing"])
+def test_a_pair_under_the_rule_never_comes_inside_the_separation(clearance):
+    # Two aircraft on the real vehicle model (1 s velocity lag, 1.524 m/s^2), each flying
+    # at up to 30 ft/s to a goal on the far side of the other (head-on, crossing at any
+    # angle, overtaking), each command filtered by the rule as the agent filters it, on
+    # fresh reports (25 Hz). With either clearance they never close inside the
+    # separation (the studies allow 1 m; the own-speed clearance keeps more).
+    from swarmsearch.planning.guidance import GuidanceParams, approach_velocity
+    from swarmsearch.vehicles.rotorcraft import RotorcraftParams, step
+    from swarmsearch.vehicles.state import Command, State
+
+    sp = SeparationParams(clearance=clearance)
+    g = GuidanceParams()
+    v_max = 30 * 0.3048
+    vehicle = RotorcraftParams(max_speed_mps=v_max)
+    margin = sp.closing_margin_mps(g.response_time_s)
+    rng = np.random.default_rng(5)
+    sep, dt, closest = 22.86, 0.04, np.inf
+    for _ in range(24):
+        a0 = rng.uniform(0, 2 * np.pi)
+        start = [np.array([0.0, 0.0]), 80.0 * np.array([np.cos(a0), np.sin(a0)])]
+        # Goals beyond the other aircraft, spread so both head-on and crossing occur.
+        goals = [start[1] * 1.8 + rng.normal(0, 15, 2), start[0] - start[1] * 0.8]
+        speeds = rng.uniform(0.3, 1.0, 2) * v_max
+        states = [State(np.array([*p, 20.0]), np.zeros(3)) for p in start]
+        for _k in range(int(50 / dt)):
+            cmds = []
+            for i in (0, 1):
+                j = 1 - i
+                p, w = states[i].position[:2], states[i].velocity[:2]
+                want = approach_velocity(
+                    p, goals[i], speeds[i], braking_accel_mps2=g.braking_accel_mps2,
+                    arrive_radius_m=2.0,
+                )  # fmt: skip
+                other, w_other = states[j].position[:2][None], states[j].velocity[:2][None]
+                clear = stopping_clearance(
+                    p, w, other, w_other, separation_m=sep, response_time_s=g.response_time_s,
+                    braking_accel_mps2=g.braking_accel_mps2, closing_margin_mps=margin,
+                )  # fmt: skip
+                v = separation_velocity(p, want, other, separation_m=clear, own_velocity_xy=w)
+                cmds.append(Command(v, 20.0))
+            states = [step(s, c, vehicle, dt) for s, c in zip(states, cmds, strict=True)]
+            d = float(np.hypot(*(states[0].position[:2] - states[1].position[:2])))
+            closest = min(closest, d)
+    assert closest >= sep - 1.0, closest
+    assert closest < sep + 10.0  # the pairs did meet: the rule was exercised
+
+
 @given(v=st.floats(0.0, 15.0), lag=st.floats(0.0, 1.5), a=st.floats(0.5, 3.0))
 def test_braking_from_the_clearance_stops_outside_the_separation(v, lag, a):
     # Toward a still aircraft: keep speed for the lag, then brake at ``a``: the distance
@@ -248,15 +314,18 @@ def test_separation_params_are_validated(kw, match):
         SeparationParams(**kw)
 
 
-def test_the_near_filter_never_drops_an_aircraft_the_rule_acts_on():
+@pytest.mark.parametrize("closing_margin_mps", [None, 3.048])
+def test_the_near_filter_never_drops_an_aircraft_the_rule_acts_on(closing_margin_mps):
     # The agent passes only may_be_close's aircraft through the rule; the command must
-    # be the same bits as with all of them, and every aircraft within its clearance kept.
+    # be the same bits as with all of them, and every aircraft within its clearance kept
+    # (with either clearance: SeparationParams.clearance).
     from swarmsearch.planning.separation import separation_velocity, stopping_clearance
     from swarmsearch.planning.stale_reports import may_be_close, report_region
 
     rng = np.random.default_rng(11)
     kw = dict(max_speed_mps=6.1, max_accel_mps2=1.5)
-    stop = dict(separation_m=22.86, response_time_s=1.0, braking_accel_mps2=1.5)
+    stop = dict(separation_m=22.86, response_time_s=1.0, braking_accel_mps2=1.5,
+                closing_margin_mps=closing_margin_mps)  # fmt: skip
     kept_some = dropped_some = 0
     t = 100.0
     for _ in range(400):

@@ -105,6 +105,9 @@ ADDED_KEYS: tuple[tuple[str, ...], ...] = (
     ("parameters", "agent", "search", "yield_claims"),
     # The tail first (docs/city.md, "The largest block first"): off by default.
     ("parameters", "agent", "search", "tail_first"),
+    # The separation rule's clearance taken at the closing speed (docs/separation.md,
+    # "A clearance at the closing speed"): the own speed, as before, by default.
+    ("parameters", "agent", "separation", "clearance"),
 )
 """Paths into ``result.json`` added after the golden files were written: documented
 additions to the parameter echo, not changes of any result (``*``: every list item)."""

@@ -438,6 +438,7 @@ class Agent(ScanInsertion):
         p, w = est.position[:2], est.velocity[:2]
         g = self.config.guidance
         max_speed = sp.neighbour_speed_mps or self.config.speed_mps
+        margin = sp.closing_margin_mps(g.response_time_s)
         # Only the aircraft the rule could act on go through it (the others cannot
         # change the command, and the numpy path costs per call, not per aircraft).
         near = may_be_close(
@@ -450,6 +451,7 @@ class Agent(ScanInsertion):
             separation_m=self.config.separation_m,
             response_time_s=g.response_time_s,
             braking_accel_mps2=g.braking_accel_mps2,
+            closing_margin_mps=margin,
         )
         located = [s for s, keep in zip(located, near, strict=True) if keep]
         if not located:
@@ -473,6 +475,7 @@ class Agent(ScanInsertion):
             separation_m=self.config.separation_m,
             response_time_s=g.response_time_s,
             braking_accel_mps2=g.braking_accel_mps2,
+            closing_margin_mps=margin,
         )
         v = separation_velocity(p, c.velocity_xy, centres, separation_m=clearance,
                                 own_velocity_xy=w, region_radius_m=radii)  # fmt: skip

@@ -67,12 +67,17 @@ def _min_3d_from_trajectory(sim: Any, separation_m: float) -> tuple[float, float
     return float(d.min()), float((d < separation_m).sum() * dt)
 
 
-def fly_one(link: str, seed: int, max_time_s: float) -> StudyRun:
-    """Fly one mission of the study (two aircraft, 20 ft/s, mckenna) and summarise it."""
+def fly_one(
+    link: str, seed: int, max_time_s: float, overrides: dict[str, Any] | None = None
+) -> StudyRun:
+    """Fly one mission of the study (two aircraft, 20 ft/s, mckenna) and summarise it;
+    ``overrides``: dotted parameters, as ``run --set`` gives them."""
     from swarmsearch.sim.build import build_simulation
     from swarmsearch.sim.runspec import RunSpec
 
     spec = RunSpec(aircraft=2, seed=seed, max_time_s=max_time_s, **LINKS[link])
+    if overrides:
+        spec = spec.with_overrides(overrides)
     sim = build_simulation(spec)
     result = sim.run()
     sep = result.to_dict()["separation"]
@@ -163,6 +168,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-time", type=float, default=1200.0, help="simulated s limit (1200)")
     ap.add_argument("--out", type=Path, default=None, help="JSON file for the rows")
     ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a dotted parameter of every run, read as run --set reads it; repeatable",
+    )
+    ap.add_argument(
         "--compare",
         type=Path,
         nargs=2,
@@ -177,7 +189,18 @@ def main(argv: list[str] | None = None) -> int:
     unknown = [x for x in links if x not in LINKS]
     if unknown or args.seeds < 1 or args.jobs < 1 or not math.isfinite(args.max_time):
         ap.error(f"links must be among {sorted(LINKS)}, seeds and jobs >= 1")
-    jobs = [(link, s, args.max_time) for link in links for s in range(args.seeds)]
+    from swarmsearch.cli.mission import parse_settings
+    from swarmsearch.errors import InputError, ParameterError
+    from swarmsearch.sim.build import build_simulation
+    from swarmsearch.sim.runspec import RunSpec
+
+    try:
+        overrides = parse_settings(args.set)
+        if overrides:  # a bad name or value refused here, in one line, not in every worker
+            build_simulation(RunSpec(aircraft=2, **LINKS[links[0]]).with_overrides(overrides))
+    except (InputError, ParameterError) as exc:
+        ap.error(str(exc))
+    jobs = [(link, s, args.max_time, overrides) for link in links for s in range(args.seeds)]
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
         runs = list(pool.map(fly_one, *zip(*jobs, strict=True)))
     print(table(runs))

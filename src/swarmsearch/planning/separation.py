@@ -93,6 +93,7 @@ def stopping_clearance(
     separation_m: float,
     response_time_s: float,
     braking_accel_mps2: float,
+    closing_margin_mps: float | None = None,
 ) -> NDArray[np.float64]:
     """Per other aircraft, the distance within which the separation rule must act.
 
@@ -114,16 +115,33 @@ def stopping_clearance(
         Vehicle response lag before braking starts, s.
     braking_accel_mps2 : float, keyword-only
         Deceleration the guidance brakes at, m/s^2.
+    closing_margin_mps : float or None, keyword-only
+        None (the default): ``v`` is the larger of the closing speed and the own
+        ground speed, as if the aircraft might turn straight at the other. A number:
+        ``v`` is the closing speed plus this margin, m/s (``SeparationParams.clearance
+        = "closing"``: the closing speed the pair can add during the response lag,
+        both accelerating toward each other). The rule itself removes every commanded
+        component toward a close aircraft, so the closing speed can only grow by
+        acceleration, which the margin bounds; an aircraft flying past or away from
+        another then keeps its speed until it is much nearer.
 
     Returns
     -------
     ndarray of shape (M,)
         ``separation + v * response_time + v**2 / (2 * braking)`` with ``v`` the larger
-        of the closing speed toward each aircraft and the own ground speed, metres.
+        of the closing speed toward each aircraft and the own ground speed (or the
+        closing speed plus ``closing_margin_mps``), metres.
 
     >>> stopping_clearance([0, 0], [2.0, 0.0], [[30.0, 0.0], [0.0, 30.0]], [[-2.0, 0.0], [0, 0]],
     ...                    separation_m=20.0, response_time_s=1.0, braking_accel_mps2=1.0)
     array([32., 24.])
+
+    Closing at 4 m/s, and abeam (closing 0): with a 1 m/s margin.
+
+    >>> stopping_clearance([0, 0], [2.0, 0.0], [[30.0, 0.0], [0.0, 30.0]], [[-2.0, 0.0], [0, 0]],
+    ...                    separation_m=20.0, response_time_s=1.0, braking_accel_mps2=1.0,
+    ...                    closing_margin_mps=1.0)
+    array([37.5, 21.5])
     """
     p = np.asarray(own_xy, dtype=float).reshape(2)
     w = np.asarray(own_velocity_xy, dtype=float).reshape(2)
@@ -134,22 +152,31 @@ def stopping_clearance(
             f"stopping_clearance: expected as many velocities as positions, got "
             f"{len(w_others)} and {len(others)}"
         )
+    margin = -1.0  # the kernel's flag for "the own speed bounds v from below"
+    if closing_margin_mps is not None:
+        margin = float(closing_margin_mps)
+        if not (math.isfinite(margin) and margin >= 0.0):
+            raise ValueError(
+                f"stopping_clearance: closing_margin_mps must be >= 0, got {closing_margin_mps}"
+            )
     return _clearance_kernel(
         float(p[0]), float(p[1]), float(w[0]), float(w[1]), others, w_others,
-        float(separation_m), float(response_time_s), float(braking_accel_mps2),
+        float(separation_m), float(response_time_s), float(braking_accel_mps2), margin,
     )  # fmt: skip
 
 
 @njit(cache=True)
-def _clearance_kernel(px, py, wx, wy, others, w_others, separation_m, response_s, braking):
-    # :func:`stopping_clearance` per other aircraft, in numpy's order of operations.
+def _clearance_kernel(px, py, wx, wy, others, w_others, separation_m, response_s, braking,
+                      margin):  # fmt: skip
+    # :func:`stopping_clearance` per other aircraft, in numpy's order of operations;
+    # margin < 0: the own speed bounds v from below (the default), else closing + margin.
     out = np.empty(others.shape[0])
     own_speed = math.hypot(wx, wy)
     for i in range(others.shape[0]):
         dx, dy = others[i, 0] - px, others[i, 1] - py
         n = max(math.hypot(dx, dy), 1e-9)
         closing = max((wx - w_others[i, 0]) * (dx / n) + (wy - w_others[i, 1]) * (dy / n), 0.0)
-        v = max(closing, own_speed)
+        v = max(closing, own_speed) if margin < 0.0 else closing + margin
         out[i] = separation_m + v * response_s + v * v / (2.0 * braking)
     return out
 

@@ -37,7 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from swarmsearch.paper import MAX_ACCEL_MPS2, SEPARATION_M
 from swarmsearch.planning.separation import state_reports
-from swarmsearch.validate import nonnegative, positive, refuse
+from swarmsearch.validate import nonnegative, one_of, positive, refuse
 
 __all__ = [
     "SeparationParams",
@@ -86,6 +86,15 @@ class SeparationParams:
         otherwise stay in a layer above the mapping altitude, s (:func:`layer_index`).
         The price: a minority cut off for longer than this may descend while the
         majority maps; the default, 120 s, is twice the fault runs' 60 s partition.
+    clearance : {"speed", "closing"}
+        The speed the stopping distance of the rule's clearance is taken at
+        (:func:`~swarmsearch.planning.separation.stopping_clearance`). ``"speed"``
+        (default, as flown before): the larger of the closing speed and the own ground
+        speed, so at 30 ft/s the rule acts on any teammate within 66 m, whichever way
+        either flies. ``"closing"``: the closing speed plus what the pair can add to it
+        during the response lag, both accelerating toward each other at
+        ``neighbour_accel_mps2`` (:meth:`closing_margin_mps`); an aircraft flying past
+        or away from a teammate is left alone until it is nearer.
     """
 
     neighbour_speed_mps: float | None = None
@@ -96,8 +105,10 @@ class SeparationParams:
     layer_tolerance_m: float = 2.0
     layer_transit_s: float = 12.0
     presume_lost_s: float = 120.0
+    clearance: str = "speed"
 
     def __post_init__(self) -> None:
+        one_of(self, "clearance", CLEARANCE_SPEEDS)
         if self.neighbour_speed_mps is not None:
             positive(self, "neighbour_speed_mps")
         positive(self, "neighbour_accel_mps2", "stale_after_s", "rejoin_after_s",
@@ -106,6 +117,19 @@ class SeparationParams:
         if self.rejoin_after_s > self.stale_after_s:
             refuse(self, "rejoin_after_s", f"expected at most stale_after_s = "
                    f"{self.stale_after_s:g} s, got {self.rejoin_after_s:g}")  # fmt: skip
+
+    def closing_margin_mps(self, response_time_s: float) -> float | None:
+        """The speed added to the closing speed in the clearance, m/s: with
+        ``clearance = "closing"``, ``2 * neighbour_accel_mps2 * response_time_s`` (both
+        aircraft accelerating toward each other through the lag, the own one assumed
+        as agile as its neighbours); None with ``"speed"``."""
+        if self.clearance == "speed":
+            return None
+        return 2.0 * self.neighbour_accel_mps2 * response_time_s
+
+
+CLEARANCE_SPEEDS = ("speed", "closing")
+"""Values of :attr:`SeparationParams.clearance`."""
 
 
 def report_region(
@@ -198,6 +222,7 @@ def may_be_close(
     response_time_s: float,
     braking_accel_mps2: float,
     margin_m: float = 1.0,
+    closing_margin_mps: float | None = None,
 ) -> list[bool]:
     """Which other aircraft the separation rule could act on now: a cheap, safe filter.
 
@@ -226,6 +251,9 @@ def may_be_close(
         As for :func:`report_region` and :func:`stopping_clearance`.
     margin_m : float
         Slack added to every bound, m.
+    closing_margin_mps : float or None
+        As for :func:`stopping_clearance` (the speed added to the closing speed, m/s):
+        the closing speed's bound grows by it.
 
     Returns
     -------
@@ -246,6 +274,8 @@ def may_be_close(
         radius = 0.5 * max_accel_mps2 * tau * tau + max_speed_mps * (age - tau)
         w_other = math.hypot(vx, vy)
         v_stop = own_speed_mps + w_other
+        if closing_margin_mps is not None:
+            v_stop += closing_margin_mps
         reach = (
             radius
             + separation_m

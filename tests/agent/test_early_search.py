@@ -182,7 +182,7 @@ def test_a_building_searched_early_by_another_is_left_to_it_once_the_list_is_kno
     listed = BuildingList(0, 6, 31.0, (record(0), BuildingRecord(1, (45.0, 45.0), 9, 9, 0, 5)))
     a._find.offer(listed)
     a.handlers[Mode.FIND_BLDGS].plan(31.0, a.estimate)
-    view = a.handlers[Mode.SELECT_NEXT].claims_as_listed(a.team.sequencing_view())
+    view = a.handlers[Mode.SELECT_NEXT].claim_namer.listed_claims(a.team.sequencing_view())
     assert view[0].claim == 0  # the early claim, by the list's id
     assert a.team.sequencing_view()[0].claim == eid  # (the team's own record unchanged)
     # Own-ship stands at building 0 (nearer than aircraft 0), yet leaves it to the
@@ -197,5 +197,5 @@ def test_an_early_claim_matching_no_listed_building_is_no_claim():
     hear_claim(a, 0, early_id(a.area_grid, np.array([40.0, 10.0])), 30.0)
     a._find.offer(BuildingList(0, 6, 31.0, (record(0),)))
     a.handlers[Mode.FIND_BLDGS].plan(31.0, a.estimate)
-    view = a.handlers[Mode.SELECT_NEXT].claims_as_listed(a.team.sequencing_view())
+    view = a.handlers[Mode.SELECT_NEXT].claim_namer.listed_claims(a.team.sequencing_view())
     assert view[0].claim is None

@@ -211,7 +211,7 @@ class Agent(ScanInsertion):
             for mode, wrap in ((Mode.MAP, EarlyMap), (Mode.SEARCH, EarlySearchMode),
                                (Mode.FIND_BLDGS, EarlyFind)):  # fmt: skip
                 self.handlers[mode] = wrap(self.handlers[mode], early)
-            self.handlers[Mode.SELECT_NEXT].claims_as_listed = early.listed_claims
+            self.handlers[Mode.SELECT_NEXT].claim_namer = early
         self._next_plan_t = -math.inf
         self._clearance_z = -math.inf
         self._start_t: float | None = None  # the first command: "silent since" for the unheard

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -306,6 +307,15 @@ class FindBuildings:
 
 
 SearchChooser = Callable[[float, list[DetectedBuilding], set[int]], int | None]
+
+
+class ClaimNamer(Protocol):
+    """What renames a team view's claims into list ids
+    (:class:`~swarmsearch.agent.early_search.EarlySearch`)."""
+
+    def listed_claims(self, view: dict) -> dict: ...
+
+
 """A choice of the next place from outside: ``(t, hiding places, searched) -> id``."""
 
 
@@ -323,15 +333,18 @@ class SelectNext:
         With ``config.search_rule == "allocated"``: the team's allocation of the open
         places computed at the last plan (the own choice is the first of its own
         route); None with the greedy rule.
-    claims_as_listed : callable or None
+    claim_namer : ClaimNamer or None
         Renames the team view's claims into list ids before the choice (searching
-        while mapping: :meth:`~swarmsearch.agent.early_search.EarlySearch.listed_claims`
-        names an early claim by the listed building it is of); None: as heard.
+        while mapping: the :class:`~swarmsearch.agent.early_search.EarlySearch`, whose
+        ``listed_claims`` names an early claim by the listed building it is of); None:
+        as heard. An object, not its bound method: the agent is pickled whole at the
+        end of a flight (``swarmsearch fly``), and the world's unpickler refuses the
+        ``getattr`` a bound method pickles as.
     """
 
     def __init__(self, ctx: Context) -> None:
         self.ctx = ctx
-        self.claims_as_listed: Callable[[dict], dict] | None = None
+        self.claim_namer: ClaimNamer | None = None
         self.chooser: SearchChooser | None = None
         self.allocation: Allocation | None = None
         self._loops: tuple[object, dict[int, float]] | None = None  # (buildings, loop s)
@@ -354,8 +367,8 @@ class SelectNext:
                 Mode.LOITER, f"all {len(places)} hiding places searched, fugitive not found"
             )
         view = ctx.team.sequencing_view()
-        if self.claims_as_listed is not None:
-            view = self.claims_as_listed(view)
+        if self.claim_namer is not None:
+            view = self.claim_namer.listed_claims(view)
         choice = None
         if self.chooser is not None:
             wanted = self.chooser(t, list(mission.buildings), set(mission.searched))

@@ -63,6 +63,26 @@ def test_the_pickle_allowlist_refuses_anything_but_our_records():
         safe_pickle.loads(b"\x80\x05garbage")
 
 
+@pytest.mark.parametrize(
+    ("answer", "why"),
+    [(pickle.dumps(os.system), "refused"), (b"\x80\x05garbage", "truncated")],
+)
+def test_an_agent_state_the_world_cannot_read_is_a_flight_error(answer, why):
+    # The world's side of a query: what the agent sent is refused in one line naming
+    # the aircraft (fly prints it as "flight stopped: ..."), never a traceback.
+    from swarmsearch.errors import FlightError
+    from swarmsearch.flight.remote_brain import RemoteBrain
+
+    class Coordinator:
+        def ask(self, i, what):
+            return answer
+
+    brain = RemoteBrain.__new__(RemoteBrain)
+    brain.id, brain.coord = 3, Coordinator()
+    with pytest.raises(FlightError, match=rf"aircraft 3: its final state could not be read.*{why}"):
+        brain._unpickle("final")
+
+
 def test_turn_records_and_tags_round_trip():
     rec = TurnRecord(7, 0.28, 1, (frame_digest(b"abc"),), np.array([[0.0, 1.0, 2.0]]))
     back = TurnRecord.from_json(rec.to_json())

@@ -22,6 +22,7 @@ The radio itself does not pass through the world: the agents publish to each oth
 from __future__ import annotations
 
 import json
+import pickle
 import queue
 import struct
 import time
@@ -339,7 +340,7 @@ class RemoteBrain:
         if not self.alive:
             return None
         if self._plan_cache is None or self._plan_cache[0] != self._tick:
-            _, plan, xy = safe_pickle.loads(self.coord.ask(self.id, "plan"))
+            _, plan, xy = self._unpickle("plan")
             if xy is not None:
                 self.estimate = State(position=np.array([xy[0], xy[1], 0.0]))
             self._plan_cache = (self._tick, plan)
@@ -357,4 +358,16 @@ class RemoteBrain:
         self.coord.clock[self.id].put(json.dumps(msg).encode())
         while not self.coord.reply(self.id, "the end of the flight").get("flushed"):
             pass  # a real-time turn's late answer
-        return safe_pickle.loads(self.coord.ask(self.id, "final"))
+        return self._unpickle("final")
+
+    def _unpickle(self, what: str) -> Any:
+        """The agent's answer to the query ``what``, unpickled with the allowlist; a
+        :class:`FlightError` naming the aircraft when it cannot be read (a state that
+        holds something the allowlist refuses, corrupt bytes), not a traceback."""
+        data = self.coord.ask(self.id, what)
+        try:
+            return safe_pickle.loads(data)
+        except pickle.UnpicklingError as exc:
+            raise FlightError(
+                f"aircraft {self.id}: its {what} state could not be read: {exc}"
+            ) from None

@@ -173,3 +173,41 @@ def test_strategies_lists_the_built_ins_and_the_plugins(plugin, capsys):
     lines = capsys.readouterr().out.splitlines()
     assert [line.split()[0] for line in lines[: len(STRATEGIES)]] == list(STRATEGIES)
     assert "mine       plugin (swarmsearch.strategies): mine_strategy:make_planner" in lines
+
+
+def test_the_flight_unpickler_admits_a_plugins_classes_not_its_functions(plugin):
+    # The agent's final state holds its planner, an instance of the plugin's class.
+    import pickle
+
+    from swarmsearch.flight import safe_pickle
+
+    planner = make_mapping_planner("mine", AREA, aircraft_index=0, n_aircraft=1)
+    back = safe_pickle.loads(safe_pickle.dumps(planner))
+    assert type(back).__name__ == "NearestNode" and back.aircraft_index == 0
+    factory = importlib.import_module("mine_strategy").make_planner
+    with pytest.raises(pickle.UnpicklingError, match=r"refused class mine_strategy\.make_planner"):
+        safe_pickle.loads(pickle.dumps(factory))
+
+
+def test_a_plugin_strategy_flies_in_separate_processes_as_in_one(plugin, tmp_path):
+    # fly: the world and each agent as processes (the agents import the plugin and send
+    # their state, planner and all, back at the end): the same result as run.
+    src = Path(__file__).resolve().parents[2] / "src"
+    env = {"PYTHONPATH": f"{plugin}:{src}", "MPLBACKEND": "Agg", "PATH": "/usr/bin:/bin"}
+    argv = ["--scenario", "tiny", "--aircraft", "2", "--seed", "1", "--strategy", "mine",
+            "--max-time", "30", "--no-figures", "--quiet"]  # fmt: skip
+    docs = []
+    for command in (["run"], ["fly", "--lockstep"]):
+        out = tmp_path / command[0]
+        proc = subprocess.run(
+            [sys.executable, "-W", "ignore", "-m", "swarmsearch", *command, *argv,
+             "--out", str(out)],
+            capture_output=True, text=True, timeout=240, env=env,
+        )  # fmt: skip
+        assert proc.returncode == 0, proc.stderr
+        doc = json.loads((out / "result.json").read_text())
+        for key in ("wall_time_s", "processes", "flight"):
+            doc.pop(key, None)
+        docs.append(doc)
+    assert docs[0]["strategy"] == "mine" and docs[0]["coverage_curve"][-1][1] > 0.3
+    assert docs[1] == docs[0]

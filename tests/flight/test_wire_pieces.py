@@ -117,6 +117,38 @@ def test_a_malformed_fault_or_clock_is_one_line(option, bad, capsys):
 
 
 @pytest.mark.parametrize(
+    ("argv", "fragment"),
+    [
+        (["agent", "--id", "-1", "--connect", "tcp/127.0.0.1:7447"], "--id: expected an aircraft"),
+        (["agent", "--id", "0", "--connect", "nonsense"], "--connect: expected a Zenoh endpoint"),
+        (["agent", "--id", "0", "--connect", "127.0.0.1:7447"], "--connect: expected a Zenoh"),
+        (["agent", "--id", "0", "--listen", "tcp/"], "--listen: expected a Zenoh endpoint"),
+        (["agent", "--id", "0", "--timeout", "0"], "--timeout: expected a positive number"),
+        (["world", "--listen", "localhost:7447"], "--listen: expected a Zenoh endpoint"),
+        (["world", "--connect", "x"], "--connect: expected a Zenoh endpoint"),
+        (["fly", "--timeout", "-1"], "--timeout: expected a positive number"),
+    ],
+)
+def test_a_bad_endpoint_id_or_timeout_is_one_line_before_anything_starts(argv, fragment, capsys):
+    # Refused by the parser (exit 2), not after a 30 s wait for a world or deep in
+    # Zenoh's configuration with its traceback.
+    with pytest.raises(SystemExit) as exc:
+        main([*argv, "--out", "/nonexistent/never"] if argv[0] != "agent" else argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert fragment in err[-1] and not any("Traceback" in line for line in err), err
+
+
+def test_a_zenoh_endpoint_it_cannot_parse_is_a_flight_error():
+    # The form passes the parser's check but Zenoh refuses the rest: one line still.
+    from swarmsearch.errors import FlightError
+    from swarmsearch.flight.session import SessionOptions, open_session
+
+    with pytest.raises(FlightError, match=r"zenoh \(peer, foo/bar\): "):
+        open_session(SessionOptions(listen=["foo/bar"]))
+
+
+@pytest.mark.parametrize(
     "script, words",
     [
         # The agent's own one-line error: said without its prefix.

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 from pathlib import Path
 
 
@@ -56,6 +57,30 @@ def seed(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"expected a non-negative seed, got {text!r}")
     return value
+
+
+def aircraft_id(text: str) -> int:
+    """A whole number >= 0 (an aircraft's 0-based id)."""
+    value = _whole(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an aircraft id >= 0, got {text!r}")
+    return value
+
+
+_ENDPOINT = re.compile(r"[a-z][a-z0-9-]*/[^/\s].*")
+
+
+def zenoh_endpoint(text: str) -> str:
+    """A Zenoh endpoint, ``<protocol>/<address>`` (e.g. ``tcp/127.0.0.1:7447``).
+
+    Only the form is checked here (Zenoh checks the rest when the session opens); a
+    bare address or host:port is the usual slip, refused in one line instead of as
+    Zenoh's own error from deep in its configuration."""
+    if not _ENDPOINT.fullmatch(text):
+        raise argparse.ArgumentTypeError(
+            f"expected a Zenoh endpoint <protocol>/<address>, e.g. tcp/127.0.0.1:7447, got {text!r}"
+        )
+    return text
 
 
 def add_out_option(p: argparse.ArgumentParser | argparse._ArgumentGroup, default: str) -> None:

@@ -9,6 +9,7 @@ import os
 import sys
 from pathlib import Path
 
+from swarmsearch.cli.argtypes import aircraft_id, positive_float, zenoh_endpoint
 from swarmsearch.errors import InputError
 
 COMMANDS = ("fly", "world", "agent")
@@ -24,7 +25,7 @@ def add_parsers(sub, add_mission_options) -> None:
     add_mission_options(world)
     _add_flight_options(world)
     world.add_argument(
-        "--connect", action="append", default=[], metavar="ENDPOINT",
+        "--connect", action="append", default=[], metavar="ENDPOINT", type=zenoh_endpoint,
         help="Zenoh endpoint to connect to, e.g. a router's (repeatable)",
     )  # fmt: skip
     world.add_argument(
@@ -36,17 +37,17 @@ def add_parsers(sub, add_mission_options) -> None:
         help="address of the autopilot UDP ports, as the agents reach it (default: 127.0.0.1)",
     )  # fmt: skip
     world.add_argument(
-        "--listen", default="tcp/127.0.0.1:7447", metavar="ENDPOINT",
+        "--listen", default="tcp/127.0.0.1:7447", metavar="ENDPOINT", type=zenoh_endpoint,
         help="Zenoh endpoint the agents connect to (default: tcp/127.0.0.1:7447)",
     )  # fmt: skip
     agent = sub.add_parser("agent", help="one aircraft's brain alone (connects to a world)")
-    agent.add_argument("--id", type=int, required=True, help="aircraft id (0-based)")
+    agent.add_argument("--id", type=aircraft_id, required=True, help="aircraft id (0-based)")
     agent.add_argument(
-        "--connect", action="append", default=[], metavar="ENDPOINT",
+        "--connect", action="append", default=[], metavar="ENDPOINT", type=zenoh_endpoint,
         help="Zenoh endpoint of the world or a router (repeatable)",
     )  # fmt: skip
     agent.add_argument(
-        "--listen", action="append", default=None, metavar="ENDPOINT",
+        "--listen", action="append", default=None, metavar="ENDPOINT", type=zenoh_endpoint,
         help="Zenoh endpoint to listen on (default: tcp/127.0.0.1:0)",
     )  # fmt: skip
     agent.add_argument("--team", default="team", help="team name in the topics (default: team)")
@@ -60,14 +61,14 @@ def add_parsers(sub, add_mission_options) -> None:
         "--key", default=None, metavar="FILE",
         help="the team's signing key (32 raw bytes or 64 hex digits), if the mission signs",
     )  # fmt: skip
-    agent.add_argument("--timeout", type=float, default=30.0, metavar="S",
+    agent.add_argument("--timeout", type=positive_float, default=30.0, metavar="S",
                        help="longest wait for the world, wall s (default: 30)")  # fmt: skip
 
 
 def _add_flight_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("flight")
     g.add_argument("--team", default=None, help="team name in the topics (default: unique)")
-    g.add_argument("--timeout", type=float, default=30.0, metavar="S",
+    g.add_argument("--timeout", type=positive_float, default=30.0, metavar="S",
                    help="longest wait for an agent's answer, wall s (default: 30)")  # fmt: skip
     clock = g.add_mutually_exclusive_group()
     clock.add_argument(

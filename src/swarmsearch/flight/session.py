@@ -112,10 +112,11 @@ def open_session(options: SessionOptions, *, retry_s: float = 0.0):
 
     deadline = time.monotonic() + retry_s
     while True:
-        config = zenoh.Config()
-        for key, value in options.config_json().items():
-            config.insert_json5(key, value)
         try:
+            # (the configuration too: Zenoh parses each endpoint as it is inserted)
+            config = zenoh.Config()
+            for key, value in options.config_json().items():
+                config.insert_json5(key, value)
             return zenoh.open(config)
         except zenoh.ZError as exc:
             if time.monotonic() >= deadline:

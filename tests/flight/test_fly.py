@@ -52,8 +52,15 @@ def _agents_of(pid: int) -> list[int]:
         # holds him in sight before it ends, as the in-process run does.
         ["--scenario", "tiny", "--aircraft", "2", "--seed", "3", "--fugitive-moves",
          "--max-time", "60"],
+        # The best combination of docs/strategies.md, every place searched: its early
+        # searches, allocation, cover and give-way travel in the mission too (an early
+        # search's bound method once made every such flight die at its last step).
+        ["--scenario", "tiny", "--aircraft", "2", "--seed", "1", "--fugitive", "none",
+         "--strategy", "partition", "--search", "allocated", "--search-while-mapping",
+         "--set", "search.loop=cover", "--set", "guidance.give_way_m=45.72",
+         "--set", "search.approach=mapping", "--max-time", "60"],
     ],
-    ids=["one", "pair", "pair-serial-lossy", "pair-moving-fugitive"],
+    ids=["one", "pair", "pair-serial-lossy", "pair-moving-fugitive", "pair-best-combination"],
 )  # fmt: skip
 def test_lockstep_flight_equals_the_in_process_run(tmp_path, argv):
     assert main(["run", *argv, "--no-figures", "--quiet", "--out", str(tmp_path / "run")]) == 0

@@ -127,6 +127,9 @@ def test_a_malformed_fault_or_clock_is_one_line(option, bad, capsys):
         (["world", "--listen", "localhost:7447"], "--listen: expected a Zenoh endpoint"),
         (["world", "--connect", "x"], "--connect: expected a Zenoh endpoint"),
         (["fly", "--timeout", "-1"], "--timeout: expected a positive number"),
+        (["fly", "--team", "a/b"], "--team: expected a name without '/'"),
+        (["world", "--team", "a#"], "--team: expected a name without '/'"),
+        (["agent", "--id", "0", "--team", "a*b"], "--team: expected a name without '/'"),
     ],
 )
 def test_a_bad_endpoint_id_or_timeout_is_one_line_before_anything_starts(argv, fragment, capsys):

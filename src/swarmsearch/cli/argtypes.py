@@ -83,6 +83,18 @@ def zenoh_endpoint(text: str) -> str:
     return text
 
 
+def team_name(text: str) -> str:
+    """A team name for the flight's topics (:class:`~swarmsearch.flight.session.Topics`
+    refuses the characters Zenoh's key expressions reserve)."""
+    from swarmsearch.flight.session import Topics
+
+    try:
+        Topics(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("team: ")) from None
+    return text
+
+
 def add_out_option(p: argparse.ArgumentParser | argparse._ArgumentGroup, default: str) -> None:
     """Declare ``--out DIR``, the output folder (None when not given).
 

@@ -9,7 +9,7 @@ import os
 import sys
 from pathlib import Path
 
-from swarmsearch.cli.argtypes import aircraft_id, positive_float, zenoh_endpoint
+from swarmsearch.cli.argtypes import aircraft_id, positive_float, team_name, zenoh_endpoint
 from swarmsearch.errors import InputError
 
 COMMANDS = ("fly", "world", "agent")
@@ -50,7 +50,8 @@ def add_parsers(sub, add_mission_options) -> None:
         "--listen", action="append", default=None, metavar="ENDPOINT", type=zenoh_endpoint,
         help="Zenoh endpoint to listen on (default: tcp/127.0.0.1:0)",
     )  # fmt: skip
-    agent.add_argument("--team", default="team", help="team name in the topics (default: team)")
+    agent.add_argument("--team", default="team", type=team_name,
+                       help="team name in the topics (default: team)")  # fmt: skip
     agent.add_argument("--die-with", type=int, default=None, metavar="PID",
                        help=argparse.SUPPRESS)  # fly: end with this parent  # fmt: skip
     agent.add_argument(
@@ -67,7 +68,8 @@ def add_parsers(sub, add_mission_options) -> None:
 
 def _add_flight_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("flight")
-    g.add_argument("--team", default=None, help="team name in the topics (default: unique)")
+    g.add_argument("--team", default=None, type=team_name,
+                   help="team name in the topics (default: unique)")  # fmt: skip
     g.add_argument("--timeout", type=positive_float, default=30.0, metavar="S",
                    help="longest wait for an agent's answer, wall s (default: 30)")  # fmt: skip
     clock = g.add_mutually_exclusive_group()

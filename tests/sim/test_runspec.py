@@ -23,6 +23,7 @@ def test_speed_in_either_unit_and_the_default():
         ({"scenario": ""}, "scenario"),
         ({"aircraft": 0}, "aircraft"),
         ({"aircraft": True}, "aircraft"),
+        ({"aircraft": 256}, "aircraft"),  # MAVLink system ids 1-255
         ({"sensors": ("sonar",)}, "sensors"),
         ({"sensors": ()}, "sensors"),
         ({"speed_mps": float("nan")}, "speed"),
@@ -107,3 +108,21 @@ def test_a_key_file_implies_signing_and_only_its_path_is_held():
         RunSpec(key_file="  ")
     with pytest.raises(InputError, match="sign: expected true or false"):
         RunSpec(sign="yes")
+
+
+def test_the_largest_team_is_the_radios_id_space():
+    # 255 aircraft are ids 0-254, MAVLink system ids 1-255; one more would not fit a
+    # byte on the wire. A spec refuses it; so does a scenario that lists more.
+    from dataclasses import replace
+
+    from swarmsearch.sim.build import build_simulation, load_world
+    from swarmsearch.sim.runspec import MAX_TEAM
+    from swarmsearch.world.variants import with_aircraft_count
+
+    assert MAX_TEAM == 255 and RunSpec(aircraft=255).aircraft == 255
+    with pytest.raises(InputError, match="from 1 to 255"):
+        RunSpec(aircraft=256)
+    world = load_world("tiny")
+    crowded = replace(world, scenario=with_aircraft_count(world.scenario, 256))
+    with pytest.raises(InputError, match="at most 255 aircraft .* got 256 in the scenario"):
+        build_simulation(RunSpec(scenario="tiny", max_time_s=1.0), world=crowded)

@@ -44,7 +44,7 @@ from swarmsearch.sim.fugitive import Fugitive
 from swarmsearch.sim.fugitive_motion import FugitiveMotion
 from swarmsearch.sim.navigation import NAVIGATION_PRESETS, NavigationEstimator
 from swarmsearch.sim.overrides import group_overrides, replace_fields
-from swarmsearch.sim.runspec import RunSpec
+from swarmsearch.sim.runspec import MAX_TEAM, RunSpec
 from swarmsearch.sim.simulation import RunSetup, SimConfig, Simulation, steps_per
 from swarmsearch.vehicles.rotorcraft import RotorcraftParams
 from swarmsearch.world import (
@@ -243,6 +243,9 @@ def build_simulation(spec: RunSpec, *, world: World | None = None) -> Simulation
     )
 
     n = len(scenario.aircraft)
+    if n > MAX_TEAM:  # a scenario file listing more aircraft than ids (RunSpec checks its own)
+        raise InputError("", "aircraft", f"expected at most {MAX_TEAM} aircraft (the radio's "
+                         f"MAVLink system ids are one byte), got {n} in the scenario")  # fmt: skip
     kinds = [tuple(a.sensor.split("+")) for a in scenario.aircraft]
     any_camera = any("camera" in k for k in kinds)
     streams = Streams.spawn(spec.seed, n, cameras=any_camera)

@@ -26,6 +26,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+from swarmsearch.comms.messages import MAX_SENDER
 from swarmsearch.errors import InputError
 from swarmsearch.inputs import is_number
 from swarmsearch.paper import DEFAULT_SPEED_MPS, FT_M
@@ -62,6 +63,11 @@ def speed_mps(*, mps: float | None = None, fts: float | None = None) -> float:
     if fts is not None:
         return float(fts) * FT_M
     return DEFAULT_SPEED_MPS
+
+
+MAX_TEAM = MAX_SENDER + 1
+"""Most aircraft in a team: ids 0 to ``MAX_SENDER``, each MAVLink system id ``id + 1``
+one byte on the wire."""
 
 
 def _bad(field_name: str, expected: str, got: Any) -> InputError:
@@ -171,8 +177,9 @@ class RunSpec:
             isinstance(self.aircraft, int) and not isinstance(self.aircraft, bool)
         ):
             raise _bad("aircraft", "a whole number >= 1", self.aircraft)
-        if self.aircraft is not None and self.aircraft < 1:
-            raise _bad("aircraft", "a whole number >= 1", self.aircraft)
+        if self.aircraft is not None and not 1 <= self.aircraft <= MAX_TEAM:
+            raise _bad("aircraft", f"a whole number from 1 to {MAX_TEAM} (the radio's "
+                       "MAVLink system ids are one byte)", self.aircraft)  # fmt: skip
         if self.sensors is not None:
             kinds = tuple(str(k).strip() for k in self.sensors)
             if not kinds:

@@ -124,5 +124,5 @@ def test_the_largest_team_is_the_radios_id_space():
         RunSpec(aircraft=256)
     world = load_world("tiny")
     crowded = replace(world, scenario=with_aircraft_count(world.scenario, 256))
-    with pytest.raises(InputError, match="at most 255 aircraft .* got 256 in the scenario"):
+    with pytest.raises(InputError, match=r"at most 255 aircraft .* got 256 in the scenario"):
         build_simulation(RunSpec(scenario="tiny", max_time_s=1.0), world=crowded)

@@ -86,7 +86,11 @@ def check_value(r: Reader, key: str, value: Any, where: str) -> None:
     if key in ("speed_fts", "speed_mps", "max_time", "bandwidth"):
         r.number(value, where, sign="positive")
     elif key == "aircraft":
-        r.whole(value, where, minimum=1)
+        from swarmsearch.sim.runspec import MAX_TEAM
+
+        if r.whole(value, where, minimum=1) > MAX_TEAM:
+            r.expect(where, f"a whole number from 1 to {MAX_TEAM} (the radio's MAVLink "
+                     "system ids are one byte)", value)  # fmt: skip
     elif key == "loss":
         if not (is_number(value) and 0 <= value <= 1):
             r.expect(where, "a probability in [0, 1]", value)

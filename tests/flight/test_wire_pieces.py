@@ -99,7 +99,7 @@ def test_a_partition_cuts_only_between_its_groups_and_only_in_its_window():
     assert not p.cuts(15.0, 0, 4)  # aircraft 4 is in no group: it hears everyone
 
 
-@pytest.mark.parametrize("bad", ["0,1@5-9", "0,1|2@9-5", "0|x@1-2", "0|1"])
+@pytest.mark.parametrize("bad", ["0,1@5-9", "0,1|2@9-5", "0|x@1-2", "0|1", "0|99@1-2"])
 def test_a_malformed_partition_is_one_line(bad, capsys):
     assert main(["fly", "--partition", bad, "--out", "/nonexistent/never"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -108,8 +108,9 @@ def test_a_malformed_partition_is_one_line(bad, capsys):
 
 @pytest.mark.parametrize(
     ("option", "bad"),
-    [("--kill", "1"), ("--kill", "x@5"), ("--restart", "1@-3"), ("--realtime", "0")],
-)
+    [("--kill", "1"), ("--kill", "x@5"), ("--restart", "1@-3"), ("--realtime", "0"),
+     ("--kill", "99@5"), ("--restart", "99@5")],  # (no aircraft 99: once dropped unsaid)
+)  # fmt: skip
 def test_a_malformed_fault_or_clock_is_one_line(option, bad, capsys):
     assert main(["fly", option, bad, "--out", "/nonexistent/never"]) == 2
     err = capsys.readouterr().err.strip().splitlines()

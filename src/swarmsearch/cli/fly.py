@@ -137,6 +137,23 @@ def _faults(kills: list[str], restarts: list[str]):
     return tuple(out)
 
 
+def _check_ids(n: int, faults, partitions) -> None:
+    """Every aircraft a fault or a partition names is in the team of ``n`` (ids 0 to
+    n - 1): one line otherwise (a kill of an aircraft that does not exist was dropped
+    without a word)."""
+    for f in faults:
+        if f.aircraft >= n:
+            raise InputError(
+                "", f.kind, f"aircraft {f.aircraft} is not in the team (ids 0 to {n - 1})"
+            )
+    for p in partitions:
+        extra = sorted(i for g in p.groups for i in g if i >= n)
+        if extra:
+            raise InputError(
+                "", "partition", f"aircraft {extra[0]} is not in the team (ids 0 to {n - 1})"
+            )
+
+
 def run(args: argparse.Namespace) -> int:
     if args.command == "agent":
         return _agent(args)
@@ -186,6 +203,7 @@ def _fly(args: argparse.Namespace, *, spawn: bool) -> int:
         raise InputError("", "--until", f"fly flies whole missions, got {spec.until!r}")
     partitions = _partitions(args.partition)
     faults = _faults(args.kill, args.restart)
+    _check_ids(len(kinds), faults, partitions)
     team = args.team or f"fly{os.getpid()}"
     listen = f"tcp/127.0.0.1:{free_tcp_port()}" if spawn else args.listen
     session = (

@@ -307,6 +307,7 @@ class FindBuildings:
 
 
 SearchChooser = Callable[[float, list[DetectedBuilding], set[int]], int | None]
+"""A choice of the next place from outside: ``(t, hiding places, searched) -> id``."""
 
 
 class ClaimNamer(Protocol):
@@ -314,9 +315,6 @@ class ClaimNamer(Protocol):
     (:class:`~swarmsearch.agent.early_search.EarlySearch`)."""
 
     def listed_claims(self, view: dict) -> dict: ...
-
-
-"""A choice of the next place from outside: ``(t, hiding places, searched) -> id``."""
 
 
 class SelectNext:

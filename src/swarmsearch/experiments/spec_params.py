@@ -86,11 +86,10 @@ def check_value(r: Reader, key: str, value: Any, where: str) -> None:
     if key in ("speed_fts", "speed_mps", "max_time", "bandwidth"):
         r.number(value, where, sign="positive")
     elif key == "aircraft":
-        from swarmsearch.sim.runspec import MAX_TEAM
+        from swarmsearch.sim.runspec import MAX_TEAM, TEAM_SIZES
 
         if r.whole(value, where, minimum=1) > MAX_TEAM:
-            r.expect(where, f"a whole number from 1 to {MAX_TEAM} (the radio's MAVLink "
-                     "system ids are one byte)", value)  # fmt: skip
+            r.expect(where, TEAM_SIZES, value)
     elif key == "loss":
         if not (is_number(value) and 0 <= value <= 1):
             r.expect(where, "a probability in [0, 1]", value)

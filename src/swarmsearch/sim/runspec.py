@@ -69,6 +69,9 @@ MAX_TEAM = MAX_SENDER + 1
 """Most aircraft in a team: ids 0 to ``MAX_SENDER``, each MAVLink system id ``id + 1``
 one byte on the wire."""
 
+TEAM_SIZES = f"a whole number from 1 to {MAX_TEAM} (the radio's MAVLink system ids are one byte)"
+"""What a team size is expected to be, as the errors of a spec and of a RunSpec say it."""
+
 
 def _bad(field_name: str, expected: str, got: Any) -> InputError:
     return InputError("", field_name, f"expected {expected}, got {got!r}")
@@ -178,8 +181,7 @@ class RunSpec:
         ):
             raise _bad("aircraft", "a whole number >= 1", self.aircraft)
         if self.aircraft is not None and not 1 <= self.aircraft <= MAX_TEAM:
-            raise _bad("aircraft", f"a whole number from 1 to {MAX_TEAM} (the radio's "
-                       "MAVLink system ids are one byte)", self.aircraft)  # fmt: skip
+            raise _bad("aircraft", TEAM_SIZES, self.aircraft)
         if self.sensors is not None:
             kinds = tuple(str(k).strip() for k in self.sensors)
             if not kinds:

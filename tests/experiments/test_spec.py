@@ -255,7 +255,7 @@ TINY = 'scenario = "tiny"\n'
         (GRID + 'scenario = ["tiny"]', "grid.scenario: unknown key (expected one of"),
         (GRID + "aircraft = [1.5]", "grid.aircraft[0]: expected a whole number >= 1, got 1.5"),
         (GRID + "aircraft = [true]", "grid.aircraft[0]: expected a whole number >= 1, got true"),
-        (GRID + "aircraft = [2, 300]", "grid.aircraft[1]: expected a whole number from 1 to 255"),
+        (GRID + "aircraft = [2, 300]", "grid.aircraft[1]: expected a whole number from 1 to 254"),
         (GRID + "aircraft = 2", "grid.aircraft: expected a non-empty list of values"),
         (GRID + "aircraft = []", "grid.aircraft: expected a non-empty list of values"),
         (

@@ -121,6 +121,7 @@ def test_a_malformed_fault_or_clock_is_one_line(option, bad, capsys):
     ("argv", "fragment"),
     [
         (["agent", "--id", "-1", "--connect", "tcp/127.0.0.1:7447"], "--id: expected an aircraft"),
+        (["agent", "--id", "254"], "--id: expected an aircraft id from 0 to 253"),
         (["agent", "--id", "0", "--connect", "nonsense"], "--connect: expected a Zenoh endpoint"),
         (["agent", "--id", "0", "--connect", "127.0.0.1:7447"], "--connect: expected a Zenoh"),
         (["agent", "--id", "0", "--listen", "tcp/"], "--listen: expected a Zenoh endpoint"),
@@ -141,6 +142,15 @@ def test_a_bad_endpoint_id_or_timeout_is_one_line_before_anything_starts(argv, f
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert fragment in err[-1] and not any("Traceback" in line for line in err), err
+
+
+@pytest.mark.parametrize("command", ["world", "fly", "run"])
+def test_a_team_beyond_the_autopilot_ids_is_one_line(command, capsys):
+    # 255 aircraft would need system id 255, the ground station's: the world's autopilot
+    # endpoint refused it with a traceback. Every command takes the same teams.
+    assert main([command, "--aircraft", "255", "--out", "/nonexistent/never"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "from 1 to 254" in err[0], err
 
 
 def test_a_zenoh_endpoint_it_cannot_parse_is_a_flight_error():

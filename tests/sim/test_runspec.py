@@ -23,7 +23,7 @@ def test_speed_in_either_unit_and_the_default():
         ({"scenario": ""}, "scenario"),
         ({"aircraft": 0}, "aircraft"),
         ({"aircraft": True}, "aircraft"),
-        ({"aircraft": 256}, "aircraft"),  # MAVLink system ids 1-255
+        ({"aircraft": 255}, "aircraft"),  # MAVLink system ids 1-254
         ({"sensors": ("sonar",)}, "sensors"),
         ({"sensors": ()}, "sensors"),
         ({"speed_mps": float("nan")}, "speed"),
@@ -111,18 +111,18 @@ def test_a_key_file_implies_signing_and_only_its_path_is_held():
 
 
 def test_the_largest_team_is_the_radios_id_space():
-    # 255 aircraft are ids 0-254, MAVLink system ids 1-255; one more would not fit a
-    # byte on the wire. A spec refuses it; so does a scenario that lists more.
+    # 254 aircraft are ids 0-253, MAVLink system ids 1-254 (0 is the broadcast id, 255
+    # the ground station's). A spec refuses one more; so does a scenario that lists more.
     from dataclasses import replace
 
     from swarmsearch.sim.build import build_simulation, load_world
     from swarmsearch.sim.runspec import MAX_TEAM
     from swarmsearch.world.variants import with_aircraft_count
 
-    assert MAX_TEAM == 255 and RunSpec(aircraft=255).aircraft == 255
-    with pytest.raises(InputError, match="from 1 to 255"):
-        RunSpec(aircraft=256)
+    assert MAX_TEAM == 254 and RunSpec(aircraft=254).aircraft == 254
+    with pytest.raises(InputError, match="from 1 to 254"):
+        RunSpec(aircraft=255)
     world = load_world("tiny")
-    crowded = replace(world, scenario=with_aircraft_count(world.scenario, 256))
-    with pytest.raises(InputError, match=r"at most 255 aircraft .* got 256 in the scenario"):
+    crowded = replace(world, scenario=with_aircraft_count(world.scenario, 255))
+    with pytest.raises(InputError, match=r"at most 254 aircraft .* got 255 in the scenario"):
         build_simulation(RunSpec(scenario="tiny", max_time_s=1.0), world=crowded)

@@ -60,10 +60,15 @@ def seed(text: str) -> int:
 
 
 def aircraft_id(text: str) -> int:
-    """A whole number >= 0 (an aircraft's 0-based id)."""
+    """A whole number from 0 to 253 (an aircraft's 0-based id; its MAVLink system id is one
+    more, and 255 is the ground station's)."""
+    from swarmsearch.vehicles.autopilot_link import MAX_AIRCRAFT_ID
+
     value = _whole(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an aircraft id >= 0, got {text!r}")
+    if not 0 <= value <= MAX_AIRCRAFT_ID:
+        raise argparse.ArgumentTypeError(
+            f"expected an aircraft id from 0 to {MAX_AIRCRAFT_ID}, got {text!r}"
+        )
     return value
 
 

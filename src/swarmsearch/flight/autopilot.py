@@ -36,6 +36,7 @@ from typing import Any, NamedTuple, Self
 from pymavlink.dialects.v20 import common as mavlink
 
 from swarmsearch.vehicles.autopilot_link import (
+    MAX_AIRCRAFT_ID,
     command_from_setpoint,
     estimate_messages,
     time_boot_ms,
@@ -64,8 +65,8 @@ def system_id_of(aircraft_id: int) -> int:
     System id 0 is MAVLink's broadcast address, hence the offset; 255 is the usual
     ground station id, so aircraft ids run 0..253.
     """
-    if not (isinstance(aircraft_id, int) and 0 <= aircraft_id <= 253):
-        raise ValueError(f"aircraft id must be an int in 0..253, got {aircraft_id!r}")
+    if not (isinstance(aircraft_id, int) and 0 <= aircraft_id <= MAX_AIRCRAFT_ID):
+        raise ValueError(f"aircraft id must be an int in 0..{MAX_AIRCRAFT_ID}, got {aircraft_id!r}")
     return aircraft_id + 1
 
 

@@ -244,8 +244,8 @@ def build_simulation(spec: RunSpec, *, world: World | None = None) -> Simulation
 
     n = len(scenario.aircraft)
     if n > MAX_TEAM:  # a scenario file listing more aircraft than ids (RunSpec checks its own)
-        raise InputError("", "aircraft", f"expected at most {MAX_TEAM} aircraft (the radio's "
-                         f"MAVLink system ids are one byte), got {n} in the scenario")  # fmt: skip
+        raise InputError("", "aircraft", f"expected at most {MAX_TEAM} aircraft (MAVLink "
+                         f"system ids 1-{MAX_TEAM}), got {n} in the scenario")  # fmt: skip
     kinds = [tuple(a.sensor.split("+")) for a in scenario.aircraft]
     any_camera = any("camera" in k for k in kinds)
     streams = Streams.spawn(spec.seed, n, cameras=any_camera)

@@ -26,13 +26,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from swarmsearch.comms.messages import MAX_SENDER
 from swarmsearch.errors import InputError
 from swarmsearch.inputs import is_number
 from swarmsearch.paper import DEFAULT_SPEED_MPS, FT_M
 from swarmsearch.planning.allocation import SEARCH_RULES, ensure_solver
 from swarmsearch.planning.strategies import STRATEGIES, describe_choices, strategy_names
 from swarmsearch.sim.navigation import NAVIGATION_PRESETS
+from swarmsearch.vehicles.autopilot_link import MAX_AIRCRAFT_ID
 from swarmsearch.world.scenario import SENSOR_KINDS
 
 __all__ = ["FUGITIVE_EMERGES", "UNTIL", "RunSpec", "speed_mps"]
@@ -65,11 +65,16 @@ def speed_mps(*, mps: float | None = None, fts: float | None = None) -> float:
     return DEFAULT_SPEED_MPS
 
 
-MAX_TEAM = MAX_SENDER + 1
-"""Most aircraft in a team: ids 0 to ``MAX_SENDER``, each MAVLink system id ``id + 1``
-one byte on the wire."""
+MAX_TEAM = MAX_AIRCRAFT_ID + 1
+"""Most aircraft in a team: ids 0 to ``MAX_AIRCRAFT_ID`` (253), MAVLink system ids ``id + 1``
+(1-254: 0 is MAVLink's broadcast id and 255 the ground station's). The radio could carry
+one more sender, but an aircraft's autopilot port could not, and ``run`` and ``fly`` take
+the same teams."""
 
-TEAM_SIZES = f"a whole number from 1 to {MAX_TEAM} (the radio's MAVLink system ids are one byte)"
+TEAM_SIZES = (
+    f"a whole number from 1 to {MAX_TEAM} (MAVLink system ids 1-{MAX_TEAM}: 0 is the "
+    "broadcast id, 255 the ground station's)"
+)
 """What a team size is expected to be, as the errors of a spec and of a RunSpec say it."""
 
 

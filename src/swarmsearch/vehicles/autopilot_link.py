@@ -36,6 +36,7 @@ from swarmsearch.geometry.frames import (
 from swarmsearch.vehicles.state import Command, State
 
 __all__ = [
+    "MAX_AIRCRAFT_ID",
     "SETPOINT_TYPE_MASK",
     "SETPOINT_TYPE_MASK_NO_YAW",
     "command_from_setpoint",
@@ -46,6 +47,10 @@ __all__ = [
     "state_from_messages",
     "time_boot_ms",
 ]
+
+MAX_AIRCRAFT_ID = 253
+"""Largest aircraft id an autopilot link takes: system id ``id + 1`` must be 1-254
+(0 is MAVLink's broadcast id, 255 the usual ground station's)."""
 
 _T = mavlink
 SETPOINT_TYPE_MASK = (

@@ -225,6 +225,8 @@ CASES = [
         "non-negative number, got -1",
     ),
     ("too-many-cells", AREA + "resolution = 0.01\n", "terrain.resolution", "at most"),
+    # A truth coarser than the map: a 500 m cell was the whole town as one cell, and flew.
+    ("too-coarse", AREA + "resolution = 500\n", "terrain.resolution", "at most 3.048 m"),
     ("fugitive-radius", AREA + "[fugitive]\nradius = 0\n", "fugitive.radius", "positive"),
     (
         "fugitive-index",
@@ -323,6 +325,24 @@ def test_feet_file_reports_feet(scenario_error):
     text += "[[buildings]]\ncenter = [105, 50]\nsize = [20, 10]\nheight = 10\n"
     msg = scenario_error(text)
     assert "[-10, -10]..[110, 110] ft" in msg
+
+
+def test_feet_file_reports_the_coarsest_cell_in_feet(scenario_error):
+    text = 'units = "ft"\n[area]\nmin = [0, 0]\nmax = [100, 100]\n[terrain]\nresolution = 11\n'
+    msg = scenario_error(text)
+    assert "terrain.resolution: expected a truth cell of at most 10 ft" in msg, msg
+    assert msg.endswith("got 11"), msg
+
+
+def test_scenario_in_code_refuses_a_truth_coarser_than_the_map():
+    import numpy as np
+
+    from swarmsearch.world.scenario import Scenario
+
+    corners = {"area_min": np.zeros(2), "area_max": np.array([50.0, 40.0])}
+    assert Scenario(name="at-limit", resolution_m=3.048, **corners).resolution_m == 3.048
+    with pytest.raises(ValueError, match=r"resolution: expected a truth cell of at most 3\.048"):
+        Scenario(name="coarse", resolution_m=3.1, **corners)
 
 
 def test_error_is_a_value_error(write_scenario):

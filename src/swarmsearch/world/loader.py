@@ -187,6 +187,13 @@ def scenario_from_dict(
         if "resolution" in terrain
         else model.DEFAULT_RESOLUTION_M
     )
+    if resolution > model.MAX_RESOLUTION_M:
+        r.expect(
+            "terrain.resolution",
+            f"a truth cell of at most {model.MAX_RESOLUTION_M / r.scale:.6g} {r.unit} (the "
+            "paper's 10 ft map cell: the truth is never coarser than the map)",
+            terrain["resolution"],
+        )
     margin = (
         r.length(terrain["margin"], "terrain.margin", sign="nonnegative")
         if "margin" in terrain

@@ -1,7 +1,7 @@
 """CPU seconds of a fixed set of paper-table1 runs, and a hash of each result (issue 13).
 
     PYTHONPATH=src python benchmarks/bench_runs.py [--repeat 3] [--out hashes.json]
-                                                   [--check hashes.json]
+                                                   [--check hashes.json] [--drop a.b.c]
 
 Five runs of the paper's study, stopped once mapped (``until = "mapped"``, the
 ``paper-table1`` spec's settings: mckenna, laser, Voronoi, ethernet-11mbps): one
@@ -14,7 +14,9 @@ and prints each run's median CPU time.
 
 The hashes are the point of ``--check``: a change meant to make the loop faster must
 leave every one of them as it was (write them before with ``--out``, compare after with
-``--check``; the exit status is 1 on any difference). The golden missions of
+``--check``; the exit status is 1 on any difference). ``--drop parameters.agent.x.y``
+(repeatable) leaves a dotted path out of the hashed document: a parameter the change
+adds to the echo, so that hashes written before it still compare. The golden missions of
 ``tests/regression`` check the same on other settings.
 """
 
@@ -51,9 +53,16 @@ def _spec(aircraft: int, speed_fts: float, seed: int) -> RunSpec:
     )
 
 
-def _digest(document: dict) -> str:
+def _digest(document: dict, drop: list[str] = ()) -> str:
     d = dict(document)
     d.pop("wall_time_s", None)
+    for path in drop:
+        *parents, last = path.split(".")
+        node = d
+        for key in parents:
+            node = node.get(key, {}) if isinstance(node, dict) else {}
+        if isinstance(node, dict):
+            node.pop(last, None)
     text = json.dumps(d, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
@@ -63,6 +72,10 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=1, help="fly the set this many times")
     ap.add_argument("--out", type=Path, help="write the hashes to this JSON file")
     ap.add_argument("--check", type=Path, help="compare the hashes with this JSON file")
+    ap.add_argument(
+        "--drop", action="append", default=[], metavar="PATH",
+        help="a dotted path of result.json left out of the hash (repeatable)",
+    )  # fmt: skip
     args = ap.parse_args()
     if args.repeat < 1:
         ap.error(f"--repeat: expected at least 1, got {args.repeat}")
@@ -79,7 +92,7 @@ def main() -> int:
             c0 = time.process_time()
             result = sim.run()
             cpu.setdefault(key, []).append(time.process_time() - c0)
-            h = _digest(result.to_dict())
+            h = _digest(result.to_dict(), args.drop)
             if hashes.setdefault(key, h) != h:
                 print(f"{key}: the result changed between repeats", file=sys.stderr)
                 return 1

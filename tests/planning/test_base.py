@@ -218,6 +218,7 @@ class _Shared:
     set_aside_s: float = 0
     set_aside_radius_m: float = 12.0
     max_attempts: int = 3
+    early_return: bool = True
     avoid_radius_m: float = 20.0
     min_node_value_m: float = 6.0
     coverage_goal: float = 1
@@ -232,6 +233,7 @@ def test_check_shared_stores_lengths_as_floats_and_keeps_counts_whole():
     assert {f.name for f in dataclasses.fields(p)} == set(SHARED_FIELDS)
     assert isinstance(p.view_range_m, float) and isinstance(p.coverage_goal, float)
     assert isinstance(p.set_aside_s, float) and isinstance(p.max_attempts, int)
+    assert p.early_return is True  # a flag stays a flag
     assert shared_fields(p) == dataclasses.asdict(p)
 
 
@@ -243,6 +245,7 @@ def test_check_shared_stores_lengths_as_floats_and_keeps_counts_whole():
         ("set_aside_radius_m", math.nan, "a positive number"),
         ("replan_interval_s", True, "a positive number"),
         ("max_attempts", 0, "a whole number >= 1"),
+        ("early_return", 1, "true or false"),
         ("min_node_value_m", 0.0, "a positive number"),
         ("coverage_goal", 1.5, r"a share in \(0, 1\]"),
         ("coverage_goal", 0.0, "a positive number"),

@@ -161,6 +161,32 @@ def test_frontier_blacklisting_is_bounded_and_keeps_the_rest_of_the_frontier_ope
     assert np.all(gaps[np.triu_indices(len(anchors), 1)] > params.set_aside_radius_m)
 
 
+def test_frontier_with_all_set_aside_takes_one_back_at_once():
+    # The same static L: standing by for each set-aside (early_return off) against a
+    # place back at once. Both abandon every place after max_attempts; the early one
+    # waits one plan per set-aside (the unviewable check's turn) instead of 20 s.
+    observed = np.ones(AREA.shape, bool)
+    observed[5:45, 5:12] = False
+    observed[38:45, 5:40] = False
+    runs = {}
+    for early in (False, True):
+        params = FrontierParams(
+            view_range_m=VIEW_M, give_up_s=5.0, set_aside_s=20.0, max_attempts=2,
+            early_return=early,
+        )  # fmt: skip
+        planner = FrontierPlanner(AREA, params)
+        t, waiting = 0.0, 0
+        while not (plan := planner.plan(t, observed, (-40.0, 80.0), 0.0)).done:
+            waiting += plan.reason.startswith("waiting")
+            t += 1.0
+            assert t < 2000
+        assert all(p.abandoned and p.attempts == 2 for p in planner.places)
+        runs[early] = (t, waiting, len(planner.places))
+    (t_wait, w_wait, _), (t_early, w_early, n_early) = runs[False], runs[True]
+    assert t_early < t_wait and w_early < w_wait
+    assert w_early <= 2 * n_early  # at most one waiting plan per set-aside
+
+
 def test_frontier_progress_restarts_the_clock():
     # A frontier being mapped (from elsewhere) one column per second is never given up.
     observed = np.ones(AREA.shape, bool)

@@ -137,10 +137,8 @@ def test_coverage_goal_ends_mapping_early_only_when_lowered():
 # -- MappingPlanner: give-up, set-aside, abandon --------------------------------------
 
 
-def test_give_up_set_aside_abandon_cycle_on_a_map_that_never_changes():
-    params = AimpointParams(give_up_s=10.0, set_aside_s=30.0, max_attempts=2)
-    planner = MappingPlanner(GRID, params)
-    plans = run_until_done(planner, two_regions(), (60.0, 45.0), max_calls=500)
+def _phases(plans) -> list[tuple[int, str, str | None]]:
+    """(first call, reason's first word, region A or B of the aimpoint) per phase."""
     seq = []
     for t, plan in enumerate(plans):
         word = plan.reason.split(":")[0]
@@ -149,6 +147,15 @@ def test_give_up_set_aside_abandon_cycle_on_a_map_that_never_changes():
             where = "A" if node_in(plan.aimpoint_xy, A_ROWS, A_COLS) else "B"
         if not seq or seq[-1][1:] != (word, where):
             seq.append((t, word, where))
+    return seq
+
+
+def test_give_up_set_aside_abandon_cycle_on_a_map_that_never_changes():
+    # The rule before early returns: stand by for the set-aside place that returns first.
+    params = AimpointParams(give_up_s=10.0, set_aside_s=30.0, max_attempts=2, early_return=False)
+    planner = MappingPlanner(GRID, params)
+    plans = run_until_done(planner, two_regions(), (60.0, 45.0), max_calls=500)
+    seq = _phases(plans)
     assert seq == [
         (0, "mapping", "A"),  # the bigger region first
         (10, "mapping", "B"),  # A set aside after give_up_s; B next
@@ -163,6 +170,40 @@ def test_give_up_set_aside_abandon_cycle_on_a_map_that_never_changes():
     assert plans[25].set_aside_xy.shape == (2, 2)
     # An abandoned area stays abandoned: the same map keeps giving done.
     assert planner.plan(1000.0, two_regions(), (60.0, 45.0), 0.0).done
+
+
+def test_with_nothing_else_eligible_a_set_aside_place_returns_at_once():
+    # The default: no standing by. With both set aside, A (set aside first) comes back
+    # at once, its attempt counted; the cycle ends at t = 40 instead of t = 60.
+    params = AimpointParams(give_up_s=10.0, set_aside_s=30.0, max_attempts=2)
+    planner = MappingPlanner(GRID, params)
+    plans = run_until_done(planner, two_regions(), (60.0, 45.0), max_calls=500)
+    assert _phases(plans) == [
+        (0, "mapping", "A"),
+        (10, "mapping", "B"),  # A set aside
+        (20, "mapping", "A"),  # B set aside too: A, set aside before, returns now
+        (30, "mapping", "B"),  # A abandoned (2 attempts); B returns now
+        (40, "abandoned", None),
+    ]
+    assert all(p.abandoned and p.attempts == 2 for p in planner.places)
+
+
+def test_a_place_set_aside_by_this_plan_waits_one_plan_for_the_unviewable_check():
+    # The only place, set aside just now, is not back in the same plan: the agent's
+    # unviewable check (before the next plan) may abandon it instead of a retry.
+    params = AimpointParams(give_up_s=10.0, set_aside_s=30.0, max_attempts=3)
+    planner = MappingPlanner(GRID, params)
+    observed = two_regions()
+    observed[B_ROWS, B_COLS] = True  # only region A is left
+    plans = [planner.plan(float(t), observed, (60.0, 45.0), 0.0) for t in range(12)]
+    assert [p.reason.split(":")[0] for p in plans[9:12]] == ["mapping", "waiting", "mapping"]
+    assert planner.current_attempts == 1  # back at once, as bare ground
+    # Had the check found it unviewable at t = 10.5, it would be over instead.
+    planner = MappingPlanner(GRID, params)
+    for t in range(11):
+        planner.plan(float(t), observed, (60.0, 45.0), 0.0)
+    assert planner.abandon_set_aside(lambda xy: True) == 1
+    assert planner.plan(11.0, observed, (60.0, 45.0), 0.0).reason.startswith("abandoned")
 
 
 def test_a_set_aside_place_found_unviewable_is_abandoned_at_once():
@@ -186,7 +227,7 @@ def test_a_set_aside_place_found_unviewable_is_abandoned_at_once():
 
 
 def test_a_viewable_set_aside_place_comes_back_and_counts_its_attempts():
-    params = AimpointParams(give_up_s=10.0, set_aside_s=30.0, max_attempts=3)
+    params = AimpointParams(give_up_s=10.0, set_aside_s=30.0, max_attempts=3, early_return=False)
     planner = MappingPlanner(GRID, params)
     observed = two_regions()
     for t in range(12):
@@ -243,7 +284,8 @@ def test_a_distant_aircraft_closing_in_is_not_given_up_but_a_stuck_one_is():
     grid = GridSpec((0.0, 0.0), RES, (20, 20))
     observed = np.ones(grid.shape, bool)
     observed[5:15, 5:15] = False
-    params = AimpointParams(give_up_s=10.0, view_range_m=20.0)
+    # (early_return off, so that the set-aside stays to be seen after the hover.)
+    params = AimpointParams(give_up_s=10.0, view_range_m=20.0, early_return=False)
     planner = MappingPlanner(grid, params)
     target = None
     x = -300.0

@@ -108,6 +108,9 @@ ADDED_KEYS: tuple[tuple[str, ...], ...] = (
     # The separation rule's clearance taken at the closing speed (docs/separation.md,
     # "A clearance at the closing speed"): the own speed, as before, by default.
     ("parameters", "agent", "separation", "clearance"),
+    # A set-aside place back at once when nothing else is eligible (docs/strategies.md,
+    # "Standing by for a set-aside place"): no golden mission sets a place aside.
+    ("parameters", "agent", "aimpoint", "early_return"),
 )
 """Paths into ``result.json`` added after the golden files were written: documented
 additions to the parameter echo, not changes of any result (``*``: every list item)."""

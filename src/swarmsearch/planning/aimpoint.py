@@ -98,6 +98,13 @@ class AimpointParams:
     max_attempts : int
         Set-asides of one place before it is abandoned for good and counted as
         unobservable (>= 1). Default 3.
+    early_return : bool
+        When every remaining target lies in a place set aside (nothing else to do),
+        the place that returns first returns at once instead of after its
+        ``set_aside_s`` (its attempt still counts, so the retry views it as bare
+        ground, and ``max_attempts`` still bounds it). Default True; False stands by
+        near it until then, the rule before 2026-12-25 (on ``osm-helsinki`` two
+        aircraft stood by 120 s beside a pocket their retry mapped in 12 s).
     avoid_radius_m : float
         Nodes within this distance of an aimpoint announced by another aircraft are
         skipped, m (>= 0). Default the commanded separation, 22.86 m (Table 1): two
@@ -121,6 +128,7 @@ class AimpointParams:
     set_aside_s: float = 120.0
     set_aside_radius_m: float = 4 * MAP_RESOLUTION_M
     max_attempts: int = 3
+    early_return: bool = True
     avoid_radius_m: float = SEPARATION_M
     coverage_goal: float = 1.0
     replan_interval_s: float = 1.0 / PLAN_RATE_HZ

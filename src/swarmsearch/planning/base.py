@@ -30,7 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 from swarmsearch.geometry.grid import GridSpec
 from swarmsearch.planning.incremental import IncrementalEnd
 from swarmsearch.planning.voronoi import unobserved_distance, voronoi_nodes
-from swarmsearch.validate import fail, nonnegative, positive, whole
+from swarmsearch.validate import fail, flag, nonnegative, positive, whole
 
 __all__ = [
     "SHARED_FIELDS",
@@ -462,6 +462,7 @@ SHARED_FIELDS: tuple[str, ...] = (
     "set_aside_s",
     "set_aside_radius_m",
     "max_attempts",
+    "early_return",
     "avoid_radius_m",
     "min_node_value_m",
     "coverage_goal",
@@ -473,6 +474,7 @@ strategy's parameters have, with the same meaning and the same validation
 compare."""
 
 _INTEGERS = ("max_attempts",)
+_FLAGS = ("early_return",)
 
 
 def shared_fields(params: object, *extra: str) -> dict[str, Any]:
@@ -485,17 +487,19 @@ def check_shared(record: object) -> None:
 
     ``view_range_m``, ``set_aside_s`` and ``avoid_radius_m`` >= 0; ``give_up_s``,
     ``set_aside_radius_m``, ``min_node_value_m`` and ``replan_interval_s`` > 0;
-    ``max_attempts`` a whole number >= 1; ``coverage_goal`` in (0, 1].
+    ``max_attempts`` a whole number >= 1; ``early_return`` true or false;
+    ``coverage_goal`` in (0, 1].
     """
     nonnegative(record, "view_range_m", "set_aside_s", "avoid_radius_m")
     positive(record, "give_up_s", "set_aside_radius_m", "min_node_value_m", "replan_interval_s")
     for name in _INTEGERS:
         whole(record, name, minimum=1)
+    flag(record, *_FLAGS)
     positive(record, "coverage_goal")
     goal = record.coverage_goal  # type: ignore[attr-defined]
     if goal > 1.0:
         fail(record, "coverage_goal", "a share in (0, 1]", goal)
-    as_floats(record, *(n for n in SHARED_FIELDS if n not in _INTEGERS))
+    as_floats(record, *(n for n in SHARED_FIELDS if n not in (*_INTEGERS, *_FLAGS)))
 
 
 def as_floats(record: object, *names: str) -> None:

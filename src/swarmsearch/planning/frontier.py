@@ -117,6 +117,9 @@ class FrontierParams:
         excludes them. Default 4 map cells = 12.19 m, as the paper planner.
     max_attempts : int
         Set-asides of one place before it is abandoned for good (>= 1). Default 3.
+    early_return : bool
+        With all the frontier set aside, the place that returns first returns at
+        once, as :attr:`AimpointParams.early_return`. Default True.
     avoid_radius_m : float
         Clusters whose goal lies within this distance of an aimpoint announced by
         another aircraft are skipped, m (>= 0). Default the commanded separation,
@@ -138,6 +141,7 @@ class FrontierParams:
     set_aside_s: float = 120.0
     set_aside_radius_m: float = 4 * MAP_RESOLUTION_M
     max_attempts: int = 3
+    early_return: bool = True
     avoid_radius_m: float = SEPARATION_M
     min_node_value_m: float = 2 * MAP_RESOLUTION_M
     coverage_goal: float = 1.0
@@ -322,9 +326,11 @@ class FrontierPlanner(PlaceBook):
        more has been mapped.
     4. *Choice.* The best :func:`score_frontiers` among the candidates away from
        other aircraft's announced aimpoints; if all are claimed, the best claimed
-       one ("sharing"). With no candidate, the plan is "waiting" for the set-aside
-       place that returns first (aimpoint: its frontier cell nearest its anchor),
-       or, when every blocked place is abandoned, mapping is over ("abandoned").
+       one ("sharing"). With no candidate the set-aside place that returns first
+       returns at once (``early_return``, the default) and is chosen from again;
+       without ``early_return`` the plan is "waiting" for it (aimpoint: its
+       frontier cell nearest its anchor). When every blocked place is abandoned,
+       mapping is over ("abandoned").
 
     Termination: as for :class:`MappingPlanner`, places are finitely many (fixed
     anchors more than a radius apart), each is given up at most ``max_attempts``
@@ -444,6 +450,13 @@ class FrontierPlanner(PlaceBook):
                 frontier, single, regions, region_cells
             )
         k = goals_xy.shape[0]
+        if k == 0 and prm.early_return:
+            # Nothing else to do: the place that returns first returns now.
+            if self._return_early(np.unique(blocked[frontier]), t):
+                goals_xy, sizes, goal_regions, blocked = self._goals(
+                    frontier, single, regions, region_cells
+                )
+                k = goals_xy.shape[0]
 
         if k == 0:
             # Every frontier cell lies in a blocked place (rule 4).

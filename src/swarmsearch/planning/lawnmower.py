@@ -84,7 +84,8 @@ class LawnmowerParams:
     help_distance_weight : float
         ``distance_weight`` of the help phase's planner (>= 0): metres of node value
         one metre of flight costs. Default 2.0, strongly "nearest region first".
-    heading_weight_m_per_rad, set_aside_s, set_aside_radius_m, max_attempts, avoid_radius_m
+    heading_weight_m_per_rad, set_aside_s, set_aside_radius_m, max_attempts, early_return,
+    avoid_radius_m
         The help phase's planner's, as in :class:`AimpointParams` (defaults the same).
     min_node_value_m : float
         The end rule's depth, m (> 0), as :attr:`AimpointParams.min_node_value_m`.
@@ -103,6 +104,7 @@ class LawnmowerParams:
     set_aside_s: float = 120.0
     set_aside_radius_m: float = 4 * MAP_RESOLUTION_M
     max_attempts: int = 3
+    early_return: bool = True
     avoid_radius_m: float = SEPARATION_M
     min_node_value_m: float = 2 * MAP_RESOLUTION_M
     coverage_goal: float = 1.0

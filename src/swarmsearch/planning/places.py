@@ -59,6 +59,7 @@ class _Place:
     stalled_s: float = 0.0
     attempts: int = 0
     set_aside_until_s: float | None = None
+    set_aside_at_s: float = -math.inf  # when it was last set aside
     abandoned: bool = False
 
     def blocked(self) -> bool:
@@ -170,6 +171,22 @@ class PlaceBook(Planner):
                 changed = True
         return changed
 
+    def _return_early(self, holders: NDArray[np.int64], t: float) -> bool:
+        """``early_return``: nothing else is eligible, so of the places indexed by
+        ``holders`` (-1 for none) the set-aside one that returns first returns now.
+
+        Only a place set aside before ``t`` (s): one set aside by this very plan first
+        meets the caller's unviewable check (:meth:`abandon_set_aside`, run before the
+        next plan), so a place no stand-off can see is abandoned, not chased again.
+        Its attempts stand, so ``max_attempts`` still bounds the retries (termination
+        holds with ``set_aside_s`` taken as 0 in the bound). Returns whether one did."""
+        ready = [int(i) for i in holders if i >= 0 and self._places[i].set_aside_at_s < t]
+        first = self._first_back(np.array(ready, dtype=np.int64))
+        if first is None:
+            return False
+        self._places[first].set_aside_until_s = None
+        return True
+
     def _first_back(self, holders: NDArray[np.int64]) -> int | None:
         """Of the places indexed by ``holders`` (-1 for none), the set-aside one that
         returns first (ties to the lower index); None when all are abandoned."""
@@ -227,6 +244,7 @@ class PlaceBook(Planner):
             place.set_aside_until_s = None
         else:
             place.set_aside_until_s = t + prm.set_aside_s
+            place.set_aside_at_s = t
         self._current = None
         return True
 

@@ -127,14 +127,17 @@ class MappingPlanner(PlaceBook):
        ``coverage_goal`` ("coverage"), when no node of value >=
        ``min_node_value_m`` remains ("complete"), or when every remaining node
        lies in an abandoned place ("abandoned"). When every remaining node lies in
-       a place only *temporarily* set aside, mapping is not over: the plan says
-       "waiting", ``done`` is False and the aimpoint is the best node of the place
-       that returns first, so the aircraft can stand by near it.
+       a place only *temporarily* set aside, mapping is not over: with
+       ``early_return`` (the default) the place that returns first returns at once
+       and rules 2-3 choose again; without it the plan says "waiting", ``done`` is
+       False and the aimpoint is the best node of the place that returns first, so
+       the aircraft can stand by near it until its set-aside ends.
 
     Termination: with the map unchanged each call that advances time advances one
     place's clock, and places are finitely many (their fixed anchors are more
     than a radius apart), so within ``places * max_attempts * (give_up_s +
-    set_aside_s)`` of simulated time everything is abandoned and the plan is done.
+    set_aside_s)`` of simulated time everything is abandoned and the plan is done
+    (an early return only shortens a set-aside).
     Progress restarts are bounded whatever the map does: both measures are
     low-water marks of non-negative quantities, each restart lowering one by at
     least a cell.
@@ -204,6 +207,11 @@ class MappingPlanner(PlaceBook):
         raw = score_nodes(nodes_xy, end.values_m, query.position, query.heading, params=prm)
         blocked_by = self._blocked_by(nodes_xy)
         eligible = blocked_by < 0
+        if not np.any(eligible) and prm.early_return:
+            # Nothing else to do: the place that returns first returns now.
+            if self._return_early(np.unique(blocked_by), t):
+                blocked_by = self._blocked_by(nodes_xy)
+                eligible = blocked_by < 0
         if not np.any(eligible):
             self._current = None
             holders = np.unique(blocked_by)

@@ -61,6 +61,10 @@ def test_run_writes_every_output(tmp_path, capsys):
         (["run", "--set", "evidence_grid.xy_resolution_m=2"], "the height map's resolution"),
         (["run", "--until", "soon"], "--until: expected one of mission, mapped, got 'soon'"),
         (["fly", "--until", "mapped"], "--until: fly flies whole missions"),
+        # A field the run sets from its mission: every aircraft would have been id 1.
+        (["run", "--set", "agent.aircraft_id=1"], "agent.aircraft_id: set by the run"),
+        (["run", "--set", "agent.area_max=[10, 10]"], "set by the run, not by a parameter"),
+        (["run", "--set", "agent.speed_mps=3"], "--speed or --speed-fts"),
     ],
 )
 def test_user_mistakes_get_one_line_and_no_traceback(argv, fragment, tmp_path):
@@ -74,6 +78,18 @@ def test_user_mistakes_get_one_line_and_no_traceback(argv, fragment, tmp_path):
     assert "Traceback" not in proc.stderr
     # the message is one line (argparse puts its usage above it)
     assert fragment in proc.stderr.strip().splitlines()[-1]
+
+
+def test_a_town_without_buildings_is_mapped_and_summed_up(tmp_path, capsys):
+    # Nothing to detect and nobody to find: the summary's scores are undefined, not a
+    # traceback after result.json (it was, and the figures were never drawn).
+    scenario = tmp_path / "field.toml"
+    scenario.write_text("[area]\nmin = [0, 0]\nmax = [40, 40]\n")
+    out = tmp_path / "o"
+    assert main(["run", "--scenario", str(scenario), "--max-time", "120", "--out", str(out)]) == 0
+    summary = capsys.readouterr().out
+    assert "0 detected, 0 in the truth (recall -, precision -, mean IoU -)" in summary
+    assert "LOITER" in summary and (out / "buildings.png").exists()
 
 
 def test_a_bug_in_the_code_keeps_its_traceback(monkeypatch, tmp_path):

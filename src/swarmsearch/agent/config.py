@@ -24,6 +24,22 @@ from swarmsearch.planning.avoidance import SeparationParams, TerrainAvoidancePar
 from swarmsearch.planning.guidance import GuidanceParams
 from swarmsearch.validate import nonnegative, one_of, positive, refuse, whole
 
+MISSION_FIELDS: dict[str, str] = {
+    "aircraft_id": "each aircraft's place in the team",
+    "team_size": "--aircraft (a spec's aircraft)",
+    "area_min": "the scenario's [area]",
+    "area_max": "the scenario's [area]",
+    "ground_reference_m": "the scenario's ground",
+    "speed_mps": "--speed or --speed-fts (a spec's speed_mps or speed_fts)",
+    "sensors": "--sensors (a spec's sensors)",
+    "strategy": "--strategy (a spec's strategy)",
+    "search_rule": "--search (a spec's search)",
+}
+"""The :class:`AgentConfig` fields a run sets from its mission, each with what sets it.
+A parameter override (``--set agent.speed_mps=...``) may not: the same value for every
+aircraft would give the team one id, or an area, speed or sensor the run, its scoring
+and its figures do not know of."""
+
 
 @dataclass(frozen=True)
 class AgentConfig:

@@ -169,11 +169,16 @@ def add_mission_options(run: argparse.ArgumentParser) -> None:
 def _buildings_line(b: dict) -> str:
     if b.get("detected") is None:
         return f"not detected yet ({len(b['truth'])} in the truth)"
-    iou = b.get("mean_iou")
+    # Each score is None where it is undefined: recall with no truth building,
+    # precision with no detection, IoU with no match.
+    def score(name: str) -> str:
+        value = b.get(name)
+        return "-" if value is None else f"{value:.2f}"
+
     return (
         f"{len(b['detected'])} detected, {len(b['truth'])} in the truth "
-        f"(recall {b['recall']:.2f}, precision {b['precision']:.2f}, "
-        f"mean IoU {'-' if iou is None else f'{iou:.2f}'})"
+        f"(recall {score('recall')}, precision {score('precision')}, "
+        f"mean IoU {score('mean_iou')})"
     )
 
 

@@ -174,13 +174,23 @@ def apply_agent_overrides(config: T, groups: Mapping[str, Mapping[str, Any]]) ->
     """Apply ``agent.*`` and block overrides (``aimpoint.*``, ...) to an AgentConfig.
 
     Groups of the other targets (``sim``, ``vehicle``, ...) are skipped; an unknown
-    block is an :class:`~swarmsearch.errors.InputError` naming its first key.
+    block, or a field the run sets from its mission
+    (:data:`~swarmsearch.agent.config.MISSION_FIELDS`: the id, area, speed, ...), is an
+    :class:`~swarmsearch.errors.InputError` naming its first key.
     """
+    from swarmsearch.agent.config import MISSION_FIELDS
+
     blocks = [f.name for f in fields(config) if is_dataclass(getattr(config, f.name))]  # type: ignore[arg-type]
     for head, values in groups.items():
         if head in PLAIN_TARGETS and head != "agent":
             continue
         if head == "agent":
+            for name in values:
+                if name in MISSION_FIELDS:
+                    raise InputError(
+                        "", f"agent.{name}", f"set by the run, not by a parameter override: "
+                        f"{MISSION_FIELDS[name]}",
+                    )  # fmt: skip
             config = replace_fields(config, values, where="agent")
         elif head in blocks:
             block = replace_fields(getattr(config, head), values, where=head)

@@ -169,6 +169,7 @@ def add_mission_options(run: argparse.ArgumentParser) -> None:
 def _buildings_line(b: dict) -> str:
     if b.get("detected") is None:
         return f"not detected yet ({len(b['truth'])} in the truth)"
+
     # Each score is None where it is undefined: recall with no truth building,
     # precision with no detection, IoU with no match.
     def score(name: str) -> str:

@@ -56,7 +56,31 @@ from swarmsearch.validate import flag, positive, whole
 
 @dataclass(frozen=True)
 class LinkSchedule:
-    """When an agent sends what (see the module docstring)."""
+    """When an agent sends what (see the module docstring).
+
+    Attributes
+    ----------
+    state_rate_hz : float
+        ``StateReport`` rate, Hz (> 0). Default 5 Hz.
+    terrain_period_s : float
+        Interval between ``TerrainUpdate`` sends of the cells changed since the last,
+        s (> 0). Default 0.5 s.
+    terrain_budget_bytes : int
+        Most bytes of terrain cells one update carries (>= 64); the rest wait for the
+        next. Default 4000.
+    repeat_s : float
+        Interval at which mode, mapping aimpoint, claim and each result are sent again
+        (loss is silent), s (> 0). Default 1 s.
+    result_repeats : int
+        How often each search result and the building list are sent (>= 1).
+        Default 3.
+    found_period_s : float
+        Interval at which the own sighting of the fugitive is sent again while the
+        aircraft holds over him, s (> 0). Default 5 s.
+    relay_results : bool
+        Relay each search result heard from another aircraft, once (off by default:
+        the paper's one hop; docs/comms.md, "Relayed results").
+    """
 
     state_rate_hz: float = 5.0
     terrain_period_s: float = 0.5

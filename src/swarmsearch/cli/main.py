@@ -10,6 +10,7 @@
                     [--out DIR] [--no-figures] [--quiet]
     swarmsearch scenarios
     swarmsearch strategies
+    swarmsearch parameters [BLOCK|BLOCK.NAME] [--markdown]
     swarmsearch vision-demo [--out DIR] [--seed S] [--small]
     swarmsearch sweep SPEC [--out DIR] [--workers N | --scheduler ADDRESS]
     swarmsearch report DIR [--out DIR]
@@ -23,6 +24,7 @@ line with a non-zero exit, never with a traceback.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -30,6 +32,7 @@ from pathlib import Path
 from swarmsearch import __version__
 from swarmsearch.cli import export as export_cli
 from swarmsearch.cli import fly as fly_cli
+from swarmsearch.cli import parameters as parameters_cli
 from swarmsearch.cli import report as report_cli
 from swarmsearch.cli import sweep as sweep_cli
 from swarmsearch.cli import view as view_cli
@@ -64,6 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser(
         "strategies", help="list the mapping strategies: the built-ins and the installed plugins"
     )
+    parameters_cli.add_parser(sub)
     vision.add_parser(sub)
     sweep_cli.add_parser(sub)
     report_cli.add_parser(sub)
@@ -137,6 +141,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_scenarios()
         if args.command == "strategies":
             return _cmd_strategies()
+        if args.command == parameters_cli.COMMAND:
+            return parameters_cli.run(args)
         if args.command == vision.COMMAND:
             return vision.run(args)
         if args.command == sweep_cli.COMMAND:
@@ -160,6 +166,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("swarmsearch: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader went away (`swarmsearch parameters | head`): stop quietly, and
+        # point stdout at nothing so that the interpreter's final flush cannot fail.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -159,7 +159,7 @@ def add_mission_options(run: argparse.ArgumentParser) -> None:
         default=[],
         metavar="NAME=VALUE",
         help="any parameter by dotted name, e.g. search.standoff_m=7 (a TOML value; "
-        "repeatable; see docs/parameters)",
+        "repeatable; `swarmsearch parameters` lists them, as does docs/parameters.md)",
     )
     run.add_argument("--no-figures", action="store_true", help="write data files only")
     run.add_argument("--quiet", action="store_true", help="no progress bar or summary")

@@ -80,6 +80,17 @@ def test_user_mistakes_get_one_line_and_no_traceback(argv, fragment, tmp_path):
     assert fragment in proc.stderr.strip().splitlines()[-1]
 
 
+def test_a_fugitive_in_a_town_without_buildings_is_one_line(tmp_path, capsys):
+    scenario = tmp_path / "field.toml"
+    scenario.write_text("[area]\nmin = [0, 0]\nmax = [40, 40]\n")
+    argv = ["run", "--scenario", str(scenario), "--fugitive", "0", "--out", str(tmp_path / "o")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ['swarmsearch: error: --fugitive: expected "seed" or "none" (the scenario '
+                   "has no buildings), got 0"]  # fmt: skip
+    assert not (tmp_path / "o").exists()
+
+
 def test_a_town_without_buildings_is_mapped_and_summed_up(tmp_path, capsys):
     # Nothing to detect and nobody to find: the summary's scores are undefined, not a
     # traceback after result.json (it was, and the figures were never drawn).

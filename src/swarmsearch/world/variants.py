@@ -128,11 +128,15 @@ def with_fugitive(scenario: Scenario, building: int | str) -> Scenario:
     elif index and building >= 0:
         b = int(building)
         n = len(scenario.buildings)
+        if b >= n and n == 0:
+            raise ParameterError(
+                f'fugitive: expected "seed" or "none" (the scenario has no buildings), got {b}'
+            )
         if b >= n:
             has = f"{n} building{'' if n == 1 else 's'}"
-            span = f"from 0 to {n - 1}" if n else "(there is none)"
             raise ParameterError(
-                f"fugitive: expected a building index {span} (the scenario has {has}), got {b}"
+                f"fugitive: expected a building index from 0 to {n - 1} (the scenario has "
+                f"{has}), got {b}"
             )
     else:
         raise ParameterError(

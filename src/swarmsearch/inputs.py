@@ -261,8 +261,9 @@ class Reader:
         return value
 
     def string(self, value: Any, field: str) -> str:
-        """A string."""
-        if not isinstance(value, str):
+        """A string, without NUL characters (no name or path holds one; a path with
+        one is the operating system's ValueError)."""
+        if not isinstance(value, str) or "\x00" in value:
             self.expect(field, "a string", value)
         return value
 

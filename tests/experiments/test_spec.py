@@ -348,14 +348,22 @@ TINY = 'scenario = "tiny"\n'
             "study.toml: scenario: scenario 'bad.toml' does not load: bad.toml: area.min: missing",
         ),
         (TINY + SPEED, "study.toml: seeds: missing required field"),
-        (TINY + "seeds = 0" + SPEED, "study.toml: seeds: expected a count >= 1"),
+        (TINY + "seeds = 0" + SPEED, "study.toml: seeds: expected a count from 1 to 1,000,000"),
+        # Found by the fuzz test: a huge count tried to build the list (MemoryError).
+        (TINY + "seeds = 4367292110" + SPEED, "study.toml: seeds: expected a count from 1 to"),
+        (
+            TINY + "seeds = 1000\n[grid]\nspeed_fts = [" + ", ".join(map(str, range(1, 1002)))
+            + "]",
+            "study.toml: grid: expected at most 1,000,000 runs (seeds x grid), got 1,001,000",
+        ),  # fmt: skip
+        ('scenario = "\\u0000"\nseeds = 1' + SPEED, "study.toml: scenario: expected a"),
         (
             TINY + 'seeds = "five"' + SPEED,
-            "study.toml: seeds: expected a count >= 1 or a non-empty list",
+            "study.toml: seeds: expected a count from 1 to 1,000,000 or a non-empty list",
         ),
         (
             TINY + "seeds = []" + SPEED,
-            "study.toml: seeds: expected a count >= 1 or a non-empty list",
+            "study.toml: seeds: expected a count from 1 to 1,000,000 or a non-empty list",
         ),
         (
             TINY + "seeds = [0, -2]" + SPEED,

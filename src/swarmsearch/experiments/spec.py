@@ -243,15 +243,24 @@ def _flatten(r: Reader, table: Any, section: str) -> dict[str, Any]:
     return out
 
 
+MAX_RUNS = 1_000_000
+"""Most runs a spec may name (seeds times grid points): at about a second a run on a
+fast machine, far beyond any study; a larger count is a slip (``seeds = 4367292110``
+once tried to build the list)."""
+
+
 def _read_seeds(r: Reader, value: Any) -> tuple[int, ...]:
     if value is None:
         r.fail("seeds", "missing required field, expected a count (5) or a list ([0, 3, 7])")
     if isinstance(value, int) and not isinstance(value, bool):
-        if value < 1:
-            r.expect("seeds", "a count >= 1 or a list of seeds", value)
+        if not 1 <= value <= MAX_RUNS:
+            r.expect("seeds", f"a count from 1 to {MAX_RUNS:,} or a list of seeds", value)
         return tuple(range(value))
     if not isinstance(value, list) or not value:
-        r.expect("seeds", "a count >= 1 or a non-empty list of whole numbers >= 0", value)
+        r.expect(
+            "seeds", f"a count from 1 to {MAX_RUNS:,} or a non-empty list of whole numbers >= 0",
+            value,
+        )  # fmt: skip
     for i, s in enumerate(value):
         r.whole(s, f"seeds[{i}]", minimum=0)
     if len(set(value)) != len(value):
@@ -288,7 +297,7 @@ def _read_scenarios(r: Reader, value: Any, base_dir: Path) -> tuple[str, ...]:
     out = []
     for i, item in enumerate(items):
         where = f"scenario[{i}]" if listed else "scenario"
-        if not isinstance(item, str) or not item:
+        if not isinstance(item, str) or not item or "\x00" in item:
             r.expect(where, "a built-in scenario name or a path to a .toml file", item)
         if item in builtins:
             resolved = item
@@ -374,6 +383,8 @@ def spec_from_dict(
         text=text,
         record=record,
     )
+    if spec.size > MAX_RUNS:
+        r.fail("grid", f"expected at most {MAX_RUNS:,} runs (seeds x grid), got {spec.size:,}")
     check_points(r, spec, origin)
     return spec
 

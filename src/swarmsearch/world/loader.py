@@ -175,7 +175,7 @@ def scenario_from_dict(
         r.expect("description", "a one-line string", description)
 
     units = data.get("units", "m")
-    if units not in _UNITS:
+    if not isinstance(units, str) or units not in _UNITS:
         r.expect("units", '"m" or "ft"', units)
     r.scale, r.unit = _UNITS[units], units
 
@@ -209,6 +209,16 @@ def scenario_from_dict(
             terrain["slope"],
         )
     world_min, world_max = area_min - margin, area_max + margin
+    # In Python floats first: an extent of 1e308 m (or an overflow to inf) has no
+    # integer count, and numpy would warn on the way.
+    lo, hi = world_min.tolist(), world_max.tolist()
+    span = math.prod((b - a) / resolution for a, b in zip(lo, hi, strict=True))
+    if not span <= MAX_WORLD_CELLS:
+        r.fail(
+            "terrain.resolution",
+            f"expected a truth raster of at most {MAX_WORLD_CELLS:,} cells, got {span:.3g} "
+            "(raise resolution or lower margin, or shrink the area)",
+        )
     cells = math.prod(math.ceil(s / resolution) for s in world_max - world_min)
     if cells > MAX_WORLD_CELLS:
         r.fail(

@@ -352,10 +352,9 @@ TINY = 'scenario = "tiny"\n'
         # Found by the fuzz test: a huge count tried to build the list (MemoryError).
         (TINY + "seeds = 4367292110" + SPEED, "study.toml: seeds: expected a count from 1 to"),
         (
-            TINY + "seeds = 1000\n[grid]\nspeed_fts = [" + ", ".join(map(str, range(1, 1002)))
-            + "]",
+            TINY + "seeds = 1000\n[grid]\nspeed_fts = " + str(list(range(1, 1002))),
             "study.toml: grid: expected at most 1,000,000 runs (seeds x grid), got 1,001,000",
-        ),  # fmt: skip
+        ),
         ('scenario = "\\u0000"\nseeds = 1' + SPEED, "study.toml: scenario: expected a"),
         (
             TINY + 'seeds = "five"' + SPEED,

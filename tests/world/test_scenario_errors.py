@@ -229,10 +229,18 @@ CASES = [
     ("too-coarse", AREA + "resolution = 500\n", "terrain.resolution", "at most 3.048 m"),
     # Found by the fuzz test: an area of 1e308 m overflowed the cell count (OverflowError),
     # a NUL in a path was the operating system's ValueError, units = [] a TypeError.
-    ("huge-area", AREA.replace("100.0, 100.0", "1e308, 100.0"), "terrain.resolution",
-     "cells, got inf"),
-    ("nul-path", 'buildings_geojson = "a\\u0000b"\n' + AREA, "buildings_geojson",
-     "expected a string"),
+    (
+        "huge-area",
+        AREA.replace("100.0, 100.0", "1e308, 100.0"),
+        "terrain.resolution",
+        "cells, got inf",
+    ),
+    (
+        "nul-path",
+        'buildings_geojson = "a\\u0000b"\n' + AREA,
+        "buildings_geojson",
+        "expected a string",
+    ),
     ("units-list", "units = []\n" + AREA, "units", 'expected "m" or "ft", got []'),
     ("fugitive-radius", AREA + "[fugitive]\nradius = 0\n", "fugitive.radius", "positive"),
     (

@@ -57,29 +57,36 @@ def main() -> int:
     ap.add_argument("--aircraft", nargs="+", type=int, default=[2])
     ap.add_argument("--speed-fts", nargs="+", type=float, default=[20.0])
     ap.add_argument("--strategies", nargs="+", default=["voronoi"])
-    ap.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1")
+    ap.add_argument("--seeds", type=int, default=3, help="seeds FIRST..FIRST+N-1")
+    ap.add_argument("--first-seed", type=int, default=0, metavar="FIRST")
     ap.add_argument("--jobs", type=int, default=1)
     args = ap.parse_args()
     cases = [
         (sc, n, v, seed, st, False)
         for sc, n, v, st, seed in itertools.product(
-            args.scenario, args.aircraft, args.speed_fts, args.strategies, range(args.seeds)
+            args.scenario,
+            args.aircraft,
+            args.speed_fts,
+            args.strategies,
+            range(args.first_seed, args.first_seed + args.seeds),
         )
         if not (n == 1 and st in ("partition", "sweep"))  # alone, they are voronoi/lawnmower
     ]
+    waited = 0
     with ProcessPoolExecutor(args.jobs) as pool:
-        waited = []
-        for case, waits, t in pool.map(_fly, cases):
-            if waits:
-                waited.append((case, waits, t))
-        again = list(pool.map(_fly, [(*c[:5], True) for c, _, _ in waited]))
-    print(f"{len(cases)} runs, {len(waited)} stood by for a set-aside place")
-    for (case, waits, t_wait), (_, _, t_back) in zip(waited, again, strict=True):
-        sc, n, v, seed, st, _ = case
-        print(
-            f"  {sc} {n} ac {v:g} ft/s {st} seed {seed}: {waits} plans standing by; "
-            f"mapping {t_wait} s standing by, {t_back} s back at once"
-        )
+        # Each run that stood by is printed as soon as it has been flown both ways.
+        for case, waits, t_wait in pool.map(_fly, cases):
+            if not waits:
+                continue
+            waited += 1
+            _, _, t_back = _fly((*case[:5], True))
+            sc, n, v, seed, st, _ = case
+            print(
+                f"  {sc} {n} ac {v:g} ft/s {st} seed {seed}: {waits} plans standing by; "
+                f"mapping {t_wait} s standing by, {t_back} s back at once",
+                flush=True,
+            )
+    print(f"{len(cases)} runs, {waited} stood by for a set-aside place")
     return 0
 
 

@@ -174,8 +174,9 @@ def markdown() -> str:
     out = [
         "# Parameters",
         "",
-        "Every parameter `--set NAME=VALUE` takes (on `run` and `fly`, and as",
-        "`[parameters]` keys of an experiment spec), generated from the records'",
+        "Every parameter `--set NAME=VALUE` takes (on `run` and `fly`, and as a quoted",
+        "dotted key of an experiment spec's `[grid]` or `[fixed]`, docs/experiments.md),",
+        "generated from the records'",
         "docstrings by `swarmsearch parameters --markdown` (a test fails when this file",
         "and the code disagree). Values are TOML; lengths are metres, times seconds,",
         "angles as each name says. A value is checked by its record: a wrong type or an",

@@ -1,11 +1,13 @@
 """Random damage to a good scenario or spec: a one-line input error or a good result.
 
 The other tests name the mistakes someone thought of; this one makes them at random.
-A valid document (the ``tiny`` scenario; a small sweep spec) is parsed, one value is
-replaced by something of another type or range, or deleted, or a key is added, and the
+A valid document (the ``tiny`` scenario; a small sweep spec) is parsed, one to three
+values are replaced by something of another type or range, deleted, or added, and the
 reader must either accept it or raise the user's error (:class:`InputError` or
 :class:`ParameterError`, one line, naming the file). Anything else (a TypeError, a
-KeyError, a numpy error) is a traceback a user would see: a bug.
+KeyError, a numpy error) is a traceback a user would see: a bug. The examples are
+derandomized, the same in every run, so that CI is deterministic (to explore further,
+set ``derandomize=False`` and pass ``--hypothesis-seed``).
 """
 
 from __future__ import annotations
@@ -101,7 +103,9 @@ def _one_line_user_error(exc: Exception, filename: str) -> None:
         assert str(exc).startswith(filename), str(exc)
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=300, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(doc=damaged(TINY))
 def test_a_damaged_scenario_is_read_or_refused_in_one_line(doc):
     try:
@@ -110,7 +114,9 @@ def test_a_damaged_scenario_is_read_or_refused_in_one_line(doc):
         _one_line_user_error(exc, "tiny.toml")
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(doc=damaged(TINY, most=3, nudges=True))
 def test_a_damaged_scenario_that_reads_also_builds_and_flies_or_is_refused(doc):
     # What the reader accepts must build and fly its first seconds, or be refused at
@@ -130,7 +136,9 @@ def test_a_damaged_scenario_that_reads_also_builds_and_flies_or_is_refused(doc):
         _one_line_user_error(exc, "")
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=300, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(doc=damaged(SPEC))
 def test_a_damaged_spec_is_read_or_refused_in_one_line(doc):
     try:

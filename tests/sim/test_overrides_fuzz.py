@@ -4,8 +4,8 @@ Every key ``swarmsearch parameters`` lists gets values of every type and range (
 own default moved by a random factor, to land near what it takes); the override check
 must refuse a value in one line (:class:`InputError` or :class:`ParameterError`) or
 accept it, and what it accepts must build a mission and fly its first seconds (or be
-refused there, in one line). Any other exception is a traceback a user would see. (The examples are derandomized,
-the same in every run, so that CI is deterministic.)
+refused there, in one line). Any other exception is a traceback a user would see. The
+examples are derandomized, the same in every run, so that CI is deterministic.
 """
 
 from __future__ import annotations

@@ -68,3 +68,23 @@ def test_a_courtyard_no_stand_off_can_see_is_given_up_at_once(geojson_demo):
     assert map_end < 300.0
     assert agent.places_found_unviewable >= 1
     assert score.recall == 1.0 and score.precision == 1.0
+
+
+def test_a_pair_does_not_stand_by_for_a_set_aside_place(mckenna):
+    # mckenna, lawnmower pair, 30 ft/s, seed 2: one aircraft's last pocket was set aside
+    # while nothing else was open, and it stood by for the 120 s of the set-aside (206
+    # plans) before its retry, as bare ground, mapped it. With early returns it retries
+    # at once (docs/strategies.md, "Standing by for a set-aside place").
+    times = {}
+    for early in (False, True):
+        spec = RunSpec(
+            speed_mps=30 * FT,
+            seed=2,
+            aircraft=2,
+            strategy="lawnmower",
+            until="mapped",
+            overrides={"aimpoint.early_return": early},
+        )
+        result = build_simulation(spec, world=mckenna).run()
+        times[early] = result.mapping_time_s
+    assert times[False] == pytest.approx(244.08) and times[True] == pytest.approx(126.04)

@@ -37,7 +37,6 @@ def _fly(case: tuple) -> tuple[tuple, int, float | None]:
         waits += back is not None and not self.params.early_return
         return back
 
-    places.PlaceBook._first_back = counted
     spec = RunSpec(
         scenario=scenario,
         aircraft=n,
@@ -47,7 +46,12 @@ def _fly(case: tuple) -> tuple[tuple, int, float | None]:
         until="mapped",
         overrides={"aimpoint.early_return": early},
     )
-    result = build_simulation(spec).run()
+    # Counted for this run only: the main process flies the second runs itself.
+    places.PlaceBook._first_back = counted
+    try:
+        result = build_simulation(spec).run()
+    finally:
+        places.PlaceBook._first_back = first_back
     return case, waits, result.mapping_time_s
 
 

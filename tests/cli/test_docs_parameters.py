@@ -12,16 +12,15 @@ from __future__ import annotations
 
 import dataclasses
 import re
-import typing
 from functools import cache
 from pathlib import Path
 
 import pytest
 
-from swarmsearch.agent.config import AgentConfig
 from swarmsearch.cli.mission import parse_settings
 from swarmsearch.sim.build import build_simulation
 from swarmsearch.sim.overrides import PLAIN_TARGETS, plain_target_classes
+from swarmsearch.sim.parameter_docs import block_classes
 from swarmsearch.sim.runspec import RunSpec
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -37,25 +36,13 @@ HISTORICAL = {
 @cache
 def known_parameters() -> tuple[frozenset[str], frozenset[str]]:
     """(every settable dotted name, every block name), as the --set resolver sees them."""
-    names: set[str] = set()
-    blocks: set[str] = set()
-    plain = plain_target_classes()
     # Every target of the resolver has its class (else its names would go unchecked).
-    assert set(plain) | {"agent"} == set(PLAIN_TARGETS)
-    for head, cls in plain.items():
-        blocks.add(head)
-        names.update(f"{head}.{f.name}" for f in dataclasses.fields(cls))
-    blocks.add("agent")
-    hints = typing.get_type_hints(AgentConfig)
-    for f in dataclasses.fields(AgentConfig):
-        cls = hints[f.name]
-        if dataclasses.is_dataclass(cls):
-            blocks.add(f.name)
-            names.add(f"agent.{f.name}")  # the parameter echo's name (docs/navigation.md)
-            names.update(f"{f.name}.{g.name}" for g in dataclasses.fields(cls))
-        else:
-            names.add(f"agent.{f.name}")
-    return frozenset(names), frozenset(blocks)
+    assert set(plain_target_classes()) | {"agent"} == set(PLAIN_TARGETS)
+    classes = block_classes()  # the plain targets, agent, and agent's blocks
+    # agent's own fields include its blocks: "agent.mapping" is the parameter echo's
+    # name of a block (docs/navigation.md).
+    names = {f"{head}.{f.name}" for head, cls in classes.items() for f in dataclasses.fields(cls)}
+    return frozenset(names), frozenset(classes)
 
 
 def _texts() -> list[tuple[str, str]]:

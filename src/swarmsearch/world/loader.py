@@ -209,22 +209,18 @@ def scenario_from_dict(
             terrain["slope"],
         )
     world_min, world_max = area_min - margin, area_max + margin
-    # In Python floats first: an extent of 1e308 m (or an overflow to inf) has no
-    # integer count, and numpy would warn on the way.
+    # The raster's cells per axis, rounded up, in Python floats: an extent of 1e308 m
+    # overflows numpy (with a warning) and an infinite one has no integer count; a
+    # product beyond the floats' range is inf, still above the bound.
     lo, hi = world_min.tolist(), world_max.tolist()
-    span = math.prod((b - a) / resolution for a, b in zip(lo, hi, strict=True))
-    if not span <= MAX_WORLD_CELLS:
-        r.fail(
-            "terrain.resolution",
-            f"expected a truth raster of at most {MAX_WORLD_CELLS:,} cells, got {span:.3g} "
-            "(raise resolution or lower margin, or shrink the area)",
-        )
-    cells = math.prod(math.ceil(s / resolution) for s in world_max - world_min)
+    per_axis = [(b - a) / resolution for a, b in zip(lo, hi, strict=True)]
+    cells = math.prod(float(math.ceil(n)) if math.isfinite(n) else n for n in per_axis)
     if cells > MAX_WORLD_CELLS:
+        got = f"{cells:,.0f}" if cells < 1e15 else f"{cells:.3g}"
         r.fail(
             "terrain.resolution",
-            f"expected a truth raster of at most {MAX_WORLD_CELLS:,} cells, got {cells:,} "
-            "(raise resolution or lower margin)",
+            f"expected a truth raster of at most {MAX_WORLD_CELLS:,} cells, got {got} "
+            "(raise resolution or lower margin, or shrink the area)",
         )
     bounds = (world_min, world_max)
     surface = _read_elevation(

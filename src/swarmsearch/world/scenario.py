@@ -42,8 +42,8 @@ DEFAULT_RESOLUTION_M = 0.5
 """Truth raster cell, m: six times finer than the paper's 10 ft map cell (Table 1),
 so map cells average several truth cells and walls are placed to 0.25 m."""
 
-MAX_RESOLUTION_M = 3.048
-"""Coarsest truth raster cell, m: the paper's 10 ft map cell. The truth is what the maps
+MAX_RESOLUTION_M = paper.MAP_RESOLUTION_M
+"""Coarsest truth raster cell, m: the paper's 10 ft map cell (3.048 m). The truth is what the maps
 are scored against and what the sensors see, so it is never coarser than the map (a
 500 m cell made the whole town one cell and still flew)."""
 
@@ -478,7 +478,7 @@ class Scenario(_ArrayEq):
         _floats(self, "resolution_m", "margin_m", "ground_m")
         positive(self, "resolution_m")
         if self.resolution_m > MAX_RESOLUTION_M:
-            refuse(self, "resolution", f"expected a truth cell of at most {MAX_RESOLUTION_M} m "
+            refuse(self, "resolution", f"expected a truth cell of at most {MAX_RESOLUTION_M:g} m "
                    f"(the paper's 10 ft map cell), got {self.resolution_m:g} m")  # fmt: skip
         nonnegative(self, "margin_m")
         finite(self, "ground_m")
